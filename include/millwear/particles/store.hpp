@@ -1,0 +1,103 @@
+#pragma once
+/// \file
+/// Structure-of-arrays particle storage. Owned particles occupy [0, n_owned), ghosts follow.
+/// The store knows nothing about MPI; `parallel` moves fields according to their Sync policy.
+#include "millwear/core/types.hpp"
+
+#include <cstddef>
+#include <vector>
+
+namespace mw {
+
+/// How a field travels between ranks. Declared once per field in for_each_field().
+enum class Sync {
+    on_migrate,      ///< copied only when a particle changes owner
+    on_ghost_create, ///< sent when the ghost is created, constant until the next rebuild
+    every_step,      ///< forward-communicated owner -> ghost every step
+    reverse_sum,     ///< ghost contributions are summed back into the owner every step
+};
+
+struct ParticleStore {
+    std::vector<GlobalId> id;       ///< global id, dense 0..N-1 at creation
+    std::vector<TypeId> material;   ///< index into the material table
+    std::vector<Real> radius;       ///< [m]
+    std::vector<Real> mass;         ///< [kg]
+    std::vector<Real> inv_inertia;  ///< 1 / (2/5 m r^2) [1/(kg m^2)]
+    Field3 position;                ///< [m]
+    Field3 velocity;                ///< [m/s]
+    Field3 omega;                   ///< angular velocity [rad/s]
+    Field3 force;                   ///< [N]
+    Field3 torque;                  ///< [N m]
+    std::vector<Real> e_impact;     ///< impact energy booked on this ball over the record window [J]
+    std::vector<Real> e_abrasion;   ///< abrasion (frictional) energy booked on this ball [J]
+
+    std::size_t n_owned = 0;
+    std::size_t size() const noexcept { return id.size(); }
+    std::size_t n_ghost() const noexcept { return size() - n_owned; }
+};
+
+/// Single source of truth for the field list: resize, migration, halo exchange, HDF5 output and
+/// checkpointing all iterate over this, so adding a field is a one-line change.
+template <class Store, class F>
+void for_each_field(Store& s, F&& f) {
+    f("id", s.id, Sync::on_ghost_create);
+    f("material", s.material, Sync::on_ghost_create);
+    f("radius", s.radius, Sync::on_ghost_create);
+    f("mass", s.mass, Sync::on_ghost_create);
+    f("inv_inertia", s.inv_inertia, Sync::on_ghost_create);
+    f("position", s.position, Sync::every_step);
+    f("velocity", s.velocity, Sync::every_step);
+    f("omega", s.omega, Sync::every_step);
+    f("force", s.force, Sync::reverse_sum);
+    f("torque", s.torque, Sync::reverse_sum);
+    f("e_impact", s.e_impact, Sync::reverse_sum);
+    f("e_abrasion", s.e_abrasion, Sync::reverse_sum);
+}
+
+inline void resize(ParticleStore& s, std::size_t n) {
+    for_each_field(s, [n](auto, auto& v, Sync) { v.resize(n); });
+}
+
+/// Append one particle (owned or ghost: the caller keeps n_owned right). Returns its index.
+inline std::size_t push_particle(ParticleStore& s, GlobalId id, TypeId mat, Real radius, Real mass,
+                                 const Vec3& x, const Vec3& v, const Vec3& w) {
+    const std::size_t k = s.size();
+    resize(s, k + 1);
+    s.id[k] = id;
+    s.material[k] = mat;
+    s.radius[k] = radius;
+    s.mass[k] = mass;
+    s.inv_inertia[k] = 1.0 / (0.4 * mass * radius * radius);
+    s.position[k] = x;
+    s.velocity[k] = v;
+    s.omega[k] = w;
+    return k;
+}
+
+// ---- contact history ---------------------------------------------------------------------
+
+/// State a contact carries from step to step (trivially copyable: travels with MPI and HDF5).
+struct ContactState {
+    Real spring[3] = {0, 0, 0}; ///< tangential spring displacement xi [m]
+    Real impact = 0;            ///< impact energy of this collision event so far [J]
+    Real abrasion = 0;          ///< abrasion energy of this collision event so far [J]
+    Real peak_force = 0;        ///< largest normal force of this event [N]
+    std::int64_t steps = 0;     ///< steps in contact so far
+};
+
+/// Partner key of a wall contact: walls are numbered 0.. (one per connected surface patch), and
+/// their key is negative so it never collides with a particle id.
+constexpr GlobalId wall_partner(int wall) noexcept { return -1 - static_cast<GlobalId>(wall); }
+constexpr bool is_wall_partner(GlobalId p) noexcept { return p < 0; }
+constexpr int wall_of_partner(GlobalId p) noexcept { return static_cast<int>(-1 - p); }
+
+/// One live contact in the rank-independent form used at rebuilds, migration and checkpoints.
+/// `owner` is the particle whose rank computes the contact: for a ball-ball pair the smaller id,
+/// for a wall contact the ball itself.
+struct HistoryEntry {
+    GlobalId owner = 0;
+    GlobalId partner = 0;
+    ContactState state;
+};
+
+} // namespace mw

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Installs everything millwear needs on Debian 12 (run as root). Idempotent.
+set -euo pipefail
+export DEBIAN_FRONTEND=noninteractive
+PKGS=(
+  build-essential cmake pkg-config git
+  libopenmpi-dev openmpi-bin
+  libeigen3-dev
+  libhdf5-openmpi-dev hdf5-tools
+  petsc-dev
+  libcgal-dev libgmp-dev libmpfr-dev
+  catch2
+  libtomlplusplus-dev libcli11-dev libfmt-dev
+  libbenchmark-dev
+  clang-format
+  python3-numpy python3-h5py python3-matplotlib python3-scipy
+)
+missing=()
+for p in "${PKGS[@]}"; do
+  dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  if [ "$(id -u)" -ne 0 ]; then SUDO=sudo; else SUDO=; fi
+  $SUDO apt-get update -q
+  $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+fi

@@ -1,0 +1,1 @@
+mw_module(NAME charge PUBLIC mw::core)

@@ -1,0 +1,1 @@
+mw_module(NAME contact PUBLIC mw::core)

@@ -1,0 +1,1 @@
+mw_module(NAME geometry PUBLIC mw::core)

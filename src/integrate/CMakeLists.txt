@@ -1,0 +1,1 @@
+mw_module(NAME integrate PUBLIC mw::core)

@@ -1,0 +1,1 @@
+mw_module(NAME io PUBLIC mw::core)

@@ -1,0 +1,1 @@
+mw_module(NAME liner PUBLIC mw::core)

@@ -1,0 +1,1 @@
+mw_module(NAME neighbor PUBLIC mw::core)

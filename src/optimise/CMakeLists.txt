@@ -1,0 +1,1 @@
+mw_module(NAME optimise PUBLIC mw::core)

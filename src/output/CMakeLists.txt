@@ -1,0 +1,1 @@
+mw_module(NAME output PUBLIC mw::core)

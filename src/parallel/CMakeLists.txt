@@ -1,0 +1,1 @@
+mw_module(NAME parallel PUBLIC mw::core)

@@ -1,0 +1,1 @@
+mw_module(NAME particles PUBLIC mw::core)

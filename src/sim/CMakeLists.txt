@@ -1,0 +1,1 @@
+mw_module(NAME sim PUBLIC mw::core)

@@ -1,0 +1,1 @@
+mw_module(NAME wear PUBLIC mw::core)
