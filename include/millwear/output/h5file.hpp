@@ -1,0 +1,216 @@
+#pragma once
+/// \file
+/// Parallel HDF5 result and checkpoint files (docs/output.md).
+///
+/// Every call on an H5File is collective over the file's communicator: all ranks call the same
+/// member functions in the same order with the same path/name/shape arguments (HDF5 metadata
+/// operations are collective in the mpio driver). Data arguments differ only where a function says
+/// so (write_by_id, Series::append, read_by_id).
+///
+/// Atomicity: create_atomic() writes to `final_path + ".tmp"`; commit() flushes, closes, fsyncs and
+/// renames the tmp file onto the final path (rename(2) is atomic on POSIX), so a run killed at any
+/// moment leaves the previous complete result readable. Without commit() the destructor removes the
+/// tmp file.
+///
+/// Units: every dataset carries a string attribute "units" (SI, e.g. "m", "m/s", "J"; "" for
+/// counts and ids).
+#include "millwear/core/types.hpp"
+
+#include <hdf5.h>
+#include <mpi.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace mw::output {
+
+/// Owner of one HDF5 identifier; closes it with the matching H5?close on destruction.
+class Hid {
+public:
+    using Closer = herr_t (*)(hid_t);
+    Hid() = default;
+    Hid(hid_t id, Closer closer) noexcept
+        : id_(id)
+        , close_(closer) {}
+    Hid(const Hid&) = delete;
+    Hid& operator=(const Hid&) = delete;
+    Hid(Hid&& o) noexcept
+        : id_(o.id_)
+        , close_(o.close_) {
+        o.id_ = H5I_INVALID_HID;
+    }
+    Hid& operator=(Hid&& o) noexcept {
+        if (this != &o) {
+            reset();
+            id_ = o.id_;
+            close_ = o.close_;
+            o.id_ = H5I_INVALID_HID;
+        }
+        return *this;
+    }
+    ~Hid() { reset(); }
+    /// Closes now; returns the close status (0 when there was nothing to close).
+    herr_t reset() noexcept {
+        herr_t rc = 0;
+        if (id_ >= 0 && close_ != nullptr) rc = close_(id_);
+        id_ = H5I_INVALID_HID;
+        return rc;
+    }
+    hid_t get() const noexcept { return id_; }
+    explicit operator bool() const noexcept { return id_ >= 0; }
+
+private:
+    hid_t id_ = H5I_INVALID_HID;
+    Closer close_ = nullptr;
+};
+
+/// Contiguous block of ids [begin, end) that rank `rank` of `size` handles for `n_total` rows:
+/// the first n_total % size ranks get one row more.
+struct IdBlock {
+    std::int64_t begin = 0;
+    std::int64_t end = 0;
+};
+IdBlock id_block(std::int64_t n_total, int size, int rank) noexcept;
+/// The rank whose id_block() holds `id` (0 <= id < n_total).
+int id_owner(std::int64_t id, std::int64_t n_total, int size) noexcept;
+
+class H5File {
+public:
+    /// Collective. Creates `final_path` + ".tmp" (truncating); nothing at final_path changes until
+    /// commit(). Throws mw::InputError(final_path, "output.file", ...) if the file cannot be
+    /// created.
+    static H5File create_atomic(MPI_Comm comm, const std::filesystem::path& final_path);
+    /// Collective. Opens an existing file read-only; mw::InputError(file, "", ...) if it is missing
+    /// or not an HDF5 file.
+    static H5File open_read(MPI_Comm comm, const std::filesystem::path& path);
+
+    H5File(H5File&&) noexcept;
+    H5File& operator=(H5File&&) = delete;
+    H5File(const H5File&) = delete;
+    H5File& operator=(const H5File&) = delete;
+    /// Collective. Without commit(): closes and removes the .tmp, leaving any previous final file.
+    ~H5File();
+
+    /// Collective: flushes and closes, then rank 0 fsyncs and renames tmp -> final, barrier.
+    /// Throws mw::RunFailure on every rank if any step failed.
+    void commit();
+
+    /// The final path (where the committed file lives).
+    const std::filesystem::path& path() const noexcept { return final_; }
+    MPI_Comm comm() const noexcept { return comm_; }
+    bool writable() const noexcept { return writable_; }
+
+    // ---- attributes on a group (created on demand); same value on all ranks ----
+    void attr(const std::string& group, const std::string& name, double v,
+              const std::string& units = "");
+    void attr(const std::string& group, const std::string& name, std::int64_t v);
+    void attr(const std::string& group, const std::string& name, const std::string& v);
+    void attr(const std::string& group, const std::string& name, const char* v) {
+        attr(group, name, std::string(v));
+    }
+
+    // ---- replicated datasets: every rank holds the same data; rank 0's is written ----
+    /// `dims` gives the shape; its product must equal data.size(). Replaces an existing dataset.
+    void write(const std::string& path, std::span<const double> data, std::vector<hsize_t> dims,
+               const std::string& units);
+    void write(const std::string& path, std::span<const std::int64_t> data,
+               std::vector<hsize_t> dims, const std::string& units = "");
+
+    // ---- distributed rows ordered by id ----
+    /// Rows distributed over ranks, written so that row k of the dataset is the row whose id is k.
+    /// The ids over all ranks must be a permutation of 0..n_total-1 (checked; std::invalid_argument
+    /// on every rank otherwise). Shape [n_total] for ncomp == 1, else [n_total, ncomp].
+    /// Redistributes rows to contiguous id blocks (MPI_Alltoallv), then one collective hyperslab
+    /// write.
+    void write_by_id(const std::string& path, std::span<const GlobalId> ids,
+                     std::span<const double> rows, int ncomp, std::int64_t n_total,
+                     const std::string& units);
+    void write_by_id(const std::string& path, std::span<const GlobalId> ids,
+                     std::span<const std::int64_t> rows, int ncomp, std::int64_t n_total,
+                     const std::string& units = "");
+
+    /// Appendable frames [T, n_total, ncomp] ([T, n_total] for ncomp == 1), chunked one frame
+    /// deep, rows written by id as in write_by_id, with a [T] dataset "time" (units "s") in the
+    /// same group shared by every series of that group.
+    class Series {
+    public:
+        /// Collective: appends one frame at simulated time `time` (s).
+        void append(std::span<const GlobalId> ids, std::span<const double> rows, double time);
+        /// Frames written so far.
+        hsize_t frames() const noexcept { return frames_; }
+
+    private:
+        friend class H5File;
+        Series(H5File* f, std::string path, std::string time_path, int ncomp, std::int64_t n)
+            : file_(f)
+            , path_(std::move(path))
+            , time_path_(std::move(time_path))
+            , ncomp_(ncomp)
+            , n_total_(n) {}
+        H5File* file_;
+        std::string path_;
+        std::string time_path_;
+        int ncomp_;
+        std::int64_t n_total_;
+        hsize_t frames_ = 0;
+    };
+    /// Collective: creates the (empty) series dataset at `path` and, if absent, its group's "time".
+    /// The Series refers to this H5File, which must outlive it.
+    Series series(const std::string& path, int ncomp, std::int64_t n_total,
+                  const std::string& units);
+
+    // ---- readers (collective) ----
+    bool exists(const std::string& path) const;
+    bool has_attr(const std::string& object, const std::string& name) const;
+    /// Shape of a dataset; mw::InputError(file, path, ...) if it is missing.
+    std::vector<hsize_t> dims(const std::string& path) const;
+    /// The "units" attribute of a dataset ("" if it has none).
+    std::string units(const std::string& path) const;
+    /// A whole dataset, on every rank (row-major).
+    std::vector<double> read_double(const std::string& path) const;
+    std::vector<std::int64_t> read_int64(const std::string& path) const;
+    /// Rows of a [N] or [N, ncomp] dataset for the ids this rank asks for, in the order asked
+    /// (ids.size() * ncomp values). Each rank reads its contiguous id block with one collective
+    /// hyperslab read and the rows travel to the ranks that asked (MPI_Alltoallv).
+    std::vector<double> read_by_id(const std::string& path, std::span<const GlobalId> ids) const;
+    std::vector<std::int64_t> read_int64_by_id(const std::string& path,
+                                               std::span<const GlobalId> ids) const;
+    double attr_double(const std::string& object, const std::string& name) const;
+    std::int64_t attr_int64(const std::string& object, const std::string& name) const;
+    std::string attr_string(const std::string& object, const std::string& name) const;
+
+    /// The raw file handle, for what this class does not cover (collective rules apply).
+    hid_t handle() const noexcept { return file_.get(); }
+
+private:
+    H5File(MPI_Comm comm, std::filesystem::path final_path, std::filesystem::path open_path,
+           Hid file, bool writable);
+    template <class T>
+    void write_replicated(const std::string& path, std::span<const T> data,
+                          std::vector<hsize_t> dims, const std::string& units);
+    template <class T>
+    void write_rows(const std::string& path, std::span<const GlobalId> ids, std::span<const T> rows,
+                    int ncomp, std::int64_t n_total, const std::string& units);
+    template <class T> std::vector<T> read_all(const std::string& path) const;
+    template <class T>
+    std::vector<T> read_rows(const std::string& path, std::span<const GlobalId> ids) const;
+    Hid open_or_create_group(const std::string& group);
+    Hid open_object(const std::string& path) const;
+    void require_writable(const char* what) const;
+    [[noreturn]] void fail(const std::string& what) const;
+
+    MPI_Comm comm_ = MPI_COMM_NULL;
+    int rank_ = 0;
+    int size_ = 1;
+    std::filesystem::path final_;
+    std::filesystem::path open_path_; ///< the tmp path while writing, the final path when reading
+    Hid file_;
+    bool writable_ = false;
+    bool committed_ = false;
+    bool moved_from_ = false;
+};
+
+} // namespace mw::output

@@ -1,0 +1,43 @@
+#pragma once
+/// \file
+/// XDMF 3 description of a result file, so that ParaView opens the balls and the lifter surface
+/// (docs/output.md). The XDMF file only points into the HDF5 file; it holds no data itself.
+#include "millwear/output/h5file.hpp"
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+namespace mw::output {
+
+/// What the HDF5 file holds (shapes), as xdmf_content() finds it.
+struct XdmfContent {
+    double time = 0;               ///< s, the time of /particles/final (Time element)
+    std::int64_t n_particles = 0;  ///< rows of /particles/final/position [N, 3]; 0 = no balls
+    bool radius = false;           ///< /particles/final/radius [N]
+    bool velocity = false;         ///< /particles/final/velocity [N, 3]
+    bool angular_velocity = false; ///< /particles/final/angular_velocity [N, 3]
+    bool id = false;               ///< /particles/final/id [N] (int64)
+    std::int64_t n_vertices = 0;   ///< rows of /mesh/vertices [V, 3]; 0 = no mesh
+    std::int64_t n_triangles = 0;  ///< rows of /mesh/triangles [F, 3] (int64 vertex indices)
+    bool impact_energy = false;    ///< /facets/impact_energy [F]
+    bool abrasion_energy = false;  ///< /facets/abrasion_energy [F]
+};
+
+/// Collective: reads the shapes of the datasets above from an open file (written or committed).
+/// Datasets of the wrong shape are left out (e.g. facet energies whose length is not F).
+XdmfContent xdmf_content(const H5File& file);
+
+/// XDMF 3 file next to an HDF5 result: the balls (Polyvertex, attributes radius, velocity,
+/// angular_velocity, id) from /particles/final and, if present, the lifter surface (Triangle
+/// topology) from /mesh/vertices and /mesh/triangles with per-facet cell attributes
+/// /facets/impact_energy and /facets/abrasion_energy. The HDF5 file is referred to relative to
+/// the XDMF file's folder. Written atomically (tmp + rename). Not collective: call on one rank.
+/// Throws mw::RunFailure if the file cannot be written.
+void write_xdmf(const std::filesystem::path& xdmf, const std::filesystem::path& h5,
+                const XdmfContent& content);
+
+/// The XDMF text write_xdmf() writes (`h5_ref` is the file name used in the DataItems).
+std::string xdmf_text(const std::string& h5_ref, const XdmfContent& content);
+
+} // namespace mw::output

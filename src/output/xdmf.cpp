@@ -1,0 +1,166 @@
+#include "millwear/output/xdmf.hpp"
+
+#include "millwear/core/error.hpp"
+
+#include <fmt/format.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fcntl.h>
+#include <unistd.h>
+
+namespace mw::output {
+
+namespace fs = std::filesystem;
+
+namespace {
+/// Rows of a dataset of shape [n] (ncomp 0) or [n, ncomp], or -1 if absent or of another shape.
+std::int64_t rows_of(const H5File& f, const std::string& path, hsize_t ncomp) {
+    if (!f.exists(path)) return -1;
+    const auto d = f.dims(path);
+    if (ncomp == 0 && d.size() == 1) return static_cast<std::int64_t>(d[0]);
+    if (ncomp > 0 && d.size() == 2 && d[1] == ncomp) return static_cast<std::int64_t>(d[0]);
+    return -1;
+}
+
+std::string xml_escape(const std::string& s) {
+    std::string out;
+    for (char c : s) {
+        switch (c) {
+        case '&':
+            out += "&amp;";
+            break;
+        case '<':
+            out += "&lt;";
+            break;
+        case '>':
+            out += "&gt;";
+            break;
+        case '"':
+            out += "&quot;";
+            break;
+        default:
+            out += c;
+        }
+    }
+    return out;
+}
+
+std::string item(const std::string& h5, const std::string& path, std::int64_t n, int ncomp,
+                 bool integer) {
+    const std::string dims = ncomp > 1 ? fmt::format("{} {}", n, ncomp) : fmt::format("{}", n);
+    return fmt::format("<DataItem Dimensions=\"{}\" NumberType=\"{}\" Precision=\"8\" "
+                       "Format=\"HDF\">{}:{}</DataItem>",
+                       dims, integer ? "Int" : "Float", h5, path);
+}
+
+std::string attribute(const std::string& h5, const std::string& name, const std::string& path,
+                      std::int64_t n, int ncomp, bool integer, const char* center) {
+    return fmt::format("      <Attribute Name=\"{}\" AttributeType=\"{}\" Center=\"{}\">\n"
+                       "        {}\n      </Attribute>\n",
+                       name, ncomp == 3 ? "Vector" : "Scalar", center,
+                       item(h5, path, n, ncomp, integer));
+}
+} // namespace
+
+XdmfContent xdmf_content(const H5File& f) {
+    XdmfContent c;
+    const std::int64_t n = rows_of(f, "/particles/final/position", 3);
+    if (n > 0) {
+        c.n_particles = n;
+        c.radius = rows_of(f, "/particles/final/radius", 0) == n;
+        c.velocity = rows_of(f, "/particles/final/velocity", 3) == n;
+        c.angular_velocity = rows_of(f, "/particles/final/angular_velocity", 3) == n;
+        c.id = rows_of(f, "/particles/final/id", 0) == n;
+        if (f.has_attr("/particles/final", "time"))
+            c.time = f.attr_double("/particles/final", "time");
+    }
+    const std::int64_t v = rows_of(f, "/mesh/vertices", 3);
+    const std::int64_t t = rows_of(f, "/mesh/triangles", 3);
+    if (v > 0 && t > 0) {
+        c.n_vertices = v;
+        c.n_triangles = t;
+        c.impact_energy = rows_of(f, "/facets/impact_energy", 0) == t;
+        c.abrasion_energy = rows_of(f, "/facets/abrasion_energy", 0) == t;
+    }
+    return c;
+}
+
+std::string xdmf_text(const std::string& h5_ref, const XdmfContent& c) {
+    const std::string h5 = xml_escape(h5_ref);
+    std::string s = "<?xml version=\"1.0\" ?>\n"
+                    "<Xdmf xmlns:xi=\"http://www.w3.org/2001/XInclude\" Version=\"3.0\">\n"
+                    "  <Domain>\n"
+                    "    <Grid Name=\"millwear\" GridType=\"Collection\" "
+                    "CollectionType=\"Spatial\">\n";
+    s += fmt::format("    <Time Value=\"{:.17g}\"/>\n", c.time);
+    if (c.n_particles > 0) {
+        const std::int64_t n = c.n_particles;
+        s += "    <Grid Name=\"balls\" GridType=\"Uniform\">\n";
+        s += fmt::format("      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{}\" "
+                         "NodesPerElement=\"1\"/>\n",
+                         n);
+        s += fmt::format("      <Geometry GeometryType=\"XYZ\">\n        {}\n      </Geometry>\n",
+                         item(h5, "/particles/final/position", n, 3, false));
+        if (c.radius) s += attribute(h5, "radius", "/particles/final/radius", n, 1, false, "Node");
+        if (c.velocity)
+            s += attribute(h5, "velocity", "/particles/final/velocity", n, 3, false, "Node");
+        if (c.angular_velocity)
+            s += attribute(h5, "angular_velocity", "/particles/final/angular_velocity", n, 3, false,
+                           "Node");
+        if (c.id) s += attribute(h5, "id", "/particles/final/id", n, 1, true, "Node");
+        s += "    </Grid>\n";
+    }
+    if (c.n_vertices > 0 && c.n_triangles > 0) {
+        const std::int64_t f = c.n_triangles;
+        s += "    <Grid Name=\"lifters\" GridType=\"Uniform\">\n";
+        s += fmt::format("      <Topology TopologyType=\"Triangle\" NumberOfElements=\"{}\">\n"
+                         "        {}\n      </Topology>\n",
+                         f, item(h5, "/mesh/triangles", f, 3, true));
+        s += fmt::format("      <Geometry GeometryType=\"XYZ\">\n        {}\n      </Geometry>\n",
+                         item(h5, "/mesh/vertices", c.n_vertices, 3, false));
+        if (c.impact_energy)
+            s += attribute(h5, "impact_energy", "/facets/impact_energy", f, 1, false, "Cell");
+        if (c.abrasion_energy)
+            s += attribute(h5, "abrasion_energy", "/facets/abrasion_energy", f, 1, false, "Cell");
+        s += "    </Grid>\n";
+    }
+    s += "    </Grid>\n  </Domain>\n</Xdmf>\n";
+    return s;
+}
+
+void write_xdmf(const fs::path& xdmf, const fs::path& h5, const XdmfContent& content) {
+    // Refer to the HDF5 file relative to the XDMF file's folder, so the pair can be moved.
+    fs::path dir = xdmf.parent_path();
+    std::error_code ec;
+    fs::path ref =
+        fs::relative(fs::absolute(h5, ec), fs::absolute(dir.empty() ? "." : dir, ec), ec);
+    if (ec || ref.empty()) ref = fs::absolute(h5);
+    const std::string text = xdmf_text(ref.generic_string(), content);
+
+    fs::path tmp = xdmf;
+    tmp += ".tmp";
+    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd < 0)
+        throw RunFailure(fmt::format("{}: cannot create: {}", tmp.string(), std::strerror(errno)));
+    std::size_t done = 0;
+    bool ok = true;
+    while (done < text.size()) {
+        const ssize_t w = ::write(fd, text.data() + done, text.size() - done);
+        if (w <= 0) {
+            ok = false;
+            break;
+        }
+        done += static_cast<std::size_t>(w);
+    }
+    ok = ok && ::fsync(fd) == 0;
+    ok = (::close(fd) == 0) && ok;
+    if (!ok || std::rename(tmp.c_str(), xdmf.c_str()) != 0) {
+        const std::string why = std::strerror(errno);
+        fs::remove(tmp, ec);
+        throw RunFailure(fmt::format("{}: cannot write: {}", xdmf.string(), why));
+    }
+}
+
+} // namespace mw::output

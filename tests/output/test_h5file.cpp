@@ -1,0 +1,245 @@
+// H5File: the same distributed data written from 1, 2 and 4 ranks gives the same file content,
+// checked bitwise against an independently computed expectation read back with the plain
+// (serial) HDF5 API; atomic replace; readers; argument checks.
+#include "millwear/core/error.hpp"
+#include "millwear/output/h5file.hpp"
+
+#include <catch2/catch.hpp>
+#include <hdf5.h>
+#include <mpi.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+using mw::GlobalId;
+using mw::output::H5File;
+
+namespace {
+
+int rank_of() {
+    int r = 0;
+    MPI_Comm_rank(MPI_COMM_WORLD, &r);
+    return r;
+}
+int size_of() {
+    int s = 0;
+    MPI_Comm_size(MPI_COMM_WORLD, &s);
+    return s;
+}
+/// A file name unique per test and rank count (ctest may run np1/np2/np4 at once).
+fs::path name(const std::string& stem) {
+    return fs::path(stem + "-np" + std::to_string(size_of()) + ".h5");
+}
+
+/// Value of component c of the row of particle `id` (not exactly representable on purpose).
+double value(GlobalId id, int c) {
+    return std::sin(0.37 * static_cast<double>(id) + c) * 1e3;
+}
+
+/// The ids this rank holds: a scattered assignment, in a scrambled local order.
+std::vector<GlobalId> my_ids(std::int64_t n) {
+    std::vector<GlobalId> ids;
+    for (GlobalId k = n - 1; k >= 0; --k)
+        if ((k * 7919 + 13) % size_of() == rank_of()) ids.push_back(k);
+    return ids;
+}
+
+/// Reads a whole double dataset with the serial HDF5 API (no mpio, none of H5File's code).
+std::vector<double> serial_read(const fs::path& file, const char* path,
+                                std::vector<hsize_t>& dims) {
+    const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    REQUIRE(f >= 0);
+    const hid_t d = H5Dopen2(f, path, H5P_DEFAULT);
+    REQUIRE(d >= 0);
+    const hid_t s = H5Dget_space(d);
+    dims.assign(static_cast<std::size_t>(H5Sget_simple_extent_ndims(s)), 0);
+    H5Sget_simple_extent_dims(s, dims.data(), nullptr);
+    hsize_t n = 1;
+    for (hsize_t x : dims) n *= x;
+    std::vector<double> out(n);
+    if (n > 0)
+        REQUIRE(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) >= 0);
+    H5Sclose(s);
+    H5Dclose(d);
+    H5Fclose(f);
+    return out;
+}
+
+bool bitwise_equal(const std::vector<double>& a, const std::vector<double>& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+} // namespace
+
+TEST_CASE("write_by_id gives the same file content on any number of ranks", "[output][mpi]") {
+    const std::int64_t n = 1003; // not a multiple of 2 or 4: uneven id blocks
+    const fs::path file = name("same_content");
+    const auto ids = my_ids(n);
+    std::vector<double> pos, rad;
+    std::vector<std::int64_t> id_rows;
+    for (GlobalId id : ids) {
+        for (int c = 0; c < 3; ++c) pos.push_back(value(id, c));
+        rad.push_back(value(id, 7));
+        id_rows.push_back(id * 3 + 1);
+    }
+    {
+        H5File f = H5File::create_atomic(MPI_COMM_WORLD, file);
+        f.write_by_id("/particles/final/position", ids, pos, 3, n, "m");
+        f.write_by_id("/particles/final/radius", ids, rad, 1, n, "m");
+        f.write_by_id("/particles/final/tag", ids, id_rows, 1, n);
+        const std::vector<double> edges{0.5, 1.5, 2.5};
+        f.write("/spectra/edges", edges, {3}, "J");
+        auto traj = f.series("/particles/trajectory/position", 3, n, "m");
+        for (int t = 0; t < 3; ++t) {
+            std::vector<double> rows;
+            for (GlobalId id : ids)
+                for (int c = 0; c < 3; ++c) rows.push_back(value(id, c) + t);
+            traj.append(ids, rows, 0.25 * t);
+        }
+        CHECK(traj.frames() == 3);
+        f.attr("/summary", "power_W", 12.5, "W");
+        f.attr("/summary", "ranks", std::int64_t{size_of()});
+        f.attr("/summary", "case", std::string("lab mill"));
+        f.commit();
+    }
+    REQUIRE(fs::exists(file));
+    CHECK_FALSE(fs::exists(fs::path(file.string() + ".tmp")));
+
+    if (rank_of() == 0) {
+        std::vector<double> expect_pos, expect_rad, expect_traj;
+        for (GlobalId id = 0; id < n; ++id) {
+            for (int c = 0; c < 3; ++c) expect_pos.push_back(value(id, c));
+            expect_rad.push_back(value(id, 7));
+        }
+        for (int t = 0; t < 3; ++t)
+            for (GlobalId id = 0; id < n; ++id)
+                for (int c = 0; c < 3; ++c) expect_traj.push_back(value(id, c) + t);
+        std::vector<hsize_t> dims;
+        CHECK(bitwise_equal(serial_read(file, "/particles/final/position", dims), expect_pos));
+        CHECK(dims == std::vector<hsize_t>{1003, 3});
+        CHECK(bitwise_equal(serial_read(file, "/particles/final/radius", dims), expect_rad));
+        CHECK(dims == std::vector<hsize_t>{1003});
+        CHECK(
+            bitwise_equal(serial_read(file, "/particles/trajectory/position", dims), expect_traj));
+        CHECK(dims == std::vector<hsize_t>{3, 1003, 3});
+        CHECK(serial_read(file, "/particles/trajectory/time", dims) ==
+              std::vector<double>{0.0, 0.25, 0.5});
+        CHECK(serial_read(file, "/spectra/edges", dims) == std::vector<double>{0.5, 1.5, 2.5});
+    }
+
+    // Readers, collective, on every rank.
+    H5File r = H5File::open_read(MPI_COMM_WORLD, file);
+    CHECK(r.units("/particles/final/position") == "m");
+    CHECK(r.units("/particles/trajectory/time") == "s");
+    CHECK(r.units("/particles/final/tag").empty());
+    CHECK(r.attr_double("/summary", "power_W") == 12.5);
+    CHECK(r.attr_string("/summary", "power_W_units") == "W");
+    CHECK(r.attr_int64("/summary", "ranks") == size_of());
+    CHECK(r.attr_string("/summary", "case") == "lab mill");
+    CHECK(r.exists("/particles/final/radius"));
+    CHECK_FALSE(r.exists("/nothing/here"));
+    CHECK(r.dims("/particles/trajectory/position") == std::vector<hsize_t>{3, 1003, 3});
+    const auto tags = r.read_int64("/particles/final/tag");
+    REQUIRE(tags.size() == 1003);
+    for (std::int64_t k = 0; k < n; ++k) REQUIRE(tags[static_cast<std::size_t>(k)] == 3 * k + 1);
+
+    // read_by_id: each rank asks for another scattered set (with a repeat).
+    std::vector<GlobalId> want;
+    for (GlobalId k = rank_of(); k < n; k += 5) want.push_back(n - 1 - k);
+    want.push_back(0);
+    const auto got = r.read_by_id("/particles/final/position", want);
+    REQUIRE(got.size() == want.size() * 3);
+    bool all = true;
+    for (std::size_t i = 0; i < want.size(); ++i)
+        for (int c = 0; c < 3; ++c)
+            all = all && got[3 * i + static_cast<std::size_t>(c)] == value(want[i], c);
+    CHECK(all);
+    const auto got_tag = r.read_int64_by_id("/particles/final/tag", want);
+    REQUIRE(got_tag.size() == want.size());
+    CHECK(got_tag.back() == 1);
+    CHECK(got_tag.front() == 3 * want.front() + 1);
+    CHECK_THROWS_AS(r.read_by_id("/particles/final/radius", std::vector<GlobalId>{n}),
+                    mw::InputError);
+    CHECK_THROWS_AS(r.dims("/missing"), mw::InputError);
+    CHECK_THROWS_AS(r.attr_double("/summary", "missing"), mw::InputError);
+}
+
+TEST_CASE("a file that is not committed leaves the previous result untouched", "[output][mpi]") {
+    const fs::path file = name("uncommitted");
+    const std::vector<double> one{1.0}, two{2.0};
+    {
+        H5File f = H5File::create_atomic(MPI_COMM_WORLD, file);
+        f.write("/x", one, {1}, "m");
+        f.commit();
+    }
+    {
+        H5File f = H5File::create_atomic(MPI_COMM_WORLD, file);
+        f.write("/x", two, {1}, "m");
+        // while it is being written, the final path still holds the old content
+        if (rank_of() == 0) {
+            std::vector<hsize_t> d;
+            CHECK(serial_read(file, "/x", d) == one);
+            CHECK(fs::exists(fs::path(file.string() + ".tmp")));
+        }
+        MPI_Barrier(MPI_COMM_WORLD);
+    } // destroyed without commit
+    CHECK_FALSE(fs::exists(fs::path(file.string() + ".tmp")));
+    H5File r = H5File::open_read(MPI_COMM_WORLD, file);
+    CHECK(r.read_double("/x") == one);
+}
+
+TEST_CASE("open_read names the file when it is missing or not HDF5", "[output][mpi]") {
+    const fs::path missing = name("does-not-exist");
+    try {
+        H5File::open_read(MPI_COMM_WORLD, missing);
+        FAIL("no exception");
+    } catch (const mw::InputError& e) {
+        CHECK(e.file() == missing.string());
+        CHECK(std::string(e.what()).find("not found") != std::string::npos);
+    }
+    const fs::path text = name("not-hdf5");
+    if (rank_of() == 0) std::ofstream(text) << "this is not HDF5\n";
+    MPI_Barrier(MPI_COMM_WORLD);
+    try {
+        H5File::open_read(MPI_COMM_WORLD, text);
+        FAIL("no exception");
+    } catch (const mw::InputError& e) {
+        CHECK(e.file() == text.string());
+        CHECK(std::string(e.what()).find("not an HDF5 file") != std::string::npos);
+    }
+    CHECK_THROWS_AS(H5File::create_atomic(MPI_COMM_WORLD, "no/such/dir/out.h5"), mw::InputError);
+}
+
+TEST_CASE("write_by_id refuses ids that are not a permutation", "[output][mpi]") {
+    H5File f = H5File::create_atomic(MPI_COMM_WORLD, name("bad_ids"));
+    const std::int64_t n = 2 * size_of();
+    // every rank gives ids 0 and 1: duplicates (and ids >= 2 missing) as soon as size > 1
+    const std::vector<GlobalId> dup{0, 1};
+    const std::vector<double> rows{1.0, 2.0};
+    if (size_of() > 1)
+        CHECK_THROWS_AS(f.write_by_id("/a", dup, rows, 1, n, ""), std::invalid_argument);
+    // an id out of range
+    std::vector<GlobalId> ids{2 * rank_of(), 2 * rank_of() + 1};
+    if (rank_of() == 0) ids[1] = n;
+    CHECK_THROWS_AS(f.write_by_id("/b", ids, rows, 1, n, ""), std::invalid_argument);
+    // row count not matching ncomp
+    CHECK_THROWS_AS(f.write_by_id("/c", std::vector<GlobalId>{2 * rank_of(), 2 * rank_of() + 1},
+                                  rows, 2, n, ""),
+                    std::invalid_argument);
+    // shape of a replicated write
+    CHECK_THROWS_AS(f.write("/d", rows, {3}, "m"), std::invalid_argument);
+    // the right call works after the failures
+    f.write_by_id("/e", std::vector<GlobalId>{2 * rank_of(), 2 * rank_of() + 1}, rows, 1, n, "");
+    f.commit();
+    H5File r = H5File::open_read(MPI_COMM_WORLD, name("bad_ids"));
+    const auto e = r.read_double("/e");
+    REQUIRE(e.size() == static_cast<std::size_t>(n));
+    CHECK(e[0] == 1.0);
+    CHECK(e[static_cast<std::size_t>(n - 1)] == 2.0);
+    CHECK_FALSE(r.exists("/a"));
+}
