@@ -1,3 +1,22 @@
 # tests of module output
 mw_add_test(NAME output_h5file SOURCES test_h5file.cpp LIBS mw::output RANKS 1 2 4
             LABELS output TIMEOUT 60)
+
+# Crash safety: a helper program that writes slowly, killed with SIGKILL by the test.
+add_executable(output_slow_writer slow_writer.cpp)
+target_link_libraries(output_slow_writer PRIVATE mw::output)
+mw_warnings(output_slow_writer)
+mw_add_test(NAME output_crash SOURCES test_crash.cpp LIBS mw::output RANKS 1 LABELS output
+            TIMEOUT 60)
+target_compile_definitions(output_crash PRIVATE MW_SLOW_WRITER="$<TARGET_FILE:output_slow_writer>")
+add_dependencies(output_crash output_slow_writer)
+
+mw_add_test(NAME output_xdmf SOURCES test_xdmf.cpp LIBS mw::output RANKS 2 LABELS output
+            TIMEOUT 60)
+set_tests_properties(output_xdmf.np2 PROPERTIES FIXTURES_SETUP output_xdmf_file)
+add_test(NAME output_xdmf_check
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_xdmf.py xdmf_case.xdmf balls
+                 lifters
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(output_xdmf_check PROPERTIES FIXTURES_REQUIRED output_xdmf_file
+                     LABELS output TIMEOUT 60)

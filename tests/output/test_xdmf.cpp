@@ -1,0 +1,93 @@
+// XDMF: content found from the file, the XML written atomically next to the HDF5 file.
+// tests/output/check_xdmf.py (run after this test by ctest) parses the XML and checks every
+// DataItem against the HDF5 datasets it names.
+#include "millwear/output/xdmf.hpp"
+
+#include <catch2/catch.hpp>
+#include <mpi.h>
+
+#include <filesystem>
+#include <fstream>
+#include <span>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+using mw::GlobalId;
+using mw::output::H5File;
+
+TEST_CASE("XDMF for balls and a lifter surface with facet energies", "[output][xdmf]") {
+    int rank = 0, size = 1;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    const fs::path h5 = "xdmf_case.h5";
+    const fs::path xmf = "xdmf_case.xdmf";
+    const std::int64_t n = 50;
+    std::vector<GlobalId> ids;
+    std::vector<double> pos, vel, rad;
+    std::vector<std::int64_t> idv;
+    for (GlobalId k = rank; k < n; k += size) {
+        ids.push_back(k);
+        const double a = 0.1 * static_cast<double>(k);
+        pos.insert(pos.end(),
+                   {0.2 * std::cos(a), 0.2 * std::sin(a), 0.001 * static_cast<double>(k)});
+        vel.insert(vel.end(), {-std::sin(a), std::cos(a), 0.0});
+        rad.push_back(0.005 + 0.0001 * static_cast<double>(k));
+        idv.push_back(k);
+    }
+    // a lifter face: 2 x 3 grid of vertices, 4 triangles
+    const std::vector<double> verts{0, 0.27, 0,    0.01, 0.27, 0,    0.02, 0.27, 0,
+                                    0, 0.27, 0.02, 0.01, 0.27, 0.02, 0.02, 0.27, 0.02};
+    const std::vector<std::int64_t> tris{0, 1, 4, 0, 4, 3, 1, 2, 5, 1, 5, 4};
+    const std::vector<double> impact{1.0, 2.0, 3.0, 4.0}, abrasion{0.1, 0.2, 0.3, 0.4};
+    {
+        H5File f = H5File::create_atomic(MPI_COMM_WORLD, h5);
+        f.write_by_id("/particles/final/position", ids, pos, 3, n, "m");
+        f.write_by_id("/particles/final/velocity", ids, vel, 3, n, "m/s");
+        f.write_by_id("/particles/final/radius", ids, rad, 1, n, "m");
+        f.write_by_id("/particles/final/id", ids, idv, 1, n);
+        f.attr("/particles/final", "time", 1.5, "s");
+        f.write("/mesh/vertices", verts, {6, 3}, "m");
+        f.write("/mesh/triangles", tris, {4, 3});
+        f.write("/facets/impact_energy", impact, {4}, "J");
+        f.write("/facets/abrasion_energy", std::span(abrasion).first(3), {3}, "J"); // left out
+        const auto c = mw::output::xdmf_content(f);
+        CHECK(c.n_particles == n);
+        CHECK(c.radius);
+        CHECK(c.velocity);
+        CHECK_FALSE(c.angular_velocity);
+        CHECK(c.id);
+        CHECK(c.time == 1.5);
+        CHECK(c.n_vertices == 6);
+        CHECK(c.n_triangles == 4);
+        CHECK(c.impact_energy);
+        CHECK_FALSE(c.abrasion_energy);
+        f.write("/facets/abrasion_energy", abrasion, {4}, "J"); // replaces the short one
+        f.commit();
+    }
+    H5File r = H5File::open_read(MPI_COMM_WORLD, h5);
+    const auto c = mw::output::xdmf_content(r);
+    if (rank == 0) {
+        mw::output::write_xdmf(xmf, h5, c);
+        CHECK_FALSE(fs::exists("xdmf_case.xdmf.tmp"));
+        std::ifstream in(xmf);
+        std::stringstream ss;
+        ss << in.rdbuf();
+        const std::string text = ss.str();
+        CHECK(text.find("TopologyType=\"Polyvertex\" NumberOfElements=\"50\"") !=
+              std::string::npos);
+        CHECK(text.find("xdmf_case.h5:/particles/final/position") != std::string::npos);
+        CHECK(text.find("TopologyType=\"Triangle\" NumberOfElements=\"4\"") != std::string::npos);
+        CHECK(text.find("Name=\"impact_energy\" AttributeType=\"Scalar\" Center=\"Cell\"") !=
+              std::string::npos);
+        CHECK(text.find("xdmf_case.h5:/facets/abrasion_energy") != std::string::npos);
+        CHECK(text.find("Dimensions=\"50 3\" NumberType=\"Float\"") != std::string::npos);
+        CHECK(text.find("<Time Value=\"1.5\"/>") != std::string::npos);
+        // without a mesh: no lifter grid
+        mw::output::XdmfContent balls_only = c;
+        balls_only.n_vertices = 0;
+        CHECK(mw::output::xdmf_text("a.h5", balls_only).find("Triangle") == std::string::npos);
+    }
+    MPI_Barrier(MPI_COMM_WORLD);
+}
