@@ -1,0 +1,260 @@
+#pragma once
+/// \file
+/// Typed, validated case description (the TOML case file of spec/INTERFACE.md). The TOML parser is
+/// confined to src/io/case.cpp; the rest of the code only sees these plain aggregates, in SI units,
+/// one documented member per key. Every key, its unit, default and allowed range is listed in
+/// docs/case-reference.md. Every problem in a case throws mw::InputError naming the file, the
+/// dotted key, the line (0 when the value came from `--set` or is missing) and what is allowed.
+#include "millwear/core/error.hpp"
+#include "millwear/core/types.hpp"
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace mw::io {
+
+using Real3 = std::array<Real, 3>; ///< a plain 3-vector as read from the case (x, y, z)
+
+/// A case is a "mill case" iff it has a [mill] table; otherwise it is a generic scene.
+enum class CaseKind { scene, mill };
+enum class ContactModel { linear, hertz };
+enum class TensileMode { clamp, allow };
+enum class CriticalDiameter { shell_minus_ball, shell };
+enum class Discretisation { vertical, radial };
+enum class ShapeType { rectangle, trapezoid };
+enum class WallType { plane, mesh };
+enum class Coplanarity { enforce, penalty, off };
+enum class NegativeWear { bound, penalty };
+enum class WearScaling { rate, real_time, target_area_fraction, target_volume_fraction };
+
+/// [scene]: time stepping and gravity.
+struct SceneSpec {
+    Real3 gravity{0.0, -9.81, 0.0};    ///< gravitational acceleration [m/s^2]
+    std::optional<Real> dt;            ///< explicit time step [s]; excludes dt_fraction
+    Real dt_fraction = 0.1;            ///< dt = dt_fraction * 2 sqrt(m_min/k_n), in (0, 0.5] [-]
+    std::optional<Real> duration;      ///< simulated time of a generic scene [s]
+    std::optional<std::int64_t> steps; ///< number of steps of a generic scene (excludes duration)
+};
+
+/// [contact.linear]: spring-dashpot-slider parameters (PHYSICS.md §2, thesis 3.4-3.7).
+struct LinearContactSpec {
+    Real k_n = 0.0;                       ///< normal stiffness [N/m], > 0
+    Real k_t = 0.0;                       ///< tangential stiffness [N/m], >= 0 (default 0.75 k_n)
+    Real tangential_damping_ratio = 0.75; ///< C_t / C_n [-], >= 0
+};
+
+/// [contact]: which law and how it treats tension.
+struct ContactSpec {
+    ContactModel model = ContactModel::linear;
+    TensileMode tensile = TensileMode::clamp; ///< clamp: F_n >= 0; allow: exact restitution
+    std::optional<LinearContactSpec> linear;  ///< present iff [contact.linear] was given
+};
+
+/// [[materials]]
+struct MaterialSpec {
+    std::string name;
+    std::optional<Real> density;        ///< [kg/m^3], required for particle materials
+    std::optional<Real> youngs_modulus; ///< [Pa], required for every material under "hertz"
+    Real poisson_ratio = 0.3;           ///< [-], in (-1, 0.5)
+};
+
+/// [[interactions]]: one per unordered pair of materials.
+struct InteractionSpec {
+    std::array<std::string, 2> pair; ///< material names (order irrelevant)
+    Real friction = 0.0;             ///< Coulomb coefficient mu [-], >= 0
+    Real restitution = 0.5;          ///< coefficient of restitution e [-], in (0, 1]
+};
+
+/// [[particles]]: explicit balls.
+struct ParticleSpec {
+    Real3 position{};         ///< [m]
+    Real3 velocity{};         ///< [m/s]
+    Real3 angular_velocity{}; ///< [rad/s]
+    Real radius = 0.0;        ///< [m], > 0
+    std::string material;
+};
+
+/// [[walls]]: static walls fixed in the laboratory frame.
+struct WallSpec {
+    WallType type = WallType::plane;
+    Real3 point{};               ///< plane: a point on the plane [m]
+    Real3 normal{0.0, 1.0, 0.0}; ///< plane: unit normal pointing to the particle side
+    std::filesystem::path file;  ///< mesh: STL/OFF file, resolved, exists
+    Real scale = 1.0;            ///< mesh: factor applied to the file's coordinates [-]
+    Real3 offset{};              ///< mesh: translation applied after scaling [m]
+    std::string material;
+};
+
+/// [output]
+struct OutputSpec {
+    std::filesystem::path file = "out.h5"; ///< result file, relative to the case file's folder
+    std::int64_t trajectory_every = 0;     ///< steps between trajectory frames (0 = none)
+    std::int64_t checkpoint_every = 0;     ///< steps between checkpoints (0 = only on signals)
+    std::int64_t timeseries_every = 100;   ///< steps between /timeseries samples (0 = none)
+    bool xdmf = true;                      ///< write an XDMF companion file
+    Real progress_interval = 10.0;         ///< wall seconds between progress lines [s]
+    Real force_threshold = 0.05;           ///< lifter-force noise threshold for toe/shoulder [N]
+    bool spectra = true;                   ///< [output.spectra] enabled: impact-energy spectra
+    std::int64_t spectra_bins = 60;        ///< [output.spectra] bins: log bins
+    Real spectra_e_min = 1e-9;             ///< [output.spectra] e_min: lowest bin edge [J]
+    Real spectra_e_max = 10.0;             ///< [output.spectra] e_max: highest bin edge [J]
+    bool pdp = true;                       ///< [output.pdp] enabled: position density plot
+    std::int64_t pdp_nx = 100;             ///< [output.pdp] nx: cells along x
+    std::int64_t pdp_ny = 100;             ///< [output.pdp] ny: cells along y
+    std::int64_t pdp_every = 1;            ///< [output.pdp] every: steps between samples
+    std::vector<GlobalId> trace_ids;       ///< [output.trace] ids: particles whose paths are kept
+    std::int64_t trace_every = 10;         ///< [output.trace] every: steps between samples
+};
+
+/// [mill.speed]
+struct SpeedSpec {
+    std::optional<Real> fraction_critical; ///< N / N_c [-], in (0, 2]; excludes rpm
+    std::optional<Real> rpm;               ///< [rev/min], > 0
+    CriticalDiameter critical_diameter = CriticalDiameter::shell_minus_ball;
+};
+
+/// [mill]
+struct MillSpec {
+    Real diameter = 0.0;           ///< shell inner diameter D [m]
+    Real length = 0.0;             ///< axial length L [m]
+    std::string material;          ///< shell material
+    std::string end_wall_material; ///< defaults to material
+    SpeedSpec speed;
+};
+
+/// [lifters.shape]
+struct LifterShapeSpec {
+    ShapeType type = ShapeType::rectangle;
+    Real width = 0.0;            ///< base width along the shell [m]
+    Real height = 0.0;           ///< radial height [m]
+    Real front_angle_deg = 90.0; ///< leading face angle to the shell [deg], (0, 90]
+    Real back_angle_deg = 90.0;  ///< trailing face angle to the shell [deg], (0, 90]
+};
+
+/// [lifters]
+struct LifterSpec {
+    std::int64_t count = 0;
+    std::optional<std::filesystem::path> profile;     ///< (s, h) table, resolved, exists
+    std::optional<LifterShapeSpec> shape;             ///< analytic shape
+    std::optional<std::filesystem::path> height_grid; ///< h(s, z) grid file, resolved, exists
+    std::optional<std::int64_t> segments; ///< wear cells around the profile (absent: own nodes)
+    std::int64_t axial_segments = 1;      ///< wear cells along the mill
+    Discretisation discretisation = Discretisation::vertical;
+    std::optional<std::array<Real, 2>> pivot; ///< (s_o, h_o) [m], radial discretisation only
+    std::string material;                     ///< defaults to mill.material
+    Real angle_offset_deg = 0.0;              ///< mill angle of lifter 0's leading edge at t=0
+};
+
+/// [[charge.sizes]]
+struct SizeClassSpec {
+    Real diameter = 0.0; ///< [m]
+    Real fraction = 0.0; ///< number fraction [-]
+};
+
+/// [charge]
+struct ChargeSpec {
+    std::optional<Real> filling;       ///< J, fraction of mill volume, (0, 0.6]; excludes count
+    Real porosity = 0.4;               ///< bed porosity used with filling, (0, 1)
+    std::optional<std::int64_t> count; ///< number of balls
+    std::string material;
+    std::vector<SizeClassSpec> sizes; ///< fractions sum to 1 within 1e-9
+    std::uint64_t seed = 1;           ///< insertion random seed
+};
+
+/// [run]
+struct RunSpec {
+    Real settle_revolutions = 0.0; ///< >= 0, fractional allowed
+    Real record_revolutions = 0.0; ///< > 0, fractional allowed
+};
+
+/// [wear.objective] (PHYSICS.md §7, thesis 4.15-4.20)
+struct ObjectiveSpec {
+    Real lambda = 10.0; ///< circumferential smoothing weight, >= 0
+    Real alpha = 0.0;   ///< circumferential initial-slope weight, >= 0
+    Real beta = 1000.0; ///< exponent of the negative-wear penalty [1/m], >= 0
+    Real delta = 10.0;  ///< axial smoothing weight, >= 0
+    Real gamma = 0.0;   ///< axial initial-slope weight, >= 0
+    Coplanarity coplanarity = Coplanarity::enforce;
+    Real coplanarity_weight = 1e6; ///< penalty weight when coplanarity = "penalty", > 0
+    NegativeWear negative_wear = NegativeWear::bound;
+    std::string tao_options;                ///< raw PETSc options, e.g. "-tao_type bqnls"
+    std::map<std::string, std::string> tao; ///< [wear.objective.tao]: option (no dash) -> value
+};
+
+/// [wear]
+struct WearSpec {
+    std::int64_t steps = 0;
+    Real a_impact = 1.0;
+    Real a_abrasion = 0.1;
+    WearScaling scaling = WearScaling::rate;
+    Real rate = 0.0;            ///< W_sim [m^3/J] (scaling = rate)
+    Real rate_real = 0.0;       ///< W_real [m^3/J] (scaling = real_time)
+    Real real_time = 0.0;       ///< T_real per wear step [s] (scaling = real_time)
+    Real target_fraction = 0.0; ///< area or volume fraction lost over all steps
+    Real y_min = 0.0;           ///< backing height, lowest allowed node height [m]
+    ObjectiveSpec objective;
+};
+
+/// The whole case.
+struct CaseSpec {
+    CaseKind kind = CaseKind::scene;
+    std::filesystem::path source; ///< the case file (name used in messages)
+    std::string title;            ///< optional free text
+    SceneSpec scene;
+    ContactSpec contact;
+    std::vector<MaterialSpec> materials;
+    std::vector<InteractionSpec> interactions;
+    std::vector<ParticleSpec> particles;
+    std::vector<WallSpec> walls;
+    OutputSpec output;
+    std::optional<MillSpec> mill; ///< present iff kind == mill
+    std::optional<LifterSpec> lifters;
+    std::optional<ChargeSpec> charge;
+    std::optional<RunSpec> run; ///< present iff kind == mill
+    std::optional<WearSpec> wear;
+
+    bool is_mill() const noexcept { return kind == CaseKind::mill; }
+    /// Index of a material by name, or -1.
+    int material_index(std::string_view name) const noexcept;
+    /// The interaction of two materials (either order), or nullptr.
+    const InteractionSpec* interaction(std::string_view a, std::string_view b) const noexcept;
+};
+
+/// One `--set KEY=VALUE` override. The value is parsed as a TOML value (number, bool, string
+/// with or without quotes, array, inline table); anything that is not valid TOML is a string.
+struct Override {
+    std::string key;
+    std::string value;
+};
+
+/// Splits "KEY=VALUE"; throws InputError("--set", ...) when there is no '=' or the key is empty
+/// or malformed.
+Override parse_override(std::string_view key_equals_value);
+
+/// Parses a case from a TOML buffer, applies the overrides, validates everything. Relative file
+/// paths are resolved against `base_dir` (the case file's folder) and must exist.
+/// \param name_for_messages  the file name used in error messages
+CaseSpec parse_case_string(std::string_view toml, const std::filesystem::path& name_for_messages,
+                           std::span<const Override> overrides = {},
+                           const std::filesystem::path& base_dir = {});
+
+/// Reads `file` and calls parse_case_string with its folder as base_dir.
+CaseSpec load_case(const std::filesystem::path& file, std::span<const Override> overrides = {});
+
+/// Every key pattern the loader knows ("charge.sizes.*.diameter"; "*" = array index, or any
+/// option name under wear.objective.tao). Used for unknown-key checks and by the docs test.
+std::span<const std::string_view> known_keys() noexcept;
+
+/// Critical time step of the linear law, 2 sqrt(m_min / k_n) [s] (PHYSICS.md §2, thesis 3.8),
+/// m_min = rho 4/3 pi r^3 the smallest ball mass of the case (explicit particles and charge
+/// sizes). Returns 0 when the case has no [contact.linear] or no ball.
+Real critical_time_step(const CaseSpec& c) noexcept;
+
+} // namespace mw::io

@@ -1,0 +1,1208 @@
+/// \file
+/// TOML case loader: parse, apply `--set` overrides, reject unknown keys, read typed values with
+/// range checks, then cross-check the case as a whole. See docs/case-reference.md.
+#include "millwear/io/case.hpp"
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <set>
+#include <sstream>
+#include <utility>
+
+namespace mw::io {
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr Real inf = std::numeric_limits<Real>::infinity();
+
+// Every key pattern the loader reads. "*" = an array index (or, under wear.objective.tao, any
+// option name). Keep in step with docs/case-reference.md (a test checks every entry is there).
+constexpr std::string_view schema[] = {
+    "title",
+    "scene.gravity",
+    "scene.dt",
+    "scene.dt_fraction",
+    "scene.duration",
+    "scene.steps",
+    "contact.model",
+    "contact.tensile",
+    "contact.linear.k_n",
+    "contact.linear.k_t",
+    "contact.linear.tangential_damping_ratio",
+    "materials.*.name",
+    "materials.*.density",
+    "materials.*.youngs_modulus",
+    "materials.*.poisson_ratio",
+    "interactions.*.pair",
+    "interactions.*.friction",
+    "interactions.*.restitution",
+    "particles.*.position",
+    "particles.*.velocity",
+    "particles.*.angular_velocity",
+    "particles.*.radius",
+    "particles.*.material",
+    "walls.*.type",
+    "walls.*.point",
+    "walls.*.normal",
+    "walls.*.file",
+    "walls.*.scale",
+    "walls.*.offset",
+    "walls.*.material",
+    "output.file",
+    "output.trajectory_every",
+    "output.checkpoint_every",
+    "output.timeseries_every",
+    "output.xdmf",
+    "output.progress_interval",
+    "output.force_threshold",
+    "output.spectra.enabled",
+    "output.spectra.bins",
+    "output.spectra.e_min",
+    "output.spectra.e_max",
+    "output.pdp.enabled",
+    "output.pdp.nx",
+    "output.pdp.ny",
+    "output.pdp.every",
+    "output.trace.ids",
+    "output.trace.every",
+    "mill.diameter",
+    "mill.length",
+    "mill.material",
+    "mill.end_wall_material",
+    "mill.speed.fraction_critical",
+    "mill.speed.rpm",
+    "mill.speed.critical_diameter",
+    "lifters.count",
+    "lifters.profile",
+    "lifters.height_grid",
+    "lifters.shape.type",
+    "lifters.shape.width",
+    "lifters.shape.height",
+    "lifters.shape.front_angle_deg",
+    "lifters.shape.back_angle_deg",
+    "lifters.segments",
+    "lifters.axial_segments",
+    "lifters.discretisation",
+    "lifters.pivot",
+    "lifters.material",
+    "lifters.angle_offset_deg",
+    "charge.filling",
+    "charge.porosity",
+    "charge.count",
+    "charge.material",
+    "charge.sizes.*.diameter",
+    "charge.sizes.*.fraction",
+    "charge.seed",
+    "run.settle_revolutions",
+    "run.record_revolutions",
+    "wear.steps",
+    "wear.a_impact",
+    "wear.a_abrasion",
+    "wear.rate",
+    "wear.rate_real",
+    "wear.real_time",
+    "wear.target_area_fraction",
+    "wear.target_volume_fraction",
+    "wear.y_min",
+    "wear.objective.lambda",
+    "wear.objective.alpha",
+    "wear.objective.beta",
+    "wear.objective.delta",
+    "wear.objective.gamma",
+    "wear.objective.coplanarity",
+    "wear.objective.coplanarity_weight",
+    "wear.objective.negative_wear",
+    "wear.objective.tao_options",
+    "wear.objective.tao.*",
+};
+
+// ---------------------------------------------------------------------------------------------
+// Small helpers
+
+bool valid_key_name(std::string_view k) {
+    if (k.empty() || k.size() > 64) return false;
+    return std::all_of(k.begin(), k.end(), [](char ch) {
+        return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') ||
+               ch == '_' || ch == '-';
+    });
+}
+
+bool is_index(std::string_view k) {
+    return !k.empty() && k.size() < 10 &&
+           std::all_of(k.begin(), k.end(), [](char ch) { return ch >= '0' && ch <= '9'; });
+}
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+    std::vector<std::size_t> row(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+        std::size_t diag = row[0];
+        row[0] = i;
+        for (std::size_t j = 1; j <= b.size(); ++j) {
+            const std::size_t up = row[j];
+            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+            diag = up;
+        }
+    }
+    return row[b.size()];
+}
+
+std::string parent_of(std::string_view p) {
+    const auto dot = p.rfind('.');
+    return dot == std::string_view::npos ? std::string() : std::string(p.substr(0, dot));
+}
+
+std::string last_of(std::string_view p) {
+    const auto dot = p.rfind('.');
+    return std::string(dot == std::string_view::npos ? p : p.substr(dot + 1));
+}
+
+std::string join(std::string_view a, std::string_view b) {
+    return a.empty() ? std::string(b) : fmt::format("{}.{}", a, b);
+}
+
+std::string num(Real v) {
+    return fmt::format("{}", v);
+}
+
+/// Short description of a node for "got ..." messages.
+std::string describe(const toml::node& n) {
+    if (const auto* s = n.as_string()) {
+        std::string v = s->get();
+        if (v.size() > 40) v = v.substr(0, 40) + "...";
+        return fmt::format("string \"{}\"", v);
+    }
+    if (const auto* i = n.as_integer()) return fmt::format("{}", i->get());
+    if (const auto* f = n.as_floating_point()) return num(f->get());
+    if (const auto* b = n.as_boolean()) return b->get() ? "true" : "false";
+    if (n.is_array()) return "an array";
+    if (n.is_table()) return "a table";
+    return "a date/time";
+}
+
+std::int64_t line_of(const toml::node* n) {
+    return n ? static_cast<std::int64_t>(n->source().begin.line) : 0;
+}
+
+/// Allowed interval of a real number, printed as "(0, 0.6]" or "> 0".
+struct Range {
+    Real lo = -inf, hi = inf;
+    bool lo_closed = false, hi_closed = false;
+
+    bool contains(Real v) const {
+        if (!std::isfinite(v)) return false;
+        const bool lo_ok = lo_closed ? v >= lo : v > lo;
+        const bool hi_ok = hi_closed ? v <= hi : v < hi;
+        return lo_ok && hi_ok;
+    }
+    std::string text() const {
+        if (hi == inf && lo == -inf) return "finite";
+        if (hi == inf) return fmt::format("{} {}", lo_closed ? ">=" : ">", num(lo));
+        return fmt::format("in {}{}, {}{}", lo_closed ? '[' : '(', num(lo), num(hi),
+                           hi_closed ? ']' : ')');
+    }
+};
+constexpr Range any_real{};
+constexpr Range positive{0.0, inf, false, false};
+constexpr Range non_negative{0.0, inf, true, false};
+constexpr Range open_unit{0.0, 1.0, false, false};
+constexpr Range unit_excl_zero{0.0, 1.0, false, true};
+
+// ---------------------------------------------------------------------------------------------
+// Context: file name, overridden paths, base folder
+
+class Ctx {
+public:
+    std::string file;
+    fs::path base;
+    std::vector<std::string> overridden; // dotted paths set by --set
+
+    bool from_set(std::string_view path) const {
+        for (const auto& o : overridden)
+            if (path == o ||
+                (path.size() > o.size() && path.substr(0, o.size()) == o && path[o.size()] == '.'))
+                return true;
+        return false;
+    }
+    [[noreturn]] void fail(const std::string& key, const toml::node* n, std::string why,
+                           std::int64_t fallback_line = 0) const {
+        if (from_set(key)) throw InputError(file, key, why + " (from --set)", 0);
+        const std::int64_t ln = line_of(n);
+        throw InputError(file, key, std::move(why), ln > 0 ? ln : fallback_line);
+    }
+};
+
+/// A view of one TOML table with its dotted path; typed, range-checked getters.
+class Tab {
+public:
+    Tab(const Ctx& c, const toml::table& t, std::string path)
+        : c_(&c)
+        , t_(&t)
+        , path_(std::move(path)) {}
+
+    const std::string& path() const { return path_; }
+    std::string key(std::string_view k) const { return join(path_, k); }
+    const toml::node* node(std::string_view k) const { return t_->get(k); }
+    bool has(std::string_view k) const { return node(k) != nullptr; }
+    std::int64_t line() const { return c_->from_set(path_) ? 0 : line_of(t_); }
+    const Ctx& ctx() const { return *c_; }
+
+    [[noreturn]] void fail(std::string_view k, std::string why) const {
+        c_->fail(key(k), node(k), std::move(why), line());
+    }
+    [[noreturn]] void missing(std::string_view k, std::string_view what) const {
+        c_->fail(key(k), nullptr, fmt::format("missing (required): {}", what), line());
+    }
+    void forbid(std::string_view k, std::string_view why) const {
+        if (has(k)) fail(k, fmt::format("not allowed here: {}", why));
+    }
+
+    std::optional<Real> opt_real(std::string_view k, Range r) const {
+        const toml::node* n = node(k);
+        if (!n) return std::nullopt;
+        Real v = 0;
+        if (const auto* i = n->as_integer())
+            v = static_cast<Real>(i->get());
+        else if (const auto* f = n->as_floating_point())
+            v = f->get();
+        else
+            fail(k, fmt::format("must be a number ({}), got {}", r.text(), describe(*n)));
+        if (!r.contains(v)) fail(k, fmt::format("must be {}, got {}", r.text(), num(v)));
+        return v;
+    }
+    Real real(std::string_view k, Range r) const {
+        if (auto v = opt_real(k, r)) return *v;
+        missing(k, fmt::format("a number {}", r.text()));
+    }
+    Real real_or(std::string_view k, Real def, Range r) const {
+        return opt_real(k, r).value_or(def);
+    }
+
+    std::optional<std::int64_t> opt_int(std::string_view k, std::int64_t lo,
+                                        std::int64_t hi) const {
+        const toml::node* n = node(k);
+        if (!n) return std::nullopt;
+        const auto* i = n->as_integer();
+        if (!i)
+            fail(k, fmt::format("must be an integer in [{}, {}], got {}", lo, hi, describe(*n)));
+        const std::int64_t v = i->get();
+        if (v < lo || v > hi) fail(k, fmt::format("must be in [{}, {}], got {}", lo, hi, v));
+        return v;
+    }
+    std::int64_t integer(std::string_view k, std::int64_t lo, std::int64_t hi) const {
+        if (auto v = opt_int(k, lo, hi)) return *v;
+        missing(k, fmt::format("an integer in [{}, {}]", lo, hi));
+    }
+    std::int64_t int_or(std::string_view k, std::int64_t def, std::int64_t lo,
+                        std::int64_t hi) const {
+        return opt_int(k, lo, hi).value_or(def);
+    }
+
+    std::optional<std::string> opt_str(std::string_view k) const {
+        const toml::node* n = node(k);
+        if (!n) return std::nullopt;
+        const auto* s = n->as_string();
+        if (!s) fail(k, fmt::format("must be a string, got {}", describe(*n)));
+        if (s->get().empty()) fail(k, "must be a non-empty string");
+        return s->get();
+    }
+    std::string str(std::string_view k) const {
+        if (auto v = opt_str(k)) return *v;
+        missing(k, "a string");
+    }
+
+    bool bool_or(std::string_view k, bool def) const {
+        const toml::node* n = node(k);
+        if (!n) return def;
+        const auto* b = n->as_boolean();
+        if (!b) fail(k, fmt::format("must be true or false, got {}", describe(*n)));
+        return b->get();
+    }
+
+    template <class E>
+    E choice(std::string_view k, E def,
+             std::initializer_list<std::pair<std::string_view, E>> options) const {
+        const auto v = opt_str(k);
+        if (!v) return def;
+        std::string allowed;
+        for (const auto& [name, e] : options) {
+            if (*v == name) return e;
+            allowed += (allowed.empty() ? "\"" : ", \"") + std::string(name) + "\"";
+        }
+        fail(k, fmt::format("must be one of {}, got \"{}\"", allowed, *v));
+    }
+
+    /// Fixed-length array of finite numbers.
+    template <std::size_t N>
+    std::optional<std::array<Real, N>> opt_reals(std::string_view k) const {
+        const toml::node* n = node(k);
+        if (!n) return std::nullopt;
+        const auto* a = n->as_array();
+        if (!a || a->size() != N)
+            fail(k, fmt::format("must be an array of {} numbers, got {}", N,
+                                a ? fmt::format("{} elements", a->size()) : describe(*n)));
+        std::array<Real, N> out{};
+        for (std::size_t i = 0; i < N; ++i) {
+            const toml::node& e = (*a)[i];
+            if (const auto* iv = e.as_integer())
+                out[i] = static_cast<Real>(iv->get());
+            else if (const auto* fv = e.as_floating_point())
+                out[i] = fv->get();
+            else
+                fail(k, fmt::format("element {} must be a number, got {}", i, describe(e)));
+            if (!std::isfinite(out[i])) fail(k, fmt::format("element {} must be finite", i));
+        }
+        return out;
+    }
+    Real3 vec3_or(std::string_view k, Real3 def) const { return opt_reals<3>(k).value_or(def); }
+    Real3 vec3(std::string_view k) const {
+        if (auto v = opt_reals<3>(k)) return *v;
+        missing(k, "an array of 3 numbers");
+    }
+
+    std::optional<Tab> sub(std::string_view k) const {
+        const toml::node* n = node(k);
+        if (!n) return std::nullopt;
+        const auto* t = n->as_table();
+        if (!t) fail(k, fmt::format("must be a table, got {}", describe(*n)));
+        return Tab(*c_, *t, key(k));
+    }
+    Tab req_sub(std::string_view k, std::string_view what) const {
+        if (auto s = sub(k)) return *s;
+        missing(k, what);
+    }
+
+    /// Array of tables ([[k]]), each element with the path "k.i".
+    std::vector<Tab> tables(std::string_view k) const {
+        std::vector<Tab> out;
+        const toml::node* n = node(k);
+        if (!n) return out;
+        const auto* a = n->as_array();
+        if (!a)
+            fail(k,
+                 fmt::format("must be an array of tables ([[{}]]), got {}", key(k), describe(*n)));
+        for (std::size_t i = 0; i < a->size(); ++i) {
+            const auto* t = a->get(i)->as_table();
+            if (!t)
+                c_->fail(fmt::format("{}.{}", key(k), i), a->get(i),
+                         fmt::format("must be a table, got {}", describe(*a->get(i))), line());
+            out.emplace_back(*c_, *t, fmt::format("{}.{}", key(k), i));
+        }
+        return out;
+    }
+
+    /// A file name, resolved against the case folder; must exist and be a regular file.
+    std::optional<fs::path> opt_file(std::string_view k) const {
+        const auto s = opt_str(k);
+        if (!s) return std::nullopt;
+        fs::path p(*s);
+        if (p.is_relative()) p = c_->base / p;
+        std::error_code ec;
+        if (!fs::is_regular_file(p, ec))
+            fail(k, fmt::format("file \"{}\" does not exist (relative paths are relative to the "
+                                "case file's folder)",
+                                p.string()));
+        return p;
+    }
+
+private:
+    const Ctx* c_;
+    const toml::table* t_;
+    std::string path_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Unknown keys
+
+bool schema_has(std::string_view pattern) {
+    return std::find(std::begin(schema), std::end(schema), pattern) != std::end(schema);
+}
+bool schema_has_table(std::string_view pattern) {
+    const std::string prefix = std::string(pattern) + ".";
+    return std::any_of(std::begin(schema), std::end(schema), [&](std::string_view s) {
+        return s.substr(0, std::min(s.size(), prefix.size())) == prefix;
+    });
+}
+
+std::string suggestion(const std::string& pattern) {
+    const std::string parent = parent_of(pattern);
+    const std::string leaf = last_of(pattern);
+    std::string best;
+    std::size_t best_d = std::numeric_limits<std::size_t>::max();
+    std::set<std::string> siblings;
+    for (std::string_view s : schema) {
+        // candidates: known keys (or sub-tables) directly under the same parent
+        std::string_view rest = s;
+        if (!parent.empty()) {
+            if (s.size() <= parent.size() + 1 || s.substr(0, parent.size()) != parent ||
+                s[parent.size()] != '.')
+                continue;
+            rest = s.substr(parent.size() + 1);
+        }
+        const std::string name(rest.substr(0, rest.find('.')));
+        if (name == "*") continue;
+        siblings.insert(name);
+        const std::size_t d = edit_distance(leaf, name);
+        if (d < best_d) best_d = d, best = name;
+    }
+    if (!best.empty() && best_d <= std::max<std::size_t>(2, leaf.size() / 3))
+        return fmt::format("unknown key; did you mean \"{}\"?", join(parent, best));
+    std::string list;
+    for (const auto& s : siblings) list += (list.empty() ? "" : ", ") + s;
+    if (list.empty()) return "unknown key";
+    return fmt::format("unknown key; the keys allowed {} are: {}",
+                       parent.empty() ? "at the top level" : "in [" + parent + "]", list);
+}
+
+void check_keys(const Ctx& c, const toml::table& t, const std::string& path,
+                const std::string& pattern) {
+    for (const auto& [k, v] : t) {
+        const std::string name(k.str());
+        const std::string p = join(path, name);
+        if (!valid_key_name(name))
+            c.fail(p, &v, "key names may only use letters, digits, '_' and '-'");
+        if (pattern == "wear.objective.tao") {
+            if (v.is_table() || v.is_array())
+                c.fail(p, &v, "a TAO option value must be a string, number or boolean");
+            continue;
+        }
+        const std::string q = join(pattern, name);
+        if (const auto* sub = v.as_table()) {
+            if (!schema_has_table(q)) c.fail(p, &v, suggestion(q));
+            check_keys(c, *sub, p, q);
+        } else if (const auto* arr = v.as_array(); arr && !schema_has(q)) {
+            if (!schema_has_table(q + ".*")) c.fail(p, &v, suggestion(q));
+            for (std::size_t i = 0; i < arr->size(); ++i) {
+                const toml::node* e = arr->get(i);
+                if (const auto* et = e->as_table())
+                    check_keys(c, *et, fmt::format("{}.{}", p, i), q + ".*");
+                // non-table elements are reported by the typed reader
+            }
+        } else if (!schema_has(q)) {
+            c.fail(p, &v,
+                   schema_has_table(q)
+                       ? fmt::format("must be a table ([{}]), got {}", q, describe(v))
+                       : suggestion(q));
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Overrides
+
+toml::table parse_value_table(const std::string& value) {
+    // A TOML value if the text is one ("0.3", "true", "\"x\"", "[1, 2]", "{ a = 1 }"),
+    // otherwise the text itself as a string ("shell", "profile.csv").
+    try {
+        toml::table t = toml::parse("v = " + value);
+        if (t.size() == 1 && t.contains("v")) return t;
+    } catch (const toml::parse_error&) {
+    }
+    toml::table t;
+    t.insert("v", value);
+    return t;
+}
+
+void apply_override(toml::table& root, const Override& o, Ctx& ctx) {
+    const std::string& key = o.key;
+    std::vector<std::string> parts;
+    for (std::size_t pos = 0;;) {
+        const auto dot = key.find('.', pos);
+        parts.push_back(key.substr(pos, dot == std::string::npos ? std::string::npos : dot - pos));
+        if (dot == std::string::npos) break;
+        pos = dot + 1;
+    }
+    toml::table vt = parse_value_table(o.value);
+    toml::node* node = &root;
+    std::string path;
+    for (std::size_t i = 0; i < parts.size(); ++i) {
+        const std::string& part = parts[i];
+        const bool last = i + 1 == parts.size();
+        const std::string here = join(path, part);
+        if (auto* t = node->as_table()) {
+            if (last) {
+                t->insert_or_assign(part, std::move(*vt.get("v")));
+            } else if (toml::node* child = t->get(part)) {
+                node = child;
+            } else {
+                t->insert(part, toml::table{});
+                node = t->get(part);
+            }
+        } else if (auto* a = node->as_array()) {
+            if (!is_index(part))
+                throw InputError("--set", key,
+                                 fmt::format("{} is an array: \"{}\" must be an element index "
+                                             "0..{}",
+                                             path, part, a->size()));
+            const std::size_t idx = std::stoul(part);
+            if (idx > a->size() ||
+                (idx == a->size() &&
+                 !(last ? vt.get("v")->is_table() : a->empty() || a->get(0)->is_table())))
+                throw InputError("--set", key,
+                                 fmt::format("{} has {} elements: index {} is out of range", path,
+                                             a->size(), idx));
+            if (idx == a->size()) a->push_back(toml::table{}); // append an array-of-tables element
+            if (last)
+                a->replace(a->begin() + static_cast<std::ptrdiff_t>(idx), std::move(*vt.get("v")));
+            else
+                node = a->get(idx);
+        } else {
+            throw InputError("--set", key,
+                             fmt::format("{} is a value, not a table or array", path));
+        }
+        path = here;
+    }
+    ctx.overridden.push_back(key);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Readers, one per table
+
+SceneSpec read_scene(const std::optional<Tab>& t, CaseKind kind, const Tab& root) {
+    SceneSpec s;
+    if (!t) {
+        if (kind == CaseKind::scene)
+            root.missing("scene", "a generic scene needs [scene] with duration or steps");
+        return s;
+    }
+    s.gravity = t->vec3_or("gravity", s.gravity);
+    s.dt = t->opt_real("dt", positive);
+    if (auto f = t->opt_real("dt_fraction", Range{0.0, 0.5, false, true})) {
+        if (s.dt) t->fail("dt_fraction", "give either scene.dt or scene.dt_fraction, not both");
+        s.dt_fraction = *f;
+    }
+    s.duration = t->opt_real("duration", positive);
+    s.steps = t->opt_int("steps", 1, std::int64_t{1} << 50);
+    if (kind == CaseKind::mill) {
+        t->forbid("duration", "a mill case runs for run.settle_revolutions + "
+                              "run.record_revolutions");
+        t->forbid("steps", "a mill case runs for run.settle_revolutions + run.record_revolutions");
+    } else {
+        if (s.duration && s.steps)
+            t->fail("steps", "give either scene.duration or scene.steps, not both");
+        if (!s.duration && !s.steps) t->missing("duration", "scene.duration (s) or scene.steps");
+    }
+    return s;
+}
+
+ContactSpec read_contact(const Tab& root) {
+    ContactSpec c;
+    const Tab t = root.req_sub("contact", "[contact] with model and its parameters");
+    c.model = t.choice("model", ContactModel::linear,
+                       {{"linear", ContactModel::linear}, {"hertz", ContactModel::hertz}});
+    c.tensile = t.choice("tensile", TensileMode::clamp,
+                         {{"clamp", TensileMode::clamp}, {"allow", TensileMode::allow}});
+    if (const auto l = t.sub("linear")) {
+        LinearContactSpec lin;
+        lin.k_n = l->real("k_n", positive);
+        lin.k_t = l->real_or("k_t", 0.75 * lin.k_n, non_negative);
+        lin.tangential_damping_ratio =
+            l->real_or("tangential_damping_ratio", lin.tangential_damping_ratio, non_negative);
+        c.linear = lin;
+    } else if (c.model == ContactModel::linear) {
+        t.missing("linear", "[contact.linear] with k_n when model = \"linear\"");
+    }
+    return c;
+}
+
+std::vector<MaterialSpec> read_materials(const Tab& root) {
+    std::vector<MaterialSpec> out;
+    const auto tabs = root.tables("materials");
+    if (tabs.empty()) root.missing("materials", "at least one [[materials]] entry");
+    for (const Tab& t : tabs) {
+        MaterialSpec m;
+        m.name = t.str("name");
+        for (const auto& other : out)
+            if (other.name == m.name)
+                t.fail("name", fmt::format("material \"{}\" is defined twice", m.name));
+        m.density = t.opt_real("density", positive);
+        m.youngs_modulus = t.opt_real("youngs_modulus", positive);
+        m.poisson_ratio = t.real_or("poisson_ratio", m.poisson_ratio, Range{-1.0, 0.5});
+        out.push_back(std::move(m));
+    }
+    return out;
+}
+
+/// A material name that must be defined; returns it.
+std::string material_ref(const Tab& t, std::string_view k, const CaseSpec& c,
+                         std::optional<std::string> def = std::nullopt) {
+    std::string name;
+    if (auto v = t.opt_str(k))
+        name = *v;
+    else if (def)
+        return *def;
+    else
+        t.missing(k, "a material name from [[materials]]");
+    if (c.material_index(name) < 0) {
+        std::string known;
+        for (const auto& m : c.materials) known += (known.empty() ? "\"" : ", \"") + m.name + "\"";
+        t.fail(k, fmt::format("unknown material \"{}\"; defined: {}", name, known));
+    }
+    return name;
+}
+
+void require_density(const Tab& t, std::string_view k, const CaseSpec& c, const std::string& name) {
+    const auto& m = c.materials[static_cast<std::size_t>(c.material_index(name))];
+    if (!m.density)
+        t.fail(k, fmt::format("material \"{}\" is used by balls and needs a density (> 0, kg/m^3)",
+                              name));
+}
+
+std::vector<InteractionSpec> read_interactions(const Tab& root, const CaseSpec& c) {
+    std::vector<InteractionSpec> out;
+    for (const Tab& t : root.tables("interactions")) {
+        InteractionSpec s;
+        const toml::node* n = t.node("pair");
+        if (!n) t.missing("pair", "an array of 2 material names");
+        const auto* a = n->as_array();
+        if (!a || a->size() != 2 || !(*a)[0].is_string() || !(*a)[1].is_string())
+            t.fail("pair", fmt::format("must be an array of 2 material names, got {}",
+                                       a ? fmt::format("{} elements", a->size()) : describe(*n)));
+        for (std::size_t i = 0; i < 2; ++i) {
+            s.pair[i] = (*a)[i].value_or(std::string());
+            if (c.material_index(s.pair[i]) < 0)
+                t.fail("pair", fmt::format("unknown material \"{}\"", s.pair[i]));
+        }
+        for (const auto& o : out)
+            if ((o.pair[0] == s.pair[0] && o.pair[1] == s.pair[1]) ||
+                (o.pair[0] == s.pair[1] && o.pair[1] == s.pair[0]))
+                t.fail("pair", fmt::format("the pair (\"{}\", \"{}\") is given twice (pairs are "
+                                           "symmetric)",
+                                           s.pair[0], s.pair[1]));
+        s.friction = t.real("friction", non_negative);
+        s.restitution = t.real("restitution", unit_excl_zero);
+        out.push_back(std::move(s));
+    }
+    return out;
+}
+
+std::vector<ParticleSpec> read_particles(const Tab& root, const CaseSpec& c) {
+    std::vector<ParticleSpec> out;
+    for (const Tab& t : root.tables("particles")) {
+        ParticleSpec p;
+        p.position = t.vec3("position");
+        p.velocity = t.vec3_or("velocity", p.velocity);
+        p.angular_velocity = t.vec3_or("angular_velocity", p.angular_velocity);
+        p.radius = t.real("radius", positive);
+        p.material = material_ref(t, "material", c);
+        require_density(t, "material", c, p.material);
+        if (c.mill) {
+            const Real R = 0.5 * c.mill->diameter;
+            const Real rho = std::hypot(p.position[0], p.position[1]);
+            if (rho + p.radius > R || p.position[2] - p.radius < 0.0 ||
+                p.position[2] + p.radius > c.mill->length)
+                t.fail("position", fmt::format("the ball (radius {}) must lie inside the mill: "
+                                               "sqrt(x^2 + y^2) + r <= {} and r <= z <= {} - r",
+                                               num(p.radius), num(R), num(c.mill->length)));
+        }
+        out.push_back(p);
+    }
+    return out;
+}
+
+std::vector<WallSpec> read_walls(const Tab& root, const CaseSpec& c) {
+    std::vector<WallSpec> out;
+    for (const Tab& t : root.tables("walls")) {
+        WallSpec w;
+        if (!t.has("type")) t.missing("type", "\"plane\" or \"mesh\"");
+        w.type = t.choice("type", WallType::plane,
+                          {{"plane", WallType::plane}, {"mesh", WallType::mesh}});
+        if (w.type == WallType::plane) {
+            for (auto k : {"file", "scale", "offset"}) t.forbid(k, "only for type = \"mesh\"");
+            w.point = t.vec3("point");
+            w.normal = t.vec3("normal");
+            const Real len = std::sqrt(w.normal[0] * w.normal[0] + w.normal[1] * w.normal[1] +
+                                       w.normal[2] * w.normal[2]);
+            if (!(len > 1e-12) || !std::isfinite(len))
+                t.fail("normal", "must be a non-zero vector");
+            for (auto& x : w.normal) x /= len;
+        } else {
+            for (auto k : {"point", "normal"}) t.forbid(k, "only for type = \"plane\"");
+            if (!t.has("file")) t.missing("file", "an STL or OFF mesh file");
+            w.file = *t.opt_file("file");
+            w.scale = t.real_or("scale", w.scale, positive);
+            w.offset = t.vec3_or("offset", w.offset);
+        }
+        w.material = material_ref(t, "material", c);
+        out.push_back(std::move(w));
+    }
+    return out;
+}
+
+OutputSpec read_output(const Tab& root, const Ctx& ctx) {
+    OutputSpec o;
+    const auto t = root.sub("output");
+    if (!t) {
+        o.file = ctx.base / o.file;
+        return o;
+    }
+    constexpr std::int64_t big = std::int64_t{1} << 50;
+    if (auto f = t->opt_str("file")) o.file = *f;
+    if (o.file.is_relative()) o.file = ctx.base / o.file;
+    o.trajectory_every = t->int_or("trajectory_every", o.trajectory_every, 0, big);
+    o.checkpoint_every = t->int_or("checkpoint_every", o.checkpoint_every, 0, big);
+    o.timeseries_every = t->int_or("timeseries_every", o.timeseries_every, 0, big);
+    o.xdmf = t->bool_or("xdmf", o.xdmf);
+    o.progress_interval = t->real_or("progress_interval", o.progress_interval, positive);
+    o.force_threshold = t->real_or("force_threshold", o.force_threshold, non_negative);
+    if (const auto s = t->sub("spectra")) {
+        o.spectra = s->bool_or("enabled", o.spectra);
+        o.spectra_bins = s->int_or("bins", o.spectra_bins, 1, 100000);
+        o.spectra_e_min = s->real_or("e_min", o.spectra_e_min, positive);
+        o.spectra_e_max = s->real_or("e_max", o.spectra_e_max, positive);
+        if (!(o.spectra_e_max > o.spectra_e_min))
+            s->fail(s->has("e_max") ? "e_max" : "e_min",
+                    fmt::format("must satisfy e_min < e_max, got e_min = {}, e_max = {}",
+                                num(o.spectra_e_min), num(o.spectra_e_max)));
+    }
+    if (const auto p = t->sub("pdp")) {
+        o.pdp = p->bool_or("enabled", o.pdp);
+        o.pdp_nx = p->int_or("nx", o.pdp_nx, 1, 100000);
+        o.pdp_ny = p->int_or("ny", o.pdp_ny, 1, 100000);
+        o.pdp_every = p->int_or("every", o.pdp_every, 1, big);
+    }
+    if (const auto tr = t->sub("trace")) {
+        o.trace_every = tr->int_or("every", o.trace_every, 1, big);
+        if (const toml::node* n = tr->node("ids")) {
+            const auto* a = n->as_array();
+            if (!a)
+                tr->fail("ids", fmt::format("must be an array of particle ids (integers >= 0), "
+                                            "got {}",
+                                            describe(*n)));
+            for (const auto& e : *a) {
+                const auto* i = e.as_integer();
+                if (!i || i->get() < 0)
+                    tr->fail("ids",
+                             fmt::format("every id must be an integer >= 0, got {}", describe(e)));
+                if (std::find(o.trace_ids.begin(), o.trace_ids.end(), i->get()) !=
+                    o.trace_ids.end())
+                    tr->fail("ids", fmt::format("id {} is listed twice", i->get()));
+                o.trace_ids.push_back(i->get());
+            }
+        }
+    }
+    return o;
+}
+
+MillSpec read_mill(const Tab& t, const CaseSpec& c) {
+    MillSpec m;
+    m.diameter = t.real("diameter", positive);
+    m.length = t.real("length", positive);
+    m.material = material_ref(t, "material", c);
+    m.end_wall_material = material_ref(t, "end_wall_material", c, m.material);
+    const Tab s = t.req_sub("speed", "[mill.speed] with fraction_critical or rpm");
+    m.speed.fraction_critical = s.opt_real("fraction_critical", Range{0.0, 2.0, false, true});
+    m.speed.rpm = s.opt_real("rpm", positive);
+    if (m.speed.fraction_critical && m.speed.rpm)
+        s.fail("rpm", "give either mill.speed.fraction_critical or mill.speed.rpm, not both");
+    if (!m.speed.fraction_critical && !m.speed.rpm)
+        s.missing("fraction_critical", "mill.speed.fraction_critical (0, 2] or mill.speed.rpm > 0");
+    m.speed.critical_diameter = s.choice("critical_diameter", CriticalDiameter::shell_minus_ball,
+                                         {{"shell_minus_ball", CriticalDiameter::shell_minus_ball},
+                                          {"shell", CriticalDiameter::shell}});
+    return m;
+}
+
+LifterSpec read_lifters(const Tab& t, const CaseSpec& c) {
+    LifterSpec l;
+    const MillSpec& mill = *c.mill;
+    l.count = t.integer("count", 1, 1000);
+    const int sources = int(t.has("profile")) + int(t.has("shape")) + int(t.has("height_grid"));
+    if (sources == 0)
+        t.missing("profile", "one of lifters.profile, [lifters.shape] or lifters.height_grid");
+    if (sources > 1)
+        t.fail(t.has("height_grid") ? "height_grid" : "shape",
+               "give only one of lifters.profile, [lifters.shape] and lifters.height_grid");
+    l.profile = t.opt_file("profile");
+    l.height_grid = t.opt_file("height_grid");
+    if (const auto s = t.sub("shape")) {
+        LifterShapeSpec sh;
+        if (!s->has("type")) s->missing("type", "\"rectangle\" or \"trapezoid\"");
+        sh.type =
+            s->choice("type", ShapeType::rectangle,
+                      {{"rectangle", ShapeType::rectangle}, {"trapezoid", ShapeType::trapezoid}});
+        sh.width = s->real("width", positive);
+        sh.height = s->real("height", positive);
+        const Range angle{0.0, 90.0, false, true};
+        if (sh.type == ShapeType::rectangle) {
+            s->forbid("front_angle_deg", "a rectangle has 90 degree faces; use type = "
+                                         "\"trapezoid\"");
+            s->forbid("back_angle_deg", "a rectangle has 90 degree faces; use type = "
+                                        "\"trapezoid\"");
+        } else {
+            sh.front_angle_deg = s->real("front_angle_deg", angle);
+            sh.back_angle_deg = s->real_or("back_angle_deg", sh.front_angle_deg, angle);
+            const Real deg = pi / 180.0;
+            const Real top = sh.width - sh.height / std::tan(sh.front_angle_deg * deg) -
+                             sh.height / std::tan(sh.back_angle_deg * deg);
+            if (!(top > 0.0))
+                s->fail("height",
+                        fmt::format("the faces of the trapezoid meet below its top: width - "
+                                    "height (cot front + cot back) = {} m must be > 0",
+                                    num(top)));
+        }
+        const Real R = 0.5 * mill.diameter;
+        if (!(sh.height < 0.5 * R))
+            s->fail("height", fmt::format("must be < D/4 = {} m (half the shell radius), got {}",
+                                          num(0.5 * R), num(sh.height)));
+        // Base width is measured along the shell: all lifters must fit the circumference.
+        if (!(static_cast<Real>(l.count) * sh.width < pi * mill.diameter))
+            t.fail("count",
+                   fmt::format("{} lifters of width {} m need {} m of shell, more than "
+                               "its circumference pi D = {} m",
+                               l.count, num(sh.width), num(static_cast<Real>(l.count) * sh.width),
+                               num(pi * mill.diameter)));
+        l.shape = sh;
+    }
+    if (l.height_grid) {
+        t.forbid("segments", "the height grid file defines the wear cells");
+        t.forbid("axial_segments", "the height grid file defines the wear cells");
+    }
+    l.segments = t.opt_int("segments", 1, 10000);
+    if (l.shape && !l.segments) l.segments = 20;
+    l.axial_segments = t.int_or("axial_segments", l.axial_segments, 1, 10000);
+    l.discretisation =
+        t.choice("discretisation", Discretisation::vertical,
+                 {{"vertical", Discretisation::vertical}, {"radial", Discretisation::radial}});
+    if (l.discretisation == Discretisation::radial) {
+        l.pivot = t.opt_reals<2>("pivot");
+        if (!l.pivot) t.missing("pivot", "the pivot (s_o, h_o) [m] of discretisation = \"radial\"");
+    } else {
+        t.forbid("pivot", "only with discretisation = \"radial\"");
+    }
+    l.material = material_ref(t, "material", c, mill.material);
+    l.angle_offset_deg = t.real_or("angle_offset_deg", 0.0, Range{0.0, 360.0, true, false});
+    return l;
+}
+
+ChargeSpec read_charge(const Tab& t, const CaseSpec& c) {
+    ChargeSpec ch;
+    ch.filling = t.opt_real("filling", Range{0.0, 0.6, false, true});
+    ch.count = t.opt_int("count", 1, 1'000'000'000);
+    if (ch.filling && ch.count)
+        t.fail("count", "give either charge.filling or charge.count, not both");
+    if (!ch.filling && !ch.count)
+        t.missing("filling", "charge.filling (J in (0, 0.6]) or charge.count (>= 1)");
+    if (ch.count) t.forbid("porosity", "charge.porosity is only used with charge.filling");
+    ch.porosity = t.real_or("porosity", ch.porosity, open_unit);
+    ch.material = material_ref(t, "material", c);
+    require_density(t, "material", c, ch.material);
+    const auto sizes = t.tables("sizes");
+    if (sizes.empty()) t.missing("sizes", "at least one [[charge.sizes]] with diameter, fraction");
+    Real sum = 0.0;
+    for (const Tab& s : sizes) {
+        SizeClassSpec z;
+        z.diameter = s.real("diameter", positive);
+        z.fraction = s.real("fraction", unit_excl_zero);
+        for (const auto& o : ch.sizes)
+            if (o.diameter == z.diameter)
+                s.fail("diameter", fmt::format("diameter {} is listed twice", num(z.diameter)));
+        sum += z.fraction;
+        ch.sizes.push_back(z);
+    }
+    if (std::abs(sum - 1.0) > 1e-9)
+        sizes.front().ctx().fail(
+            t.key("sizes"), nullptr,
+            fmt::format("the number fractions must sum to 1 (within 1e-9), got {}", num(sum)),
+            sizes.front().line());
+    ch.seed = static_cast<std::uint64_t>(
+        t.int_or("seed", 1, 0, std::numeric_limits<std::int64_t>::max()));
+    return ch;
+}
+
+RunSpec read_run(const Tab& t) {
+    RunSpec r;
+    r.settle_revolutions = t.real_or("settle_revolutions", 0.0, Range{0.0, 1e6, true, true});
+    r.record_revolutions = t.real("record_revolutions", Range{0.0, 1e6, false, true});
+    return r;
+}
+
+WearSpec read_wear(const Tab& t) {
+    WearSpec w;
+    w.steps = t.integer("steps", 1, 1000);
+    w.a_impact = t.real_or("a_impact", w.a_impact, non_negative);
+    w.a_abrasion = t.real_or("a_abrasion", w.a_abrasion, non_negative);
+    if (w.a_impact == 0.0 && w.a_abrasion == 0.0)
+        t.fail(t.has("a_abrasion") ? "a_abrasion" : "a_impact",
+               "a_impact and a_abrasion cannot both be 0 (nothing would wear)");
+    const bool real_time = t.has("rate_real") || t.has("real_time");
+    const int n = int(t.has("rate")) + int(real_time) + int(t.has("target_area_fraction")) +
+                  int(t.has("target_volume_fraction"));
+    if (n == 0)
+        t.missing("rate", "one of wear.rate, wear.rate_real with wear.real_time, "
+                          "wear.target_area_fraction, wear.target_volume_fraction");
+    if (n > 1) {
+        const char* second = t.has("target_volume_fraction") ? "target_volume_fraction"
+                             : t.has("target_area_fraction") ? "target_area_fraction"
+                             : t.has("rate_real")            ? "rate_real"
+                                                             : "real_time";
+        t.fail(second, "give only one of wear.rate, wear.rate_real + wear.real_time, "
+                       "wear.target_area_fraction, wear.target_volume_fraction");
+    }
+    if (t.has("rate")) {
+        w.scaling = WearScaling::rate;
+        w.rate = t.real("rate", positive);
+    } else if (real_time) {
+        w.scaling = WearScaling::real_time;
+        w.rate_real = t.real("rate_real", positive);
+        w.real_time = t.real("real_time", positive);
+    } else if (t.has("target_area_fraction")) {
+        w.scaling = WearScaling::target_area_fraction;
+        w.target_fraction = t.real("target_area_fraction", open_unit);
+    } else {
+        w.scaling = WearScaling::target_volume_fraction;
+        w.target_fraction = t.real("target_volume_fraction", open_unit);
+    }
+    w.y_min = t.real_or("y_min", w.y_min, non_negative);
+    if (const auto o = t.sub("objective")) {
+        ObjectiveSpec& s = w.objective;
+        s.lambda = o->real_or("lambda", s.lambda, non_negative);
+        s.alpha = o->real_or("alpha", s.alpha, non_negative);
+        s.beta = o->real_or("beta", s.beta, non_negative);
+        s.delta = o->real_or("delta", s.delta, non_negative);
+        s.gamma = o->real_or("gamma", s.gamma, non_negative);
+        s.coplanarity = o->choice("coplanarity", Coplanarity::enforce,
+                                  {{"enforce", Coplanarity::enforce},
+                                   {"penalty", Coplanarity::penalty},
+                                   {"off", Coplanarity::off}});
+        if (s.coplanarity != Coplanarity::penalty)
+            o->forbid("coplanarity_weight", "only with coplanarity = \"penalty\"");
+        s.coplanarity_weight = o->real_or("coplanarity_weight", s.coplanarity_weight, positive);
+        s.negative_wear =
+            o->choice("negative_wear", NegativeWear::bound,
+                      {{"bound", NegativeWear::bound}, {"penalty", NegativeWear::penalty}});
+        if (auto opts = o->opt_str("tao_options")) s.tao_options = *opts;
+        if (const auto tao = o->sub("tao")) {
+            const toml::table& tt = *o->node("tao")->as_table();
+            for (const auto& [k, v] : tt) {
+                std::string val;
+                if (const auto* sv = v.as_string())
+                    val = sv->get();
+                else if (const auto* iv = v.as_integer())
+                    val = fmt::format("{}", iv->get());
+                else if (const auto* fv = v.as_floating_point())
+                    val = num(fv->get());
+                else if (const auto* bv = v.as_boolean())
+                    val = bv->get() ? "true" : "false";
+                else
+                    tao->fail(k.str(), "a TAO option value must be a string, number or boolean");
+                s.tao.emplace(std::string(k.str()), std::move(val));
+            }
+        }
+    }
+    return w;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Whole-case checks
+
+Real ball_mass(Real density, Real radius) {
+    return density * 4.0 / 3.0 * pi * radius * radius * radius;
+}
+
+void check_interactions(const CaseSpec& c, const Ctx& ctx) {
+    std::vector<std::string> balls, walls;
+    auto add = [](std::vector<std::string>& v, const std::string& s) {
+        if (!s.empty() && std::find(v.begin(), v.end(), s) == v.end()) v.push_back(s);
+    };
+    for (const auto& p : c.particles) add(balls, p.material);
+    if (c.charge) add(balls, c.charge->material);
+    for (const auto& w : c.walls) add(walls, w.material);
+    if (c.mill) {
+        add(walls, c.mill->material);
+        add(walls, c.mill->end_wall_material);
+    }
+    if (c.lifters) add(walls, c.lifters->material);
+    auto need = [&](const std::string& a, const std::string& b) {
+        if (!c.interaction(a, b))
+            ctx.fail("interactions", nullptr,
+                     fmt::format("no [[interactions]] entry for the pair (\"{}\", \"{}\"); every "
+                                 "pair of a ball material with a ball or wall material needs one",
+                                 a, b));
+    };
+    for (std::size_t i = 0; i < balls.size(); ++i) {
+        for (std::size_t j = i; j < balls.size(); ++j) need(balls[i], balls[j]);
+        for (const auto& w : walls) need(balls[i], w);
+    }
+}
+
+void check_case(CaseSpec& c, const Tab& root) {
+    const Ctx& ctx = root.ctx();
+    if (c.kind == CaseKind::scene && c.particles.empty())
+        root.missing("particles", "a generic scene needs at least one [[particles]] entry");
+    if (c.kind == CaseKind::mill && c.particles.empty() && !c.charge)
+        root.missing("charge", "a mill case needs [charge] or explicit [[particles]]");
+    check_interactions(c, ctx);
+
+    if (c.contact.model == ContactModel::hertz) {
+        const auto tabs = root.tables("materials");
+        for (std::size_t i = 0; i < c.materials.size(); ++i)
+            if (!c.materials[i].youngs_modulus)
+                tabs[i].missing("youngs_modulus",
+                                "a Young's modulus > 0 (Pa) for model = \"hertz\"");
+    }
+
+    // Ball sizes against the mill.
+    if (c.mill && c.charge) {
+        Real d_max = 0.0;
+        for (const auto& s : c.charge->sizes) d_max = std::max(d_max, s.diameter);
+        const Tab ct = *root.sub("charge");
+        if (!(d_max <= c.mill->length))
+            ctx.fail("charge.sizes", nullptr,
+                     fmt::format("the largest ball (d = {} m) does not fit the mill length "
+                                 "mill.length = {} m",
+                                 num(d_max), num(c.mill->length)),
+                     ct.line());
+        Real clearance = 0.5 * c.mill->diameter;
+        if (c.lifters && c.lifters->shape) clearance -= c.lifters->shape->height;
+        if (!(d_max < clearance))
+            ctx.fail("charge.sizes", nullptr,
+                     fmt::format("the largest ball (d = {} m) must be smaller than the free "
+                                 "radius D/2 - lifter height = {} m",
+                                 num(d_max), num(clearance)),
+                     ct.line());
+    }
+    if (c.wear) {
+        const Tab wt = *root.sub("wear");
+        if (!c.lifters) wt.ctx().fail("wear", nullptr, "wear needs [lifters]", wt.line());
+        if (c.lifters->shape && !(c.wear->y_min < c.lifters->shape->height))
+            wt.fail("y_min", fmt::format("must be below the lifter height {} m, got {}",
+                                         num(c.lifters->shape->height), num(c.wear->y_min)));
+    }
+
+    // Time step (PHYSICS.md §2): dt above half the critical step is refused.
+    if (c.scene.dt && c.contact.linear) {
+        const Real crit = critical_time_step(c);
+        if (crit > 0.0 && *c.scene.dt > 0.5 * crit) {
+            const Tab st = *root.sub("scene");
+            st.fail("dt",
+                    fmt::format("must be <= 2 sqrt(m_min/k_n)/2 = {} s (m_min = smallest "
+                                "ball mass, k_n = {} N/m), got {}",
+                                num(0.5 * crit), num(c.contact.linear->k_n), num(*c.scene.dt)));
+        }
+    }
+}
+
+} // namespace
+
+// ---------------------------------------------------------------------------------------------
+
+int CaseSpec::material_index(std::string_view name) const noexcept {
+    for (std::size_t i = 0; i < materials.size(); ++i)
+        if (materials[i].name == name) return static_cast<int>(i);
+    return -1;
+}
+
+const InteractionSpec* CaseSpec::interaction(std::string_view a,
+                                             std::string_view b) const noexcept {
+    for (const auto& s : interactions)
+        if ((s.pair[0] == a && s.pair[1] == b) || (s.pair[0] == b && s.pair[1] == a)) return &s;
+    return nullptr;
+}
+
+std::span<const std::string_view> known_keys() noexcept {
+    return schema;
+}
+
+Real critical_time_step(const CaseSpec& c) noexcept {
+    if (!c.contact.linear) return 0.0;
+    Real m_min = inf;
+    auto density = [&](const std::string& name) {
+        const int i = c.material_index(name);
+        return i >= 0 ? c.materials[static_cast<std::size_t>(i)].density.value_or(0.0) : 0.0;
+    };
+    for (const auto& p : c.particles)
+        m_min = std::min(m_min, ball_mass(density(p.material), p.radius));
+    if (c.charge)
+        for (const auto& s : c.charge->sizes)
+            m_min = std::min(m_min, ball_mass(density(c.charge->material), 0.5 * s.diameter));
+    if (!(m_min < inf) || !(m_min > 0.0)) return 0.0;
+    return 2.0 * std::sqrt(m_min / c.contact.linear->k_n);
+}
+
+Override parse_override(std::string_view kv) {
+    const auto eq = kv.find('=');
+    if (eq == std::string_view::npos)
+        throw InputError("--set", std::string(kv), "expected KEY=VALUE (no '=' found)");
+    std::string key(kv.substr(0, eq));
+    // trim blanks around the key
+    const auto b = key.find_first_not_of(" \t");
+    const auto e = key.find_last_not_of(" \t");
+    key = b == std::string::npos ? std::string() : key.substr(b, e - b + 1);
+    if (key.empty()) throw InputError("--set", std::string(kv), "the key before '=' is empty");
+    for (std::size_t pos = 0;;) {
+        const auto dot = key.find('.', pos);
+        const std::string_view part = std::string_view(key).substr(
+            pos, dot == std::string::npos ? std::string::npos : dot - pos);
+        if (!valid_key_name(part))
+            throw InputError("--set", key,
+                             fmt::format("\"{}\" is not a valid key: use dotted names of letters, "
+                                         "digits, '_' and '-', e.g. charge.sizes.0.diameter",
+                                         part));
+        if (dot == std::string::npos) break;
+        pos = dot + 1;
+    }
+    std::string value(kv.substr(eq + 1));
+    if (value.empty()) throw InputError("--set", key, "the value after '=' is empty");
+    return {std::move(key), std::move(value)};
+}
+
+CaseSpec parse_case_string(std::string_view text, const fs::path& name_for_messages,
+                           std::span<const Override> overrides, const fs::path& base_dir) {
+    Ctx ctx;
+    ctx.file = name_for_messages.string();
+    ctx.base = base_dir;
+    toml::table root;
+    try {
+        root = toml::parse(text, ctx.file);
+    } catch (const toml::parse_error& e) {
+        throw InputError(ctx.file, "(TOML syntax)", std::string(e.description()),
+                         static_cast<std::int64_t>(e.source().begin.line));
+    }
+    for (const Override& o : overrides) apply_override(root, o, ctx);
+    check_keys(ctx, root, "", "");
+
+    const Tab r(ctx, root, "");
+    CaseSpec c;
+    c.source = name_for_messages;
+    c.kind = r.has("mill") ? CaseKind::mill : CaseKind::scene;
+    if (auto t = r.opt_str("title")) c.title = *t;
+    if (c.kind == CaseKind::scene)
+        for (auto k : {"lifters", "charge", "run", "wear"})
+            if (r.has(k)) r.fail(k, "only allowed in a mill case (one with a [mill] table)");
+
+    c.scene = read_scene(r.sub("scene"), c.kind, r);
+    c.contact = read_contact(r);
+    c.materials = read_materials(r);
+    c.interactions = read_interactions(r, c);
+    if (c.kind == CaseKind::mill) {
+        c.mill = read_mill(*r.sub("mill"), c);
+        if (const auto l = r.sub("lifters")) c.lifters = read_lifters(*l, c);
+        if (const auto ch = r.sub("charge")) c.charge = read_charge(*ch, c);
+        c.run = read_run(r.req_sub("run", "[run] with record_revolutions"));
+        if (const auto w = r.sub("wear")) c.wear = read_wear(*w);
+    }
+    c.particles = read_particles(r, c);
+    c.walls = read_walls(r, c);
+    c.output = read_output(r, ctx);
+    check_case(c, r);
+    return c;
+}
+
+CaseSpec load_case(const fs::path& file, std::span<const Override> overrides) {
+    std::ifstream in(file, std::ios::binary);
+    if (!in) throw InputError(file.string(), "(file)", "cannot open the case file");
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    fs::path base = file.parent_path();
+    if (base.empty()) base = ".";
+    return parse_case_string(ss.str(), file, overrides, base);
+}
+
+} // namespace mw::io
