@@ -1,1 +1,4 @@
-mw_module(NAME neighbor PUBLIC mw::core)
+mw_module(NAME neighbor
+  SOURCES cell_list.cpp verlet_list.cpp spatial_sort.cpp
+  PUBLIC mw::core mw::particles
+  PRIVATE fmt::fmt)

@@ -1,1 +1,4 @@
-mw_module(NAME parallel PUBLIC mw::core)
+mw_module(NAME parallel
+  SOURCES comm.cpp halo_plan.cpp slab_decomposition.cpp
+  PUBLIC mw::core mw::particles MPI::MPI_CXX
+  PRIVATE fmt::fmt)

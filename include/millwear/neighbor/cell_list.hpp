@@ -1,0 +1,45 @@
+#pragma once
+/// \file
+/// Uniform cell list (counting sort, flat arrays, reused between builds: no per-cell heap
+/// allocation). Cells cover the bounding box of the particles it is built from.
+#include "millwear/core/types.hpp"
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace mw::neighbor {
+
+class CellList {
+public:
+    /// Bins particles [0, n) of `position` into cubic cells of edge >= `cell_size` [m]. If the
+    /// bounding box would need more than max(8 n, 4096) cells (e.g. one ball far away), the edge
+    /// grows until it does not. Throws RunFailure for a non-finite position, std::invalid_argument
+    /// for cell_size <= 0.
+    void build(const Field3& position, std::size_t n, Real cell_size);
+
+    std::array<std::int64_t, 3> dims() const noexcept { return dims_; }
+    Real cell_size() const noexcept { return h_; }
+    std::size_t n_cells() const noexcept { return start_.empty() ? 0 : start_.size() - 1; }
+    /// Cell of a position (clamped into the grid).
+    std::array<std::int64_t, 3> cell_of(const Real* x) const noexcept;
+    std::int64_t linear(std::int64_t ix, std::int64_t iy, std::int64_t iz) const noexcept {
+        return (iz * dims_[1] + iy) * dims_[0] + ix;
+    }
+    /// Particles of cell c are entries()[begin(c) .. begin(c+1)), ascending index.
+    std::size_t begin(std::int64_t c) const noexcept { return start_[static_cast<std::size_t>(c)]; }
+    const std::vector<LocalIndex>& entries() const noexcept { return entries_; }
+    /// Linear cell of every particle as of the last build.
+    const std::vector<std::int64_t>& cell_of_particle() const noexcept { return cell_; }
+
+private:
+    Real h_ = 0;
+    Real origin_[3] = {0, 0, 0};
+    std::array<std::int64_t, 3> dims_ = {0, 0, 0};
+    std::vector<std::size_t> start_;
+    std::vector<LocalIndex> entries_;
+    std::vector<std::int64_t> cell_;
+};
+
+} // namespace mw::neighbor

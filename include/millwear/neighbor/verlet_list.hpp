@@ -1,0 +1,46 @@
+#pragma once
+/// \file
+/// Half Verlet pair lists with a skin, under the pair rule of docs/parallel.md.
+#include "millwear/core/types.hpp"
+#include "millwear/neighbor/cell_list.hpp"
+#include "millwear/particles/store.hpp"
+
+#include <cstddef>
+#include <vector>
+
+namespace mw::neighbor {
+
+/// Half pair list for owned + ghost particles. Pair k is (a[k], b[k]) with id[a] < id[b] and a
+/// owned: listed exactly once on the rank that owns the smaller id, b owned or ghost,
+/// |x_a - x_b| < r_a + r_b + skin. Ghost-ghost pairs never appear. Ordered by a, then by b's cell
+/// and index (deterministic for a given store order).
+struct PairList {
+    std::vector<LocalIndex> a, b;
+    std::size_t size() const noexcept { return a.size(); }
+    void clear() noexcept {
+        a.clear();
+        b.clear();
+    }
+};
+
+class VerletList {
+public:
+    /// Builds `out` (cleared first) with a cell list of edge 2 r_max + skin over owned + ghosts
+    /// and records the reference positions of the owned particles. skin >= 0 [m], else
+    /// std::invalid_argument.
+    void build(const ParticleStore& s, Real skin, PairList& out);
+    /// True if any owned particle moved more than skin/2 [m] from its reference position (strictly
+    /// greater), or if the owned count changed since build. Local: the caller reduces over ranks.
+    bool exceeded_half_skin(const ParticleStore& s) const;
+
+    Real skin() const noexcept { return skin_; }
+    const CellList& cells() const noexcept { return cells_; }
+
+private:
+    Real skin_ = 0;
+    std::size_t n_ref_ = 0;
+    std::vector<Real> ref_; ///< interleaved reference positions of the owned particles
+    CellList cells_;
+};
+
+} // namespace mw::neighbor

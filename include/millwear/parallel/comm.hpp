@@ -1,0 +1,79 @@
+#pragma once
+/// \file
+/// RAII communicator and the few typed reductions the rest of the code needs. Everything that
+/// talks MPI lives in the `parallel` module; physics only sees these helpers.
+#include "millwear/core/types.hpp"
+
+#include <mpi.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <type_traits>
+#include <vector>
+
+namespace mw::parallel {
+
+namespace detail {
+/// MPI datatype of the supported reduction scalars (Real, int64, int).
+template <class T> MPI_Datatype mpi_type() {
+    if constexpr (std::is_same_v<T, double>)
+        return MPI_DOUBLE;
+    else if constexpr (std::is_same_v<T, std::int64_t>)
+        return MPI_INT64_T;
+    else if constexpr (std::is_same_v<T, int>)
+        return MPI_INT;
+    else
+        static_assert(sizeof(T) == 0, "unsupported reduction type (Real, std::int64_t, int)");
+}
+} // namespace detail
+
+/// Owns a duplicate of a communicator (MPI_Comm_dup on construction, MPI_Comm_free on
+/// destruction), so the library's messages never match a caller's. Move-only.
+class Comm {
+public:
+    explicit Comm(MPI_Comm parent = MPI_COMM_WORLD);
+    ~Comm();
+    Comm(const Comm&) = delete;
+    Comm& operator=(const Comm&) = delete;
+    Comm(Comm&& o) noexcept;
+    Comm& operator=(Comm&& o) noexcept;
+
+    MPI_Comm get() const noexcept { return comm_; }
+    int rank() const noexcept { return rank_; }
+    int size() const noexcept { return size_; }
+    void barrier() const;
+
+    /// Global sum / max / min of one scalar (Real, std::int64_t or int) over all ranks.
+    template <class T> T sum(T v) const { return reduce(v, MPI_SUM); }
+    template <class T> T max(T v) const { return reduce(v, MPI_MAX); }
+    template <class T> T min(T v) const { return reduce(v, MPI_MIN); }
+    /// Element-wise global sum / max / min in place (every rank passes the same length).
+    void sum_in_place(std::vector<Real>& v) const { reduce_in_place(std::span<Real>(v), MPI_SUM); }
+    void max_in_place(std::vector<Real>& v) const { reduce_in_place(std::span<Real>(v), MPI_MAX); }
+    void min_in_place(std::vector<Real>& v) const { reduce_in_place(std::span<Real>(v), MPI_MIN); }
+    void sum_in_place(std::vector<std::int64_t>& v) const {
+        reduce_in_place(std::span<std::int64_t>(v), MPI_SUM);
+    }
+
+    template <class T> void reduce_in_place(std::span<T> v, MPI_Op op) const {
+        MPI_Allreduce(MPI_IN_PLACE, v.data(), static_cast<int>(v.size()), detail::mpi_type<T>(), op,
+                      comm_);
+    }
+
+private:
+    template <class T> T reduce(T v, MPI_Op op) const {
+        T out{};
+        MPI_Allreduce(&v, &out, 1, detail::mpi_type<T>(), op, comm_);
+        return out;
+    }
+
+    MPI_Comm comm_ = MPI_COMM_NULL;
+    int rank_ = 0;
+    int size_ = 1;
+};
+
+/// Sum over ranks of a local count (e.g. store.n_owned): the global particle count.
+std::int64_t global_count(const Comm& comm, std::size_t local);
+
+} // namespace mw::parallel

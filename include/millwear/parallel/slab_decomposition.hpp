@@ -1,0 +1,76 @@
+#pragma once
+/// \file
+/// Slab decomposition of the mill along its axis z: rank r owns the particles with
+/// bounds()[r] <= z < bounds()[r+1]; particles below z_min belong to rank 0, those at or above
+/// z_max to the last rank (a mill has end walls, nothing is periodic). See docs/parallel.md.
+#include "millwear/core/types.hpp"
+#include "millwear/parallel/comm.hpp"
+#include "millwear/parallel/halo_plan.hpp"
+#include "millwear/particles/store.hpp"
+
+#include <mpi.h>
+
+#include <cstddef>
+#include <memory>
+#include <span>
+#include <vector>
+
+namespace mw::parallel {
+
+/// What one migrate() call moved on this rank.
+struct MigrationStats {
+    std::size_t left = 0;    ///< owned particles sent to other ranks
+    std::size_t arrived = 0; ///< particles received from other ranks
+};
+
+class SlabDecomposition {
+public:
+    /// Equal-thickness slabs over [z_min, z_max] [m]. Collective (duplicates `comm`).
+    /// Throws InputError unless z_min < z_max, both finite.
+    SlabDecomposition(MPI_Comm comm, Real z_min, Real z_max);
+
+    Real lo() const noexcept { return bounds_[static_cast<std::size_t>(comm_->rank())]; }
+    Real hi() const noexcept { return bounds_[static_cast<std::size_t>(comm_->rank()) + 1]; }
+    /// size()+1 slab boundaries, bounds().front() = z_min, bounds().back() = z_max [m].
+    const std::vector<Real>& bounds() const noexcept { return bounds_; }
+    const Comm& comm() const noexcept { return *comm_; }
+    int rank() const noexcept { return comm_->rank(); }
+    int size() const noexcept { return comm_->size(); }
+
+    /// The rank owning axial position z [m]; z outside [z_min, z_max] (and NaN) goes to the
+    /// first/last rank.
+    int owner_of(Real z) const noexcept;
+
+    /// Precondition: no ghosts (store.size() == store.n_owned). Sends every owned particle whose z
+    /// is outside this slab to its owner with all its fields (for_each_field) and the history
+    /// entries whose owner is that particle; appends what arrives. Order afterwards: particles that
+    /// stayed keep their relative order, arrivals follow sorted by id; `history` is sorted by
+    /// (owner, partner). Collective. Throws RunFailure for a non-finite position.
+    MigrationStats migrate(ParticleStore& store, std::vector<HistoryEntry>& history);
+
+    /// Drops existing ghosts, then appends as ghosts copies of every owned particle within
+    /// `cutoff` [m] (distance in z to the slab, <= cutoff) of another rank's slab (every such rank,
+    /// not only the adjacent ones), with all on_ghost_create and every_step fields; reverse_sum
+    /// fields of the new ghosts are zero. For the pair rule use cutoff >= 2 r_max + skin.
+    /// Collective. Throws InputError for a negative or non-finite cutoff.
+    HaloPlan build_halo(ParticleStore& store, Real cutoff);
+
+    /// Moves the slab boundaries so every slab carries about the same total cost (cost per owned
+    /// particle, e.g. 1 or its contact count), keeping each slab at least min_thickness [m] thick.
+    /// Does nothing (returns false) when the current max |cost_r / mean - 1| <= tolerance.
+    /// Returns true if the bounds changed. Collective; the caller migrates afterwards.
+    /// Throws InputError unless 0 < min_thickness <= (z_max - z_min) / size(), 0 <= tolerance < 1,
+    /// costs are finite and >= 0, and the spans have equal length.
+    bool rebalance(std::span<const Real> z_of_owned, std::span<const Real> cost_of_owned,
+                   Real min_thickness, Real tolerance = 0.05);
+
+    /// Total cost per slab under the current bounds (collective), size() entries.
+    std::vector<Real> cost_per_slab(std::span<const Real> z_of_owned,
+                                    std::span<const Real> cost_of_owned) const;
+
+private:
+    std::shared_ptr<const Comm> comm_;
+    std::vector<Real> bounds_;
+};
+
+} // namespace mw::parallel

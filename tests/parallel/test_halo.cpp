@@ -1,0 +1,224 @@
+#include "millwear/neighbor/verlet_list.hpp"
+#include "millwear/parallel/slab_decomposition.hpp"
+
+#include <catch2/catch.hpp>
+#include <mpi.h>
+
+#include "support.hpp"
+#include <algorithm>
+#include <utility>
+
+using namespace mw;
+using parallel::Comm;
+using parallel::SlabDecomposition;
+
+namespace {
+
+using Pair = std::pair<GlobalId, GlobalId>;
+
+/// All pairs of the reference set with |x_a - x_b| < r_a + r_b + skin, (min id, max id), sorted.
+std::vector<Pair> brute_force(const ParticleStore& s, Real skin) {
+    std::vector<Pair> out;
+    for (std::size_t i = 0; i < s.size(); ++i)
+        for (std::size_t j = i + 1; j < s.size(); ++j) {
+            const Real cut = s.radius[i] + s.radius[j] + skin;
+            if ((s.position[i] - s.position[j]).squaredNorm() < cut * cut)
+                out.emplace_back(std::min(s.id[i], s.id[j]), std::max(s.id[i], s.id[j]));
+        }
+    std::sort(out.begin(), out.end());
+    return out;
+}
+
+/// A toy pair force, a function of the pair only: f_ab = (r_a + r_b + skin - d) * (x_a - x_b).
+Vec3 toy_force(const ParticleStore& s, std::size_t a, std::size_t b, Real skin) {
+    const Vec3 d = s.position[a] - s.position[b];
+    return (s.radius[a] + s.radius[b] + skin - d.norm()) * d;
+}
+
+struct Config {
+    unsigned seed;
+    test::Box box;
+    Real skin;
+};
+
+} // namespace
+
+TEST_CASE("halo + Verlet lists compute every pair exactly once on one rank", "[parallel][halo]") {
+    const Comm comm(MPI_COMM_WORLD);
+    std::vector<Config> configs;
+    {
+        Config c{3, {}, 0.004};
+        c.box.spill = 0.02; // some balls stick out of the end walls' planes
+        configs.push_back(c);
+        Config d{5, {}, 0.01};
+        d.box.z_hi = 0.4; // slabs 0.1 thick on 4 ranks, cutoff 0.13: ghosts from two slabs away
+        d.box.r_lo = 0.02;
+        d.box.r_hi = 0.06;
+        configs.push_back(d);
+        Config e{8, {}, 0.002};
+        e.box.x_hi = e.box.y_hi = 0.05; // dense column: many pairs across every boundary
+        configs.push_back(e);
+    }
+    for (const Config& cfg : configs) {
+        CAPTURE(cfg.seed);
+        const std::size_t n = 700;
+        ParticleStore ref = test::reference(n, cfg.box, cfg.seed);
+        ParticleStore s = test::round_robin(n, cfg.box, cfg.seed, comm);
+        SlabDecomposition dec(MPI_COMM_WORLD, cfg.box.z_lo, cfg.box.z_hi);
+        std::vector<HistoryEntry> hist;
+        dec.migrate(s, hist);
+        const Real cutoff = 2 * cfg.box.r_hi + cfg.skin;
+        const parallel::HaloPlan plan = dec.build_halo(s, cutoff);
+        REQUIRE(plan.n_ghost() == s.n_ghost());
+        REQUIRE(comm.sum(static_cast<std::int64_t>(plan.n_sent())) ==
+                comm.sum(static_cast<std::int64_t>(plan.n_ghost())));
+        CHECK(plan.bytes_per_forward() == plan.n_sent() * 9 * sizeof(Real));
+        if (comm.size() == 1) CHECK(plan.n_ghost() == 0);
+
+        // ghosts carry the owner's fields; their reverse_sum fields start at zero
+        std::size_t bad = 0;
+        for (std::size_t g = s.n_owned; g < s.size(); ++g) {
+            const auto i = static_cast<std::size_t>(s.id[g]);
+            if (!test::same_fields(s, g, ref, i, [](Sync y) { return y != Sync::reverse_sum; }))
+                ++bad;
+            if (s.force[g] != Vec3::Zero() || s.e_impact[g] != 0) ++bad;
+        }
+        CHECK(bad == 0);
+
+        neighbor::VerletList vl;
+        neighbor::PairList pl;
+        vl.build(s, cfg.skin, pl);
+        std::vector<Pair> mine;
+        bool rule = true;
+        for (std::size_t k = 0; k < pl.size(); ++k) {
+            const auto a = static_cast<std::size_t>(pl.a[k]), b = static_cast<std::size_t>(pl.b[k]);
+            rule = rule && a < s.n_owned && s.id[a] < s.id[b];
+            mine.emplace_back(s.id[a], s.id[b]);
+        }
+        CHECK(rule);
+        auto all = test::gather(comm, mine);
+        if (comm.rank() == 0) {
+            std::sort(all.begin(), all.end());
+            CHECK(std::adjacent_find(all.begin(), all.end()) == all.end()); // each pair once
+            const auto expect = brute_force(ref, cfg.skin);
+            CHECK(all.size() == expect.size());
+            CHECK(all == expect);
+            CHECK(expect.size() > 100);
+        }
+
+        // A pair force through the pair list + reverse sum equals the brute-force sum per ball.
+        s.force.matrix().setZero();
+        for (std::size_t k = 0; k < pl.size(); ++k) {
+            const auto a = static_cast<std::size_t>(pl.a[k]), b = static_cast<std::size_t>(pl.b[k]);
+            const Vec3 f = toy_force(s, a, b, cfg.skin);
+            s.force[a] += f;
+            s.force[b] -= f;
+        }
+        plan.reverse(s);
+        std::vector<Vec3> f_ref(n, Vec3::Zero());
+        for (const auto& [ia, ib] : brute_force(ref, cfg.skin)) {
+            const Vec3 f = toy_force(ref, static_cast<std::size_t>(ia),
+                                     static_cast<std::size_t>(ib), cfg.skin);
+            f_ref[static_cast<std::size_t>(ia)] += f;
+            f_ref[static_cast<std::size_t>(ib)] -= f;
+        }
+        std::size_t bad_f = 0;
+        for (std::size_t i = 0; i < s.n_owned; ++i)
+            if ((s.force[i] - f_ref[static_cast<std::size_t>(s.id[i])]).norm() > 1e-14) ++bad_f;
+        for (std::size_t g = s.n_owned; g < s.size(); ++g)
+            if (s.force[g] != Vec3::Zero()) ++bad_f;
+        CHECK(bad_f == 0);
+    }
+}
+
+TEST_CASE("halo forward and reverse move the right fields", "[parallel][halo]") {
+    const Comm comm(MPI_COMM_WORLD);
+    test::Box box;
+    box.x_hi = box.y_hi = 0.05;
+    const std::size_t n = 500;
+    ParticleStore s = test::round_robin(n, box, 21, comm);
+    SlabDecomposition dec(MPI_COMM_WORLD, 0.0, 1.0);
+    std::vector<HistoryEntry> hist;
+    dec.migrate(s, hist);
+    const parallel::HaloPlan plan = dec.build_halo(s, 0.05);
+
+    // Copies per id over all ranks (how many ghosts of each particle exist).
+    std::vector<std::int64_t> copies(n, 0);
+    for (std::size_t g = s.n_owned; g < s.size(); ++g) ++copies[static_cast<std::size_t>(s.id[g])];
+    comm.sum_in_place(copies);
+    if (comm.size() > 1) {
+        CHECK(comm.sum(static_cast<std::int64_t>(plan.n_ghost())) > 0);
+    }
+
+    // forward(store): every_step fields change on the owner and reach the ghosts; others do not.
+    for (std::size_t i = 0; i < s.n_owned; ++i) {
+        const auto id = static_cast<Real>(s.id[i]);
+        s.position[i] = Vec3(id, 2 * id, 3 * id);
+        s.velocity[i] = Vec3(-id, 0.5, 1);
+        s.omega[i] = Vec3(0, id, 0);
+        s.radius[i] = -1; // on_ghost_create: must not travel in forward()
+        s.force[i] = Vec3(9, 9, 9);
+    }
+    plan.forward(s);
+    std::size_t bad = 0;
+    for (std::size_t g = s.n_owned; g < s.size(); ++g) {
+        const auto id = static_cast<Real>(s.id[g]);
+        if (s.position[g] != Vec3(id, 2 * id, 3 * id) || s.velocity[g] != Vec3(-id, 0.5, 1) ||
+            s.omega[g] != Vec3(0, id, 0) || s.radius[g] < 0 || s.force[g] != Vec3::Zero())
+            ++bad;
+    }
+    CHECK(bad == 0);
+
+    // forward of an arbitrary per-particle field
+    std::vector<int> tag(s.size(), -7);
+    for (std::size_t i = 0; i < s.n_owned; ++i) tag[i] = static_cast<int>(s.id[i]) * 3 + 1;
+    plan.forward(tag);
+    std::size_t bad_tag = 0;
+    for (std::size_t g = s.n_owned; g < s.size(); ++g)
+        if (tag[g] != static_cast<int>(s.id[g]) * 3 + 1) ++bad_tag;
+    CHECK(bad_tag == 0);
+    std::vector<int> wrong(s.size() + 1);
+    CHECK_THROWS_AS(plan.forward(wrong), std::logic_error);
+
+    // reverse(store): owners gain every ghost's contribution, ghosts are zeroed after.
+    for (std::size_t i = 0; i < s.size(); ++i) {
+        const auto id = static_cast<Real>(s.id[i] + 1);
+        s.force[i] = Vec3(id, 2 * id, 3 * id);
+        s.torque[i] = Vec3(1, 1, 1);
+        s.e_impact[i] = 1;
+        s.e_abrasion[i] = 0.5;
+        s.velocity[i] = Vec3(5, 5, 5); // every_step, not reverse_sum: untouched by reverse()
+    }
+    plan.reverse(s);
+    std::size_t bad_r = 0;
+    for (std::size_t i = 0; i < s.n_owned; ++i) {
+        const auto c = static_cast<Real>(copies[static_cast<std::size_t>(s.id[i])]);
+        const auto id = static_cast<Real>(s.id[i] + 1);
+        if (s.force[i] != (1 + c) * Vec3(id, 2 * id, 3 * id) ||
+            s.torque[i] != Vec3(1 + c, 1 + c, 1 + c) || s.e_impact[i] != 1 + c ||
+            s.e_abrasion[i] != 0.5 * (1 + c) || s.velocity[i] != Vec3(5, 5, 5))
+            ++bad_r;
+    }
+    for (std::size_t g = s.n_owned; g < s.size(); ++g)
+        if (s.force[g] != Vec3::Zero() || s.torque[g] != Vec3::Zero() || s.e_impact[g] != 0 ||
+            s.e_abrasion[g] != 0 || s.velocity[g] != Vec3(5, 5, 5))
+            ++bad_r;
+    CHECK(bad_r == 0);
+
+    // reverse_add of a plain vector leaves the ghost entries as they are
+    std::vector<Real> count(s.size(), 1.0);
+    plan.reverse_add(count);
+    std::size_t bad_c = 0;
+    for (std::size_t i = 0; i < s.n_owned; ++i)
+        if (count[i] != 1.0 + static_cast<Real>(copies[static_cast<std::size_t>(s.id[i])])) ++bad_c;
+    for (std::size_t g = s.n_owned; g < s.size(); ++g)
+        if (count[g] != 1.0) ++bad_c;
+    CHECK(bad_c == 0);
+
+    // rebuilding drops the old ghosts first (all balls now sit far above z_max: they belong to
+    // the last rank, and only ranks within the cutoff of them keep ghosts)
+    const parallel::HaloPlan again = dec.build_halo(s, 0.05);
+    CHECK(s.size() == s.n_owned + again.n_ghost());
+    for (std::size_t g = s.n_owned; g < s.size(); ++g) CHECK(s.position[g].z() > 0);
+    CHECK_THROWS_AS(dec.build_halo(s, -1.0), InputError);
+}

@@ -1,0 +1,152 @@
+#include "millwear/parallel/slab_decomposition.hpp"
+
+#include <catch2/catch.hpp>
+#include <mpi.h>
+
+#include "support.hpp"
+#include <cmath>
+#include <random>
+
+using namespace mw;
+using parallel::Comm;
+using parallel::SlabDecomposition;
+
+namespace {
+
+/// Owned particles (round robin) with z = L u^4: most of the charge near z = 0. Cost 1..4.
+ParticleStore skewed(const Comm& comm, std::size_t n, Real length) {
+    ParticleStore s;
+    for (std::size_t i = 0; i < n; ++i) {
+        if (static_cast<int>(i % static_cast<std::size_t>(comm.size())) != comm.rank()) continue;
+        std::mt19937_64 g(977 + i);
+        const Real u = std::uniform_real_distribution<Real>(0, 1)(g);
+        push_particle(s, static_cast<GlobalId>(i), 0, 0.01, 1.0,
+                      Vec3(0, 0, length * std::pow(u, 4)), Vec3::Zero(), Vec3::Zero());
+    }
+    s.n_owned = s.size();
+    return s;
+}
+
+std::vector<Real> costs(const ParticleStore& s) {
+    std::vector<Real> c(s.n_owned);
+    for (std::size_t i = 0; i < s.n_owned; ++i) c[i] = static_cast<Real>(1 + s.id[i] % 4);
+    return c;
+}
+
+std::vector<Real> z_of(const ParticleStore& s) {
+    std::vector<Real> z(s.n_owned);
+    for (std::size_t i = 0; i < s.n_owned; ++i) z[i] = s.position[i].z();
+    return z;
+}
+
+/// Per-rank owned cost, gathered on every rank.
+std::vector<Real> cost_per_rank(const Comm& comm, const ParticleStore& s) {
+    std::vector<Real> c(static_cast<std::size_t>(comm.size()), 0.0);
+    for (Real v : costs(s)) c[static_cast<std::size_t>(comm.rank())] += v;
+    comm.sum_in_place(c);
+    return c;
+}
+
+} // namespace
+
+TEST_CASE("rebalance evens out a strongly skewed charge", "[parallel][rebalance]") {
+    const Comm comm(MPI_COMM_WORLD);
+    const Real length = 2.0, tol = 0.05, t_min = 0.002;
+    SlabDecomposition dec(MPI_COMM_WORLD, 0.0, length);
+    ParticleStore s = skewed(comm, 4000, length);
+    std::vector<HistoryEntry> hist;
+    dec.migrate(s, hist);
+    const auto before = cost_per_rank(comm, s);
+    const Real mean = std::accumulate(before.begin(), before.end(), Real(0)) / comm.size();
+    if (comm.size() > 1) CHECK(before.front() > 1.5 * mean); // really skewed before
+
+    const bool changed = dec.rebalance(z_of(s), costs(s), t_min, tol);
+    CHECK(changed == (comm.size() > 1));
+    dec.migrate(s, hist);
+    const auto after = cost_per_rank(comm, s);
+    CHECK(std::accumulate(after.begin(), after.end(), Real(0)) == Approx(mean * comm.size()));
+    for (Real c : after) CHECK(std::abs(c / mean - 1) <= tol);
+    const auto cps = dec.cost_per_slab(z_of(s), costs(s));
+    CHECK(cps == after);
+    for (std::size_t r = 0; r + 1 < dec.bounds().size(); ++r)
+        CHECK(dec.bounds()[r + 1] - dec.bounds()[r] >= t_min * (1 - 1e-12));
+    CHECK(std::is_sorted(dec.bounds().begin(), dec.bounds().end()));
+    // already balanced: nothing to do
+    CHECK_FALSE(dec.rebalance(z_of(s), costs(s), t_min, tol));
+    // same bounds on every rank, bit for bit
+    std::vector<Real> lo(dec.bounds()), hi(dec.bounds());
+    comm.min_in_place(lo);
+    comm.max_in_place(hi);
+    CHECK(lo == hi);
+}
+
+TEST_CASE("rebalance honours the minimum slab thickness", "[parallel][rebalance]") {
+    const Comm comm(MPI_COMM_WORLD);
+    const Real length = 2.0;
+    const Real t_min = 0.9 * length / comm.size(); // binding: the skewed optimum wants thin slabs
+    SlabDecomposition dec(MPI_COMM_WORLD, 0.0, length);
+    ParticleStore s = skewed(comm, 2000, length);
+    std::vector<HistoryEntry> hist;
+    dec.migrate(s, hist);
+    const bool changed = dec.rebalance(z_of(s), costs(s), t_min, 0.05);
+    CHECK(changed == (comm.size() > 1));
+    for (std::size_t r = 0; r + 1 < dec.bounds().size(); ++r)
+        CHECK(dec.bounds()[r + 1] - dec.bounds()[r] >= t_min * (1 - 1e-12));
+    CHECK(dec.bounds().front() == 0.0);
+    CHECK(dec.bounds().back() == length);
+    if (comm.size() > 1) CHECK(dec.bounds()[1] == Approx(t_min)); // the first slab is pinned
+    dec.migrate(s, hist);
+    CHECK(parallel::global_count(comm, s.n_owned) == 2000);
+}
+
+TEST_CASE("rebalance rejects bad arguments", "[parallel][rebalance]") {
+    const Comm comm(MPI_COMM_WORLD);
+    SlabDecomposition dec(MPI_COMM_WORLD, 0.0, 1.0);
+    const std::vector<Real> z{0.1, 0.2}, c{1, 1}, c_bad{1, -1}, c_short{1};
+    CHECK_THROWS_AS(dec.rebalance(z, c, 0.0, 0.05), InputError);
+    CHECK_THROWS_AS(dec.rebalance(z, c, 1.0 / comm.size() + 1e-9, 0.05), InputError);
+    CHECK_THROWS_AS(dec.rebalance(z, c, 0.01, 1.0), InputError);
+    CHECK_THROWS_AS(dec.rebalance(z, c_bad, 0.01, 0.05), InputError);
+    CHECK_THROWS_AS(dec.rebalance(z, c_short, 0.01, 0.05), InputError);
+    try {
+        dec.rebalance(z, c, -1.0, 0.05);
+    } catch (const InputError& e) {
+        CHECK(e.key() == "min_thickness");
+        CHECK(e.why().find("(0,") != std::string::npos);
+    }
+    // uniform charge, generous tolerance: no change
+    std::vector<Real> zu, cu;
+    for (int k = 0; k < 100; ++k) {
+        const Real zz = (comm.rank() + (k + 0.5) / 100.0) / comm.size();
+        zu.push_back(zz);
+        cu.push_back(1.0);
+    }
+    CHECK_FALSE(dec.rebalance(zu, cu, 0.01, 0.05));
+}
+
+TEST_CASE("Comm reductions", "[parallel][comm]") {
+    Comm comm(MPI_COMM_WORLD);
+    const int p = comm.size(), r = comm.rank();
+    CHECK(comm.sum(static_cast<Real>(r + 1)) == Approx(p * (p + 1) / 2.0));
+    CHECK(comm.max(static_cast<Real>(r)) == p - 1);
+    CHECK(comm.min(static_cast<Real>(r) + 0.5) == 0.5);
+    CHECK(comm.sum(std::int64_t{1} << 40) == (std::int64_t{1} << 40) * p);
+    CHECK(comm.max(static_cast<std::int64_t>(-r)) == 0);
+    CHECK(comm.min(static_cast<std::int64_t>(-r)) == -(p - 1));
+    CHECK(comm.sum(1) == p);
+    std::vector<Real> v{1.0, static_cast<Real>(r)};
+    comm.sum_in_place(v);
+    CHECK(v[0] == p);
+    CHECK(v[1] == p * (p - 1) / 2.0);
+    std::vector<Real> w{static_cast<Real>(r), static_cast<Real>(-r)};
+    comm.max_in_place(w);
+    CHECK(w == std::vector<Real>{static_cast<Real>(p - 1), 0.0});
+    CHECK(parallel::global_count(comm, 3) == 3 * p);
+    Comm moved(std::move(comm));
+    CHECK(moved.size() == p);
+    CHECK(comm.get() == MPI_COMM_NULL);
+    int cmp = 0;
+    MPI_Comm_compare(moved.get(), MPI_COMM_WORLD, &cmp);
+    CHECK(cmp == MPI_CONGRUENT); // a duplicate, not the same communicator
+    moved.barrier();
+}
