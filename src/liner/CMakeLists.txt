@@ -1,1 +1,4 @@
-mw_module(NAME liner PUBLIC mw::core)
+mw_module(NAME liner
+  SOURCES lifter_grid.cpp mill.cpp
+  PUBLIC mw::core mw::geometry
+  PRIVATE fmt::fmt)

@@ -1,0 +1,108 @@
+#pragma once
+/// \file
+/// Triangulated surfaces: vertices as interleaved doubles, triangles, edge and vertex adjacency,
+/// connected patches, and the sphere-surface contact rule (docs/geometry.md §2).
+#include "millwear/core/types.hpp"
+#include "millwear/geometry/triangle.hpp"
+
+#include <array>
+#include <span>
+#include <vector>
+
+namespace mw::geometry {
+
+using Triangle = std::array<int, 3>;
+
+/// Axis-aligned box.
+struct Box {
+    Vec3 lo = Vec3::Constant(1e300);
+    Vec3 hi = Vec3::Constant(-1e300);
+    void add(const Vec3& p) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+    }
+    /// True when the sphere (c, r) can touch the box.
+    bool touches(const Vec3& c, Real r) const {
+        return (c.array() >= lo.array() - r).all() && (c.array() <= hi.array() + r).all();
+    }
+};
+
+/// A triangle mesh with its adjacency. Triangle t has edge k from vertex k to vertex (k+1)%3 and
+/// normal (v1 - v0) x (v2 - v0) (right-hand rule). Edges are numbered in order of first
+/// appearance; a patch is a set of triangles connected through shared edges or vertices.
+class SurfaceMesh {
+public:
+    SurfaceMesh() = default;
+    /// \param vertices  3 doubles per vertex [m]
+    /// \param triangles vertex indices; throws std::invalid_argument on an index out of range or a
+    ///                  triangle with a repeated vertex
+    SurfaceMesh(std::vector<Real> vertices, std::vector<Triangle> triangles);
+
+    int n_vertices() const noexcept { return static_cast<int>(vertices_.size() / 3); }
+    int n_triangles() const noexcept { return static_cast<int>(triangles_.size()); }
+    int n_edges() const noexcept { return static_cast<int>(edge_vertices_.size()); }
+    int n_patches() const noexcept { return n_patches_; }
+
+    const std::vector<Real>& vertices() const noexcept { return vertices_; }
+    const std::vector<Triangle>& triangles() const noexcept { return triangles_; }
+    Eigen::Map<const Vec3> vertex(int v) const { return Eigen::Map<const Vec3>(&vertices_[3 * v]); }
+    const Triangle& triangle(int t) const { return triangles_[t]; }
+    /// Global edge id of edge k of triangle t.
+    int triangle_edge(int t, int k) const { return triangle_edges_[t][k]; }
+    const std::array<int, 2>& edge_vertices(int e) const { return edge_vertices_[e]; }
+    std::span<const int> edge_triangles(int e) const {
+        return {edge_tris_.data() + edge_tri_start_[e], edge_tris_.data() + edge_tri_start_[e + 1]};
+    }
+    std::span<const int> vertex_triangles(int v) const {
+        return {vert_tris_.data() + vert_tri_start_[v], vert_tris_.data() + vert_tri_start_[v + 1]};
+    }
+    int patch(int t) const { return patch_[t]; }
+    /// Triangles of patch p, ascending.
+    std::span<const int> patch_triangles(int p) const {
+        return {patch_tris_.data() + patch_start_[p], patch_tris_.data() + patch_start_[p + 1]};
+    }
+    const Box& patch_box(int p) const { return patch_boxes_[p]; }
+    const Box& triangle_box(int t) const { return boxes_[t]; }
+    /// Unit normal (right-hand rule), zero for a degenerate triangle.
+    Vec3 normal(int t) const;
+    Real area(int t) const;
+    /// Number of edges with exactly one triangle.
+    int n_boundary_edges() const;
+
+private:
+    std::vector<Real> vertices_;
+    std::vector<Triangle> triangles_;
+    std::vector<std::array<int, 3>> triangle_edges_;
+    std::vector<std::array<int, 2>> edge_vertices_;
+    std::vector<int> edge_tri_start_, edge_tris_;
+    std::vector<int> vert_tri_start_, vert_tris_;
+    std::vector<int> patch_, patch_start_, patch_tris_;
+    std::vector<Box> boxes_, patch_boxes_;
+    int n_patches_ = 0;
+};
+
+/// Most contacts kept per sphere per surface patch.
+inline constexpr int max_contacts_per_patch = 4;
+
+/// One sphere-surface contact.
+struct SurfaceContact {
+    int triangle;    ///< triangle holding the contact point
+    Feature feature; ///< feature of that triangle
+    Vec3 point;      ///< closest point [m]
+    Vec3 normal;     ///< unit, from the sphere centre toward the surface
+    Real overlap;    ///< radius - distance > 0 [m]
+};
+
+/// Sphere-surface contacts of the sphere (centre, radius) with the triangles `candidates` (ids
+/// into `mesh`, any order, duplicates allowed; they must include every triangle of the surface
+/// closer than `radius`). The rule (docs/geometry.md §2): a closest point q of a triangle is a
+/// contact when no other triangle holding q (sharing q's edge or vertex) is strictly closer, i.e.
+/// q is a local minimum of the distance on the surface; coincident contacts (within 1e-9 radius)
+/// are merged, preferring face, then edge, then vertex. Faces are never dropped, so both faces of a
+/// concave fold count; a flat triangulated plane gives exactly one contact, the plane's. At most
+/// max_contacts_per_patch contacts are kept (the deepest), returned ordered by triangle id.
+/// \return number of contacts written to `out`.
+int surface_contacts(const SurfaceMesh& mesh, std::span<const int> candidates, const Vec3& centre,
+                     Real radius, std::array<SurfaceContact, max_contacts_per_patch>& out);
+
+} // namespace mw::geometry

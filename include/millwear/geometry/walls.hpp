@@ -1,0 +1,74 @@
+#pragma once
+/// \file
+/// Static walls of generic scenes: infinite planes and triangle meshes that do not move.
+#include "millwear/geometry/surface_mesh.hpp"
+#include "millwear/geometry/wall_contact.hpp"
+
+#include <string>
+#include <vector>
+
+namespace mw::geometry {
+
+/// A set of static walls. Slots: plane p -> p; then, per mesh patch, max_contacts_per_patch slots.
+/// Facets: the triangles of the meshes in the order they were added (planes have facet -1).
+/// Mesh candidates are found by the patch box and then each triangle's box (O(triangles of the
+/// patches the ball's box touches)); fine for plates and deflectors of up to a few thousand facets.
+class StaticWalls {
+public:
+    /// Infinite one-sided plane through `point` with unit `normal` pointing to the side the balls
+    /// are on. A ball is in contact when (c - point).n < radius; overlap = radius - (c - point).n.
+    /// Throws mw::InputError(source, key, ...) for a zero or non-finite normal.
+    void add_plane(const Vec3& point, const Vec3& normal, TypeId material,
+                   const std::string& source = "<walls>", const std::string& key = "walls.normal");
+    /// A static triangle mesh (every patch is one contact surface, see surface_contacts()).
+    void add_mesh(SurfaceMesh mesh, TypeId material);
+
+    int n_slots() const noexcept { return n_slots_; }
+    int n_facets() const noexcept { return n_facets_; }
+    int n_planes() const noexcept { return static_cast<int>(planes_.size()); }
+    int n_meshes() const noexcept { return static_cast<int>(meshes_.size()); }
+    const SurfaceMesh& mesh(int q) const { return meshes_[q].mesh; }
+
+    /// Calls f(const WallContact&) for every contact of the ball (centre, radius), planes first,
+    /// then meshes in order, patches ascending, contacts of a patch by triangle id.
+    template <class F> void for_each_contact(const Vec3& centre, Real radius, F&& f) const {
+        for (std::size_t p = 0; p < planes_.size(); ++p) {
+            const Plane& pl = planes_[p];
+            const Real d = (centre - pl.point).dot(pl.normal);
+            if (d >= radius) continue;
+            f(WallContact{static_cast<int>(p), -1, pl.material, WallKind::plane,
+                          Vec3(centre - d * pl.normal), Vec3(-pl.normal), radius - d,
+                          Vec3::Zero()});
+        }
+        std::array<SurfaceContact, max_contacts_per_patch> found;
+        for (const MeshEntry& me : meshes_) {
+            for (int p = 0; p < me.mesh.n_patches(); ++p) {
+                if (!me.mesh.patch_box(p).touches(centre, radius)) continue;
+                const int n =
+                    surface_contacts(me.mesh, me.mesh.patch_triangles(p), centre, radius, found);
+                for (int q = 0; q < n; ++q) {
+                    const SurfaceContact& c = found[q];
+                    f(WallContact{me.slot_base + max_contacts_per_patch * p + q,
+                                  me.facet_base + c.triangle, me.material, WallKind::mesh, c.point,
+                                  c.normal, c.overlap, Vec3::Zero()});
+                }
+            }
+        }
+    }
+
+private:
+    struct Plane {
+        Vec3 point, normal;
+        TypeId material;
+    };
+    struct MeshEntry {
+        SurfaceMesh mesh;
+        TypeId material;
+        int slot_base, facet_base;
+    };
+    std::vector<Plane> planes_;
+    std::vector<MeshEntry> meshes_;
+    int n_slots_ = 0, n_facets_ = 0;
+};
+
+} // namespace mw::geometry

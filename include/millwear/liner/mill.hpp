@@ -1,0 +1,159 @@
+#pragma once
+/// \file
+/// The mill's walls: analytic shell (inside of the cylinder rho = R) and end walls (planes z = 0
+/// and z = L), N identical lifters meshed from one LifterGrid, optional static meshes.
+/// Frames (PHYSICS.md §1): mill angle theta = atan2(-x, y); the mill turns anticlockwise seen from
+/// +z with omega z-hat; `rotation` phi is the angle the mill has turned (omega t for a constant
+/// speed). Lifter k's leading edge is at mill angle theta0 + k 2 pi / N + phi; its node (s, h, z)
+/// is at mill angle theta_k - s/R, radius R - h.
+#include "millwear/geometry/surface_mesh.hpp"
+#include "millwear/geometry/wall_contact.hpp"
+#include "millwear/geometry/walls.hpp"
+#include "millwear/liner/lifter_grid.hpp"
+
+#include <cmath>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+namespace mw::liner {
+
+struct MillConfig {
+    Real radius = 0;     ///< shell radius R = D/2 [m]
+    Real length = 0;     ///< L [m]
+    int n_lifters = 0;   ///< N >= 0 (0: smooth shell)
+    Real theta0_deg = 0; ///< mill angle of lifter 0's leading edge at rotation 0 [deg]
+    TypeId shell_material = 0, end_wall_material = 0, lifter_material = 0;
+    Real clearance = 0;            ///< lifters must satisfy max h < R - clearance [m]
+    std::string source = "<mill>"; ///< file named in error messages
+};
+
+/// Mill walls and their contact lookup. Slots: 0 shell, 1 end wall z = 0, 2 end wall z = L,
+/// 3 + 4k + c lifter k (contact c), then the static meshes. Facets: lifter k local facet f has
+/// global index k * facets_per_lifter() + f; static meshes follow. Local facet numbering of a
+/// lifter: top cells 2 (i m + j) + {0, 1}, then the leading flank 2n m + 2j + {0, 1}, then the
+/// trailing flank (flanks only where the initial profile starts/ends above the shell).
+class MillLiner {
+public:
+    struct FacetInfo {
+        int lifter; ///< -1 for a static mesh facet
+        int i;      ///< cell index around the profile; -1 leading flank, n trailing flank
+        int j;      ///< cell index along z
+        Real area;  ///< [m^2]
+    };
+
+    /// Validates (mw::InputError naming cfg.source): R, L > 0, N >= 0, the grid spans z in [0, L],
+    /// the lifter is narrower than its pitch 2 pi R / N, max h < R - clearance, s strictly
+    /// increasing, flanks consistent, CGAL mesh check passes.
+    MillLiner(const MillConfig& cfg, LifterGrid grid);
+    /// Mill with a smooth shell (no lifters).
+    explicit MillLiner(const MillConfig& cfg);
+
+    /// A non-rotating mesh (e.g. a deflector plate), lab frame.
+    void add_static_mesh(geometry::SurfaceMesh mesh, TypeId material);
+
+    /// New node heights y'(i, j) (see LifterGrid::set_heights); rebuilds the lifter mesh and its
+    /// bins. Throws mw::RunFailure when the worn mesh is invalid (inverted or self-intersecting
+    /// facets, a lifter taller than R - clearance); the liner keeps its previous heights then.
+    void set_heights(std::span<const Real> heights);
+
+    /// Calls f(const geometry::WallContact&) for every contact of the ball (centre, radius) at
+    /// mill rotation `rotation` [rad] and speed `omega` [rad/s]: shell, end walls, lifters (sector
+    /// lookup, both neighbours near a sector boundary), static meshes.
+    template <class F>
+    void for_each_contact(const Vec3& centre, Real radius, Real rotation, Real omega, F&& f) const {
+        using geometry::WallContact;
+        using geometry::WallKind;
+        auto wall_velocity = [omega](const Vec3& p) {
+            return Vec3(-omega * p.y(), omega * p.x(), 0);
+        };
+        const Real rho2 = centre.x() * centre.x() + centre.y() * centre.y();
+        const Real free = wall_free_radius_ - radius;
+        if (free <= 0 || rho2 >= free * free) {
+            const Real rho = std::sqrt(rho2);
+            if (rho > 0 && R_ - rho < radius) {
+                const Vec3 n(centre.x() / rho, centre.y() / rho, 0);
+                const Vec3 p(R_ * n.x(), R_ * n.y(), centre.z());
+                f(WallContact{0, -1, cfg_.shell_material, WallKind::shell, p, n,
+                              radius - (R_ - rho), wall_velocity(p)});
+            }
+            if (n_lifters() > 0) {
+                lifter_contacts(centre, radius, rotation, omega, &sink<F>, &f);
+            }
+        }
+        if (centre.z() < radius) {
+            const Vec3 p(centre.x(), centre.y(), 0);
+            f(WallContact{1, -1, cfg_.end_wall_material, WallKind::end_wall, p, Vec3(0, 0, -1),
+                          radius - centre.z(), wall_velocity(p)});
+        }
+        if (L_ - centre.z() < radius) {
+            const Vec3 p(centre.x(), centre.y(), L_);
+            f(WallContact{2, -1, cfg_.end_wall_material, WallKind::end_wall, p, Vec3(0, 0, 1),
+                          radius - (L_ - centre.z()), wall_velocity(p)});
+        }
+        if (statics_.n_meshes() > 0) {
+            statics_.for_each_contact(centre, radius, [&](const WallContact& c) {
+                WallContact d = c;
+                d.slot += static_slot_base();
+                d.facet += static_facet_base();
+                d.kind = WallKind::static_mesh;
+                f(d);
+            });
+        }
+    }
+
+    int n_slots() const noexcept { return static_slot_base() + statics_.n_slots(); }
+    int n_facets() const noexcept { return static_facet_base() + statics_.n_facets(); }
+    int n_lifters() const noexcept { return cfg_.n_lifters; }
+    int facets_per_lifter() const noexcept { return reference_.n_triangles(); }
+    const FacetInfo& facet(int global) const { return facets_[static_cast<std::size_t>(global)]; }
+    /// Largest node height of the lifters [m] (0 without lifters).
+    Real h_max() const noexcept { return h_max_; }
+    /// Balls with rho < wall_free_radius() - radius touch neither shell nor lifters [m].
+    Real wall_free_radius() const noexcept { return wall_free_radius_; }
+    Real radius() const noexcept { return R_; }
+    Real length() const noexcept { return L_; }
+    Real pitch_angle() const noexcept { return 2 * pi / std::max(1, cfg_.n_lifters); }
+    /// Mill angle [rad] of lifter k's leading edge at rotation phi (not wrapped).
+    Real leading_edge_angle(int k, Real rotation) const {
+        return theta0_ + k * pitch_angle() + rotation;
+    }
+    const MillConfig& config() const noexcept { return cfg_; }
+    const LifterGrid& grid() const noexcept { return grid_; }
+    /// Lifter 0 at rotation 0 (mill frame): the reference mesh the lookup uses.
+    const geometry::SurfaceMesh& reference_lifter() const noexcept { return reference_; }
+    /// Lifter k in the lab frame at rotation phi (facets in local order).
+    geometry::SurfaceMesh lifter_mesh(int k, Real rotation) const;
+    /// All lifters in the lab frame at rotation phi; triangle t is global facet t.
+    geometry::SurfaceMesh lifters_mesh(Real rotation) const;
+    const geometry::StaticWalls& static_walls() const noexcept { return statics_; }
+
+private:
+    using Sink = void (*)(void*, const geometry::WallContact&);
+    template <class F> static void sink(void* ctx, const geometry::WallContact& c) {
+        (*static_cast<std::remove_reference_t<F>*>(ctx))(c);
+    }
+    void lifter_contacts(const Vec3& centre, Real radius, Real rotation, Real omega, Sink sink,
+                         void* ctx) const;
+    int static_slot_base() const noexcept {
+        return 3 + geometry::max_contacts_per_patch * cfg_.n_lifters;
+    }
+    int static_facet_base() const noexcept { return cfg_.n_lifters * facets_per_lifter(); }
+    /// Builds the reference mesh, bins and facet table from grid_; returns "" or the problem.
+    std::string build();
+
+    MillConfig cfg_;
+    LifterGrid grid_;
+    Real R_ = 0, L_ = 0, theta0_ = 0;
+    bool leading_flank_ = false, trailing_flank_ = false;
+    geometry::SurfaceMesh reference_;
+    std::vector<FacetInfo> facets_;
+    geometry::StaticWalls statics_;
+    Real h_max_ = 0, wall_free_radius_ = 0;
+    // (s, z) bins of the reference lifter's facets.
+    Real bin_s0_ = 0, bin_ds_ = 1, bin_dz_ = 1;
+    int bins_s_ = 1, bins_z_ = 1;
+    std::vector<int> bin_start_, bin_facets_;
+};
+
+} // namespace mw::liner

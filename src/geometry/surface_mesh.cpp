@@ -1,0 +1,253 @@
+#include "millwear/geometry/surface_mesh.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace mw::geometry {
+
+namespace {
+
+/// Compressed rows from (row, value) pairs, rows sorted, values in insertion order.
+void build_csr(int n_rows, const std::vector<std::pair<int, int>>& pairs, std::vector<int>& start,
+               std::vector<int>& values) {
+    start.assign(static_cast<std::size_t>(n_rows) + 1, 0);
+    for (const auto& pr : pairs) ++start[static_cast<std::size_t>(pr.first) + 1];
+    std::partial_sum(start.begin(), start.end(), start.begin());
+    values.resize(pairs.size());
+    std::vector<int> fill(start.begin(), start.end() - 1);
+    for (const auto& pr : pairs) values[static_cast<std::size_t>(fill[pr.first]++)] = pr.second;
+}
+
+int find_root(std::vector<int>& parent, int a) {
+    while (parent[a] != a) {
+        parent[a] = parent[parent[a]];
+        a = parent[a];
+    }
+    return a;
+}
+
+} // namespace
+
+SurfaceMesh::SurfaceMesh(std::vector<Real> vertices, std::vector<Triangle> triangles)
+    : vertices_(std::move(vertices))
+    , triangles_(std::move(triangles)) {
+    if (vertices_.size() % 3 != 0) {
+        throw std::invalid_argument("SurfaceMesh: vertex array length is not a multiple of 3");
+    }
+    const int nv = n_vertices();
+    const int nt = n_triangles();
+    for (int t = 0; t < nt; ++t) {
+        const auto& tri = triangles_[t];
+        for (int k = 0; k < 3; ++k) {
+            if (tri[k] < 0 || tri[k] >= nv) {
+                throw std::invalid_argument("SurfaceMesh: triangle " + std::to_string(t) +
+                                            " has vertex index " + std::to_string(tri[k]) +
+                                            " outside [0, " + std::to_string(nv) + ")");
+            }
+        }
+        if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2]) {
+            throw std::invalid_argument("SurfaceMesh: triangle " + std::to_string(t) +
+                                        " repeats a vertex");
+        }
+    }
+    // Edges, numbered in order of first appearance.
+    std::map<std::pair<int, int>, int> edge_id;
+    triangle_edges_.assign(triangles_.size(), std::array<int, 3>{-1, -1, -1});
+    std::vector<std::pair<int, int>> edge_tri_pairs, vert_tri_pairs;
+    for (int t = 0; t < nt; ++t) {
+        for (int k = 0; k < 3; ++k) {
+            const int a = triangles_[t][k], b = triangles_[t][(k + 1) % 3];
+            const auto key = std::minmax(a, b);
+            auto [it, inserted] = edge_id.try_emplace({key.first, key.second}, n_edges());
+            if (inserted) edge_vertices_.push_back({key.first, key.second});
+            triangle_edges_[t][k] = it->second;
+            edge_tri_pairs.emplace_back(it->second, t);
+            vert_tri_pairs.emplace_back(triangles_[t][k], t);
+        }
+    }
+    std::stable_sort(edge_tri_pairs.begin(), edge_tri_pairs.end(),
+                     [](const auto& x, const auto& y) { return x.first < y.first; });
+    std::stable_sort(vert_tri_pairs.begin(), vert_tri_pairs.end(),
+                     [](const auto& x, const auto& y) { return x.first < y.first; });
+    build_csr(n_edges(), edge_tri_pairs, edge_tri_start_, edge_tris_);
+    build_csr(nv, vert_tri_pairs, vert_tri_start_, vert_tris_);
+
+    // Patches: union-find over shared vertices (hence also shared edges).
+    std::vector<int> parent(static_cast<std::size_t>(nt));
+    std::iota(parent.begin(), parent.end(), 0);
+    for (int v = 0; v < nv; ++v) {
+        const auto tris = vertex_triangles(v);
+        for (std::size_t q = 1; q < tris.size(); ++q) {
+            const int ra = find_root(parent, tris[0]), rb = find_root(parent, tris[q]);
+            if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
+        }
+    }
+    patch_.assign(static_cast<std::size_t>(nt), -1);
+    std::vector<int> root_patch(static_cast<std::size_t>(nt), -1);
+    for (int t = 0; t < nt; ++t) {
+        const int r = find_root(parent, t);
+        if (root_patch[r] < 0) root_patch[r] = n_patches_++;
+        patch_[t] = root_patch[r];
+    }
+    std::vector<std::pair<int, int>> patch_pairs;
+    for (int t = 0; t < nt; ++t) patch_pairs.emplace_back(patch_[t], t);
+    std::stable_sort(patch_pairs.begin(), patch_pairs.end(),
+                     [](const auto& x, const auto& y) { return x.first < y.first; });
+    build_csr(n_patches_, patch_pairs, patch_start_, patch_tris_);
+    boxes_.assign(triangles_.size(), Box{});
+    patch_boxes_.assign(static_cast<std::size_t>(n_patches_), Box{});
+    for (int t = 0; t < nt; ++t) {
+        for (int k = 0; k < 3; ++k) boxes_[t].add(vertex(triangles_[t][k]));
+        patch_boxes_[patch_[t]].add(boxes_[t].lo);
+        patch_boxes_[patch_[t]].add(boxes_[t].hi);
+    }
+}
+
+Vec3 SurfaceMesh::normal(int t) const {
+    const auto& tri = triangles_[t];
+    const Vec3 n = (vertex(tri[1]) - vertex(tri[0])).cross(vertex(tri[2]) - vertex(tri[0]));
+    const Real len = n.norm();
+    return len > 0 ? Vec3(n / len) : Vec3::Zero();
+}
+
+Real SurfaceMesh::area(int t) const {
+    const auto& tri = triangles_[t];
+    return Real(0.5) *
+           (vertex(tri[1]) - vertex(tri[0])).cross(vertex(tri[2]) - vertex(tri[0])).norm();
+}
+
+int SurfaceMesh::n_boundary_edges() const {
+    int count = 0;
+    for (int e = 0; e < n_edges(); ++e) count += edge_triangles(e).size() == 1 ? 1 : 0;
+    return count;
+}
+
+namespace {
+
+struct Hit {
+    int triangle;
+    Feature feature;
+    Vec3 point;
+    Real d2;
+    bool keep;
+};
+
+int feature_rank(Feature f) {
+    return f == Feature::face ? 0 : (is_edge(f) ? 1 : 2);
+}
+
+} // namespace
+
+int surface_contacts(const SurfaceMesh& mesh, std::span<const int> candidates, const Vec3& centre,
+                     Real radius, std::array<SurfaceContact, max_contacts_per_patch>& out) {
+    constexpr std::size_t inline_capacity = 48;
+    std::array<Hit, inline_capacity> inline_hits;
+    std::vector<Hit> heap_hits;
+    std::size_t n_hits = 0;
+    auto hit_at = [&](std::size_t q) -> Hit& {
+        return q < inline_capacity ? inline_hits[q] : heap_hits[q - inline_capacity];
+    };
+    const Real r2 = radius * radius;
+    for (const int t : candidates) {
+        if (!mesh.triangle_box(t).touches(centre, radius)) continue;
+        bool seen = false;
+        for (std::size_t q = 0; q < n_hits && !seen; ++q) seen = hit_at(q).triangle == t;
+        if (seen) continue;
+        const auto& tri = mesh.triangle(t);
+        const ClosestPoint cp = closest_point_triangle(centre, mesh.vertex(tri[0]),
+                                                       mesh.vertex(tri[1]), mesh.vertex(tri[2]));
+        const Real d2 = (cp.point - centre).squaredNorm();
+        if (d2 >= r2) continue;
+        const Hit h{t, cp.feature, cp.point, d2, true};
+        if (n_hits < inline_capacity) {
+            inline_hits[n_hits] = h;
+        } else {
+            heap_hits.push_back(h);
+        }
+        ++n_hits;
+    }
+    auto d2_of = [&](int t) {
+        for (std::size_t q = 0; q < n_hits; ++q) {
+            if (hit_at(q).triangle == t) return hit_at(q).d2;
+        }
+        return Real(-1);
+    };
+    // Local-minimum test: drop an edge/vertex point if a triangle holding it is strictly closer.
+    for (std::size_t q = 0; q < n_hits; ++q) {
+        Hit& h = hit_at(q);
+        if (h.feature == Feature::face) continue;
+        const int k = feature_index(h.feature);
+        std::span<const int> holders = is_edge(h.feature)
+                                           ? mesh.edge_triangles(mesh.triangle_edge(h.triangle, k))
+                                           : mesh.vertex_triangles(mesh.triangle(h.triangle)[k]);
+        for (const int t : holders) {
+            if (t == h.triangle) continue;
+            const Real d2 = d2_of(t);
+            if (d2 >= 0 && d2 < h.d2) {
+                h.keep = false;
+                break;
+            }
+        }
+    }
+    // Merge coincident contacts: keep the best ranked (face, edge, vertex; then closer; then id).
+    const Real merge2 = Real(1e-18) * r2;
+    auto better = [](const Hit& a, const Hit& b) {
+        const int ra = feature_rank(a.feature), rb = feature_rank(b.feature);
+        if (ra != rb) return ra < rb;
+        if (a.d2 != b.d2) return a.d2 < b.d2;
+        return a.triangle < b.triangle;
+    };
+    for (std::size_t q = 0; q < n_hits; ++q) {
+        Hit& a = hit_at(q);
+        if (!a.keep) continue;
+        for (std::size_t u = q + 1; u < n_hits; ++u) {
+            Hit& b = hit_at(u);
+            if (!b.keep || (a.point - b.point).squaredNorm() > merge2) continue;
+            if (better(b, a)) {
+                a.keep = false;
+                break;
+            }
+            b.keep = false;
+        }
+    }
+    // The deepest max_contacts_per_patch survivors, ordered by triangle id.
+    std::array<const Hit*, max_contacts_per_patch> best{};
+    int n_best = 0;
+    for (std::size_t q = 0; q < n_hits; ++q) {
+        const Hit& h = hit_at(q);
+        if (!h.keep) continue;
+        auto deeper = [](const Hit* a, const Hit* b) {
+            return a->d2 != b->d2 ? a->d2 < b->d2 : a->triangle < b->triangle;
+        };
+        if (n_best < max_contacts_per_patch) {
+            best[n_best++] = &h;
+        } else {
+            auto worst = std::max_element(best.begin(), best.end(), deeper);
+            if (deeper(&h, *worst)) *worst = &h;
+        }
+    }
+    for (int q = 1; q < n_best; ++q) { // insertion sort by triangle id (at most 4 entries)
+        for (int u = q; u > 0 && best[u]->triangle < best[u - 1]->triangle; --u) {
+            std::swap(best[u], best[u - 1]);
+        }
+    }
+    for (int q = 0; q < n_best; ++q) {
+        const Hit& h = *best[q];
+        const Real d = std::sqrt(h.d2);
+        Vec3 n;
+        if (d > Real(1e-12) * radius) {
+            n = (h.point - centre) / d;
+        } else {
+            n = -mesh.normal(h.triangle); // centre on the surface: push out along the face normal
+        }
+        out[q] = SurfaceContact{h.triangle, h.feature, h.point, n, radius - d};
+    }
+    return n_best;
+}
+
+} // namespace mw::geometry

@@ -1,0 +1,409 @@
+#include "millwear/liner/mill.hpp"
+
+#include "millwear/core/error.hpp"
+#include "millwear/geometry/mesh_check.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <utility>
+
+namespace mw::liner {
+
+namespace {
+
+/// Anticlockwise rotation about z by angle a (mill angle theta -> theta + a).
+Vec3 rotate_z(const Vec3& p, Real a) {
+    const Real c = std::cos(a), s = std::sin(a);
+    return {c * p.x() - s * p.y(), s * p.x() + c * p.y(), p.z()};
+}
+
+/// x wrapped into [lo, lo + period).
+Real wrap(Real x, Real lo, Real period) {
+    Real y = std::fmod(x - lo, period);
+    if (y < 0) y += period;
+    return lo + y;
+}
+
+} // namespace
+
+MillLiner::MillLiner(const MillConfig& cfg)
+    : MillLiner(cfg, LifterGrid{}) {}
+
+MillLiner::MillLiner(const MillConfig& cfg, LifterGrid grid)
+    : cfg_(cfg)
+    , grid_(std::move(grid))
+    , R_(cfg.radius)
+    , L_(cfg.length)
+    , theta0_(cfg.theta0_deg * pi / 180) {
+    const std::string& src = cfg_.source;
+    if (!(R_ > 0) || !std::isfinite(R_)) {
+        throw InputError(src, "mill.diameter", fmt::format("must be > 0, got radius {}", R_));
+    }
+    if (!(L_ > 0) || !std::isfinite(L_)) {
+        throw InputError(src, "mill.length", fmt::format("must be > 0, got {}", L_));
+    }
+    if (cfg_.n_lifters < 0) {
+        throw InputError(src, "lifters.count", fmt::format("must be >= 0, got {}", cfg_.n_lifters));
+    }
+    if (!(cfg_.clearance >= 0 && cfg_.clearance < R_)) {
+        throw InputError(src, "lifters.clearance",
+                         fmt::format("must be in [0, R = {}) m, got {}", R_, cfg_.clearance));
+    }
+    if (!std::isfinite(theta0_)) throw InputError(src, "lifters.theta0", "must be finite");
+    wall_free_radius_ = R_;
+    if (cfg_.n_lifters == 0) return;
+    if (grid_.n() < 1 || grid_.m() < 1 || grid_.h.size() != grid_.index(grid_.n(), grid_.m()) + 1 ||
+        grid_.s.size() != grid_.h.size()) {
+        throw InputError(src, "lifters", "lifter grid needs >= 2 s nodes and >= 2 z nodes");
+    }
+    if (std::abs(grid_.z_nodes.front()) > 1e-9 * L_ ||
+        std::abs(grid_.z_nodes.back() - L_) > 1e-9 * L_) {
+        throw InputError(src, "lifters.axial_segments",
+                         fmt::format("the lifter grid must run from z = 0 to the mill length {} m, "
+                                     "got {} .. {}",
+                                     L_, grid_.z_nodes.front(), grid_.z_nodes.back()));
+    }
+    for (int j = 1; j <= grid_.m(); ++j) {
+        if (!(grid_.z_nodes[j] > grid_.z_nodes[j - 1])) {
+            throw InputError(src, "lifters.axial_segments", "z nodes must increase strictly");
+        }
+    }
+    const Real tiny = 1e-12 * R_;
+    int lead = 0, trail = 0;
+    for (int j = 0; j <= grid_.m(); ++j) {
+        lead += grid_.h0[grid_.index(0, j)] > tiny ? 1 : 0;
+        trail += grid_.h0[grid_.index(grid_.n(), j)] > tiny ? 1 : 0;
+    }
+    if ((lead != 0 && lead != grid_.m() + 1) || (trail != 0 && trail != grid_.m() + 1)) {
+        throw InputError(src, "lifters.profile",
+                         "the first (last) profile node must be above the shell (h > 0) at every "
+                         "z, or on the shell (h = 0) at every z");
+    }
+    leading_flank_ = lead > 0;
+    trailing_flank_ = trail > 0;
+    // Width against the pitch, heights against the radius, s order.
+    Real s_min = 1e300, s_max = -1e300;
+    for (std::size_t q = 0; q < grid_.s.size(); ++q) {
+        s_min = std::min(s_min, grid_.s[q]);
+        s_max = std::max(s_max, grid_.s[q]);
+    }
+    const Real pitch_arc = 2 * pi * R_ / cfg_.n_lifters;
+    if (!(s_max - s_min < pitch_arc)) {
+        throw InputError(
+            src, "lifters",
+            fmt::format("lifter width {:.6g} m must be less than its pitch 2 pi R / N = "
+                        "{:.6g} m (R = {} m, N = {})",
+                        s_max - s_min, pitch_arc, R_, cfg_.n_lifters));
+    }
+    for (int i = 0; i <= grid_.n(); ++i) {
+        for (int j = 0; j <= grid_.m(); ++j) {
+            const Real h = grid_.h[grid_.index(i, j)];
+            if (!(h < R_ - cfg_.clearance) || !std::isfinite(h)) {
+                throw InputError(src, "lifters",
+                                 fmt::format("lifter height {:.6g} m at node ({}, {}) must be less "
+                                             "than R - clearance = {:.6g} m",
+                                             h, i, j, R_ - cfg_.clearance));
+            }
+            if (i > 0 && !(grid_.s[grid_.index(i, j)] > grid_.s[grid_.index(i - 1, j)])) {
+                throw InputError(src, "lifters.profile",
+                                 fmt::format("s must increase strictly from the leading edge: node "
+                                             "{} has s = {} m after {} m",
+                                             i, grid_.s[grid_.index(i, j)],
+                                             grid_.s[grid_.index(i - 1, j)]));
+            }
+        }
+    }
+    const std::string problem = build();
+    if (!problem.empty()) throw InputError(src, "lifters", "invalid lifter mesh: " + problem);
+}
+
+std::string MillLiner::build() {
+    const int n = grid_.n(), m = grid_.m();
+    auto node_point = [&](Real s, Real h, Real z) {
+        const Real th = theta0_ - s / R_, rho = R_ - h;
+        return Vec3(-rho * std::sin(th), rho * std::cos(th), z);
+    };
+    std::vector<Real> v;
+    std::vector<Real> vs; // s coordinate of every vertex
+    auto add_vertex = [&](Real s, Real h, Real z) {
+        const Vec3 p = node_point(s, h, z);
+        v.insert(v.end(), {p.x(), p.y(), p.z()});
+        vs.push_back(s);
+    };
+    for (int i = 0; i <= n; ++i) {
+        for (int j = 0; j <= m; ++j) {
+            add_vertex(grid_.s[grid_.index(i, j)], grid_.h[grid_.index(i, j)], grid_.z_nodes[j]);
+        }
+    }
+    const int top = (n + 1) * (m + 1);
+    const int lead_base = top;
+    const int trail_base = top + (leading_flank_ ? m + 1 : 0);
+    if (leading_flank_) {
+        for (int j = 0; j <= m; ++j) add_vertex(grid_.s[grid_.index(0, j)], 0, grid_.z_nodes[j]);
+    }
+    if (trailing_flank_) {
+        for (int j = 0; j <= m; ++j) add_vertex(grid_.s[grid_.index(n, j)], 0, grid_.z_nodes[j]);
+    }
+    auto P = [&](int i, int j) { return i * (m + 1) + j; };
+    std::vector<geometry::Triangle> tris;
+    std::vector<FacetInfo> info;
+    for (int i = 0; i < n; ++i) {
+        for (int j = 0; j < m; ++j) {
+            tris.push_back({P(i, j), P(i + 1, j), P(i, j + 1)});
+            tris.push_back({P(i + 1, j), P(i + 1, j + 1), P(i, j + 1)});
+            info.push_back({0, i, j, 0});
+            info.push_back({0, i, j, 0});
+        }
+    }
+    if (leading_flank_) {
+        for (int j = 0; j < m; ++j) {
+            tris.push_back({lead_base + j, P(0, j), lead_base + j + 1});
+            tris.push_back({P(0, j), P(0, j + 1), lead_base + j + 1});
+            info.push_back({0, -1, j, 0});
+            info.push_back({0, -1, j, 0});
+        }
+    }
+    if (trailing_flank_) {
+        for (int j = 0; j < m; ++j) {
+            tris.push_back({trail_base + j, trail_base + j + 1, P(n, j)});
+            tris.push_back({P(n, j), trail_base + j + 1, P(n, j + 1)});
+            info.push_back({0, n, j, 0});
+            info.push_back({0, n, j, 0});
+        }
+    }
+    geometry::SurfaceMesh mesh(std::move(v), std::move(tris));
+    // Orientation: top facets face the axis, the leading flank faces the rotation (+e_theta),
+    // the trailing flank faces against it. Zero-area flank facets (a flank worn to the shell)
+    // are kept in the numbering but left out of the checks and the lookup.
+    const Real tiny_area = 1e-14 * R_ * R_;
+    std::vector<char> active(static_cast<std::size_t>(mesh.n_triangles()), 1);
+    std::vector<geometry::Triangle> checked;
+    int inverted = 0;
+    for (int t = 0; t < mesh.n_triangles(); ++t) {
+        const auto& tri = mesh.triangle(t);
+        const Vec3 c = (mesh.vertex(tri[0]) + mesh.vertex(tri[1]) + mesh.vertex(tri[2])) / 3;
+        const Real rho = std::hypot(c.x(), c.y());
+        const Vec3 e_rho(c.x() / rho, c.y() / rho, 0), e_theta(-c.y() / rho, c.x() / rho, 0);
+        info[t].area = mesh.area(t);
+        const bool flank = info[t].i < 0 || info[t].i >= n;
+        if (flank && info[t].area <= tiny_area) {
+            active[t] = 0;
+            continue;
+        }
+        const Vec3 nn = mesh.normal(t);
+        const Real facing = info[t].i < 0    ? nn.dot(e_theta)
+                            : info[t].i >= n ? -nn.dot(e_theta)
+                                             : -nn.dot(e_rho);
+        if (!(facing > 0)) ++inverted;
+        checked.push_back(tri);
+    }
+    if (inverted > 0) {
+        return fmt::format("{} facet(s) inverted (normal not facing the charge): nodes crossed "
+                           "or s not increasing",
+                           inverted);
+    }
+    const geometry::MeshCheck chk = geometry::check_mesh_cgal(mesh.vertices(), checked);
+    if (!chk.valid()) return chk.describe();
+
+    // Accept: facet table, bins, radii.
+    reference_ = std::move(mesh);
+    facets_.clear();
+    for (int k = 0; k < cfg_.n_lifters; ++k) {
+        for (FacetInfo fi : info) {
+            fi.lifter = k;
+            facets_.push_back(fi);
+        }
+    }
+    for (int q = 0; q < statics_.n_meshes(); ++q) {
+        const auto& sm = statics_.mesh(q);
+        for (int t = 0; t < sm.n_triangles(); ++t) facets_.push_back({-1, -1, -1, sm.area(t)});
+    }
+    h_max_ = *std::max_element(grid_.h.begin(), grid_.h.end());
+    wall_free_radius_ = R_;
+    for (int t = 0; t < reference_.n_triangles(); ++t) {
+        if (!active[t]) continue;
+        const auto& tri = reference_.triangle(t);
+        auto flat = [&](int k) {
+            const auto p = reference_.vertex(tri[k]);
+            return Vec3(p.x(), p.y(), 0);
+        };
+        const auto cp = geometry::closest_point_triangle(Vec3::Zero(), flat(0), flat(1), flat(2));
+        wall_free_radius_ = std::min(wall_free_radius_, cp.point.norm() * (1 - 1e-12));
+    }
+    const Real s_lo = *std::min_element(vs.begin(), vs.end());
+    const Real s_hi = *std::max_element(vs.begin(), vs.end());
+    bins_s_ = std::max(1, n);
+    bins_z_ = std::max(1, m);
+    bin_s0_ = s_lo;
+    bin_ds_ = s_hi > s_lo ? (s_hi - s_lo) / bins_s_ : 1;
+    bin_dz_ = L_ / bins_z_;
+    auto bin_s = [&](Real s) {
+        return std::clamp(static_cast<int>(std::floor((s - bin_s0_) / bin_ds_)), 0, bins_s_ - 1);
+    };
+    auto bin_z = [&](Real z) {
+        return std::clamp(static_cast<int>(std::floor(z / bin_dz_)), 0, bins_z_ - 1);
+    };
+    std::vector<std::vector<int>> bins(static_cast<std::size_t>(bins_s_ * bins_z_));
+    for (int t = 0; t < reference_.n_triangles(); ++t) {
+        if (!active[t]) continue;
+        const auto& tri = reference_.triangle(t);
+        Real a0 = 1e300, a1 = -1e300, z0 = 1e300, z1 = -1e300;
+        for (const int q : tri) {
+            a0 = std::min(a0, vs[q]);
+            a1 = std::max(a1, vs[q]);
+            z0 = std::min(z0, reference_.vertex(q).z());
+            z1 = std::max(z1, reference_.vertex(q).z());
+        }
+        for (int bs = bin_s(a0); bs <= bin_s(a1); ++bs) {
+            for (int bz = bin_z(z0); bz <= bin_z(z1); ++bz) bins[bs * bins_z_ + bz].push_back(t);
+        }
+    }
+    bin_start_.assign(1, 0);
+    bin_facets_.clear();
+    for (const auto& b : bins) {
+        bin_facets_.insert(bin_facets_.end(), b.begin(), b.end());
+        bin_start_.push_back(static_cast<int>(bin_facets_.size()));
+    }
+    return {};
+}
+
+void MillLiner::add_static_mesh(geometry::SurfaceMesh mesh, TypeId material) {
+    for (int t = 0; t < mesh.n_triangles(); ++t) facets_.push_back({-1, -1, -1, mesh.area(t)});
+    statics_.add_mesh(std::move(mesh), material);
+}
+
+void MillLiner::set_heights(std::span<const Real> heights) {
+    if (cfg_.n_lifters == 0) throw std::invalid_argument("MillLiner::set_heights: no lifters");
+    const LifterGrid previous = grid_;
+    grid_.set_heights(heights);
+    std::string problem;
+    for (int i = 0; i <= grid_.n() && problem.empty(); ++i) {
+        for (int j = 0; j <= grid_.m() && problem.empty(); ++j) {
+            const Real h = grid_.h[grid_.index(i, j)];
+            if (!(h < R_ - cfg_.clearance)) {
+                problem =
+                    fmt::format("node ({}, {}) height {:.6g} m reaches R - clearance", i, j, h);
+            } else if ((i == 0 && leading_flank_) || (i == grid_.n() && trailing_flank_)) {
+                if (h < 0) problem = fmt::format("flank node ({}, {}) below the shell", i, j);
+            } else if (i > 0 && !(grid_.s[grid_.index(i, j)] > grid_.s[grid_.index(i - 1, j)])) {
+                problem = fmt::format("nodes {} and {} crossed at z node {}", i - 1, i, j);
+            }
+        }
+    }
+    if (problem.empty()) problem = build();
+    if (!problem.empty()) {
+        grid_ = previous;
+        build();
+        throw RunFailure("worn lifter mesh is invalid, cannot continue: " + problem);
+    }
+}
+
+void MillLiner::lifter_contacts(const Vec3& centre, Real radius, Real rotation, Real omega,
+                                Sink out, void* ctx) const {
+    const int N = cfg_.n_lifters;
+    const Real delta = pitch_angle();
+    const Real rho = std::hypot(centre.x(), centre.y());
+    const bool everywhere = rho <= radius;
+    const Real m_ang = everywhere ? pi : std::asin(radius / rho) * (1 + 1e-9) + 1e-12;
+    const Real s_lo = bin_s0_, s_hi = bin_s0_ + bin_ds_ * bins_s_;
+    // Ball angle ahead of lifter 0's leading edge; lifter k spans [k delta - s_hi/R, k delta -
+    // s_lo/R].
+    const Real b = wrap(std::atan2(-centre.x(), centre.y()) - rotation - theta0_, 0, 2 * pi);
+    int k_lo = static_cast<int>(std::ceil((b + s_lo / R_ - m_ang) / delta));
+    int k_hi = static_cast<int>(std::floor((b + s_hi / R_ + m_ang) / delta));
+    if (k_hi - k_lo + 1 >= N) {
+        k_lo = 0;
+        k_hi = N - 1;
+    }
+    constexpr std::size_t inline_capacity = 256;
+    std::array<int, inline_capacity> inline_cand;
+    std::vector<int> heap_cand;
+    std::array<geometry::SurfaceContact, geometry::max_contacts_per_patch> found;
+    for (int kk = k_lo; kk <= k_hi; ++kk) {
+        const int k = ((kk % N) + N) % N;
+        const Real rot = rotation + k * delta;
+        const Vec3 c = rotate_z(centre, -rot);
+        const Real s_mid = 0.5 * (s_lo + s_hi);
+        const Real s_ball =
+            wrap((theta0_ - std::atan2(-c.x(), c.y())) * R_, s_mid - pi * R_, 2 * pi * R_);
+        const Real ms = m_ang * R_;
+        if (!everywhere && (s_ball + ms < s_lo || s_ball - ms > s_hi)) continue;
+        if (c.z() + radius < 0 || c.z() - radius > L_) continue;
+        const int bs0 =
+            everywhere ? 0
+                       : std::clamp(static_cast<int>(std::floor((s_ball - ms - s_lo) / bin_ds_)), 0,
+                                    bins_s_ - 1);
+        const int bs1 =
+            everywhere ? bins_s_ - 1
+                       : std::clamp(static_cast<int>(std::floor((s_ball + ms - s_lo) / bin_ds_)), 0,
+                                    bins_s_ - 1);
+        const int bz0 =
+            std::clamp(static_cast<int>(std::floor((c.z() - radius) / bin_dz_)), 0, bins_z_ - 1);
+        const int bz1 =
+            std::clamp(static_cast<int>(std::floor((c.z() + radius) / bin_dz_)), 0, bins_z_ - 1);
+        std::size_t n_cand = 0;
+        heap_cand.clear();
+        for (int bs = bs0; bs <= bs1; ++bs) {
+            for (int bz = bz0; bz <= bz1; ++bz) {
+                const int bin = bs * bins_z_ + bz;
+                for (int q = bin_start_[bin]; q < bin_start_[bin + 1]; ++q) {
+                    if (n_cand < inline_capacity) {
+                        inline_cand[n_cand++] = bin_facets_[q];
+                    } else {
+                        if (heap_cand.empty())
+                            heap_cand.assign(inline_cand.begin(), inline_cand.end());
+                        heap_cand.push_back(bin_facets_[q]);
+                    }
+                }
+            }
+        }
+        std::span<int> cand = heap_cand.empty() ? std::span<int>(inline_cand.data(), n_cand)
+                                                : std::span<int>(heap_cand);
+        std::sort(cand.begin(), cand.end());
+        const auto last = std::unique(cand.begin(), cand.end());
+        const std::span<const int> unique_cand(cand.data(),
+                                               static_cast<std::size_t>(last - cand.begin()));
+        const int nc = geometry::surface_contacts(reference_, unique_cand, c, radius, found);
+        for (int q = 0; q < nc; ++q) {
+            const geometry::SurfaceContact& sc = found[q];
+            const Vec3 p = rotate_z(sc.point, rot);
+            out(ctx,
+                geometry::WallContact{3 + geometry::max_contacts_per_patch * k + q,
+                                      k * facets_per_lifter() + sc.triangle, cfg_.lifter_material,
+                                      geometry::WallKind::lifter, p, rotate_z(sc.normal, rot),
+                                      sc.overlap, Vec3(-omega * p.y(), omega * p.x(), 0)});
+        }
+    }
+}
+
+geometry::SurfaceMesh MillLiner::lifter_mesh(int k, Real rotation) const {
+    std::vector<Real> v(reference_.vertices().size());
+    const Real a = rotation + k * pitch_angle();
+    for (int q = 0; q < reference_.n_vertices(); ++q) {
+        const Vec3 p = rotate_z(reference_.vertex(q), a);
+        v[3 * q] = p.x();
+        v[3 * q + 1] = p.y();
+        v[3 * q + 2] = p.z();
+    }
+    return geometry::SurfaceMesh(std::move(v), reference_.triangles());
+}
+
+geometry::SurfaceMesh MillLiner::lifters_mesh(Real rotation) const {
+    std::vector<Real> v;
+    std::vector<geometry::Triangle> t;
+    const int nv = reference_.n_vertices();
+    for (int k = 0; k < cfg_.n_lifters; ++k) {
+        const geometry::SurfaceMesh one = lifter_mesh(k, rotation);
+        v.insert(v.end(), one.vertices().begin(), one.vertices().end());
+        for (auto tri : one.triangles()) {
+            for (int& q : tri) q += k * nv;
+            t.push_back(tri);
+        }
+    }
+    return geometry::SurfaceMesh(std::move(v), std::move(t));
+}
+
+} // namespace mw::liner
