@@ -12,8 +12,8 @@ namespace mw::neighbor {
 
 /// Half pair list for owned + ghost particles. Pair k is (a[k], b[k]) with id[a] < id[b] and a
 /// owned: listed exactly once on the rank that owns the smaller id, b owned or ghost,
-/// |x_a - x_b| < r_a + r_b + skin. Ghost-ghost pairs never appear. Ordered by a, then by b's cell
-/// and index (deterministic for a given store order).
+/// |x_a - x_b| < r_a + r_b + skin. Ghost-ghost pairs never appear. The order is cell-major (z-major
+/// cells, then index within a cell): deterministic for a given store order.
 struct PairList {
     std::vector<LocalIndex> a, b;
     std::size_t size() const noexcept { return a.size(); }
@@ -26,8 +26,8 @@ struct PairList {
 class VerletList {
 public:
     /// Builds `out` (cleared first) with a cell list of edge 2 r_max + skin over owned + ghosts
-    /// and records the reference positions of the owned particles. skin >= 0 [m], else
-    /// std::invalid_argument.
+    /// (half stencil: each pair's distance is computed once) and records the reference positions of
+    /// the owned particles. skin >= 0 [m], else std::invalid_argument.
     void build(const ParticleStore& s, Real skin, PairList& out);
     /// True if any owned particle moved more than skin/2 [m] from its reference position (strictly
     /// greater), or if the owned count changed since build. Local: the caller reduces over ranks.
@@ -41,6 +41,14 @@ private:
     std::size_t n_ref_ = 0;
     std::vector<Real> ref_; ///< interleaved reference positions of the owned particles
     CellList cells_;
+    /// One particle in cell order: position, radius, id, store index, owned flag.
+    struct Packed {
+        Real x, y, z, r;
+        GlobalId id;
+        LocalIndex index;
+        bool owned;
+    };
+    std::vector<Packed> packed_; ///< reused between builds
 };
 
 } // namespace mw::neighbor
