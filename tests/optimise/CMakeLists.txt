@@ -1,1 +1,7 @@
 # tests of module optimise
+mw_add_test(NAME test_optimise_objective SOURCES test_objective.cpp
+            LIBS mw::optimise LABELS optimise unit TIMEOUT 60)
+mw_add_test(NAME test_optimise_cgal_volume SOURCES test_cgal_volume.cpp
+            LIBS mw::optimise CGAL::CGAL LABELS optimise unit TIMEOUT 60)
+mw_add_test(NAME test_optimise_solve SOURCES test_solve.cpp
+            LIBS mw::optimise RANKS 1 2 LABELS optimise mpi TIMEOUT 120)

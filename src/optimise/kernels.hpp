@@ -1,0 +1,46 @@
+#pragma once
+/// \file
+/// Private: the S^2 kernels in thesis units (lengths / Weights::length_unit), shared by the plain
+/// objective functions and the TAO driver. Not installed, not PETSc.
+#include "millwear/optimise/objective.hpp"
+
+#include <vector>
+
+namespace mw::optimise::detail {
+
+/// 2D problem in thesis units.
+struct Problem2D {
+    int n = 0;               ///< cells; nodes 0..n
+    std::vector<Real> s, y0; ///< node positions and initial heights
+    std::vector<Real> k;     ///< dX/dy' of each node (0 vertical; (x_o-x_i)/(y_o-y_i) radial)
+    std::vector<Real> V;     ///< per cell
+    Real L = 0, xo = 0, yo = 0, sigma = 1;
+    bool radial = false;
+    Weights w;
+    Real X(int i, Real yn) const { return radial ? xo + (yn - yo) * k[i] : s[i]; }
+};
+Problem2D make_problem(const Profile2D& p, std::span<const Real> V, const Weights& w);
+/// S^2 at x (thesis units, one entry per node); adds dS^2/dx into g when g != nullptr.
+Real eval_2d(const Problem2D& P, const Real* x, Real* g, Terms* t);
+/// Removed area per cell (thesis units^2).
+Real removed_area_2d(const Problem2D& P, int i, const Real* x);
+
+/// 3D problem in thesis units. Node values are column-major: x[j * (n + 1) + i].
+struct Problem3D {
+    int n = 0, m = 0; ///< cells along s and z
+    std::vector<Real> s, z;
+    std::vector<Real> y0; ///< column-major
+    std::vector<Real> V;  ///< index i * m + j
+    Weights w;
+    int col(int i, int j) const { return j * (n + 1) + i; }
+};
+Problem3D make_problem(const Grid3D& g, std::span<const Real> V, const Weights& w);
+/// The terms of S^2 whose anchor column lies in [j_begin, j_end). xw holds the node columns
+/// [jw0, jw0 + ncols) column-major and must cover [j_begin, min(j_end + 2, m + 1)); gw (same
+/// layout, may be null) receives the gradient contributions, added.
+Real eval_3d(const Problem3D& P, int j_begin, int j_end, int jw0, const Real* xw, Real* gw,
+             Terms* t);
+/// V'(i, j) in thesis units^3 from the window.
+Real removed_volume_3d(const Problem3D& P, int i, int j, int jw0, const Real* xw);
+
+} // namespace mw::optimise::detail

@@ -1,0 +1,427 @@
+// PETSc/TAO driver of the profile update. PETSc is confined to this translation unit; every
+// callback is noexcept and turns C++ exceptions into PETSc error codes (house style).
+#include "millwear/core/error.hpp"
+#include "millwear/optimise/solve.hpp"
+
+#include <petsctao.h>
+
+#include "kernels.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <fmt/format.h>
+#include <memory>
+#include <stdexcept>
+
+namespace mw::optimise {
+
+namespace {
+
+void check(PetscErrorCode ierr, const char* what) {
+    if (ierr != 0) throw RunFailure(fmt::format("PETSc error {} in {}", ierr, what));
+}
+
+std::string& session_options() {
+    static std::string s;
+    return s;
+}
+
+/// Owning PETSc handles: destroyed on every exit path.
+struct VecH {
+    Vec v = nullptr;
+    ~VecH() { VecDestroy(&v); }
+};
+struct MatH {
+    Mat m = nullptr;
+    ~MatH() { MatDestroy(&m); }
+};
+struct ScatterH {
+    VecScatter s = nullptr;
+    ~ScatterH() { VecScatterDestroy(&s); }
+};
+struct ISH {
+    IS is = nullptr;
+    ~ISH() { ISDestroy(&is); }
+};
+struct TaoH {
+    Tao t = nullptr;
+    ~TaoH() { TaoDestroy(&t); }
+};
+
+/// Per-solve options database: the session's options, then this solve's. Attached to the Tao
+/// object only (PetscObjectSetOptions), so one solve's options never leak into the next; the
+/// ALMM subsolver reads the global database (the session's options).
+class SolveOptions {
+public:
+    explicit SolveOptions(const std::string& extra) {
+        check(PetscOptionsCreate(&opts_), "PetscOptionsCreate");
+        if (!session_options().empty())
+            check(PetscOptionsInsertString(opts_, session_options().c_str()), "options");
+        if (!extra.empty() && PetscOptionsInsertString(opts_, extra.c_str()) != 0) {
+            PetscOptionsDestroy(&opts_);
+            throw InputError("tao_options", "wear.tao_options",
+                             fmt::format("not a valid PETSc options string: '{}'", extra));
+        }
+    }
+    ~SolveOptions() { PetscOptionsDestroy(&opts_); }
+    SolveOptions(const SolveOptions&) = delete;
+    SolveOptions& operator=(const SolveOptions&) = delete;
+    void attach(Tao tao) const {
+        check(PetscObjectSetOptions(reinterpret_cast<PetscObject>(tao), opts_),
+              "PetscObjectSetOptions");
+    }
+
+private:
+    PetscOptions opts_ = nullptr;
+};
+
+void require_session() {
+    if (!PetscSession::initialized())
+        throw RunFailure("PETSc is not initialised: create one mw::optimise::PetscSession for the "
+                         "lifetime of the program (after MPI_Init, before the first solve)");
+}
+
+void set_defaults(Tao tao) {
+    check(TaoSetType(tao, TAOBQNLS), "TaoSetType");
+    check(TaoSetTolerances(tao, 1e-9, 1e-14, 0.0), "TaoSetTolerances");
+    check(TaoSetMaximumIterations(tao, 20000), "TaoSetMaximumIterations");
+    check(TaoSetMaximumFunctionEvaluations(tao, 200000), "TaoSetMaximumFunctionEvaluations");
+}
+
+std::string reason_name(Tao tao, int& iterations) {
+    TaoConvergedReason r;
+    check(TaoGetConvergedReason(tao, &r), "TaoGetConvergedReason");
+    PetscInt it = 0;
+    check(TaoGetIterationNumber(tao, &it), "TaoGetIterationNumber");
+    iterations = static_cast<int>(it);
+    return TaoConvergedReasons[r];
+}
+
+void fill_terms(SolveReport& rep, const Terms& t) {
+    rep.term_volume = t.volume;
+    rep.term_lambda = t.lambda;
+    rep.term_delta = t.delta;
+    rep.term_alpha = t.alpha;
+    rep.term_gamma = t.gamma;
+    rep.term_beta = t.beta;
+    rep.term_coplanarity = t.coplanarity;
+    rep.s2 = t.total();
+}
+
+// ---- 2D -----------------------------------------------------------------------------------
+
+struct Ctx2D {
+    const detail::Problem2D* P;
+};
+
+PetscErrorCode fg_2d(Tao, Vec x, PetscReal* f, Vec g, void* ctx) noexcept {
+    try {
+        const auto& c = *static_cast<Ctx2D*>(ctx);
+        const PetscScalar* xs = nullptr;
+        PetscScalar* gs = nullptr;
+        check(VecGetArrayRead(x, &xs), "VecGetArrayRead");
+        check(VecGetArray(g, &gs), "VecGetArray");
+        *f = detail::eval_2d(*c.P, xs, gs, nullptr);
+        check(VecRestoreArray(g, &gs), "VecRestoreArray");
+        check(VecRestoreArrayRead(x, &xs), "VecRestoreArrayRead");
+        return std::isfinite(*f) ? 0 : PETSC_ERR_FP;
+    } catch (const std::exception& e) {
+        PetscPrintf(PETSC_COMM_SELF, "S^2 (2D) failed: %s\n", e.what());
+        return PETSC_ERR_LIB;
+    }
+}
+
+// ---- 3D -----------------------------------------------------------------------------------
+
+struct Ctx3D {
+    const detail::Problem3D* P;
+    MPI_Comm comm;
+    int j0, j1, jw0;
+    Vec xw; ///< local window (Seq)
+    VecScatter sc;
+};
+
+PetscErrorCode fg_3d(Tao, Vec x, PetscReal* f, Vec g, void* ctx) noexcept {
+    try {
+        auto& c = *static_cast<Ctx3D*>(ctx);
+        check(VecScatterBegin(c.sc, x, c.xw, INSERT_VALUES, SCATTER_FORWARD), "scatter");
+        check(VecScatterEnd(c.sc, x, c.xw, INSERT_VALUES, SCATTER_FORWARD), "scatter");
+        PetscInt nw = 0;
+        check(VecGetLocalSize(c.xw, &nw), "VecGetLocalSize");
+        std::vector<Real> gw(static_cast<std::size_t>(nw), 0.0);
+        const PetscScalar* xs = nullptr;
+        check(VecGetArrayRead(c.xw, &xs), "VecGetArrayRead");
+        const Real fl = detail::eval_3d(*c.P, c.j0, c.j1, c.jw0, xs, gw.data(), nullptr);
+        check(VecRestoreArrayRead(c.xw, &xs), "VecRestoreArrayRead");
+        Real fs = 0;
+        if (MPI_Allreduce(&fl, &fs, 1, MPI_DOUBLE, MPI_SUM, c.comm) != MPI_SUCCESS)
+            throw RunFailure("MPI_Allreduce failed");
+        *f = fs;
+        // Window gradient -> global gradient (reverse scatter, summed).
+        PetscScalar* ws = nullptr;
+        check(VecGetArray(c.xw, &ws), "VecGetArray");
+        std::copy(gw.begin(), gw.end(), ws);
+        check(VecRestoreArray(c.xw, &ws), "VecRestoreArray");
+        check(VecZeroEntries(g), "VecZeroEntries");
+        check(VecScatterBegin(c.sc, c.xw, g, ADD_VALUES, SCATTER_REVERSE), "scatter");
+        check(VecScatterEnd(c.sc, c.xw, g, ADD_VALUES, SCATTER_REVERSE), "scatter");
+        return std::isfinite(*f) ? 0 : PETSC_ERR_FP;
+    } catch (const std::exception& e) {
+        PetscPrintf(PETSC_COMM_SELF, "S^2 (3D) failed: %s\n", e.what());
+        return PETSC_ERR_LIB;
+    }
+}
+
+struct CtxEq {
+    Mat J;
+};
+
+PetscErrorCode eq_3d(Tao, Vec x, Vec ce, void* ctx) noexcept {
+    return MatMult(static_cast<CtxEq*>(ctx)->J, x, ce);
+}
+
+/// The equalities are linear: their Jacobian is the constant matrix assembled once.
+PetscErrorCode eq_jac_3d(Tao, Vec, Mat, Mat, void*) noexcept { return 0; }
+
+} // namespace
+
+// ---- PetscSession ---------------------------------------------------------------------------
+
+bool PetscSession::initialized() {
+    PetscBool b = PETSC_FALSE;
+    PetscInitialized(&b);
+    return b == PETSC_TRUE;
+}
+
+PetscSession::PetscSession(MPI_Comm comm, const std::string& options) {
+    if (!initialized()) {
+        PETSC_COMM_WORLD = comm;
+        check(PetscInitializeNoArguments(), "PetscInitialize");
+        owns_ = true;
+    }
+    if (!options.empty()) {
+        if (PetscOptionsInsertString(nullptr, options.c_str()) != 0)
+            throw InputError("tao_options", "wear.tao_options",
+                             fmt::format("not a valid PETSc options string: '{}'", options));
+        session_options() += " " + options;
+    }
+}
+
+PetscSession::~PetscSession() {
+    if (owns_) {
+        session_options().clear();
+        PetscFinalize();
+    }
+}
+
+// ---- solve_2d -------------------------------------------------------------------------------
+
+SolveReport solve_2d(const Profile2D& p, std::span<const Real> V, const Weights& w, Real y_min,
+                     const std::string& tao_options) {
+    validate(p, V);
+    if (!std::isfinite(y_min))
+        throw InputError("objective", "y_min", fmt::format("must be finite, got {}", y_min));
+    require_session();
+    const auto P = detail::make_problem(p, V, w);
+    const int nn = P.n + 1;
+    const Real u = w.length_unit;
+    // Bounds and start (thesis units).
+    std::vector<Real> lo(nn), hi(nn), x0(nn);
+    for (int i = 0; i < nn; ++i) {
+        const bool left = i > 0, right = i < P.n;
+        const bool energised = (left && V[i - 1] != 0) || (right && V[i] != 0);
+        Real depth = 0;
+        int cnt = 0;
+        if (left) depth += P.V[i - 1] / ((P.s[i] - P.s[i - 1]) * P.L), ++cnt;
+        if (right) depth += P.V[i] / ((P.s[i + 1] - P.s[i]) * P.L), ++cnt;
+        depth /= cnt;
+        lo[i] = std::min(y_min / u, P.y0[i]);
+        hi[i] = w.negative_wear == NegativeWear::bound ? P.y0[i] : PETSC_INFINITY;
+        if (!energised) lo[i] = hi[i] = P.y0[i];
+        x0[i] = std::clamp(P.y0[i] - 0.5 * depth, lo[i], std::min(hi[i], P.y0[i] + 1e30));
+    }
+    SolveReport rep;
+    {
+        SolveOptions opts(tao_options);
+        VecH x, xl, xu;
+        check(VecCreateSeq(PETSC_COMM_SELF, nn, &x.v), "VecCreateSeq");
+        check(VecDuplicate(x.v, &xl.v), "VecDuplicate");
+        check(VecDuplicate(x.v, &xu.v), "VecDuplicate");
+        PetscScalar *a = nullptr, *b = nullptr, *c = nullptr;
+        check(VecGetArray(x.v, &a), "VecGetArray");
+        check(VecGetArray(xl.v, &b), "VecGetArray");
+        check(VecGetArray(xu.v, &c), "VecGetArray");
+        std::copy(x0.begin(), x0.end(), a);
+        std::copy(lo.begin(), lo.end(), b);
+        std::copy(hi.begin(), hi.end(), c);
+        check(VecRestoreArray(x.v, &a), "VecRestoreArray");
+        check(VecRestoreArray(xl.v, &b), "VecRestoreArray");
+        check(VecRestoreArray(xu.v, &c), "VecRestoreArray");
+        Ctx2D ctx{&P};
+        TaoH tao;
+        check(TaoCreate(PETSC_COMM_SELF, &tao.t), "TaoCreate");
+        opts.attach(tao.t);
+        set_defaults(tao.t);
+        check(TaoSetSolution(tao.t, x.v), "TaoSetSolution");
+        check(TaoSetVariableBounds(tao.t, xl.v, xu.v), "TaoSetVariableBounds");
+        check(TaoSetObjectiveAndGradient(tao.t, nullptr, fg_2d, &ctx), "TaoSetObjectiveAndGradient");
+        check(TaoSetFromOptions(tao.t), "TaoSetFromOptions");
+        check(TaoSolve(tao.t), "TaoSolve");
+        rep.converged_reason = reason_name(tao.t, rep.iterations);
+        const PetscScalar* xs = nullptr;
+        check(VecGetArrayRead(x.v, &xs), "VecGetArrayRead");
+        std::vector<Real> xf(xs, xs + nn);
+        check(VecRestoreArrayRead(x.v, &xs), "VecRestoreArrayRead");
+        Terms t;
+        detail::eval_2d(P, xf.data(), nullptr, &t);
+        fill_terms(rep, t);
+        rep.y_new.resize(nn);
+        for (int i = 0; i < nn; ++i) rep.y_new[i] = xf[i] * u;
+    }
+    rep.removed = removed_volumes_2d(p, rep.y_new);
+    for (Real v : V) rep.sum_V += v;
+    for (Real v : rep.removed) rep.sum_V_removed += v;
+    for (int i = 0; i < nn; ++i)
+        if (rep.y_new[i] <= y_min + 1e-9) rep.nodes_at_y_min.push_back(i);
+    return rep;
+}
+
+// ---- solve_3d -------------------------------------------------------------------------------
+
+SolveReport solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V, const Weights& w,
+                     Real y_min, const std::string& tao_options) {
+    validate(g, V);
+    if (!std::isfinite(y_min))
+        throw InputError("objective", "y_min", fmt::format("must be finite, got {}", y_min));
+    require_session();
+    int rank = 0, size = 1;
+    MPI_Comm_rank(comm, &rank);
+    MPI_Comm_size(comm, &size);
+    const auto P = detail::make_problem(g, V, w);
+    const int n = P.n, m = P.m, n1 = n + 1, m1 = m + 1;
+    const Real u = w.length_unit;
+    const int j0 = first_column(m1, rank, size), j1 = first_column(m1, rank + 1, size);
+    const int jw0 = j0, jw1 = std::min(j1 + 2, m1);
+    const PetscInt nloc = static_cast<PetscInt>(n1) * (j1 - j0);
+
+    SolveReport rep;
+    {
+        SolveOptions opts(tao_options);
+        VecH x, xl, xu, xw, xall;
+        check(VecCreateMPI(comm, nloc, PETSC_DETERMINE, &x.v), "VecCreateMPI");
+        check(VecDuplicate(x.v, &xl.v), "VecDuplicate");
+        check(VecDuplicate(x.v, &xu.v), "VecDuplicate");
+        {
+            PetscScalar *a = nullptr, *b = nullptr, *c = nullptr;
+            check(VecGetArray(x.v, &a), "VecGetArray");
+            check(VecGetArray(xl.v, &b), "VecGetArray");
+            check(VecGetArray(xu.v, &c), "VecGetArray");
+            for (int j = j0; j < j1; ++j) {
+                for (int i = 0; i < n1; ++i) {
+                    // Adjacent cells (i-1..i) x (j-1..j): energy? mean removal depth?
+                    bool energised = false;
+                    Real depth = 0;
+                    int cnt = 0;
+                    for (int ci = i - 1; ci <= i; ++ci)
+                        for (int cj = j - 1; cj <= j; ++cj) {
+                            if (ci < 0 || ci >= n || cj < 0 || cj >= m) continue;
+                            energised = energised || V[ci * m + cj] != 0;
+                            depth += P.V[ci * m + cj] /
+                                     ((P.s[ci + 1] - P.s[ci]) * (P.z[cj + 1] - P.z[cj]));
+                            ++cnt;
+                        }
+                    depth /= cnt;
+                    const Real y0 = P.y0[P.col(i, j)];
+                    Real lo = std::min(y_min / u, y0);
+                    Real hi = w.negative_wear == NegativeWear::bound ? y0 : PETSC_INFINITY;
+                    if (!energised) lo = hi = y0;
+                    const auto k = static_cast<std::size_t>((j - j0) * n1 + i);
+                    b[k] = lo;
+                    c[k] = hi;
+                    a[k] = std::clamp(y0 - 0.5 * depth, lo, std::max(lo, std::min(hi, y0)));
+                }
+            }
+            check(VecRestoreArray(x.v, &a), "VecRestoreArray");
+            check(VecRestoreArray(xl.v, &b), "VecRestoreArray");
+            check(VecRestoreArray(xu.v, &c), "VecRestoreArray");
+        }
+        // Window scatter: global columns [jw0, jw1) -> local Seq vector.
+        const PetscInt nw = static_cast<PetscInt>(n1) * std::max(0, jw1 - jw0);
+        check(VecCreateSeq(PETSC_COMM_SELF, nw, &xw.v), "VecCreateSeq");
+        ISH is;
+        check(ISCreateStride(PETSC_COMM_SELF, nw, static_cast<PetscInt>(jw0) * n1, 1, &is.is),
+              "ISCreateStride");
+        ScatterH sc;
+        check(VecScatterCreate(x.v, is.is, xw.v, nullptr, &sc.s), "VecScatterCreate");
+        Ctx3D ctx{&P, comm, j0, j1, jw0, xw.v, sc.s};
+
+        TaoH tao;
+        check(TaoCreate(comm, &tao.t), "TaoCreate");
+        opts.attach(tao.t);
+        set_defaults(tao.t);
+        VecH ce;
+        MatH J;
+        CtxEq eq{nullptr};
+        if (w.coplanarity == Coplanarity::enforce) {
+            // Constraint rows: cell (i, j), global row j * n + i, owned with the cell column j.
+            const int c0 = std::min(j0, m), c1 = std::min(j1, m);
+            const PetscInt rloc = static_cast<PetscInt>(n) * (c1 - c0);
+            check(VecCreateMPI(comm, rloc, PETSC_DETERMINE, &ce.v), "VecCreateMPI");
+            check(MatCreateAIJ(comm, rloc, nloc, PETSC_DETERMINE, PETSC_DETERMINE, 4, nullptr, 4,
+                               nullptr, &J.m),
+                  "MatCreateAIJ");
+            for (int j = c0; j < c1; ++j)
+                for (int i = 0; i < n; ++i) {
+                    const PetscInt row = static_cast<PetscInt>(j) * n + i;
+                    const PetscInt cols[4] = {static_cast<PetscInt>(j) * n1 + i,
+                                              static_cast<PetscInt>(j) * n1 + i + 1,
+                                              static_cast<PetscInt>(j + 1) * n1 + i + 1,
+                                              static_cast<PetscInt>(j + 1) * n1 + i};
+                    const PetscScalar vals[4] = {1.0, -1.0, 1.0, -1.0};
+                    check(MatSetValues(J.m, 1, &row, 4, cols, vals, INSERT_VALUES),
+                          "MatSetValues");
+                }
+            check(MatAssemblyBegin(J.m, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
+            check(MatAssemblyEnd(J.m, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
+            eq.J = J.m;
+            check(TaoSetType(tao.t, TAOALMM), "TaoSetType");
+            check(TaoSetConstraintTolerances(tao.t, 1e-11, 0.0), "TaoSetConstraintTolerances");
+            check(TaoSetEqualityConstraintsRoutine(tao.t, ce.v, eq_3d, &eq),
+                  "TaoSetEqualityConstraintsRoutine");
+            check(TaoSetJacobianEqualityRoutine(tao.t, J.m, J.m, eq_jac_3d, &eq),
+                  "TaoSetJacobianEqualityRoutine");
+        }
+        check(TaoSetSolution(tao.t, x.v), "TaoSetSolution");
+        check(TaoSetVariableBounds(tao.t, xl.v, xu.v), "TaoSetVariableBounds");
+        check(TaoSetObjectiveAndGradient(tao.t, nullptr, fg_3d, &ctx), "TaoSetObjectiveAndGradient");
+        check(TaoSetFromOptions(tao.t), "TaoSetFromOptions");
+        check(TaoSolve(tao.t), "TaoSolve");
+        rep.converged_reason = reason_name(tao.t, rep.iterations);
+
+        // Gather the solution to every rank (column-major), then report in the input layout.
+        ScatterH all;
+        check(VecScatterCreateToAll(x.v, &all.s, &xall.v), "VecScatterCreateToAll");
+        check(VecScatterBegin(all.s, x.v, xall.v, INSERT_VALUES, SCATTER_FORWARD), "scatter");
+        check(VecScatterEnd(all.s, x.v, xall.v, INSERT_VALUES, SCATTER_FORWARD), "scatter");
+        const PetscScalar* xs = nullptr;
+        check(VecGetArrayRead(xall.v, &xs), "VecGetArrayRead");
+        std::vector<Real> xf(xs, xs + static_cast<std::size_t>(n1) * m1);
+        check(VecRestoreArrayRead(xall.v, &xs), "VecRestoreArrayRead");
+        Terms t;
+        detail::eval_3d(P, 0, m1, 0, xf.data(), nullptr, &t);
+        fill_terms(rep, t);
+        rep.y_new.resize(xf.size());
+        for (int i = 0; i < n1; ++i)
+            for (int j = 0; j < m1; ++j) rep.y_new[i * m1 + j] = xf[P.col(i, j)] * u;
+    }
+    rep.removed = removed_volumes_3d(g, rep.y_new);
+    for (Real v : V) rep.sum_V += v;
+    for (Real v : rep.removed) rep.sum_V_removed += v;
+    rep.max_coplanarity_residual = max_coplanarity_residual(g, rep.y_new);
+    for (std::size_t k = 0; k < rep.y_new.size(); ++k)
+        if (rep.y_new[k] <= y_min + 1e-9) rep.nodes_at_y_min.push_back(static_cast<int>(k));
+    return rep;
+}
+
+} // namespace mw::optimise

@@ -1,0 +1,239 @@
+// TAO solutions of S^2: the behaviours of the thesis' Figs. 4.11-4.13, volume conservation,
+// bounds, fixed nodes, coplanarity and the distributed 3D solve (run on 1 and 2 ranks).
+#include "millwear/core/error.hpp"
+#include "millwear/optimise/solve.hpp"
+
+#include "petsc_listener.hpp"
+
+#include <Eigen/Dense>
+#include <catch2/catch.hpp>
+#include <mpi.h>
+
+#include "profiles.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+using namespace mw;
+using namespace mw::optimise;
+
+namespace {
+
+/// Sum of squared slope changes of a profile (its "waviness").
+Real roughness(const std::vector<Real>& s, const std::vector<Real>& y) {
+    Real r = 0;
+    for (std::size_t i = 0; i + 2 < s.size(); ++i) {
+        const Real e = (y[i + 2] - y[i + 1]) / (s[i + 2] - s[i + 1]) - (y[i + 1] - y[i]) / (s[i + 1] - s[i]);
+        r += e * e;
+    }
+    return r;
+}
+
+/// Max |residual| of the least-squares polynomial of `degree` through (s, y).
+Real fit_residual(const std::vector<Real>& s, const std::vector<Real>& y, int degree) {
+    const auto n = static_cast<Eigen::Index>(s.size());
+    Eigen::MatrixXd A(n, degree + 1);
+    Eigen::VectorXd b(n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+        for (int d = 0; d <= degree; ++d) A(i, d) = std::pow(s[i], d);
+        b(i) = y[i];
+    }
+    const Eigen::VectorXd c = A.colPivHouseholderQr().solve(b);
+    return (A * c - b).cwiseAbs().maxCoeff();
+}
+
+Weights thesis_weights() {
+    Weights w; // lambda 10, alpha 0, beta 1000, delta 10, gamma 0, enforce, bound
+    return w;
+}
+
+constexpr Real kNoYmin = -1.0;
+
+} // namespace
+
+TEST_CASE("2D thesis-like update conserves volume and respects the bounds", "[optimise][solve]") {
+    const auto p = test::lethabo_wave(0.05);
+    const auto V = test::noisy_volumes(p, 0.004, 0.5, 21);
+    const auto r = solve_2d(p, V, thesis_weights(), kNoYmin);
+    INFO(r.converged_reason << " it " << r.iterations << " sumV " << r.sum_V << " sumV' "
+                            << r.sum_V_removed);
+    CHECK(r.converged_reason.find("CONVERGED") != std::string::npos);
+    CHECK(std::abs(r.sum_V_removed - r.sum_V) <= 0.01 * r.sum_V);
+    for (std::size_t i = 0; i < p.y.size(); ++i) CHECK(r.y_new[i] <= p.y[i] + 1e-12);
+    CHECK(r.nodes_at_y_min.empty());
+    CHECK(r.s2 == Approx(r.term_volume + r.term_lambda + r.term_alpha).epsilon(1e-12));
+    Real sum = 0;
+    for (Real v : r.removed) sum += v;
+    CHECK(sum == Approx(r.sum_V_removed));
+}
+
+TEST_CASE("Fig. 4.11: beta = 0 with the penalty form lets y' rise above y", "[optimise][solve]") {
+    const auto p = test::lethabo_wave(0.05);
+    const auto V = test::noisy_volumes(p, 0.004, 0.9, 5);
+    Weights w = thesis_weights();
+    w.negative_wear = NegativeWear::penalty;
+    w.beta = 0;
+    const auto free = solve_2d(p, V, w, kNoYmin);
+    Real rise = 0;
+    for (std::size_t i = 0; i < p.y.size(); ++i) rise = std::max(rise, free.y_new[i] - p.y[i]);
+    WARN("beta = 0: largest rise of y' above y = " << rise << " m");
+    CHECK(rise > 1e-4);
+    w.beta = 1000; // the thesis' value: exp(1000 (y' - y)/cm) forbids any visible rise
+    const auto pen = solve_2d(p, V, w, kNoYmin);
+    Real rise2 = 0;
+    for (std::size_t i = 0; i < p.y.size(); ++i) rise2 = std::max(rise2, pen.y_new[i] - p.y[i]);
+    CHECK(rise2 < 1e-5);
+    const auto bound = solve_2d(p, V, thesis_weights(), kNoYmin);
+    for (std::size_t i = 0; i < p.y.size(); ++i) CHECK(bound.y_new[i] <= p.y[i]);
+}
+
+TEST_CASE("Figs. 4.12-4.13: lambda controls the smoothness of the worn profile",
+          "[optimise][solve]") {
+    const auto p = test::lethabo_wave(0.05);
+    const auto V = test::noisy_volumes(p, 0.006, 0.8, 13);
+    auto solve_lambda = [&](Real lambda) {
+        Weights w = thesis_weights();
+        w.lambda = lambda;
+        return solve_2d(p, V, w, kNoYmin);
+    };
+    const auto r0 = solve_lambda(0), r10 = solve_lambda(10), r500 = solve_lambda(500),
+               r1e6 = solve_lambda(1e6);
+    const Real h = *std::max_element(p.y.begin(), p.y.end());
+    const Real w0 = roughness(p.s, r0.y_new), w10 = roughness(p.s, r10.y_new),
+               w500 = roughness(p.s, r500.y_new);
+    const Real q0 = fit_residual(p.s, r0.y_new, 2), q500 = fit_residual(p.s, r500.y_new, 2);
+    const Real l1e6 = fit_residual(p.s, r1e6.y_new, 1), l500 = fit_residual(p.s, r500.y_new, 1);
+    WARN("roughness: lambda 0 " << w0 << ", 10 " << w10 << ", 500 " << w500
+                                << "; quadratic-fit residual lambda 0 " << q0 << " m, 500 "
+                                << q500 << " m; line-fit residual lambda 500 " << l500
+                                << " m, 1e6 " << l1e6 << " m (height " << h << " m)");
+    // lambda = 0: the noise of V stays in the profile as waves; lambda = 10 smooths them.
+    CHECK(w0 > 3 * w10);
+    // lambda = 500: a near parabola (quadratic fit good, a line is not).
+    CHECK(q500 < 0.02 * h);
+    CHECK(q500 < 0.25 * q0);
+    CHECK(l500 > 3 * q500);
+    // lambda = 1e6: a straight line within 1e-3 of the lifter height.
+    CHECK(l1e6 < 1e-3 * h);
+}
+
+TEST_CASE("Large alpha keeps the initial slopes", "[optimise][solve]") {
+    const auto p = test::lethabo_wave(0.05);
+    const auto V = test::noisy_volumes(p, 0.004, 0.8, 3);
+    auto max_slope_change = [&](const std::vector<Real>& y) {
+        Real e = 0;
+        for (std::size_t i = 0; i + 1 < p.s.size(); ++i) {
+            const Real ds = p.s[i + 1] - p.s[i];
+            e = std::max(e, std::abs((y[i + 1] - y[i]) / ds - (p.y[i + 1] - p.y[i]) / ds));
+        }
+        return e;
+    };
+    Weights w = thesis_weights();
+    w.lambda = 0;
+    const Real free = max_slope_change(solve_2d(p, V, w, kNoYmin).y_new);
+    w.alpha = 1e5;
+    const Real kept = max_slope_change(solve_2d(p, V, w, kNoYmin).y_new);
+    WARN("max slope change: alpha = 0 " << free << ", alpha = 1e5 " << kept);
+    CHECK(kept < 0.01 * free);
+    CHECK(kept < 1e-3);
+}
+
+TEST_CASE("Radial discretisation: volume conserved, nodes move towards the pivot",
+          "[optimise][solve]") {
+    auto p = test::lethabo_wave(0.05);
+    p.disc = Discretisation::radial;
+    p.pivot_s = 0.105;
+    p.pivot_h = -0.30;
+    const auto V = test::noisy_volumes(p, 0.004, 0.3, 8);
+    const auto r = solve_2d(p, V, thesis_weights(), kNoYmin);
+    INFO(r.converged_reason);
+    CHECK(std::abs(r.sum_V_removed - r.sum_V) <= 0.01 * r.sum_V);
+    // Cross-check V' with the shoelace area of the moved polygon (pivot, P_i, P_i+1).
+    Real sum = 0;
+    for (std::size_t i = 0; i + 1 < p.s.size(); ++i) {
+        auto X = [&](std::size_t k, Real yy) {
+            return p.pivot_s + (yy - p.pivot_h) * (p.pivot_s - p.s[k]) / (p.pivot_h - p.y[k]);
+        };
+        auto tri = [&](Real xa, Real ya, Real xb, Real yb) {
+            return 0.5 * std::abs((xa - p.pivot_s) * (yb - p.pivot_h) -
+                                  (xb - p.pivot_s) * (ya - p.pivot_h));
+        };
+        sum += (tri(p.s[i], p.y[i], p.s[i + 1], p.y[i + 1]) -
+                tri(X(i, r.y_new[i]), r.y_new[i], X(i + 1, r.y_new[i + 1]), r.y_new[i + 1])) *
+               p.length_L;
+    }
+    CHECK(sum == Approx(r.sum_V_removed).epsilon(1e-9));
+}
+
+TEST_CASE("2D: nodes without energy stay put, y_min is reached and reported", "[optimise][solve]") {
+    const auto p = test::lethabo_wave(0.05);
+    auto V = test::noisy_volumes(p, 0.01, 0.2, 4);
+    for (std::size_t i = 15; i < V.size(); ++i) V[i] = 0; // no energy behind s = 15 cm
+    const Real y_min = 0.03;
+    const auto r = solve_2d(p, V, thesis_weights(), y_min);
+    for (std::size_t i = 16; i < p.y.size(); ++i) CHECK(r.y_new[i] == p.y[i]);
+    CHECK(!r.nodes_at_y_min.empty());
+    for (int k : r.nodes_at_y_min) CHECK(r.y_new[k] <= y_min + 1e-9);
+    for (std::size_t i = 0; i < p.y.size(); ++i)
+        CHECK(r.y_new[i] >= std::min(y_min, p.y[i]) - 1e-12);
+}
+
+TEST_CASE("3D: coplanarity enforced, volume conserved, same on 1 and 2 ranks",
+          "[optimise][solve][mpi]") {
+    const auto p = test::lethabo_wave(0.05);
+    const auto g = test::grid_from(p, 6, 0.05);
+    const auto V = test::noisy_volumes_3d(g, 0.004, 0.5, 31);
+    const Weights w = thesis_weights();
+    const auto dist = solve_3d(MPI_COMM_WORLD, g, V, w, kNoYmin);
+    const auto serial = solve_3d(MPI_COMM_SELF, g, V, w, kNoYmin);
+    INFO(dist.converged_reason << " it " << dist.iterations << " sumV " << dist.sum_V << " sumV' "
+                               << dist.sum_V_removed);
+    WARN("3D enforce: " << dist.converged_reason << " in " << dist.iterations
+                        << " iterations, residual " << dist.max_coplanarity_residual
+                        << " m, (V'-V)/V = " << (dist.sum_V_removed - dist.sum_V) / dist.sum_V);
+    CHECK(dist.max_coplanarity_residual <= 1e-9);
+    CHECK(std::abs(dist.sum_V_removed - dist.sum_V) <= 0.01 * dist.sum_V);
+    Real diff = 0;
+    for (std::size_t k = 0; k < g.y.size(); ++k) {
+        diff = std::max(diff, std::abs(dist.y_new[k] - serial.y_new[k]));
+        CHECK(dist.y_new[k] <= g.y[k] + 1e-12);
+    }
+    int size = 1;
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    WARN("ranks " << size << ": max |y'(distributed) - y'(serial)| = " << diff << " m");
+    CHECK(diff <= 1e-8);
+}
+
+TEST_CASE("3D: penalty and off coplanarity, y_min reported", "[optimise][solve][mpi]") {
+    const auto p = test::lethabo_wave(0.05);
+    const auto g = test::grid_from(p, 4, 0.05);
+    const auto V = test::noisy_volumes_3d(g, 0.004, 0.8, 2);
+    Weights w = thesis_weights();
+    w.coplanarity = Coplanarity::off;
+    const auto off = solve_3d(MPI_COMM_WORLD, g, V, w, kNoYmin);
+    w.coplanarity = Coplanarity::penalty;
+    w.coplanarity_weight = 1e6;
+    const auto pen = solve_3d(MPI_COMM_WORLD, g, V, w, kNoYmin);
+    WARN("coplanarity residual: off " << off.max_coplanarity_residual << " m, penalty(1e6) "
+                                      << pen.max_coplanarity_residual << " m");
+    CHECK(off.max_coplanarity_residual > 1e-5);
+    CHECK(pen.max_coplanarity_residual < 0.05 * off.max_coplanarity_residual);
+    CHECK(pen.term_coplanarity > 0);
+    const Real y_min = 0.035;
+    const auto lim = solve_3d(MPI_COMM_WORLD, g, V, thesis_weights(), y_min);
+    CHECK(!lim.nodes_at_y_min.empty());
+    for (int k : lim.nodes_at_y_min) CHECK(lim.y_new[k] <= y_min + 1e-9);
+    for (std::size_t k = 0; k < g.y.size(); ++k)
+        CHECK(lim.y_new[k] >= std::min(y_min, g.y[k]) - 1e-12);
+}
+
+TEST_CASE("PetscSession only finalises what it initialised", "[optimise]") {
+    CHECK(PetscSession::initialized()); // the run's session (petsc_listener.hpp)
+    {
+        PetscSession inner(MPI_COMM_SELF, "-tao_max_it 5000");
+        CHECK_FALSE(inner.owns());
+    }
+    CHECK(PetscSession::initialized());
+    CHECK_THROWS_AS(solve_2d(test::lethabo_wave(0.05), std::vector<Real>(3, 0.0), Weights{}, 0.0),
+                    InputError);
+}
