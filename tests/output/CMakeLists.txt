@@ -20,3 +20,10 @@ add_test(NAME output_xdmf_check
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(output_xdmf_check PROPERTIES FIXTURES_REQUIRED output_xdmf_file
                      LABELS output TIMEOUT 60)
+
+# The plot tool (tools/millwear_plot.py) on synthetic files written with h5py.
+add_test(NAME output_plot_tool
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_plot.py
+                 ${PROJECT_SOURCE_DIR}/tools/millwear_plot.py ${CMAKE_CURRENT_BINARY_DIR}/plot_test
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(output_plot_tool PROPERTIES LABELS output TIMEOUT 120)
