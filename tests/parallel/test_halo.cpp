@@ -1,3 +1,4 @@
+#include "millwear/neighbor/spatial_sort.hpp"
 #include "millwear/neighbor/verlet_list.hpp"
 #include "millwear/parallel/slab_decomposition.hpp"
 
@@ -69,7 +70,7 @@ TEST_CASE("halo + Verlet lists compute every pair exactly once on one rank", "[p
         dec.migrate(s, hist);
         const Real cutoff = 2 * cfg.box.r_hi + cfg.skin;
         const parallel::HaloPlan plan = dec.build_halo(s, cutoff);
-        REQUIRE(plan.n_ghost() == s.n_ghost());
+        CHECK(plan.n_ghost() == s.n_ghost()); // local: CHECK, so no rank leaves the collectives
         REQUIRE(comm.sum(static_cast<std::int64_t>(plan.n_sent())) ==
                 comm.sum(static_cast<std::int64_t>(plan.n_ghost())));
         CHECK(plan.bytes_per_forward() == plan.n_sent() * 9 * sizeof(Real));
@@ -219,6 +220,63 @@ TEST_CASE("halo forward and reverse move the right fields", "[parallel][halo]") 
     // the last rank, and only ranks within the cutoff of them keep ghosts)
     const parallel::HaloPlan again = dec.build_halo(s, 0.05);
     CHECK(s.size() == s.n_owned + again.n_ghost());
-    for (std::size_t g = s.n_owned; g < s.size(); ++g) CHECK(s.position[g].z() > 0);
+    // expected ghosts here: every particle owned elsewhere within the cutoff of this slab (the
+    // first and last slabs reach to -inf / +inf)
+    std::vector<Real> z_owned(s.n_owned);
+    std::vector<int> rank_owned(s.n_owned, comm.rank());
+    for (std::size_t i = 0; i < s.n_owned; ++i) z_owned[i] = s.position[i].z();
+    const auto z_all = test::gather(comm, z_owned);
+    const auto r_all = test::gather(comm, rank_owned);
+    std::int64_t expect = 0;
+    if (comm.rank() == 0) {
+        const auto p = comm.size();
+        for (int r = 0; r < p; ++r) {
+            const Real lo = r == 0 ? -1e300 : dec.bounds()[static_cast<std::size_t>(r)];
+            const Real hi = r == p - 1 ? 1e300 : dec.bounds()[static_cast<std::size_t>(r) + 1];
+            std::int64_t c = 0;
+            for (std::size_t k = 0; k < z_all.size(); ++k)
+                if (r_all[k] != r && z_all[k] >= lo - 0.05 && z_all[k] < hi + 0.05) ++c;
+            if (r == 0)
+                expect = c;
+            else
+                MPI_Send(&c, 1, MPI_INT64_T, r, 7, comm.get());
+        }
+    } else {
+        MPI_Recv(&expect, 1, MPI_INT64_T, 0, 7, comm.get(), MPI_STATUS_IGNORE);
+    }
+    CHECK(static_cast<std::int64_t>(s.n_ghost()) == expect);
     CHECK_THROWS_AS(dec.build_halo(s, -1.0), InputError);
+}
+
+TEST_CASE("owned and ghost order do not depend on the initial distribution", "[parallel][halo]") {
+    const Comm comm(MPI_COMM_WORLD);
+    test::Box box;
+    box.x_hi = box.y_hi = 0.08;
+    const std::size_t n = 600;
+    const unsigned seed = 31;
+    // two different starting distributions of the same particles, in different local orders
+    ParticleStore s1 = test::round_robin(n, box, seed, comm);
+    ParticleStore s2;
+    for (std::size_t k = n; k-- > 0;)
+        if (static_cast<int>((k / 7) % static_cast<std::size_t>(comm.size())) == comm.rank())
+            test::push_random(s2, static_cast<GlobalId>(k), box, seed);
+    s2.n_owned = s2.size();
+    SlabDecomposition dec(MPI_COMM_WORLD, 0.0, 1.0);
+    std::vector<HistoryEntry> h1, h2;
+    dec.migrate(s1, h1);
+    dec.migrate(s2, h2);
+    neighbor::apply_permutation(s1, neighbor::spatial_sort(s1, 0.05));
+    neighbor::apply_permutation(s2, neighbor::spatial_sort(s2, 0.05));
+    CHECK(s1.id == s2.id);
+    const auto p1 = dec.build_halo(s1, 0.045);
+    const auto p2 = dec.build_halo(s2, 0.045);
+    CHECK(s1.id == s2.id); // ghosts too
+    CHECK(s1.position.storage() == s2.position.storage());
+    neighbor::VerletList v1, v2;
+    neighbor::PairList l1, l2;
+    v1.build(s1, 0.005, l1);
+    v2.build(s2, 0.005, l2);
+    CHECK(l1.a == l2.a);
+    CHECK(l1.b == l2.b);
+    CHECK(p1.bytes_per_forward() == p2.bytes_per_forward());
 }

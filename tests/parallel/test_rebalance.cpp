@@ -51,7 +51,7 @@ std::vector<Real> cost_per_rank(const Comm& comm, const ParticleStore& s) {
 
 TEST_CASE("rebalance evens out a strongly skewed charge", "[parallel][rebalance]") {
     const Comm comm(MPI_COMM_WORLD);
-    const Real length = 2.0, tol = 0.05, t_min = 0.002;
+    const Real length = 2.0, tol = 0.05, t_min = 1e-5;
     SlabDecomposition dec(MPI_COMM_WORLD, 0.0, length);
     ParticleStore s = skewed(comm, 4000, length);
     std::vector<HistoryEntry> hist;
@@ -134,6 +134,7 @@ TEST_CASE("Comm reductions", "[parallel][comm]") {
     CHECK(comm.max(static_cast<std::int64_t>(-r)) == 0);
     CHECK(comm.min(static_cast<std::int64_t>(-r)) == -(p - 1));
     CHECK(comm.sum(1) == p);
+    CHECK(comm.sum(std::uint64_t{3}) == std::uint64_t{3} * static_cast<std::uint64_t>(p));
     std::vector<Real> v{1.0, static_cast<Real>(r)};
     comm.sum_in_place(v);
     CHECK(v[0] == p);

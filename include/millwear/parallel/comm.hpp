@@ -15,16 +15,22 @@
 namespace mw::parallel {
 
 namespace detail {
-/// MPI datatype of the supported reduction scalars (Real, int64, int).
+template <class T> inline constexpr bool always_false = false;
+
+/// MPI datatype of the supported reduction scalars (Real, int64, uint64, int).
 template <class T> MPI_Datatype mpi_type() {
-    if constexpr (std::is_same_v<T, double>)
+    if constexpr (std::is_same_v<T, double>) {
         return MPI_DOUBLE;
-    else if constexpr (std::is_same_v<T, std::int64_t>)
+    } else if constexpr (std::is_same_v<T, std::int64_t>) {
         return MPI_INT64_T;
-    else if constexpr (std::is_same_v<T, int>)
+    } else if constexpr (std::is_same_v<T, std::uint64_t>) {
+        return MPI_UINT64_T;
+    } else if constexpr (std::is_same_v<T, int>) {
         return MPI_INT;
-    else
-        static_assert(sizeof(T) == 0, "unsupported reduction type (Real, std::int64_t, int)");
+    } else {
+        static_assert(always_false<T>, "unsupported reduction type (Real, int64, uint64, int)");
+        return MPI_DATATYPE_NULL;
+    }
 }
 } // namespace detail
 
@@ -44,7 +50,8 @@ public:
     int size() const noexcept { return size_; }
     void barrier() const;
 
-    /// Global sum / max / min of one scalar (Real, std::int64_t or int) over all ranks.
+    /// Global sum / max / min of one scalar (Real, std::int64_t, std::uint64_t or int) over all
+    /// ranks.
     template <class T> T sum(T v) const { return reduce(v, MPI_SUM); }
     template <class T> T max(T v) const { return reduce(v, MPI_MAX); }
     template <class T> T min(T v) const { return reduce(v, MPI_MIN); }

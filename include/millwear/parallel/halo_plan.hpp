@@ -4,7 +4,8 @@
 /// lists are rebuilt, then applied every step to fields according to their Sync policy.
 /// Ghosts received from rank r occupy one contiguous block after n_owned, blocks in rank order;
 /// within a block they follow the sender's owned order. Exchanges are point-to-point with the
-/// ranks that actually share ghosts (no all-to-all per step).
+/// ranks that actually share ghosts (no all-to-all per step). A plan reuses internal buffers:
+/// apply it from one thread at a time.
 #include "millwear/core/types.hpp"
 #include "millwear/parallel/comm.hpp"
 #include "millwear/parallel/field_bytes.hpp"

@@ -45,7 +45,8 @@ public:
     /// is outside this slab to its owner with all its fields (for_each_field) and the history
     /// entries whose owner is that particle; appends what arrives. Order afterwards: particles that
     /// stayed keep their relative order, arrivals follow sorted by id; `history` is sorted by
-    /// (owner, partner). Collective. Throws RunFailure for a non-finite position.
+    /// (owner, partner). A history entry whose owner is not an owned particle here stays here.
+    /// Collective. Throws RunFailure for a non-finite position.
     MigrationStats migrate(ParticleStore& store, std::vector<HistoryEntry>& history);
 
     /// Drops existing ghosts, then appends as ghosts copies of every owned particle within
