@@ -208,11 +208,176 @@ struct Range {
                            hi_closed ? ']' : ')');
     }
 };
-constexpr Range any_real{};
 constexpr Range positive{0.0, inf, false, false};
 constexpr Range non_negative{0.0, inf, true, false};
 constexpr Range open_unit{0.0, 1.0, false, false};
 constexpr Range unit_excl_zero{0.0, 1.0, false, true};
+
+// toml++ 3.3 reaches __builtin_unreachable (undefined behaviour, found by tests/fuzz) when it asks
+// whether some non-ASCII characters (e.g. U+00A7, U+00E9, U+2E80, U+FB10) are whitespace, which it
+// does while scanning any token, not only inside strings. We never show it such a character: every
+// code point in [U+00A1, U+FEFE] that toml++ does not treat specially is replaced by U+F0000 + c
+// (plane 15, private use; toml++ handles it like any other non-ASCII character) before parsing,
+// and mapped back in every string afterwards. The lines of the text do not change.
+
+constexpr char32_t shield_base = 0xF0000;
+
+bool toml_special_code_point(char32_t c) {
+    return c == 0x1680 || c == 0x180E || (c >= 0x2000 && c <= 0x200B) || c == 0x2028 ||
+           c == 0x2029 || c == 0x202F || c == 0x205F || c == 0x2060 || c == 0x3000 || c == 0xFEFF;
+}
+
+void append_utf8(std::string& out, char32_t c) {
+    const auto u = static_cast<std::uint32_t>(c);
+    if (u < 0x80) {
+        out += static_cast<char>(u);
+    } else if (u < 0x800) {
+        out += static_cast<char>(0xC0 | (u >> 6));
+        out += static_cast<char>(0x80 | (u & 0x3F));
+    } else if (u < 0x10000) {
+        out += static_cast<char>(0xE0 | (u >> 12));
+        out += static_cast<char>(0x80 | ((u >> 6) & 0x3F));
+        out += static_cast<char>(0x80 | (u & 0x3F));
+    } else {
+        out += static_cast<char>(0xF0 | (u >> 18));
+        out += static_cast<char>(0x80 | ((u >> 12) & 0x3F));
+        out += static_cast<char>(0x80 | ((u >> 6) & 0x3F));
+        out += static_cast<char>(0x80 | (u & 0x3F));
+    }
+}
+
+std::uint32_t byte(std::string_view s, std::size_t i) {
+    return i < s.size() ? static_cast<unsigned char>(s[i]) : 0u;
+}
+bool continuation(std::string_view s, std::size_t i) {
+    return (byte(s, i) & 0xC0) == 0x80;
+}
+
+/// The text with the characters toml++ mishandles moved to plane 15. Returns the 1-based line
+/// of a plane-15 character already in the text in `bad_line` (0 if none): those are refused.
+std::string shield(std::string_view s, std::int64_t& bad_line) {
+    std::string out;
+    out.reserve(s.size() + s.size() / 4);
+    std::int64_t line = 1;
+    bad_line = 0;
+    for (std::size_t i = 0; i < s.size();) {
+        const std::uint32_t b0 = byte(s, i);
+        if (b0 == '\n') ++line;
+        char32_t c = 0;
+        std::size_t len = 0;
+        if (b0 >= 0xC2 && b0 <= 0xDF && continuation(s, i + 1)) {
+            c = ((b0 & 0x1F) << 6) | (byte(s, i + 1) & 0x3F);
+            len = 2;
+        } else if (b0 >= 0xE0 && b0 <= 0xEF && continuation(s, i + 1) && continuation(s, i + 2)) {
+            c = ((b0 & 0x0F) << 12) | ((byte(s, i + 1) & 0x3F) << 6) | (byte(s, i + 2) & 0x3F);
+            len = 3;
+        } else if (b0 == 0xF3 && byte(s, i + 1) >= 0xB0 && byte(s, i + 1) <= 0xBF) {
+            if (bad_line == 0) bad_line = line;
+        }
+        if (len != 0 && c >= 0xA1 && c <= 0xFEFE && !(c >= 0xD800 && c <= 0xDFFF) &&
+            (len == 2 || c >= 0x800) && !toml_special_code_point(c)) {
+            append_utf8(out, shield_base + c);
+            i += len;
+        } else {
+            out += s[i];
+            ++i;
+        }
+    }
+    return out;
+}
+
+/// Inverse of shield() on one string.
+std::string unshield(std::string_view s) {
+    if (s.find('\xF3') == std::string_view::npos) return std::string(s);
+    std::string out;
+    out.reserve(s.size());
+    for (std::size_t i = 0; i < s.size();) {
+        if (byte(s, i) == 0xF3 && byte(s, i + 1) >= 0xB0 && byte(s, i + 1) <= 0xBF &&
+            continuation(s, i + 2) && continuation(s, i + 3)) {
+            const char32_t cp = ((byte(s, i) & 0x07) << 18) | ((byte(s, i + 1) & 0x3F) << 12) |
+                                ((byte(s, i + 2) & 0x3F) << 6) | (byte(s, i + 3) & 0x3F);
+            append_utf8(out, cp - shield_base);
+            i += 4;
+        } else {
+            out += s[i];
+            ++i;
+        }
+    }
+    return out;
+}
+
+/// unshield() every string value of a parsed tree (keys with such characters are refused later).
+void unshield_tree(toml::node& n) {
+    if (auto* t = n.as_table()) {
+        for (auto&& [k, v] : *t) unshield_tree(v);
+    } else if (auto* a = n.as_array()) {
+        for (auto& e : *a) unshield_tree(e);
+    } else if (auto* s = n.as_string()) {
+        s->get() = unshield(s->get());
+    }
+}
+
+/// Line (1-based) of the first non-ASCII byte outside a comment or a string, 0 if none.
+/// TOML allows non-ASCII text only in comments and strings, so such a byte is always a syntax
+/// error; we report it ourselves because toml++ 3.3 reaches __builtin_unreachable (undefined
+/// behaviour, found by tests/fuzz) when it tests e.g. U+00A7 for whitespace outside a string.
+std::int64_t stray_non_ascii_line(std::string_view s) {
+    enum class St { normal, comment, basic, literal, ml_basic, ml_literal } st = St::normal;
+    std::int64_t line = 1;
+    auto starts = [&](std::size_t i, std::string_view w) { return s.substr(i, w.size()) == w; };
+    for (std::size_t i = 0; i < s.size(); ++i) {
+        const char ch = s[i];
+        if (ch == '\n') {
+            ++line;
+            if (st == St::comment || st == St::basic || st == St::literal) st = St::normal;
+            continue;
+        }
+        switch (st) {
+        case St::normal:
+            if (static_cast<unsigned char>(ch) >= 0x80) return line;
+            if (ch == '#') {
+                st = St::comment;
+            } else if (starts(i, "\"\"\"")) {
+                st = St::ml_basic;
+                i += 2;
+            } else if (starts(i, "'''")) {
+                st = St::ml_literal;
+                i += 2;
+            } else if (ch == '"') {
+                st = St::basic;
+            } else if (ch == '\'') {
+                st = St::literal;
+            }
+            break;
+        case St::comment:
+            break;
+        case St::basic:
+            if (ch == '\\' && i + 1 < s.size() && s[i + 1] != '\n')
+                ++i;
+            else if (ch == '"')
+                st = St::normal;
+            break;
+        case St::literal:
+            if (ch == '\'') st = St::normal;
+            break;
+        case St::ml_basic:
+        case St::ml_literal: {
+            const char q = st == St::ml_basic ? '"' : '\'';
+            if (st == St::ml_basic && ch == '\\' && i + 1 < s.size()) {
+                if (s[i + 1] == '\n') ++line;
+                ++i;
+            } else if (ch == q && i + 2 < s.size() && s[i + 1] == q && s[i + 2] == q) {
+                i += 2;
+                // up to two more quotes belong to the string's content
+                for (int extra = 0; extra < 2 && i + 1 < s.size() && s[i + 1] == q; ++extra) ++i;
+                st = St::normal;
+            }
+            break;
+        }
+        }
+    }
+    return 0;
+}
 
 // ---------------------------------------------------------------------------------------------
 // Context: file name, overridden paths, base folder
@@ -232,9 +397,10 @@ public:
     }
     [[noreturn]] void fail(const std::string& key, const toml::node* n, std::string why,
                            std::int64_t fallback_line = 0) const {
-        if (from_set(key)) throw InputError(file, key, why + " (from --set)", 0);
+        if (from_set(key))
+            throw InputError(file, unshield(key), unshield(why) + " (from --set)", 0);
         const std::int64_t ln = line_of(n);
-        throw InputError(file, key, std::move(why), ln > 0 ? ln : fallback_line);
+        throw InputError(file, unshield(key), unshield(why), ln > 0 ? ln : fallback_line);
     }
 };
 
@@ -499,10 +665,17 @@ void check_keys(const Ctx& c, const toml::table& t, const std::string& path,
 toml::table parse_value_table(const std::string& value) {
     // A TOML value if the text is one ("0.3", "true", "\"x\"", "[1, 2]", "{ a = 1 }"),
     // otherwise the text itself as a string ("shell", "profile.csv").
-    try {
-        toml::table t = toml::parse("v = " + value);
-        if (t.size() == 1 && t.contains("v")) return t;
-    } catch (const toml::parse_error&) {
+    std::int64_t bad = 0;
+    const std::string shielded = shield(value, bad);
+    if (stray_non_ascii_line(value) == 0 && bad == 0) {
+        try {
+            toml::table t = toml::parse("v = " + shielded);
+            if (t.size() == 1 && t.contains("v")) {
+                unshield_tree(t);
+                return t;
+            }
+        } catch (const toml::parse_error&) {
+        }
     }
     toml::table t;
     t.insert("v", value);
@@ -1159,12 +1332,21 @@ CaseSpec parse_case_string(std::string_view text, const fs::path& name_for_messa
     ctx.file = name_for_messages.string();
     ctx.base = base_dir;
     toml::table root;
+    if (const std::int64_t ln = stray_non_ascii_line(text))
+        throw InputError(ctx.file, "(TOML syntax)",
+                         "a non-ASCII character outside a string or comment", ln);
+    std::int64_t bad_line = 0;
+    const std::string shielded = shield(text, bad_line);
+    if (bad_line != 0)
+        throw InputError(ctx.file, "(TOML syntax)",
+                         "characters of Unicode plane 15 (private use) are not allowed", bad_line);
     try {
-        root = toml::parse(text, ctx.file);
+        root = toml::parse(shielded, ctx.file);
     } catch (const toml::parse_error& e) {
-        throw InputError(ctx.file, "(TOML syntax)", std::string(e.description()),
+        throw InputError(ctx.file, "(TOML syntax)", unshield(e.description()),
                          static_cast<std::int64_t>(e.source().begin.line));
     }
+    unshield_tree(root);
     for (const Override& o : overrides) apply_override(root, o, ctx);
     check_keys(ctx, root, "", "");
 

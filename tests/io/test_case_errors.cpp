@@ -148,6 +148,8 @@ std::string build(Base b, const std::vector<Edit>& edits) {
 const std::vector<BadCase> bad_cases = {
     // --- malformed TOML, types, ranges
     {"malformed TOML", scene, {{10, "k_n = = 4"}}, "(TOML syntax)", 10, ""},
+    {"non-ASCII outside a string", scene, {{10, "k_n = 4.0e5\u00a7"}}, "(TOML syntax)", 10, "non-ASCII"},
+    {"non-ASCII key", scene, {{0, "d\u00fcse = 1"}}, "(TOML syntax)", 39, "non-ASCII"},
     {"duplicate TOML key", scene, {{11, "k_n = 3.0e5"}}, "(TOML syntax)", 11, ""},
     {"negative stiffness", scene, {{10, "k_n = -1.0"}}, "contact.linear.k_n", 10, "must be > 0, got -1"},
     {"stiffness as string", scene, {{10, "k_n = \"big\""}}, "contact.linear.k_n", 10, "must be a number"},

@@ -83,6 +83,37 @@ TEST_CASE("generic scene loads with its values and defaults", "[io]") {
     CHECK(critical_time_step(c) == Approx(2.0 * std::sqrt(m / 4.0e5)).epsilon(1e-12));
 }
 
+TEST_CASE("non-ASCII text in comments and strings is accepted", "[io]") {
+    std::string text = slurp(data / "two_balls.toml");
+    text.replace(text.find("title = \"two balls\""), 19,
+                 "title = \"M\u00fchle \u00a7 3\" # density in kg/m\u00b3, angle in \u00b0");
+    const CaseSpec c = parse_case_string(text, "case.toml", {}, data);
+    CHECK(c.title == "M\u00fchle \u00a7 3");
+    const CaseSpec d = parse_case_string(
+        text, "case.toml", std::vector<Override>{parse_override("title=\u00a7")}, data);
+    CHECK(d.title == "\u00a7"); // not valid TOML: taken as a bare string
+    // characters toml++ 3.3 mishandles (see shield() in src/io/case.cpp) survive unchanged
+    const std::string odd = "\u00e9\u00a7\u2e80\ufb13\u00a0x";
+    const CaseSpec e =
+        parse_case_string(text, "case.toml",
+                          std::vector<Override>{parse_override("title=\"" + odd + "\""),
+                                                parse_override("output.file=" + odd)},
+                          data);
+    CHECK(e.title == odd);
+    CHECK(e.output.file.filename() == odd);
+    // fuzz finding: a malformed inline table whose scan runs past a quote onto U+00A7
+    CHECK_NOTHROW(parse_case_string(
+        text, "case.toml",
+        std::vector<Override>{parse_override("title={ rpm =200(a.md\"\u00a71; b")}, data));
+    try {
+        parse_case_string("a = 200(x\"\u00a7\"\n", "case.toml");
+        FAIL("no InputError");
+    } catch (const mw::InputError& err) {
+        CHECK(err.key() == "(TOML syntax)");
+        CHECK(err.line() == 1);
+    }
+}
+
 TEST_CASE("mill case loads with its values and defaults", "[io]") {
     const CaseSpec c = load_case(data / "moys_60.toml");
     CHECK(c.kind == CaseKind::mill);
