@@ -1,0 +1,71 @@
+#include "millwear/core/error.hpp"
+#include "millwear/geometry/walls.hpp"
+
+#include <catch2/catch.hpp>
+
+#include "mesh_fixtures.hpp"
+#include <vector>
+
+using mw::Real;
+using mw::Vec3;
+using namespace mw::geometry;
+
+TEST_CASE("StaticWalls: planes and meshes, slots and facets", "[geometry][walls]") {
+    StaticWalls w;
+    w.add_mesh(mw::test::box_mesh(2, 3, 0, 1, 0, 1), 4);
+    w.add_plane(Vec3(0, -1, 0), Vec3(0, 2, 0), 1);
+    // One more mesh with two patches.
+    SurfaceMesh two = mw::test::box_mesh(-3, -2, 0, 1, 0, 1);
+    {
+        std::vector<Real> v = two.vertices();
+        std::vector<Triangle> t = two.triangles();
+        const SurfaceMesh far = mw::test::box_mesh(10, 11, 0, 1, 0, 1);
+        for (auto tri : far.triangles()) {
+            for (int& q : tri) q += two.n_vertices();
+            t.push_back(tri);
+        }
+        v.insert(v.end(), far.vertices().begin(), far.vertices().end());
+        two = SurfaceMesh(std::move(v), std::move(t));
+    }
+    w.add_mesh(two, 5);
+    CHECK(w.n_slots() == 1 + 4 * 1 + 4 * 2);
+    CHECK(w.n_facets() == 12 + 24);
+    std::vector<WallContact> got;
+    auto collect = [&](const WallContact& c) { got.push_back(c); };
+    // Ball resting on the plane y = -1.
+    w.for_each_contact(Vec3(0, -0.95, 0), 0.1, collect);
+    REQUIRE(got.size() == 1);
+    CHECK(got[0].slot == 0);
+    CHECK(got[0].facet == -1);
+    CHECK(got[0].kind == WallKind::plane);
+    CHECK(got[0].material == 1);
+    CHECK(got[0].overlap == Approx(0.05));
+    CHECK(got[0].normal.isApprox(Vec3(0, -1, 0)));
+    CHECK(got[0].point.isApprox(Vec3(0, -1, 0)));
+    CHECK(got[0].wall_velocity.norm() == 0);
+    // Ball against the x = 2 face of the first box.
+    got.clear();
+    w.for_each_contact(Vec3(1.95, 0.5, 0.5), 0.1, collect);
+    REQUIRE(got.size() == 1);
+    CHECK(got[0].slot == 1);
+    CHECK(got[0].kind == WallKind::mesh);
+    CHECK(got[0].material == 4);
+    CHECK(got[0].facet >= 0);
+    CHECK(got[0].facet < 12);
+    CHECK(got[0].overlap == Approx(0.05));
+    CHECK(got[0].normal.isApprox(Vec3(1, 0, 0)));
+    // Ball on the far box (second patch of the second mesh): slot 1 + 4 + 4 = 9, facet >= 24.
+    got.clear();
+    w.for_each_contact(Vec3(10.5, 1.02, 0.5), 0.05, collect);
+    REQUIRE(got.size() == 1);
+    CHECK(got[0].slot == 9);
+    CHECK(got[0].facet >= 24);
+    CHECK(got[0].material == 5);
+    // Ball on the edge of a box: one contact, on the edge.
+    got.clear();
+    w.for_each_contact(Vec3(3.05, 1.05, 0.5), 0.1, collect);
+    REQUIRE(got.size() == 1);
+    CHECK(got[0].point.isApprox(Vec3(3, 1, 0.5)));
+    CHECK(got[0].overlap == Approx(0.1 - std::sqrt(0.005)));
+    CHECK_THROWS_AS(w.add_plane(Vec3(0, 0, 0), Vec3(0, 0, 0), 0), mw::InputError);
+}
