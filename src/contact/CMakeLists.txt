@@ -1,1 +1,1 @@
-mw_module(NAME contact PUBLIC mw::core)
+mw_module(NAME contact SOURCES table.cpp PUBLIC mw::core mw::particles PRIVATE fmt::fmt)

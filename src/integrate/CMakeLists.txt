@@ -1,1 +1,1 @@
-mw_module(NAME integrate PUBLIC mw::core)
+mw_module(NAME integrate SOURCES verlet.cpp PUBLIC mw::core mw::particles)

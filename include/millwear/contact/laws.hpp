@@ -1,0 +1,195 @@
+#pragma once
+/// \file
+/// Contact laws (PHYSICS.md §2, §4). A law is a small stateless value type with a nested Params
+/// aggregate of per-material-pair constants (precomputed by make_law(), table.hpp), an evaluate()
+/// that returns the force together with its exact dissipation split, and stored_energy(). The
+/// ContactLaw concept is the whole contract. evaluate() is the hot kernel: inline, noexcept, no
+/// allocation, no virtual call; the linear law needs one sqrt (for sqrt(m*)) while sticking.
+///
+/// Sign conventions: n points from i to j, v = v_j^c - v_i^c, v_n = v . n (< 0 approaching),
+/// v_t = v - v_n n. The formulas of PHYSICS.md (F_n n + F_t* with F_t* = -k_t xi - C_t v_t) are the
+/// force on j; the force on i is their negative. See docs/contact.md.
+#include "millwear/contact/frame.hpp"
+#include "millwear/particles/store.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <concepts>
+
+namespace mw::contact {
+
+enum class Model { linear, hertz };
+/// `clamp`: F_n >= 0 (default); `allow`: the dashpot may pull at the end of a contact.
+enum class Tensile { clamp, allow };
+
+template <class L>
+concept ContactLaw = requires(const L law, const typename L::Params& p, const ContactFrame& c,
+                              ContactState& s, const ContactState& cs, Real dt) {
+    { law.evaluate(p, c, s, dt) }
+    noexcept->std::same_as<ContactResult>;
+    { law.stored_energy(p, c, cs) }
+    noexcept->std::same_as<Real>;
+};
+
+namespace detail {
+
+/// Rotate the tangential history xi onto the tangent plane of the current normal n keeping its
+/// length (PHYSICS.md §2). |xi|^2 = |xi_p|^2 + (xi.n)^2, so the scale is sqrt(1 + q) with
+/// q = (xi.n)^2/|xi_p|^2; for q < 1e-4 the series 1 + q/2 - q^2/8 (error < q^3/16 < 1e-13) saves
+/// the sqrt in the usual case of a slowly turning normal.
+inline Vec3 rotate_history(const ContactState& s, const Vec3& n) noexcept {
+    const Vec3 xi(s.spring[0], s.spring[1], s.spring[2]);
+    const Real xn = xi.dot(n);
+    if (xn == 0) return xi;
+    const Vec3 xp = xi - xn * n;
+    const Real lp2 = xp.squaredNorm();
+    if (lp2 <= 0) return Vec3::Zero(); // history purely normal: no tangent direction to keep
+    const Real q = xn * xn / lp2;
+    const Real scale = q < 1e-4 ? 1 + q * (Real(0.5) - q * Real(0.125)) : std::sqrt(1 + q);
+    return scale * xp;
+}
+
+/// Normal part shared by both laws.
+/// F_n = F_el - C_n v_n (repulsive positive). With Tensile::clamp and F_n < 0 the force is set to
+/// 0. Energy really dissipated by the normal element this step: d(KE) = F_n v_n dt and
+/// d(U_el) = -F_el v_n dt, so D = (F_el - F_n) v_n dt, which is C_n v_n^2 dt unclamped and
+/// F_el v_n dt (> 0, separating) when clamped: the elastic energy released while the force is
+/// clamped never returns to the bodies.
+struct NormalPart {
+    Real f_n;
+    Real d_impact;
+};
+inline NormalPart normal_part(Real f_el, Real c_n, Real v_n, Tensile tensile, Real dt) noexcept {
+    const Real f = f_el - c_n * v_n;
+    if (tensile == Tensile::clamp && f < 0) return {0, f_el * v_n * dt};
+    return {f, c_n * v_n * v_n * dt};
+}
+
+/// Tangential spring-dashpot-slider (PHYSICS.md §2), stiffness k_t [N/m], damping c_t [N s/m],
+/// Coulomb cap mu max(F_n, 0). Writes the new history into s.spring; returns the force on j.
+struct TangentialPart {
+    Vec3 f_t_on_j;
+    Real d_abrasion;
+    bool sliding;
+    Real d_spring;
+};
+inline TangentialPart tangential_part(Real k_t, Real c_t, Real cap, const Vec3& n, const Vec3& v_t,
+                                      ContactState& s, Real dt) noexcept {
+    Vec3 xi = rotate_history(s, n) + dt * v_t;
+    Vec3 f = -k_t * xi - c_t * v_t;
+    const Real f2 = f.squaredNorm();
+    TangentialPart out{};
+    if (f2 > cap * cap) {
+        f *= cap / std::sqrt(f2);
+        xi = -(f + c_t * v_t) / k_t; // consistent reset
+        out.d_abrasion = std::abs(f.dot(v_t)) * dt;
+        out.sliding = true;
+    } else {
+        out.d_abrasion = c_t * v_t.squaredNorm() * dt;
+        out.sliding = false;
+    }
+    out.d_spring = -f.dot(v_t) * dt - out.d_abrasion;
+    out.f_t_on_j = f;
+    s.spring[0] = xi.x();
+    s.spring[1] = xi.y();
+    s.spring[2] = xi.z();
+    return out;
+}
+
+inline ContactResult finish(const Vec3& n, const NormalPart& np, const TangentialPart& tp,
+                            ContactState& s) noexcept {
+    s.impact += np.d_impact;
+    s.abrasion += tp.d_abrasion;
+    s.peak_force = std::max(s.peak_force, np.f_n);
+    ++s.steps;
+    return ContactResult{.force = -(np.f_n * n + tp.f_t_on_j),
+                         .f_n = np.f_n,
+                         .f_t = -tp.f_t_on_j,
+                         .d_impact = np.d_impact,
+                         .d_abrasion = tp.d_abrasion,
+                         .sliding = tp.sliding,
+                         .d_spring = tp.d_spring};
+}
+
+} // namespace detail
+
+/// Linear spring-dashpot-slider, Kalala (2008) eqs. (3.4)-(3.7) after Cundall & Strack (1979):
+///   F_n  = k_n delta - C_n v_n,  C_n = -2 ln(e) sqrt(m* k_n) / sqrt(ln^2 e + pi^2)   [N]
+///   F_t* = -k_t xi - C_t v_t,    C_t = (C_t/C_n) C_n,  |F_t| <= mu F_n              [N]
+/// With Tensile::allow a head-on pair separates with exactly restitution e (damped oscillator).
+struct LinearLaw {
+    struct Params {
+        Real k_n = 0;    ///< normal stiffness [N/m]
+        Real k_t = 0;    ///< tangential stiffness [N/m]
+        Real damp_n = 0; ///< C_n / sqrt(m*) = -2 ln(e) sqrt(k_n)/sqrt(ln^2 e + pi^2) [sqrt(N/m)]
+        Real damp_t = 0; ///< C_t / sqrt(m*) = ratio * damp_n [sqrt(N/m)]
+        Real mu = 0;     ///< sliding friction coefficient [-]
+    };
+    Tensile tensile = Tensile::clamp;
+
+    ContactResult evaluate(const Params& p, const ContactFrame& c, ContactState& s,
+                           Real dt) const noexcept {
+        const Vec3& n = c.normal;
+        const Real v_n = c.v_rel.dot(n);
+        const Vec3 v_t = c.v_rel - v_n * n;
+        const Real sqrt_m = std::sqrt(c.m_eff);
+        const auto np = detail::normal_part(p.k_n * c.overlap, p.damp_n * sqrt_m, v_n, tensile, dt);
+        const auto tp = detail::tangential_part(p.k_t, p.damp_t * sqrt_m,
+                                                p.mu * std::max(np.f_n, Real(0)), n, v_t, s, dt);
+        return detail::finish(n, np, tp, s);
+    }
+    /// U = k_n delta^2 / 2 + k_t |xi|^2 / 2 [J]
+    Real stored_energy(const Params& p, const ContactFrame& c,
+                       const ContactState& s) const noexcept {
+        const Real xi2 =
+            s.spring[0] * s.spring[0] + s.spring[1] * s.spring[1] + s.spring[2] * s.spring[2];
+        return Real(0.5) * (p.k_n * c.overlap * c.overlap + p.k_t * xi2);
+    }
+};
+static_assert(ContactLaw<LinearLaw>);
+
+/// Hertz-Mindlin with Tsuji damping (Tsuji, Tanaka & Ishida, Powder Technol. 71 (1992) 239; the
+/// coefficients as in LIGGGHTS / Di Renzo & Di Maio, Chem. Eng. Sci. 59 (2004) 525):
+///   S_n = 2 E* sqrt(R* delta),  F_el = 4/3 E* sqrt(R*) delta^{3/2} = 2/3 S_n delta       [N]
+///   beta = ln e / sqrt(ln^2 e + pi^2),  C_n = -2 sqrt(5/6) beta sqrt(S_n m*)             [N s/m]
+///   S_t = 8 G* sqrt(R* delta),           C_t = -2 sqrt(5/6) beta sqrt(S_t m*)            [N/m, N
+///   s/m] F_n = F_el - C_n v_n,  F_t* = -S_t xi - C_t v_t,  |F_t| <= mu F_n
+/// 1/E* = (1-nu_1^2)/E_1 + (1-nu_2^2)/E_2,  1/G* = 2(2-nu_1)(1+nu_1)/E_1 + 2(2-nu_2)(1+nu_2)/E_2.
+struct HertzMindlinLaw {
+    struct Params {
+        Real e_star = 0;  ///< effective Young's modulus E* [Pa]
+        Real g_star = 0;  ///< effective shear modulus G* [Pa]
+        Real damp = 0;    ///< -2 sqrt(5/6) beta >= 0 [-]
+        Real t_ratio = 0; ///< C_t / C_n = sqrt(S_t / S_n) = sqrt(4 G*/E*) [-]
+        Real mu = 0;      ///< sliding friction coefficient [-]
+    };
+    Tensile tensile = Tensile::clamp;
+
+    ContactResult evaluate(const Params& p, const ContactFrame& c, ContactState& s,
+                           Real dt) const noexcept {
+        const Vec3& n = c.normal;
+        const Real v_n = c.v_rel.dot(n);
+        const Vec3 v_t = c.v_rel - v_n * n;
+        const Real a = std::sqrt(c.r_eff * c.overlap); // contact radius [m]
+        const Real s_n = 2 * p.e_star * a;
+        const Real s_t = 8 * p.g_star * a;
+        const Real c_n = p.damp * std::sqrt(s_n * c.m_eff);
+        const auto np = detail::normal_part(Real(2) / 3 * s_n * c.overlap, c_n, v_n, tensile, dt);
+        const auto tp = detail::tangential_part(s_t, p.t_ratio * c_n,
+                                                p.mu * std::max(np.f_n, Real(0)), n, v_t, s, dt);
+        return detail::finish(n, np, tp, s);
+    }
+    /// U = 8/15 E* sqrt(R*) delta^{5/2} + S_t |xi|^2 / 2 [J] (the tangential part with the current
+    /// S_t: the incremental Mindlin spring is not conservative when delta changes).
+    Real stored_energy(const Params& p, const ContactFrame& c,
+                       const ContactState& s) const noexcept {
+        const Real a = std::sqrt(c.r_eff * c.overlap);
+        const Real xi2 =
+            s.spring[0] * s.spring[0] + s.spring[1] * s.spring[1] + s.spring[2] * s.spring[2];
+        return Real(8) / 15 * p.e_star * a * c.overlap * c.overlap +
+               Real(0.5) * 8 * p.g_star * a * xi2;
+    }
+};
+static_assert(ContactLaw<HertzMindlinLaw>);
+
+} // namespace mw::contact

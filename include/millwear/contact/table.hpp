@@ -1,0 +1,73 @@
+#pragma once
+/// \file
+/// Per-material-pair parameter tables and the closed list of built contact laws.
+#include "millwear/contact/laws.hpp"
+
+#include <cstddef>
+#include <string>
+#include <utility>
+#include <variant>
+#include <vector>
+
+namespace mw::contact {
+
+struct MaterialProps {
+    std::string name;
+    Real density;        ///< [kg/m^3], > 0
+    Real youngs_modulus; ///< E [Pa], > 0 (used by the Hertz model)
+    Real poisson_ratio;  ///< nu, in (-1, 0.5) (used by the Hertz model)
+};
+
+/// Per unordered pair of materials.
+struct PairProps {
+    Real friction;    ///< mu >= 0
+    Real restitution; ///< e in (0, 1]
+};
+
+struct LawConfig {
+    Model model = Model::linear;
+    Tensile tensile = Tensile::clamp;
+    Real k_n = 0, k_t = 0, tangential_damping_ratio = 0.75; ///< linear model [N/m], [N/m], C_t/C_n
+    std::vector<MaterialProps> materials;
+    std::vector<PairProps> pairs; ///< row-major n x n, symmetric
+};
+
+/// Row-major (material a, material b) table of per-pair law constants.
+template <class P> struct PairTable {
+    std::size_t n = 0;
+    std::vector<P> data;
+    const P& operator()(TypeId a, TypeId b) const { return data[a * n + b]; }
+};
+
+/// The closed list of built laws: the only place to edit when a law is added.
+using AnyLaw = std::variant<std::pair<LinearLaw, PairTable<LinearLaw::Params>>,
+                            std::pair<HertzMindlinLaw, PairTable<HertzMindlinLaw::Params>>>;
+
+/// Validate `cfg` and precompute the per-pair constants. Throws mw::InputError (file "<contact>")
+/// naming the key (`contact.linear.k_n`, `materials.<i>.poisson_ratio`,
+/// `interactions.<a>-<b>.restitution`, ...) and the allowed range.
+AnyLaw make_law(const LawConfig& cfg);
+
+/// Damping factor -ln(e)/sqrt(ln^2 e + pi^2) = -beta in [0, 1): the damping ratio zeta of the
+/// linear oscillator that has restitution e (C_n = 2 zeta sqrt(m* k_n)).
+Real damping_ratio(Real restitution) noexcept;
+
+/// Effective restitution of the linear law with Tensile::clamp for a head-on pair whose
+/// Tensile::allow restitution is e (closed form, docs/contact.md): with zeta = damping_ratio(e),
+/// s = sqrt(1 - zeta^2), the force k delta + C delta' vanishes at phase
+/// tau* = pi - atan2(2 zeta s, 1 - 2 zeta^2) and e_clamp = exp(-zeta tau*/s) sin(tau*)/(2 zeta s).
+Real linear_clamped_restitution(Real restitution) noexcept;
+
+/// Effective stiffnesses of two materials [Pa]: 1/E* = sum (1-nu^2)/E, 1/G* = sum 2(2-nu)(1+nu)/E.
+Real effective_youngs(const MaterialProps& a, const MaterialProps& b) noexcept;
+Real effective_shear(const MaterialProps& a, const MaterialProps& b) noexcept;
+
+/// Largest stable/accurate time-step scale [s].
+/// Linear: 2 sqrt(m_min / k_n) (PHYSICS.md §2, Kalala eq. 3.8: dt = that / f).
+/// Hertz: the undamped Hertz contact duration t_c = 2.9432 delta_max / v_ref of the smallest ball
+/// pair (m* = m_min/2, R* = r_min/2) with the stiffest pair of materials (largest E*),
+/// delta_max = (15 m* v_ref^2 / (16 E* sqrt(R*)))^{2/5}.
+/// Throws mw::InputError for m_min, r_min or v_ref <= 0 and for an invalid cfg.
+Real critical_time_scale(const LawConfig& cfg, Real m_min, Real r_min, Real v_ref);
+
+} // namespace mw::contact

@@ -1,0 +1,26 @@
+#pragma once
+/// \file
+/// Velocity Verlet for translation and rotation of spheres (PHYSICS.md §2; Allen & Tildesley,
+/// Computer Simulation of Liquids, 2nd ed., §3.2.1). Acts on owned particles [0, n_owned) only;
+/// ghosts are the halo's business. Gravity is an acceleration [m/s^2].
+///
+/// One step: first_half() -> zero and recompute force/torque at the new positions (the contact
+/// laws see the half-step velocities) -> second_half().
+#include "millwear/core/types.hpp"
+#include "millwear/particles/store.hpp"
+
+namespace mw::integrate {
+
+/// v += dt/2 (F/m + g); omega += dt/2 T/I; x += dt v   (uses the force and torque of the last step)
+void first_half(ParticleStore& p, Real dt, const Vec3& gravity);
+
+/// v += dt/2 (F/m + g); omega += dt/2 T/I   (with the force and torque of the new positions)
+void second_half(ParticleStore& p, Real dt, const Vec3& gravity);
+
+/// sum over owned of m |v|^2 / 2 + I |omega|^2 / 2 [J]
+Real kinetic_energy(const ParticleStore& p);
+
+/// sum over owned of -m g . x [J] (zero at the origin)
+Real potential_energy(const ParticleStore& p, const Vec3& gravity);
+
+} // namespace mw::integrate

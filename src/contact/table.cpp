@@ -1,0 +1,143 @@
+#include "millwear/contact/table.hpp"
+
+// GCC 12 reports a false -Wrestrict (GCC PR 105329) inside InputError::compose when it is inlined
+// at -O2/-O3; the diagnostic is silenced for this translation unit only.
+#pragma GCC diagnostic ignored "-Wrestrict"
+#include "millwear/core/error.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace mw::contact {
+namespace {
+
+constexpr const char* file = "<contact>";
+
+void require(bool ok, const std::string& key, const std::string& why) {
+    if (!ok) throw InputError(file, key, why);
+}
+
+std::string pair_key(const LawConfig& cfg, std::size_t a, std::size_t b, const char* what) {
+    return fmt::format("interactions.{}-{}.{}", cfg.materials[a].name, cfg.materials[b].name, what);
+}
+
+void validate(const LawConfig& cfg) {
+    const std::size_t n = cfg.materials.size();
+    require(n > 0, "materials", "at least one material is required");
+    require(n <= 65536, "materials", fmt::format("at most 65536 materials, got {}", n));
+    require(cfg.pairs.size() == n * n, "interactions",
+            fmt::format("need a {0} x {0} table of pairs ({1} entries), got {2}", n, n * n,
+                        cfg.pairs.size()));
+    for (std::size_t i = 0; i < n; ++i) {
+        const auto& m = cfg.materials[i];
+        const std::string k = fmt::format("materials.{}", i);
+        require(std::isfinite(m.density) && m.density > 0, k + ".density",
+                fmt::format("must be > 0 kg/m^3, got {}", m.density));
+        if (cfg.model == Model::hertz) {
+            require(std::isfinite(m.youngs_modulus) && m.youngs_modulus > 0, k + ".youngs_modulus",
+                    fmt::format("must be > 0 Pa, got {}", m.youngs_modulus));
+            require(m.poisson_ratio > -1 && m.poisson_ratio < 0.5, k + ".poisson_ratio",
+                    fmt::format("must be in (-1, 0.5), got {}", m.poisson_ratio));
+        }
+    }
+    for (std::size_t a = 0; a < n; ++a)
+        for (std::size_t b = 0; b < n; ++b) {
+            const PairProps& p = cfg.pairs[a * n + b];
+            require(p.restitution > 0 && p.restitution <= 1, pair_key(cfg, a, b, "restitution"),
+                    fmt::format("must be in (0, 1], got {}", p.restitution));
+            require(std::isfinite(p.friction) && p.friction >= 0, pair_key(cfg, a, b, "friction"),
+                    fmt::format("must be >= 0, got {}", p.friction));
+            const PairProps& q = cfg.pairs[b * n + a];
+            require(p.restitution == q.restitution && p.friction == q.friction,
+                    pair_key(cfg, a, b, "restitution"),
+                    fmt::format("the table must be symmetric: ({0},{1}) differs from ({1},{0})",
+                                cfg.materials[a].name, cfg.materials[b].name));
+        }
+    if (cfg.model == Model::linear) {
+        require(std::isfinite(cfg.k_n) && cfg.k_n > 0, "contact.linear.k_n",
+                fmt::format("must be > 0 N/m, got {}", cfg.k_n));
+        require(std::isfinite(cfg.k_t) && cfg.k_t > 0, "contact.linear.k_t",
+                fmt::format("must be > 0 N/m, got {}", cfg.k_t));
+        require(std::isfinite(cfg.tangential_damping_ratio) && cfg.tangential_damping_ratio >= 0,
+                "contact.linear.tangential_damping_ratio",
+                fmt::format("must be >= 0, got {}", cfg.tangential_damping_ratio));
+    }
+}
+
+} // namespace
+
+Real damping_ratio(Real e) noexcept {
+    const Real l = std::log(e);
+    return -l / std::sqrt(l * l + pi * pi);
+}
+
+Real linear_clamped_restitution(Real e) noexcept {
+    const Real z = damping_ratio(e);
+    if (z == 0) return 1;
+    const Real s = std::sqrt(1 - z * z);
+    const Real tau = pi - std::atan2(2 * z * s, 1 - 2 * z * z);
+    return std::exp(-z * tau / s) * std::sin(tau) / (2 * z * s);
+}
+
+Real effective_youngs(const MaterialProps& a, const MaterialProps& b) noexcept {
+    return 1 / ((1 - a.poisson_ratio * a.poisson_ratio) / a.youngs_modulus +
+                (1 - b.poisson_ratio * b.poisson_ratio) / b.youngs_modulus);
+}
+
+Real effective_shear(const MaterialProps& a, const MaterialProps& b) noexcept {
+    return 1 / (2 * (2 - a.poisson_ratio) * (1 + a.poisson_ratio) / a.youngs_modulus +
+                2 * (2 - b.poisson_ratio) * (1 + b.poisson_ratio) / b.youngs_modulus);
+}
+
+AnyLaw make_law(const LawConfig& cfg) {
+    validate(cfg);
+    const std::size_t n = cfg.materials.size();
+    if (cfg.model == Model::linear) {
+        PairTable<LinearLaw::Params> t{n, std::vector<LinearLaw::Params>(n * n)};
+        const Real sqrt_k = std::sqrt(cfg.k_n);
+        for (std::size_t k = 0; k < n * n; ++k) {
+            const PairProps& p = cfg.pairs[k];
+            const Real damp = 2 * damping_ratio(p.restitution) * sqrt_k;
+            t.data[k] = {.k_n = cfg.k_n,
+                         .k_t = cfg.k_t,
+                         .damp_n = damp,
+                         .damp_t = cfg.tangential_damping_ratio * damp,
+                         .mu = p.friction};
+        }
+        return std::pair{LinearLaw{.tensile = cfg.tensile}, std::move(t)};
+    }
+    PairTable<HertzMindlinLaw::Params> t{n, std::vector<HertzMindlinLaw::Params>(n * n)};
+    for (std::size_t a = 0; a < n; ++a)
+        for (std::size_t b = 0; b < n; ++b) {
+            const PairProps& p = cfg.pairs[a * n + b];
+            const Real es = effective_youngs(cfg.materials[a], cfg.materials[b]);
+            const Real gs = effective_shear(cfg.materials[a], cfg.materials[b]);
+            t.data[a * n + b] = {.e_star = es,
+                                 .g_star = gs,
+                                 .damp = 2 * std::sqrt(Real(5) / 6) * damping_ratio(p.restitution),
+                                 .t_ratio = std::sqrt(4 * gs / es),
+                                 .mu = p.friction};
+        }
+    return std::pair{HertzMindlinLaw{.tensile = cfg.tensile}, std::move(t)};
+}
+
+Real critical_time_scale(const LawConfig& cfg, Real m_min, Real r_min, Real v_ref) {
+    validate(cfg);
+    require(std::isfinite(m_min) && m_min > 0, "m_min",
+            fmt::format("must be > 0 kg, got {}", m_min));
+    if (cfg.model == Model::linear) return 2 * std::sqrt(m_min / cfg.k_n);
+    require(std::isfinite(r_min) && r_min > 0, "r_min",
+            fmt::format("must be > 0 m, got {}", r_min));
+    require(std::isfinite(v_ref) && v_ref > 0, "v_ref",
+            fmt::format("must be > 0 m/s, got {}", v_ref));
+    Real e_star = 0;
+    for (const auto& a : cfg.materials)
+        for (const auto& b : cfg.materials) e_star = std::max(e_star, effective_youngs(a, b));
+    const Real m = m_min / 2, r = r_min / 2;
+    const Real d_max = std::pow(15 * m * v_ref * v_ref / (16 * e_star * std::sqrt(r)), Real(0.4));
+    return 2.9432 * d_max / v_ref;
+}
+
+} // namespace mw::contact

@@ -1,0 +1,203 @@
+// Linear spring-dashpot-slider verified through the real velocity Verlet integrator against
+// closed forms: restitution (allow and clamp), sliding -> rolling, oblique gross-sliding impulse,
+// and the energy split.
+#include <catch2/catch.hpp>
+
+#include "dem_support.hpp"
+#include <cmath>
+#include <vector>
+
+using namespace mw;
+using contact::LinearLaw;
+using contact::Model;
+using contact::Tensile;
+
+namespace {
+
+struct HeadOn {
+    Real restitution = 0; ///< separation speed / approach speed
+    Real ke_loss = 0;     ///< kinetic energy before - after [J]
+    Real booked = 0;      ///< sum of d_impact + d_abrasion + d_spring [J]
+    Real booked_abrasion = 0;
+};
+
+/// Two balls approaching along x with relative speed v_app; dt = (undamped half period) / steps.
+HeadOn head_on(Tensile tensile, Real e, Real r0, Real rho0, Real r1, Real rho1, Real v_app,
+               int steps) {
+    auto cfg = test::one_material(Model::linear, tensile, e, 0.3);
+    auto d = test::make_dem<LinearLaw>(cfg);
+    const Real m0 = test::sphere_mass(rho0, r0), m1 = test::sphere_mass(rho1, r1);
+    // zero total momentum; start just touching
+    test::add_ball(d.p, r0, rho0, Vec3::Zero(), Vec3(v_app * m1 / (m0 + m1), 0, 0));
+    test::add_ball(d.p, r1, rho1, Vec3(r0 + r1, 0, 0), Vec3(-v_app * m0 / (m0 + m1), 0, 0));
+    d.p.mass[0] = m0;
+    d.p.mass[1] = m1;
+    d.p.inv_inertia[0] = 1 / (0.4 * m0 * r0 * r0);
+    d.p.inv_inertia[1] = 1 / (0.4 * m1 * r1 * r1);
+    const Real m_eff = m0 * m1 / (m0 + m1);
+    d.dt = pi * std::sqrt(m_eff / cfg.k_n) / steps;
+    const Real ke0 = d.kinetic();
+    for (int k = 0; k < 10 * steps && d.contacts_ended == 0; ++k) d.step();
+    REQUIRE(d.contacts_ended == 1);
+    HeadOn h;
+    h.restitution = (d.p.velocity[1].x() - d.p.velocity[0].x()) / v_app;
+    h.ke_loss = ke0 - d.kinetic();
+    h.booked = d.booked_impact + d.booked_abrasion + d.booked_spring;
+    h.booked_abrasion = d.booked_abrasion;
+    return h;
+}
+
+} // namespace
+
+TEST_CASE("linear head-on, tensile allow: restitution equals e", "[contact][linear]") {
+    for (Real e : {0.1, 0.3, 0.5, 0.7, 0.9}) {
+        // equal balls, then unequal radii and densities (m1/m0 = 8 * 0.5 = 4)
+        const HeadOn a = head_on(Tensile::allow, e, 0.01, 7800, 0.01, 7800, 1.0, 20000);
+        const HeadOn b = head_on(Tensile::allow, e, 0.01, 7800, 0.02, 3900, 2.0, 20000);
+        INFO("e = " << e);
+        CHECK(a.restitution == Approx(e).margin(1e-4));
+        CHECK(b.restitution == Approx(e).margin(1e-4));
+        // a head-on pair books no abrasion
+        CHECK(a.booked_abrasion == 0);
+    }
+}
+
+TEST_CASE("linear head-on, tensile clamp: effective restitution matches the closed form",
+          "[contact][linear]") {
+    Real previous = 0;
+    for (Real e : {0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95}) {
+        const Real closed = contact::linear_clamped_restitution(e);
+        const HeadOn a = head_on(Tensile::clamp, e, 0.01, 7800, 0.01, 7800, 1.0, 20000);
+        const HeadOn b = head_on(Tensile::clamp, e, 0.01, 7800, 0.02, 3900, 0.5, 20000);
+        INFO("e = " << e << ", closed form " << closed);
+        CHECK(a.restitution == Approx(closed).margin(2e-4));
+        CHECK(b.restitution == Approx(closed).margin(2e-4));
+        // the clamp removes the tensile pull: separation is faster than with `allow`
+        CHECK(a.restitution > e);
+        CHECK(a.restitution > previous);
+        previous = a.restitution;
+    }
+    // the documented table (docs/contact.md), 4 decimals
+    const std::vector<std::pair<Real, Real>> table = {
+        {0.1, 0.2527}, {0.3, 0.3971}, {0.5, 0.5503}, {0.7, 0.7182}, {0.9, 0.9020}};
+    for (auto [e, ec] : table)
+        CHECK(contact::linear_clamped_restitution(e) == Approx(ec).margin(5e-5));
+}
+
+TEST_CASE("linear head-on: booked impact energy equals the kinetic energy lost",
+          "[contact][linear][energy]") {
+    // Verlet sees the half-step velocity in the dashpot, so the booking converges at first order
+    // in dt (docs/contact.md): the error halves with dt, and is below 1e-6 at 1.6e6 steps/contact.
+    for (Tensile t : {Tensile::allow, Tensile::clamp})
+        for (Real e : {0.2, 0.5, 0.8}) {
+            INFO("e = " << e << ", clamp = " << (t == Tensile::clamp));
+            const HeadOn coarse = head_on(t, e, 0.01, 7800, 0.015, 7800, 1.0, 20000);
+            const HeadOn half = head_on(t, e, 0.01, 7800, 0.015, 7800, 1.0, 40000);
+            const Real err_coarse = coarse.booked / coarse.ke_loss - 1;
+            const Real err_half = half.booked / half.ke_loss - 1;
+            CHECK(err_coarse / err_half == Approx(2.0).epsilon(2e-2));
+            const HeadOn fine = head_on(t, e, 0.01, 7800, 0.015, 7800, 1.0, 1600000);
+            CHECK(fine.booked == Approx(fine.ke_loss).epsilon(1e-6));
+            CHECK(fine.booked_abrasion == 0);
+        }
+}
+
+TEST_CASE("sphere sliding on a plane ends rolling at 5/7 v0", "[contact][linear]") {
+    auto cfg = test::one_material(Model::linear, Tensile::clamp, 0.5, 0.3);
+    auto d = test::make_dem<LinearLaw>(cfg);
+    d.plane = true;
+    d.gravity = Vec3(0, -9.81, 0);
+    const Real r = 0.01, rho = 7800, m = test::sphere_mass(rho, r), v0 = 1.0;
+    const Real delta_eq = m * 9.81 / cfg.k_n; // static overlap: starts in equilibrium
+    test::add_ball(d.p, r, rho, Vec3(0, r - delta_eq, 0), Vec3(v0, 0, 0));
+    d.dt = 2.0e-6;
+    const Real t_slide = 2 * v0 / (7 * 0.3 * 9.81); // rigid-body sliding time
+    const int n = static_cast<int>(3 * t_slide / d.dt);
+    int sliding_steps = 0;
+    for (int k = 0; k < n; ++k) sliding_steps += d.step().result.sliding ? 1 : 0;
+    CHECK(d.contacts_ended == 0);
+    CHECK(d.p.velocity[0].x() == Approx(5.0 / 7.0 * v0).epsilon(1e-3));
+    CHECK(-d.p.omega[0].z() * r == Approx(5.0 / 7.0 * v0).epsilon(1e-3));
+    // it slid for about the rigid-body sliding time, then stuck
+    CHECK(sliding_steps * d.dt == Approx(t_slide).epsilon(2e-2));
+}
+
+TEST_CASE("oblique impact in gross sliding: rigid-body impulse solution", "[contact][linear]") {
+    for (Tensile t : {Tensile::clamp, Tensile::allow}) {
+        const Real e = 0.5, mu = 0.2, r = 0.01, rho = 7800, vn = 1.0, vt = 3.0;
+        auto cfg = test::one_material(Model::linear, t, e, mu);
+        auto d = test::make_dem<LinearLaw>(cfg);
+        d.plane = true;
+        const Real m = test::sphere_mass(rho, r);
+        test::add_ball(d.p, r, rho, Vec3(0, r, 0), Vec3(vt, -vn, 0));
+        d.dt = pi * std::sqrt(m / cfg.k_n) / 1600000;
+        const Real ke0 = d.kinetic();
+        bool always_sliding = true;
+        while (d.contacts_ended == 0) {
+            const auto s = d.step();
+            if (s.in_contact && s.result.f_n > 0)
+                always_sliding = always_sliding && s.result.sliding;
+        }
+        REQUIRE(always_sliding);
+        const Real e_n = d.p.velocity[0].y() / vn; // measured normal restitution
+        const Real expect_e = t == Tensile::clamp ? contact::linear_clamped_restitution(e) : e;
+        INFO("clamp = " << (t == Tensile::clamp));
+        CHECK(e_n == Approx(expect_e).margin(2e-4));
+        if (t == Tensile::clamp) {
+            // the friction impulse is mu times the normal impulse m (1 + e') v_n
+            CHECK(vt - d.p.velocity[0].x() == Approx(mu * (1 + e_n) * vn).epsilon(1e-3));
+            CHECK(-d.p.omega[0].z() == Approx(5 * mu * (1 + e_n) * vn / (2 * r)).epsilon(1e-3));
+        } else {
+            // with `allow` friction acts only while F_n > 0 (cap mu max(F_n, 0)): the friction
+            // impulse is mu times the positive part of the normal impulse, m (1 + e_clamp) v_n
+            const Real e_c = contact::linear_clamped_restitution(e);
+            CHECK(vt - d.p.velocity[0].x() == Approx(mu * (1 + e_c) * vn).epsilon(1e-3));
+            CHECK(-d.p.omega[0].z() == Approx(5 * mu * (1 + e_c) * vn / (2 * r)).epsilon(1e-3));
+        }
+        CHECK(d.p.velocity[0].z() == 0);
+        // energy: in gross sliding impact + abrasion = kinetic energy lost; no spring work
+        CHECK(d.booked_impact + d.booked_abrasion == Approx(ke0 - d.kinetic()).epsilon(1e-6));
+        CHECK(std::abs(d.booked_spring) < 1e-12);
+    }
+}
+
+TEST_CASE("energy split with sticking and sliding: booked + stored = kinetic energy lost",
+          "[contact][linear][energy]") {
+    // two spinning balls in an oblique collision: the contact sticks and slides in turn
+    for (Real mu : {0.05, 0.3, 5.0}) {
+        auto cfg = test::one_material(Model::linear, Tensile::clamp, 0.4, mu);
+        auto d = test::make_dem<LinearLaw>(cfg);
+        const Real r = 0.01, rho = 7800, m = test::sphere_mass(rho, r);
+        test::add_ball(d.p, r, rho, Vec3(0, 0, 0), Vec3(1.0, 0.5, 0.1), Vec3(10, -20, 30));
+        test::add_ball(d.p, r, rho, Vec3(2 * r * 0.8, 2 * r * 0.6, 0), Vec3(-0.5, 0, 0),
+                       Vec3(0, 15, -40));
+        d.dt = pi * std::sqrt(m / 2 / cfg.k_n) / 1600000;
+        const Real ke0 = d.kinetic();
+        Real worst = 0, worst_stick = 0;
+        int stick = 0, slide = 0, initial_stick = 0;
+        while (d.contacts_ended == 0) {
+            const auto s = d.step();
+            if (!s.in_contact) continue;
+            (s.result.sliding ? slide : stick)++;
+            if (slide == 0) {
+                // sticking from first touch: impact + abrasion + stored (normal and tangential)
+                ++initial_stick;
+                const Real lost = ke0 - d.kinetic();
+                const Real booked = d.booked_impact + d.booked_abrasion + s.stored;
+                worst_stick = std::max(worst_stick, std::abs(booked - lost) / ke0);
+            }
+            const Real lost = ke0 - d.kinetic();
+            const Real booked =
+                d.booked_impact + d.booked_abrasion + d.booked_spring + s.stored_normal;
+            worst = std::max(worst, std::abs(booked - lost) / ke0);
+        }
+        INFO("mu = " << mu << ", sticking steps " << stick << ", sliding steps " << slide);
+        CHECK(worst < 1e-6);
+        CHECK(worst_stick < 1e-6);
+        if (mu > 1) CHECK(initial_stick > 100000);
+        CHECK(d.booked_abrasion > 0);
+        // linear and angular momentum are conserved by the pair forces
+        const Vec3 p = d.p.mass[0] * d.p.velocity[0] + d.p.mass[1] * d.p.velocity[1];
+        CHECK((p - m * Vec3(0.5, 0.5, 0.1)).norm() < 1e-12);
+    }
+}

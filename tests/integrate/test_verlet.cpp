@@ -1,0 +1,94 @@
+// Velocity Verlet: exact for constant forces, second order for a harmonic oscillator, owned
+// particles only, and the kinetic/potential energy sums.
+#include "millwear/integrate/verlet.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+using namespace mw;
+
+namespace {
+
+ParticleStore one_ball(const Vec3& x, const Vec3& v, const Vec3& w, Real m = 2.0, Real r = 0.1) {
+    ParticleStore p;
+    push_particle(p, 0, 0, r, m, x, v, w);
+    p.n_owned = 1;
+    return p;
+}
+
+/// x(T) of a unit-mass oscillator (k = 1) started at x = 1, v = 0, after one period 2 pi.
+Real oscillator_error(int steps) {
+    ParticleStore p = one_ball(Vec3(1, 0, 0), Vec3::Zero(), Vec3::Zero(), 1.0);
+    const Real dt = 2 * pi / steps;
+    p.force[0] = -p.position[0];
+    for (int k = 0; k < steps; ++k) {
+        integrate::first_half(p, dt, Vec3::Zero());
+        p.force[0] = -p.position[0];
+        integrate::second_half(p, dt, Vec3::Zero());
+    }
+    return (p.position[0] - Vec3(1, 0, 0)).norm() + p.velocity[0].norm();
+}
+
+} // namespace
+
+TEST_CASE("free flight under gravity is exact", "[integrate]") {
+    const Vec3 g(0, -9.81, 0), x0(0.1, 2.0, -0.3), v0(1.5, 3.0, 0.25);
+    ParticleStore p = one_ball(x0, v0, Vec3::Zero());
+    const Real dt = 1e-3;
+    const int n = 1000;
+    for (int k = 0; k < n; ++k) {
+        integrate::first_half(p, dt, g);
+        p.force.matrix().setZero();
+        integrate::second_half(p, dt, g);
+    }
+    const Real t = n * dt;
+    CHECK((p.position[0] - (x0 + v0 * t + 0.5 * g * t * t)).norm() < 1e-12);
+    CHECK((p.velocity[0] - (v0 + g * t)).norm() < 1e-12);
+    // total mechanical energy is conserved exactly up to round-off
+    const Real e0 = 0.5 * 2.0 * v0.squaredNorm() - 2.0 * g.dot(x0);
+    CHECK(integrate::kinetic_energy(p) + integrate::potential_energy(p, g) ==
+          Approx(e0).epsilon(1e-12));
+}
+
+TEST_CASE("constant force and torque: v = v0 + F t / m, omega = omega0 + T t / I", "[integrate]") {
+    const Real m = 0.5, r = 0.02, inertia = 0.4 * m * r * r;
+    ParticleStore p = one_ball(Vec3::Zero(), Vec3::Zero(), Vec3(1, 2, 3), m, r);
+    const Vec3 f(0.3, -0.2, 0.1), tq(1e-4, 0, -2e-4);
+    const Real dt = 1e-4;
+    for (int k = 0; k < 500; ++k) {
+        integrate::first_half(p, dt, Vec3::Zero());
+        p.force[0] = f;
+        p.torque[0] = tq;
+        integrate::second_half(p, dt, Vec3::Zero());
+    }
+    // the first half of the first step had no force yet: half a kick is missing
+    const Real t = 500 * dt - dt / 2;
+    CHECK((p.velocity[0] - f / m * t).norm() < 1e-12);
+    CHECK((p.omega[0] - (Vec3(1, 2, 3) + tq / inertia * t)).norm() < 1e-9);
+}
+
+TEST_CASE("harmonic oscillator: second order, bounded energy error", "[integrate]") {
+    const Real e1 = oscillator_error(200), e2 = oscillator_error(400);
+    CHECK(e1 < 1e-3);
+    CHECK(e1 / e2 == Approx(4.0).epsilon(0.05));
+}
+
+TEST_CASE("only owned particles move; energies count owned only", "[integrate]") {
+    ParticleStore p;
+    push_particle(p, 0, 0, 0.1, 2.0, Vec3(0, 1, 0), Vec3(1, 0, 0), Vec3(0, 0, 10));
+    push_particle(p, 1, 0, 0.1, 3.0, Vec3(5, 5, 5), Vec3(7, 7, 7), Vec3(1, 1, 1));
+    p.n_owned = 1; // particle 1 is a ghost
+    p.force[1] = Vec3(100, 100, 100);
+    const Vec3 g(0, -9.81, 0);
+    // KE = m v^2/2 + I w^2/2 = 1 + (0.4 * 2 * 0.01) * 100 / 2 = 1.4 J; PE = -m g.x = 19.62 J
+    CHECK(integrate::kinetic_energy(p) == Approx(1.4));
+    CHECK(integrate::potential_energy(p, g) == Approx(19.62));
+    integrate::first_half(p, 0.01, g);
+    integrate::second_half(p, 0.01, g);
+    CHECK(p.position[1] == Vec3(5, 5, 5));
+    CHECK(p.velocity[1] == Vec3(7, 7, 7));
+    CHECK(p.omega[1] == Vec3(1, 1, 1));
+    CHECK(p.position[0].x() == Approx(0.01));
+    CHECK(p.velocity[0].y() == Approx(-9.81 * 0.01));
+}
