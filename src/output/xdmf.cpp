@@ -76,6 +76,18 @@ XdmfContent xdmf_content(const H5File& f) {
         if (f.has_attr("/particles/final", "time"))
             c.time = f.attr_double("/particles/final", "time");
     }
+    if (f.exists("/particles/trajectory/position") && f.exists("/particles/trajectory/time")) {
+        const auto d = f.dims("/particles/trajectory/position");
+        const auto t = f.dims("/particles/trajectory/time");
+        if (d.size() == 3 && d[2] == 3 && t.size() == 1 && t[0] == d[0] && d[0] > 0) {
+            c.frame_times = f.read_double("/particles/trajectory/time");
+            if (c.n_particles == 0) c.n_particles = static_cast<std::int64_t>(d[1]);
+            auto same = [&](const char* p) { return f.exists(p) && f.dims(p) == d; };
+            c.frame_velocity = same("/particles/trajectory/velocity");
+            c.frame_angular_velocity = same("/particles/trajectory/angular_velocity");
+            if (static_cast<std::int64_t>(d[1]) != c.n_particles) c.frame_times.clear();
+        }
+    }
     const std::int64_t v = rows_of(f, "/mesh/vertices", 3);
     const std::int64_t t = rows_of(f, "/mesh/triangles", 3);
     if (v > 0 && t > 0) {
@@ -130,16 +142,32 @@ std::string xdmf_text(const std::string& h5_ref, const XdmfContent& c) {
     return s;
 }
 
-void write_xdmf(const fs::path& xdmf, const fs::path& h5, const XdmfContent& content) {
-    // Refer to the HDF5 file relative to the XDMF file's folder, so the pair can be moved.
+namespace {
+/// One frame of a [T, N, ncomp] dataset as an XDMF HyperSlab DataItem.
+std::string frame_item(const std::string& h5, const std::string& path, std::size_t t,
+                       std::size_t n_frames, std::int64_t n, int ncomp) {
+    return fmt::format(
+        "<DataItem ItemType=\"HyperSlab\" Dimensions=\"{1} {2}\">\n"
+        "          <DataItem Dimensions=\"3 3\" Format=\"XML\">{0} 0 0 1 1 1 1 {1} {2}</DataItem>\n"
+        "          <DataItem Dimensions=\"{3} {1} {2}\" NumberType=\"Float\" Precision=\"8\" "
+        "Format=\"HDF\">{4}:{5}</DataItem>\n        </DataItem>",
+        t, n, ncomp, n_frames, h5, path);
+}
+
+/// The HDF5 file as the XDMF file refers to it: relative to the XDMF file's folder, so that the
+/// pair can be moved together.
+std::string h5_reference(const fs::path& xdmf, const fs::path& h5) {
     fs::path dir = xdmf.parent_path();
     std::error_code ec;
     fs::path ref =
         fs::relative(fs::absolute(h5, ec), fs::absolute(dir.empty() ? "." : dir, ec), ec);
     if (ec || ref.empty()) ref = fs::absolute(h5);
-    const std::string text = xdmf_text(ref.generic_string(), content);
+    return ref.generic_string();
+}
 
-    fs::path tmp = xdmf;
+/// Writes `text` to `path` + ".tmp", fsyncs and renames it onto `path`.
+void write_text_atomic(const fs::path& path, const std::string& text) {
+    fs::path tmp = path;
     tmp += ".tmp";
     const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (fd < 0)
@@ -156,11 +184,56 @@ void write_xdmf(const fs::path& xdmf, const fs::path& h5, const XdmfContent& con
     }
     ok = ok && ::fsync(fd) == 0;
     ok = (::close(fd) == 0) && ok;
-    if (!ok || std::rename(tmp.c_str(), xdmf.c_str()) != 0) {
+    if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
         const std::string why = std::strerror(errno);
+        std::error_code ec;
         fs::remove(tmp, ec);
-        throw RunFailure(fmt::format("{}: cannot write: {}", xdmf.string(), why));
+        throw RunFailure(fmt::format("{}: cannot write: {}", path.string(), why));
     }
+}
+} // namespace
+
+void write_xdmf(const fs::path& xdmf, const fs::path& h5, const XdmfContent& content) {
+    write_text_atomic(xdmf, xdmf_text(h5_reference(xdmf, h5), content));
+}
+
+std::string xdmf_trajectory_text(const std::string& h5_ref, const XdmfContent& c) {
+    const std::string h5 = xml_escape(h5_ref);
+    const std::int64_t n = c.n_particles;
+    const std::size_t T = c.frame_times.size();
+    std::string s = "<?xml version=\"1.0\" ?>\n"
+                    "<Xdmf xmlns:xi=\"http://www.w3.org/2001/XInclude\" Version=\"3.0\">\n"
+                    "  <Domain>\n"
+                    "    <Grid Name=\"trajectory\" GridType=\"Collection\" "
+                    "CollectionType=\"Temporal\">\n";
+    for (std::size_t t = 0; t < T; ++t) {
+        s += fmt::format("    <Grid Name=\"frame_{}\" GridType=\"Uniform\">\n", t);
+        s += fmt::format("      <Time Value=\"{:.17g}\"/>\n", c.frame_times[t]);
+        s += fmt::format("      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{}\" "
+                         "NodesPerElement=\"1\"/>\n",
+                         n);
+        s += fmt::format("      <Geometry GeometryType=\"XYZ\">\n        {}\n      </Geometry>\n",
+                         frame_item(h5, "/particles/trajectory/position", t, T, n, 3));
+        auto vec = [&](const char* name, const char* path) {
+            s += fmt::format("      <Attribute Name=\"{}\" AttributeType=\"Vector\" "
+                             "Center=\"Node\">\n        {}\n      </Attribute>\n",
+                             name, frame_item(h5, path, t, T, n, 3));
+        };
+        if (c.frame_velocity) vec("velocity", "/particles/trajectory/velocity");
+        if (c.frame_angular_velocity)
+            vec("angular_velocity", "/particles/trajectory/angular_velocity");
+        if (c.radius) s += attribute(h5, "radius", "/particles/final/radius", n, 1, false, "Node");
+        if (c.id) s += attribute(h5, "id", "/particles/final/id", n, 1, true, "Node");
+        s += "    </Grid>\n";
+    }
+    s += "    </Grid>\n  </Domain>\n</Xdmf>\n";
+    return s;
+}
+
+void write_xdmf_trajectory(const fs::path& xdmf, const fs::path& h5, const XdmfContent& c) {
+    if (c.frame_times.empty() || c.n_particles <= 0)
+        throw RunFailure(xdmf.string() + ": no trajectory frames to describe");
+    write_text_atomic(xdmf, xdmf_trajectory_text(h5_reference(xdmf, h5), c));
 }
 
 } // namespace mw::output

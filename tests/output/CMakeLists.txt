@@ -15,8 +15,8 @@ mw_add_test(NAME output_xdmf SOURCES test_xdmf.cpp LIBS mw::output RANKS 2 LABEL
             TIMEOUT 60)
 set_tests_properties(output_xdmf.np2 PROPERTIES FIXTURES_SETUP output_xdmf_file)
 add_test(NAME output_xdmf_check
-         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_xdmf.py xdmf_case.xdmf balls
-                 lifters
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_xdmf.py xdmf_case.xdmf=balls,lifters
+                 xdmf_case_trajectory.xdmf=frame_0,frame_2
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(output_xdmf_check PROPERTIES FIXTURES_REQUIRED output_xdmf_file
                      LABELS output TIMEOUT 60)

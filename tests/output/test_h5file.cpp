@@ -243,3 +243,50 @@ TEST_CASE("write_by_id refuses ids that are not a permutation", "[output][mpi]")
     CHECK(e[static_cast<std::size_t>(n - 1)] == 2.0);
     CHECK_FALSE(r.exists("/a"));
 }
+
+TEST_CASE("fewer rows than ranks, and empty datasets", "[output][mpi]") {
+    const fs::path file = name("tiny");
+    {
+        H5File f = H5File::create_atomic(MPI_COMM_WORLD, file);
+        // 3 rows: on 4 ranks one rank holds none and one id block is empty
+        std::vector<GlobalId> ids;
+        std::vector<double> rows;
+        for (GlobalId k = 0; k < 3; ++k)
+            if (k % size_of() == (rank_of() + 1) % size_of()) {
+                ids.push_back(k);
+                rows.insert(rows.end(), {value(k, 0), value(k, 1)});
+            }
+        f.write_by_id("/small", ids, rows, 2, 3, "m");
+        auto s = f.series("/frames/x", 2, 3, "m");
+        s.append(ids, rows, 1.0);
+        s.append(ids, rows, 2.0);
+        const std::vector<GlobalId> none;
+        const std::vector<double> nothing;
+        f.write_by_id("/empty", none, nothing, 3, 0, "m");
+        f.write("/empty_replicated", nothing, {0}, "J");
+        f.commit();
+    }
+    H5File r = H5File::open_read(MPI_COMM_WORLD, file);
+    const auto small = r.read_double("/small");
+    REQUIRE(small.size() == 6);
+    for (GlobalId k = 0; k < 3; ++k) {
+        CHECK(small[static_cast<std::size_t>(2 * k)] == value(k, 0));
+        CHECK(small[static_cast<std::size_t>(2 * k + 1)] == value(k, 1));
+    }
+    CHECK(r.dims("/frames/x") == std::vector<hsize_t>{2, 3, 2});
+    CHECK(r.read_double("/frames/time") == std::vector<double>{1.0, 2.0});
+    CHECK(r.read_double("/frames/x") == [&] {
+        std::vector<double> v;
+        for (int t = 0; t < 2; ++t) v.insert(v.end(), small.begin(), small.end());
+        return v;
+    }());
+    CHECK(r.dims("/empty") == std::vector<hsize_t>{0, 3});
+    CHECK(r.read_double("/empty").empty());
+    CHECK(r.read_double("/empty_replicated").empty());
+    // a rank asking for nothing while the others ask
+    std::vector<GlobalId> want;
+    if (rank_of() == 0) want = {2, 0};
+    const auto got = r.read_by_id("/small", want);
+    CHECK(got.size() == want.size() * 2);
+    if (rank_of() == 0) CHECK(got[0] == value(2, 0));
+}

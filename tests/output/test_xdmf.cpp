@@ -1,6 +1,7 @@
 // XDMF: content found from the file, the XML written atomically next to the HDF5 file.
 // tests/output/check_xdmf.py (run after this test by ctest) parses the XML and checks every
 // DataItem against the HDF5 datasets it names.
+#include "millwear/core/error.hpp"
 #include "millwear/output/xdmf.hpp"
 
 #include <catch2/catch.hpp>
@@ -64,6 +65,12 @@ TEST_CASE("XDMF for balls and a lifter surface with facet energies", "[output][x
         CHECK(c.impact_energy);
         CHECK_FALSE(c.abrasion_energy);
         f.write("/facets/abrasion_energy", abrasion, {4}, "J"); // replaces the short one
+        auto tp = f.series("/particles/trajectory/position", 3, n, "m");
+        auto tv = f.series("/particles/trajectory/velocity", 3, n, "m/s");
+        for (int t = 0; t < 3; ++t) {
+            tp.append(ids, pos, 0.1 * t);
+            tv.append(ids, vel, 0.1 * t);
+        }
         f.commit();
     }
     H5File r = H5File::open_read(MPI_COMM_WORLD, h5);
@@ -84,6 +91,18 @@ TEST_CASE("XDMF for balls and a lifter surface with facet energies", "[output][x
         CHECK(text.find("xdmf_case.h5:/facets/abrasion_energy") != std::string::npos);
         CHECK(text.find("Dimensions=\"50 3\" NumberType=\"Float\"") != std::string::npos);
         CHECK(text.find("<Time Value=\"1.5\"/>") != std::string::npos);
+        // the trajectory as a temporal collection of hyperslabs
+        REQUIRE(c.frame_times.size() == 3);
+        CHECK(c.frame_velocity);
+        CHECK_FALSE(c.frame_angular_velocity);
+        mw::output::write_xdmf_trajectory("xdmf_case_trajectory.xdmf", h5, c);
+        const std::string traj = mw::output::xdmf_trajectory_text("xdmf_case.h5", c);
+        CHECK(traj.find("CollectionType=\"Temporal\"") != std::string::npos);
+        CHECK(traj.find("<DataItem Dimensions=\"3 3\" Format=\"XML\">2 0 0 1 1 1 1 50 3") !=
+              std::string::npos);
+        mw::output::XdmfContent no_frames = c;
+        no_frames.frame_times.clear();
+        CHECK_THROWS_AS(mw::output::write_xdmf_trajectory("x.xdmf", h5, no_frames), mw::RunFailure);
         // without a mesh: no lifter grid
         mw::output::XdmfContent balls_only = c;
         balls_only.n_vertices = 0;

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace mw::output {
 
@@ -22,6 +23,10 @@ struct XdmfContent {
     std::int64_t n_triangles = 0;  ///< rows of /mesh/triangles [F, 3] (int64 vertex indices)
     bool impact_energy = false;    ///< /facets/impact_energy [F]
     bool abrasion_energy = false;  ///< /facets/abrasion_energy [F]
+    /// /particles/trajectory/time [T] (s), when /particles/trajectory/position is [T, N, 3]
+    std::vector<double> frame_times;
+    bool frame_velocity = false;         ///< /particles/trajectory/velocity [T, N, 3]
+    bool frame_angular_velocity = false; ///< /particles/trajectory/angular_velocity [T, N, 3]
 };
 
 /// Collective: reads the shapes of the datasets above from an open file (written or committed).
@@ -39,5 +44,13 @@ void write_xdmf(const std::filesystem::path& xdmf, const std::filesystem::path& 
 
 /// The XDMF text write_xdmf() writes (`h5_ref` is the file name used in the DataItems).
 std::string xdmf_text(const std::string& h5_ref, const XdmfContent& content);
+
+/// XDMF 3 temporal collection of the trajectory frames (/particles/trajectory/position [T, N, 3]
+/// and velocity, angular_velocity when present, one HyperSlab per frame; radius and id from
+/// /particles/final when they have N rows), so ParaView plays the balls as an animation.
+/// Atomic, not collective, like write_xdmf(); RunFailure if content has no frames.
+void write_xdmf_trajectory(const std::filesystem::path& xdmf, const std::filesystem::path& h5,
+                           const XdmfContent& content);
+std::string xdmf_trajectory_text(const std::string& h5_ref, const XdmfContent& content);
 
 } // namespace mw::output
