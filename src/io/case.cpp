@@ -170,6 +170,10 @@ std::string join(std::string_view a, std::string_view b) {
 std::string num(Real v) {
     return fmt::format("{}", v);
 }
+/// Computed values: 6 significant digits.
+std::string numg(Real v) {
+    return fmt::format("{:.6g}", v);
+}
 
 /// Short description of a node for "got ..." messages.
 std::string describe(const toml::node& n) {
@@ -706,6 +710,7 @@ void apply_override(toml::table& root, const Override& o, Ctx& ctx) {
             } else {
                 t->insert(part, toml::table{});
                 node = t->get(part);
+                ctx.overridden.push_back(here); // a table created by --set
             }
         } else if (auto* a = node->as_array()) {
             if (!is_index(part))
@@ -1018,7 +1023,7 @@ LifterSpec read_lifters(const Tab& t, const CaseSpec& c) {
                 s->fail("height",
                         fmt::format("the faces of the trapezoid meet below its top: width - "
                                     "height (cot front + cot back) = {} m must be > 0",
-                                    num(top)));
+                                    numg(top)));
         }
         const Real R = 0.5 * mill.diameter;
         if (!(sh.height < 0.5 * R))
@@ -1029,8 +1034,8 @@ LifterSpec read_lifters(const Tab& t, const CaseSpec& c) {
             t.fail("count",
                    fmt::format("{} lifters of width {} m need {} m of shell, more than "
                                "its circumference pi D = {} m",
-                               l.count, num(sh.width), num(static_cast<Real>(l.count) * sh.width),
-                               num(pi * mill.diameter)));
+                               l.count, num(sh.width), numg(static_cast<Real>(l.count) * sh.width),
+                               numg(pi * mill.diameter)));
         l.shape = sh;
     }
     if (l.height_grid) {
@@ -1238,7 +1243,7 @@ void check_case(CaseSpec& c, const Tab& root) {
             ctx.fail("charge.sizes", nullptr,
                      fmt::format("the largest ball (d = {} m) must be smaller than the free "
                                  "radius D/2 - lifter height = {} m",
-                                 num(d_max), num(clearance)),
+                                 num(d_max), numg(clearance)),
                      ct.line());
     }
     if (c.wear) {
@@ -1257,7 +1262,7 @@ void check_case(CaseSpec& c, const Tab& root) {
             st.fail("dt",
                     fmt::format("must be <= 2 sqrt(m_min/k_n)/2 = {} s (m_min = smallest "
                                 "ball mass, k_n = {} N/m), got {}",
-                                num(0.5 * crit), num(c.contact.linear->k_n), num(*c.scene.dt)));
+                                numg(0.5 * crit), num(c.contact.linear->k_n), num(*c.scene.dt)));
         }
     }
 }
