@@ -30,9 +30,11 @@ public:
 private:
     static std::string compose(const std::string& file, const std::string& key,
                                const std::string& why, std::int64_t line) {
-        std::string s = file;
-        if (line > 0) s += ":" + std::to_string(line);
-        s += ": " + key + ": " + why;
+        std::string s;
+        s.reserve(file.size() + key.size() + why.size() + 24);
+        s.append(file);
+        if (line > 0) s.append(":").append(std::to_string(line));
+        s.append(": ").append(key).append(": ").append(why);
         return s;
     }
     std::string file_, key_, why_;

@@ -1,0 +1,6 @@
+add_executable(bench_step bench_step.cpp)
+target_link_libraries(bench_step PRIVATE mw::sim)
+mw_warnings(bench_step)
+add_executable(bench_kernel bench_kernel.cpp)
+target_link_libraries(bench_kernel PRIVATE mw::contact benchmark::benchmark)
+mw_warnings(bench_kernel)

@@ -1,0 +1,139 @@
+#pragma once
+/// \file
+/// The DEM engine of one run: particles, contact laws, walls and the slab decomposition, and the
+/// time step that ties them together (DESIGN.md §1). The step reads top to bottom in
+/// Engine::step(); physics formulas live in `contact`, `integrate` and `geometry`/`liner`, and
+/// communication in `parallel` — this file only orders the stages and books the results.
+#include "millwear/contact/table.hpp"
+#include "millwear/core/types.hpp"
+#include "millwear/neighbor/verlet_list.hpp"
+#include "millwear/parallel/slab_decomposition.hpp"
+#include "millwear/particles/store.hpp"
+#include "millwear/sim/ledger.hpp"
+#include "millwear/sim/walls.hpp"
+
+#include <mpi.h>
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+namespace mw::sim {
+
+/// One particle to create (all ranks pass the same list; each keeps the ones in its slab).
+struct ParticleInit {
+    Vec3 position = Vec3::Zero();
+    Vec3 velocity = Vec3::Zero();
+    Vec3 omega = Vec3::Zero();
+    Real radius = 0;
+    TypeId material = 0;
+};
+
+struct EngineConfig {
+    contact::LawConfig law;                   ///< contact model and per-pair parameters
+    Vec3 gravity = Vec3(0, -9.81, 0);         ///< [m/s^2]
+    Real dt = 0;                              ///< time step [s]
+    Real skin = 0;                            ///< Verlet skin [m]; 0: 0.1 x the smallest diameter
+    Real z_min = 0, z_max = 0;                ///< axial extent of the slab decomposition [m]
+    int rebalance_every = 20;                 ///< rebuilds between slab rebalances (0 = never)
+    int sort_every = 10;                      ///< rebuilds between spatial sorts (0 = never)
+    Real blowup_overlap = 0.5;                ///< largest overlap / radius before a run is stopped
+    Bookkeeping book;                         ///< which optional records to keep
+};
+
+/// Energy totals over all ranks (collective to compute) [J].
+struct EnergyState {
+    Real kinetic = 0;   ///< translational + rotational
+    Real potential = 0; ///< -m g . x
+    Real stored = 0;    ///< elastic energy in the contact springs
+    Real dissipated = 0; ///< impact + abrasion since the start
+    Real drive_work = 0; ///< work done by the moving walls on the balls since the start
+    /// mechanical + dissipated - drive work: constant for an exact integrator
+    Real total() const { return kinetic + potential + stored + dissipated - drive_work; }
+};
+
+class Engine {
+public:
+    Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<ParticleInit>& init);
+
+    /// One velocity-Verlet step of every stage (DESIGN.md §1).
+    void step();
+    /// `n` steps.
+    void run(std::int64_t n) {
+        for (std::int64_t k = 0; k < n; ++k) step();
+    }
+
+    // ---- state ---------------------------------------------------------------------------
+    const ParticleStore& particles() const noexcept { return store_; }
+    ParticleStore& particles() noexcept { return store_; }
+    Real time() const noexcept { return time_; }
+    std::int64_t step_count() const noexcept { return step_; }
+    Real dt() const noexcept { return cfg_.dt; }
+    const EngineConfig& config() const noexcept { return cfg_; }
+    const Walls& walls() const noexcept { return walls_; }
+    const parallel::SlabDecomposition& decomposition() const noexcept { return decomp_; }
+    MPI_Comm comm() const noexcept { return comm_; }
+    std::int64_t rebuilds() const noexcept { return rebuilds_; }
+    std::size_t halo_bytes_per_step() const noexcept;
+    std::size_t n_pairs() const noexcept { return pairs_.size(); }
+    /// Heap bytes held by this rank's particle, list and contact arrays (capacities).
+    std::size_t memory_bytes() const noexcept;
+    Ledger& ledger() noexcept { return ledger_; }
+    const Ledger& ledger() const noexcept { return ledger_; }
+
+    /// Collective: global particle count.
+    std::int64_t global_count() const;
+    /// Collective: energies for the balance of PHYSICS.md §4.
+    EnergyState energy() const;
+    /// Live contacts in rank-independent form (for checkpoints).
+    std::vector<HistoryEntry> history() const;
+    /// Replace all particles (with their forces) and contact history by a checkpoint's, taken
+    /// right after a rebuild (force_rebuild()). Collective.
+    void restore(const ParticleStore& owned, std::vector<HistoryEntry> history, Real time,
+                 std::int64_t step, std::int64_t rebuilds);
+    /// Rebuild lists now (checkpoints are taken right after one, so a resumed run matches).
+    void force_rebuild() { rebuild(); }
+
+    /// Turn the recording window on or off (facet, cell, ball and lifter records).
+    void set_recording(bool on) noexcept { recording_ = on; }
+    bool recording() const noexcept { return recording_; }
+
+private:
+    void rebuild();
+    void rebuild_with(std::vector<HistoryEntry> hist);
+    void compute_forces();
+    template <class Law, class Table>
+    void pair_forces(const Law& law, const Table& table);
+    template <class Law, class Table, class WallSet>
+    void wall_forces(const Law& law, const Table& table, const WallSet& walls);
+    void check_health();
+
+    MPI_Comm comm_;
+    EngineConfig cfg_;
+    contact::AnyLaw law_;
+    Walls walls_;
+    parallel::SlabDecomposition decomp_;
+    std::optional<parallel::HaloPlan> halo_;
+    ParticleStore store_;
+    neighbor::VerletList verlet_;
+    neighbor::PairList pairs_;
+    std::vector<ContactState> pair_state_; ///< aligned with pairs_
+
+    struct WallRecord {
+        LocalIndex ball;
+        int slot;
+        ContactState state;
+    };
+    std::vector<WallRecord> wall_prev_, wall_next_; ///< sorted by ball
+
+    Ledger ledger_;
+    Real time_ = 0;
+    std::int64_t step_ = 0;
+    std::int64_t rebuilds_ = 0;
+    Real cutoff_ = 0;
+    Real max_overlap_ratio_ = 0; ///< largest overlap / min radius since the last health check
+    bool recording_ = false;
+    std::int64_t escaped_ = 0;
+};
+
+} // namespace mw::sim

@@ -1,0 +1,119 @@
+#pragma once
+/// \file
+/// What a run books while it steps: energy totals by contact kind, per-facet energies, lifter
+/// forces by angle, collision-event spectra, torque. Everything here is rank-local; reduce() sums
+/// it over ranks for output. Optional records cost nothing unless Bookkeeping asks for them
+/// (decided at set-up, DESIGN.md §3).
+#include "millwear/core/types.hpp"
+#include "millwear/geometry/wall_contact.hpp"
+
+#include <mpi.h>
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+namespace mw::sim {
+
+/// Which optional records a run keeps.
+struct Bookkeeping {
+    bool facet_energies = true; ///< impact / abrasion energy per facet (and so per cell)
+    bool ball_energies = true;  ///< impact / abrasion energy per ball (ball wear, App. L)
+    bool lifter_forces = true;  ///< force on each lifter per 1 degree of its angle
+    bool spectra = true;        ///< collision-event impact energy spectra
+    int spectra_bins = 60;      ///< log bins between spectra_e_min and spectra_e_max
+    Real spectra_e_min = 1e-9;  ///< [J]
+    Real spectra_e_max = 10.0;  ///< [J]
+};
+
+/// Contact kinds for the energy totals: ball-ball, then one per geometry::WallKind.
+inline constexpr int n_contact_kinds = 7;
+inline constexpr int kind_ball_ball = 0;
+inline int kind_index(geometry::WallKind k) noexcept { return 1 + static_cast<int>(k); }
+inline constexpr const char* kind_names[n_contact_kinds] = {
+    "ball_ball", "ball_shell", "ball_end_wall", "ball_lifter", "ball_static_mesh", "ball_plane",
+    "ball_mesh"};
+
+/// Log-binned histogram with under- and overflow, so that its total equals the events added.
+struct Spectrum {
+    std::vector<std::int64_t> counts; ///< [bins]
+    std::vector<Real> energy;         ///< summed event energy per bin [J]
+    std::int64_t underflow = 0, overflow = 0;
+    Real log_min = 0, inv_dlog = 0;
+
+    void init(int bins, Real e_min, Real e_max) {
+        counts.assign(static_cast<std::size_t>(bins), 0);
+        energy.assign(static_cast<std::size_t>(bins), 0.0);
+        log_min = std::log(e_min);
+        inv_dlog = bins / (std::log(e_max) - log_min);
+        underflow = overflow = 0;
+    }
+    void add(Real e) noexcept {
+        if (counts.empty()) return;
+        if (!(e > 0)) {
+            ++underflow;
+            return;
+        }
+        const Real x = (std::log(e) - log_min) * inv_dlog;
+        if (x < 0) {
+            ++underflow;
+        } else if (x >= static_cast<Real>(counts.size())) {
+            ++overflow;
+        } else {
+            const auto b = static_cast<std::size_t>(x);
+            ++counts[b];
+            energy[b] += e;
+        }
+    }
+    std::int64_t total() const noexcept {
+        std::int64_t t = underflow + overflow;
+        for (auto c : counts) t += c;
+        return t;
+    }
+};
+
+struct Ledger {
+    // ---- always on (the energy balance and power need them) -------------------------------
+    std::array<Real, n_contact_kinds> impact{};   ///< impact energy by contact kind, whole run [J]
+    std::array<Real, n_contact_kinds> abrasion{}; ///< abrasion energy by contact kind [J]
+    Real drive_work = 0;  ///< work of the moving walls on the balls, whole run [J]
+    Real torque_now = 0;  ///< drive torque of the last step (rank-local part) [N m]
+
+    // ---- recording window only -----------------------------------------------------------
+    std::array<Real, n_contact_kinds> rec_impact{};   ///< as impact, recorded window only [J]
+    std::array<Real, n_contact_kinds> rec_abrasion{}; ///< [J]
+    Real rec_drive_work = 0;       ///< [J]
+    Real rec_torque_time = 0;      ///< integral of the drive torque over the window [N m s]
+    Real rec_time = 0;             ///< length of the window [s]
+    std::int64_t rec_steps = 0;
+    std::vector<Real> facet_impact, facet_abrasion; ///< [n_facets] [J]
+    // lifter forces: per lifter, per 1-degree bin of the lifter's centre angle
+    int n_lifters = 0;
+    std::vector<Real> lifter_fn_sum, lifter_ft_sum; ///< [n_lifters * 360] sum over steps [N]
+    std::vector<std::int64_t> lifter_samples;      ///< [n_lifters * 360] steps in each bin
+    std::vector<Real> lifter_fn_now, lifter_ft_now;  ///< [n_lifters] this step (rank-local)
+    // collision-event spectra (events that ended inside the window)
+    Spectrum spectrum_ball_ball, spectrum_ball_wall;
+    std::int64_t events_ball_ball = 0, events_ball_wall = 0;
+
+    void init(const Bookkeeping& b, int n_facets, int lifters) {
+        if (b.facet_energies) {
+            facet_impact.assign(static_cast<std::size_t>(n_facets), 0.0);
+            facet_abrasion.assign(static_cast<std::size_t>(n_facets), 0.0);
+        }
+        n_lifters = b.lifter_forces ? lifters : 0;
+        const auto nb = static_cast<std::size_t>(n_lifters) * 360;
+        lifter_fn_sum.assign(nb, 0.0);
+        lifter_ft_sum.assign(nb, 0.0);
+        lifter_samples.assign(nb, 0);
+        lifter_fn_now.assign(static_cast<std::size_t>(n_lifters), 0.0);
+        lifter_ft_now.assign(static_cast<std::size_t>(n_lifters), 0.0);
+        if (b.spectra) {
+            spectrum_ball_ball.init(b.spectra_bins, b.spectra_e_min, b.spectra_e_max);
+            spectrum_ball_wall.init(b.spectra_bins, b.spectra_e_min, b.spectra_e_max);
+        }
+    }
+};
+
+} // namespace mw::sim

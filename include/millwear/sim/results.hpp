@@ -1,0 +1,73 @@
+#pragma once
+/// \file
+/// Samplers of a run (time series, trajectory frames, position density, trace paths) and the
+/// reduction of everything booked into the result file (INTERFACE.md "Result file").
+#include "millwear/io/case.hpp"
+#include "millwear/output/h5file.hpp"
+#include "millwear/output/xdmf.hpp"
+#include "millwear/sim/engine.hpp"
+#include "millwear/sim/scene.hpp"
+
+#include <filesystem>
+#include <optional>
+#include <vector>
+
+namespace mw::sim {
+
+struct RunTotals {
+    EnergyState e0, e1;        ///< energies at the start and at the end
+    std::int64_t steps = 0;
+    double step_seconds = 0;   ///< wall time inside Engine::step (max over ranks) [s]
+    double setup_seconds = 0;  ///< [s]
+    std::int64_t n_particles = 0;
+};
+
+double comm_max(MPI_Comm comm, double v);
+
+/// Relative closure error of the energy balance of PHYSICS.md §4:
+/// (Δ(kinetic + potential + stored) + dissipated − drive work) / scale, where scale is the
+/// largest of the drive work, the dissipation and the initial mechanical energy of motion.
+Real energy_balance_error(const EnergyState& e0, const EnergyState& e1);
+
+/// Toe and shoulder of one lifter from its normal force per 1-degree bin (PHYSICS.md §5): the toe
+/// is the first bin centre after 90 degrees where the force rises above `threshold`, the
+/// shoulder the last bin centre before it falls back to or below it. NaN when never above.
+std::pair<Real, Real> toe_and_shoulder(std::span<const Real> force_by_degree, Real threshold);
+
+class RunRecorder {
+public:
+    RunRecorder(const io::CaseSpec& c, const Scene& s, Engine& eng, output::H5File& file);
+    /// After every step (and once before the first with initial = true).
+    void sample(Engine& eng, bool initial);
+    /// Reduces and writes everything into the file (collective); the caller commits.
+    void finish(Engine& eng, const RunTotals& totals);
+    /// Companion files next to the committed result (XDMF).
+    void write_companions(const std::filesystem::path& h5) const;
+
+private:
+    void write_mill(Engine& eng);
+    void write_particles(Engine& eng);
+
+    const io::CaseSpec& case_;
+    const Scene& scene_;
+    output::H5File& file_;
+    std::int64_t n_total_ = 0;
+    // time series
+    std::vector<Real> ts_time_, ts_torque_, ts_power_, ts_kinetic_;
+    // trajectory
+    std::optional<output::H5File::Series> traj_x_, traj_v_, traj_w_;
+    // position density (mill, recorded window)
+    std::vector<Real> pdp_counts_;
+    int pdp_nx_ = 0, pdp_ny_ = 0;
+    Real pdp_half_ = 0;
+    // charge centre of mass, time-averaged over the window [kg m], and mass-time [kg s]
+    Real com_x_ = 0, com_y_ = 0, com_w_ = 0;
+    // tangential velocity against radius in a sector: sums for a linear fit
+    std::vector<Real> vt_r_, vt_v_;
+    // trace paths: (id, t, x, y, z) rows of the owned traced balls
+    std::vector<Real> trace_rows_;
+    std::vector<GlobalId> trace_ids_;
+    output::XdmfContent xdmf_;
+};
+
+} // namespace mw::sim

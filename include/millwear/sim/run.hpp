@@ -1,0 +1,29 @@
+#pragma once
+/// \file
+/// Running a case end to end: scene → engine → (settle, record) → results file. The `millwear`
+/// command is a thin wrapper over these.
+#include "millwear/io/case.hpp"
+
+#include <mpi.h>
+
+#include <filesystem>
+#include <iosfwd>
+#include <optional>
+
+namespace mw::sim {
+
+struct RunOptions {
+    std::filesystem::path output;                ///< result file; empty: the case's output.file
+    std::optional<std::filesystem::path> resume; ///< checkpoint to continue from
+    bool progress = true;                        ///< progress lines on rank 0 (stderr)
+};
+
+/// Runs the case; collective over `comm`. Throws InputError (exit 2) or other exceptions (exit 1).
+void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt);
+
+/// `millwear check`: validates the whole scene (builds it, inserts the charge) and prints balls
+/// per size, total mass, dt and the critical dt, steps per revolution, a memory estimate and an
+/// estimated time per revolution on this machine. Runs no time step of the case itself.
+void check_case(MPI_Comm comm, const io::CaseSpec& c, std::ostream& out);
+
+} // namespace mw::sim

@@ -1,0 +1,134 @@
+// The `millwear` command: a thin main over sim/, io/ and wear/ (DESIGN.md §2, "apps hold no
+// logic"). Exit status (INTERFACE.md): 0 success, 2 bad input, 1 any other failure.
+#include "millwear/core/error.hpp"
+#include "millwear/io/case.hpp"
+#include "millwear/sim/run.hpp"
+
+#include <CLI/CLI.hpp>
+#include <mpi.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#ifndef MW_PLOT_SCRIPT
+#define MW_PLOT_SCRIPT ""
+#endif
+
+namespace {
+
+int rank_of_world() {
+    int r = 0;
+    MPI_Comm_rank(MPI_COMM_WORLD, &r);
+    return r;
+}
+
+std::vector<mw::io::Override> overrides(const std::vector<std::string>& sets) {
+    std::vector<mw::io::Override> o;
+    for (const auto& s : sets) o.push_back(mw::io::parse_override(s));
+    return o;
+}
+
+/// The plot script: next to the executable (installed), else in the source tree (build tree).
+std::filesystem::path plot_script(const char* argv0) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const fs::path exe = fs::canonical(fs::path("/proc/self/exe"), ec);
+    for (const fs::path& p : {exe.parent_path() / "millwear_plot.py",
+                              exe.parent_path() / "../share/millwear/millwear_plot.py",
+                              fs::path(MW_PLOT_SCRIPT)})
+        if (!p.empty() && fs::exists(p)) return p;
+    (void)argv0;
+    return {};
+}
+
+std::string shell_quote(const std::string& s) {
+    std::string q = "'";
+    for (char c : s) {
+        if (c == '\'')
+            q += "'\\''";
+        else
+            q += c;
+    }
+    return q + "'";
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    MPI_Init(&argc, &argv);
+    const bool root = rank_of_world() == 0;
+    int rc = 0;
+    try {
+        CLI::App app{"millwear: MPI-parallel DEM of dry tumbling ball mills, with lifter wear"};
+        app.require_subcommand(1);
+        app.set_version_flag("--version", "millwear 0.1.0");
+
+        std::string case_file, out_file, resume;
+        std::vector<std::string> sets;
+        bool quiet = false;
+        auto* run = app.add_subcommand("run", "run a case");
+        run->add_option("case", case_file, "case file (TOML)")->required();
+        run->add_option("-o,--output", out_file, "result file (default: the case's output.file)");
+        run->add_option("--set", sets, "override a case key: KEY=VALUE (repeatable)");
+        run->add_option("--resume", resume, "continue from this checkpoint");
+        run->add_flag("-q,--quiet", quiet, "no progress lines");
+
+        auto* check = app.add_subcommand("check", "validate a case and estimate its cost");
+        check->add_option("case", case_file, "case file (TOML)")->required();
+        check->add_option("--set", sets, "override a case key: KEY=VALUE (repeatable)");
+
+        std::string plot_h5, plot_dir;
+        auto* plot = app.add_subcommand("plot", "draw the thesis' figures from a result file");
+        plot->add_option("result", plot_h5, "result file (HDF5)")->required();
+        plot->add_option("dir", plot_dir, "folder for the PNG files")->required();
+
+        try {
+            app.parse(argc, argv);
+        } catch (const CLI::ParseError& e) {
+            const int code = root ? app.exit(e) : (e.get_exit_code() == 0 ? 0 : 2);
+            MPI_Finalize();
+            return code == 0 ? 0 : 2;
+        }
+
+        if (*run || *check) {
+            const mw::io::CaseSpec c = mw::io::load_case(case_file, overrides(sets));
+            if (*run) {
+                mw::sim::RunOptions opt;
+                opt.output = out_file;
+                if (!resume.empty()) opt.resume = resume;
+                opt.progress = !quiet;
+                mw::sim::run_case(MPI_COMM_WORLD, c, opt);
+            } else {
+                mw::sim::check_case(MPI_COMM_WORLD, c, std::cout);
+            }
+        } else if (*plot) {
+            if (root) {
+                const auto script = plot_script(argv[0]);
+                if (script.empty()) throw std::runtime_error("millwear_plot.py not found");
+                if (!std::filesystem::exists(plot_h5))
+                    throw mw::InputError(plot_h5, "result", "file not found");
+                const std::string cmd = "/usr/bin/python3 " + shell_quote(script.string()) + " " +
+                                        shell_quote(plot_h5) + " " + shell_quote(plot_dir);
+                const int st = std::system(cmd.c_str());
+                if (st != 0) rc = 1;
+            }
+        }
+    } catch (const mw::InputError& e) {
+        if (root) std::fprintf(stderr, "millwear: error: %s\n", e.what());
+        rc = 2;
+    } catch (const mw::RunFailure& e) {
+        if (root) std::fprintf(stderr, "millwear: run stopped: %s\n", e.what());
+        rc = 1;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "millwear: failure (rank %d): %s\n", rank_of_world(), e.what());
+        MPI_Abort(MPI_COMM_WORLD, 1);
+    }
+    int worst = rc;
+    MPI_Allreduce(&rc, &worst, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    MPI_Finalize();
+    return worst;
+}

@@ -1,0 +1,19 @@
+#pragma once
+// Pieces shared by the generic-scene and mill-scene builders (scene.cpp, scene_mill.cpp).
+#include "millwear/sim/scene.hpp"
+
+namespace mw::sim {
+
+Vec3 to_vec(const io::Real3& a);
+/// Contact-law configuration of a case: materials in case order, pairs from [[interactions]]
+/// (pairs no case uses get mu = 0, e = 1: they never meet).
+contact::LawConfig law_config(const io::CaseSpec& c);
+/// Sets s.dt_scale and s.engine.dt from scene.dt or scene.dt_fraction (needs s.m_min and
+/// s.engine.law); refuses a dt above the stability limit, naming scene.dt.
+void choose_time_step(const io::CaseSpec& c, Scene& s, Real r_min, Real v_ref);
+/// Which optional records the case asks for ([output]).
+Bookkeeping bookkeeping(const io::CaseSpec& c);
+Scene build_generic_scene(const io::CaseSpec& c);
+Scene build_mill_scene(const io::CaseSpec& c);
+
+} // namespace mw::sim
