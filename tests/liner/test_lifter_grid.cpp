@@ -1,0 +1,189 @@
+#include "millwear/core/error.hpp"
+#include "millwear/liner/lifter_grid.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <unistd.h>
+
+using mw::Real;
+using namespace mw::liner;
+
+namespace {
+
+const std::string mesh_dir = std::string(MW_SOURCE_DIR) + "/mesh/";
+
+std::string write_text(const std::string& name, const std::string& text) {
+    const std::string p = "/tmp/mw_liner_test_" + std::to_string(::getpid()) + "_" + name;
+    std::ofstream(p) << text;
+    return p;
+}
+
+template <class F> void expect_input_error(F&& f, const std::string& key, std::int64_t line = -1) {
+    try {
+        f();
+        FAIL("no InputError");
+    } catch (const mw::InputError& e) {
+        INFO(e.what());
+        CHECK(e.key() == key);
+        if (line >= 0) CHECK(e.line() == line);
+    }
+}
+
+} // namespace
+
+TEST_CASE("profile tables of mesh/ are read in metres", "[liner][profile]") {
+    const Profile leth = read_profile_csv(mesh_dir + "lethabo/unworn.csv");
+    REQUIRE(leth.s.size() == 43);
+    CHECK(leth.s.front() == 0);
+    CHECK(leth.s.back() == Approx(0.422));
+    CHECK(leth.h.front() == Approx(0.01));
+    CHECK(*std::max_element(leth.h.begin(), leth.h.end()) == Approx(0.0515));
+    const Profile mat = read_profile_csv(mesh_dir + "matimba/unworn.csv");
+    CHECK(mat.s.back() == Approx(0.358));
+    const Profile sq = read_profile_csv(mesh_dir + "moys/square22.csv");
+    const Profile rect = rectangle_profile(0.022, 0.022);
+    REQUIRE(sq.s.size() == rect.s.size());
+    for (std::size_t i = 0; i < sq.s.size(); ++i) {
+        CHECK(sq.s[i] == Approx(rect.s[i]));
+        CHECK(sq.h[i] == Approx(rect.h[i]));
+    }
+    const Profile tz = read_profile_csv(mesh_dir + "valderrama/trapezoid.csv");
+    const Profile tz2 = trapezoid_profile(0.024, 0.012, 75, 75);
+    REQUIRE(tz.s.size() == 4);
+    REQUIRE(tz2.s.size() == 4);
+    for (std::size_t i = 0; i < 4; ++i) {
+        CHECK(tz.s[i] == Approx(tz2.s[i]).margin(1e-9));
+        CHECK(tz.h[i] == Approx(tz2.h[i]).margin(1e-9));
+    }
+    CHECK(tz2.s[1] == Approx(0.012 / std::tan(75 * mw::pi / 180)));
+    // A 90 degree face is a flank: no node on the shell at that end.
+    const Profile half = trapezoid_profile(0.03, 0.01, 90, 60);
+    CHECK(half.s.size() == 3);
+    CHECK(half.h.front() == 0.01);
+}
+
+TEST_CASE("resampling: uniform, corners (cosine graded), keep", "[liner][profile]") {
+    const Profile tz = trapezoid_profile(0.024, 0.012, 75, 75);
+    REQUIRE(profile_corners(tz) == std::vector<int>{1, 2});
+    GridOptions opt;
+    opt.segments = 19;
+    opt.axial_segments = 3;
+    const LifterGrid g = make_grid(tz, 0.11, opt);
+    REQUIRE(g.n() == 19);
+    REQUIRE(g.m() == 3);
+    CHECK(g.z_nodes.back() == 0.11);
+    // The corners are nodes; s increases; heights follow the profile.
+    int corner_hits = 0;
+    for (int i = 0; i <= g.n(); ++i) {
+        if (i > 0) CHECK(g.s_nodes[i] > g.s_nodes[i - 1]);
+        corner_hits += g.s_nodes[i] == tz.s[1] || g.s_nodes[i] == tz.s[2];
+        const Real s = g.s_nodes[i];
+        const Real expect = s < tz.s[1]   ? 0.012 * s / tz.s[1]
+                            : s > tz.s[2] ? 0.012 * (0.024 - s) / (0.024 - tz.s[2])
+                                          : 0.012;
+        CHECK(g.h[g.index(i, 2)] == Approx(expect).margin(1e-15));
+    }
+    CHECK(corner_hits == 2);
+    // Cells spread by length (pieces 3.2, 17.6, 3.2 mm of 24 mm; 16 extra cells) and graded:
+    // the top piece's first cell is smaller than its middle cell.
+    int top_cells = 0;
+    for (int i = 0; i < g.n(); ++i)
+        top_cells += g.s_nodes[i] >= tz.s[1] && g.s_nodes[i + 1] <= tz.s[2];
+    CHECK(top_cells == 13); // 1 + floor(16 * 17.57 / 24) = 12, plus the largest remainder
+    const auto first_top =
+        std::find(g.s_nodes.begin(), g.s_nodes.end(), tz.s[1]) - g.s_nodes.begin();
+    CHECK(g.s_nodes[first_top + 1] - g.s_nodes[first_top] <
+          0.5 * (g.s_nodes[first_top + 6] - g.s_nodes[first_top + 5]));
+    opt.resample = Resample::uniform;
+    const LifterGrid u = make_grid(tz, 0.11, opt);
+    for (int i = 0; i < u.n(); ++i) {
+        CHECK(u.s_nodes[i + 1] - u.s_nodes[i] == Approx(0.024 / 19));
+    }
+    opt.resample = Resample::keep;
+    const LifterGrid k = make_grid(tz, 0.11, opt);
+    CHECK(k.s_nodes == tz.s);
+    opt.resample = Resample::corners;
+    opt.segments = 2;
+    expect_input_error([&] { make_grid(tz, 0.11, opt); }, "lifters.segments");
+    opt.segments = 0;
+    opt.resample = Resample::uniform;
+    expect_input_error([&] { make_grid(tz, 0.11, opt); }, "lifters.segments");
+    opt.segments = 5;
+    opt.axial_segments = 0;
+    expect_input_error([&] { make_grid(tz, 0.11, opt); }, "lifters.axial_segments");
+}
+
+TEST_CASE("bad profile tables and shapes are refused", "[liner][profile]") {
+    const std::string dec = write_text("dec.csv", "# c\ns_cm,h_cm\n0,1\n2,1\n1.5,1\n");
+    expect_input_error([&] { read_profile_csv(dec); }, "s_cm", 5);
+    const std::string col = write_text("col.csv", "s_cm,height_cm\n0,1\n1,1\n");
+    expect_input_error([&] { read_profile_csv(col); }, "height_cm", 1);
+    const std::string unit = write_text("unit.csv", "s_in,h_cm\n0,1\n1,1\n");
+    expect_input_error([&] { read_profile_csv(unit); }, "s_in", 1);
+    const std::string num = write_text("num.csv", "s_mm,h_mm\n0,1\n1,x\n");
+    expect_input_error([&] { read_profile_csv(num); }, "h_mm", 3);
+    const std::string one = write_text("one.csv", "s_m,h_m\n0,1\n");
+    expect_input_error([&] { read_profile_csv(one); }, "rows");
+    expect_input_error([&] { read_profile_csv("/nonexistent/p.csv"); }, "file");
+    expect_input_error([] { rectangle_profile(-0.01, 0.02); }, "lifters.shape.width");
+    expect_input_error([] { rectangle_profile(0.01, 0); }, "lifters.shape.height");
+    expect_input_error([] { trapezoid_profile(0.02, 0.01, 95, 75); }, "lifters.shape.front_angle");
+    expect_input_error([] { trapezoid_profile(0.02, 0.01, 75, 0); }, "lifters.shape.back_angle");
+    expect_input_error([] { trapezoid_profile(0.005, 0.01, 45, 45); }, "lifters.shape.width");
+    for (const auto& p : {dec, col, unit, num, one}) std::remove(p.c_str());
+}
+
+TEST_CASE("height table h(s, z) and node motion under wear", "[liner][grid]") {
+    const std::string t = write_text("table.csv", "# h(s, z) in mm\n"
+                                                  "s_mm,0,50,100\n"
+                                                  "0,10,12,14\n"
+                                                  "10,20,22,24\n"
+                                                  "30,10,12,14\n");
+    const HeightTable tab = read_height_table_csv(t);
+    REQUIRE(tab.z.size() == 3);
+    GridOptions opt;
+    opt.resample = Resample::keep;
+    const LifterGrid g = make_grid(tab, 0.1, opt);
+    REQUIRE(g.n() == 2);
+    REQUIRE(g.m() == 2);
+    CHECK(g.h[g.index(1, 2)] == Approx(0.024));
+    CHECK(g.s[g.index(2, 1)] == Approx(0.03));
+    opt.resample = Resample::uniform;
+    opt.segments = 6;
+    opt.axial_segments = 4;
+    const LifterGrid u = make_grid(tab, 0.1, opt);
+    // s = 5 mm, z = 25 mm: bilinear 0.5 (10 + 20)/2 + ... = 16 mm.
+    CHECK(u.s_nodes[1] == Approx(0.005));
+    CHECK(u.h[u.index(1, 1)] == Approx(0.016));
+    expect_input_error([&] { make_grid(tab, 0.2, opt); }, "z");
+    std::remove(t.c_str());
+
+    // Vertical: s stays. Radial: the node slides on the line through the pivot (4.17).
+    GridOptions ro;
+    ro.segments = 4;
+    ro.discretisation = Discretisation::radial;
+    ro.pivot_s = 0.011;
+    ro.pivot_h = -0.05;
+    LifterGrid r = make_grid(rectangle_profile(0.022, 0.022), 0.023, ro);
+    LifterGrid v = make_grid(rectangle_profile(0.022, 0.022), 0.023, GridOptions{});
+    std::vector<Real> lower(r.h.size());
+    for (std::size_t q = 0; q < lower.size(); ++q) lower[q] = r.h[q] - 0.004;
+    r.set_heights(lower);
+    v.set_heights(std::vector<Real>(v.h.size(), 0.018));
+    CHECK(v.s == v.s0);
+    for (std::size_t q = 0; q < r.h.size(); ++q) {
+        CHECK(r.h[q] == Approx(0.018));
+        // (s, h), (s0, h0) and the pivot are collinear.
+        const Real cross = (r.s[q] - ro.pivot_s) * (r.h0[q] - ro.pivot_h) -
+                           (r.s0[q] - ro.pivot_s) * (r.h[q] - ro.pivot_h);
+        CHECK(std::abs(cross) < 1e-15);
+    }
+    CHECK(r.s[r.index(0, 0)] > r.s0[r.index(0, 0)]); // the leading node moved toward the pivot
+    CHECK_THROWS_AS(r.set_heights(std::vector<Real>(3, 0.0)), std::invalid_argument);
+    ro.pivot_h = 0.022;
+    expect_input_error([&] { make_grid(rectangle_profile(0.022, 0.022), 0.023, ro); },
+                       "lifters.pivot");
+}

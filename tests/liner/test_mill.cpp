@@ -1,0 +1,331 @@
+#include "millwear/core/error.hpp"
+#include "millwear/geometry/mesh_check.hpp"
+#include "millwear/geometry/mesh_io.hpp"
+#include "millwear/liner/mill.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <numeric>
+#include <random>
+
+using mw::Real;
+using mw::Vec3;
+using namespace mw::liner;
+using mw::geometry::WallContact;
+using mw::geometry::WallKind;
+
+namespace {
+
+const std::string mesh_dir = std::string(MW_SOURCE_DIR) + "/mesh/";
+
+Vec3 rotate_z(const Vec3& p, Real a) {
+    return {std::cos(a) * p.x() - std::sin(a) * p.y(), std::sin(a) * p.x() + std::cos(a) * p.y(),
+            p.z()};
+}
+
+Real mill_angle(const Vec3& p) {
+    return std::atan2(-p.x(), p.y());
+}
+
+/// Moys mill: D = 0.55 m, L = 0.023 m, 12 square lifters 22 mm, 19 segments, 2 axial cells.
+MillLiner moys(Real theta0_deg = 10) {
+    MillConfig cfg;
+    cfg.radius = 0.275;
+    cfg.length = 0.023;
+    cfg.n_lifters = 12;
+    cfg.theta0_deg = theta0_deg;
+    cfg.shell_material = 1;
+    cfg.end_wall_material = 2;
+    cfg.lifter_material = 3;
+    GridOptions opt;
+    opt.segments = 19;
+    opt.axial_segments = 2;
+    return MillLiner(cfg, make_grid(read_profile_csv(mesh_dir + "moys/square22.csv"), 0.023, opt));
+}
+
+/// Valderrama mill: D = 0.28 m, L = 0.11 m, 16 trapezoids (no flanks), 3 axial cells.
+MillLiner valderrama() {
+    MillConfig cfg;
+    cfg.radius = 0.14;
+    cfg.length = 0.11;
+    cfg.n_lifters = 16;
+    cfg.theta0_deg = -3;
+    GridOptions opt;
+    opt.segments = 19;
+    opt.axial_segments = 3;
+    return MillLiner(cfg,
+                     make_grid(read_profile_csv(mesh_dir + "valderrama/trapezoid.csv"), 0.11, opt));
+}
+
+std::vector<WallContact> lookup(const MillLiner& m, const Vec3& c, Real r, Real phi, Real omega,
+                                bool lifters_only) {
+    std::vector<WallContact> out;
+    m.for_each_contact(c, r, phi, omega, [&](const WallContact& w) {
+        if (!lifters_only || w.kind == WallKind::lifter) out.push_back(w);
+    });
+    return out;
+}
+
+/// Brute force: every facet of every lifter in the lab frame, one patch per lifter.
+std::vector<WallContact> brute(const mw::geometry::SurfaceMesh& lab, const MillLiner& m,
+                               const Vec3& c, Real r, Real omega) {
+    std::vector<WallContact> out;
+    std::array<mw::geometry::SurfaceContact, mw::geometry::max_contacts_per_patch> found;
+    for (int p = 0; p < lab.n_patches(); ++p) {
+        const int n = mw::geometry::surface_contacts(lab, lab.patch_triangles(p), c, r, found);
+        for (int q = 0; q < n; ++q) {
+            const auto& s = found[q];
+            REQUIRE(s.triangle / m.facets_per_lifter() == p);
+            out.push_back(WallContact{3 + 4 * p + q, s.triangle, 3, WallKind::lifter, s.point,
+                                      s.normal, s.overlap,
+                                      Vec3(-omega * s.point.y(), omega * s.point.x(), 0)});
+        }
+    }
+    return out;
+}
+
+void compare_lookup_with_brute_force(const MillLiner& m, std::uint64_t seed, int rotations,
+                                     int points_per_rotation, int& n_with_contact) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<Real> unit(0, 1);
+    const Real R = m.radius(), L = m.length();
+    for (int rot = 0; rot < rotations; ++rot) {
+        const Real phi = rot == 0 ? 0 : (rot == 1 ? 1234.5 : 2 * mw::pi * unit(rng));
+        const Real omega = 3.0;
+        const auto lab = m.lifters_mesh(phi);
+        REQUIRE(lab.n_patches() == m.n_lifters());
+        for (int q = 0; q < points_per_rotation; ++q) {
+            const Real r = 0.002 + 0.02 * unit(rng);
+            const Real rho = R - m.h_max() - r + (m.h_max() + 0.7 * r) * unit(rng);
+            const Real th = 2 * mw::pi * unit(rng);
+            const Vec3 c(-rho * std::sin(th), rho * std::cos(th),
+                         -0.2 * r + (L + 0.4 * r) * unit(rng));
+            const auto a = lookup(m, c, r, phi, omega, true);
+            const auto b = brute(lab, m, c, r, omega);
+            CAPTURE(phi, c.transpose(), r);
+            REQUIRE(a.size() == b.size());
+            n_with_contact += a.empty() ? 0 : 1;
+            for (std::size_t k = 0; k < a.size(); ++k) {
+                CHECK(a[k].slot == b[k].slot);
+                CHECK(a[k].facet == b[k].facet);
+                CHECK((a[k].point - b[k].point).norm() < 1e-12);
+                CHECK((a[k].normal - b[k].normal).norm() < 1e-9);
+                CHECK(std::abs(a[k].overlap - b[k].overlap) < 1e-12);
+                CHECK((a[k].wall_velocity - b[k].wall_velocity).norm() < 1e-11);
+                CHECK(a[k].material == 0 + m.config().lifter_material);
+                CHECK(a[k].slot < m.n_slots());
+                CHECK(a[k].facet < m.n_facets());
+            }
+        }
+    }
+}
+
+} // namespace
+
+TEST_CASE("mill liner: facet numbering, cells and flanks", "[liner][mill]") {
+    const MillLiner m = moys();
+    const int n = 19, mz = 2;
+    REQUIRE(m.n_lifters() == 12);
+    REQUIRE(m.facets_per_lifter() == 2 * n * mz + 2 * mz + 2 * mz);
+    CHECK(m.n_facets() == 12 * m.facets_per_lifter());
+    CHECK(m.n_slots() == 3 + 4 * 12);
+    CHECK(m.h_max() == Approx(0.022));
+    CHECK(m.wall_free_radius() <= 0.275 - 0.022);
+    CHECK(m.wall_free_radius() > 0.275 - 0.0221);
+    Real area_top = 0;
+    for (int f = 0; f < m.n_facets(); ++f) {
+        const auto& fi = m.facet(f);
+        CHECK(fi.lifter == f / m.facets_per_lifter());
+        const int local = f % m.facets_per_lifter();
+        if (local < 2 * n * mz) {
+            CHECK(fi.i == local / 2 / mz);
+            CHECK(fi.j == local / 2 % mz);
+            if (fi.lifter == 0) area_top += fi.area;
+        } else if (local < 2 * n * mz + 2 * mz) {
+            CHECK(fi.i == -1);
+        } else {
+            CHECK(fi.i == n);
+        }
+        CHECK(fi.area > 0);
+    }
+    // Top of one lifter: chords of the arc of 22 mm at radius R - h, times L.
+    const Real rho = 0.275 - 0.022, dth = 0.022 / 0.275;
+    CHECK(area_top == Approx(2 * rho * std::sin(dth / 2) * 0.023).epsilon(1e-3));
+    // Leading edge of lifter 0 at theta0 = 10 degrees (node (0, 0) is vertex 0), at rotation 0.
+    CHECK(mill_angle(m.reference_lifter().vertex(0)) == Approx(10 * mw::pi / 180));
+    CHECK(std::hypot(m.reference_lifter().vertex(0).x(), m.reference_lifter().vertex(0).y()) ==
+          Approx(0.275 - 0.022));
+    // The lab mesh of the lifters passes the CGAL check; normals face the axis on top.
+    const auto lab = m.lifters_mesh(0.3);
+    const auto chk = mw::geometry::check_mesh_cgal(lab);
+    INFO(chk.describe());
+    CHECK(chk.valid());
+    for (int t = 0; t < 2 * n * mz; ++t) {
+        const Vec3 c = lab.vertex(lab.triangle(t)[0]);
+        CHECK(lab.normal(t).dot(Vec3(-c.x(), -c.y(), 0)) > 0);
+    }
+}
+
+TEST_CASE("all N lifters are congruent", "[liner][mill]") {
+    for (const MillLiner& m : {moys(), valderrama()}) {
+        for (const Real phi : {0.0, 0.77, -5.0}) {
+            const auto ref = m.lifter_mesh(0, phi);
+            for (int k = 0; k < m.n_lifters(); ++k) {
+                const auto mk = m.lifter_mesh(k, phi);
+                REQUIRE(mk.n_vertices() == ref.n_vertices());
+                REQUIRE(mk.triangles() == ref.triangles());
+                Real worst = 0;
+                for (int v = 0; v < mk.n_vertices(); ++v) {
+                    const Vec3 back = rotate_z(mk.vertex(v), -k * m.pitch_angle());
+                    worst = std::max(worst, (back - Vec3(ref.vertex(v))).norm());
+                }
+                CHECK(worst < 1e-12);
+                // Leading edge angle of lifter k.
+                const Real expect = m.leading_edge_angle(k, phi);
+                const Real got = mill_angle(mk.vertex(0));
+                CHECK(std::abs(std::remainder(got - expect, 2 * mw::pi)) < 1e-12 + 2e-9);
+            }
+        }
+    }
+}
+
+TEST_CASE("sector lookup equals a brute-force test of all facets", "[liner][mill]") {
+    int hits = 0;
+    compare_lookup_with_brute_force(moys(), 11, 12, 400, hits);
+    CHECK(hits > 1000);
+    hits = 0;
+    compare_lookup_with_brute_force(valderrama(), 12, 12, 400, hits);
+    CHECK(hits > 1000);
+}
+
+TEST_CASE("a ball resting in a lifter pocket", "[liner][mill]") {
+    const MillLiner m = moys(0);
+    const Real R = 0.275, r = 0.01, omega = 2.5;
+    // Ball on the shell, touching the leading flank of lifter 3 (leading edge at 3 * 30 deg +
+    // phi), centre at mill angle slightly ahead of the flank, z mid-length.
+    for (const Real phi : {0.0, 0.4, 3.0, 100.0}) {
+        const Real theta_edge = m.leading_edge_angle(3, phi);
+        const Real rho = R - r + 1e-4; // overlap 1e-4 with the shell
+        const Real gap = 0.0095;       // distance of the centre to the flank plane
+        const Real th = theta_edge + std::asin(gap / rho);
+        const Vec3 c(-rho * std::sin(th), rho * std::cos(th), 0.0115);
+        const auto all = lookup(m, c, r, phi, omega, false);
+        REQUIRE(all.size() == 2);
+        const WallContact& shell = all[0];
+        const WallContact& flank = all[1];
+        CHECK(shell.kind == WallKind::shell);
+        CHECK(shell.slot == 0);
+        CHECK(shell.overlap == Approx(1e-4));
+        CHECK(shell.material == 1);
+        CHECK(shell.wall_velocity.isApprox(omega * Vec3(-shell.point.y(), shell.point.x(), 0)));
+        CHECK(flank.kind == WallKind::lifter);
+        CHECK(flank.slot == 3 + 4 * 3);
+        CHECK(m.facet(flank.facet).lifter == 3);
+        CHECK(m.facet(flank.facet).i == -1); // leading flank
+        CHECK(flank.overlap == Approx(r - gap).epsilon(1e-9));
+        // Normal points from the ball back toward the lifter: against e_theta at the flank.
+        const Vec3 e_theta(-std::cos(theta_edge), -std::sin(theta_edge), 0);
+        CHECK(flank.normal.dot(e_theta) == Approx(-1).epsilon(1e-12));
+        CHECK(flank.wall_velocity.isApprox(omega * Vec3(-flank.point.y(), flank.point.x(), 0)));
+    }
+    // End walls rotate with the mill; the axis region has no wall at all.
+    const auto ends = lookup(m, Vec3(0.1, 0.05, 0.004), 0.005, 0.2, omega, false);
+    REQUIRE(ends.size() == 1);
+    CHECK(ends[0].kind == WallKind::end_wall);
+    CHECK(ends[0].slot == 1);
+    CHECK(ends[0].overlap == Approx(0.001));
+    CHECK(ends[0].normal.isApprox(Vec3(0, 0, -1)));
+    CHECK(ends[0].wall_velocity.isApprox(Vec3(-omega * 0.05, omega * 0.1, 0)));
+    const auto far_end = lookup(m, Vec3(0.1, 0.05, 0.020), 0.005, 0.2, omega, false);
+    REQUIRE(far_end.size() == 1);
+    CHECK(far_end[0].slot == 2);
+    CHECK(far_end[0].overlap == Approx(0.002));
+    CHECK(lookup(m, Vec3(0.05, 0, 0.01), 0.005, 0.2, omega, false).empty());
+}
+
+TEST_CASE("lifters wider than the pitch, taller than the radius or with decreasing s are refused",
+          "[liner][mill]") {
+    MillConfig cfg;
+    cfg.radius = 0.275;
+    cfg.length = 0.023;
+    cfg.n_lifters = 12;
+    cfg.source = "case.toml";
+    const GridOptions opt;
+    auto build = [&](const Profile& p) { return MillLiner(cfg, make_grid(p, 0.023, opt)); };
+    auto refused = [&](auto&& f, const std::string& needle) {
+        try {
+            f();
+            FAIL("no InputError");
+        } catch (const mw::InputError& e) {
+            INFO(e.what());
+            CHECK(e.file() == "case.toml");
+            CHECK(std::string(e.what()).find(needle) != std::string::npos);
+        }
+    };
+    // pitch = 2 pi 0.275 / 12 = 0.144 m
+    refused([&] { build(rectangle_profile(0.15, 0.02)); }, "pitch");
+    refused([&] { build(rectangle_profile(0.05, 0.3)); }, "R - clearance");
+    cfg.clearance = 0.26;
+    refused([&] { build(rectangle_profile(0.05, 0.02)); }, "R - clearance");
+    cfg.clearance = 0;
+    LifterGrid g = make_grid(rectangle_profile(0.022, 0.022), 0.023, opt);
+    std::swap(g.s[g.index(3, 0)], g.s[g.index(4, 0)]);
+    refused([&] { MillLiner(cfg, g); }, "increase");
+    refused([&] { MillLiner(cfg, make_grid(rectangle_profile(0.022, 0.022), 0.05, opt)); },
+            "mill length");
+    cfg.radius = -1;
+    refused([&] { build(rectangle_profile(0.022, 0.022)); }, "> 0");
+}
+
+TEST_CASE("worn heights rebuild the mesh; crossing nodes are a RunFailure", "[liner][mill]") {
+    MillConfig cfg;
+    cfg.radius = 0.275;
+    cfg.length = 0.023;
+    cfg.n_lifters = 12;
+    GridOptions opt;
+    opt.segments = 10;
+    opt.discretisation = Discretisation::radial;
+    opt.pivot_s = 0.011;
+    opt.pivot_h = -0.02;
+    MillLiner m(cfg, make_grid(rectangle_profile(0.022, 0.022), 0.023, opt));
+    const int facets = m.n_facets();
+    std::vector<Real> worn = m.grid().h;
+    for (int i = 0; i <= m.grid().n(); ++i) {
+        for (int j = 0; j <= m.grid().m(); ++j) worn[m.grid().index(i, j)] -= 0.0005 * i;
+    }
+    m.set_heights(worn);
+    CHECK(m.n_facets() == facets);
+    CHECK(m.h_max() == Approx(0.022));
+    CHECK(m.grid().h[m.grid().index(10, 0)] == Approx(0.017));
+    // The reference mesh follows the grid: node (10, 0) at radius R - h.
+    const auto v = m.reference_lifter().vertex(static_cast<int>(m.grid().index(10, 0)));
+    CHECK(std::hypot(v.x(), v.y()) == Approx(0.275 - 0.017));
+    // Node 5 pushed far down makes it slide past its neighbours toward the pivot: invalid.
+    std::vector<Real> bad = worn;
+    bad[m.grid().index(2, 0)] = -0.019;
+    CHECK_THROWS_AS(m.set_heights(bad), mw::RunFailure);
+    CHECK(m.grid().h == worn); // unchanged after the failure
+}
+
+TEST_CASE("Valderrama deflector plate as a static mesh", "[liner][mill]") {
+    const auto plate = mw::geometry::read_mesh(mesh_dir + "valderrama/deflector.stl");
+    const auto chk = mw::geometry::check_mesh_cgal(plate);
+    INFO(chk.describe());
+    CHECK(chk.valid());
+    CHECK(chk.closed);
+    CHECK(chk.signed_volume == Approx(0.005 * 0.1 * 0.11).epsilon(1e-9));
+    MillLiner m = valderrama();
+    m.add_static_mesh(plate, 7);
+    CHECK(m.n_slots() == 3 + 4 * 16 + 4);
+    CHECK(m.n_facets() == 16 * m.facets_per_lifter() + 12);
+    const auto got = lookup(m, Vec3(-0.098, 0.0, 0.05), 0.0025, 1.0, 2.0, false);
+    REQUIRE(got.size() == 1);
+    CHECK(got[0].kind == WallKind::static_mesh);
+    CHECK(got[0].slot == 3 + 4 * 16);
+    CHECK(got[0].facet >= 16 * m.facets_per_lifter());
+    CHECK(m.facet(got[0].facet).lifter == -1);
+    CHECK(got[0].material == 7);
+    CHECK(got[0].overlap == Approx(0.0005));
+    CHECK(got[0].wall_velocity.norm() == 0);
+}
