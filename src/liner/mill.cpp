@@ -283,11 +283,13 @@ void MillLiner::set_heights(std::span<const Real> heights) {
     for (int i = 0; i <= grid_.n() && problem.empty(); ++i) {
         for (int j = 0; j <= grid_.m() && problem.empty(); ++j) {
             const Real h = grid_.h[grid_.index(i, j)];
+            const bool flank_node =
+                (i == 0 && leading_flank_) || (i == grid_.n() && trailing_flank_);
             if (!(h < R_ - cfg_.clearance)) {
                 problem =
                     fmt::format("node ({}, {}) height {:.6g} m reaches R - clearance", i, j, h);
-            } else if ((i == 0 && leading_flank_) || (i == grid_.n() && trailing_flank_)) {
-                if (h < 0) problem = fmt::format("flank node ({}, {}) below the shell", i, j);
+            } else if (flank_node && h < 0) {
+                problem = fmt::format("flank node ({}, {}) below the shell", i, j);
             } else if (i > 0 && !(grid_.s[grid_.index(i, j)] > grid_.s[grid_.index(i - 1, j)])) {
                 problem = fmt::format("nodes {} and {} crossed at z node {}", i - 1, i, j);
             }
