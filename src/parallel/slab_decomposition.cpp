@@ -126,11 +126,20 @@ MigrationStats SlabDecomposition::migrate(ParticleStore& s, std::vector<HistoryE
     std::vector<int> dest(n);
     std::vector<std::vector<std::size_t>> leaving(p);
     std::vector<std::pair<GlobalId, int>> leaving_ids; // (id, dest), sorted by id below
+    // A lost ball fails the run on every rank together (no rank left waiting in a collective).
+    std::int64_t lost = 0;
+    GlobalId first_lost = -1;
+    for (std::size_t i = 0; i < n; ++i)
+        if (!s.position[i].allFinite()) {
+            if (lost++ == 0) first_lost = s.id[i];
+        }
+    if (comm_->sum(lost) > 0)
+        throw RunFailure(
+            lost > 0 ? fmt::format("{} particle(s) with a non-finite position, the first id {}",
+                                   lost, first_lost)
+                     : std::string("particles with a non-finite position on another rank"));
     for (std::size_t i = 0; i < n; ++i) {
         const Vec3 x = s.position[i];
-        if (!x.allFinite())
-            throw RunFailure(fmt::format("particle {} has a non-finite position ({}, {}, {})",
-                                         s.id[i], x.x(), x.y(), x.z()));
         dest[i] = owner_of(x.z());
         if (dest[i] != me) {
             leaving[static_cast<std::size_t>(dest[i])].push_back(i);
@@ -292,15 +301,24 @@ bool SlabDecomposition::rebalance(std::span<const Real> z, std::span<const Real>
             api, "cost_of_owned",
             fmt::format("needs one cost per owned particle ({}), got {}", z.size(), cost.size()));
     if (!(min_thickness > 0) || !(min_thickness * p <= z_max - z_min))
-        throw InputError(api, "min_thickness",
-                         fmt::format("must be in (0, (z_max - z_min) / ranks] = (0, {}], got {}",
-                                     (z_max - z_min) / p, min_thickness));
+        throw InputError(
+            api, "min_thickness",
+            fmt::format("must be in (0, (z_max - z_min) / ranks] = (0, {}], got {} "
+                        "(with this thickness use at most {} ranks)",
+                        (z_max - z_min) / p, min_thickness,
+                        min_thickness > 0 ? std::floor((z_max - z_min) / min_thickness) : Real(p)));
     if (!(tolerance >= 0 && tolerance < 1))
         throw InputError(api, "tolerance", fmt::format("must be in [0, 1), got {}", tolerance));
-    for (std::size_t i = 0; i < cost.size(); ++i)
-        if (!std::isfinite(cost[i]) || cost[i] < 0)
-            throw InputError(api, fmt::format("cost_of_owned[{}]", i),
-                             fmt::format("must be finite and >= 0, got {}", cost[i]));
+    // Checked collectively, so that every rank throws together.
+    std::int64_t bad = -1;
+    for (std::size_t i = 0; i < cost.size() && bad < 0; ++i)
+        if (!std::isfinite(cost[i]) || cost[i] < 0) bad = static_cast<std::int64_t>(i);
+    if (comm_->max(bad) >= 0)
+        throw InputError(
+            api, bad >= 0 ? fmt::format("cost_of_owned[{}]", bad) : std::string("cost_of_owned"),
+            bad >= 0 ? fmt::format("must be finite and >= 0, got {}",
+                                   cost[static_cast<std::size_t>(bad)])
+                     : std::string("must be finite and >= 0 (bad on another rank)"));
     if (p == 1) return false;
 
     const std::vector<Real> now = cost_per_slab(z, cost);

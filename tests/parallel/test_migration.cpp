@@ -195,9 +195,11 @@ TEST_CASE("migrate refuses ghosts and non-finite positions", "[parallel][migrate
     std::vector<HistoryEntry> hist;
     s.n_owned = 0; // one "ghost"
     CHECK_THROWS_AS(dec.migrate(s, hist), std::logic_error);
-    // The non-finite check happens before any communication, so one rank may throw alone.
+    // A lost ball on rank 0 only: every rank throws (none is left waiting in a collective).
     s.n_owned = 1;
-    s.position[0] = Vec3(0, 0, std::numeric_limits<Real>::quiet_NaN());
+    int rank = 0;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    if (rank == 0) s.position[0] = Vec3(0, 0, std::numeric_limits<Real>::quiet_NaN());
     CHECK_THROWS_AS(dec.migrate(s, hist), RunFailure);
 }
 

@@ -107,13 +107,19 @@ TEST_CASE("rebalance rejects bad arguments", "[parallel][rebalance]") {
     CHECK_THROWS_AS(dec.rebalance(z, c, 1.0 / comm.size() + 1e-9, 0.05), InputError);
     CHECK_THROWS_AS(dec.rebalance(z, c, 0.01, 1.0), InputError);
     CHECK_THROWS_AS(dec.rebalance(z, c_bad, 0.01, 0.05), InputError);
+    // a bad cost on one rank only still fails on all ranks
+    CHECK_THROWS_AS(dec.rebalance(z, comm.rank() == 0 ? c_bad : c, 0.01, 0.05), InputError);
     CHECK_THROWS_AS(dec.rebalance(z, c_short, 0.01, 0.05), InputError);
+    bool thrown = false;
     try {
-        dec.rebalance(z, c, -1.0, 0.05);
+        dec.rebalance(z, c, 2.0, 0.05);
     } catch (const InputError& e) {
+        thrown = true;
         CHECK(e.key() == "min_thickness");
         CHECK(e.why().find("(0,") != std::string::npos);
+        CHECK(e.why().find("use at most 0 ranks") != std::string::npos);
     }
+    CHECK(thrown);
     // uniform charge, generous tolerance: no change
     std::vector<Real> zu, cu;
     for (int k = 0; k < 100; ++k) {
