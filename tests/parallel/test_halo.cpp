@@ -280,3 +280,80 @@ TEST_CASE("owned and ghost order do not depend on the initial distribution", "[p
     CHECK(l1.b == l2.b);
     CHECK(p1.bytes_per_forward() == p2.bytes_per_forward());
 }
+
+TEST_CASE("moving balls: skin rebuilds never miss a contact on any rank count",
+          "[parallel][halo]") {
+    const Comm comm(MPI_COMM_WORLD);
+    test::Box box;
+    box.x_hi = box.y_hi = 0.08;
+    box.r_lo = 0.008;
+    box.r_hi = 0.016;
+    box.v_max = 0.6;
+    const std::size_t n = 700;
+    const unsigned seed = 41;
+    const Real skin = 0.004, dt = 1e-3;
+    ParticleStore ref = test::reference(n, box, seed);
+    ParticleStore s = test::round_robin(n, box, seed, comm);
+    SlabDecomposition dec(MPI_COMM_WORLD, 0.0, 1.0);
+    std::vector<HistoryEntry> hist;
+    const auto move = [&](ParticleStore& p, std::size_t i) {
+        auto x = p.position[i];
+        auto v = p.velocity[i];
+        x += dt * v;
+        for (int c = 0; c < 3; ++c) {
+            const Real hi = c == 2 ? 1.0 : 0.08;
+            if (x[c] < 0 || x[c] > hi) v[c] = -v[c]; // turn back, never leave the box for long
+        }
+    };
+    neighbor::VerletList vl;
+    neighbor::PairList pl;
+    parallel::HaloPlan plan;
+    int rebuilds = 0;
+    std::size_t missing = 0, extra = 0, contacts = 0;
+    for (int step = 0; step < 120; ++step) {
+        if (step == 0 || comm.max(vl.exceeded_half_skin(s) ? 1 : 0) == 1) {
+            resize(s, s.n_owned);
+            dec.migrate(s, hist);
+            neighbor::apply_permutation(s, neighbor::spatial_sort(s, 2 * box.r_hi + skin));
+            plan = dec.build_halo(s, 2 * box.r_hi + skin);
+            vl.build(s, skin, pl);
+            ++rebuilds;
+        } else {
+            plan.forward(s);
+        }
+        // contacts (overlap > 0) from the list
+        std::vector<std::pair<GlobalId, GlobalId>> mine;
+        for (std::size_t k = 0; k < pl.size(); ++k) {
+            const auto a = static_cast<std::size_t>(pl.a[k]), b = static_cast<std::size_t>(pl.b[k]);
+            if ((s.position[a] - s.position[b]).norm() < s.radius[a] + s.radius[b])
+                mine.emplace_back(s.id[a], s.id[b]);
+        }
+        auto all = test::gather(comm, mine);
+        if (comm.rank() == 0) {
+            std::vector<std::pair<GlobalId, GlobalId>> expect;
+            for (std::size_t i = 0; i < n; ++i)
+                for (std::size_t j = i + 1; j < n; ++j)
+                    if ((ref.position[i] - ref.position[j]).norm() < ref.radius[i] + ref.radius[j])
+                        expect.emplace_back(ref.id[i], ref.id[j]);
+            std::sort(all.begin(), all.end());
+            std::vector<std::pair<GlobalId, GlobalId>> diff;
+            std::set_difference(expect.begin(), expect.end(), all.begin(), all.end(),
+                                std::back_inserter(diff));
+            missing += diff.size();
+            diff.clear();
+            std::set_difference(all.begin(), all.end(), expect.begin(), expect.end(),
+                                std::back_inserter(diff));
+            extra += diff.size();
+            contacts += expect.size();
+        }
+        for (std::size_t i = 0; i < s.n_owned; ++i) move(s, i);
+        for (std::size_t i = 0; i < n; ++i) move(ref, i);
+    }
+    if (comm.rank() == 0) {
+        CHECK(missing == 0);
+        CHECK(extra == 0);
+        CHECK(contacts > 500); // the test sees real contacts
+    }
+    CHECK(rebuilds > 5);  // the skin was exceeded many times ...
+    CHECK(rebuilds < 60); // ... but not every step
+}
