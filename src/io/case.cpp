@@ -429,6 +429,17 @@ public:
     [[noreturn]] void missing(std::string_view k, std::string_view what) const {
         c_->fail(key(k), nullptr, fmt::format("missing (required): {}", what), line());
     }
+    /// Which of several mutually exclusive keys to name in the error: the last one given by
+    /// --set if any, else the last one present.
+    std::string_view conflict(std::initializer_list<std::string_view> keys) const {
+        std::string_view last, last_set;
+        for (std::string_view k : keys) {
+            if (!has(k)) continue;
+            last = k;
+            if (c_->from_set(key(k))) last_set = k;
+        }
+        return last_set.empty() ? last : last_set;
+    }
     void forbid(std::string_view k, std::string_view why) const {
         if (has(k)) fail(k, fmt::format("not allowed here: {}", why));
     }
@@ -645,6 +656,8 @@ void check_keys(const Ctx& c, const toml::table& t, const std::string& path,
         const std::string q = join(pattern, name);
         if (const auto* sub = v.as_table()) {
             if (!schema_has_table(q)) c.fail(p, &v, suggestion(q));
+            if (schema_has_table(q + ".*") && q != "wear.objective.tao")
+                c.fail(p, &v, fmt::format("must be an array of tables ([[{}]]), got a table", q));
             check_keys(c, *sub, p, q);
         } else if (const auto* arr = v.as_array(); arr && !schema_has(q)) {
             if (!schema_has_table(q + ".*")) c.fail(p, &v, suggestion(q));
@@ -995,7 +1008,7 @@ LifterSpec read_lifters(const Tab& t, const CaseSpec& c) {
     if (sources == 0)
         t.missing("profile", "one of lifters.profile, [lifters.shape] or lifters.height_grid");
     if (sources > 1)
-        t.fail(t.has("height_grid") ? "height_grid" : "shape",
+        t.fail(t.conflict({"profile", "shape", "height_grid"}),
                "give only one of lifters.profile, [lifters.shape] and lifters.height_grid");
     l.profile = t.opt_file("profile");
     l.height_grid = t.opt_file("height_grid");
@@ -1116,10 +1129,8 @@ WearSpec read_wear(const Tab& t) {
         t.missing("rate", "one of wear.rate, wear.rate_real with wear.real_time, "
                           "wear.target_area_fraction, wear.target_volume_fraction");
     if (n > 1) {
-        const char* second = t.has("target_volume_fraction") ? "target_volume_fraction"
-                             : t.has("target_area_fraction") ? "target_area_fraction"
-                             : t.has("rate_real")            ? "rate_real"
-                                                             : "real_time";
+        const std::string_view second = t.conflict(
+            {"rate", "rate_real", "real_time", "target_area_fraction", "target_volume_fraction"});
         t.fail(second, "give only one of wear.rate, wear.rate_real + wear.real_time, "
                        "wear.target_area_fraction, wear.target_volume_fraction");
     }

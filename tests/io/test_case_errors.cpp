@@ -172,6 +172,7 @@ const std::vector<BadCase> bad_cases = {
     {"misspelt table", scene, {{0, "[scen]"}, {0, "x = 1"}}, "scen", 39, "did you mean \"scene\""},
     {"unknown key far from all", scene, {{37, "colour = \"red\""}}, "output.colour", 37, "keys allowed in [output]"},
     {"quoted dotted key", scene, {{0, "\"a.b\" = 1"}}, "output.a.b", 39, "letters, digits"},
+    {"table where an array of tables is expected", mill, {{0, "[particles]"}, {0, "radius = 1.0"}}, "particles", 51, "array of tables"},
     {"mill key in a scene", scene, {{0, "[lifters]"}, {0, "count = 3"}}, "lifters", 39, "only allowed in a mill case"},
     // --- missing required keys, references
     {"missing k_n", scene, {{10, ""}}, "contact.linear.k_n", 9, "missing (required)"},

@@ -324,3 +324,52 @@ TEST_CASE("docs/case-reference.md: examples load and every key is documented", "
         CHECK(doc.find("`" + d + "`") != std::string::npos);
     }
 }
+
+TEST_CASE("every known key is read and checked by the loader", "[io][docs]") {
+    // Setting a key to a TOML date (a type no key accepts) must give an error that names that
+    // key: a schema entry that no reader looks at, or a reader key missing from the schema,
+    // fails here.
+    const std::string doc = slurp(fs::path(MW_SOURCE_DIR) / "docs" / "case-reference.md");
+    std::string scene_text, mill_text;
+    for (const auto& [name, block] : doc_examples(doc))
+        (name.find("mill") != std::string::npos ? mill_text : scene_text) = block;
+    REQUIRE_FALSE(scene_text.empty());
+    REQUIRE_FALSE(mill_text.empty());
+    for (std::string_view k : known_keys()) {
+        std::string key(k);
+        for (std::size_t p; (p = key.find('*')) != std::string::npos;)
+            key.replace(p, 1, key.substr(0, p) == "wear.objective.tao." ? "some_option" : "0");
+        const bool mill_key = key.rfind("mill.", 0) == 0 || key.rfind("lifters.", 0) == 0 ||
+                              key.rfind("charge.", 0) == 0 || key.rfind("run.", 0) == 0 ||
+                              key.rfind("wear.", 0) == 0;
+        INFO(key);
+        try {
+            parse_case_string(mill_key ? mill_text : scene_text, "case.toml",
+                              std::vector<Override>{parse_override(key + "=1979-05-27")}, data);
+            FAIL("accepted a date");
+        } catch (const mw::InputError& e) {
+            INFO(e.what());
+            CHECK_THAT(e.why(), !Contains("unknown key"));
+            CHECK_THAT(e.why(), Contains("(from --set)"));
+            CHECK(e.key() == key);
+        }
+    }
+}
+
+TEST_CASE("every key in the reference tables is a known key", "[io][docs]") {
+    const std::string doc = slurp(fs::path(MW_SOURCE_DIR) / "docs" / "case-reference.md");
+    std::istringstream in(doc);
+    int rows = 0;
+    for (std::string line; std::getline(in, line);) {
+        if (line.rfind("| `", 0) != 0) continue;
+        const auto end = line.find('`', 3);
+        std::string key = line.substr(3, end - 3);
+        for (std::size_t p; (p = key.find("[].")) != std::string::npos;) key.replace(p, 3, ".*.");
+        if (const auto p = key.find(".<option>"); p != std::string::npos) key.replace(p, 9, ".*");
+        INFO(key);
+        const auto keys = known_keys();
+        CHECK(std::find(keys.begin(), keys.end(), key) != keys.end());
+        ++rows;
+    }
+    CHECK(rows == static_cast<int>(known_keys().size()));
+}
