@@ -83,29 +83,96 @@ const std::vector<std::byte>& HaloPlan::reverse_bytes(const std::byte* data,
     return buf_;
 }
 
-void HaloPlan::forward(ParticleStore& s) const {
+void HaloPlan::exchange_packed(const std::vector<std::byte>& out, std::vector<std::byte>& in,
+                               std::size_t bytes, bool reverse) const {
+    // forward: out holds the send list, in receives the ghost blocks; reverse: the opposite.
+    const auto& to = reverse ? recv_peers_ : send_peers_;
+    const auto& from = reverse ? send_peers_ : recv_peers_;
+    const int tag = reverse ? tag_reverse : tag_forward;
+    requests_.resize(send_peers_.size() + recv_peers_.size());
+    std::size_t q = 0;
+    for (const Peer& r : from)
+        MPI_Irecv(in.data() + r.offset * bytes, static_cast<int>(r.count * bytes), MPI_BYTE, r.rank,
+                  tag, comm_->get(), &requests_[q++]);
+    for (const Peer& t : to)
+        MPI_Isend(out.data() + t.offset * bytes, static_cast<int>(t.count * bytes), MPI_BYTE,
+                  t.rank, tag, comm_->get(), &requests_[q++]);
+    MPI_Waitall(static_cast<int>(q), requests_.data(), MPI_STATUSES_IGNORE);
+}
+
+void HaloPlan::forward_where(ParticleStore& s, bool with_ghost_create) const {
     if (s.n_owned != n_owned_)
         throw std::logic_error("HaloPlan::forward: store changed since the plan was built");
-    for_each_field(s, [this](const char*, auto& f, Sync sync) {
-        if (sync == Sync::every_step) forward(f);
+    // All selected fields of one particle travel together: one message per peer and call.
+    std::vector<detail::FieldBytes> fs;
+    std::size_t bytes = 0;
+    for_each_field(s, [&](const char*, auto& f, Sync sync) {
+        if (sync == Sync::every_step || (with_ghost_create && sync == Sync::on_ghost_create)) {
+            check_size(f.size());
+            fs.push_back(detail::field_bytes(f));
+            bytes += fs.back().elem_bytes;
+        }
     });
+    buf_.resize(send_index_.size() * bytes);
+    std::byte* w = buf_.data();
+    for (const LocalIndex i : send_index_)
+        for (const auto& f : fs) {
+            std::memcpy(w, f.data + static_cast<std::size_t>(i) * f.elem_bytes, f.elem_bytes);
+            w += f.elem_bytes;
+        }
+    rbuf_.resize(recv_total_ * bytes);
+    exchange_packed(buf_, rbuf_, bytes, false);
+    const std::byte* r = rbuf_.data();
+    for (std::size_t g = n_owned_; g < n_owned_ + recv_total_; ++g)
+        for (const auto& f : fs) {
+            std::memcpy(f.data + g * f.elem_bytes, r, f.elem_bytes);
+            r += f.elem_bytes;
+        }
+}
+
+void HaloPlan::forward(ParticleStore& s) const {
+    forward_where(s, false);
 }
 
 void HaloPlan::forward_all(ParticleStore& s) const {
-    if (s.n_owned != n_owned_)
-        throw std::logic_error("HaloPlan::forward_all: store changed since the plan was built");
-    for_each_field(s, [this](const char*, auto& f, Sync sync) {
-        if (sync == Sync::every_step || sync == Sync::on_ghost_create) forward(f);
-    });
+    forward_where(s, true);
 }
 
 void HaloPlan::reverse(ParticleStore& s) const {
     if (s.n_owned != n_owned_)
         throw std::logic_error("HaloPlan::reverse: store changed since the plan was built");
-    for_each_field(s, [this](const char*, auto& f, Sync sync) {
+    // Pack the ghost entries of all reverse_sum fields, one message per peer.
+    std::vector<detail::FieldBytes> fs;
+    std::size_t bytes = 0;
+    for_each_field(s, [&](const char*, auto& f, Sync sync) {
         if (sync != Sync::reverse_sum) return;
-        reverse_add(f);
+        check_size(f.size());
+        fs.push_back(detail::field_bytes(f));
+        bytes += fs.back().elem_bytes;
+    });
+    rbuf_.resize(recv_total_ * bytes);
+    std::byte* w = rbuf_.data();
+    for (std::size_t g = n_owned_; g < n_owned_ + recv_total_; ++g)
+        for (const auto& f : fs) {
+            std::memcpy(w, f.data + g * f.elem_bytes, f.elem_bytes);
+            w += f.elem_bytes;
+        }
+    buf_.resize(send_index_.size() * bytes);
+    exchange_packed(rbuf_, buf_, bytes, true);
+    // Add into the owners in send-list (rank) order, field by field with its type; zero ghosts.
+    std::size_t off = 0;
+    for_each_field(s, [&](const char*, auto& f, Sync sync) {
+        if (sync != Sync::reverse_sum) return;
+        using F = std::remove_reference_t<decltype(f)>;
+        if constexpr (std::is_same_v<F, Field3>) {
+            add_packed(f.raw().data(), 3, off, bytes);
+        } else {
+            static_assert(std::is_arithmetic_v<typename F::value_type>,
+                          "reverse_sum fields must be arithmetic");
+            add_packed(f.data(), 1, off, bytes);
+        }
         const detail::FieldBytes b = detail::field_bytes(f);
+        off += b.elem_bytes;
         std::memset(b.data + n_owned_ * b.elem_bytes, 0, recv_total_ * b.elem_bytes);
     });
 }

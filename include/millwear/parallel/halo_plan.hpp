@@ -43,7 +43,8 @@ public:
     /// Bytes this rank sends in one forward(ParticleStore&) (every_step fields): the halo volume.
     std::size_t bytes_per_forward() const noexcept { return send_index_.size() * bytes_fwd_; }
 
-    /// Owner -> ghost copy of every every_step field (positions, velocities, spins).
+    /// Owner -> ghost copy of every every_step field (positions, velocities, spins), all fields of
+    /// a particle in one message per peer.
     void forward(ParticleStore& s) const;
     /// Ghost -> owner sum of every reverse_sum field (forces, torques, energies): owner entries
     /// gain the ghost contributions, then the ghost entries are set to zero.
@@ -91,6 +92,21 @@ private:
     /// Sends the ghost range of `data`, returns the contributions in send-list order.
     const std::vector<std::byte>& reverse_bytes(const std::byte* data,
                                                 std::size_t elem_bytes) const;
+    void exchange_packed(const std::vector<std::byte>& out, std::vector<std::byte>& in,
+                         std::size_t bytes, bool reverse) const;
+    void forward_where(ParticleStore& s, bool with_ghost_create) const;
+    /// Adds the packed contributions in buf_ (`bytes` per particle, this field at byte `off`).
+    template <class T>
+    void add_packed(T* data, std::size_t comps, std::size_t off, std::size_t bytes) const {
+        T v{};
+        for (std::size_t k = 0; k < send_index_.size(); ++k) {
+            const std::size_t i = static_cast<std::size_t>(send_index_[k]);
+            for (std::size_t c = 0; c < comps; ++c) {
+                std::memcpy(&v, buf_.data() + k * bytes + off + c * sizeof(T), sizeof(T));
+                data[i * comps + c] += v;
+            }
+        }
+    }
     template <class T>
     void add_received(T* data, std::size_t comps, const std::vector<std::byte>& buf) const {
         T v{};
@@ -107,7 +123,7 @@ private:
     std::vector<LocalIndex> send_index_; ///< flattened send lists, rank order
     std::vector<Peer> send_peers_, recv_peers_;
     std::size_t n_owned_ = 0, recv_total_ = 0, bytes_fwd_ = 0;
-    mutable std::vector<std::byte> buf_;        ///< reused pack / unpack buffer
+    mutable std::vector<std::byte> buf_, rbuf_; ///< reused pack / unpack buffers
     mutable std::vector<MPI_Request> requests_; ///< reused request array
 };
 
