@@ -144,8 +144,9 @@ struct LifterSpec {
     std::optional<std::filesystem::path> profile;     ///< (s, h) table, resolved, exists
     std::optional<LifterShapeSpec> shape;             ///< analytic shape
     std::optional<std::filesystem::path> height_grid; ///< h(s, z) grid file, resolved, exists
-    std::optional<std::int64_t> segments; ///< wear cells around the profile (absent: own nodes)
-    std::int64_t axial_segments = 1;      ///< wear cells along the mill
+    /// wear cells around the profile; absent = the profile's own nodes (20 for a shape)
+    std::optional<std::int64_t> segments;
+    std::int64_t axial_segments = 1; ///< wear cells along the mill
     Discretisation discretisation = Discretisation::vertical;
     std::optional<std::array<Real, 2>> pivot; ///< (s_o, h_o) [m], radial discretisation only
     std::string material;                     ///< defaults to mill.material
@@ -188,11 +189,12 @@ struct ObjectiveSpec {
     std::map<std::string, std::string> tao; ///< [wear.objective.tao]: option (no dash) -> value
 };
 
-/// [wear]
+/// [wear]: V(i, j) = W (a_impact E_impact + a_abrasion E_abr) per cell (PHYSICS.md §6, thesis 4.6),
+/// W from one of the scalings (W_sim = W_real T_real / T_window for real_time, 4.5.1).
 struct WearSpec {
-    std::int64_t steps = 0;
-    Real a_impact = 1.0;
-    Real a_abrasion = 0.1;
+    std::int64_t steps = 0; ///< wear steps (DEM run + profile update each)
+    Real a_impact = 1.0;    ///< weight of the impact energy [-]
+    Real a_abrasion = 0.1;  ///< weight of the abrasion energy [-]
     WearScaling scaling = WearScaling::rate;
     Real rate = 0.0;            ///< W_sim [m^3/J] (scaling = rate)
     Real rate_real = 0.0;       ///< W_real [m^3/J] (scaling = real_time)
