@@ -100,7 +100,7 @@ void check_profile(const Profile& p) {
 std::vector<Real> s_nodes_of(const Profile& p, const GridOptions& opt) {
     if (opt.resample == Resample::keep) return p.s;
     if (opt.segments < 1) {
-        throw InputError(p.source, opt.source + ".segments",
+        throw InputError(opt.source, "lifters.segments",
                          fmt::format("must be >= 1, got {}", opt.segments));
     }
     const Real a = p.s.front(), b = p.s.back();
@@ -116,7 +116,7 @@ std::vector<Real> s_nodes_of(const Profile& p, const GridOptions& opt) {
     corners.push_back(static_cast<int>(p.s.size()) - 1);
     const int pieces = static_cast<int>(corners.size()) - 1;
     if (opt.segments < pieces) {
-        throw InputError(p.source, opt.source + ".segments",
+        throw InputError(opt.source, "lifters.segments",
                          fmt::format("the profile has {} straight pieces between corners: "
                                      "segments must be >= {} with resample = corners, got {}",
                                      pieces, pieces, opt.segments));
@@ -150,13 +150,12 @@ std::vector<Real> s_nodes_of(const Profile& p, const GridOptions& opt) {
     return nodes;
 }
 
-std::vector<Real> uniform_z(Real length, int cells, const std::string& source,
-                            const std::string& key) {
+std::vector<Real> uniform_z(Real length, int cells, const std::string& source) {
     if (!(length > 0) || !std::isfinite(length)) {
         throw InputError(source, "mill.length", fmt::format("must be > 0, got {}", length));
     }
     if (cells < 1) {
-        throw InputError(source, key + ".axial_segments",
+        throw InputError(source, "lifters.axial_segments",
                          fmt::format("must be >= 1, got {}", cells));
     }
     std::vector<Real> z;
@@ -166,7 +165,7 @@ std::vector<Real> uniform_z(Real length, int cells, const std::string& source,
 }
 
 LifterGrid finish_grid(std::vector<Real> s_nodes, std::vector<Real> z_nodes, std::vector<Real> h,
-                       const GridOptions& opt, const std::string& source) {
+                       const GridOptions& opt) {
     LifterGrid g;
     g.s_nodes = std::move(s_nodes);
     g.z_nodes = std::move(z_nodes);
@@ -184,7 +183,7 @@ LifterGrid finish_grid(std::vector<Real> s_nodes, std::vector<Real> z_nodes, std
     if (g.discretisation == Discretisation::radial) {
         for (std::size_t q = 0; q < g.h.size(); ++q) {
             if (std::abs(g.pivot_h - g.h0[q]) < 1e-9 * (1.0 + std::abs(g.pivot_h))) {
-                throw InputError(source, opt.source + ".pivot",
+                throw InputError(opt.source, "lifters.pivot",
                                  fmt::format("radial discretisation: pivot height {} m equals the "
                                              "height of node {}; the pivot must lie off the "
                                              "profile (eq. 4.17)",
@@ -352,14 +351,14 @@ HeightTable read_height_table_csv(const std::string& path) {
 LifterGrid make_grid(const Profile& profile, Real length, const GridOptions& opt) {
     check_profile(profile);
     std::vector<Real> s_nodes = s_nodes_of(profile, opt);
-    std::vector<Real> z_nodes = uniform_z(length, opt.axial_segments, profile.source, opt.source);
+    std::vector<Real> z_nodes = uniform_z(length, opt.axial_segments, opt.source);
     std::vector<Real> h;
     h.reserve(s_nodes.size() * z_nodes.size());
     for (const Real s : s_nodes) {
         const Real hs = interpolate(profile.s, profile.h, s);
         for (std::size_t j = 0; j < z_nodes.size(); ++j) h.push_back(hs);
     }
-    return finish_grid(std::move(s_nodes), std::move(z_nodes), std::move(h), opt, profile.source);
+    return finish_grid(std::move(s_nodes), std::move(z_nodes), std::move(h), opt);
 }
 
 LifterGrid make_grid(const HeightTable& table, Real length, const GridOptions& opt) {
@@ -390,7 +389,7 @@ LifterGrid make_grid(const HeightTable& table, Real length, const GridOptions& o
             z_nodes.push_back(j == 0 ? 0.0 : (j + 1 == nz ? length : table.z[j]));
         }
     } else {
-        z_nodes = uniform_z(length, opt.axial_segments, table.source, opt.source);
+        z_nodes = uniform_z(length, opt.axial_segments, opt.source);
     }
     std::vector<Real> column(table.s.size()), h;
     std::vector<Real> zs(table.z);
@@ -402,7 +401,7 @@ LifterGrid make_grid(const HeightTable& table, Real length, const GridOptions& o
         }
         for (const Real z : z_nodes) h.push_back(interpolate(zs, along_z, z));
     }
-    return finish_grid(std::move(s_nodes), std::move(z_nodes), std::move(h), opt, table.source);
+    return finish_grid(std::move(s_nodes), std::move(z_nodes), std::move(h), opt);
 }
 
 void LifterGrid::set_heights(std::span<const Real> heights) {

@@ -61,8 +61,8 @@ struct GridOptions {
     int axial_segments = 1; ///< cells along z (ignored when a height table is kept)
     Resample resample = Resample::corners;
     Discretisation discretisation = Discretisation::vertical;
-    Real pivot_s = 0, pivot_h = 0;  ///< radial pivot P = (s_o, h_o) [m]
-    std::string source = "lifters"; ///< key prefix in error messages
+    Real pivot_s = 0, pivot_h = 0; ///< radial pivot P = (s_o, h_o) [m]
+    std::string source = "<case>"; ///< case file named by errors in these options (keys lifters.*)
 };
 
 /// The wear grid of one lifter: nodes (i, j), i = 0..n around the profile, j = 0..m along z.
@@ -88,7 +88,8 @@ struct LifterGrid {
 };
 
 /// Grid from a 2D profile, extruded over z in [0, length] with opt.axial_segments uniform cells.
-/// Throws mw::InputError (profile.source, opt.source + ".segments" etc.) on bad options.
+/// Throws mw::InputError (opt.source, "lifters.segments" etc.) on bad options and
+/// (profile.source, ...) on a bad profile.
 LifterGrid make_grid(const Profile& profile, Real length, const GridOptions& opt);
 /// Grid from a height table. Resample::keep keeps its s and z nodes (z must run from 0 to
 /// `length`); otherwise s nodes follow the rule on the z-averaged profile, z nodes are uniform,
