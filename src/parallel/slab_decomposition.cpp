@@ -283,6 +283,29 @@ HaloPlan SlabDecomposition::build_halo(ParticleStore& s, Real cutoff) {
     return plan;
 }
 
+void SlabDecomposition::set_bounds(const std::vector<Real>& b, const std::string& source) {
+    const auto p = static_cast<std::size_t>(size());
+    if (b.size() != p + 1)
+        throw InputError(source, "bounds",
+                         fmt::format("needs ranks + 1 = {} values, got {} (restart with the rank "
+                                     "count of the run that wrote it)",
+                                     p + 1, b.size()));
+    if (b.front() != bounds_.front() || b.back() != bounds_.back())
+        throw InputError(source, "bounds",
+                         fmt::format("must run from z_min = {} to z_max = {}, got [{}, {}]",
+                                     bounds_.front(), bounds_.back(), b.front(), b.back()));
+    for (std::size_t k = 0; k < p; ++k)
+        if (!std::isfinite(b[k + 1]) || !(b[k] < b[k + 1]))
+            throw InputError(
+                source, fmt::format("bounds[{}]", k + 1),
+                fmt::format("must be finite and > bounds[{}] = {}, got {}", k, b[k], b[k + 1]));
+    std::vector<Real> lo(b), hi(b);
+    comm_->min_in_place(lo);
+    comm_->max_in_place(hi);
+    if (lo != hi) throw InputError(source, "bounds", "must be the same on every rank");
+    bounds_ = b;
+}
+
 std::vector<Real> SlabDecomposition::cost_per_slab(std::span<const Real> z,
                                                    std::span<const Real> cost) const {
     std::vector<Real> c(static_cast<std::size_t>(size()), 0.0);

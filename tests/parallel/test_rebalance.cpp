@@ -157,3 +157,35 @@ TEST_CASE("Comm reductions", "[parallel][comm]") {
     CHECK(cmp == MPI_CONGRUENT); // a duplicate, not the same communicator
     moved.barrier();
 }
+
+TEST_CASE("bounds restored for a restart", "[parallel][slab]") {
+    const Comm comm(MPI_COMM_WORLD);
+    const Real length = 2.0;
+    SlabDecomposition dec(MPI_COMM_WORLD, 0.0, length);
+    ParticleStore s = skewed(comm, 1000, length);
+    std::vector<HistoryEntry> hist;
+    dec.rebalance(z_of(s), costs(s), 1e-5, 0.05);
+    SlabDecomposition resumed(MPI_COMM_WORLD, 0.0, length);
+    resumed.set_bounds(dec.bounds());
+    CHECK(resumed.bounds() == dec.bounds());
+    CHECK(resumed.lo() == dec.lo());
+    std::size_t differ = 0;
+    for (Real z : z_of(s)) differ += resumed.owner_of(z) == dec.owner_of(z) ? 0 : 1;
+    CHECK(differ == 0);
+
+    std::vector<Real> b = dec.bounds();
+    b.push_back(3.0);
+    CHECK_THROWS_AS(resumed.set_bounds(b, "run.chk"), InputError);
+    b = dec.bounds();
+    b.back() = 2.5;
+    CHECK_THROWS_AS(resumed.set_bounds(b), InputError);
+    if (comm.size() > 1) {
+        b = dec.bounds();
+        b[1] = b[0]; // not increasing
+        CHECK_THROWS_AS(resumed.set_bounds(b), InputError);
+        b = dec.bounds();
+        if (comm.rank() == 0) b[1] = std::nextafter(b[1], -1.0); // differs on one rank
+        CHECK_THROWS_AS(resumed.set_bounds(b), InputError);
+    }
+    CHECK(resumed.bounds() == dec.bounds()); // unchanged by the failed calls
+}

@@ -13,6 +13,7 @@
 #include <cstddef>
 #include <memory>
 #include <span>
+#include <string>
 #include <vector>
 
 namespace mw::parallel {
@@ -64,6 +65,12 @@ public:
     /// costs are finite and >= 0, and the spans have equal length.
     bool rebalance(std::span<const Real> z_of_owned, std::span<const Real> cost_of_owned,
                    Real min_thickness, Real tolerance = 0.05);
+
+    /// Restores bounds saved with bounds() (checkpoint restart with the same rank count, so that a
+    /// resumed run decomposes exactly as the uninterrupted one). Collective: every rank must pass
+    /// the same values. Throws InputError (file `source`, key "bounds") unless there are size()+1
+    /// finite, strictly increasing values from z_min to z_max, identical on all ranks.
+    void set_bounds(const std::vector<Real>& bounds, const std::string& source = "checkpoint");
 
     /// Total cost per slab under the current bounds (collective), size() entries.
     std::vector<Real> cost_per_slab(std::span<const Real> z_of_owned,
