@@ -10,8 +10,10 @@
 #include <cstring>
 #include <fcntl.h>
 #include <limits>
+#include <memory>
 #include <numeric>
 #include <stdexcept>
+#include <type_traits>
 #include <unistd.h>
 
 namespace mw::output {
@@ -85,14 +87,39 @@ bool fits_int(std::int64_t v) {
     return v >= 0 && v <= std::numeric_limits<int>::max();
 }
 
-/// Rows sent to their id-block owners. Returns the rows of this rank's block in id order and
-/// whether every id of the block arrived exactly once (checked collectively by the caller).
+} // namespace
+
+/// Buffers of the row redistribution, kept between calls: a trajectory frame of N rows reuses
+/// them instead of allocating (and page-faulting) ~5 buffers of N rows per frame.
+struct RowScratch {
+    template <class T> struct Rows { std::vector<T> send, recv, out; };
+    std::vector<int> owner;
+    std::vector<GlobalId> send_ids, recv_ids;
+    std::vector<char> seen;
+    Rows<double> d;
+    Rows<std::int64_t> i;
+    template <class T> Rows<T>& rows() {
+        if constexpr (std::is_same_v<T, double>)
+            return d;
+        else
+            return i;
+    }
+};
+
+namespace {
+
+/// Rows sent to their id-block owners. Returns the rows of this rank's block in id order (a
+/// buffer of `scratch`, valid until the next call) and sets `ok` to whether every id of the block
+/// arrived exactly once (the caller checks it collectively).
 template <class T>
-std::vector<T> redistribute(MPI_Comm comm, int size, int rank, std::span<const GlobalId> ids,
-                            std::span<const T> rows, int ncomp, std::int64_t n_total, bool& ok) {
+const std::vector<T>& redistribute(MPI_Comm comm, int size, int rank, std::span<const GlobalId> ids,
+                                   std::span<const T> rows, int ncomp, std::int64_t n_total,
+                                   RowScratch& scratch, bool& ok) {
     const std::size_t nc = static_cast<std::size_t>(ncomp);
+    auto& buf = scratch.rows<T>();
     std::vector<int> send_n(static_cast<std::size_t>(size), 0);
-    std::vector<int> owner(ids.size());
+    std::vector<int>& owner = scratch.owner;
+    owner.resize(ids.size());
     for (std::size_t i = 0; i < ids.size(); ++i) {
         owner[i] = id_owner(ids[i], n_total, size);
         ++send_n[static_cast<std::size_t>(owner[i])];
@@ -105,43 +132,45 @@ std::vector<T> redistribute(MPI_Comm comm, int size, int rank, std::span<const G
     std::exclusive_scan(recv_n.begin(), recv_n.end(), recv_off.begin(), 0);
     const std::int64_t n_recv = std::accumulate(recv_n.begin(), recv_n.end(), std::int64_t{0});
 
-    std::vector<GlobalId> send_ids(ids.size());
-    std::vector<T> send_rows(ids.size() * nc);
+    scratch.send_ids.resize(ids.size());
+    buf.send.resize(ids.size() * nc);
     {
         std::vector<int> pos = send_off;
         for (std::size_t i = 0; i < ids.size(); ++i) {
             const auto p = static_cast<std::size_t>(pos[static_cast<std::size_t>(owner[i])]++);
-            send_ids[p] = ids[i];
+            scratch.send_ids[p] = ids[i];
             std::copy_n(rows.begin() + static_cast<std::ptrdiff_t>(i * nc), nc,
-                        send_rows.begin() + static_cast<std::ptrdiff_t>(p * nc));
+                        buf.send.begin() + static_cast<std::ptrdiff_t>(p * nc));
         }
     }
-    std::vector<GlobalId> recv_ids(static_cast<std::size_t>(n_recv));
-    MPI_Alltoallv(send_ids.data(), send_n.data(), send_off.data(), MPI_INT64_T, recv_ids.data(),
-                  recv_n.data(), recv_off.data(), MPI_INT64_T, comm);
+    scratch.recv_ids.resize(static_cast<std::size_t>(n_recv));
+    MPI_Alltoallv(scratch.send_ids.data(), send_n.data(), send_off.data(), MPI_INT64_T,
+                  scratch.recv_ids.data(), recv_n.data(), recv_off.data(), MPI_INT64_T, comm);
     std::vector<int> send_nc(send_n), send_offc(send_off), recv_nc(recv_n), recv_offc(recv_off);
     for (auto* v : {&send_nc, &send_offc, &recv_nc, &recv_offc})
         for (int& x : *v) x *= ncomp;
-    std::vector<T> recv_rows(static_cast<std::size_t>(n_recv) * nc);
-    MPI_Alltoallv(send_rows.data(), send_nc.data(), send_offc.data(), H5Traits<T>::mpi(),
-                  recv_rows.data(), recv_nc.data(), recv_offc.data(), H5Traits<T>::mpi(), comm);
+    buf.recv.resize(static_cast<std::size_t>(n_recv) * nc);
+    MPI_Alltoallv(buf.send.data(), send_nc.data(), send_offc.data(), H5Traits<T>::mpi(),
+                  buf.recv.data(), recv_nc.data(), recv_offc.data(), H5Traits<T>::mpi(), comm);
 
     const IdBlock blk = id_block(n_total, size, rank);
     const auto len = static_cast<std::size_t>(blk.end - blk.begin);
-    std::vector<T> out(len * nc);
-    std::vector<char> seen(len, 0);
+    buf.out.resize(len * nc);
+    scratch.seen.assign(len, 0);
     ok = static_cast<std::size_t>(n_recv) == len;
-    for (std::size_t i = 0; i < recv_ids.size() && ok; ++i) {
-        const std::int64_t k = recv_ids[i] - blk.begin;
-        if (k < 0 || k >= static_cast<std::int64_t>(len) || seen[static_cast<std::size_t>(k)]) {
+    for (std::size_t i = 0; i < scratch.recv_ids.size() && ok; ++i) {
+        const std::int64_t k = scratch.recv_ids[i] - blk.begin;
+        if (k < 0 || k >= static_cast<std::int64_t>(len) ||
+            scratch.seen[static_cast<std::size_t>(k)]) {
             ok = false;
             break;
         }
-        seen[static_cast<std::size_t>(k)] = 1;
-        std::copy_n(recv_rows.begin() + static_cast<std::ptrdiff_t>(i * nc), nc,
-                    out.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(k) * nc));
+        scratch.seen[static_cast<std::size_t>(k)] = 1;
+        std::copy_n(buf.recv.begin() + static_cast<std::ptrdiff_t>(i * nc), nc,
+                    buf.out.begin() +
+                        static_cast<std::ptrdiff_t>(static_cast<std::size_t>(k) * nc));
     }
-    return out;
+    return buf.out;
 }
 
 /// Checks the arguments of a by-id operation on this rank: sizes consistent, ids in range.
@@ -169,7 +198,8 @@ H5File::H5File(MPI_Comm comm, fs::path final_path, fs::path open_path, Hid file,
     , final_(std::move(final_path))
     , open_path_(std::move(open_path))
     , file_(std::move(file))
-    , writable_(writable) {
+    , writable_(writable)
+    , scratch_(std::make_unique<RowScratch>()) {
     MPI_Comm_rank(comm_, &rank_);
     MPI_Comm_size(comm_, &size_);
 }
@@ -183,7 +213,8 @@ H5File::H5File(H5File&& o) noexcept
     , file_(std::move(o.file_))
     , writable_(o.writable_)
     , committed_(o.committed_)
-    , moved_from_(o.moved_from_) {
+    , moved_from_(o.moved_from_)
+    , scratch_(std::move(o.scratch_)) {
     o.moved_from_ = true;
 }
 
@@ -421,7 +452,8 @@ void H5File::write_rows(const std::string& path, std::span<const GlobalId> ids,
             "H5File::write_by_id '{}': ids must be a permutation of 0..{} with {} values each "
             "({} rows given over all ranks)",
             path, n_total - 1, ncomp, global));
-    std::vector<T> block = redistribute<T>(comm_, size_, rank_, ids, rows, ncomp, n_total, ok);
+    const std::vector<T>& block =
+        redistribute<T>(comm_, size_, rank_, ids, rows, ncomp, n_total, *scratch_, ok);
     if (!all_ok(comm_, ok))
         throw std::invalid_argument(
             fmt::format("H5File::write_by_id '{}': duplicate ids over the ranks", path));
@@ -513,8 +545,8 @@ void H5File::Series::append(std::span<const GlobalId> ids, std::span<const doubl
         throw std::invalid_argument(fmt::format(
             "Series::append '{}': ids must be a permutation of 0..{} with {} values each", path_,
             n_total_ - 1, ncomp_));
-    std::vector<double> block =
-        redistribute<double>(f.comm_, f.size_, f.rank_, ids, rows, ncomp_, n_total_, ok);
+    const std::vector<double>& block = redistribute<double>(f.comm_, f.size_, f.rank_, ids, rows,
+                                                            ncomp_, n_total_, *f.scratch_, ok);
     if (!all_ok(f.comm_, ok))
         throw std::invalid_argument(
             fmt::format("Series::append '{}': duplicate ids over the ranks", path_));

@@ -21,6 +21,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -76,6 +77,8 @@ struct IdBlock {
 IdBlock id_block(std::int64_t n_total, int size, int rank) noexcept;
 /// The rank whose id_block() holds `id` (0 <= id < n_total).
 int id_owner(std::int64_t id, std::int64_t n_total, int size) noexcept;
+
+struct RowScratch; ///< reusable buffers of the by-id redistribution (h5file.cpp)
 
 class H5File {
 public:
@@ -211,6 +214,7 @@ private:
     bool writable_ = false;
     bool committed_ = false;
     bool moved_from_ = false;
+    std::unique_ptr<RowScratch> scratch_;
 };
 
 } // namespace mw::output
