@@ -92,8 +92,8 @@ TEST_CASE("Hertz with Tsuji damping: restitution independent of the impact speed
         CHECK(slow.restitution == Approx(contact::linear_clamped_restitution(e)).margin(2e-4));
         const Impact allow = hertz_head_on(e, 0.01, 0.02, 2.0, 20000, Tensile::allow);
         CHECK(allow.restitution == Approx(e).margin(2e-4));
-        // energy: booked impact energy = kinetic energy lost (first order in dt: fine dt)
-        const Impact fine = hertz_head_on(e, 0.01, 0.015, 1.0, 2000000);
+        // energy: booked impact energy = kinetic energy lost
+        const Impact fine = hertz_head_on(e, 0.01, 0.015, 1.0, 20000);
         CHECK(fine.booked == Approx(fine.ke_loss).epsilon(1e-6));
     }
 }
@@ -145,12 +145,12 @@ TEST_CASE("Hertz oblique impact in gross sliding and energy split", "[contact][h
     // C_t ~ delta^{1/4} changes faster than the history): the friction impulse stays below the
     // Coulomb limit (measured 6 % below for e = 0.6, docs/contact.md) and the books still close
     for (Real e : {0.6, 0.9}) {
-        const Oblique d = hertz_oblique(e, mu, vn, vt, 1000000);
+        const Oblique d = hertz_oblique(e, mu, vn, vt, 20000);
         INFO("e = " << e << ", stuck steps " << d.stick);
         CHECK(d.dv_t < mu * (1 + d.e_n) * vn);
         CHECK(d.dv_t > 0.9 * mu * (1 + d.e_n) * vn);
         CHECK(d.omega == Approx(5 * d.dv_t / (2 * r)).epsilon(1e-6)); // torque = r x friction
-        CHECK(std::abs(d.energy) < 1e-6);
+        CHECK(std::abs(d.energy) < 1e-8); // measured 2e-9
     }
 }
 

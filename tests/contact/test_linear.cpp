@@ -86,19 +86,20 @@ TEST_CASE("linear head-on, tensile clamp: effective restitution matches the clos
 
 TEST_CASE("linear head-on: booked impact energy equals the kinetic energy lost",
           "[contact][linear][energy]") {
-    // Verlet sees the half-step velocity in the dashpot, so the booking converges at first order
-    // in dt (docs/contact.md): the error halves with dt, and is below 1e-6 at 1.6e6 steps/contact.
+    // The dissipation is booked with the end-of-step velocity of Verlet's kick (docs/contact.md
+    // §7): the books close to round-off at a fine step and stay within 0.3 % at the thesis' coarse
+    // step (dt = 2 sqrt(m/k)/10, 11 steps per contact) for e = 0.2, where booking C v^2 dt with the
+    // half-step velocity alone would be 18 % off.
     for (Tensile t : {Tensile::allow, Tensile::clamp})
         for (Real e : {0.2, 0.5, 0.8}) {
             INFO("e = " << e << ", clamp = " << (t == Tensile::clamp));
-            const HeadOn coarse = head_on(t, e, 0.01, 7800, 0.015, 7800, 1.0, 20000);
-            const HeadOn half = head_on(t, e, 0.01, 7800, 0.015, 7800, 1.0, 40000);
-            const Real err_coarse = coarse.booked / coarse.ke_loss - 1;
-            const Real err_half = half.booked / half.ke_loss - 1;
-            CHECK(err_coarse / err_half == Approx(2.0).epsilon(2e-2));
-            const HeadOn fine = head_on(t, e, 0.01, 7800, 0.015, 7800, 1.0, 1600000);
+            const HeadOn fine = head_on(t, e, 0.01, 7800, 0.015, 7800, 1.0, 20000);
             CHECK(fine.booked == Approx(fine.ke_loss).epsilon(1e-6));
             CHECK(fine.booked_abrasion == 0);
+            if (e < 0.3) { // strong damping, where the quadrature matters most
+                const HeadOn coarse = head_on(t, e, 0.01, 7800, 0.015, 7800, 1.0, 11);
+                CHECK(coarse.booked == Approx(coarse.ke_loss).epsilon(3e-3));
+            }
         }
 }
 
@@ -130,7 +131,7 @@ TEST_CASE("oblique impact in gross sliding: rigid-body impulse solution", "[cont
         d.plane = true;
         const Real m = test::sphere_mass(rho, r);
         test::add_ball(d.p, r, rho, Vec3(0, r, 0), Vec3(vt, -vn, 0));
-        d.dt = pi * std::sqrt(m / cfg.k_n) / 1600000;
+        d.dt = pi * std::sqrt(m / cfg.k_n) / 20000;
         const Real ke0 = d.kinetic();
         bool always_sliding = true;
         while (d.contacts_ended == 0) {
@@ -163,7 +164,11 @@ TEST_CASE("oblique impact in gross sliding: rigid-body impulse solution", "[cont
 
 TEST_CASE("energy split with sticking and sliding: booked + stored = kinetic energy lost",
           "[contact][linear][energy]") {
-    // two spinning balls in an oblique collision: the contact sticks and slides in turn
+    // Two spinning balls in an oblique collision: the contact sticks and slides in turn.
+    // Velocity Verlet's discrete energy balance is exact in its own terms: the work booked through
+    // step n equals the kinetic energy lost up to the half-step velocity v_{n+3/2}, and the spring
+    // energy is the "shadow" k delta_{n+1} delta_{n+2} / 2 (docs/contact.md §7). Both are obtained
+    // from a copy of the store advanced by one more first_half().
     for (Real mu : {0.05, 0.3, 5.0}) {
         auto cfg = test::one_material(Model::linear, Tensile::clamp, 0.4, mu);
         auto d = test::make_dem<LinearLaw>(cfg);
@@ -171,32 +176,39 @@ TEST_CASE("energy split with sticking and sliding: booked + stored = kinetic ene
         test::add_ball(d.p, r, rho, Vec3(0, 0, 0), Vec3(1.0, 0.5, 0.1), Vec3(10, -20, 30));
         test::add_ball(d.p, r, rho, Vec3(2 * r * 0.8, 2 * r * 0.6, 0), Vec3(-0.5, 0, 0),
                        Vec3(0, 15, -40));
-        d.dt = pi * std::sqrt(m / 2 / cfg.k_n) / 1600000;
+        d.dt = pi * std::sqrt(m / 2 / cfg.k_n) / 20000;
         const Real ke0 = d.kinetic();
         Real worst = 0, worst_stick = 0;
-        int stick = 0, slide = 0, initial_stick = 0;
+        int stick = 0, slide = 0;
         while (d.contacts_ended == 0) {
             const auto s = d.step();
             if (!s.in_contact) continue;
             (s.result.sliding ? slide : stick)++;
+            auto ahead = d; // one more half kick and drift
+            integrate::first_half(ahead.p, d.dt, d.gravity);
+            contact::ContactFrame next{};
+            const Real delta_next = ahead.frame(next) ? next.overlap : 0;
+            const Real lost = ke0 - ahead.kinetic();
+            const Real shadow_n = 0.5 * cfg.k_n * s.overlap * delta_next;
+            const Real booked = d.booked_impact + d.booked_abrasion + d.booked_spring;
+            worst = std::max(worst, std::abs(booked + shadow_n - lost) / ke0);
             if (slide == 0) {
-                // sticking from first touch: impact + abrasion + stored (normal and tangential)
-                ++initial_stick;
-                const Real lost = ke0 - d.kinetic();
-                const Real booked = d.booked_impact + d.booked_abrasion + s.stored;
-                worst_stick = std::max(worst_stick, std::abs(booked - lost) / ke0);
+                // sticking from first touch: the tangential spring work is the stored spring
+                // energy k_t |xi|^2 / 2 (to O(dt): the shadow energy differs by k_t xi.v_t dt/2)
+                const Real stored_t = s.stored - s.stored_normal;
+                worst_stick = std::max(worst_stick, std::abs(d.booked_spring - stored_t) / ke0);
             }
-            const Real lost = ke0 - d.kinetic();
-            const Real booked =
-                d.booked_impact + d.booked_abrasion + d.booked_spring + s.stored_normal;
-            worst = std::max(worst, std::abs(booked - lost) / ke0);
         }
         INFO("mu = " << mu << ", sticking steps " << stick << ", sliding steps " << slide);
         CHECK(worst < 1e-6);
-        CHECK(worst_stick < 1e-6);
-        if (mu > 1) CHECK(initial_stick > 100000);
+        CHECK(worst_stick < 1e-4);
+        // after the collision the books close: impact + abrasion + spring work = KE lost
+        CHECK(d.booked_impact + d.booked_abrasion + d.booked_spring ==
+              Approx(ke0 - d.kinetic()).epsilon(1e-6));
+        if (mu > 1) CHECK(stick > 10000);
+        if (mu < 0.1) CHECK(stick == 0);
         CHECK(d.booked_abrasion > 0);
-        // linear and angular momentum are conserved by the pair forces
+        // linear momentum is conserved by the pair forces
         const Vec3 p = d.p.mass[0] * d.p.velocity[0] + d.p.mass[1] * d.p.velocity[1];
         CHECK((p - m * Vec3(0.5, 0.5, 0.1)).norm() < 1e-12);
     }

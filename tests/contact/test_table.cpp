@@ -155,7 +155,9 @@ TEST_CASE("evaluate: forces, signs, symmetry and history", "[contact][table]") {
     const Real c_n = p.damp_n * std::sqrt(0.5);
     CHECK(r.f_n == Approx(4.0e5 * 1e-4 + c_n * 0.2));
     CHECK(r.force.x() == Approx(-r.f_n));
-    CHECK(r.d_impact == Approx(c_n * 0.04 * 1e-6));
+    // booked with the end-of-step velocity v_n + F_n dt / (2 m*)
+    const Real kick = 1e-6 / (2 * 0.5);
+    CHECK(r.d_impact == Approx(c_n * -0.2 * (-0.2 + kick * r.f_n) * 1e-6));
     // tangential: j moves +y relative to i, so friction drags i along +y; sticking here
     CHECK_FALSE(r.sliding);
     CHECK(r.f_t.y() == Approx(3.0e5 * 1e-7 + 0.75 * c_n * 0.1));
@@ -185,7 +187,10 @@ TEST_CASE("evaluate: forces, signs, symmetry and history", "[contact][table]") {
     CHECK(r3.f_t.z() > 0);
     const Real c_t = 0.75 * c_n;
     CHECK(s3.spring[2] == Approx(-(-r3.f_t.z() + c_t * 3.0) / 3.0e5));
-    CHECK(r3.d_abrasion == Approx(r3.f_t.norm() * 3.0 * 1e-6));
+    // friction work with the end-of-step contact velocity v_t + 7/2 F_t,j dt / (2 m*)
+    CHECK(r3.d_abrasion ==
+          Approx(std::abs((-r3.f_t).dot(Vec3(0, 0, 3.0) - 3.5 * kick * r3.f_t)) * 1e-6));
+    CHECK(r3.d_spring == Approx(0).margin(1e-15));
     // clamp: a separating pair with a strong dashpot feels no pull
     ContactState s4;
     c.v_rel = Vec3(5.0, 0, 0);
@@ -200,5 +205,5 @@ TEST_CASE("evaluate: forces, signs, symmetry and history", "[contact][table]") {
     const auto r5 = std::get<0>(any_allow).first.evaluate(p, c, s5, 1e-6);
     CHECK(r5.f_n == Approx(4.0e5 * 1e-4 - c_n * 5.0));
     CHECK(r5.f_n < 0);
-    CHECK(r5.d_impact == Approx(c_n * 25.0 * 1e-6));
+    CHECK(r5.d_impact == Approx(c_n * 5.0 * (5.0 + kick * r5.f_n) * 1e-6));
 }

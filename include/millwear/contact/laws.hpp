@@ -49,24 +49,37 @@ inline Vec3 rotate_history(const ContactState& s, const Vec3& n) noexcept {
     return scale * xp;
 }
 
+/// Time quadrature of the dissipation (docs/contact.md §7). The laws see the half-step velocity
+/// v_{n+1/2} of velocity Verlet, while the kick that follows changes the kinetic energy by
+/// F . v_{n+1} dt. Booking C v_{n+1/2}^2 dt would be only first-order accurate (18 % too much
+/// impact energy at 11 steps per contact, e = 0.2), so the dissipation is booked with the
+/// end-of-step velocity this contact's own force produces: v_end = v + F dt / (2 m*) along the
+/// normal and v_end = v_t + 7/2 F_t dt / (2 m*) at the contact point (solid spheres, I = 2/5 m r^2,
+/// levers r). For an isolated contact the books then close to round-off; other forces on the same
+/// particles (several contacts, gravity against a wall) leave an O(dt) remainder.
+
 /// Normal part shared by both laws.
 /// F_n = F_el - C_n v_n (repulsive positive). With Tensile::clamp and F_n < 0 the force is set to
-/// 0. Energy really dissipated by the normal element this step: d(KE) = F_n v_n dt and
-/// d(U_el) = -F_el v_n dt, so D = (F_el - F_n) v_n dt, which is C_n v_n^2 dt unclamped and
-/// F_el v_n dt (> 0, separating) when clamped: the elastic energy released while the force is
-/// clamped never returns to the bodies.
+/// 0. Energy really dissipated by the normal element this step: d(KE) = F_n v dt and
+/// d(U_el) = -F_el v dt, so D = (F_el - F_n) v dt with v = v_end (above): C_n v_n v_end dt
+/// unclamped and F_el v_n dt (> 0, separating) when clamped: the elastic energy released while the
+/// force is clamped never returns to the bodies. `kick` = dt / (2 m*) [s/kg].
 struct NormalPart {
     Real f_n;
     Real d_impact;
 };
-inline NormalPart normal_part(Real f_el, Real c_n, Real v_n, Tensile tensile, Real dt) noexcept {
-    const Real f = f_el - c_n * v_n;
-    if (tensile == Tensile::clamp && f < 0) return {0, f_el * v_n * dt};
-    return {f, c_n * v_n * v_n * dt};
+inline NormalPart normal_part(Real f_el, Real c_n, Real v_n, Tensile tensile, Real dt,
+                              Real kick) noexcept {
+    Real f = f_el - c_n * v_n;
+    if (tensile == Tensile::clamp && f < 0) f = 0;
+    return {f, (f_el - f) * (v_n + kick * f) * dt};
 }
 
 /// Tangential spring-dashpot-slider (PHYSICS.md §2), stiffness k_t [N/m], damping c_t [N s/m],
 /// Coulomb cap mu max(F_n, 0). Writes the new history into s.spring; returns the force on j.
+/// Dissipation with v_end = v_t + kick_t F_t (kick_t = 7/2 dt / (2 m*)): sliding |F_t . v_end| dt,
+/// sticking C_t v_t . v_end dt; the rest of the tangential work, -F_t . v_end dt - d_abrasion, is
+/// the spring work d_spring.
 struct TangentialPart {
     Vec3 f_t_on_j;
     Real d_abrasion;
@@ -74,7 +87,7 @@ struct TangentialPart {
     Real d_spring;
 };
 inline TangentialPart tangential_part(Real k_t, Real c_t, Real cap, const Vec3& n, const Vec3& v_t,
-                                      ContactState& s, Real dt) noexcept {
+                                      ContactState& s, Real dt, Real kick_t) noexcept {
     Vec3 xi = rotate_history(s, n) + dt * v_t;
     Vec3 f = -k_t * xi - c_t * v_t;
     const Real f2 = f.squaredNorm();
@@ -82,13 +95,14 @@ inline TangentialPart tangential_part(Real k_t, Real c_t, Real cap, const Vec3& 
     if (f2 > cap * cap) {
         f *= cap / std::sqrt(f2);
         xi = -(f + c_t * v_t) / k_t; // consistent reset
-        out.d_abrasion = std::abs(f.dot(v_t)) * dt;
         out.sliding = true;
     } else {
-        out.d_abrasion = c_t * v_t.squaredNorm() * dt;
         out.sliding = false;
     }
-    out.d_spring = -f.dot(v_t) * dt - out.d_abrasion;
+    const Vec3 v_end = v_t + kick_t * f;
+    const Real work = -f.dot(v_end) * dt; // energy taken from the bodies by F_t this step
+    out.d_abrasion = out.sliding ? std::abs(work) : c_t * v_t.dot(v_end) * dt;
+    out.d_spring = work - out.d_abrasion;
     out.f_t_on_j = f;
     s.spring[0] = xi.x();
     s.spring[1] = xi.y();
@@ -133,9 +147,12 @@ struct LinearLaw {
         const Real v_n = c.v_rel.dot(n);
         const Vec3 v_t = c.v_rel - v_n * n;
         const Real sqrt_m = std::sqrt(c.m_eff);
-        const auto np = detail::normal_part(p.k_n * c.overlap, p.damp_n * sqrt_m, v_n, tensile, dt);
-        const auto tp = detail::tangential_part(p.k_t, p.damp_t * sqrt_m,
-                                                p.mu * std::max(np.f_n, Real(0)), n, v_t, s, dt);
+        const Real kick = dt / (2 * c.m_eff);
+        const auto np =
+            detail::normal_part(p.k_n * c.overlap, p.damp_n * sqrt_m, v_n, tensile, dt, kick);
+        const auto tp =
+            detail::tangential_part(p.k_t, p.damp_t * sqrt_m, p.mu * std::max(np.f_n, Real(0)), n,
+                                    v_t, s, dt, Real(3.5) * kick);
         return detail::finish(n, np, tp, s);
     }
     /// U = k_n delta^2 / 2 + k_t |xi|^2 / 2 [J]
@@ -150,10 +167,10 @@ static_assert(ContactLaw<LinearLaw>);
 
 /// Hertz-Mindlin with Tsuji damping (Tsuji, Tanaka & Ishida, Powder Technol. 71 (1992) 239; the
 /// coefficients as in LIGGGHTS / Di Renzo & Di Maio, Chem. Eng. Sci. 59 (2004) 525):
-///   S_n = 2 E* sqrt(R* delta),  F_el = 4/3 E* sqrt(R*) delta^{3/2} = 2/3 S_n delta       [N]
-///   beta = ln e / sqrt(ln^2 e + pi^2),  C_n = -2 sqrt(5/6) beta sqrt(S_n m*)             [N s/m]
-///   S_t = 8 G* sqrt(R* delta),           C_t = -2 sqrt(5/6) beta sqrt(S_t m*)            [N/m, N
-///   s/m] F_n = F_el - C_n v_n,  F_t* = -S_t xi - C_t v_t,  |F_t| <= mu F_n
+///   S_n = 2 E* sqrt(R* delta),  F_el = 4/3 E* sqrt(R*) delta^{3/2} = 2/3 S_n delta  [N]
+///   beta = ln e / sqrt(ln^2 e + pi^2),  C_n = -2 sqrt(5/6) beta sqrt(S_n m*)      [N s/m]
+///   S_t = 8 G* sqrt(R* delta),  C_t = -2 sqrt(5/6) beta sqrt(S_t m*)     [N/m], [N s/m]
+///   F_n = F_el - C_n v_n,  F_t* = -S_t xi - C_t v_t,  |F_t| <= mu F_n
 /// 1/E* = (1-nu_1^2)/E_1 + (1-nu_2^2)/E_2,  1/G* = 2(2-nu_1)(1+nu_1)/E_1 + 2(2-nu_2)(1+nu_2)/E_2.
 struct HertzMindlinLaw {
     struct Params {
@@ -174,9 +191,12 @@ struct HertzMindlinLaw {
         const Real s_n = 2 * p.e_star * a;
         const Real s_t = 8 * p.g_star * a;
         const Real c_n = p.damp * std::sqrt(s_n * c.m_eff);
-        const auto np = detail::normal_part(Real(2) / 3 * s_n * c.overlap, c_n, v_n, tensile, dt);
-        const auto tp = detail::tangential_part(s_t, p.t_ratio * c_n,
-                                                p.mu * std::max(np.f_n, Real(0)), n, v_t, s, dt);
+        const Real kick = dt / (2 * c.m_eff);
+        const auto np =
+            detail::normal_part(Real(2) / 3 * s_n * c.overlap, c_n, v_n, tensile, dt, kick);
+        const auto tp =
+            detail::tangential_part(s_t, p.t_ratio * c_n, p.mu * std::max(np.f_n, Real(0)), n, v_t,
+                                    s, dt, Real(3.5) * kick);
         return detail::finish(n, np, tp, s);
     }
     /// U = 8/15 E* sqrt(R*) delta^{5/2} + S_t |xi|^2 / 2 [J] (the tangential part with the current
