@@ -196,7 +196,6 @@ MigrationStats SlabDecomposition::migrate(ParticleStore& s, std::vector<HistoryE
         }
         kept = w;
     });
-    if (n == 0) kept = 0;
 
     // Count arrivals, resize, unpack in rank order.
     std::size_t arrived = 0;
