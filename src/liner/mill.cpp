@@ -329,8 +329,8 @@ void MillLiner::lifter_contacts(const Vec3& centre, Real radius, Real rotation, 
         const Real rot = rotation + k * delta;
         const Vec3 c = rotate_z(centre, -rot);
         const Real s_mid = 0.5 * (s_lo + s_hi);
-        const Real s_ball =
-            wrap((theta0_ - std::atan2(-c.x(), c.y())) * R_, s_mid - pi * R_, 2 * pi * R_);
+        // s of the ball relative to lifter k: (theta_k - theta_ball) R = (k delta - b) R.
+        const Real s_ball = wrap((k * delta - b) * R_, s_mid - pi * R_, 2 * pi * R_);
         const Real ms = m_ang * R_;
         if (!everywhere && (s_ball + ms < s_lo || s_ball - ms > s_hi)) continue;
         if (c.z() + radius < 0 || c.z() - radius > L_) continue;
