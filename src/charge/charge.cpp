@@ -173,7 +173,10 @@ std::vector<Ball> place(const ChargeRequest& q, const MillSpace& m) {
         const Real a = s * std::sqrt(2.0); // cubic cell of the FCC lattice
         const Real jit = 0.45 * (s - d) / std::sqrt(3.0); // per coordinate: |jitter| <= 0.45 (s-d)
         const Real rc = m.clearance_radius - r;           // centres within r_xy <= rc
-        const Real z_lo = r + jit, z_hi = m.length - r - jit;
+        // Along z the jitter shrinks to the room there is, so a one-ball slice (L ~ d) still
+        // gets its single layer of sites at z = L / 2.
+        const Real jz = std::min(jit, std::max<Real>(0, (m.length - d) / 2));
+        const Real z_lo = r + jz, z_hi = m.length - r - jz;
         const Real y_lo = -rc + jit;
         std::int64_t placed = 0;
         const std::uint64_t cls_hash = mix(q.seed ^ mix(0x5bd1e995ull + c));
@@ -213,7 +216,9 @@ std::vector<Ball> place(const ChargeRequest& q, const MillSpace& m) {
                 const bool odd = (pl % 2) != 0;
                 const Real xo = (sub == 0) == odd ? half : 0; // x offset of this sub-lattice
                 const Real zo = sub == 0 ? 0 : half;
-                const auto iz_n = static_cast<std::int64_t>(std::floor((z_hi - z_lo - zo) / a)) + 1;
+                const Real z_room = z_hi - z_lo - zo;
+                const auto iz_n =
+                    z_room < 0 ? 0 : static_cast<std::int64_t>(std::floor(z_room / a)) + 1;
                 const auto ix_lo = static_cast<std::int64_t>(std::ceil((-xr - xo) / a));
                 const auto ix_hi = static_cast<std::int64_t>(std::floor((xr - xo) / a));
                 for (std::int64_t iz = 0; iz < iz_n && placed < n[c]; ++iz) {
@@ -225,7 +230,7 @@ std::vector<Ball> place(const ChargeRequest& q, const MillSpace& m) {
                         const Real h1 = unit(mix(h + 1)), h2 = unit(mix(h + 2)),
                                    h3 = unit(mix(h + 3));
                         const Vec3 p(xo + static_cast<Real>(ix) * a + jit * h1, y + jit * h2,
-                                     z_lo + zo + static_cast<Real>(iz) * a + jit * h3);
+                                     z_lo + zo + static_cast<Real>(iz) * a + jz * h3);
                         if (!fits(p)) continue;
                         grids.back().insert(p, static_cast<std::int32_t>(balls.size()));
                         balls.push_back({p, r, static_cast<int>(c)});

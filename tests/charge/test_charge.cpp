@@ -171,6 +171,25 @@ TEST_CASE("mixture 10:1 places without overlap", "[charge]") {
     CHECK(balls.back().size_class == 0);
 }
 
+TEST_CASE("a one-ball slice (L = d) gets one layer", "[charge]") {
+    const Real d = 0.0067;
+    for (Real L : {d, 1.01 * d, 1.2 * d}) {
+        const MillSpace mill{0.275, L, 0.253};
+        ChargeRequest q;
+        q.filling = 0.3;
+        q.sizes = {{d, 1.0}};
+        const auto balls = place(q, mill);
+        INFO("L/d " << L / d << ": " << balls.size() << " balls");
+        CHECK(std::abs(solid_volume(balls) - target_volume(q, mill)) / target_volume(q, mill) <
+              0.02);
+        std::int64_t pairs = 0;
+        CHECK(min_gap(balls, pairs) >= 0);
+        CHECK(outside(balls, mill) <= 0);
+        if (L == d)
+            for (const auto& b : balls) REQUIRE(b.position.z() == d / 2);
+    }
+}
+
 TEST_CASE("placement is deterministic and the same on every rank", "[charge][mpi]") {
     const MillSpace mill{0.275, 0.023, 0.253};
     ChargeRequest q;
