@@ -2,6 +2,7 @@
 // tests/output/check_xdmf.py (run after this test by ctest) parses the XML and checks every
 // DataItem against the HDF5 datasets it names.
 #include "millwear/core/error.hpp"
+#include "millwear/output/particles.hpp"
 #include "millwear/output/xdmf.hpp"
 
 #include <catch2/catch.hpp>
@@ -27,7 +28,6 @@ TEST_CASE("XDMF for balls and a lifter surface with facet energies", "[output][x
     const std::int64_t n = 50;
     std::vector<GlobalId> ids;
     std::vector<double> pos, vel, rad;
-    std::vector<std::int64_t> idv;
     for (GlobalId k = rank; k < n; k += size) {
         ids.push_back(k);
         const double a = 0.1 * static_cast<double>(k);
@@ -35,7 +35,6 @@ TEST_CASE("XDMF for balls and a lifter surface with facet energies", "[output][x
                    {0.2 * std::cos(a), 0.2 * std::sin(a), 0.001 * static_cast<double>(k)});
         vel.insert(vel.end(), {-std::sin(a), std::cos(a), 0.0});
         rad.push_back(0.005 + 0.0001 * static_cast<double>(k));
-        idv.push_back(k);
     }
     // a lifter face: 2 x 3 grid of vertices, 4 triangles
     const std::vector<double> verts{0, 0.27, 0,    0.01, 0.27, 0,    0.02, 0.27, 0,
@@ -44,11 +43,9 @@ TEST_CASE("XDMF for balls and a lifter surface with facet energies", "[output][x
     const std::vector<double> impact{1.0, 2.0, 3.0, 4.0}, abrasion{0.1, 0.2, 0.3, 0.4};
     {
         H5File f = H5File::create_atomic(MPI_COMM_WORLD, h5);
-        f.write_by_id("/particles/final/position", ids, pos, 3, n, "m");
-        f.write_by_id("/particles/final/velocity", ids, vel, 3, n, "m/s");
-        f.write_by_id("/particles/final/radius", ids, rad, 1, n, "m");
-        f.write_by_id("/particles/final/id", ids, idv, 1, n);
-        f.attr("/particles/final", "time", 1.5, "s");
+        const std::vector<double> omega(pos.size(), 0.5);
+        const mw::output::ParticleRows rows{ids, pos, vel, omega, rad, n};
+        mw::output::write_final_state(f, rows, 1.5);
         f.write("/mesh/vertices", verts, {6, 3}, "m");
         f.write("/mesh/triangles", tris, {4, 3});
         f.write("/facets/impact_energy", impact, {4}, "J");
@@ -57,7 +54,7 @@ TEST_CASE("XDMF for balls and a lifter surface with facet energies", "[output][x
         CHECK(c.n_particles == n);
         CHECK(c.radius);
         CHECK(c.velocity);
-        CHECK_FALSE(c.angular_velocity);
+        CHECK(c.angular_velocity);
         CHECK(c.id);
         CHECK(c.time == 1.5);
         CHECK(c.n_vertices == 6);
@@ -65,12 +62,9 @@ TEST_CASE("XDMF for balls and a lifter surface with facet energies", "[output][x
         CHECK(c.impact_energy);
         CHECK_FALSE(c.abrasion_energy);
         f.write("/facets/abrasion_energy", abrasion, {4}, "J"); // replaces the short one
-        auto tp = f.series("/particles/trajectory/position", 3, n, "m");
-        auto tv = f.series("/particles/trajectory/velocity", 3, n, "m/s");
-        for (int t = 0; t < 3; ++t) {
-            tp.append(ids, pos, 0.1 * t);
-            tv.append(ids, vel, 0.1 * t);
-        }
+        mw::output::TrajectoryWriter traj(f, n);
+        for (int t = 0; t < 3; ++t) traj.append(rows, 0.1 * t);
+        CHECK(traj.frames() == 3);
         f.commit();
     }
     H5File r = H5File::open_read(MPI_COMM_WORLD, h5);
@@ -94,7 +88,7 @@ TEST_CASE("XDMF for balls and a lifter surface with facet energies", "[output][x
         // the trajectory as a temporal collection of hyperslabs
         REQUIRE(c.frame_times.size() == 3);
         CHECK(c.frame_velocity);
-        CHECK_FALSE(c.frame_angular_velocity);
+        CHECK(c.frame_angular_velocity);
         mw::output::write_xdmf_trajectory("xdmf_case_trajectory.xdmf", h5, c);
         const std::string traj = mw::output::xdmf_trajectory_text("xdmf_case.h5", c);
         CHECK(traj.find("CollectionType=\"Temporal\"") != std::string::npos);
