@@ -90,7 +90,7 @@ template <class Law> struct MiniDem {
             booked_abrasion += info.result.d_abrasion;
             booked_spring += info.result.d_spring;
             info.stored = law.stored_energy(params, c, state);
-            info.stored_normal = law.stored_energy(params, c, ContactState{});
+            info.stored_normal = law.normal_energy(params, c);
         } else if (state.steps > 0) {
             ++contacts_ended;
             state = ContactState{};

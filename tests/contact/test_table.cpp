@@ -82,6 +82,12 @@ TEST_CASE("Hertz table: effective moduli", "[contact][table]") {
     CHECK(t(0, 1).t_ratio == Approx(std::sqrt(4 * t(0, 1).g_star / t(0, 1).e_star)));
     const Real beta = std::log(0.3) / std::sqrt(std::log(0.3) * std::log(0.3) + pi * pi);
     CHECK(t(1, 1).damp == Approx(-2 * std::sqrt(5.0 / 6.0) * beta));
+    // Hertz elastic energy 8/15 E* sqrt(R*) delta^{5/2} is the integral of 4/3 E* sqrt(R*)
+    // delta^{3/2}
+    const contact::ContactFrame c{Vec3(0, 0, 1), 2e-5, 0.01, 0.1, Vec3::Zero()};
+    const Real u = law.normal_energy(t(0, 0), c);
+    CHECK(u == Approx(8.0 / 15 * t(0, 0).e_star * std::sqrt(0.01) * std::pow(2e-5, 2.5)));
+    CHECK(law.stored_energy(t(0, 0), c, ContactState{}) == Approx(u));
 }
 
 TEST_CASE("bad contact parameters throw InputError naming the key", "[contact][table]") {
@@ -164,6 +170,9 @@ TEST_CASE("evaluate: forces, signs, symmetry and history", "[contact][table]") {
     CHECK(s.spring[1] == Approx(1e-7));
     CHECK(s.steps == 1);
     CHECK(s.peak_force == r.f_n);
+    // energies: U_n = k delta^2/2, stored = U_n + k_t |xi|^2/2
+    CHECK(law.normal_energy(p, c) == Approx(0.5 * 4.0e5 * 1e-8));
+    CHECK(law.stored_energy(p, c, s) == Approx(0.5 * 4.0e5 * 1e-8 + 0.5 * 3.0e5 * 1e-14));
     CHECK(s.impact == r.d_impact);
     // history is rotated onto a turned tangent plane with its length kept
     c.normal = Vec3(std::cos(0.3), std::sin(0.3), 0);

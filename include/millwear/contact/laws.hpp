@@ -22,12 +22,16 @@ enum class Model { linear, hertz };
 /// `clamp`: F_n >= 0 (default); `allow`: the dashpot may pull at the end of a contact.
 enum class Tensile { clamp, allow };
 
+/// The whole contract of a contact law: per-pair Params, a noexcept evaluate() returning force and
+/// dissipation split, and the stored energies.
 template <class L>
 concept ContactLaw = requires(const L law, const typename L::Params& p, const ContactFrame& c,
                               ContactState& s, const ContactState& cs, Real dt) {
     { law.evaluate(p, c, s, dt) }
     noexcept->std::same_as<ContactResult>;
     { law.stored_energy(p, c, cs) }
+    noexcept->std::same_as<Real>;
+    { law.normal_energy(p, c) }
     noexcept->std::same_as<Real>;
 };
 
@@ -155,6 +159,11 @@ struct LinearLaw {
                                     v_t, s, dt, Real(3.5) * kick);
         return detail::finish(n, np, tp, s);
     }
+    /// Normal elastic energy U_n = k_n delta^2 / 2 [J]: with the booked d_spring, the stored energy
+    /// to use in an energy closure (docs/contact.md §7).
+    Real normal_energy(const Params& p, const ContactFrame& c) const noexcept {
+        return Real(0.5) * p.k_n * c.overlap * c.overlap;
+    }
     /// U = k_n delta^2 / 2 + k_t |xi|^2 / 2 [J]
     Real stored_energy(const Params& p, const ContactFrame& c,
                        const ContactState& s) const noexcept {
@@ -198,6 +207,10 @@ struct HertzMindlinLaw {
             detail::tangential_part(s_t, p.t_ratio * c_n, p.mu * std::max(np.f_n, Real(0)), n, v_t,
                                     s, dt, Real(3.5) * kick);
         return detail::finish(n, np, tp, s);
+    }
+    /// Normal elastic energy U_n = 8/15 E* sqrt(R*) delta^{5/2} [J] (see LinearLaw::normal_energy).
+    Real normal_energy(const Params& p, const ContactFrame& c) const noexcept {
+        return Real(8) / 15 * p.e_star * std::sqrt(c.r_eff * c.overlap) * c.overlap * c.overlap;
     }
     /// U = 8/15 E* sqrt(R*) delta^{5/2} + S_t |xi|^2 / 2 [J] (the tangential part with the current
     /// S_t: the incremental Mindlin spring is not conservative when delta changes).
