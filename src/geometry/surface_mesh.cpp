@@ -194,12 +194,12 @@ int surface_contacts(const SurfaceMesh& mesh, std::span<const int> candidates, c
             }
         }
     }
-    // Merge coincident contacts: keep the best ranked (face, edge, vertex; then closer; then id).
+    // Merge coincident contacts: keep the best ranked (face, edge, vertex; then lower id; the
+    // distances of coincident points differ by round-off only, so they do not decide).
     const Real merge2 = Real(1e-18) * r2;
     auto better = [](const Hit& a, const Hit& b) {
         const int ra = feature_rank(a.feature), rb = feature_rank(b.feature);
         if (ra != rb) return ra < rb;
-        if (a.d2 != b.d2) return a.d2 < b.d2;
         return a.triangle < b.triangle;
     };
     for (std::size_t q = 0; q < n_hits; ++q) {
@@ -213,6 +213,33 @@ int surface_contacts(const SurfaceMesh& mesh, std::span<const int> candidates, c
                 break;
             }
             b.keep = false;
+        }
+    }
+    // Canonical triangle of an edge or vertex contact: the lowest id among the triangles holding
+    // the feature that report the same point (which of them survived the strict test above is
+    // decided by round-off; the result must not depend on the frame the mesh is in).
+    for (std::size_t q = 0; q < n_hits; ++q) {
+        Hit& h = hit_at(q);
+        if (!h.keep || h.feature == Feature::face) continue;
+        const int k = feature_index(h.feature);
+        std::span<const int> holders = is_edge(h.feature)
+                                           ? mesh.edge_triangles(mesh.triangle_edge(h.triangle, k))
+                                           : mesh.vertex_triangles(mesh.triangle(h.triangle)[k]);
+        std::size_t pick = q;
+        for (const int t : holders) {
+            if (t >= hit_at(pick).triangle) continue;
+            for (std::size_t u = 0; u < n_hits; ++u) {
+                const Hit& o = hit_at(u);
+                if (o.triangle == t && o.feature != Feature::face &&
+                    (o.point - h.point).squaredNorm() <= merge2) {
+                    pick = u;
+                }
+            }
+        }
+        if (pick != q) {
+            const Hit chosen = hit_at(pick);
+            h = chosen;
+            h.keep = true;
         }
     }
     // The deepest max_contacts_per_patch survivors, ordered by triangle id.

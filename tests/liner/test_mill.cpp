@@ -6,8 +6,11 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <numeric>
 #include <random>
+#include <unistd.h>
 
 using mw::Real;
 using mw::Vec3;
@@ -328,4 +331,58 @@ TEST_CASE("Valderrama deflector plate as a static mesh", "[liner][mill]") {
     CHECK(got[0].material == 7);
     CHECK(got[0].overlap == Approx(0.0005));
     CHECK(got[0].wall_velocity.norm() == 0);
+}
+
+TEST_CASE("Eskom profiles and a 3D height table build valid mills with an exact lookup",
+          "[liner][mill]") {
+    // Lethabo: D = 4.267 m, 30 lifters, the profile's own 43 nodes, 4 axial cells.
+    MillConfig cfg;
+    cfg.radius = 4.267 / 2;
+    cfg.length = 5.79;
+    cfg.n_lifters = 30;
+    cfg.theta0_deg = 45;
+    GridOptions opt;
+    opt.resample = Resample::keep;
+    opt.axial_segments = 4;
+    const MillLiner leth(
+        cfg, make_grid(read_profile_csv(mesh_dir + "lethabo/unworn.csv"), cfg.length, opt));
+    CHECK(leth.grid().n() == 42);
+    CHECK(leth.h_max() == Approx(0.0515));
+    CHECK(leth.facets_per_lifter() == 2 * 42 * 4 + 2 * 4 + 2 * 4);
+    int hits = 0;
+    compare_lookup_with_brute_force(leth, 21, 3, 300, hits);
+    CHECK(hits > 100);
+    // Matimba: D = 4.740 m, 40 lifters, 73 divisions by the corner rule.
+    cfg.radius = 4.740 / 2;
+    cfg.length = 7.4;
+    cfg.n_lifters = 40;
+    opt.resample = Resample::corners;
+    opt.segments = 73;
+    opt.axial_segments = 2;
+    const MillLiner mat(
+        cfg, make_grid(read_profile_csv(mesh_dir + "matimba/unworn.csv"), cfg.length, opt));
+    CHECK(mat.grid().n() == 73);
+    hits = 0;
+    compare_lookup_with_brute_force(mat, 22, 3, 300, hits);
+    CHECK(hits > 100);
+    // A lifter whose height and front slope change along the mill (3D height table).
+    const std::string table = "/tmp/mw_liner_test_3d_" + std::to_string(::getpid()) + ".csv";
+    {
+        std::ofstream f(table);
+        f << "# h(s, z), mm\ns_mm,0,5,11.5,23\n"
+             "0,10,12,16,22\n8,20,18,22,25\n15,22,20,18,24\n22,14,12,10,8\n";
+    }
+    MillConfig mc;
+    mc.radius = 0.275;
+    mc.length = 0.023;
+    mc.n_lifters = 12;
+    GridOptions to;
+    to.resample = Resample::keep;
+    const MillLiner m3(mc, make_grid(read_height_table_csv(table), 0.023, to));
+    std::remove(table.c_str());
+    CHECK(m3.grid().m() == 3);
+    CHECK(m3.h_max() == Approx(0.025));
+    hits = 0;
+    compare_lookup_with_brute_force(m3, 23, 6, 400, hits);
+    CHECK(hits > 300);
 }
