@@ -65,7 +65,7 @@ TEST_CASE("linear head-on, tensile allow: restitution equals e", "[contact][line
 TEST_CASE("linear head-on, tensile clamp: effective restitution matches the closed form",
           "[contact][linear]") {
     Real previous = 0;
-    for (Real e : {0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95}) {
+    for (Real e : {0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95}) {
         const Real closed = contact::linear_clamped_restitution(e);
         const HeadOn a = head_on(Tensile::clamp, e, 0.01, 7800, 0.01, 7800, 1.0, 20000);
         const HeadOn b = head_on(Tensile::clamp, e, 0.01, 7800, 0.02, 3900, 0.5, 20000);
