@@ -738,7 +738,10 @@ void apply_override(toml::table& root, const Override& o, Ctx& ctx) {
                 throw InputError("--set", key,
                                  fmt::format("{} has {} elements: index {} is out of range", path,
                                              a->size(), idx));
-            if (idx == a->size()) a->push_back(toml::table{}); // append an array-of-tables element
+            if (idx == a->size()) { // append an array-of-tables element
+                a->push_back(toml::table{});
+                if (!last) ctx.overridden.push_back(here);
+            }
             if (last)
                 a->replace(a->begin() + static_cast<std::ptrdiff_t>(idx), std::move(*vt.get("v")));
             else

@@ -249,6 +249,7 @@ TEST_CASE("--set errors name the key and say (from --set)", "[io][override]") {
         {"charge.filling.x=1", "--set", "charge.filling.x", "not a table"},
         {"charge.sizes.x=1", "--set", "charge.sizes.x", "element index"},
         {"lifters.profile=nothere.csv", "moys_60.toml", "lifters.profile", "does not exist"},
+        {"charge.sizes.1.diameter=0.01", "moys_60.toml", "charge.sizes.1.fraction", "missing"},
     };
     for (const Bad& b : bad) {
         INFO(b.set);
