@@ -1,14 +1,14 @@
 // S^2 of Kalala (2008) (4.15)-(4.18) with analytic gradients; see objective.hpp and docs/wear.md.
-#include "millwear/core/error.hpp"
 #include "millwear/optimise/objective.hpp"
 
-#include "kernels.hpp"
+#include "millwear/core/error.hpp"
 
 #include <Eigen/Dense>
+#include <fmt/format.h>
 
+#include "kernels.hpp"
 #include <algorithm>
 #include <cmath>
-#include <fmt/format.h>
 
 namespace mw::optimise {
 
@@ -44,8 +44,8 @@ void check_weights(const Weights& w, const std::string& file) {
     nonneg(w.delta, "wear.objective.delta");
     nonneg(w.gamma, "wear.objective.gamma");
     nonneg(w.coplanarity_weight, "wear.objective.coplanarity_weight");
-    require(std::isfinite(w.length_unit) && w.length_unit > 0, file,
-            "wear.objective.length_unit", fmt::format("must be > 0 (m), got {}", w.length_unit));
+    require(std::isfinite(w.length_unit) && w.length_unit > 0, file, "wear.objective.length_unit",
+            fmt::format("must be > 0 (m), got {}", w.length_unit));
 }
 
 } // namespace
@@ -136,8 +136,7 @@ Real pivot_area(const Problem2D& P, int i, Real a, Real b) {
 } // namespace
 
 Real removed_area_2d(const Problem2D& P, int i, const Real* x) {
-    if (P.radial)
-        return pivot_area(P, i, P.y0[i], P.y0[i + 1]) - pivot_area(P, i, x[i], x[i + 1]);
+    if (P.radial) return pivot_area(P, i, P.y0[i], P.y0[i + 1]) - pivot_area(P, i, x[i], x[i + 1]);
     return 0.5 * ((P.y0[i] - x[i]) + (P.y0[i + 1] - x[i + 1])) * (P.s[i + 1] - P.s[i]);
 }
 
@@ -168,8 +167,8 @@ Real eval_2d(const Problem2D& P, const Real* x, Real* g, Terms* t) {
     for (int i = 0; i < n; ++i) {
         const Real D = P.X(i + 1, x[i + 1]) - P.X(i, x[i]);
         q[i] = (x[i + 1] - x[i]) / D;
-        dqb[i] = (1 - q[i] * P.k[i + 1]) / D;  // dq_i / dx_i+1
-        dqa[i] = -(1 - q[i] * P.k[i]) / D;     // dq_i / dx_i
+        dqb[i] = (1 - q[i] * P.k[i + 1]) / D; // dq_i / dx_i+1
+        dqa[i] = -(1 - q[i] * P.k[i]) / D;    // dq_i / dx_i
     }
     if (w.lambda > 0) {
         for (int i = 0; i + 1 < n; ++i) {

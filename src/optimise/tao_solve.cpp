@@ -3,14 +3,13 @@
 #include "millwear/core/error.hpp"
 #include "millwear/optimise/solve.hpp"
 
+#include <fmt/format.h>
 #include <petsctao.h>
 
 #include "kernels.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <exception>
-#include <fmt/format.h>
 #include <memory>
 #include <stdexcept>
 
@@ -49,13 +48,15 @@ struct TaoH {
     ~TaoH() { TaoDestroy(&t); }
 };
 
-/// Per-solve options database: the session's options, then this solve's. Attached to the Tao
-/// object only (PetscObjectSetOptions), so one solve's options never leak into the next; the
-/// ALMM subsolver reads the global database (the session's options).
+/// Per-solve options database: our defaults, the session's options, then this solve's (later
+/// ones win), pushed as the default
+/// database while the object lives, so the Tao and everything it creates (KSP, line search, the
+/// ALMM subsolver) read them; popped afterwards, so one solve's options never leak into the next.
 class SolveOptions {
 public:
-    explicit SolveOptions(const std::string& extra) {
+    SolveOptions(const std::string& defaults, const std::string& extra) {
         check(PetscOptionsCreate(&opts_), "PetscOptionsCreate");
+        if (!defaults.empty()) check(PetscOptionsInsertString(opts_, defaults.c_str()), "options");
         if (!session_options().empty())
             check(PetscOptionsInsertString(opts_, session_options().c_str()), "options");
         if (!extra.empty() && PetscOptionsInsertString(opts_, extra.c_str()) != 0) {
@@ -63,14 +64,14 @@ public:
             throw InputError("tao_options", "wear.tao_options",
                              fmt::format("not a valid PETSc options string: '{}'", extra));
         }
+        check(PetscOptionsPush(opts_), "PetscOptionsPush");
     }
-    ~SolveOptions() { PetscOptionsDestroy(&opts_); }
+    ~SolveOptions() {
+        PetscOptionsPop();
+        PetscOptionsDestroy(&opts_);
+    }
     SolveOptions(const SolveOptions&) = delete;
     SolveOptions& operator=(const SolveOptions&) = delete;
-    void attach(Tao tao) const {
-        check(PetscObjectSetOptions(reinterpret_cast<PetscObject>(tao), opts_),
-              "PetscObjectSetOptions");
-    }
 
 private:
     PetscOptions opts_ = nullptr;
@@ -132,6 +133,43 @@ PetscErrorCode fg_2d(Tao, Vec x, PetscReal* f, Vec g, void* ctx) noexcept {
     }
 }
 
+/// Hessian of the 2D S^2 by finite differences of the analytic gradient, one column colour per
+/// node class i mod 5 (the Hessian has bandwidth 2: the lambda term couples i..i+2), so five
+/// gradient evaluations per Hessian. Exact up to rounding for the quadratic vertical objective.
+PetscErrorCode hess_2d(Tao, Vec x, Mat H, Mat, void* ctx) noexcept {
+    try {
+        const auto& c = *static_cast<Ctx2D*>(ctx);
+        const int nn = c.P->n + 1;
+        const PetscScalar* xs = nullptr;
+        check(VecGetArrayRead(x, &xs), "VecGetArrayRead");
+        std::vector<Real> xp(xs, xs + nn), g0(nn), g1(nn);
+        check(VecRestoreArrayRead(x, &xs), "VecRestoreArrayRead");
+        detail::eval_2d(*c.P, xp.data(), g0.data(), nullptr);
+        constexpr int colours = 5;
+        constexpr Real h = 1e-5; // thesis units (1e-7 m at the default cm)
+        check(MatZeroEntries(H), "MatZeroEntries");
+        for (int col = 0; col < colours; ++col) {
+            std::vector<Real> xq(xp);
+            for (int k = col; k < nn; k += colours) xq[k] += h;
+            detail::eval_2d(*c.P, xq.data(), g1.data(), nullptr);
+            for (int r = 0; r < nn; ++r) {
+                const int k0 = std::max(0, r - 2);
+                int k = k0 + ((col - k0) % colours + colours) % colours; // column of this colour
+                if (k > std::min(nn - 1, r + 2)) continue;
+                const PetscInt row = r, cl = k;
+                const PetscScalar v = (g1[r] - g0[r]) / h;
+                check(MatSetValues(H, 1, &row, 1, &cl, &v, INSERT_VALUES), "MatSetValues");
+            }
+        }
+        check(MatAssemblyBegin(H, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
+        check(MatAssemblyEnd(H, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
+        return 0;
+    } catch (const std::exception& e) {
+        PetscPrintf(PETSC_COMM_SELF, "Hessian (2D) failed: %s\n", e.what());
+        return PETSC_ERR_LIB;
+    }
+}
+
 // ---- 3D -----------------------------------------------------------------------------------
 
 struct Ctx3D {
@@ -142,33 +180,96 @@ struct Ctx3D {
     VecScatter sc;
 };
 
+/// S^2 and its gradient on the distributed Vec: scatter the window, evaluate the terms anchored
+/// on this rank's columns, sum S^2 over ranks, add the window gradient back (reverse scatter).
+Real value_and_gradient_3d(Ctx3D& c, Vec x, Vec g) {
+    check(VecScatterBegin(c.sc, x, c.xw, INSERT_VALUES, SCATTER_FORWARD), "scatter");
+    check(VecScatterEnd(c.sc, x, c.xw, INSERT_VALUES, SCATTER_FORWARD), "scatter");
+    PetscInt nw = 0;
+    check(VecGetLocalSize(c.xw, &nw), "VecGetLocalSize");
+    std::vector<Real> gw(static_cast<std::size_t>(nw), 0.0);
+    const PetscScalar* xs = nullptr;
+    check(VecGetArrayRead(c.xw, &xs), "VecGetArrayRead");
+    const Real fl = detail::eval_3d(*c.P, c.j0, c.j1, c.jw0, xs, gw.data(), nullptr);
+    check(VecRestoreArrayRead(c.xw, &xs), "VecRestoreArrayRead");
+    Real fs = 0;
+    if (MPI_Allreduce(&fl, &fs, 1, MPI_DOUBLE, MPI_SUM, c.comm) != MPI_SUCCESS)
+        throw RunFailure("MPI_Allreduce failed");
+    PetscScalar* ws = nullptr;
+    check(VecGetArray(c.xw, &ws), "VecGetArray");
+    std::copy(gw.begin(), gw.end(), ws);
+    check(VecRestoreArray(c.xw, &ws), "VecRestoreArray");
+    check(VecZeroEntries(g), "VecZeroEntries");
+    check(VecScatterBegin(c.sc, c.xw, g, ADD_VALUES, SCATTER_REVERSE), "scatter");
+    check(VecScatterEnd(c.sc, c.xw, g, ADD_VALUES, SCATTER_REVERSE), "scatter");
+    return fs;
+}
+
 PetscErrorCode fg_3d(Tao, Vec x, PetscReal* f, Vec g, void* ctx) noexcept {
     try {
-        auto& c = *static_cast<Ctx3D*>(ctx);
-        check(VecScatterBegin(c.sc, x, c.xw, INSERT_VALUES, SCATTER_FORWARD), "scatter");
-        check(VecScatterEnd(c.sc, x, c.xw, INSERT_VALUES, SCATTER_FORWARD), "scatter");
-        PetscInt nw = 0;
-        check(VecGetLocalSize(c.xw, &nw), "VecGetLocalSize");
-        std::vector<Real> gw(static_cast<std::size_t>(nw), 0.0);
-        const PetscScalar* xs = nullptr;
-        check(VecGetArrayRead(c.xw, &xs), "VecGetArrayRead");
-        const Real fl = detail::eval_3d(*c.P, c.j0, c.j1, c.jw0, xs, gw.data(), nullptr);
-        check(VecRestoreArrayRead(c.xw, &xs), "VecRestoreArrayRead");
-        Real fs = 0;
-        if (MPI_Allreduce(&fl, &fs, 1, MPI_DOUBLE, MPI_SUM, c.comm) != MPI_SUCCESS)
-            throw RunFailure("MPI_Allreduce failed");
-        *f = fs;
-        // Window gradient -> global gradient (reverse scatter, summed).
-        PetscScalar* ws = nullptr;
-        check(VecGetArray(c.xw, &ws), "VecGetArray");
-        std::copy(gw.begin(), gw.end(), ws);
-        check(VecRestoreArray(c.xw, &ws), "VecRestoreArray");
-        check(VecZeroEntries(g), "VecZeroEntries");
-        check(VecScatterBegin(c.sc, c.xw, g, ADD_VALUES, SCATTER_REVERSE), "scatter");
-        check(VecScatterEnd(c.sc, c.xw, g, ADD_VALUES, SCATTER_REVERSE), "scatter");
+        *f = value_and_gradient_3d(*static_cast<Ctx3D*>(ctx), x, g);
         return std::isfinite(*f) ? 0 : PETSC_ERR_FP;
     } catch (const std::exception& e) {
         PetscPrintf(PETSC_COMM_SELF, "S^2 (3D) failed: %s\n", e.what());
+        return PETSC_ERR_LIB;
+    }
+}
+
+/// Hessian of the 3D S^2 by finite differences of the analytic gradient with 25 colours
+/// (i mod 5, j mod 5): every term couples nodes at most two apart in i and in j, so the nodes of
+/// one colour never share a Hessian row. Exact up to rounding for the quadratic objective; rows
+/// are set by the rank that owns them.
+PetscErrorCode hess_3d(Tao, Vec x, Mat H, Mat, void* ctx) noexcept {
+    try {
+        auto& c = *static_cast<Ctx3D*>(ctx);
+        const int n1 = c.P->n + 1, m1 = c.P->m + 1;
+        constexpr int colours = 5;
+        constexpr Real h = 1e-5; // thesis units
+        VecH g0, g1, xq;
+        check(VecDuplicate(x, &g0.v), "VecDuplicate");
+        check(VecDuplicate(x, &g1.v), "VecDuplicate");
+        check(VecDuplicate(x, &xq.v), "VecDuplicate");
+        value_and_gradient_3d(c, x, g0.v);
+        check(MatZeroEntries(H), "MatZeroEntries");
+        auto colour_of = [&](int k, int r, int limit) {
+            const int k0 = std::max(0, r - 2);
+            const int kk = k0 + ((k - k0) % colours + colours) % colours;
+            return kk <= std::min(limit - 1, r + 2) ? kk : -1;
+        };
+        for (int ci = 0; ci < colours; ++ci)
+            for (int cj = 0; cj < colours; ++cj) {
+                check(VecCopy(x, xq.v), "VecCopy");
+                PetscScalar* a = nullptr;
+                check(VecGetArray(xq.v, &a), "VecGetArray");
+                for (int j = c.j0; j < c.j1; ++j)
+                    for (int i = 0; i < n1; ++i)
+                        if (i % colours == ci && j % colours == cj) a[(j - c.j0) * n1 + i] += h;
+                check(VecRestoreArray(xq.v, &a), "VecRestoreArray");
+                value_and_gradient_3d(c, xq.v, g1.v);
+                const PetscScalar *p0 = nullptr, *p1 = nullptr;
+                check(VecGetArrayRead(g0.v, &p0), "VecGetArrayRead");
+                check(VecGetArrayRead(g1.v, &p1), "VecGetArrayRead");
+                for (int j = c.j0; j < c.j1; ++j) {
+                    const int kj = colour_of(cj, j, m1);
+                    if (kj < 0) continue;
+                    for (int i = 0; i < n1; ++i) {
+                        const int ki = colour_of(ci, i, n1);
+                        if (ki < 0) continue;
+                        const auto l = static_cast<std::size_t>((j - c.j0) * n1 + i);
+                        const PetscInt row = static_cast<PetscInt>(j) * n1 + i;
+                        const PetscInt col = static_cast<PetscInt>(kj) * n1 + ki;
+                        const PetscScalar v = (p1[l] - p0[l]) / h;
+                        check(MatSetValues(H, 1, &row, 1, &col, &v, INSERT_VALUES), "MatSetValues");
+                    }
+                }
+                check(VecRestoreArrayRead(g1.v, &p1), "VecRestoreArrayRead");
+                check(VecRestoreArrayRead(g0.v, &p0), "VecRestoreArrayRead");
+            }
+        check(MatAssemblyBegin(H, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
+        check(MatAssemblyEnd(H, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
+        return 0;
+    } catch (const std::exception& e) {
+        PetscPrintf(PETSC_COMM_SELF, "Hessian (3D) failed: %s\n", e.what());
         return PETSC_ERR_LIB;
     }
 }
@@ -182,7 +283,9 @@ PetscErrorCode eq_3d(Tao, Vec x, Vec ce, void* ctx) noexcept {
 }
 
 /// The equalities are linear: their Jacobian is the constant matrix assembled once.
-PetscErrorCode eq_jac_3d(Tao, Vec, Mat, Mat, void*) noexcept { return 0; }
+PetscErrorCode eq_jac_3d(Tao, Vec, Mat, Mat, void*) noexcept {
+    return 0;
+}
 
 } // namespace
 
@@ -243,7 +346,7 @@ SolveReport solve_2d(const Profile2D& p, std::span<const Real> V, const Weights&
     }
     SolveReport rep;
     {
-        SolveOptions opts(tao_options);
+        SolveOptions opts("", tao_options);
         VecH x, xl, xu;
         check(VecCreateSeq(PETSC_COMM_SELF, nn, &x.v), "VecCreateSeq");
         check(VecDuplicate(x.v, &xl.v), "VecDuplicate");
@@ -261,11 +364,17 @@ SolveReport solve_2d(const Profile2D& p, std::span<const Real> V, const Weights&
         Ctx2D ctx{&P};
         TaoH tao;
         check(TaoCreate(PETSC_COMM_SELF, &tao.t), "TaoCreate");
-        opts.attach(tao.t);
         set_defaults(tao.t);
         check(TaoSetSolution(tao.t, x.v), "TaoSetSolution");
         check(TaoSetVariableBounds(tao.t, xl.v, xu.v), "TaoSetVariableBounds");
-        check(TaoSetObjectiveAndGradient(tao.t, nullptr, fg_2d, &ctx), "TaoSetObjectiveAndGradient");
+        check(TaoSetObjectiveAndGradient(tao.t, nullptr, fg_2d, &ctx),
+              "TaoSetObjectiveAndGradient");
+        MatH H;
+        check(MatCreateSeqAIJ(PETSC_COMM_SELF, nn, nn, 5, nullptr, &H.m), "MatCreateSeqAIJ");
+        check(MatSetOption(H.m, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE), "MatSetOption");
+        check(TaoSetHessian(tao.t, H.m, H.m, hess_2d, &ctx), "TaoSetHessian");
+        check(TaoSetType(tao.t, TAOBNLS), "TaoSetType");
+        check(TaoSetMaximumIterations(tao.t, 1000), "TaoSetMaximumIterations");
         check(TaoSetFromOptions(tao.t), "TaoSetFromOptions");
         check(TaoSolve(tao.t), "TaoSolve");
         rep.converged_reason = reason_name(tao.t, rep.iterations);
@@ -307,7 +416,10 @@ SolveReport solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V, co
 
     SolveReport rep;
     {
-        SolveOptions opts(tao_options);
+        // ALMM: capping the penalty parameter at 1e4 keeps the BQNLS subproblems well conditioned
+        // (5x faster on the test grids, residual still < 1e-9 m; see docs/wear.md).
+        SolveOptions opts(w.coplanarity == Coplanarity::enforce ? "-tao_almm_mu_max 1e4" : "",
+                          tao_options);
         VecH x, xl, xu, xw, xall;
         check(VecCreateMPI(comm, nloc, PETSC_DETERMINE, &x.v), "VecCreateMPI");
         check(VecDuplicate(x.v, &xl.v), "VecDuplicate");
@@ -358,7 +470,6 @@ SolveReport solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V, co
 
         TaoH tao;
         check(TaoCreate(comm, &tao.t), "TaoCreate");
-        opts.attach(tao.t);
         set_defaults(tao.t);
         VecH ce;
         MatH J;
@@ -379,8 +490,7 @@ SolveReport solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V, co
                                               static_cast<PetscInt>(j + 1) * n1 + i + 1,
                                               static_cast<PetscInt>(j + 1) * n1 + i};
                     const PetscScalar vals[4] = {1.0, -1.0, 1.0, -1.0};
-                    check(MatSetValues(J.m, 1, &row, 4, cols, vals, INSERT_VALUES),
-                          "MatSetValues");
+                    check(MatSetValues(J.m, 1, &row, 4, cols, vals, INSERT_VALUES), "MatSetValues");
                 }
             check(MatAssemblyBegin(J.m, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
             check(MatAssemblyEnd(J.m, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
@@ -394,7 +504,18 @@ SolveReport solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V, co
         }
         check(TaoSetSolution(tao.t, x.v), "TaoSetSolution");
         check(TaoSetVariableBounds(tao.t, xl.v, xu.v), "TaoSetVariableBounds");
-        check(TaoSetObjectiveAndGradient(tao.t, nullptr, fg_3d, &ctx), "TaoSetObjectiveAndGradient");
+        check(TaoSetObjectiveAndGradient(tao.t, nullptr, fg_3d, &ctx),
+              "TaoSetObjectiveAndGradient");
+        MatH H;
+        check(MatCreateAIJ(comm, nloc, nloc, PETSC_DETERMINE, PETSC_DETERMINE, 25, nullptr, 25,
+                           nullptr, &H.m),
+              "MatCreateAIJ");
+        check(MatSetOption(H.m, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE), "MatSetOption");
+        check(TaoSetHessian(tao.t, H.m, H.m, hess_3d, &ctx), "TaoSetHessian");
+        if (w.coplanarity != Coplanarity::enforce) {
+            check(TaoSetType(tao.t, TAOBNLS), "TaoSetType");
+            check(TaoSetMaximumIterations(tao.t, 1000), "TaoSetMaximumIterations");
+        }
         check(TaoSetFromOptions(tao.t), "TaoSetFromOptions");
         check(TaoSolve(tao.t), "TaoSolve");
         rep.converged_reason = reason_name(tao.t, rep.iterations);

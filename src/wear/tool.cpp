@@ -4,14 +4,14 @@
 #include "millwear/core/error.hpp"
 #include "millwear/optimise/solve.hpp"
 
+#include <fmt/format.h>
+#include <fmt/ostream.h>
 #include <hdf5.h>
 #include <mpi.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
-#include <fmt/format.h>
-#include <fmt/ostream.h>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -50,8 +50,9 @@ struct Table {
     std::vector<Real> values(const std::string& name) const {
         const int c = column(name);
         if (c < 0)
-            throw InputError(file, name,
-                             fmt::format("missing column; the header has {}", fmt::join(header, ",")));
+            throw InputError(
+                file, name,
+                fmt::format("missing column; the header has {}", fmt::join(header, ",")));
         std::vector<Real> v;
         for (const auto& r : rows) v.push_back(r[c]);
         return v;
@@ -75,10 +76,9 @@ Table read_csv(const std::string& file) {
             continue;
         }
         if (tok.size() != t.header.size())
-            throw InputError(file, "row",
-                             fmt::format("has {} fields, the header has {}", tok.size(),
-                                         t.header.size()),
-                             ln);
+            throw InputError(
+                file, "row",
+                fmt::format("has {} fields, the header has {}", tok.size(), t.header.size()), ln);
         std::vector<Real> row;
         for (std::size_t k = 0; k < tok.size(); ++k) {
             char* end = nullptr;
@@ -202,9 +202,9 @@ EnergyMap read_energy_csv(const std::string& file, int n, int m) {
 void check_nodes(const std::vector<Real>& mine, const std::vector<Real>& h5,
                  const std::string& file, const std::string& key) {
     if (mine.size() != h5.size())
-        throw InputError(file, key,
-                         fmt::format("the energy map has {} nodes, the heights {}", h5.size(),
-                                     mine.size()));
+        throw InputError(
+            file, key,
+            fmt::format("the energy map has {} nodes, the heights {}", h5.size(), mine.size()));
     for (std::size_t k = 0; k < mine.size(); ++k)
         if (std::abs(mine[k] - h5[k]) > 1e-9 * std::max(1.0, std::abs(h5[k])))
             throw InputError(file, key,
@@ -214,8 +214,9 @@ void check_nodes(const std::vector<Real>& mine, const std::vector<Real>& h5,
 
 void print_report(std::ostream& out, const optimise::SolveReport& r) {
     fmt::print(out, "TAO: {} after {} iterations\n", r.converged_reason, r.iterations);
-    fmt::print(out, "S^2 = {:.6e}: volume {:.6e}, lambda {:.6e}, delta {:.6e}, alpha {:.6e}, "
-                    "gamma {:.6e}, beta {:.6e}, coplanarity {:.6e}\n",
+    fmt::print(out,
+               "S^2 = {:.6e}: volume {:.6e}, lambda {:.6e}, delta {:.6e}, alpha {:.6e}, "
+               "gamma {:.6e}, beta {:.6e}, coplanarity {:.6e}\n",
                r.s2, r.term_volume, r.term_lambda, r.term_delta, r.term_alpha, r.term_gamma,
                r.term_beta, r.term_coplanarity);
     const Real rel = r.sum_V > 0 ? (r.sum_V_removed - r.sum_V) / r.sum_V : 0.0;
@@ -278,7 +279,8 @@ int run_2d(const WearToolArgs& a, const Table& h, std::ostream& out) {
     std::ofstream o(a.output_csv);
     if (!o) throw InputError(a.output_csv, "file", "cannot be opened for writing");
     o << "s,y_old,y_new\n";
-    for (int i = 0; i <= n; ++i) fmt::print(o, "{:.12e},{:.12e},{:.12e}\n", p.s[i], p.y[i], r.y_new[i]);
+    for (int i = 0; i <= n; ++i)
+        fmt::print(o, "{:.12e},{:.12e},{:.12e}\n", p.s[i], p.y[i], r.y_new[i]);
     return 0;
 }
 
@@ -296,10 +298,10 @@ int run_3d(const WearToolArgs& a, const Table& h, std::ostream& out) {
     g.y.assign(su.size() * m1, 0.0);
     std::vector<char> seen(g.y.size(), 0);
     for (std::size_t r = 0; r < S.size(); ++r) {
-        const auto i = static_cast<std::size_t>(std::lower_bound(su.begin(), su.end(), S[r]) -
-                                                su.begin());
-        const auto j = static_cast<std::size_t>(std::lower_bound(zu.begin(), zu.end(), Z[r]) -
-                                                zu.begin());
+        const auto i =
+            static_cast<std::size_t>(std::lower_bound(su.begin(), su.end(), S[r]) - su.begin());
+        const auto j =
+            static_cast<std::size_t>(std::lower_bound(zu.begin(), zu.end(), Z[r]) - zu.begin());
         if (seen[i * m1 + j]) throw InputError(a.heights_csv, "s", "node given twice", h.lines[r]);
         seen[i * m1 + j] = 1;
         g.y[i * m1 + j] = Y[r];
@@ -345,13 +347,15 @@ int wear_tool(const WearToolArgs& a, std::ostream& out) {
     int init = 0;
     MPI_Initialized(&init);
     if (!init) throw RunFailure("wear_tool: MPI is not initialised");
-    if (a.heights_csv.empty()) throw InputError("command line", "heights", "a heights CSV is needed");
+    if (a.heights_csv.empty())
+        throw InputError("command line", "heights", "a heights CSV is needed");
     if (a.energy_csv.empty() == a.energy_h5.empty())
         throw InputError("command line", "energy",
                          "give exactly one of an energy CSV or an HDF5 result file");
     if (a.output_csv.empty()) throw InputError("command line", "output", "an output CSV is needed");
     if (a.rate < 0 || !std::isfinite(a.rate))
-        throw InputError("command line", "rate", fmt::format("must be >= 0 (m^3/J), got {}", a.rate));
+        throw InputError("command line", "rate",
+                         fmt::format("must be >= 0 (m^3/J), got {}", a.rate));
     if (a.rate == 0 && !(a.target_area_fraction > 0 && a.target_area_fraction <= 1))
         throw InputError("command line", "target_area_fraction",
                          "without a rate, a target fraction in (0, 1] is needed");
@@ -361,6 +365,8 @@ int wear_tool(const WearToolArgs& a, std::ostream& out) {
     return run_2d(a, h, out);
 }
 
-int wear_tool(const WearToolArgs& a) { return wear_tool(a, std::cout); }
+int wear_tool(const WearToolArgs& a) {
+    return wear_tool(a, std::cout);
+}
 
 } // namespace mw::wear

@@ -3,8 +3,9 @@
 
 #include "millwear/core/error.hpp"
 
-#include <cmath>
 #include <fmt/format.h>
+
+#include <cmath>
 #include <string>
 
 namespace mw::wear {
@@ -93,8 +94,7 @@ Real profile_area(std::span<const Real> s, std::span<const Real> y) {
 
 Real grid_volume(std::span<const Real> sn, std::span<const Real> zn, std::span<const Real> y) {
     require(sn.size() >= 2 && zn.size() >= 2 && y.size() == sn.size() * zn.size(), "grid",
-            fmt::format("needs (n+1)(m+1) = {} heights, got {}", sn.size() * zn.size(),
-                        y.size()));
+            fmt::format("needs (n+1)(m+1) = {} heights, got {}", sn.size() * zn.size(), y.size()));
     const std::size_t m1 = zn.size();
     Real v = 0;
     for (std::size_t i = 0; i + 1 < sn.size(); ++i)
@@ -102,8 +102,9 @@ Real grid_volume(std::span<const Real> sn, std::span<const Real> zn, std::span<c
             const Real ds = sn[i + 1] - sn[i], dz = zn[j + 1] - zn[j];
             require(ds > 0, "grid.s_nodes", fmt::format("must increase at node {}", i + 1));
             require(dz > 0, "grid.z_nodes", fmt::format("must increase at node {}", j + 1));
-            v += 0.25 * (y[i * m1 + j] + y[(i + 1) * m1 + j] + y[(i + 1) * m1 + j + 1] +
-                         y[i * m1 + j + 1]) *
+            v += 0.25 *
+                 (y[i * m1 + j] + y[(i + 1) * m1 + j] + y[(i + 1) * m1 + j + 1] +
+                  y[i * m1 + j + 1]) *
                  ds * dz;
         }
     return v;

@@ -3,7 +3,9 @@
 // PETSc 3.18 cannot re-register its TAO types after PetscFinalize, so PETSc is initialised once
 // per process: when the Catch run starts (MPI is up) and finalised when it ends (before
 // MPI_Finalize in tests/support/mpi_main.cpp).
-#define CATCH_CONFIG_EXTERNAL_INTERFACES
+#ifndef CATCH_CONFIG_EXTERNAL_INTERFACES
+#error "define CATCH_CONFIG_EXTERNAL_INTERFACES before the first #include of the test file"
+#endif
 #include "millwear/optimise/solve.hpp"
 
 #include <catch2/catch.hpp>

@@ -10,12 +10,24 @@ namespace mw::test {
 
 /// First wave of the Lethabo double-wave lifter (validation/lethabo_unworn.csv, s = 0..21 cm).
 inline optimise::Profile2D lethabo_wave(Real length_L = 0.05) {
-    const double h_cm[] = {1,   1.3, 1.45, 1.7, 2.25, 3.2,  3.9, 4.5, 4.8, 5.05, 5.15,
-                           5.05, 4.8, 4.5, 3.9, 3.2,  2.25, 1.4, 0.75, 0.35, 0.1, 0};
+    const double h_cm[] = {1,    1.3, 1.45, 1.7, 2.25, 3.2,  3.9, 4.5,  4.8,  5.05, 5.15,
+                           5.05, 4.8, 4.5,  3.9, 3.2,  2.25, 1.4, 0.75, 0.35, 0.1,  0};
     optimise::Profile2D p;
     for (int i = 0; i < 22; ++i) {
         p.s.push_back(0.01 * i);
         p.y.push_back(0.01 * h_cm[i]);
+    }
+    p.length_L = length_L;
+    return p;
+}
+
+/// Every second node of lethabo_wave (11 nodes, 2 cm apart): a coarse grid for the 3D tests.
+inline optimise::Profile2D coarse_wave(Real length_L = 0.05) {
+    const auto f = lethabo_wave(length_L);
+    optimise::Profile2D p;
+    for (std::size_t i = 0; i < f.s.size(); i += 2) {
+        p.s.push_back(f.s[i]);
+        p.y.push_back(f.y[i]);
     }
     p.length_L = length_L;
     return p;
@@ -60,8 +72,7 @@ inline std::vector<Real> noisy_volumes_3d(const optimise::Grid3D& g, Real depth,
         for (std::size_t j = 0; j < m; ++j) {
             const Real sc = 0.5 * (g.s_nodes[i] + g.s_nodes[i + 1]) - g.s_nodes.front();
             const Real zc = 0.5 * (g.z_nodes[j] + g.z_nodes[j + 1]) - g.z_nodes.front();
-            const Real d =
-                depth * (1.5 - sc / w) * (0.8 + 0.4 * zc / L) * (1 + noise * u(rng));
+            const Real d = depth * (1.5 - sc / w) * (0.8 + 0.4 * zc / L) * (1 + noise * u(rng));
             V[i * m + j] =
                 d * (g.s_nodes[i + 1] - g.s_nodes[i]) * (g.z_nodes[j + 1] - g.z_nodes[j]);
         }

@@ -6,7 +6,6 @@
 #include <catch2/catch.hpp>
 
 #include "profiles.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -17,8 +16,7 @@ using namespace mw::optimise;
 namespace {
 
 /// max_k |g_k - fd_k| / max_k |fd_k| with central differences of step h (m).
-template <class F>
-Real gradient_error(F&& f, std::vector<Real> x, Real h) {
+template <class F> Real gradient_error(F&& f, std::vector<Real> x, Real h) {
     std::vector<Real> g(x.size());
     f(x, std::span<Real>(g));
     Real err = 0, scale = 0;
@@ -164,7 +162,8 @@ TEST_CASE("cell volume: six tetrahedra equal dx dz/6 (2 d0 + d1 + 2 d2 + d3)", "
     std::mt19937 rng(11);
     std::uniform_real_distribution<Real> u(-1, 1);
     for (int k = 0; k < 100; ++k) {
-        const Real s0 = u(rng), z0 = u(rng), dx = 0.5 + std::abs(u(rng)), dz = 0.5 + std::abs(u(rng));
+        const Real s0 = u(rng), z0 = u(rng), dx = 0.5 + std::abs(u(rng)),
+                   dz = 0.5 + std::abs(u(rng));
         const Real S[4] = {s0, s0 + dx, s0 + dx, s0};
         const Real Z[4] = {z0, z0, z0 + dz, z0 + dz};
         std::array<Vec3, 4> o, n;

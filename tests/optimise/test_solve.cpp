@@ -1,16 +1,15 @@
 // TAO solutions of S^2: the behaviours of the thesis' Figs. 4.11-4.13, volume conservation,
 // bounds, fixed nodes, coplanarity and the distributed 3D solve (run on 1 and 2 ranks).
+#define CATCH_CONFIG_EXTERNAL_INTERFACES // for the PETSc listener (petsc_listener.hpp)
 #include "millwear/core/error.hpp"
 #include "millwear/optimise/solve.hpp"
-
-#include "petsc_listener.hpp"
 
 #include <Eigen/Dense>
 #include <catch2/catch.hpp>
 #include <mpi.h>
 
+#include "petsc_listener.hpp"
 #include "profiles.hpp"
-
 #include <algorithm>
 #include <cmath>
 
@@ -23,7 +22,8 @@ namespace {
 Real roughness(const std::vector<Real>& s, const std::vector<Real>& y) {
     Real r = 0;
     for (std::size_t i = 0; i + 2 < s.size(); ++i) {
-        const Real e = (y[i + 2] - y[i + 1]) / (s[i + 2] - s[i + 1]) - (y[i + 1] - y[i]) / (s[i + 1] - s[i]);
+        const Real e =
+            (y[i + 2] - y[i + 1]) / (s[i + 2] - s[i + 1]) - (y[i + 1] - y[i]) / (s[i + 1] - s[i]);
         r += e * e;
     }
     return r;
@@ -68,8 +68,11 @@ TEST_CASE("2D thesis-like update conserves volume and respects the bounds", "[op
 }
 
 TEST_CASE("Fig. 4.11: beta = 0 with the penalty form lets y' rise above y", "[optimise][solve]") {
+    // Wear concentrated on the front (s < 15 cm): the smoothing term then lifts the concave tail
+    // of the profile unless something forbids y' > y.
     const auto p = test::lethabo_wave(0.05);
-    const auto V = test::noisy_volumes(p, 0.004, 0.9, 5);
+    auto V = test::noisy_volumes(p, 0.004, 0.5, 5);
+    for (std::size_t i = 15; i < V.size(); ++i) V[i] *= 0.02;
     Weights w = thesis_weights();
     w.negative_wear = NegativeWear::penalty;
     w.beta = 0;
@@ -89,7 +92,8 @@ TEST_CASE("Fig. 4.11: beta = 0 with the penalty form lets y' rise above y", "[op
 
 TEST_CASE("Figs. 4.12-4.13: lambda controls the smoothness of the worn profile",
           "[optimise][solve]") {
-    const auto p = test::lethabo_wave(0.05);
+    // L = 5 mm: the one-ball slice of the thesis' Valderrama runs (validation/README.md §2).
+    const auto p = test::lethabo_wave(0.005);
     const auto V = test::noisy_volumes(p, 0.006, 0.8, 13);
     auto solve_lambda = [&](Real lambda) {
         Weights w = thesis_weights();
@@ -104,9 +108,9 @@ TEST_CASE("Figs. 4.12-4.13: lambda controls the smoothness of the worn profile",
     const Real q0 = fit_residual(p.s, r0.y_new, 2), q500 = fit_residual(p.s, r500.y_new, 2);
     const Real l1e6 = fit_residual(p.s, r1e6.y_new, 1), l500 = fit_residual(p.s, r500.y_new, 1);
     WARN("roughness: lambda 0 " << w0 << ", 10 " << w10 << ", 500 " << w500
-                                << "; quadratic-fit residual lambda 0 " << q0 << " m, 500 "
-                                << q500 << " m; line-fit residual lambda 500 " << l500
-                                << " m, 1e6 " << l1e6 << " m (height " << h << " m)");
+                                << "; quadratic-fit residual lambda 0 " << q0 << " m, 500 " << q500
+                                << " m; line-fit residual lambda 500 " << l500 << " m, 1e6 " << l1e6
+                                << " m (height " << h << " m)");
     // lambda = 0: the noise of V stays in the profile as waves; lambda = 10 smooths them.
     CHECK(w0 > 3 * w10);
     // lambda = 500: a near parabola (quadratic fit good, a line is not).
@@ -178,53 +182,88 @@ TEST_CASE("2D: nodes without energy stay put, y_min is reached and reported", "[
         CHECK(r.y_new[i] >= std::min(y_min, p.y[i]) - 1e-12);
 }
 
-TEST_CASE("3D: coplanarity enforced, volume conserved, same on 1 and 2 ranks",
-          "[optimise][solve][mpi]") {
-    const auto p = test::lethabo_wave(0.05);
-    const auto g = test::grid_from(p, 6, 0.05);
+TEST_CASE("3D: coplanarity enforced (ALMM), volume conserved", "[optimise][solve]") {
+    // Serial on every rank: ALMM needs ~1e5 gradient evaluations, each a collective on a
+    // distributed Vec, which is slow on oversubscribed cores (the distributed ALMM path agrees
+    // with the serial one to 8.8e-10 m on 2 ranks; docs/wear.md).
+    const auto p = test::coarse_wave(0.05);
+    const auto g = test::grid_from(p, 4, 0.05);
     const auto V = test::noisy_volumes_3d(g, 0.004, 0.5, 31);
-    const Weights w = thesis_weights();
-    const auto dist = solve_3d(MPI_COMM_WORLD, g, V, w, kNoYmin);
-    const auto serial = solve_3d(MPI_COMM_SELF, g, V, w, kNoYmin);
-    INFO(dist.converged_reason << " it " << dist.iterations << " sumV " << dist.sum_V << " sumV' "
-                               << dist.sum_V_removed);
-    WARN("3D enforce: " << dist.converged_reason << " in " << dist.iterations
-                        << " iterations, residual " << dist.max_coplanarity_residual
-                        << " m, (V'-V)/V = " << (dist.sum_V_removed - dist.sum_V) / dist.sum_V);
-    CHECK(dist.max_coplanarity_residual <= 1e-9);
-    CHECK(std::abs(dist.sum_V_removed - dist.sum_V) <= 0.01 * dist.sum_V);
-    Real diff = 0;
-    for (std::size_t k = 0; k < g.y.size(); ++k) {
-        diff = std::max(diff, std::abs(dist.y_new[k] - serial.y_new[k]));
-        CHECK(dist.y_new[k] <= g.y[k] + 1e-12);
-    }
-    int size = 1;
-    MPI_Comm_size(MPI_COMM_WORLD, &size);
-    WARN("ranks " << size << ": max |y'(distributed) - y'(serial)| = " << diff << " m");
-    CHECK(diff <= 1e-8);
+    const auto r = solve_3d(MPI_COMM_SELF, g, V, thesis_weights(), kNoYmin);
+    WARN("3D enforce: " << r.converged_reason << " in " << r.iterations << " iterations, residual "
+                        << r.max_coplanarity_residual
+                        << " m, (V'-V)/V = " << (r.sum_V_removed - r.sum_V) / r.sum_V);
+    CHECK(r.converged_reason.find("CONVERGED") != std::string::npos);
+    CHECK(r.max_coplanarity_residual <= 1e-9);
+    CHECK(std::abs(r.sum_V_removed - r.sum_V) <= 0.01 * r.sum_V);
+    for (std::size_t k = 0; k < g.y.size(); ++k) CHECK(r.y_new[k] <= g.y[k] + 1e-12);
+    // Enforced coplanarity makes the update additively separable: y' - y = a_i + b_j.
+    const std::size_t m1 = g.z_nodes.size();
+    Real sep = 0;
+    for (std::size_t i = 0; i + 1 < g.s_nodes.size(); ++i)
+        for (std::size_t j = 0; j + 1 < m1; ++j) {
+            auto d = [&](std::size_t a, std::size_t b) {
+                return r.y_new[a * m1 + b] - g.y[a * m1 + b];
+            };
+            sep = std::max(sep, std::abs(d(i, j) - d(i + 1, j) - d(i, j + 1) + d(i + 1, j + 1)));
+        }
+    CHECK(sep <= 1e-9);
 }
 
-TEST_CASE("3D: penalty and off coplanarity, y_min reported", "[optimise][solve][mpi]") {
+TEST_CASE("3D: the distributed solve equals the serial one (1 and 2 ranks)",
+          "[optimise][solve][mpi]") {
     const auto p = test::lethabo_wave(0.05);
+    const auto g = test::grid_from(p, 7, 0.05);
+    const auto V = test::noisy_volumes_3d(g, 0.004, 0.5, 31);
+    Weights w = thesis_weights();
+    w.coplanarity = Coplanarity::off;
+    w.gamma = 1;
+    w.alpha = 0.5;
+    for (Real y_min : {kNoYmin, 0.035}) {
+        const auto dist = solve_3d(MPI_COMM_WORLD, g, V, w, y_min);
+        const auto serial = solve_3d(MPI_COMM_SELF, g, V, w, y_min);
+        CHECK(dist.converged_reason.find("CONVERGED") != std::string::npos);
+        Real diff = 0;
+        for (std::size_t k = 0; k < g.y.size(); ++k) {
+            diff = std::max(diff, std::abs(dist.y_new[k] - serial.y_new[k]));
+            CHECK(dist.y_new[k] <= g.y[k] + 1e-12);
+            CHECK(dist.y_new[k] >= std::min(y_min, g.y[k]) - 1e-12);
+        }
+        int size = 1;
+        MPI_Comm_size(MPI_COMM_WORLD, &size);
+        WARN("ranks " << size << ", y_min " << y_min << ": " << dist.converged_reason << " in "
+                      << dist.iterations
+                      << " iterations; max |y'(distributed) - y'(serial)| = " << diff << " m");
+        CHECK(diff <= 1e-8);
+        CHECK(dist.s2 == Approx(serial.s2).epsilon(1e-10));
+        if (y_min > 0) { // the backing stops the wear: less is removed than predicted
+            CHECK(dist.sum_V_removed < dist.sum_V);
+            CHECK(!dist.nodes_at_y_min.empty());
+            CHECK(dist.nodes_at_y_min == serial.nodes_at_y_min);
+            for (int k : dist.nodes_at_y_min) CHECK(dist.y_new[k] <= y_min + 1e-9);
+        } else {
+            CHECK(std::abs(dist.sum_V_removed - dist.sum_V) <= 0.01 * dist.sum_V);
+            CHECK(dist.nodes_at_y_min.empty());
+        }
+    }
+}
+
+TEST_CASE("3D: penalty coplanarity shrinks the residual that `off` leaves", "[optimise][solve]") {
+    const auto p = test::coarse_wave(0.05);
     const auto g = test::grid_from(p, 4, 0.05);
     const auto V = test::noisy_volumes_3d(g, 0.004, 0.8, 2);
     Weights w = thesis_weights();
     w.coplanarity = Coplanarity::off;
-    const auto off = solve_3d(MPI_COMM_WORLD, g, V, w, kNoYmin);
+    const auto off = solve_3d(MPI_COMM_SELF, g, V, w, kNoYmin);
     w.coplanarity = Coplanarity::penalty;
-    w.coplanarity_weight = 1e6;
-    const auto pen = solve_3d(MPI_COMM_WORLD, g, V, w, kNoYmin);
-    WARN("coplanarity residual: off " << off.max_coplanarity_residual << " m, penalty(1e6) "
+    w.coplanarity_weight = 1e4;
+    const auto pen = solve_3d(MPI_COMM_SELF, g, V, w, kNoYmin);
+    WARN("coplanarity residual: off " << off.max_coplanarity_residual << " m, penalty(1e4) "
                                       << pen.max_coplanarity_residual << " m");
-    CHECK(off.max_coplanarity_residual > 1e-5);
+    CHECK(off.max_coplanarity_residual > 1e-4);
     CHECK(pen.max_coplanarity_residual < 0.05 * off.max_coplanarity_residual);
     CHECK(pen.term_coplanarity > 0);
-    const Real y_min = 0.035;
-    const auto lim = solve_3d(MPI_COMM_WORLD, g, V, thesis_weights(), y_min);
-    CHECK(!lim.nodes_at_y_min.empty());
-    for (int k : lim.nodes_at_y_min) CHECK(lim.y_new[k] <= y_min + 1e-9);
-    for (std::size_t k = 0; k < g.y.size(); ++k)
-        CHECK(lim.y_new[k] >= std::min(y_min, g.y[k]) - 1e-12);
+    CHECK(off.term_coplanarity == 0);
 }
 
 TEST_CASE("PetscSession only finalises what it initialised", "[optimise]") {

@@ -32,11 +32,11 @@ enum class Discretisation { vertical, radial };
 
 /// Weights of the terms of S^2 (4.15)-(4.18).
 struct Weights {
-    Real lambda = 10;  ///< circumferential slope change (smoothing)
-    Real alpha = 0;    ///< circumferential slope vs the initial slope
-    Real beta = 1000;  ///< exp(beta (y' - y)) term, per length_unit; used with NegativeWear::penalty
-    Real delta = 10;   ///< axial slope change (3D)
-    Real gamma = 0;    ///< axial slope vs initial (3D)
+    Real lambda = 10; ///< circumferential slope change (smoothing)
+    Real alpha = 0;   ///< circumferential slope vs the initial slope
+    Real beta = 1000; ///< exp(beta (y' - y)) term, per length_unit; used with NegativeWear::penalty
+    Real delta = 10;  ///< axial slope change (3D)
+    Real gamma = 0;   ///< axial slope vs initial (3D)
     Coplanarity coplanarity = Coplanarity::enforce;
     Real coplanarity_weight = 1e6; ///< weight of sum c^2 for Coplanarity::penalty
     NegativeWear negative_wear = NegativeWear::bound;
@@ -54,7 +54,8 @@ struct Profile2D {
 };
 
 /// A 3D lifter height grid (vertical discretisation): y at node (i, j) is y[i * (m + 1) + j],
-/// i over s_nodes (n + 1 of them), j over z_nodes (m + 1). Cell (i, j) = [s_i, s_i+1] x [z_j, z_j+1].
+/// i over s_nodes (n + 1 of them), j over z_nodes (m + 1). Cell (i, j) = [s_i, s_i+1] x [z_j,
+/// z_j+1].
 struct Grid3D {
     std::vector<Real> s_nodes;
     std::vector<Real> z_nodes;

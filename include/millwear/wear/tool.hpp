@@ -26,15 +26,15 @@ struct WearToolArgs {
     std::string energy_h5;
     std::string output_csv; ///< new heights: 2D `s,y_old,y_new`; 3D `s,z,y_old,y_new`
     EnergyWeights energy_weights{1.0, 0.1};
-    Real rate = 0; ///< W (m^3/J); 0 = calibrate from target_area_fraction and steps
+    Real rate = 0;                 ///< W (m^3/J); 0 = calibrate from target_area_fraction and steps
     Real target_area_fraction = 0; ///< (0, 1]: fraction of the initial area (2D) / volume (3D)
     int steps = 1;                 ///< number of wear steps the calibration target is spread over
     Real length_L = 0;             ///< 2D: length the energies were gathered over (m); 0 = from h5
     Real y_min = -std::numeric_limits<Real>::max(); ///< lowest allowed height (m)
     optimise::Weights weights;
     optimise::Discretisation disc = optimise::Discretisation::vertical; ///< 2D only
-    Real pivot_s = 0, pivot_h = 0; ///< 2D radial pivot (m)
-    std::string tao_options;       ///< extra PETSc options, e.g. "-tao_type bnls"
+    Real pivot_s = 0, pivot_h = 0;                                      ///< 2D radial pivot (m)
+    std::string tao_options; ///< extra PETSc options, e.g. "-tao_type bnls"
 };
 
 /// Runs the tool; report to `out` (rank 0 only in 3D). Returns 0 on success. MPI must be

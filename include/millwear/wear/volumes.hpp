@@ -30,7 +30,8 @@ std::vector<Real> wear_volumes(std::span<const Real> e_impact, std::span<const R
 /// operation, so W_sim = W_real T_real / T_window (m^3/J). All arguments > 0.
 Real time_scaled_rate(Real W_real, Real T_real, Real T_window);
 
-/// Area under a 2D profile above h = 0 by the trapezoid rule, sum (y_i + y_i+1)/2 (s_i+1 - s_i) (m^2).
+/// Area under a 2D profile above h = 0 by the trapezoid rule, sum (y_i + y_i+1)/2 (s_i+1 - s_i)
+/// (m^2).
 Real profile_area(std::span<const Real> s, std::span<const Real> y);
 
 /// Volume under a 3D height grid (y[i * (m+1) + j]) above h = 0, bilinear trapezoid rule (m^3).
