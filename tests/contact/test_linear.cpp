@@ -30,10 +30,6 @@ HeadOn head_on(Tensile tensile, Real e, Real r0, Real rho0, Real r1, Real rho1, 
     // zero total momentum; start just touching
     test::add_ball(d.p, r0, rho0, Vec3::Zero(), Vec3(v_app * m1 / (m0 + m1), 0, 0));
     test::add_ball(d.p, r1, rho1, Vec3(r0 + r1, 0, 0), Vec3(-v_app * m0 / (m0 + m1), 0, 0));
-    d.p.mass[0] = m0;
-    d.p.mass[1] = m1;
-    d.p.inv_inertia[0] = 1 / (0.4 * m0 * r0 * r0);
-    d.p.inv_inertia[1] = 1 / (0.4 * m1 * r1 * r1);
     const Real m_eff = m0 * m1 / (m0 + m1);
     d.dt = pi * std::sqrt(m_eff / cfg.k_n) / steps;
     const Real ke0 = d.kinetic();
