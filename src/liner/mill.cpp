@@ -324,16 +324,15 @@ void MillLiner::lifter_contacts(const Vec3& centre, Real radius, Real rotation, 
     std::array<int, inline_capacity> inline_cand;
     std::vector<int> heap_cand;
     std::array<geometry::SurfaceContact, geometry::max_contacts_per_patch> found;
-    for (int kk = k_lo; kk <= k_hi; ++kk) {
-        const int k = ((kk % N) + N) % N;
+    auto process = [&](int k) {
         const Real rot = rotation + k * delta;
         const Vec3 c = rotate_z(centre, -rot);
         const Real s_mid = 0.5 * (s_lo + s_hi);
         // s of the ball relative to lifter k: (theta_k - theta_ball) R = (k delta - b) R.
         const Real s_ball = wrap((k * delta - b) * R_, s_mid - pi * R_, 2 * pi * R_);
         const Real ms = m_ang * R_;
-        if (!everywhere && (s_ball + ms < s_lo || s_ball - ms > s_hi)) continue;
-        if (c.z() + radius < 0 || c.z() - radius > L_) continue;
+        if (!everywhere && (s_ball + ms < s_lo || s_ball - ms > s_hi)) return;
+        if (c.z() + radius < 0 || c.z() - radius > L_) return;
         const int bs0 =
             everywhere ? 0
                        : std::clamp(static_cast<int>(std::floor((s_ball - ms - s_lo) / bin_ds_)), 0,
@@ -378,6 +377,15 @@ void MillLiner::lifter_contacts(const Vec3& centre, Real radius, Real rotation, 
                                       geometry::WallKind::lifter, p, rotate_z(sc.normal, rot),
                                       sc.overlap, Vec3(-omega * p.y(), omega * p.x(), 0)});
         }
+    };
+    // Lifters in ascending k (the candidates are consecutive modulo N).
+    const int count = k_hi - k_lo + 1;
+    const int first = ((k_lo % N) + N) % N;
+    if (first + count <= N) {
+        for (int k = first; k < first + count; ++k) process(k);
+    } else {
+        for (int k = 0; k < first + count - N; ++k) process(k);
+        for (int k = first; k < N; ++k) process(k);
     }
 }
 

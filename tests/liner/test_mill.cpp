@@ -386,3 +386,30 @@ TEST_CASE("Eskom profiles and a 3D height table build valid mills with an exact 
     compare_lookup_with_brute_force(m3, 23, 6, 400, hits);
     CHECK(hits > 300);
 }
+
+TEST_CASE("a ball between two close lifters touches both (both sectors tested)", "[liner][mill]") {
+    MillConfig cfg;
+    cfg.radius = 0.275;
+    cfg.length = 0.023;
+    cfg.n_lifters = 12;
+    GridOptions opt;
+    opt.segments = 8;
+    // pitch 0.1440 m of arc; the lifters leave a gap of about 6 mm of arc between them.
+    const MillLiner m(cfg, make_grid(rectangle_profile(0.138, 0.02), 0.023, opt));
+    int hits = 0;
+    compare_lookup_with_brute_force(m, 31, 4, 500, hits);
+    CHECK(hits > 500);
+    // A ball of radius 5 mm in the middle of the gap between lifter 5's trailing edge (at
+    // theta_5 - w/R) and lifter 4's leading edge (theta_4 = theta_5 - pitch) touches both flanks.
+    const Real phi = 0.3;
+    const Real gap_angle = m.leading_edge_angle(5, phi) - 0.5 * (2 * mw::pi / 12 + 0.138 / 0.275);
+    const Real rho = 0.275 - 0.005;
+    const Vec3 c(-rho * std::sin(gap_angle), rho * std::cos(gap_angle), 0.01);
+    const auto got = lookup(m, c, 0.005, phi, 1.0, true);
+    REQUIRE(got.size() == 2);
+    CHECK(m.facet(got[0].facet).lifter != m.facet(got[1].facet).lifter);
+    for (const auto& w : got) {
+        const auto& fi = m.facet(w.facet);
+        CHECK(((fi.lifter == 5 && fi.i == 8) || (fi.lifter == 4 && fi.i == -1)));
+    }
+}
