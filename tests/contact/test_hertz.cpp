@@ -150,7 +150,7 @@ TEST_CASE("Hertz oblique impact in gross sliding and energy split", "[contact][h
         CHECK(d.dv_t < mu * (1 + d.e_n) * vn);
         CHECK(d.dv_t > 0.9 * mu * (1 + d.e_n) * vn);
         CHECK(d.omega == Approx(5 * d.dv_t / (2 * r)).epsilon(1e-6)); // torque = r x friction
-        CHECK(std::abs(d.energy) < 1e-8); // measured 2e-9
+        CHECK(std::abs(d.energy) < 1e-8);                             // measured 2e-9
     }
 }
 
