@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include "mesh_fixtures.hpp"
+#include <random>
 #include <vector>
 
 using mw::Real;
@@ -68,4 +69,54 @@ TEST_CASE("StaticWalls: planes and meshes, slots and facets", "[geometry][walls]
     CHECK(got[0].point.isApprox(Vec3(3, 1, 0.5)));
     CHECK(got[0].overlap == Approx(0.1 - std::sqrt(0.005)));
     CHECK_THROWS_AS(w.add_plane(Vec3(0, 0, 0), Vec3(0, 0, 0), 0), mw::InputError);
+}
+
+TEST_CASE("StaticWalls grid lookup equals a brute-force test of every patch", "[geometry][walls]") {
+    // 8 x 8 x 2 boxes of assorted sizes: 128 patches, 1536 triangles.
+    std::vector<Real> v;
+    std::vector<Triangle> t;
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<Real> unit(0, 1);
+    for (int i = 0; i < 8; ++i) {
+        for (int j = 0; j < 8; ++j) {
+            for (int k = 0; k < 2; ++k) {
+                const Real x = i * 0.1, y = j * 0.1, z = k * 0.1;
+                const SurfaceMesh b =
+                    mw::test::box_mesh(x, x + 0.02 + 0.06 * unit(rng), y,
+                                       y + 0.02 + 0.06 * unit(rng), z, z + 0.02 + 0.06 * unit(rng));
+                const int base = static_cast<int>(v.size() / 3);
+                v.insert(v.end(), b.vertices().begin(), b.vertices().end());
+                for (auto tri : b.triangles()) {
+                    for (int& q : tri) q += base;
+                    t.push_back(tri);
+                }
+            }
+        }
+    }
+    const SurfaceMesh boxes(std::move(v), std::move(t));
+    REQUIRE(boxes.n_patches() == 128);
+    StaticWalls w;
+    w.add_mesh(boxes, 0);
+    int with_contacts = 0, multi = 0;
+    for (int q = 0; q < 5000; ++q) {
+        const Vec3 c(-0.05 + 0.9 * unit(rng), -0.05 + 0.9 * unit(rng), -0.05 + 0.3 * unit(rng));
+        const Real r = 0.005 + 0.05 * unit(rng);
+        std::vector<WallContact> got;
+        w.for_each_contact(c, r, [&](const WallContact& wc) { got.push_back(wc); });
+        std::vector<std::pair<int, int>> expect; // (slot, facet)
+        std::array<SurfaceContact, max_contacts_per_patch> found;
+        for (int p = 0; p < boxes.n_patches(); ++p) {
+            const int n = surface_contacts(boxes, boxes.patch_triangles(p), c, r, found);
+            for (int k = 0; k < n; ++k) expect.emplace_back(4 * p + k, found[k].triangle);
+        }
+        REQUIRE(got.size() == expect.size());
+        for (std::size_t k = 0; k < got.size(); ++k) {
+            CHECK(got[k].slot == expect[k].first);
+            CHECK(got[k].facet == expect[k].second);
+        }
+        with_contacts += got.empty() ? 0 : 1;
+        multi += got.size() > 1 ? 1 : 0;
+    }
+    CHECK(with_contacts > 1000);
+    CHECK(multi > 100);
 }

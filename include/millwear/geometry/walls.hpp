@@ -5,14 +5,15 @@
 #include "millwear/geometry/wall_contact.hpp"
 
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace mw::geometry {
 
 /// A set of static walls. Slots: plane p -> p; then, per mesh patch, max_contacts_per_patch slots.
 /// Facets: the triangles of the meshes in the order they were added (planes have facet -1).
-/// Mesh candidates are found by the patch box and then each triangle's box (O(triangles of the
-/// patches the ball's box touches)); fine for plates and deflectors of up to a few thousand facets.
+/// Mesh candidates come from a uniform grid over each mesh (cell about the size of a triangle),
+/// then each triangle's box; the contact rule runs per patch (surface_contacts()).
 class StaticWalls {
 public:
     /// Infinite one-sided plane through `point` with unit `normal` pointing to the side the balls
@@ -40,20 +41,7 @@ public:
                           Vec3(centre - d * pl.normal), Vec3(-pl.normal), radius - d,
                           Vec3::Zero()});
         }
-        std::array<SurfaceContact, max_contacts_per_patch> found;
-        for (const MeshEntry& me : meshes_) {
-            for (int p = 0; p < me.mesh.n_patches(); ++p) {
-                if (!me.mesh.patch_box(p).touches(centre, radius)) continue;
-                const int n =
-                    surface_contacts(me.mesh, me.mesh.patch_triangles(p), centre, radius, found);
-                for (int q = 0; q < n; ++q) {
-                    const SurfaceContact& c = found[q];
-                    f(WallContact{me.slot_base + max_contacts_per_patch * p + q,
-                                  me.facet_base + c.triangle, me.material, WallKind::mesh, c.point,
-                                  c.normal, c.overlap, Vec3::Zero()});
-                }
-            }
-        }
+        for (const MeshEntry& me : meshes_) mesh_contacts(me, centre, radius, &sink<F>, &f);
     }
 
 private:
@@ -61,11 +49,23 @@ private:
         Vec3 point, normal;
         TypeId material;
     };
+    /// A mesh with a uniform grid of its triangles (each listed in every cell its box overlaps).
     struct MeshEntry {
         SurfaceMesh mesh;
         TypeId material;
         int slot_base, facet_base;
+        Box box;
+        Vec3 grid_lo;
+        Real cell = 1;
+        std::array<int, 3> dims{1, 1, 1};
+        std::vector<int> cell_start, cell_tris;
     };
+    using Sink = void (*)(void*, const WallContact&);
+    template <class F> static void sink(void* ctx, const WallContact& c) {
+        (*static_cast<std::remove_reference_t<F>*>(ctx))(c);
+    }
+    static void mesh_contacts(const MeshEntry& me, const Vec3& centre, Real radius, Sink out,
+                              void* ctx);
     std::vector<Plane> planes_;
     std::vector<MeshEntry> meshes_;
     int n_slots_ = 0, n_facets_ = 0;
