@@ -5,6 +5,7 @@
 
 #include "dem_support.hpp"
 #include <cmath>
+#include <utility>
 #include <vector>
 
 using namespace mw;
@@ -207,5 +208,30 @@ TEST_CASE("energy split with sticking and sliding: booked + stored = kinetic ene
         // linear momentum is conserved by the pair forces
         const Vec3 p = d.p.mass[0] * d.p.velocity[0] + d.p.mass[1] * d.p.velocity[1];
         CHECK((p - m * Vec3(0.5, 0.5, 0.1)).norm() < 1e-12);
+    }
+}
+
+TEST_CASE("a spinning ball bouncing to rest on a plane under gravity: the books close",
+          "[contact][linear][energy]") {
+    // six bounces, then a resting rolling contact: gravity's share of the kick is not seen by the
+    // law, so the closure is second order in dt (docs/contact.md §7)
+    for (auto [n, tol] : {std::pair{22, 3e-3}, std::pair{110, 2e-4}}) {
+        auto cfg = test::one_material(Model::linear, Tensile::clamp, 0.5, 0.3);
+        auto d = test::make_dem<LinearLaw>(cfg);
+        d.plane = true;
+        d.gravity = Vec3(0, -9.81, 0);
+        const Real r = 0.01, m = test::sphere_mass(7800, r);
+        test::add_ball(d.p, r, 7800, Vec3(0, r + 0.002, 0), Vec3(0.3, 0, 0), Vec3(0, 0, 20));
+        d.dt = pi * std::sqrt(m / cfg.k_n) / n;
+        const Real e0 = d.kinetic() + d.potential();
+        test::StepInfo last;
+        for (int k = 0; k < static_cast<int>(0.5 / d.dt); ++k) last = d.step();
+        REQUIRE(last.in_contact);
+        CHECK(d.contacts_started > 3);
+        const Real lost = e0 - (d.kinetic() + d.potential() + last.stored_normal);
+        const Real booked = d.booked_impact + d.booked_abrasion + d.booked_spring;
+        INFO(n << " steps per contact");
+        CHECK(booked == Approx(lost).epsilon(tol));
+        CHECK(d.booked_abrasion > 0);
     }
 }
