@@ -73,6 +73,12 @@ XdmfContent xdmf_content(const H5File& f) {
         c.velocity = rows_of(f, "/particles/final/velocity", 3) == n;
         c.angular_velocity = rows_of(f, "/particles/final/angular_velocity", 3) == n;
         c.id = rows_of(f, "/particles/final/id", 0) == n;
+        if (c.id) {
+            const auto ids = f.read_int64("/particles/final/id");
+            c.id_is_row = true;
+            for (std::size_t k = 0; k < ids.size(); ++k)
+                c.id_is_row = c.id_is_row && ids[k] == static_cast<std::int64_t>(k);
+        }
         if (f.has_attr("/particles/final", "time"))
             c.time = f.attr_double("/particles/final", "time");
     }
@@ -110,9 +116,16 @@ std::string xdmf_text(const std::string& h5_ref, const XdmfContent& c) {
     if (c.n_particles > 0) {
         const std::int64_t n = c.n_particles;
         s += "    <Grid Name=\"balls\" GridType=\"Uniform\">\n";
-        s += fmt::format("      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{}\" "
-                         "NodesPerElement=\"1\"/>\n",
-                         n);
+        // ParaView's Xdmf3 reader makes no cells of a Polyvertex without connectivity; the ids
+        // (row k holds k) are exactly the connectivity 0..N-1.
+        if (c.id_is_row)
+            s += fmt::format("      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{}\" "
+                             "NodesPerElement=\"1\">\n        {}\n      </Topology>\n",
+                             n, item(h5, "/particles/final/id", n, 1, true));
+        else
+            s += fmt::format("      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{}\" "
+                             "NodesPerElement=\"1\"/>\n",
+                             n);
         s += fmt::format("      <Geometry GeometryType=\"XYZ\">\n        {}\n      </Geometry>\n",
                          item(h5, "/particles/final/position", n, 3, false));
         if (c.radius) s += attribute(h5, "radius", "/particles/final/radius", n, 1, false, "Node");

@@ -27,3 +27,14 @@ add_test(NAME output_plot_tool
                  ${PROJECT_SOURCE_DIR}/tools/millwear_plot.py ${CMAKE_CURRENT_BINARY_DIR}/plot_test
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(output_plot_tool PROPERTIES LABELS output TIMEOUT 120)
+
+# ParaView itself opening the XDMF files, where ParaView is installed (not a build dependency).
+find_program(MW_PVPYTHON pvpython)
+if(MW_PVPYTHON)
+  add_test(NAME output_xdmf_paraview
+           COMMAND ${MW_PVPYTHON} --force-offscreen-rendering
+                   ${CMAKE_CURRENT_SOURCE_DIR}/check_xdmf_paraview.py xdmf_case.xdmf 50 4 3
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(output_xdmf_paraview PROPERTIES FIXTURES_REQUIRED output_xdmf_file
+                       LABELS output TIMEOUT 120)
+endif()

@@ -79,6 +79,10 @@ def check_grid(g, base):
     if ttype == "Polyvertex":
         if n_elem != n_nodes or topo.get("NodesPerElement") != "1":
             fail("Polyvertex: one element per node expected")
+        if topo.find("DataItem") is not None:
+            cdims, conn = resolve(topo.find("DataItem"), base)
+            if cdims != (n_elem,) or not np.array_equal(conn, np.arange(n_elem)):
+                fail("Polyvertex connectivity is not 0..N-1")
     elif ttype == "Triangle":
         tdims, conn = resolve(topo.find("DataItem"), base)
         if tdims != (n_elem, 3) or conn.min() < 0 or conn.max() >= n_nodes:

@@ -1,14 +1,16 @@
-"""Opens XDMF files with ParaView's own XDMF 3 reader (run with pvpython) and checks the number of
-points, cells and arrays that it reads. Registered as a test only where pvpython is installed.
+"""Opens the XDMF files of test_xdmf.cpp with ParaView's readers (run with pvpython) and checks
+the points, cells and arrays they read. Registered as a test only where pvpython is installed.
 
 usage: pvpython check_xdmf_paraview.py FILE.xdmf N_BALLS N_TRIANGLES N_FRAMES
-   (FILE.xdmf holds balls + lifters; FILE_trajectory.xdmf next to it holds N_FRAMES frames)
+  FILE.xdmf (balls + lifters) is read with both the "XDMF Reader" and the "Xdmf3 Reader";
+  FILE_trajectory.xdmf (N_FRAMES frames, hyperslabs) with the "XDMF Reader" (ParaView's Xdmf3
+  reader does not read HyperSlab data items).
 """
 import os
 import sys
 
 from paraview import servermanager as sm
-from paraview.simple import Xdmf3ReaderS
+from paraview.simple import XDMFReader, Xdmf3ReaderS
 
 
 def fail(msg):
@@ -16,9 +18,8 @@ def fail(msg):
     sys.exit(1)
 
 
-def blocks(data):
-    """Leaf datasets of a (multi)block dataset."""
-    if data.IsA("vtkMultiBlockDataSet") or data.IsA("vtkCompositeDataSet"):
+def leaves(data):
+    if data.IsA("vtkCompositeDataSet"):
         it = data.NewIterator()
         it.InitTraversal()
         out = []
@@ -29,42 +30,47 @@ def blocks(data):
     return [data]
 
 
+def arrays(attrs):
+    return {attrs.GetArrayName(i) for i in range(attrs.GetNumberOfArrays())}
+
+
+def check_final(reader, what, n_balls, n_tri):
+    reader.UpdatePipeline()
+    blocks = leaves(sm.Fetch(reader))
+    print(what, [(b.GetNumberOfPoints(), b.GetNumberOfCells()) for b in blocks])
+    balls = [b for b in blocks if b.GetNumberOfPoints() == n_balls and b.GetNumberOfCells() == n_balls]
+    lifters = [b for b in blocks if b.GetNumberOfCells() == n_tri and b.GetNumberOfPoints() != n_balls]
+    if not balls:
+        fail(f"{what}: no block with one vertex cell per ball")
+    if not lifters:
+        fail(f"{what}: no block with the lifter triangles")
+    if not {"radius", "velocity", "id"} <= arrays(balls[0].GetPointData()):
+        fail(f"{what}: ball arrays {arrays(balls[0].GetPointData())}")
+    if balls[0].GetPointData().GetArray("velocity").GetNumberOfComponents() != 3:
+        fail(f"{what}: velocity is not a vector")
+    if "impact_energy" not in arrays(lifters[0].GetCellData()):
+        fail(f"{what}: lifter cell arrays {arrays(lifters[0].GetCellData())}")
+    if lifters[0].GetCellType(0) != 5:  # VTK_TRIANGLE
+        fail(f"{what}: lifter cell type {lifters[0].GetCellType(0)}")
+
+
 def main():
     xdmf, n_balls, n_tri, n_frames = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
-    r = Xdmf3ReaderS(FileName=[os.path.abspath(xdmf)])
-    r.UpdatePipeline()
-    data = sm.Fetch(r)
-    leaves = blocks(data)
-    pts = sorted(b.GetNumberOfPoints() for b in leaves)
-    cells = sorted(b.GetNumberOfCells() for b in leaves)
-    print(f"{xdmf}: {len(leaves)} blocks, points {pts}, cells {cells}")
-    balls = [b for b in leaves if b.GetNumberOfPoints() == n_balls and b.GetNumberOfCells() == n_balls]
-    lifters = [b for b in leaves if b.GetNumberOfCells() == n_tri and b.GetNumberOfPoints() != n_balls]
-    if not balls:
-        fail("no block with one vertex cell per ball")
-    if not lifters:
-        fail("no block with the lifter triangles")
-    for name in ("radius", "velocity", "id"):
-        if balls[0].GetPointData().GetArray(name) is None:
-            fail(f"balls lack point array {name}")
-    if balls[0].GetPointData().GetArray("velocity").GetNumberOfComponents() != 3:
-        fail("velocity is not a vector")
-    if lifters[0].GetCellData().GetArray("impact_energy") is None:
-        fail("lifters lack cell array impact_energy")
-    if lifters[0].GetCellType(0) != 5:  # VTK_TRIANGLE
-        fail(f"lifter cell type {lifters[0].GetCellType(0)} is not a triangle")
+    path = os.path.abspath(xdmf)
+    check_final(XDMFReader(FileNames=[path]), "XDMF Reader", n_balls, n_tri)
+    check_final(Xdmf3ReaderS(FileName=[path]), "Xdmf3 Reader", n_balls, n_tri)
 
-    traj = xdmf.replace(".xdmf", "_trajectory.xdmf")
-    t = Xdmf3ReaderS(FileName=[os.path.abspath(traj)])
+    t = XDMFReader(FileNames=[path.replace(".xdmf", "_trajectory.xdmf")])
     t.UpdatePipelineInformation()
     times = list(t.TimestepValues) if t.TimestepValues else []
-    print(f"{traj}: times {times}")
+    print("trajectory times", times)
     if len(times) != n_frames:
         fail(f"{len(times)} time steps, expected {n_frames}")
     t.UpdatePipeline(times[-1])
-    last = blocks(sm.Fetch(t))
-    if not any(b.GetNumberOfPoints() == n_balls for b in last):
-        fail("last frame does not hold the balls")
+    last = leaves(sm.Fetch(t))
+    if not any(b.GetNumberOfPoints() == n_balls and "velocity" in arrays(b.GetPointData())
+               for b in last):
+        fail("last trajectory frame does not hold the balls with velocities")
     print("check_xdmf_paraview: OK")
 
 

@@ -79,6 +79,10 @@ TEST_CASE("XDMF for balls and a lifter surface with facet energies", "[output][x
         CHECK(text.find("TopologyType=\"Polyvertex\" NumberOfElements=\"50\"") !=
               std::string::npos);
         CHECK(text.find("xdmf_case.h5:/particles/final/position") != std::string::npos);
+        CHECK(c.id_is_row); // the ids are the Polyvertex connectivity
+        CHECK(text.find("NodesPerElement=\"1\">\n        <DataItem Dimensions=\"50\" "
+                        "NumberType=\"Int\" Precision=\"8\" "
+                        "Format=\"HDF\">xdmf_case.h5:/particles/final/id") != std::string::npos);
         CHECK(text.find("TopologyType=\"Triangle\" NumberOfElements=\"4\"") != std::string::npos);
         CHECK(text.find("Name=\"impact_energy\" AttributeType=\"Scalar\" Center=\"Cell\"") !=
               std::string::npos);

@@ -19,6 +19,7 @@ struct XdmfContent {
     bool velocity = false;         ///< /particles/final/velocity [N, 3]
     bool angular_velocity = false; ///< /particles/final/angular_velocity [N, 3]
     bool id = false;               ///< /particles/final/id [N] (int64)
+    bool id_is_row = false;        ///< id[k] == k for all k: used as the Polyvertex connectivity
     std::int64_t n_vertices = 0;   ///< rows of /mesh/vertices [V, 3]; 0 = no mesh
     std::int64_t n_triangles = 0;  ///< rows of /mesh/triangles [F, 3] (int64 vertex indices)
     bool impact_energy = false;    ///< /facets/impact_energy [F]
