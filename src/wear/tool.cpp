@@ -275,6 +275,9 @@ int run_2d(const WearToolArgs& a, const Table& h, std::ostream& out) {
     }
     const auto V = wear_volumes(e.impact, e.abrasion, a.energy_weights, W);
     const auto r = optimise::solve_2d(p, V, a.weights, a.y_min, a.tao_options);
+    int rank = 0;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    if (rank != 0) return 0; // every rank solved the same small problem; rank 0 reports
     print_report(out, r);
     std::ofstream o(a.output_csv);
     if (!o) throw InputError(a.output_csv, "file", "cannot be opened for writing");

@@ -37,8 +37,9 @@ struct WearToolArgs {
     std::string tao_options; ///< extra PETSc options, e.g. "-tao_type bnls"
 };
 
-/// Runs the tool; report to `out` (rank 0 only in 3D). Returns 0 on success. MPI must be
-/// initialised (the 3D solve is distributed over MPI_COMM_WORLD; 2D runs on every rank alike).
+/// Runs the tool; report to `out` and the output CSV from rank 0 only. Returns 0 on success. MPI
+/// must be initialised (the 3D solve is distributed over MPI_COMM_WORLD; the small 2D problem is
+/// solved on every rank alike). Creates a PetscSession if none is alive.
 int wear_tool(const WearToolArgs& args, std::ostream& out);
 /// Same, report to std::cout.
 int wear_tool(const WearToolArgs& args);
