@@ -41,7 +41,9 @@ public:
                           Vec3(centre - d * pl.normal), Vec3(-pl.normal), radius - d,
                           Vec3::Zero()});
         }
-        for (const MeshEntry& me : meshes_) mesh_contacts(me, centre, radius, &sink<F>, &f);
+        for (const MeshEntry& me : meshes_)
+            mesh_contacts(me, centre, radius, &sink<F>,
+                          const_cast<void*>(static_cast<const void*>(&f)));
     }
 
 private:

@@ -78,7 +78,8 @@ public:
                               radius - (R_ - rho), wall_velocity(p)});
             }
             if (n_lifters() > 0) {
-                lifter_contacts(centre, radius, rotation, omega, &sink<F>, &f);
+                lifter_contacts(centre, radius, rotation, omega, &sink<F>,
+                                const_cast<void*>(static_cast<const void*>(&f)));
             }
         }
         if (centre.z() < radius) {
