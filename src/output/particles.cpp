@@ -4,6 +4,16 @@
 
 namespace mw::output {
 
+ParticleRows owned_rows(const ParticleStore& s, std::int64_t n_total) {
+    const std::size_t n = s.n_owned;
+    return ParticleRows{std::span<const GlobalId>(s.id).first(n),
+                        s.position.raw().first(3 * n),
+                        s.velocity.raw().first(3 * n),
+                        s.omega.raw().first(3 * n),
+                        std::span<const Real>(s.radius).first(n),
+                        n_total};
+}
+
 void write_final_state(H5File& f, const ParticleRows& p, double time) {
     const std::int64_t n = p.n_total;
     f.write_by_id("/particles/final/position", p.ids, p.position, 3, n, "m");

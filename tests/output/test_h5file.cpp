@@ -3,6 +3,7 @@
 // (serial) HDF5 API; atomic replace; readers; argument checks.
 #include "millwear/core/error.hpp"
 #include "millwear/output/h5file.hpp"
+#include "millwear/output/particles.hpp"
 
 #include <catch2/catch.hpp>
 #include <hdf5.h>
@@ -289,4 +290,41 @@ TEST_CASE("fewer rows than ranks, and empty datasets", "[output][mpi]") {
     const auto got = r.read_by_id("/small", want);
     CHECK(got.size() == want.size() * 2);
     if (rank_of() == 0) CHECK(got[0] == value(2, 0));
+}
+
+TEST_CASE("write_final_state from a particle store skips the ghosts", "[output][mpi]") {
+    const std::int64_t n = 40;
+    mw::ParticleStore s;
+    for (GlobalId k = rank_of(); k < n; k += size_of())
+        mw::push_particle(s, k, 0, 0.01 + 1e-4 * static_cast<double>(k), 1.0,
+                          mw::Vec3(value(k, 0), value(k, 1), value(k, 2)), mw::Vec3(1, 2, 3),
+                          mw::Vec3(-1, -2, -3));
+    s.n_owned = s.size();
+    mw::push_particle(s, 0, 0, 9.0, 1.0, mw::Vec3(9, 9, 9), mw::Vec3(9, 9, 9),
+                      mw::Vec3(9, 9, 9)); // a ghost copy of particle 0
+    const fs::path file = name("final_state");
+    {
+        H5File f = H5File::create_atomic(MPI_COMM_WORLD, file);
+        mw::output::write_final_state(f, mw::output::owned_rows(s, n), 2.5);
+        mw::output::TrajectoryWriter traj(f, n);
+        traj.append(mw::output::owned_rows(s, n), 0.5);
+        f.commit();
+    }
+    H5File r = H5File::open_read(MPI_COMM_WORLD, file);
+    const auto pos = r.read_double("/particles/final/position");
+    const auto rad = r.read_double("/particles/final/radius");
+    const auto id = r.read_int64("/particles/final/id");
+    const auto w = r.read_double("/particles/final/angular_velocity");
+    REQUIRE(pos.size() == 3 * n);
+    bool ok = true;
+    for (GlobalId k = 0; k < n; ++k) {
+        const auto i = static_cast<std::size_t>(k);
+        ok = ok && pos[3 * i] == value(k, 0) && pos[3 * i + 2] == value(k, 2) && id[i] == k &&
+             rad[i] == 0.01 + 1e-4 * static_cast<double>(k) && w[3 * i + 1] == -2.0;
+    }
+    CHECK(ok);
+    CHECK(r.units("/particles/final/angular_velocity") == "rad/s");
+    CHECK(r.attr_double("/particles/final", "time") == 2.5);
+    CHECK(r.dims("/particles/trajectory/velocity") == std::vector<hsize_t>{1, 40, 3});
+    CHECK(r.read_double("/particles/trajectory/time") == std::vector<double>{0.5});
 }

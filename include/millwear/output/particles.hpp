@@ -4,6 +4,7 @@
 /// so that a driver cannot misspell them: /particles/final/* and /particles/trajectory/*.
 /// All functions are collective (see h5file.hpp).
 #include "millwear/output/h5file.hpp"
+#include "millwear/particles/store.hpp"
 
 #include <cstdint>
 #include <span>
@@ -20,6 +21,10 @@ struct ParticleRows {
     std::span<const double> radius;           ///< m, 1 per particle
     std::int64_t n_total = 0;                 ///< particles over all ranks
 };
+
+/// The owned particles [0, n_owned) of a store as rows (spans into the store: valid while it is
+/// not resized). `n_total` is the number of particles over all ranks.
+ParticleRows owned_rows(const ParticleStore& store, std::int64_t n_total);
 
 /// /particles/final/{position, velocity, angular_velocity} [N, 3], radius [N] and id [N] (int64,
 /// row k holds k), ordered by id, and the group attribute "time" (s) read by xdmf_content().
