@@ -19,19 +19,26 @@ struct ContactFrame {
     Vec3 v_rel;
 };
 
+/// What a law returns for one contact and step. The energies are the continuous integrands of
+/// PHYSICS.md §4 evaluated with the half-step velocity v of velocity Verlet times the end-of-step
+/// velocity v_end that this contact's force produces (v_end = v + F dt/(2 m*) along n,
+/// v_t + 7/2 F_t dt/(2 m*) at the contact point), so that the books of an isolated contact close
+/// to round-off (docs/contact.md §7).
 struct ContactResult {
-    Vec3 force;    ///< force ON i [N] (j receives -force); normal plus tangential part
-    Real f_n;      ///< normal force magnitude, repulsive positive, after the tensile clamp [N]
-    Vec3 f_t;      ///< tangential force on i [N]
-    Real d_impact; ///< energy dissipated by the normal dashpot this step [J] (docs/contact.md)
-    Real
-        d_abrasion; ///< tangential dissipation: |F_t . v_t| dt sliding, C_t |v_t|^2 dt sticking [J]
-    bool sliding;   ///< the Coulomb cap was active this step
-    /// Tangential work of this step not booked as abrasion, -F_t . v_t dt - d_abrasion [J]: the
-    /// energy the bodies put into (> 0) or took back from (< 0) the tangential spring. With it the
-    /// balance is local: energy taken from the bodies = d_impact + d_abrasion + d_spring + change
-    /// of the normal elastic energy (docs/contact.md, "energy booking"). 0 when sliding against
-    /// v_t.
+    Vec3 force; ///< force ON i [N] (j receives -force); normal plus tangential part
+    Real f_n;   ///< normal force magnitude, repulsive positive, after the tensile clamp [N]
+    Vec3 f_t;   ///< tangential force on i [N]
+    /// Energy dissipated by the normal element this step [J]: the dashpot's C_n v_n v_n,end dt;
+    /// while the tensile clamp is active the released elastic energy F_el v_n dt.
+    Real d_impact;
+    /// Tangential dissipation this step [J]: sliding |F_t . v_t,end| dt (friction work),
+    /// sticking C_t v_t . v_t,end dt (tangential dashpot).
+    Real d_abrasion;
+    bool sliding; ///< the Coulomb cap was active this step
+    /// Tangential work of this step not booked as abrasion, -F_t . v_t,end dt - d_abrasion [J]: the
+    /// energy the bodies put into (> 0) or took back from (< 0) the tangential spring; 0 when
+    /// sliding against v_t. Not a wear energy. With it the balance is local: energy taken from the
+    /// bodies = d_impact + d_abrasion + d_spring + change of normal_energy().
     Real d_spring = 0;
 };
 
