@@ -493,6 +493,53 @@ void H5File::write_by_id(const std::string& path, std::span<const GlobalId> ids,
     write_rows<std::int64_t>(path, ids, rows, ncomp, n_total, units);
 }
 
+template <class T>
+std::int64_t H5File::write_cat(const std::string& path, std::span<const T> rows, int ncomp,
+                               const std::string& units) {
+    require_writable("write_concat");
+    const bool ok = ncomp >= 1 && rows.size() % static_cast<std::size_t>(std::max(ncomp, 1)) == 0;
+    if (!all_ok(comm_, ok))
+        throw std::invalid_argument(
+            fmt::format("H5File::write_concat '{}': {} values is not a multiple of ncomp {}", path,
+                        rows.size(), ncomp));
+    const auto mine = static_cast<std::int64_t>(rows.size()) / ncomp;
+    std::int64_t before = 0, total = 0;
+    MPI_Exscan(&mine, &before, 1, MPI_INT64_T, MPI_SUM, comm_);
+    if (rank_ == 0) before = 0; // MPI_Exscan leaves rank 0's result undefined
+    MPI_Allreduce(&mine, &total, 1, MPI_INT64_T, MPI_SUM, comm_);
+
+    const std::vector<hsize_t> dims = row_dims(total, ncomp);
+    const int nd = static_cast<int>(dims.size());
+    Hid space(H5Screate_simple(nd, dims.data(), nullptr), H5Sclose);
+    Hid d = create_dataset(file_.get(), path, H5Traits<T>::file(), space.get(), H5P_DEFAULT, units,
+                           final_.string());
+    if (total == 0) return 0;
+    const std::array<hsize_t, 2> start{static_cast<hsize_t>(before), 0};
+    const std::array<hsize_t, 2> count{static_cast<hsize_t>(mine), static_cast<hsize_t>(ncomp)};
+    Hid mem(H5Screate_simple(nd, count.data(), nullptr), H5Sclose);
+    if (mine == 0) {
+        H5Sselect_none(space.get());
+        H5Sselect_none(mem.get());
+    } else {
+        H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
+                            nullptr);
+    }
+    Hid xfer = collective_xfer();
+    const herr_t rc =
+        H5Dwrite(d.get(), H5Traits<T>::mem(), mem.get(), space.get(), xfer.get(), rows.data());
+    if (!all_ok(comm_, rc >= 0)) fail("writing '" + path + "' failed");
+    return total;
+}
+
+std::int64_t H5File::write_concat(const std::string& path, std::span<const double> rows, int ncomp,
+                                  const std::string& units) {
+    return write_cat<double>(path, rows, ncomp, units);
+}
+std::int64_t H5File::write_concat(const std::string& path, std::span<const std::int64_t> rows,
+                                  int ncomp, const std::string& units) {
+    return write_cat<std::int64_t>(path, rows, ncomp, units);
+}
+
 // ---------------------------------------------------------------------------------------------
 // series
 

@@ -328,3 +328,32 @@ TEST_CASE("write_final_state from a particle store skips the ghosts", "[output][
     CHECK(r.dims("/particles/trajectory/velocity") == std::vector<hsize_t>{1, 40, 3});
     CHECK(r.read_double("/particles/trajectory/time") == std::vector<double>{0.5});
 }
+
+TEST_CASE("write_concat joins the rows of the ranks in rank order", "[output][mpi]") {
+    const fs::path file = name("concat");
+    // rank r holds r + 1 rows of (r, k) pairs, rank 1 none when there are several ranks
+    std::vector<std::int64_t> rows;
+    const int mine = (size_of() > 1 && rank_of() == 1) ? 0 : rank_of() + 1;
+    for (int k = 0; k < mine; ++k) rows.insert(rows.end(), {rank_of(), k});
+    std::vector<double> one(static_cast<std::size_t>(mine), 0.5 * rank_of());
+    std::int64_t expect_total = 0;
+    for (int r = 0; r < size_of(); ++r) expect_total += (size_of() > 1 && r == 1) ? 0 : r + 1;
+    {
+        H5File f = H5File::create_atomic(MPI_COMM_WORLD, file);
+        CHECK(f.write_concat("/history/pairs", rows, 2) == expect_total);
+        CHECK(f.write_concat("/history/value", one, 1, "J") == expect_total);
+        CHECK_THROWS_AS(f.write_concat("/bad", std::vector<double>{1.0}, 2, ""),
+                        std::invalid_argument);
+        f.commit();
+    }
+    H5File r = H5File::open_read(MPI_COMM_WORLD, file);
+    CHECK(r.dims("/history/pairs") == std::vector<hsize_t>{static_cast<hsize_t>(expect_total), 2});
+    const auto all = r.read_int64("/history/pairs");
+    std::vector<std::int64_t> expect;
+    for (int q = 0; q < size_of(); ++q) {
+        const int n = (size_of() > 1 && q == 1) ? 0 : q + 1;
+        for (int k = 0; k < n; ++k) expect.insert(expect.end(), {q, k});
+    }
+    CHECK(all == expect);
+    CHECK(r.units("/history/value") == "J");
+}

@@ -135,6 +135,15 @@ public:
                      std::span<const std::int64_t> rows, int ncomp, std::int64_t n_total,
                      const std::string& units = "");
 
+    /// Rows in no id order, e.g. contact history entries for a checkpoint: the rows of rank 0,
+    /// then rank 1, ... concatenated into [sum of rows] (ncomp == 1) or [sum, ncomp], with one
+    /// collective hyperslab write. Returns the total number of rows. Read back with read_double /
+    /// read_int64 (the order depends on the decomposition; key the rows by a column of ids).
+    std::int64_t write_concat(const std::string& path, std::span<const double> rows, int ncomp,
+                              const std::string& units);
+    std::int64_t write_concat(const std::string& path, std::span<const std::int64_t> rows,
+                              int ncomp, const std::string& units = "");
+
     /// Appendable frames [T, n_total, ncomp] ([T, n_total] for ncomp == 1), chunked one frame
     /// deep, rows written by id as in write_by_id, with a [T] dataset "time" (units "s") in the
     /// same group shared by every series of that group.
@@ -197,6 +206,9 @@ private:
     template <class T>
     void write_rows(const std::string& path, std::span<const GlobalId> ids, std::span<const T> rows,
                     int ncomp, std::int64_t n_total, const std::string& units);
+    template <class T>
+    std::int64_t write_cat(const std::string& path, std::span<const T> rows, int ncomp,
+                           const std::string& units);
     template <class T> std::vector<T> read_all(const std::string& path) const;
     template <class T>
     std::vector<T> read_rows(const std::string& path, std::span<const GlobalId> ids) const;
