@@ -94,6 +94,12 @@ def plot_pdp(f, out_dir, made):
 
 def plot_lifter_forces(f, out_dir, made):
     angle = np.asarray(f["/lifters/angle_deg"], dtype=float)
+    for key in ("force_normal", "force_tangential"):
+        shape = np.atleast_2d(np.asarray(f["/lifters/" + key])).shape
+        if shape[-1] != len(angle):
+            print(f"millwear plot: /lifters/{key}: {shape} for {len(angle)} angles; skipped",
+                  file=sys.stderr)
+            return
     fig, axes = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
     for ax, key, title in zip(axes, ("force_normal", "force_tangential"),
                               ("normal", "tangential")):
