@@ -116,10 +116,16 @@ def main():
     with h5py.File(part, "w") as f:
         dset(f, "/timeseries/time", np.linspace(0, 1, 50), "s")
         dset(f, "/timeseries/power", np.linspace(0, 1, 50) ** 2, "W")
+        # lifter forces of the wrong length: skipped with a message, not a crash
+        dset(f, "/lifters/angle_deg", np.arange(360) + 0.5, "deg")
+        dset(f, "/lifters/force_normal", np.ones((2, 100)), "N")
+        dset(f, "/lifters/force_tangential", np.ones((2, 100)), "N")
     out2 = os.path.join(work, "part")
     r = run(tool, part, out2)
     if r.returncode != 0:
         errors.append(f"tool failed on the partial file: {r.stderr}")
+    if "/lifters/force_normal" not in r.stderr:
+        errors.append("no message about the mismatched lifter forces")
     e = check_png(os.path.join(out2, "timeseries.png"))
     if e:
         errors.append(e)
