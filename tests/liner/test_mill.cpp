@@ -413,3 +413,24 @@ TEST_CASE("a ball between two close lifters touches both (both sectors tested)",
         CHECK(((fi.lifter == 5 && fi.i == 8) || (fi.lifter == 4 && fi.i == -1)));
     }
 }
+
+TEST_CASE("interior heights may wear below the shell; flank nodes may not", "[liner][mill]") {
+    MillConfig cfg;
+    cfg.radius = 4.267 / 2;
+    cfg.length = 5.79;
+    cfg.n_lifters = 30;
+    GridOptions opt;
+    opt.resample = Resample::keep;
+    MillLiner m(cfg, make_grid(read_profile_csv(mesh_dir + "lethabo/unworn.csv"), cfg.length, opt));
+    std::vector<Real> h = m.grid().h;
+    const auto valley = std::min_element(h.begin() + 2, h.end() - 2) - h.begin();
+    REQUIRE(h[static_cast<std::size_t>(valley)] == 0);
+    for (auto& y : h) y -= 0.005; // every node 5 mm lower: the valley at -5 mm
+    m.set_heights(h);
+    CHECK(m.grid().h[static_cast<std::size_t>(valley)] == Approx(-0.005));
+    CHECK(mw::geometry::check_mesh_cgal(m.lifters_mesh(0.1)).valid());
+    std::vector<Real> bad = h;
+    bad[m.grid().index(0, 0)] = -0.001; // the leading flank would turn inside out
+    CHECK_THROWS_AS(m.set_heights(bad), mw::RunFailure);
+    CHECK(m.grid().h == h);
+}

@@ -58,8 +58,16 @@ public:
     void set_heights(std::span<const Real> heights);
 
     /// Calls f(const geometry::WallContact&) for every contact of the ball (centre, radius) at
-    /// mill rotation `rotation` [rad] and speed `omega` [rad/s]: shell, end walls, lifters (sector
-    /// lookup, both neighbours near a sector boundary), static meshes.
+    /// mill rotation `rotation` [rad] and speed `omega` [rad/s], in this order:
+    /// - shell (inside of rho = R): overlap = radius - (R - rho), normal = (x, y, 0)/rho, point
+    ///   R normal + z z-hat;
+    /// - lifters by ascending k (sector lookup in the reference lifter, both neighbours near a
+    ///   sector boundary; the contact rule of geometry::surface_contacts per lifter);
+    /// - end walls z = 0 (normal -z-hat, overlap = radius - z) and z = L (normal +z-hat,
+    ///   overlap = radius - (L - z));
+    /// - static meshes (wall velocity 0).
+    /// The wall velocity of shell, end walls and lifters is omega z-hat x point [m/s].
+    /// Shell and lifters are skipped with one compare when rho < wall_free_radius() - radius.
     template <class F>
     void for_each_contact(const Vec3& centre, Real radius, Real rotation, Real omega, F&& f) const {
         using geometry::WallContact;
