@@ -170,7 +170,7 @@ public:
         hsize_t frames_ = 0;
     };
     /// Collective: creates the (empty) series dataset at `path` and, if absent, its group's "time".
-    /// The Series refers to this H5File, which must outlive it.
+    /// The Series refers to this H5File, which must outlive it and stay where it is (not moved).
     Series series(const std::string& path, int ncomp, std::int64_t n_total,
                   const std::string& units);
 
