@@ -429,29 +429,49 @@ SolveReport solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V, co
             check(VecGetArray(x.v, &a), "VecGetArray");
             check(VecGetArray(xl.v, &b), "VecGetArray");
             check(VecGetArray(xu.v, &c), "VecGetArray");
-            for (int j = j0; j < j1; ++j) {
+            // Start (PHYSICS §7, "good starting values"): y' = y - depth / 2, with depth the mean
+            // removal depth V / (dx dz) of the adjacent cells. With coplanarity, the depth field
+            // is replaced by its additively separable part alpha_i + beta_j (row and column
+            // means), so the start is coplanar wherever y is.
+            std::vector<Real> D(static_cast<std::size_t>(n1) * m1, 0.0);
+            std::vector<char> energised(D.size(), 0);
+            for (int j = 0; j < m1; ++j)
                 for (int i = 0; i < n1; ++i) {
-                    // Adjacent cells (i-1..i) x (j-1..j): energy? mean removal depth?
-                    bool energised = false;
                     Real depth = 0;
                     int cnt = 0;
                     for (int ci = i - 1; ci <= i; ++ci)
                         for (int cj = j - 1; cj <= j; ++cj) {
                             if (ci < 0 || ci >= n || cj < 0 || cj >= m) continue;
-                            energised = energised || V[ci * m + cj] != 0;
+                            energised[P.col(i, j)] |= V[ci * m + cj] != 0;
                             depth += P.V[ci * m + cj] /
                                      ((P.s[ci + 1] - P.s[ci]) * (P.z[cj + 1] - P.z[cj]));
                             ++cnt;
                         }
-                    depth /= cnt;
+                    D[P.col(i, j)] = depth / cnt;
+                }
+            if (w.coplanarity != Coplanarity::off) {
+                std::vector<Real> row(n1, 0.0), colm(m1, 0.0);
+                Real all = 0;
+                for (int j = 0; j < m1; ++j)
+                    for (int i = 0; i < n1; ++i) {
+                        row[i] += D[P.col(i, j)] / m1;
+                        colm[j] += D[P.col(i, j)] / n1;
+                        all += D[P.col(i, j)] / (n1 * m1);
+                    }
+                for (int j = 0; j < m1; ++j)
+                    for (int i = 0; i < n1; ++i) D[P.col(i, j)] = row[i] + colm[j] - all;
+            }
+            for (int j = j0; j < j1; ++j) {
+                for (int i = 0; i < n1; ++i) {
                     const Real y0 = P.y0[P.col(i, j)];
                     Real lo = std::min(y_min / u, y0);
                     Real hi = w.negative_wear == NegativeWear::bound ? y0 : PETSC_INFINITY;
-                    if (!energised) lo = hi = y0;
+                    if (!energised[P.col(i, j)]) lo = hi = y0;
                     const auto k = static_cast<std::size_t>((j - j0) * n1 + i);
                     b[k] = lo;
                     c[k] = hi;
-                    a[k] = std::clamp(y0 - 0.5 * depth, lo, std::max(lo, std::min(hi, y0)));
+                    a[k] =
+                        std::clamp(y0 - 0.5 * D[P.col(i, j)], lo, std::max(lo, std::min(hi, y0)));
                 }
             }
             check(VecRestoreArray(x.v, &a), "VecRestoreArray");
