@@ -137,7 +137,7 @@ void Engine::pair_forces(const Law& law, const Table& table) {
     const bool rec = recording_;
     const bool book_balls = rec && cfg_.book.ball_energies;
     const bool spectra = rec && cfg_.book.spectra;
-    Real d_imp = 0, d_abr = 0, max_ratio = max_overlap_ratio_;
+    Real d_imp = 0, d_abr = 0, d_spr = 0, max_ratio = max_overlap_ratio_;
     const std::size_t np = pairs_.size();
     for (std::size_t k = 0; k < np; ++k) {
         const auto a = static_cast<std::size_t>(pairs_.a[k]);
@@ -173,6 +173,7 @@ void Engine::pair_forces(const Law& law, const Table& table) {
         p.torque[b] += lever_b.cross(Vec3(-r.force));
         d_imp += r.d_impact;
         d_abr += r.d_abrasion;
+        d_spr += r.d_spring;
         if (book_balls) {
             p.e_impact[a] += 0.5 * r.d_impact;
             p.e_impact[b] += 0.5 * r.d_impact;
@@ -183,6 +184,7 @@ void Engine::pair_forces(const Law& law, const Table& table) {
     }
     ledger_.impact[kind_ball_ball] += d_imp;
     ledger_.abrasion[kind_ball_ball] += d_abr;
+    ledger_.spring_work += d_spr;
     if (rec) {
         ledger_.rec_impact[kind_ball_ball] += d_imp;
         ledger_.rec_abrasion[kind_ball_ball] += d_abr;
@@ -239,6 +241,7 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
             const int kind = kind_index(c.kind);
             ledger_.impact[static_cast<std::size_t>(kind)] += r.d_impact;
             ledger_.abrasion[static_cast<std::size_t>(kind)] += r.d_abrasion;
+            ledger_.spring_work += r.d_spring;
             if (rec) {
                 ledger_.rec_impact[static_cast<std::size_t>(kind)] += r.d_impact;
                 ledger_.rec_abrasion[static_cast<std::size_t>(kind)] += r.d_abrasion;
@@ -330,9 +333,9 @@ void Engine::check_health() {
     // run with a clear message; the driver catches RunFailure, checkpoints and exits 1.
     Real local_bad = 0;
     std::int64_t local_escaped = 0;
-    const bool mill = walls_.is_mill();
-    Real r_limit = 0;
-    if (mill) r_limit = walls_.mill()->liner.radius();
+    const MillWalls* mw = walls_.mill();
+    const bool mill = mw != nullptr;
+    const Real r_limit = mill ? mw->liner.radius() : 0.0;
     for (std::size_t i = 0; i < store_.n_owned; ++i) {
         const Vec3 x = store_.position[i];
         if (!std::isfinite(x.x()) || !std::isfinite(x.y()) || !std::isfinite(x.z()) ||
@@ -371,7 +374,10 @@ void Engine::rebuild_with(std::vector<HistoryEntry> hist) {
     if (cfg_.rebalance_every > 0 && decomp_.size() > 1 && rebuilds_ % cfg_.rebalance_every == 0) {
         std::vector<Real> z(store_.n_owned), cost(store_.n_owned, 1.0);
         for (std::size_t i = 0; i < store_.n_owned; ++i) z[i] = store_.position[i].z();
-        decomp_.rebalance(z, cost, cutoff_);
+        // Slabs thinner than the cutoff still work (ghosts then come from two slabs away), so
+        // the floor only stops a slab from vanishing when the charge is short.
+        const Real floor = std::min(cutoff_, 0.5 * (cfg_.z_max - cfg_.z_min) / decomp_.size());
+        decomp_.rebalance(z, cost, floor);
     }
     decomp_.migrate(store_, hist);
     if (cfg_.sort_every > 0 && rebuilds_ % cfg_.sort_every == 0)
@@ -440,8 +446,7 @@ EnergyState Engine::energy() const {
                                               p.radius[a] * p.radius[b] / rsum,
                                               p.mass[a] * p.mass[b] / (p.mass[a] + p.mass[b]),
                                               Vec3::Zero()};
-                stored += law.stored_energy(table(p.material[a], p.material[b]), f,
-                                            pair_state_[k]);
+                stored += law.normal_energy(table(p.material[a], p.material[b]), f);
             }
             for (const auto& w : wall_prev_) {
                 const auto i = static_cast<std::size_t>(w.ball);
@@ -451,8 +456,8 @@ EnergyState Engine::energy() const {
                                             const contact::ContactFrame f{c.normal, c.overlap,
                                                                           p.radius[i], p.mass[i],
                                                                           Vec3::Zero()};
-                                            stored += law.stored_energy(
-                                                table(p.material[i], c.material), f, w.state);
+                                            stored += law.normal_energy(
+                                                table(p.material[i], c.material), f);
                                         });
             }
         },
@@ -465,7 +470,7 @@ EnergyState Engine::energy() const {
     for (int k = 0; k < n_contact_kinds; ++k)
         diss += ledger_.impact[static_cast<std::size_t>(k)] +
                 ledger_.abrasion[static_cast<std::size_t>(k)];
-    e.dissipated = diss;
+    e.dissipated = diss + ledger_.spring_work;
     e.drive_work = ledger_.drive_work;
     std::vector<Real> v{e.kinetic, e.potential, e.stored, e.dissipated, e.drive_work};
     decomp_.comm().sum_in_place(v);

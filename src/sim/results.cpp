@@ -25,29 +25,8 @@ void sum_in_place(MPI_Comm comm, std::vector<Real>& v) {
         MPI_Allreduce(MPI_IN_PLACE, v.data(), static_cast<int>(v.size()), MPI_DOUBLE, MPI_SUM,
                       comm);
 }
-void sum_in_place(MPI_Comm comm, std::vector<std::int64_t>& v) {
-    if (!v.empty())
-        MPI_Allreduce(MPI_IN_PLACE, v.data(), static_cast<int>(v.size()), MPI_INT64_T, MPI_SUM,
-                      comm);
-}
-Real sum(MPI_Comm comm, Real v) {
-    Real out = v;
-    MPI_Allreduce(&v, &out, 1, MPI_DOUBLE, MPI_SUM, comm);
-    return out;
-}
-std::int64_t sum(MPI_Comm comm, std::int64_t v) {
-    std::int64_t out = v;
-    MPI_Allreduce(&v, &out, 1, MPI_INT64_T, MPI_SUM, comm);
-    return out;
-}
 constexpr Real nan = std::numeric_limits<Real>::quiet_NaN();
 
-/// Mill angle of a point: theta = atan2(-x, y) in [0, 2 pi) (PHYSICS.md §1).
-Real mill_angle(Real x, Real y) {
-    Real t = std::atan2(-x, y);
-    if (t < 0) t += 2 * pi;
-    return t;
-}
 
 } // namespace
 

@@ -47,7 +47,9 @@ Real mean_finite(std::span<const Real> v, Real* sd = nullptr) {
 
 void RunRecorder::write_mill(Engine& eng) {
     const MPI_Comm comm = eng.comm();
-    const MillWalls& mw_ = *eng.walls().mill();
+    const MillWalls* mill = eng.walls().mill();
+    if (mill == nullptr) return;
+    const MillWalls& mw_ = *mill;
     const liner::MillLiner& liner = mw_.liner;
     Ledger& L = eng.ledger();
     const int nl = liner.n_lifters();

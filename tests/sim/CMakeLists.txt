@@ -1,2 +1,29 @@
 mw_add_test(NAME test_engine SOURCES test_engine.cpp LIBS mw::sim RANKS 1 2 LABELS engine
             TIMEOUT 600)
+mw_add_test(NAME test_run SOURCES test_run.cpp LIBS mw::sim RANKS 1 2 LABELS engine)
+
+# The command line: exit codes and messages (INTERFACE.md).
+set(EXPECT ${PROJECT_SOURCE_DIR}/tests/support/expect.sh)
+set(DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
+add_test(NAME cli.dt_above_limit_refused
+         COMMAND ${EXPECT} 2 "scene\\.dt.*(stability limit|must be <=)" -- $<TARGET_FILE:millwear> check
+                 ${DATA}/dt_too_large.toml)
+add_test(NAME cli.run_dt_above_limit_refused
+         COMMAND ${EXPECT} 2 "scene\\.dt" -- $<TARGET_FILE:millwear> run ${DATA}/dt_too_large.toml
+                 -o ${CMAKE_CURRENT_BINARY_DIR}/never.h5)
+add_test(NAME cli.missing_case_file
+         COMMAND ${EXPECT} 2 "no_such_case\\.toml" -- $<TARGET_FILE:millwear> check
+                 ${DATA}/no_such_case.toml)
+add_test(NAME cli.bad_override
+         COMMAND ${EXPECT} 2 "scene\\.dt_fraction" -- $<TARGET_FILE:millwear> check
+                 ${DATA}/drop.toml --set scene.dt_fraction=0.9)
+add_test(NAME cli.check_generic
+         COMMAND ${EXPECT} 0 "particles: 4" -- $<TARGET_FILE:millwear> check ${DATA}/drop.toml)
+add_test(NAME cli.run_generic.np2
+         COMMAND ${EXPECT} 0 "wrote" -- ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2
+                 ${MW_MPIEXEC_EXTRA_FLAGS} $<TARGET_FILE:millwear> run ${DATA}/drop.toml
+                 -o ${CMAKE_CURRENT_BINARY_DIR}/drop_np2.h5)
+set_tests_properties(cli.dt_above_limit_refused cli.run_dt_above_limit_refused
+  cli.missing_case_file cli.bad_override cli.check_generic cli.run_generic.np2
+  PROPERTIES LABELS "cli" TIMEOUT 120)
+set_tests_properties(cli.run_generic.np2 PROPERTIES PROCESSORS 2)

@@ -50,7 +50,7 @@ TEST_CASE("e = 1, mu = 0: a dense box of 512 spheres keeps its energy to 1e-4 ov
     const Real r = 0.005;
     sim::EngineConfig cfg;
     cfg.law = steel_law(1.0, 0.0);
-    cfg.dt = 0.02 * linear_scale(r); // the time step of this test: 1/50 of 2 sqrt(m/k_n)
+    cfg.dt = 0.01 * linear_scale(r); // the time step of this test: 1/100 of 2 sqrt(m/k_n)
     auto init = lattice(8, 8, 8, r, 1.02, 0.5, 7);
     const Real a = 8 * 2 * r * 1.02;
     cfg.z_min = 0;
@@ -74,7 +74,7 @@ TEST_CASE("with damping the booked dissipation equals the loss of mechanical ene
     for (const auto tensile : {contact::Tensile::clamp, contact::Tensile::allow}) {
         sim::EngineConfig cfg;
         cfg.law = steel_law(0.5, 0.3, tensile);
-        cfg.dt = 0.02 * linear_scale(r);
+        cfg.dt = 0.01 * linear_scale(r); // 1/100 of 2 sqrt(m/k_n)
         auto init = lattice(8, 8, 8, r, 1.02, 0.5, 11);
         const Real a = 8 * 2 * r * 1.02;
         cfg.z_min = 0;

@@ -45,8 +45,10 @@ struct EngineConfig {
 struct EnergyState {
     Real kinetic = 0;   ///< translational + rotational
     Real potential = 0; ///< -m g . x
-    Real stored = 0;    ///< elastic energy in the contact springs
-    Real dissipated = 0; ///< impact + abrasion since the start
+    Real stored = 0;    ///< elastic energy of the normal springs
+    /// impact + abrasion since the start, plus the tangential work that went into tangential
+    /// springs (Ledger::spring_work), so that the balance closes with `stored` normal-only
+    Real dissipated = 0;
     Real drive_work = 0; ///< work done by the moving walls on the balls since the start
     /// mechanical + dissipated - drive work: constant for an exact integrator
     Real total() const { return kinetic + potential + stored + dissipated - drive_work; }

@@ -78,6 +78,10 @@ struct Ledger {
     std::array<Real, n_contact_kinds> impact{};   ///< impact energy by contact kind, whole run [J]
     std::array<Real, n_contact_kinds> abrasion{}; ///< abrasion energy by contact kind [J]
     Real drive_work = 0;  ///< work of the moving walls on the balls, whole run [J]
+    /// Tangential work that is not abrasion (it went into or came out of tangential springs,
+    /// including what a sliding reset discards), whole run [J]. Closes the energy balance with
+    /// the normal elastic energy as the stored energy; never booked on facets or balls.
+    Real spring_work = 0;
     Real torque_now = 0;  ///< drive torque of the last step (rank-local part) [N m]
 
     // ---- recording window only -----------------------------------------------------------

@@ -36,9 +36,13 @@ public:
     const geometry::StaticWalls* statics() const noexcept {
         return std::get_if<geometry::StaticWalls>(&v_);
     }
-    Real omega() const noexcept { return is_mill() ? mill()->omega : 0.0; }
+    Real omega() const noexcept {
+        const MillWalls* m = mill();
+        return m ? m->omega : 0.0;
+    }
     Real rotation(Real t) const noexcept {
-        return is_mill() ? mill()->rotation0 + mill()->omega * t : 0.0;
+        const MillWalls* m = mill();
+        return m ? m->rotation0 + m->omega * t : 0.0;
     }
     int n_slots() const {
         return std::visit([](const auto& w) { return slots(w); }, v_);
@@ -46,7 +50,10 @@ public:
     int n_facets() const {
         return std::visit([](const auto& w) { return facets(w); }, v_);
     }
-    int n_lifters() const { return is_mill() ? mill()->liner.n_lifters() : 0; }
+    int n_lifters() const {
+        const MillWalls* m = mill();
+        return m ? m->liner.n_lifters() : 0;
+    }
 
     /// f(const WallContact&) for every contact of the sphere with any wall at time t.
     template <class F>
