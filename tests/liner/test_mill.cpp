@@ -152,6 +152,13 @@ TEST_CASE("mill liner: facet numbering, cells and flanks", "[liner][mill]") {
         }
         CHECK(fi.area > 0);
     }
+    Real cells = 0;
+    for (int i = 0; i < n; ++i) {
+        for (int j = 0; j < mz; ++j) cells += m.cell_area(i, j);
+    }
+    CHECK(cells == Approx(area_top).epsilon(1e-14));
+    CHECK(m.cell_area(0, 1) ==
+          Approx(m.facet(2 * (0 * mz + 1)).area + m.facet(2 * (0 * mz + 1) + 1).area));
     // Top of one lifter: chords of the arc of 22 mm at radius R - h, times L.
     const Real rho = 0.275 - 0.022, dth = 0.022 / 0.275;
     CHECK(area_top == Approx(2 * rho * std::sin(dth / 2) * 0.023).epsilon(1e-3));

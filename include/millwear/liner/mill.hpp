@@ -116,6 +116,12 @@ public:
     int n_lifters() const noexcept { return cfg_.n_lifters; }
     int facets_per_lifter() const noexcept { return reference_.n_triangles(); }
     const FacetInfo& facet(int global) const { return facets_[static_cast<std::size_t>(global)]; }
+    /// Surface area of wear cell (i, j) of one lifter: its two top facets [m^2].
+    Real cell_area(int i, int j) const {
+        const int f = 2 * (i * grid_.m() + j);
+        return facets_[static_cast<std::size_t>(f)].area +
+               facets_[static_cast<std::size_t>(f) + 1].area;
+    }
     /// Largest node height of the lifters [m] (0 without lifters).
     Real h_max() const noexcept { return h_max_; }
     /// Balls with rho < wall_free_radius() - radius touch neither shell nor lifters [m].
