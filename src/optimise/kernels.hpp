@@ -32,6 +32,10 @@ struct Problem3D {
     std::vector<Real> y0; ///< column-major
     std::vector<Real> V;  ///< index i * m + j
     Weights w;
+    /// Method of multipliers for Coplanarity::enforce: when rho > 0 the term
+    /// sum_cells (mult c + rho/2 c^2) is added (c in thesis units, mult index i * m + j).
+    std::vector<Real> mult;
+    Real rho = 0;
     int col(int i, int j) const { return j * (n + 1) + i; }
 };
 Problem3D make_problem(const Grid3D& g, std::span<const Real> V, const Weights& w);

@@ -267,6 +267,15 @@ Real eval_3d(const Problem3D& P, int j_begin, int j_end, int jw0, const Real* xw
                 G(i + 1, j, -d);
                 G(i + 1, j + 1, d);
                 G(i, j + 1, -d);
+            } else if (w.coplanarity == Coplanarity::enforce && P.rho > 0) {
+                const Real cp = X(i, j) - X(i + 1, j) + X(i + 1, j + 1) - X(i, j + 1);
+                const Real mu = P.mult[i * m + j];
+                T.coplanarity += mu * cp + 0.5 * P.rho * cp * cp;
+                const Real d = mu + P.rho * cp;
+                G(i, j, d);
+                G(i + 1, j, -d);
+                G(i + 1, j + 1, d);
+                G(i, j + 1, -d);
             }
         }
     }

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <exception>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 
@@ -76,6 +77,11 @@ public:
 private:
     PetscOptions opts_ = nullptr;
 };
+
+/// Newton steps of TAOBNLS by a direct sparse LU of the (reduced) Hessian: the default Steihaug
+/// CG needs thousands of iterations once lambda or the coplanarity penalty is stiff (19 s vs
+/// 0.19 s on a 22 x 41 grid with enforced coplanarity).
+constexpr const char* kDirect = "-tao_bnk_ksp_type preonly -tao_bnk_pc_type lu";
 
 void require_session() {
     if (!PetscSession::initialized())
@@ -346,7 +352,7 @@ SolveReport solve_2d(const Profile2D& p, std::span<const Real> V, const Weights&
     }
     SolveReport rep;
     {
-        SolveOptions opts("", tao_options);
+        SolveOptions opts(kDirect, tao_options);
         VecH x, xl, xu;
         check(VecCreateSeq(PETSC_COMM_SELF, nn, &x.v), "VecCreateSeq");
         check(VecDuplicate(x.v, &xl.v), "VecDuplicate");
@@ -396,7 +402,14 @@ SolveReport solve_2d(const Profile2D& p, std::span<const Real> V, const Weights&
     return rep;
 }
 
-// ---- solve_3d -------------------------------------------------------------------------------
+// ---- solve_3d ----
+
+namespace {
+constexpr Real kRho = 1e4;           ///< initial multiplier-method penalty (thesis units^-2)
+constexpr Real kRhoMax = 1e8;        ///< largest penalty the method stiffens to
+constexpr Real kCoplanarTol = 1e-10; ///< m, largest coplanarity residual accepted
+constexpr int kMaxOuter = 50;        ///< multiplier updates at most
+} // namespace
 
 SolveReport solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V, const Weights& w,
                      Real y_min, const std::string& tao_options) {
@@ -407,8 +420,11 @@ SolveReport solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V, co
     int rank = 0, size = 1;
     MPI_Comm_rank(comm, &rank);
     MPI_Comm_size(comm, &size);
-    const auto P = detail::make_problem(g, V, w);
+    auto P = detail::make_problem(g, V, w);
     const int n = P.n, m = P.m, n1 = n + 1, m1 = m + 1;
+    const bool enforce = w.coplanarity == Coplanarity::enforce;
+    const bool almm = enforce && w.enforce_method == Weights::Enforce::almm;
+    const bool multipliers = enforce && !almm;
     const Real u = w.length_unit;
     const int j0 = first_column(m1, rank, size), j1 = first_column(m1, rank + 1, size);
     const int jw0 = j0, jw1 = std::min(j1 + 2, m1);
@@ -418,8 +434,11 @@ SolveReport solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V, co
     {
         // ALMM: capping the penalty parameter at 1e4 keeps the BQNLS subproblems well conditioned
         // (5x faster on the test grids, residual still < 1e-9 m; see docs/wear.md).
-        SolveOptions opts(w.coplanarity == Coplanarity::enforce ? "-tao_almm_mu_max 1e4" : "",
-                          tao_options);
+        int csize = 1;
+        MPI_Comm_size(comm, &csize);
+        const std::string newton =
+            std::string(kDirect) + (csize > 1 ? " -tao_bnk_pc_factor_mat_solver_type mumps" : "");
+        SolveOptions opts(almm ? "-tao_almm_mu_max 1e4" : newton, tao_options);
         VecH x, xl, xu, xw, xall;
         check(VecCreateMPI(comm, nloc, PETSC_DETERMINE, &x.v), "VecCreateMPI");
         check(VecDuplicate(x.v, &xl.v), "VecDuplicate");
@@ -494,7 +513,7 @@ SolveReport solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V, co
         VecH ce;
         MatH J;
         CtxEq eq{nullptr};
-        if (w.coplanarity == Coplanarity::enforce) {
+        if (almm) {
             // Constraint rows: cell (i, j), global row j * n + i, owned with the cell column j.
             const int c0 = std::min(j0, m), c1 = std::min(j1, m);
             const PetscInt rloc = static_cast<PetscInt>(n) * (c1 - c0);
@@ -532,23 +551,68 @@ SolveReport solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V, co
               "MatCreateAIJ");
         check(MatSetOption(H.m, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE), "MatSetOption");
         check(TaoSetHessian(tao.t, H.m, H.m, hess_3d, &ctx), "TaoSetHessian");
-        if (w.coplanarity != Coplanarity::enforce) {
+        if (!almm) {
             check(TaoSetType(tao.t, TAOBNLS), "TaoSetType");
             check(TaoSetMaximumIterations(tao.t, 1000), "TaoSetMaximumIterations");
         }
+        // Rounding floor of the gradient norm: the stiff coplanarity terms (weight w) amplify
+        // the rounding of c ~ eps |y| by 2 w, summed over N nodes; gatol never asks for less.
+        Real ymax = 1;
+        for (Real v : P.y0) ymax = std::max(ymax, std::abs(v));
+        auto gatol_for = [&](Real stiff) {
+            return std::max(1e-9, 10 * std::sqrt(static_cast<Real>(n1) * m1) * 2.2e-16 * ymax *
+                                      (1 + 2 * stiff));
+        };
+        const Real stiff = multipliers                             ? kRho
+                           : w.coplanarity == Coplanarity::penalty ? w.coplanarity_weight
+                                                                   : 0.0;
+        check(TaoSetTolerances(tao.t, gatol_for(stiff), 1e-14, 0.0), "TaoSetTolerances");
         check(TaoSetFromOptions(tao.t), "TaoSetFromOptions");
-        check(TaoSolve(tao.t), "TaoSolve");
-        rep.converged_reason = reason_name(tao.t, rep.iterations);
-
-        // Gather the solution to every rank (column-major), then report in the input layout.
+        if (multipliers) {
+            P.mult.assign(static_cast<std::size_t>(n) * m, 0.0);
+            P.rho = kRho;
+        }
         ScatterH all;
         check(VecScatterCreateToAll(x.v, &all.s, &xall.v), "VecScatterCreateToAll");
-        check(VecScatterBegin(all.s, x.v, xall.v, INSERT_VALUES, SCATTER_FORWARD), "scatter");
-        check(VecScatterEnd(all.s, x.v, xall.v, INSERT_VALUES, SCATTER_FORWARD), "scatter");
-        const PetscScalar* xs = nullptr;
-        check(VecGetArrayRead(xall.v, &xs), "VecGetArrayRead");
-        std::vector<Real> xf(xs, xs + static_cast<std::size_t>(n1) * m1);
-        check(VecRestoreArrayRead(xall.v, &xs), "VecRestoreArrayRead");
+        std::vector<Real> xf(static_cast<std::size_t>(n1) * m1);
+        int outer = 0;
+        Real cprev = std::numeric_limits<Real>::max();
+        for (;; ++outer) {
+            check(TaoSolve(tao.t), "TaoSolve");
+            int it = 0;
+            rep.converged_reason = reason_name(tao.t, it);
+            rep.iterations += it;
+            // Gather the solution to every rank (column-major).
+            check(VecScatterBegin(all.s, x.v, xall.v, INSERT_VALUES, SCATTER_FORWARD), "scatter");
+            check(VecScatterEnd(all.s, x.v, xall.v, INSERT_VALUES, SCATTER_FORWARD), "scatter");
+            const PetscScalar* xs = nullptr;
+            check(VecGetArrayRead(xall.v, &xs), "VecGetArrayRead");
+            std::copy(xs, xs + xf.size(), xf.begin());
+            check(VecRestoreArrayRead(xall.v, &xs), "VecRestoreArrayRead");
+            if (!multipliers) break;
+            // Method of multipliers: mult += rho c, until max |c| <= kCoplanarTol (m). Every rank
+            // updates from the same gathered vector, so the multipliers agree everywhere.
+            Real cmax = 0;
+            const Real rho = P.rho;
+            for (int i = 0; i < n; ++i)
+                for (int j = 0; j < m; ++j) {
+                    const Real c = xf[P.col(i, j)] - xf[P.col(i + 1, j)] + xf[P.col(i + 1, j + 1)] -
+                                   xf[P.col(i, j + 1)];
+                    cmax = std::max(cmax, std::abs(c));
+                    P.mult[i * m + j] += rho * c;
+                }
+            if (cmax * u <= kCoplanarTol || outer >= kMaxOuter) break;
+            // Standard augmented-Lagrangian safeguard: if the residual did not fall by 4, stiffen.
+            if (cmax > 0.25 * cprev) {
+                P.rho = std::min(10 * P.rho, kRhoMax);
+                check(TaoSetTolerances(tao.t, gatol_for(P.rho), 1e-14, 0.0), "TaoSetTolerances");
+            }
+            cprev = cmax;
+        }
+        if (multipliers) {
+            rep.converged_reason += fmt::format(" ({} multiplier updates)", outer);
+            P.rho = 0; // report S^2 without the Lagrangian terms
+        }
         Terms t;
         detail::eval_3d(P, 0, m1, 0, xf.data(), nullptr, &t);
         fill_terms(rep, t);

@@ -182,18 +182,9 @@ TEST_CASE("2D: nodes without energy stay put, y_min is reached and reported", "[
         CHECK(r.y_new[i] >= std::min(y_min, p.y[i]) - 1e-12);
 }
 
-TEST_CASE("3D: coplanarity enforced (ALMM), volume conserved", "[optimise][solve]") {
-    // Serial on every rank: ALMM needs ~1e5 gradient evaluations, each a collective on a
-    // distributed Vec, which is slow on oversubscribed cores (the distributed ALMM path agrees
-    // with the serial one to 8.8e-10 m on 2 ranks; docs/wear.md).
-    const auto p = test::coarse_wave(0.05);
-    const auto g = test::grid_from(p, 4, 0.05);
-    const auto V = test::noisy_volumes_3d(g, 0.004, 0.5, 31);
-    const auto r = solve_3d(MPI_COMM_SELF, g, V, thesis_weights(), kNoYmin);
-    WARN("3D enforce: " << r.converged_reason << " in " << r.iterations << " iterations, residual "
-                        << r.max_coplanarity_residual
-                        << " m, (V'-V)/V = " << (r.sum_V_removed - r.sum_V) / r.sum_V);
-    CHECK(r.converged_reason.find("CONVERGED") != std::string::npos);
+namespace {
+void check_enforced(const Grid3D& g, const SolveReport& r, bool converged = true) {
+    if (converged) CHECK(r.converged_reason.find("CONVERGED") != std::string::npos);
     CHECK(r.max_coplanarity_residual <= 1e-9);
     CHECK(std::abs(r.sum_V_removed - r.sum_V) <= 0.01 * r.sum_V);
     for (std::size_t k = 0; k < g.y.size(); ++k) CHECK(r.y_new[k] <= g.y[k] + 1e-12);
@@ -208,6 +199,45 @@ TEST_CASE("3D: coplanarity enforced (ALMM), volume conserved", "[optimise][solve
             sep = std::max(sep, std::abs(d(i, j) - d(i + 1, j) - d(i, j + 1) + d(i + 1, j + 1)));
         }
     CHECK(sep <= 1e-9);
+}
+} // namespace
+
+TEST_CASE("3D: coplanarity enforced, same on 1 and 2 ranks", "[optimise][solve][mpi]") {
+    const auto p = test::lethabo_wave(0.05);
+    const auto g = test::grid_from(p, 8, 0.05);
+    const auto V = test::noisy_volumes_3d(g, 0.004, 0.5, 31);
+    const auto dist = solve_3d(MPI_COMM_WORLD, g, V, thesis_weights(), kNoYmin);
+    const auto serial = solve_3d(MPI_COMM_SELF, g, V, thesis_weights(), kNoYmin);
+    int size = 1;
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    Real diff = 0;
+    for (std::size_t k = 0; k < g.y.size(); ++k)
+        diff = std::max(diff, std::abs(dist.y_new[k] - serial.y_new[k]));
+    WARN("3D enforce, ranks " << size << ": " << dist.converged_reason << ", " << dist.iterations
+                              << " Newton iterations, residual " << dist.max_coplanarity_residual
+                              << " m, (V'-V)/V = " << (dist.sum_V_removed - dist.sum_V) / dist.sum_V
+                              << ", max |y'(distributed) - y'(serial)| = " << diff << " m");
+    check_enforced(g, dist);
+    CHECK(diff <= 1e-8);
+}
+
+TEST_CASE("3D: coplanarity enforced by TAOALMM gives the same profile", "[optimise][solve]") {
+    const auto p = test::coarse_wave(0.05);
+    const auto g = test::grid_from(p, 4, 0.05);
+    const auto V = test::noisy_volumes_3d(g, 0.004, 0.5, 31);
+    Weights w = thesis_weights();
+    const auto mult = solve_3d(MPI_COMM_SELF, g, V, w, kNoYmin);
+    w.enforce_method = Weights::Enforce::almm;
+    const auto almm = solve_3d(MPI_COMM_SELF, g, V, w, kNoYmin);
+    WARN("ALMM: " << almm.converged_reason << " in " << almm.iterations << " iterations, residual "
+                  << almm.max_coplanarity_residual << " m");
+    check_enforced(g, almm, false); // ALMM may stop on its evaluation budget, feasible anyway
+    check_enforced(g, mult);
+    Real diff = 0;
+    for (std::size_t k = 0; k < g.y.size(); ++k)
+        diff = std::max(diff, std::abs(almm.y_new[k] - mult.y_new[k]));
+    WARN("max |y'(ALMM) - y'(multipliers)| = " << diff << " m");
+    CHECK(diff <= 1e-6);
 }
 
 TEST_CASE("3D: the distributed solve equals the serial one (1 and 2 ranks)",

@@ -108,7 +108,7 @@ TEST_CASE("wear tool, 2D: thesis cm table and energy CSV in, new heights out", "
     CHECK(removed == Approx(sumV).epsilon(0.01));
 }
 
-TEST_CASE("wear tool, 3D: HDF5 energy map, calibrated rate, distributed solve",
+TEST_CASE("wear tool, 3D: HDF5 energy map, calibrated rate, distributed enforced solve",
           "[wear][tool][mpi]") {
     const auto p = test::coarse_wave(0.05);
     const int m = 5;
@@ -134,7 +134,6 @@ TEST_CASE("wear tool, 3D: HDF5 energy map, calibrated rate, distributed solve",
     a.output_csv = "tool3d_out.csv";
     a.target_area_fraction = 0.2;
     a.steps = 4;
-    a.weights.coplanarity = optimise::Coplanarity::off;
     std::ostringstream report;
     CHECK(wear::wear_tool(a, report) == 0);
     MPI_Barrier(MPI_COMM_WORLD);

@@ -41,6 +41,9 @@ struct Weights {
     Real coplanarity_weight = 1e6; ///< weight of sum c^2 for Coplanarity::penalty
     NegativeWear negative_wear = NegativeWear::bound;
     Real length_unit = 0.01; ///< m; the length in which S^2 is evaluated (see the file comment)
+    /// How Coplanarity::enforce is solved in 3D: the method of multipliers around TAO's bounded
+    /// Newton solver (default, fast), or TAOALMM (PETSc's augmented Lagrangian, first order).
+    enum class Enforce { multipliers, almm } enforce_method = Enforce::multipliers;
 };
 
 /// A 2D lifter cross-section: nodes s_0 < ... < s_n (m, arc length from the leading edge) with
