@@ -27,3 +27,5 @@ set_tests_properties(cli.dt_above_limit_refused cli.run_dt_above_limit_refused
   cli.missing_case_file cli.bad_override cli.check_generic cli.run_generic.np2
   PROPERTIES LABELS "cli" TIMEOUT 120)
 set_tests_properties(cli.run_generic.np2 PROPERTIES PROCESSORS 2)
+mw_add_test(NAME test_mill SOURCES test_mill.cpp LIBS mw::sim RANKS 1 2 LABELS engine mill
+            TIMEOUT 600)

@@ -1,6 +1,9 @@
 // Engine-level verification: energy conservation and booking, rank-count independence,
 // conservation through migration (issue 2, item 8).
 #include "engine_fixtures.hpp"
+#include "millwear/charge/charge.hpp"
+#include "millwear/liner/lifter_grid.hpp"
+#include "millwear/liner/mill.hpp"
 #include "millwear/integrate/verlet.hpp"
 
 #include <catch2/catch.hpp>
@@ -91,32 +94,55 @@ TEST_CASE("with damping the booked dissipation equals the loss of mechanical ene
     }
 }
 
-TEST_CASE("1 rank and N ranks give the same positions after 100 steps of a dense 2000-ball bed",
-          "[engine][mpi]") {
-    int rank = 0;
-    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-    const Real r = 0.005;
+TEST_CASE("1 rank and N ranks give the same positions after 100 steps of a 2000-ball tumbling mill",
+          "[engine][mpi][mill]") {
+    const Real r = 0.004;
     sim::EngineConfig cfg;
     cfg.law = steel_law(0.5, 0.3);
+    cfg.law.materials.push_back({"liner", 7800.0, 2.0e11, 0.3});
+    cfg.law.pairs = {{0.3, 0.5}, {0.4, 0.4}, {0.4, 0.4}, {0.3, 0.5}};
     cfg.dt = 0.1 * linear_scale(r);
-    auto init = lattice(10, 10, 20, r, 1.001, 0.8, 3, 0.2);
-    const Real a = 10 * 2 * r * 1.001, c = 20 * 2 * r * 1.001;
     cfg.z_min = 0;
-    cfg.z_max = c;
+    cfg.z_max = 0.12;
     cfg.rebalance_every = 1;
-    sim::Engine par(MPI_COMM_WORLD, cfg, sim::Walls(box_walls(a, a, c)), init);
+    // A 0.2 m mill with 8 square lifters turning at 2 x critical speed, its charge thrown about
+    // by random initial velocities: a dense, colliding, moving bed.
+    liner::MillConfig mc;
+    mc.radius = 0.1;
+    mc.length = 0.12;
+    mc.n_lifters = 8;
+    mc.shell_material = mc.end_wall_material = mc.lifter_material = 1;
+    mc.clearance = 2 * r;
+    liner::GridOptions go;
+    go.segments = 6;
+    liner::MillLiner liner(mc, liner::make_grid(liner::rectangle_profile(0.012, 0.012), 0.12, go));
+    charge::ChargeRequest req;
+    req.sizes = {{2 * r, 0.6}, {1.6 * r, 0.4}};
+    req.count = 2000;
+    const auto balls = charge::place(req, {0.1, 0.12, liner.wall_free_radius()});
+    std::mt19937_64 rng(4);
+    std::uniform_real_distribution<Real> u(-1.0, 1.0);
+    std::vector<sim::ParticleInit> init;
+    for (const auto& b : balls)
+        init.push_back({b.position, 0.5 * Vec3(u(rng), u(rng), u(rng)), Vec3::Zero(), b.radius, 0});
+    const Real omega = 2 * 2 * pi * (42.3 / std::sqrt(0.2)) / 60;
+    const sim::Walls walls(sim::MillWalls{liner, omega, 0.0});
+    sim::Engine par(MPI_COMM_WORLD, cfg, walls, init);
+    par.set_recording(true);
     par.run(100);
     const std::vector<Real> xp = gather_positions(par);
     // The reference: the same scene on one rank (every rank computes it alone).
-    sim::Engine ser(MPI_COMM_SELF, cfg, sim::Walls(box_walls(a, a, c)), init);
+    sim::Engine ser(MPI_COMM_SELF, cfg, walls, init);
+    ser.set_recording(true);
     ser.run(100);
     const std::vector<Real> xs = gather_positions(ser);
     REQUIRE(xp.size() == xs.size());
     Real worst = 0;
     for (std::size_t k = 0; k < xp.size(); ++k) worst = std::max(worst, std::abs(xp[k] - xs[k]));
     INFO("largest position difference " << worst << " m; rebuilds " << par.rebuilds());
-    CHECK(worst <= 1e-9 * c);
+    CHECK(worst <= 1e-9 * 0.1);
     CHECK(par.global_count() == 2000);
+    CHECK(par.rebuilds() > 1);
 }
 
 TEST_CASE("particle count and momentum are conserved through migration over 1e5 steps",

@@ -68,15 +68,21 @@ inline Vec3 rotate_history(const ContactState& s, const Vec3& n) noexcept {
 /// d(U_el) = -F_el v dt, so D = (F_el - F_n) v dt with v = v_end (above): C_n v_n v_end dt
 /// unclamped and F_el v_n dt (> 0, separating) when clamped: the elastic energy released while the
 /// force is clamped never returns to the bodies. `kick` = dt / (2 m*) [s/kg].
+/// The quadrature can give a step a small negative value (v_n and v_end of opposite signs at the
+/// turning point, or a resting contact jittering about v_n = 0). Energy maps must never go
+/// negative, so such a step books 0 and its value goes to `remainder`, which the caller adds to
+/// d_spring: the energy balance still closes exactly.
 struct NormalPart {
     Real f_n;
     Real d_impact;
+    Real remainder;
 };
 inline NormalPart normal_part(Real f_el, Real c_n, Real v_n, Tensile tensile, Real dt,
                               Real kick) noexcept {
     Real f = f_el - c_n * v_n;
     if (tensile == Tensile::clamp && f < 0) f = 0;
-    return {f, (f_el - f) * (v_n + kick * f) * dt};
+    const Real d = (f_el - f) * (v_n + kick * f) * dt;
+    return d >= 0 ? NormalPart{f, d, 0} : NormalPart{f, 0, d};
 }
 
 /// Tangential spring-dashpot-slider (PHYSICS.md §2), stiffness k_t [N/m], damping c_t [N s/m],
@@ -105,7 +111,8 @@ inline TangentialPart tangential_part(Real k_t, Real c_t, Real cap, const Vec3& 
     }
     const Vec3 v_end = v_t + kick_t * f;
     const Real work = -f.dot(v_end) * dt; // energy taken from the bodies by F_t this step
-    out.d_abrasion = out.sliding ? std::abs(work) : c_t * v_t.dot(v_end) * dt;
+    // sticking: the dashpot's quadrature value, clipped at 0 like the normal part
+    out.d_abrasion = out.sliding ? std::abs(work) : std::max(Real(0), c_t * v_t.dot(v_end) * dt);
     out.d_spring = work - out.d_abrasion;
     out.f_t_on_j = f;
     s.spring[0] = xi.x();
@@ -126,7 +133,7 @@ inline ContactResult finish(const Vec3& n, const NormalPart& np, const Tangentia
                          .d_impact = np.d_impact,
                          .d_abrasion = tp.d_abrasion,
                          .sliding = tp.sliding,
-                         .d_spring = tp.d_spring};
+                         .d_spring = tp.d_spring + np.remainder};
 }
 
 } // namespace detail
