@@ -1,7 +1,7 @@
 // 3D profile update on the thesis-sized grid: 43 x 101 nodes (42 circumferential divisions of the
 // Lethabo lifter, 100 axial cells), noisy V of about 3 mm of wear, thesis weights. One process:
-//   ./bench_wear_solve            (coplanarity off and penalty: Newton/BNLS)
-//   ./bench_wear_solve --benchmark_filter=enforce   (ALMM, slow: see docs/wear.md)
+//   ./bench_wear_solve   (coplanarity off, penalty 1e4, enforce by multipliers; all bounded Newton)
+//   ./bench_wear_solve --benchmark_filter=almm      (enforce by TAOALMM: ~40 s, not converged)
 #include "millwear/optimise/solve.hpp"
 
 #include <benchmark/benchmark.h>
@@ -21,7 +21,8 @@ struct Case {
 };
 
 Case lethabo_grid() {
-    // The Lethabo double wave (validation/lethabo_unworn.csv, s = 0, 1, ..., 41, 42.2 cm), 5.79 m long.
+    // The Lethabo double wave (validation/lethabo_unworn.csv, s = 0, 1, ..., 41, 42.2 cm), 5.79 m
+    // long.
     const double h_cm[] = {1,    1.3,  1.45, 1.7, 2.25, 3.2,  3.9, 4.5,  4.8,  5.05, 5.15,
                            5.05, 4.8,  4.5,  3.9, 3.2,  2.25, 1.4, 0.75, 0.35, 0.1,  0,
                            0.1,  0.35, 0.75, 1.4, 2.25, 3.2,  3.9, 4.5,  4.8,  5.05, 5.15,
@@ -42,10 +43,12 @@ Case lethabo_grid() {
     return c;
 }
 
-void solve(benchmark::State& state, Coplanarity cp) {
+void solve(benchmark::State& state, Coplanarity cp,
+           Weights::Enforce how = Weights::Enforce::multipliers) {
     static const Case c = lethabo_grid();
     Weights w;
     w.coplanarity = cp;
+    w.enforce_method = how;
     w.coplanarity_weight = 1e4;
     SolveReport r;
     for (auto _ : state) {
@@ -67,12 +70,16 @@ void BM_solve3d_penalty(benchmark::State& s) {
 void BM_solve3d_enforce(benchmark::State& s) {
     solve(s, Coplanarity::enforce);
 }
+void BM_solve3d_enforce_almm(benchmark::State& s) {
+    solve(s, Coplanarity::enforce, Weights::Enforce::almm);
+}
 
 } // namespace
 
 BENCHMARK(BM_solve3d_off)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_solve3d_penalty)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_solve3d_enforce)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_solve3d_enforce)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_solve3d_enforce_almm)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 int main(int argc, char** argv) {
     MPI_Init(&argc, &argv);
