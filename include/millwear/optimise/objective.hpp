@@ -20,7 +20,7 @@ namespace mw::optimise {
 
 /// How the four new corners of a 3D cell are kept in one plane (PHYSICS.md §7, (4.20)).
 enum class Coplanarity {
-    enforce, ///< equality constraints c(i,j) = 0 (TAOALMM)
+    enforce, ///< equality constraints c(i,j) = 0 (method of multipliers, or TAOALMM)
     penalty, ///< coplanarity_weight * sum c^2 added to S^2
     off      ///< no coplanarity condition
 };

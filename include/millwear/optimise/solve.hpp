@@ -2,7 +2,7 @@
 /// \file
 /// Profile update by PETSc/TAO (PHYSICS.md §7): minimise S^2 subject to y_min <= y' <= y (or no
 /// upper bound with NegativeWear::penalty), fixed nodes where no adjacent cell got energy, and in
-/// 3D the coplanarity equalities when Coplanarity::enforce (TAOALMM). PETSc stays inside
+/// 3D the coplanarity equalities when Coplanarity::enforce. PETSc stays inside
 /// src/optimise/*.cpp; this header is PETSc-free.
 #include "millwear/optimise/objective.hpp"
 
@@ -37,15 +37,17 @@ private:
 
 /// 2D profile update. V: one volume per cell (m^3). y_min: lowest allowed height (m).
 /// tao_options: extra PETSc options for this solve only, e.g. "-tao_type blmvm -tao_max_it 500".
-/// Defaults: TAOBQNLS, gatol 1e-9 (thesis units), max 20000 iterations. Needs a live PETSc
+/// Defaults: TAOBNLS (bounded Newton, Hessian by coloured differences of the analytic gradient,
+/// direct LU steps), gatol 1e-9 (thesis units), max 1000 iterations. Needs a live PETSc
 /// (PetscSession); throws mw::RunFailure otherwise.
 SolveReport solve_2d(const Profile2D& p, std::span<const Real> V, const Weights& w, Real y_min,
                      const std::string& tao_options = "");
 
 /// 3D update on `comm`: the unknowns are a Vec split along z, rank r owning the node columns
 /// j in [r (m+1) / P, (r+1) (m+1) / P). Every rank passes the full grid and V and gets the full
-/// report. Coplanarity::enforce -> TAOALMM (bound-constrained BQNLS subsolver) with the linear
-/// equalities y'(i,j) - y'(i+1,j) + y'(i+1,j+1) - y'(i,j+1) = 0; otherwise TAOBQNLS.
+/// report. TAOBNLS with a distributed Hessian (MUMPS LU on > 1 rank). Coplanarity::enforce: the
+/// linear equalities y'(i,j) - y'(i+1,j) + y'(i+1,j+1) - y'(i,j+1) = 0 to 1e-10 m by the method
+/// of multipliers around TAOBNLS (default), or by TAOALMM (Weights::enforce_method = almm).
 SolveReport solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V, const Weights& w,
                      Real y_min, const std::string& tao_options = "");
 
