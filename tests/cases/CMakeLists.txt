@@ -1,0 +1,119 @@
+# The thesis' mill cases (cases/**/*.toml) and the refusal of bad mill geometry, through the
+# `millwear` command line (INTERFACE.md: exit 0 success, 2 bad input naming file and key).
+# Each case is checked as written; some are also run tiny (a few hundred balls, a few hundred
+# steps) by --set overrides, under mpirun -np 2 for two of them. No file(GLOB): every case is named.
+set(EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/../support/expect.sh)
+set(CASES ${CMAKE_CURRENT_SOURCE_DIR}/../../cases)
+set(DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set(MW_CASE_TESTS)
+
+# ---- every case file passes `check` and prints its ball count ------------------------------
+# name, path under cases/, the ball count `check` prints for the file as written.
+set(MW_CASE_FILES
+    moys2001.mill50 moys2001/mill50.toml
+    moys2001.mill60 moys2001/mill60.toml
+    valderrama1996.deflector valderrama1996/deflector.toml
+    valderrama1996.no_deflector valderrama1996/no_deflector.toml
+    lethabo.slice lethabo/slice.toml
+    lethabo.full3d lethabo/full3d.toml
+    matimba.slice matimba/slice.toml)
+list(LENGTH MW_CASE_FILES n_items)
+math(EXPR last "${n_items} - 1")
+foreach(i RANGE 0 ${last} 2)
+  math(EXPR j "${i} + 1")
+  list(GET MW_CASE_FILES ${i} name)
+  list(GET MW_CASE_FILES ${j} path)
+  add_test(NAME cases.check.${name}
+           COMMAND ${EXPECT} 0 "particles: [1-9][0-9]*" -- $<TARGET_FILE:millwear> check
+                   ${CASES}/${path})
+  list(APPEND MW_CASE_TESTS cases.check.${name})
+endforeach()
+
+# The ball counts the cases are built for (README.md of each case): J and porosity give them.
+add_test(NAME cases.count.valderrama1996
+         COMMAND ${EXPECT} 0 "particles: 1014$" -- $<TARGET_FILE:millwear> check
+                 ${CASES}/valderrama1996/no_deflector.toml)
+add_test(NAME cases.count.lethabo_full3d
+         COMMAND ${EXPECT} 0 "particles: 183684$" -- $<TARGET_FILE:millwear> check
+                 ${CASES}/lethabo/full3d.toml)
+list(APPEND MW_CASE_TESTS cases.count.valderrama1996 cases.count.lethabo_full3d)
+
+# ---- tiny runs ------------------------------------------------------------------------------
+# Overrides: 300 balls, a few hundred steps; the output goes to the build folder.
+set(TINY --set charge.count=300)
+# Valderrama: 162,722 steps per revolution -> 0.003 rev = 488 steps (settle 163 + record 325).
+set(TINY_LAB ${TINY} --set run.settle_revolutions=0.001 --set run.record_revolutions=0.002)
+# Eskom: about 17,000 steps per revolution -> 0.03 rev = 507 steps.
+set(TINY_ESKOM ${TINY} --set run.settle_revolutions=0.01 --set run.record_revolutions=0.02)
+# Moys: 157,225 steps per revolution.
+set(TINY_MOYS ${TINY} --set run.settle_revolutions=0.001 --set run.record_revolutions=0.002)
+set(MPI2 ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MW_MPIEXEC_EXTRA_FLAGS})
+
+add_test(NAME cases.run.valderrama1996.deflector.np2
+         COMMAND ${EXPECT} 0 "wrote" -- ${MPI2} $<TARGET_FILE:millwear> run
+                 ${CASES}/valderrama1996/deflector.toml -o
+                 ${CMAKE_CURRENT_BINARY_DIR}/valderrama_deflector_np2.h5 ${TINY_LAB})
+add_test(NAME cases.run.lethabo.slice.np2
+         COMMAND ${EXPECT} 0 "wrote" -- ${MPI2} $<TARGET_FILE:millwear> run
+                 ${CASES}/lethabo/slice.toml -o ${CMAKE_CURRENT_BINARY_DIR}/lethabo_slice_np2.h5
+                 ${TINY_ESKOM})
+add_test(NAME cases.run.valderrama1996.no_deflector
+         COMMAND ${EXPECT} 0 "wrote" -- $<TARGET_FILE:millwear> run
+                 ${CASES}/valderrama1996/no_deflector.toml -o
+                 ${CMAKE_CURRENT_BINARY_DIR}/valderrama_no_deflector.h5 ${TINY_LAB})
+add_test(NAME cases.run.lethabo.full3d.np2
+         COMMAND ${EXPECT} 0 "wrote" -- ${MPI2} $<TARGET_FILE:millwear> run
+                 ${CASES}/lethabo/full3d.toml -o ${CMAKE_CURRENT_BINARY_DIR}/lethabo_full3d_np2.h5
+                 ${TINY_ESKOM})
+add_test(NAME cases.run.matimba.slice
+         COMMAND ${EXPECT} 0 "wrote" -- $<TARGET_FILE:millwear> run
+                 ${CASES}/matimba/slice.toml -o ${CMAKE_CURRENT_BINARY_DIR}/matimba_slice.h5
+                 ${TINY_ESKOM})
+add_test(NAME cases.run.moys2001.mill60
+         COMMAND ${EXPECT} 0 "wrote" -- $<TARGET_FILE:millwear> run
+                 ${CASES}/moys2001/mill60.toml -o ${CMAKE_CURRENT_BINARY_DIR}/moys60.h5
+                 ${TINY_MOYS})
+set(MW_CASE_RUNS cases.run.valderrama1996.deflector.np2 cases.run.lethabo.slice.np2
+    cases.run.valderrama1996.no_deflector cases.run.lethabo.full3d.np2 cases.run.matimba.slice
+    cases.run.moys2001.mill60)
+list(APPEND MW_CASE_TESTS ${MW_CASE_RUNS})
+set_tests_properties(cases.run.valderrama1996.deflector.np2 cases.run.lethabo.slice.np2
+                     cases.run.lethabo.full3d.np2 PROPERTIES PROCESSORS 2)
+
+# ---- bad mill geometry: exit 2, the message names the file and the key ----------------------
+# name, file under data/, regex on the message (no unbalanced "[" or "]": CMake lists would
+# group the items across them).
+set(MW_BAD_GEOMETRY
+    decreasing_s decreasing_s.toml "decreasing_s\\.csv:5: s_mm: .*increase"
+    wider_than_pitch wider_than_pitch.toml "wider_than_pitch\\.toml: lifters: .*pitch"
+    taller_than_radius taller_than_radius.toml "taller_than_radius\\.toml: lifters: .*height"
+    ball_too_large ball_too_large.toml "ball_too_large\\.toml(:[0-9]+)?: (lifters|charge\\.sizes)"
+    filling_08 filling_08.toml "filling_08\\.toml:[0-9]+: charge\\.filling: must be in \\(0, 0\\.6"
+    missing_profile missing_profile.toml
+    "missing_profile\\.toml:[0-9]+: lifters\\.profile: .*no_such_profile\\.csv.*does not exist"
+    restitution_15 restitution_15.toml
+    "restitution_15\\.toml:[0-9]+: interactions\\.0\\.restitution: must be in \\(0, 1"
+    negative_friction negative_friction.toml
+    "negative_friction\\.toml:[0-9]+: interactions\\.1\\.friction: must be >= 0")
+list(LENGTH MW_BAD_GEOMETRY n_items)
+math(EXPR last "${n_items} - 1")
+foreach(i RANGE 0 ${last} 3)
+  math(EXPR j "${i} + 1")
+  math(EXPR k "${i} + 2")
+  list(GET MW_BAD_GEOMETRY ${i} name)
+  list(GET MW_BAD_GEOMETRY ${j} file)
+  list(GET MW_BAD_GEOMETRY ${k} regex)
+  add_test(NAME cases.bad.${name}
+           COMMAND ${EXPECT} 2 "${regex}" -- $<TARGET_FILE:millwear> check ${DATA}/${file})
+  list(APPEND MW_CASE_TESTS cases.bad.${name})
+endforeach()
+# `run` refuses the same input before running anything.
+add_test(NAME cases.bad.run_filling_08
+         COMMAND ${EXPECT} 2 "charge\\.filling" -- $<TARGET_FILE:millwear> run
+                 ${DATA}/filling_08.toml -o ${CMAKE_CURRENT_BINARY_DIR}/never.h5)
+# The base of the bad files is itself valid, so each bad file fails for its one change.
+add_test(NAME cases.bad.base_is_valid
+         COMMAND ${EXPECT} 0 "particles: 200$" -- $<TARGET_FILE:millwear> check ${DATA}/good.toml)
+list(APPEND MW_CASE_TESTS cases.bad.run_filling_08 cases.bad.base_is_valid)
+
+set_tests_properties(${MW_CASE_TESTS} PROPERTIES LABELS "cases;cli" TIMEOUT 120)
