@@ -76,6 +76,10 @@ int main(int argc, char** argv) {
         run->add_option("--set", sets, "override a case key: KEY=VALUE (repeatable)");
         run->add_option("--resume", resume, "continue from this checkpoint");
         run->add_flag("-q,--quiet", quiet, "no progress lines");
+        std::int64_t stop_after = 0;
+        run->add_option("--stop-after", stop_after,
+                        "write a checkpoint and stop after this many steps (batch queues)")
+            ->check(CLI::PositiveNumber);
 
         auto* check = app.add_subcommand("check", "validate a case and estimate its cost");
         check->add_option("case", case_file, "case file (TOML)")->required();
@@ -101,6 +105,7 @@ int main(int argc, char** argv) {
                 opt.output = out_file;
                 if (!resume.empty()) opt.resume = resume;
                 opt.progress = !quiet;
+                opt.stop_after = stop_after;
                 mw::sim::run_case(MPI_COMM_WORLD, c, opt);
             } else {
                 mw::sim::check_case(MPI_COMM_WORLD, c, std::cout);

@@ -699,6 +699,29 @@ toml::table parse_value_table(const std::string& value) {
     return t;
 }
 
+/// Keys that exclude each other: setting one with --set removes the others from the file's table,
+/// so `--set charge.count=300` works on a case that gives charge.filling (sweeps need this).
+std::vector<std::string_view> excluded_by(std::string_view key) {
+    static const std::vector<std::vector<std::string_view>> groups = {
+        {"scene.dt", "scene.dt_fraction"},
+        {"scene.duration", "scene.steps"},
+        {"charge.filling", "charge.count"},
+        {"mill.speed.fraction_critical", "mill.speed.rpm"},
+        {"lifters.profile", "lifters.shape", "lifters.height_grid"},
+        {"wear.rate", "wear.rate_real", "wear.target_area_fraction",
+         "wear.target_volume_fraction"},
+    };
+    std::vector<std::string_view> out;
+    for (const auto& g : groups)
+        if (std::find(g.begin(), g.end(), key) != g.end())
+            for (auto k : g)
+                if (k != key) out.push_back(k);
+    if (key == "charge.count") out.push_back("charge.porosity"); // only used with filling
+    if (key == "wear.rate_real" || key == "wear.real_time")
+        out = {"wear.rate", "wear.target_area_fraction", "wear.target_volume_fraction"};
+    return out;
+}
+
 void apply_override(toml::table& root, const Override& o, Ctx& ctx) {
     const std::string& key = o.key;
     std::vector<std::string> parts;
@@ -718,6 +741,10 @@ void apply_override(toml::table& root, const Override& o, Ctx& ctx) {
         if (auto* t = node->as_table()) {
             if (last) {
                 t->insert_or_assign(part, std::move(*vt.get("v")));
+                for (std::string_view other : excluded_by(here)) {
+                    const std::string_view name = other.substr(other.rfind('.') + 1);
+                    if (other.substr(0, other.rfind('.')) == path) t->erase(name);
+                }
             } else if (toml::node* child = t->get(part)) {
                 node = child;
             } else {

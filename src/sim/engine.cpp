@@ -97,7 +97,10 @@ void Engine::step() {
     ++step_;
 
     const int moved = verlet_.exceeded_half_skin(store_) ? 1 : 0;
-    if (decomp_.comm().max(moved)) {
+    const int stop = (interrupt_ != nullptr && *interrupt_ != 0) ? 2 : 0;
+    const int flags = decomp_.comm().max(moved | stop);
+    if (flags & 2) interrupted_ = true;
+    if (flags & 1) {
         rebuild(); // migrate, re-sort, new halo and lists; carries contact history
     } else {
         halo_->forward(store_); // ghost positions and velocities
@@ -280,6 +283,11 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
         } else {
             ws.for_each_contact(x, radius, on_contact);
         }
+        // keep this ball's records in slot order: the state does not depend on query order
+        for (std::size_t q = next_begin + 1; q < wall_next_.size(); ++q)
+            for (std::size_t u = q; u > next_begin && wall_next_[u - 1].slot > wall_next_[u].slot;
+                 --u)
+                std::swap(wall_next_[u - 1], wall_next_[u]);
         // Contacts of this ball that ended this step: collision events for the spectra.
         if (spectra) {
             for (std::size_t q = prev_begin; q < prev_end; ++q) {
@@ -367,11 +375,12 @@ void Engine::rebuild() {
     rebuild_with(history());
 }
 
-void Engine::rebuild_with(std::vector<HistoryEntry> hist) {
+void Engine::rebuild_with(std::vector<HistoryEntry> hist, bool reorganise) {
     resize(store_, store_.n_owned); // drop ghosts
     wall_prev_.clear();
 
-    if (cfg_.rebalance_every > 0 && decomp_.size() > 1 && rebuilds_ % cfg_.rebalance_every == 0) {
+    if (reorganise && cfg_.rebalance_every > 0 && decomp_.size() > 1 &&
+        rebuilds_ % cfg_.rebalance_every == 0) {
         std::vector<Real> z(store_.n_owned), cost(store_.n_owned, 1.0);
         for (std::size_t i = 0; i < store_.n_owned; ++i) z[i] = store_.position[i].z();
         // Slabs thinner than the cutoff still work (ghosts then come from two slabs away), so
@@ -380,7 +389,7 @@ void Engine::rebuild_with(std::vector<HistoryEntry> hist) {
         decomp_.rebalance(z, cost, floor);
     }
     decomp_.migrate(store_, hist);
-    if (cfg_.sort_every > 0 && rebuilds_ % cfg_.sort_every == 0)
+    if (reorganise && cfg_.sort_every > 0 && rebuilds_ % cfg_.sort_every == 0)
         neighbor::apply_permutation(store_, neighbor::spatial_sort(store_, cutoff_));
 
     halo_.emplace(decomp_.build_halo(store_, cutoff_));
@@ -478,15 +487,24 @@ EnergyState Engine::energy() const {
 }
 
 void Engine::restore(const ParticleStore& owned, std::vector<HistoryEntry> history, Real time,
-                     std::int64_t step, std::int64_t rebuilds) {
-    // The checkpoint was taken right after a rebuild, with the forces of that step: restoring the
-    // same particles, history and counters and rebuilding again reproduces that state exactly.
+                     std::int64_t step, std::int64_t rebuilds, const std::vector<Real>* bounds,
+                     const std::vector<Real>* rebuild_positions) {
     store_ = owned;
     store_.n_owned = store_.size();
     time_ = time;
     step_ = step;
+    if (bounds) decomp_.set_bounds(*bounds);
+    const bool exact = rebuild_positions != nullptr &&
+                       rebuild_positions->size() == 3 * store_.n_owned;
+    std::vector<Real> now;
+    if (exact) { // build from the positions of the last rebuild, in the same order
+        now = store_.position.storage();
+        std::copy(rebuild_positions->begin(), rebuild_positions->end(),
+                  store_.position.storage().begin());
+    }
+    rebuild_with(std::move(history), !exact);
+    if (exact) std::copy(now.begin(), now.end(), store_.position.storage().begin());
     rebuilds_ = rebuilds;
-    rebuild_with(std::move(history));
 }
 
 } // namespace mw::sim

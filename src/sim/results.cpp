@@ -1,5 +1,6 @@
 #include "millwear/sim/results.hpp"
 
+#include "millwear/core/error.hpp"
 #include "millwear/integrate/verlet.hpp"
 #include "millwear/output/xdmf.hpp"
 
@@ -124,6 +125,35 @@ void RunRecorder::sample(Engine& eng, bool initial) {
     }
 }
 
+RunRecorder::State RunRecorder::state() const {
+    State st;
+    st.series.push_back(static_cast<Real>(ts_time_.size()));
+    for (const auto* v : {&ts_time_, &ts_torque_, &ts_power_, &ts_kinetic_})
+        st.series.insert(st.series.end(), v->begin(), v->end());
+    st.local = pdp_counts_;
+    st.local.insert(st.local.end(), {com_x_, com_y_, com_w_});
+    st.trace = trace_rows_;
+    return st;
+}
+
+void RunRecorder::set_state(const State& st) {
+    const auto n = st.series.empty() ? std::size_t{0} : static_cast<std::size_t>(st.series[0]);
+    if (st.series.size() != 1 + 4 * n || st.local.size() != pdp_counts_.size() + 3)
+        throw InputError("<checkpoint>", "recorder", "sampler sizes do not match this case");
+    std::size_t k = 1;
+    for (auto* v : {&ts_time_, &ts_torque_, &ts_power_, &ts_kinetic_}) {
+        v->assign(st.series.begin() + static_cast<std::ptrdiff_t>(k),
+                  st.series.begin() + static_cast<std::ptrdiff_t>(k + n));
+        k += n;
+    }
+    std::copy(st.local.begin(), st.local.begin() + static_cast<std::ptrdiff_t>(pdp_counts_.size()),
+              pdp_counts_.begin());
+    com_x_ = st.local[pdp_counts_.size()];
+    com_y_ = st.local[pdp_counts_.size() + 1];
+    com_w_ = st.local[pdp_counts_.size() + 2];
+    trace_rows_ = st.trace;
+}
+
 void RunRecorder::write_particles(Engine& eng) {
     const ParticleStore& p = eng.particles();
     const std::size_t n = p.n_owned;
@@ -216,7 +246,7 @@ void RunRecorder::finish(Engine& eng, const RunTotals& t) {
     file_.attr(s, "setup_seconds", t.setup_seconds, "s");
     file_.attr(s, "particle_steps_per_second",
                t.step_seconds > 0 ? static_cast<double>(t.n_particles) *
-                                        static_cast<double>(t.steps) / t.step_seconds
+                                        static_cast<double>(t.timed_steps) / t.step_seconds
                                   : 0.0,
                "1/s");
     file_.attr(s, "ranks", static_cast<std::int64_t>(ranks));

@@ -2,6 +2,7 @@
 
 #include "millwear/core/error.hpp"
 #include "millwear/output/h5file.hpp"
+#include "millwear/sim/checkpoint.hpp"
 #include "millwear/sim/engine.hpp"
 #include "millwear/sim/results.hpp"
 #include "millwear/sim/scene.hpp"
@@ -67,6 +68,32 @@ private:
     double last_ = 0;
 };
 
+volatile std::sig_atomic_t g_signal = 0;
+extern "C" void on_stop_signal(int sig) { g_signal = sig; }
+
+/// SIGINT and SIGTERM set a flag for the time loop (which checkpoints and stops) while the run
+/// lasts; the previous handlers come back afterwards.
+class StopSignals {
+public:
+    StopSignals() {
+        g_signal = 0;
+        struct sigaction sa {};
+        sa.sa_handler = on_stop_signal;
+        sigemptyset(&sa.sa_mask);
+        sigaction(SIGINT, &sa, &old_int_);
+        sigaction(SIGTERM, &sa, &old_term_);
+    }
+    ~StopSignals() {
+        sigaction(SIGINT, &old_int_, nullptr);
+        sigaction(SIGTERM, &old_term_, nullptr);
+    }
+    StopSignals(const StopSignals&) = delete;
+    StopSignals& operator=(const StopSignals&) = delete;
+
+private:
+    struct sigaction old_int_ {}, old_term_ {};
+};
+
 } // namespace
 
 void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
@@ -83,21 +110,60 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
                                                 : scene.steps;
     output::H5File file = output::H5File::create_atomic(comm, out);
     RunRecorder rec(c, scene, eng, file);
-    const EnergyState e0 = eng.energy();
+    const std::filesystem::path ckpt = checkpoint_path(out);
+    CheckpointMeta meta;
+    meta.case_file = c.source.string();
+    std::int64_t k0 = 0;
+    if (opt.resume) {
+        const CheckpointMeta old = read_checkpoint(*opt.resume, eng, rec);
+        k0 = old.loop_step;
+        meta.e0 = old.e0;
+        if (rank == 0 && opt.progress)
+            std::fprintf(stderr, "[millwear] resumed from %s at step %lld (t = %.6g s)\n",
+                         opt.resume->string().c_str(), static_cast<long long>(k0), eng.time());
+    } else {
+        meta.e0 = eng.energy();
+    }
+    const EnergyState e0 = meta.e0;
     const double setup_seconds = seconds_since(setup_start);
+    StopSignals signals;
+    eng.set_interrupt_flag(&g_signal);
+    auto checkpoint = [&](std::int64_t done) {
+        meta.loop_step = done;
+        write_checkpoint(ckpt, eng, rec, meta);
+    };
 
     Progress progress(opt.progress && rank == 0, c.output.progress_interval, total_steps, n_total,
                       scene.mill ? scene.revolution_time : 0.0);
     progress.set_dt(eng.dt());
     double step_seconds = 0;
-    rec.sample(eng, true);
-    for (std::int64_t k = 0; k < total_steps; ++k) {
+    if (k0 == 0) rec.sample(eng, true);
+    const std::int64_t every = c.output.checkpoint_every;
+    for (std::int64_t k = k0; k < total_steps; ++k) {
         if (scene.mill && k == scene.settle_steps) eng.set_recording(true);
         const auto t0 = Clock::now();
         eng.step();
         step_seconds += seconds_since(t0);
         rec.sample(eng, false);
-        progress.update(k + 1, eng.time(), eng.recording() ? "record" : (scene.mill ? "settle" : "run"));
+        progress.update(k + 1, eng.time(),
+                        eng.recording() ? "record" : (scene.mill ? "settle" : "run"));
+        if (eng.interrupted()) {
+            checkpoint(k + 1);
+            throw Interrupted(fmt::format("stopped by signal {} at step {} (t = {:.6g} s); "
+                                          "checkpoint {}; continue with --resume {}",
+                                          static_cast<int>(g_signal), k + 1, eng.time(),
+                                          ckpt.string(), ckpt.string()));
+        }
+        if (opt.stop_after > 0 && k + 1 - k0 == opt.stop_after && k + 1 < total_steps) {
+            checkpoint(k + 1);
+            if (rank == 0)
+                std::fprintf(stderr, "[millwear] stopped after %lld steps at step %lld; "
+                             "checkpoint %s (continue with --resume)\n",
+                             static_cast<long long>(opt.stop_after),
+                             static_cast<long long>(k + 1), ckpt.string().c_str());
+            return; // the result file is not written: the run is not finished
+        }
+        if (every > 0 && (k + 1) % every == 0 && k + 1 < total_steps) checkpoint(k + 1);
     }
     if (!scene.mill) eng.set_recording(true); // a generic scene's whole run is its window
     const EnergyState e1 = eng.energy();
@@ -105,6 +171,7 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
     totals.e0 = e0;
     totals.e1 = e1;
     totals.steps = total_steps;
+    totals.timed_steps = total_steps - k0;
     totals.step_seconds = comm_max(comm, step_seconds);
     totals.setup_seconds = setup_seconds;
     totals.n_particles = n_total;
@@ -114,9 +181,9 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
     if (rank == 0 && opt.progress)
         std::fprintf(stderr, "[millwear] wrote %s (%.3g particle-steps/s over %lld steps)\n",
                      out.string().c_str(),
-                     static_cast<double>(n_total) * static_cast<double>(total_steps) /
+                     static_cast<double>(n_total) * static_cast<double>(totals.timed_steps) /
                          std::max(totals.step_seconds, 1e-12),
-                     static_cast<long long>(total_steps));
+                     static_cast<long long>(totals.timed_steps));
 }
 
 } // namespace mw::sim

@@ -29,3 +29,5 @@ set_tests_properties(cli.dt_above_limit_refused cli.run_dt_above_limit_refused
 set_tests_properties(cli.run_generic.np2 PROPERTIES PROCESSORS 2)
 mw_add_test(NAME test_mill SOURCES test_mill.cpp LIBS mw::sim RANKS 1 2 LABELS engine mill
             TIMEOUT 600)
+mw_add_test(NAME test_checkpoint SOURCES test_checkpoint.cpp LIBS mw::sim RANKS 1 2
+            LABELS engine checkpoint TIMEOUT 600)

@@ -34,6 +34,8 @@ public:
     bool exceeded_half_skin(const ParticleStore& s) const;
 
     Real skin() const noexcept { return skin_; }
+    /// Positions of the owned particles when the list was built (interleaved), for checkpoints.
+    const std::vector<Real>& reference_positions() const noexcept { return ref_; }
     const CellList& cells() const noexcept { return cells_; }
 
 private:

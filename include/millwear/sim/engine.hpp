@@ -89,12 +89,25 @@ public:
     EnergyState energy() const;
     /// Live contacts in rank-independent form (for checkpoints).
     std::vector<HistoryEntry> history() const;
-    /// Replace all particles (with their forces) and contact history by a checkpoint's, taken
-    /// right after a rebuild (force_rebuild()). Collective.
+    /// Positions of the owned particles at the last rebuild (interleaved, store order).
+    const std::vector<Real>& rebuild_positions() const noexcept {
+        return verlet_.reference_positions();
+    }
+    /// Replace all particles (with their forces) and contact history by a checkpoint's.
+    /// Exact continuation (same rank count): `bounds` are the saved slab bounds, `owned` is in
+    /// the saved store order and `rebuild_positions` are the saved positions of the last
+    /// rebuild; the halo and lists are then rebuilt from those positions, which reproduces the
+    /// lists of the interrupted run, and the current positions are put back. Without them
+    /// (another rank count) the particles are redistributed and the lists built afresh.
+    /// Collective.
     void restore(const ParticleStore& owned, std::vector<HistoryEntry> history, Real time,
-                 std::int64_t step, std::int64_t rebuilds);
-    /// Rebuild lists now (checkpoints are taken right after one, so a resumed run matches).
-    void force_rebuild() { rebuild(); }
+                 std::int64_t step, std::int64_t rebuilds, const std::vector<Real>* bounds,
+                 const std::vector<Real>* rebuild_positions);
+
+    /// A flag (set from a signal handler) that stops the run: step() folds it into the rebuild
+    /// reduction at no extra cost, and interrupted() is then true on every rank.
+    void set_interrupt_flag(const volatile int* flag) noexcept { interrupt_ = flag; }
+    bool interrupted() const noexcept { return interrupted_; }
 
     /// Turn the recording window on or off (facet, cell, ball and lifter records).
     void set_recording(bool on) noexcept { recording_ = on; }
@@ -102,7 +115,8 @@ public:
 
 private:
     void rebuild();
-    void rebuild_with(std::vector<HistoryEntry> hist);
+    /// `reorganise`: rebalance and spatially sort when due (off when restoring a checkpoint).
+    void rebuild_with(std::vector<HistoryEntry> hist, bool reorganise = true);
     void compute_forces();
     template <class Law, class Table>
     void pair_forces(const Law& law, const Table& table);
@@ -136,6 +150,8 @@ private:
     Real max_overlap_ratio_ = 0; ///< largest overlap / min radius since the last health check
     bool recording_ = false;
     std::int64_t escaped_ = 0;
+    const volatile int* interrupt_ = nullptr;
+    bool interrupted_ = false;
 };
 
 } // namespace mw::sim

@@ -12,6 +12,8 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <span>
+#include <type_traits>
 #include <vector>
 
 namespace mw::sim {
@@ -100,6 +102,104 @@ struct Ledger {
     // collision-event spectra (events that ended inside the window)
     Spectrum spectrum_ball_ball, spectrum_ball_wall;
     std::int64_t events_ball_ball = 0, events_ball_wall = 0;
+
+    /// Everything in one flat array (checkpoints): counts travel as doubles (exact below 2^53).
+    std::vector<Real> pack() const {
+        std::vector<Real> v;
+        auto put = [&v](const auto& c) {
+            for (const auto& x : c) v.push_back(static_cast<Real>(x));
+        };
+        put(impact);
+        put(abrasion);
+        v.push_back(drive_work);
+        v.push_back(spring_work);
+        v.push_back(torque_now);
+        put(rec_impact);
+        put(rec_abrasion);
+        v.push_back(rec_drive_work);
+        v.push_back(rec_torque_time);
+        v.push_back(rec_time);
+        v.push_back(static_cast<Real>(rec_steps));
+        put(facet_impact);
+        put(facet_abrasion);
+        put(lifter_fn_sum);
+        put(lifter_ft_sum);
+        put(lifter_samples);
+        for (const Spectrum* sp : {&spectrum_ball_ball, &spectrum_ball_wall}) {
+            put(sp->counts);
+            put(sp->energy);
+            v.push_back(static_cast<Real>(sp->underflow));
+            v.push_back(static_cast<Real>(sp->overflow));
+        }
+        v.push_back(static_cast<Real>(events_ball_ball));
+        v.push_back(static_cast<Real>(events_ball_wall));
+        return v;
+    }
+    /// Inverse of pack() for a ledger initialised with the same Bookkeeping and sizes.
+    /// Returns false if the sizes do not match.
+    bool unpack(std::span<const Real> v) {
+        if (v.size() != pack().size()) return false;
+        std::size_t k = 0;
+        auto get = [&v, &k](auto& c) {
+            for (auto& x : c) x = static_cast<std::remove_reference_t<decltype(x)>>(v[k++]);
+        };
+        get(impact);
+        get(abrasion);
+        drive_work = v[k++];
+        spring_work = v[k++];
+        torque_now = v[k++];
+        get(rec_impact);
+        get(rec_abrasion);
+        rec_drive_work = v[k++];
+        rec_torque_time = v[k++];
+        rec_time = v[k++];
+        rec_steps = static_cast<std::int64_t>(v[k++]);
+        get(facet_impact);
+        get(facet_abrasion);
+        get(lifter_fn_sum);
+        get(lifter_ft_sum);
+        get(lifter_samples);
+        for (Spectrum* sp : {&spectrum_ball_ball, &spectrum_ball_wall}) {
+            get(sp->counts);
+            get(sp->energy);
+            sp->underflow = static_cast<std::int64_t>(v[k++]);
+            sp->overflow = static_cast<std::int64_t>(v[k++]);
+        }
+        events_ball_ball = static_cast<std::int64_t>(v[k++]);
+        events_ball_wall = static_cast<std::int64_t>(v[k++]);
+        return true;
+    }
+
+    /// Add the rank-additive records of `o` (energies, forces, counts); the records every rank
+    /// holds identically (window length, steps, lifter bin samples) are left as they are.
+    void add_additive(const Ledger& o) {
+        auto add = [](auto& a, const auto& b) {
+            for (std::size_t k = 0; k < a.size(); ++k) a[k] += b[k];
+        };
+        add(impact, o.impact);
+        add(abrasion, o.abrasion);
+        drive_work += o.drive_work;
+        spring_work += o.spring_work;
+        torque_now += o.torque_now;
+        add(rec_impact, o.rec_impact);
+        add(rec_abrasion, o.rec_abrasion);
+        rec_drive_work += o.rec_drive_work;
+        rec_torque_time += o.rec_torque_time;
+        add(facet_impact, o.facet_impact);
+        add(facet_abrasion, o.facet_abrasion);
+        add(lifter_fn_sum, o.lifter_fn_sum);
+        add(lifter_ft_sum, o.lifter_ft_sum);
+        add(spectrum_ball_ball.counts, o.spectrum_ball_ball.counts);
+        add(spectrum_ball_ball.energy, o.spectrum_ball_ball.energy);
+        add(spectrum_ball_wall.counts, o.spectrum_ball_wall.counts);
+        add(spectrum_ball_wall.energy, o.spectrum_ball_wall.energy);
+        spectrum_ball_ball.underflow += o.spectrum_ball_ball.underflow;
+        spectrum_ball_ball.overflow += o.spectrum_ball_ball.overflow;
+        spectrum_ball_wall.underflow += o.spectrum_ball_wall.underflow;
+        spectrum_ball_wall.overflow += o.spectrum_ball_wall.overflow;
+        events_ball_ball += o.events_ball_ball;
+        events_ball_wall += o.events_ball_wall;
+    }
 
     void init(const Bookkeeping& b, int n_facets, int lifters) {
         if (b.facet_energies) {

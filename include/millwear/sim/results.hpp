@@ -16,8 +16,9 @@ namespace mw::sim {
 
 struct RunTotals {
     EnergyState e0, e1;        ///< energies at the start and at the end
-    std::int64_t steps = 0;
-    double step_seconds = 0;   ///< wall time inside Engine::step (max over ranks) [s]
+    std::int64_t steps = 0;       ///< steps of the whole run
+    std::int64_t timed_steps = 0; ///< steps this invocation ran (less after --resume)
+    double step_seconds = 0;   ///< wall time inside Engine::step of those (max over ranks) [s]
     double setup_seconds = 0;  ///< [s]
     std::int64_t n_particles = 0;
 };
@@ -43,6 +44,17 @@ public:
     void finish(Engine& eng, const RunTotals& totals);
     /// Companion files next to the committed result (XDMF).
     void write_companions(const std::filesystem::path& h5) const;
+
+    /// Sampler state for checkpoints: `series` is the same on every rank (time series), `local`
+    /// is additive over ranks (position density, charge centre sums), `trace` holds this rank's
+    /// trace rows (5 values each).
+    struct State {
+        std::vector<Real> series, local, trace;
+    };
+    State state() const;
+    /// Restores a state; on another rank count `local` is the sum over the old ranks on rank 0
+    /// and zeros elsewhere, and `trace` is all old rows on rank 0.
+    void set_state(const State& s);
 
 private:
     void write_mill(Engine& eng);

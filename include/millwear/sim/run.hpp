@@ -2,6 +2,7 @@
 /// \file
 /// Running a case end to end: scene → engine → (settle, record) → results file. The `millwear`
 /// command is a thin wrapper over these.
+#include "millwear/core/error.hpp"
 #include "millwear/io/case.hpp"
 
 #include <mpi.h>
@@ -16,6 +17,13 @@ struct RunOptions {
     std::filesystem::path output;                ///< result file; empty: the case's output.file
     std::optional<std::filesystem::path> resume; ///< checkpoint to continue from
     bool progress = true;                        ///< progress lines on rank 0 (stderr)
+    std::int64_t stop_after = 0; ///< > 0: checkpoint and stop after this many steps (batch queues)
+};
+
+/// A run stopped by SIGINT or SIGTERM after writing its checkpoint (exit status 1).
+class Interrupted : public RunFailure {
+public:
+    using RunFailure::RunFailure;
 };
 
 /// Runs the case; collective over `comm`. Throws InputError (exit 2) or other exceptions (exit 1).

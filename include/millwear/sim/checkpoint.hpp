@@ -1,0 +1,38 @@
+#pragma once
+/// \file
+/// Checkpoints of a run (INTERFACE.md `--resume`, `output.checkpoint_every`): everything the time
+/// loop needs to continue — particles with their forces, contact history, slab bounds and
+/// per-rank order, the booked energies and records, the samplers — in one HDF5 file written
+/// atomically (temporary name, then rename), so a kill at any moment leaves the previous complete
+/// checkpoint readable. Resuming on the same number of ranks continues bit for bit; on another
+/// number of ranks the particles are redistributed by slab and the run continues (no longer bit
+/// for bit: the force sums change order).
+#include "millwear/sim/engine.hpp"
+#include "millwear/sim/results.hpp"
+
+#include <filesystem>
+
+namespace mw::sim {
+
+/// What the driver adds to a checkpoint beyond the engine and the recorder.
+struct CheckpointMeta {
+    std::int64_t loop_step = 0; ///< steps of the run's time loop done (for the wear cycle: of this
+                                ///< wear step's DEM run)
+    std::int64_t wear_step = 0; ///< wear steps completed
+    std::string case_file;      ///< the case it belongs to
+    EnergyState e0;             ///< energies at the start of the run (for the energy balance)
+};
+
+/// Collective. Writes `path` atomically; changes nothing in the run (a run that checkpoints
+/// follows the same trajectory as one that does not).
+void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunRecorder& rec,
+                      const CheckpointMeta& meta);
+
+/// Collective. Restores `eng` and `rec` (built from the same case) from `path`; returns the meta.
+/// Throws InputError naming the file when it is not a checkpoint of this case.
+CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, RunRecorder& rec);
+
+/// Default checkpoint path of a result file: OUT.h5 -> OUT.ckpt.h5
+std::filesystem::path checkpoint_path(const std::filesystem::path& result);
+
+} // namespace mw::sim

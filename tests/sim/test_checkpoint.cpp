@@ -1,0 +1,141 @@
+// Checkpoint and restart (issue 7): a run stopped and resumed on the same number of ranks ends
+// bit for bit where the uninterrupted run ends (particles, contact history, booked energies,
+// lifter forces, spectra, samplers); resuming on another rank count works.
+#include "millwear/io/case.hpp"
+#include "millwear/output/h5file.hpp"
+#include "millwear/sim/checkpoint.hpp"
+#include "millwear/sim/run.hpp"
+
+#include <catch2/catch.hpp>
+#include <mpi.h>
+
+#include <filesystem>
+#include <string>
+
+using namespace mw;
+namespace fs = std::filesystem;
+
+namespace {
+
+io::CaseSpec tiny_moys(std::int64_t checkpoint_every) {
+    const std::vector<io::Override> o{
+        io::parse_override("charge.count=300"),
+        io::parse_override("run.settle_revolutions=0.01"),
+        io::parse_override("run.record_revolutions=0.015"),
+        io::parse_override("output.checkpoint_every=" + std::to_string(checkpoint_every)),
+        io::parse_override("output.timeseries_every=100"),
+        io::parse_override("output.trace.ids=[3, 200]"),
+        io::parse_override("output.trace.every=50"),
+    };
+    return io::load_case(fs::path(MW_SOURCE_DIR) / "cases/moys2001/mill60.toml", o);
+}
+
+std::string name(const char* what, int size) {
+    return (fs::current_path() / (std::string(what) + "_np" + std::to_string(size) + ".h5"))
+        .string();
+}
+
+/// Every dataset of a result file that does not measure wall time.
+const char* compared[] = {"/particles/final/position", "/particles/final/velocity",
+                          "/particles/final/angular_velocity", "/particles/final/impact_energy",
+                          "/particles/final/abrasion_energy", "/timeseries/torque",
+                          "/timeseries/kinetic_energy", "/lifters/force_normal",
+                          "/lifters/force_tangential", "/cells/impact_energy",
+                          "/cells/abrasion_energy", "/facets/impact_energy", "/pdp/counts",
+                          "/spectra/ball_ball_energy", "/spectra/ball_wall_energy",
+                          "/trace/rows"};
+
+} // namespace
+
+TEST_CASE("a run stopped and resumed on the same ranks ends bit for bit where it would have",
+          "[checkpoint]") {
+    int rank = 0, size = 1;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    const io::CaseSpec c = tiny_moys(700);
+    sim::RunOptions opt;
+    opt.progress = false;
+
+    opt.output = name("ckpt_whole", size);
+    sim::run_case(MPI_COMM_WORLD, c, opt);
+
+    opt.output = name("ckpt_parts", size);
+    if (rank == 0) fs::remove(opt.output); // from an earlier run of this test
+    MPI_Barrier(MPI_COMM_WORLD);
+    opt.stop_after = 2000; // inside the recorded window, not a multiple of checkpoint_every
+    sim::run_case(MPI_COMM_WORLD, c, opt);
+    REQUIRE_FALSE(fs::exists(opt.output)); // an unfinished run leaves no result
+    const fs::path ck = sim::checkpoint_path(opt.output);
+    REQUIRE(fs::exists(ck));
+    opt.stop_after = 0;
+    opt.resume = ck;
+    sim::run_case(MPI_COMM_WORLD, c, opt);
+
+    const auto a = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_whole", size));
+    const auto b = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_parts", size));
+    for (const char* path : compared) {
+        INFO(path);
+        REQUIRE(a.exists(path));
+        const auto x = a.read_double(path), y = b.read_double(path);
+        REQUIRE(x.size() == y.size());
+        std::size_t differ = 0;
+        for (std::size_t k = 0; k < x.size(); ++k)
+            if (!(x[k] == y[k] || (std::isnan(x[k]) && std::isnan(y[k])))) ++differ;
+        CHECK(differ == 0);
+    }
+    for (const char* attr : {"power_W", "torque_Nm", "energy_balance_error", "toe_deg"}) {
+        INFO(attr);
+        const Real x = a.attr_double("/summary", attr), y = b.attr_double("/summary", attr);
+        CHECK((x == y || (std::isnan(x) && std::isnan(y))));
+    }
+    CHECK(a.attr_int64("/summary", "n_steps") == b.attr_int64("/summary", "n_steps"));
+}
+
+TEST_CASE("a checkpoint resumes on another number of ranks", "[checkpoint][mpi]") {
+    int rank = 0, size = 1;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    const io::CaseSpec c = tiny_moys(0);
+    sim::RunOptions opt;
+    opt.progress = false;
+    opt.output = name("ckpt_other", size);
+    opt.stop_after = 800;
+    sim::run_case(MPI_COMM_WORLD, c, opt);
+    // resume on rank 0 alone
+    MPI_Comm self = MPI_COMM_NULL;
+    MPI_Comm_split(MPI_COMM_WORLD, rank == 0 ? 0 : MPI_UNDEFINED, 0, &self);
+    if (rank == 0) {
+        sim::RunOptions r = opt;
+        r.stop_after = 0;
+        r.resume = sim::checkpoint_path(opt.output);
+        r.output = name("ckpt_other_resumed", size);
+        sim::run_case(self, c, r);
+        const auto f = output::H5File::open_read(self, r.output);
+        CHECK(f.attr_int64("/summary", "n_particles") == 300);
+        CHECK(f.attr_int64("/summary", "ranks") == 1);
+        CHECK(f.read_double("/particles/final/position").size() == 900);
+        CHECK(std::abs(f.attr_double("/summary", "energy_balance_error")) < 0.05);
+        MPI_Comm_free(&self);
+    }
+    MPI_Barrier(MPI_COMM_WORLD);
+}
+
+TEST_CASE("a checkpoint of another case is refused with a clear error", "[checkpoint][input]") {
+    int size = 1;
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    const io::CaseSpec c = tiny_moys(0);
+    sim::RunOptions opt;
+    opt.progress = false;
+    opt.output = name("ckpt_mismatch", size);
+    opt.stop_after = 100;
+    sim::run_case(MPI_COMM_WORLD, c, opt);
+    const std::vector<io::Override> o{io::parse_override("charge.count=301"),
+                                      io::parse_override("run.settle_revolutions=0.01"),
+                                      io::parse_override("run.record_revolutions=0.01")};
+    const io::CaseSpec other =
+        io::load_case(fs::path(MW_SOURCE_DIR) / "cases/moys2001/mill60.toml", o);
+    sim::RunOptions r = opt;
+    r.stop_after = 0;
+    r.resume = sim::checkpoint_path(opt.output);
+    CHECK_THROWS_AS(sim::run_case(MPI_COMM_WORLD, other, r), InputError);
+}
