@@ -39,14 +39,23 @@ add_test(NAME cases.count.lethabo_full3d
 list(APPEND MW_CASE_TESTS cases.count.valderrama1996 cases.count.lethabo_full3d)
 
 # ---- tiny runs ------------------------------------------------------------------------------
-# Overrides: 300 balls, a few hundred steps; the output goes to the build folder.
-set(TINY --set charge.count=300)
-# Valderrama: 162,722 steps per revolution -> 0.003 rev = 488 steps (settle 163 + record 325).
-set(TINY_LAB ${TINY} --set run.settle_revolutions=0.001 --set run.record_revolutions=0.002)
-# Eskom: about 17,000 steps per revolution -> 0.03 rev = 507 steps.
-set(TINY_ESKOM ${TINY} --set run.settle_revolutions=0.01 --set run.record_revolutions=0.02)
-# Moys: 157,225 steps per revolution.
-set(TINY_MOYS ${TINY} --set run.settle_revolutions=0.001 --set run.record_revolutions=0.002)
+# Overrides: about 300 balls, a few hundred steps; the output goes to the build folder. The cases
+# give charge.filling, and --set cannot delete a key, so charge.count=300 would be refused ("give
+# either charge.filling or charge.count"): the tiny runs lower the filling instead (ball counts
+# from `millwear check` with the override, as the comments say).
+# Valderrama: 162,722 steps per revolution -> 0.003 rev = 488 steps; J 0.09 -> 304 balls.
+set(TINY_LAB --set charge.filling=0.09 --set run.settle_revolutions=0.001
+    --set run.record_revolutions=0.002)
+# Lethabo: 16,914 steps per revolution -> 0.03 rev = 507 steps; slice J 0.046 -> 302 balls,
+# full length J 0.0004 -> 304 balls.
+set(TINY_ESKOM --set run.settle_revolutions=0.01 --set run.record_revolutions=0.02)
+set(TINY_LETHABO_SLICE --set charge.filling=0.046 ${TINY_ESKOM})
+set(TINY_LETHABO_3D --set charge.filling=0.0004 ${TINY_ESKOM})
+# Matimba: 17,132 steps per revolution -> 514 steps; J 0.037 -> 299 balls.
+set(TINY_MATIMBA --set charge.filling=0.037 ${TINY_ESKOM})
+# Moys: 157,225 steps per revolution -> 472 steps; J 0.0144 -> 300 balls.
+set(TINY_MOYS --set charge.filling=0.0144 --set run.settle_revolutions=0.001
+    --set run.record_revolutions=0.002)
 set(MPI2 ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MW_MPIEXEC_EXTRA_FLAGS})
 
 add_test(NAME cases.run.valderrama1996.deflector.np2
@@ -56,7 +65,7 @@ add_test(NAME cases.run.valderrama1996.deflector.np2
 add_test(NAME cases.run.lethabo.slice.np2
          COMMAND ${EXPECT} 0 "wrote" -- ${MPI2} $<TARGET_FILE:millwear> run
                  ${CASES}/lethabo/slice.toml -o ${CMAKE_CURRENT_BINARY_DIR}/lethabo_slice_np2.h5
-                 ${TINY_ESKOM})
+                 ${TINY_LETHABO_SLICE})
 add_test(NAME cases.run.valderrama1996.no_deflector
          COMMAND ${EXPECT} 0 "wrote" -- $<TARGET_FILE:millwear> run
                  ${CASES}/valderrama1996/no_deflector.toml -o
@@ -64,11 +73,11 @@ add_test(NAME cases.run.valderrama1996.no_deflector
 add_test(NAME cases.run.lethabo.full3d.np2
          COMMAND ${EXPECT} 0 "wrote" -- ${MPI2} $<TARGET_FILE:millwear> run
                  ${CASES}/lethabo/full3d.toml -o ${CMAKE_CURRENT_BINARY_DIR}/lethabo_full3d_np2.h5
-                 ${TINY_ESKOM})
+                 ${TINY_LETHABO_3D})
 add_test(NAME cases.run.matimba.slice
          COMMAND ${EXPECT} 0 "wrote" -- $<TARGET_FILE:millwear> run
                  ${CASES}/matimba/slice.toml -o ${CMAKE_CURRENT_BINARY_DIR}/matimba_slice.h5
-                 ${TINY_ESKOM})
+                 ${TINY_MATIMBA})
 add_test(NAME cases.run.moys2001.mill60
          COMMAND ${EXPECT} 0 "wrote" -- $<TARGET_FILE:millwear> run
                  ${CASES}/moys2001/mill60.toml -o ${CMAKE_CURRENT_BINARY_DIR}/moys60.h5
