@@ -2,7 +2,10 @@
 // logic"). Exit status (INTERFACE.md): 0 success, 2 bad input, 1 any other failure.
 #include "millwear/core/error.hpp"
 #include "millwear/io/case.hpp"
+#include "millwear/optimise/solve.hpp"
 #include "millwear/sim/run.hpp"
+#include "millwear/wear/tool.hpp"
+#include "profile_solver.hpp"
 
 #include <CLI/CLI.hpp>
 #include <mpi.h>
@@ -85,6 +88,43 @@ int main(int argc, char** argv) {
         check->add_option("case", case_file, "case file (TOML)")->required();
         check->add_option("--set", sets, "override a case key: KEY=VALUE (repeatable)");
 
+        mw::wear::WearToolArgs wa;
+        std::string coplanarity = "enforce", negative = "bound", disc = "vertical";
+        auto* wear = app.add_subcommand(
+            "wear", "new lifter heights from heights and an energy map (thesis App. F, on TAO)");
+        wear->add_option("heights", wa.heights_csv,
+                         "heights CSV: s,y (m) or s_cm,h_cm; 3D: s,z,y per node")
+            ->required();
+        auto* ecsv = wear->add_option("--energy-csv", wa.energy_csv,
+                                      "cell energies CSV: impact,abrasion per cell");
+        auto* eh5 = wear->add_option("--energy-h5", wa.energy_h5,
+                                     "result file with /cells/impact_energy, abrasion_energy");
+        ecsv->excludes(eh5);
+        wear->add_option("-o,--output", wa.output_csv, "new heights CSV")->required();
+        wear->add_option("--a-impact", wa.energy_weights.a_impact, "impact energy weight");
+        wear->add_option("--a-abrasion", wa.energy_weights.a_abrasion, "abrasion energy weight");
+        wear->add_option("--rate", wa.rate, "W [m^3/J]; 0: calibrate to --target-area-fraction");
+        wear->add_option("--target-area-fraction", wa.target_area_fraction,
+                         "area (2D) or volume (3D) fraction lost over --steps steps");
+        wear->add_option("--steps", wa.steps, "wear steps of the calibration target");
+        wear->add_option("--length", wa.length_L, "2D: length the energies cover [m]");
+        wear->add_option("--y-min", wa.y_min, "lowest allowed height [m]");
+        wear->add_option("--lambda", wa.weights.lambda, "circumferential smoothing weight");
+        wear->add_option("--alpha", wa.weights.alpha, "circumferential initial-slope weight");
+        wear->add_option("--beta", wa.weights.beta, "negative-wear exponent (penalty form)");
+        wear->add_option("--delta", wa.weights.delta, "axial smoothing weight (3D)");
+        wear->add_option("--gamma", wa.weights.gamma, "axial initial-slope weight (3D)");
+        wear->add_option("--coplanarity", coplanarity, "enforce | penalty | off")
+            ->check(CLI::IsMember({"enforce", "penalty", "off"}));
+        wear->add_option("--coplanarity-weight", wa.weights.coplanarity_weight, "penalty weight");
+        wear->add_option("--negative-wear", negative, "bound | penalty")
+            ->check(CLI::IsMember({"bound", "penalty"}));
+        wear->add_option("--discretisation", disc, "2D: vertical | radial")
+            ->check(CLI::IsMember({"vertical", "radial"}));
+        wear->add_option("--pivot-s", wa.pivot_s, "radial pivot s_o [m]");
+        wear->add_option("--pivot-h", wa.pivot_h, "radial pivot h_o [m]");
+        wear->add_option("--tao-options", wa.tao_options, "PETSc options, e.g. \"-tao_type bnls\"");
+
         std::string plot_h5, plot_dir;
         auto* plot = app.add_subcommand("plot", "draw the thesis' figures from a result file");
         plot->add_option("result", plot_h5, "result file (HDF5)")->required();
@@ -98,7 +138,18 @@ int main(int argc, char** argv) {
             return code == 0 ? 0 : 2;
         }
 
-        if (*run || *check) {
+        // One PETSc session for the whole program (PETSc cannot start twice in a process).
+        mw::optimise::PetscSession petsc(MPI_COMM_WORLD);
+        if (*wear) {
+            namespace op = mw::optimise;
+            wa.weights.coplanarity = coplanarity == "enforce"   ? op::Coplanarity::enforce
+                                     : coplanarity == "penalty" ? op::Coplanarity::penalty
+                                                                : op::Coplanarity::off;
+            wa.weights.negative_wear =
+                negative == "penalty" ? op::NegativeWear::penalty : op::NegativeWear::bound;
+            wa.disc = disc == "radial" ? op::Discretisation::radial : op::Discretisation::vertical;
+            rc = mw::wear::wear_tool(wa);
+        } else if (*run || *check) {
             const mw::io::CaseSpec c = mw::io::load_case(case_file, overrides(sets));
             if (*run) {
                 mw::sim::RunOptions opt;
@@ -106,6 +157,7 @@ int main(int argc, char** argv) {
                 if (!resume.empty()) opt.resume = resume;
                 opt.progress = !quiet;
                 opt.stop_after = stop_after;
+                opt.solver = mw::apps::solve_profile;
                 mw::sim::run_case(MPI_COMM_WORLD, c, opt);
             } else {
                 mw::sim::check_case(MPI_COMM_WORLD, c, std::cout);

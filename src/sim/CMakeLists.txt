@@ -1,4 +1,4 @@
 mw_module(NAME sim
-  SOURCES engine.cpp scene.cpp scene_mill.cpp run.cpp results.cpp results_mill.cpp check.cpp checkpoint.cpp
+  SOURCES engine.cpp scene.cpp scene_mill.cpp run.cpp results.cpp results_mill.cpp check.cpp checkpoint.cpp window.cpp wear_cycle.cpp
   PUBLIC mw::contact mw::integrate mw::neighbor mw::parallel mw::geometry mw::liner mw::io
-         mw::output mw::charge fmt::fmt MPI::MPI_CXX)
+         mw::output mw::charge mw::wear fmt::fmt MPI::MPI_CXX)

@@ -103,6 +103,7 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
     const std::vector<Real> e0{meta.e0.kinetic, meta.e0.potential, meta.e0.stored,
                                meta.e0.dissipated, meta.e0.drive_work};
     f.write("/meta/initial_energy", e0, {5}, "J");
+    f.write("/meta/driver_state", meta.extra, {meta.extra.size()}, "");
     f.commit();
 }
 
@@ -235,6 +236,7 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
     meta.case_file = f.attr_string("/meta", "case");
     const auto e0 = f.read_double("/meta/initial_energy");
     meta.e0 = {e0.at(0), e0.at(1), e0.at(2), e0.at(3), e0.at(4)};
+    meta.extra = f.read_double("/meta/driver_state");
     return meta;
 }
 

@@ -25,76 +25,46 @@ void sum_all(MPI_Comm comm, std::vector<std::int64_t>& v) {
                       comm);
 }
 
-Real mean_finite(std::span<const Real> v, Real* sd = nullptr) {
-    Real s = 0, s2 = 0;
-    int n = 0;
-    for (Real x : v)
-        if (std::isfinite(x)) {
-            s += x;
-            s2 += x * x;
-            ++n;
-        }
-    if (n == 0) {
-        if (sd) *sd = nan;
-        return nan;
-    }
-    const Real m = s / n;
-    if (sd) *sd = n > 1 ? std::sqrt(std::max(0.0, (s2 - n * m * m) / (n - 1))) : 0.0;
-    return m;
-}
-
 } // namespace
 
 void RunRecorder::write_mill(Engine& eng) {
-    const MPI_Comm comm = eng.comm();
     const MillWalls* mill = eng.walls().mill();
     if (mill == nullptr) return;
     const MillWalls& mw_ = *mill;
     const liner::MillLiner& liner = mw_.liner;
-    Ledger& L = eng.ledger();
     const int nl = liner.n_lifters();
+    const Real thr = case_.output.force_threshold;
+    const WindowSummary w = summarise_window(eng, thr);
+    const MPI_Comm comm = eng.comm();
+    Ledger& L = eng.ledger();
 
     // ---- lifter forces by angle, toe and shoulder ---------------------------------------
-    std::vector<Real> toe(static_cast<std::size_t>(nl), nan), sh(static_cast<std::size_t>(nl), nan);
-    if (L.n_lifters > 0) {
-        std::vector<Real> fn = L.lifter_fn_sum, ft = L.lifter_ft_sum;
-        sum_all(comm, fn);
-        sum_all(comm, ft);
-        const std::vector<std::int64_t>& cnt = L.lifter_samples; // identical on every rank
-        for (std::size_t k = 0; k < fn.size(); ++k) {
-            fn[k] = cnt[k] > 0 ? fn[k] / static_cast<Real>(cnt[k]) : nan;
-            ft[k] = cnt[k] > 0 ? ft[k] / static_cast<Real>(cnt[k]) : nan;
-        }
+    if (!w.force_normal.empty()) {
         std::vector<Real> angle(360), mean_n(360), sd_n(360), mean_t(360), sd_t(360);
         for (int d = 0; d < 360; ++d) {
-            angle[static_cast<std::size_t>(d)] = d + 0.5;
+            const auto ud = static_cast<std::size_t>(d);
+            angle[ud] = d + 0.5;
             std::vector<Real> col_n(static_cast<std::size_t>(nl)), col_t(col_n.size());
             for (int k = 0; k < nl; ++k) {
-                col_n[static_cast<std::size_t>(k)] = fn[static_cast<std::size_t>(k * 360 + d)];
-                col_t[static_cast<std::size_t>(k)] = ft[static_cast<std::size_t>(k * 360 + d)];
+                col_n[static_cast<std::size_t>(k)] = w.force_normal[static_cast<std::size_t>(k * 360 + d)];
+                col_t[static_cast<std::size_t>(k)] = w.force_tangential[static_cast<std::size_t>(k * 360 + d)];
             }
-            mean_n[static_cast<std::size_t>(d)] = mean_finite(col_n, &sd_n[static_cast<std::size_t>(d)]);
-            mean_t[static_cast<std::size_t>(d)] = mean_finite(col_t, &sd_t[static_cast<std::size_t>(d)]);
-        }
-        const Real thr = case_.output.force_threshold;
-        for (int k = 0; k < nl; ++k) {
-            const auto [a, b] = toe_and_shoulder(
-                std::span<const Real>(fn).subspan(static_cast<std::size_t>(k) * 360, 360), thr);
-            toe[static_cast<std::size_t>(k)] = a;
-            sh[static_cast<std::size_t>(k)] = b;
+            mean_n[ud] = mean_finite(col_n, &sd_n[ud]);
+            mean_t[ud] = mean_finite(col_t, &sd_t[ud]);
         }
         const auto nlh = static_cast<hsize_t>(nl);
         file_.write("/lifters/angle_deg", angle, {360}, "deg");
-        file_.write("/lifters/force_normal", fn, {nlh, 360}, "N");
-        file_.write("/lifters/force_tangential", ft, {nlh, 360}, "N");
+        file_.write("/lifters/force_normal", w.force_normal, {nlh, 360}, "N");
+        file_.write("/lifters/force_tangential", w.force_tangential, {nlh, 360}, "N");
         file_.write("/lifters/force_normal_mean", mean_n, {360}, "N");
         file_.write("/lifters/force_normal_sd", sd_n, {360}, "N");
         file_.write("/lifters/force_tangential_mean", mean_t, {360}, "N");
         file_.write("/lifters/force_tangential_sd", sd_t, {360}, "N");
+        const auto& cnt = eng.ledger().lifter_samples;
         std::vector<std::int64_t> c64(cnt.begin(), cnt.end());
         file_.write("/lifters/samples", std::span<const std::int64_t>(c64), {nlh, 360}, "steps");
-        file_.write("/lifters/toe_deg", toe, {nlh}, "deg");
-        file_.write("/lifters/shoulder_deg", sh, {nlh}, "deg");
+        file_.write("/lifters/toe_deg", w.toe, {nlh}, "deg");
+        file_.write("/lifters/shoulder_deg", w.shoulder, {nlh}, "deg");
         file_.attr("/lifters", "force_threshold_N", thr, "N");
     }
     auto minmax = [](const std::vector<Real>& v) {
@@ -106,10 +76,10 @@ void RunRecorder::write_mill(Engine& eng) {
             }
         return std::pair(lo, hi);
     };
-    const auto [toe_lo, toe_hi] = minmax(toe);
-    const auto [sh_lo, sh_hi] = minmax(sh);
-    file_.attr("/summary", "toe_deg", mean_finite(toe), "deg");
-    file_.attr("/summary", "shoulder_deg", mean_finite(sh), "deg");
+    const auto [toe_lo, toe_hi] = minmax(w.toe);
+    const auto [sh_lo, sh_hi] = minmax(w.shoulder);
+    file_.attr("/summary", "toe_deg", w.toe_mean, "deg");
+    file_.attr("/summary", "shoulder_deg", w.shoulder_mean, "deg");
     file_.attr("/summary", "toe_earliest_deg", toe_lo, "deg");
     file_.attr("/summary", "toe_latest_deg", toe_hi, "deg");
     file_.attr("/summary", "shoulder_earliest_deg", sh_lo, "deg");
@@ -120,10 +90,7 @@ void RunRecorder::write_mill(Engine& eng) {
 
     // ---- energy maps per facet and per cell ---------------------------------------------
     const int nf = liner.n_facets();
-    if (!L.facet_impact.empty() && nf > 0) {
-        std::vector<Real> fi = L.facet_impact, fa = L.facet_abrasion;
-        sum_all(comm, fi);
-        sum_all(comm, fa);
+    if (!w.facet_impact.empty()) {
         const auto nfh = static_cast<hsize_t>(nf);
         std::vector<std::int64_t> lifter(static_cast<std::size_t>(nf)), cell(2 * lifter.size());
         std::vector<Real> area(static_cast<std::size_t>(nf));
@@ -134,57 +101,35 @@ void RunRecorder::write_mill(Engine& eng) {
             cell[2 * static_cast<std::size_t>(f) + 1] = info.j;
             area[static_cast<std::size_t>(f)] = info.area;
         }
-        file_.write("/facets/impact_energy", fi, {nfh}, "J");
-        file_.write("/facets/abrasion_energy", fa, {nfh}, "J");
+        file_.write("/facets/impact_energy", w.facet_impact, {nfh}, "J");
+        file_.write("/facets/abrasion_energy", w.facet_abrasion, {nfh}, "J");
         file_.write("/facets/lifter", std::span<const std::int64_t>(lifter), {nfh});
         file_.write("/facets/cell", std::span<const std::int64_t>(cell), {nfh, 2});
         file_.write("/facets/area", area, {nfh}, "m^2");
 
         const liner::LifterGrid& g = liner.grid();
-        const int n = g.n(), m = g.m();
-        if (nl > 0 && n > 0 && m > 0) {
-            const std::size_t nm = static_cast<std::size_t>(n) * static_cast<std::size_t>(m);
-            std::vector<Real> ci(static_cast<std::size_t>(nl) * nm, 0.0), ca(ci.size(), 0.0);
-            std::vector<Real> carea(nm, 0.0);
-            Real flank_i = 0, flank_a = 0;
-            for (int f = 0; f < nf; ++f) {
-                const auto& info = liner.facet(f);
-                if (info.lifter < 0) continue;
-                if (info.i < 0 || info.i >= n) {
-                    flank_i += fi[static_cast<std::size_t>(f)];
-                    flank_a += fa[static_cast<std::size_t>(f)];
-                    continue;
-                }
-                const std::size_t at = static_cast<std::size_t>(info.i) * static_cast<std::size_t>(m) +
-                                       static_cast<std::size_t>(info.j);
-                ci[static_cast<std::size_t>(info.lifter) * nm + at] += fi[static_cast<std::size_t>(f)];
-                ca[static_cast<std::size_t>(info.lifter) * nm + at] += fa[static_cast<std::size_t>(f)];
-                if (info.lifter == 0) carea[at] += info.area;
-            }
-            std::vector<Real> mi(nm, 0.0), ma(nm, 0.0), mi2(nm), ma2(nm);
-            for (int k = 0; k < nl; ++k)
-                for (std::size_t q = 0; q < nm; ++q) {
-                    mi[q] += ci[static_cast<std::size_t>(k) * nm + q] / nl;
-                    ma[q] += ca[static_cast<std::size_t>(k) * nm + q] / nl;
-                }
+        if (!w.cell_impact.empty()) {
+            const std::size_t nm = w.cell_impact.size();
+            std::vector<Real> mi2(nm), ma2(nm);
             for (std::size_t q = 0; q < nm; ++q) {
-                mi2[q] = carea[q] > 0 ? mi[q] / carea[q] : 0.0;
-                ma2[q] = carea[q] > 0 ? ma[q] / carea[q] : 0.0;
+                mi2[q] = w.cell_area[q] > 0 ? w.cell_impact[q] / w.cell_area[q] : 0.0;
+                ma2[q] = w.cell_area[q] > 0 ? w.cell_abrasion[q] / w.cell_area[q] : 0.0;
             }
-            const auto nh = static_cast<hsize_t>(n), mh = static_cast<hsize_t>(m);
+            const auto nh = static_cast<hsize_t>(w.n), mh = static_cast<hsize_t>(w.m);
             file_.write("/cells/s_nodes", g.s_nodes, {nh + 1}, "m");
             file_.write("/cells/z_nodes", g.z_nodes, {mh + 1}, "m");
             file_.write("/cells/height", g.h, {nh + 1, mh + 1}, "m");
-            file_.write("/cells/impact_energy", mi, {nh, mh}, "J");
-            file_.write("/cells/abrasion_energy", ma, {nh, mh}, "J");
+            file_.write("/cells/impact_energy", w.cell_impact, {nh, mh}, "J");
+            file_.write("/cells/abrasion_energy", w.cell_abrasion, {nh, mh}, "J");
             file_.write("/cells/impact_energy_per_area", mi2, {nh, mh}, "J/m^2");
             file_.write("/cells/abrasion_energy_per_area", ma2, {nh, mh}, "J/m^2");
-            file_.write("/cells/area", carea, {nh, mh}, "m^2");
-            file_.write("/cells/impact_energy_by_lifter", ci, {static_cast<hsize_t>(nl), nh, mh}, "J");
-            file_.write("/cells/abrasion_energy_by_lifter", ca, {static_cast<hsize_t>(nl), nh, mh},
-                        "J");
-            file_.attr("/cells", "flank_impact_energy_J", flank_i / nl, "J");
-            file_.attr("/cells", "flank_abrasion_energy_J", flank_a / nl, "J");
+            file_.write("/cells/area", w.cell_area, {nh, mh}, "m^2");
+            file_.write("/cells/impact_energy_by_lifter", w.cell_impact_by_lifter,
+                        {static_cast<hsize_t>(nl), nh, mh}, "J");
+            file_.write("/cells/abrasion_energy_by_lifter", w.cell_abrasion_by_lifter,
+                        {static_cast<hsize_t>(nl), nh, mh}, "J");
+            file_.attr("/cells", "flank_impact_energy_J", w.flank_impact, "J");
+            file_.attr("/cells", "flank_abrasion_energy_J", w.flank_abrasion, "J");
         }
         // the lifter surface in the lab frame at the end, for ParaView (facet order = /facets)
         geometry::SurfaceMesh mesh = liner.lifters_mesh(mw_.rotation0 + mw_.omega * eng.time());

@@ -21,6 +21,7 @@ struct CheckpointMeta {
     std::int64_t wear_step = 0; ///< wear steps completed
     std::string case_file;      ///< the case it belongs to
     EnergyState e0;             ///< energies at the start of the run (for the energy balance)
+    std::vector<Real> extra;    ///< the driver's own state (wear cycle), same on every rank
 };
 
 /// Collective. Writes `path` atomically; changes nothing in the run (a run that checkpoints

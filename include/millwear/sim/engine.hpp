@@ -73,6 +73,11 @@ public:
     Real dt() const noexcept { return cfg_.dt; }
     const EngineConfig& config() const noexcept { return cfg_; }
     const Walls& walls() const noexcept { return walls_; }
+    /// The mill liner, to change its lifter heights between wear steps (nullptr: no mill).
+    liner::MillLiner* mill_liner() noexcept {
+        MillWalls* m = walls_.mill_mut();
+        return m ? &m->liner : nullptr;
+    }
     const parallel::SlabDecomposition& decomposition() const noexcept { return decomp_; }
     MPI_Comm comm() const noexcept { return comm_; }
     std::int64_t rebuilds() const noexcept { return rebuilds_; }

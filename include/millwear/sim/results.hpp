@@ -35,6 +35,29 @@ Real energy_balance_error(const EnergyState& e0, const EnergyState& e1);
 /// shoulder the last bin centre before it falls back to or below it. NaN when never above.
 std::pair<Real, Real> toe_and_shoulder(std::span<const Real> force_by_degree, Real threshold);
 
+/// The reduced records of the current recording window of a mill (collective).
+struct WindowSummary {
+    Real torque = 0;            ///< time-averaged drive torque [N m]
+    Real power = 0;             ///< omega * torque [W]
+    Real power_dissipation = 0; ///< dissipated energy / window length [W]
+    Real window = 0;            ///< window length [s]
+    int n_lifters = 0;
+    std::vector<Real> force_normal, force_tangential; ///< [n_lifters * 360], NaN: no sample
+    std::vector<Real> toe, shoulder;                  ///< per lifter [deg], NaN: none
+    Real toe_mean = 0, shoulder_mean = 0;             ///< over lifters [deg]
+    int n = 0, m = 0;                                 ///< wear cells
+    std::vector<Real> facet_impact, facet_abrasion;   ///< [n_facets] [J]
+    std::vector<Real> cell_impact_by_lifter, cell_abrasion_by_lifter; ///< [n_lifters * n * m]
+    std::vector<Real> cell_impact, cell_abrasion;     ///< mean over lifters [n * m] [J]
+    std::vector<Real> cell_area;                      ///< [n * m] [m^2]
+    Real flank_impact = 0, flank_abrasion = 0;        ///< flanks, mean over lifters [J]
+};
+WindowSummary summarise_window(Engine& eng, Real force_threshold);
+/// Clears the records of the recording window (a new wear step starts a new window).
+void reset_window(Ledger& L);
+/// Mean of the finite values (NaN if none); the sample standard deviation in *sd.
+Real mean_finite(std::span<const Real> v, Real* sd = nullptr);
+
 class RunRecorder {
 public:
     RunRecorder(const io::CaseSpec& c, const Scene& s, Engine& eng, output::H5File& file);

@@ -4,6 +4,7 @@
 /// command is a thin wrapper over these.
 #include "millwear/core/error.hpp"
 #include "millwear/io/case.hpp"
+#include "millwear/sim/wear_cycle.hpp"
 
 #include <mpi.h>
 
@@ -18,6 +19,9 @@ struct RunOptions {
     std::optional<std::filesystem::path> resume; ///< checkpoint to continue from
     bool progress = true;                        ///< progress lines on rank 0 (stderr)
     std::int64_t stop_after = 0; ///< > 0: checkpoint and stop after this many steps (batch queues)
+    /// The profile update of the wear cycle; a case with [wear] needs one (the `millwear`
+    /// command passes one built on PETSc/TAO).
+    ProfileSolver solver;
 };
 
 /// A run stopped by SIGINT or SIGTERM after writing its checkpoint (exit status 1).

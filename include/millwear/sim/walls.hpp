@@ -33,6 +33,7 @@ public:
 
     bool is_mill() const noexcept { return std::holds_alternative<MillWalls>(v_); }
     const MillWalls* mill() const noexcept { return std::get_if<MillWalls>(&v_); }
+    MillWalls* mill_mut() noexcept { return std::get_if<MillWalls>(&v_); }
     const geometry::StaticWalls* statics() const noexcept {
         return std::get_if<geometry::StaticWalls>(&v_);
     }

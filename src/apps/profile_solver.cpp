@@ -1,0 +1,86 @@
+// Glue between the wear cycle of `sim` and the PETSc/TAO solver of `optimise`: translates a
+// WearProblem into a 2D (one axial cell) or 3D profile update and back.
+#include "profile_solver.hpp"
+
+#include "millwear/core/error.hpp"
+#include "millwear/optimise/solve.hpp"
+
+#include <fmt/format.h>
+
+namespace mw::apps {
+namespace {
+
+optimise::Weights weights_of(const io::ObjectiveSpec& o) {
+    optimise::Weights w;
+    w.lambda = o.lambda;
+    w.alpha = o.alpha;
+    w.beta = o.beta;
+    w.delta = o.delta;
+    w.gamma = o.gamma;
+    w.coplanarity = o.coplanarity == io::Coplanarity::enforce   ? optimise::Coplanarity::enforce
+                    : o.coplanarity == io::Coplanarity::penalty ? optimise::Coplanarity::penalty
+                                                                : optimise::Coplanarity::off;
+    w.coplanarity_weight = o.coplanarity_weight;
+    w.negative_wear = o.negative_wear == io::NegativeWear::penalty
+                          ? optimise::NegativeWear::penalty
+                          : optimise::NegativeWear::bound;
+    return w;
+}
+
+} // namespace
+
+std::string tao_options_of(const io::ObjectiveSpec& o) {
+    std::string s = o.tao_options;
+    for (const auto& [k, v] : o.tao) s += fmt::format(" -{} {}", k, v);
+    return s;
+}
+
+sim::WearOutcome solve_profile(const sim::WearProblem& p) {
+    const liner::LifterGrid& g = *p.grid;
+    const optimise::Weights w = weights_of(*p.objective);
+    const std::string tao = tao_options_of(*p.objective);
+    const int n = g.n(), m = g.m();
+    optimise::SolveReport r;
+    if (m == 1) { // one axial cell: the thesis' 2D forms
+        optimise::Profile2D prof;
+        for (int i = 0; i <= n; ++i) {
+            prof.s.push_back(g.s[g.index(i, 0)]);
+            prof.y.push_back(g.h[g.index(i, 0)]);
+        }
+        prof.length_L = p.length;
+        if (g.discretisation == liner::Discretisation::radial) {
+            prof.disc = optimise::Discretisation::radial;
+            prof.pivot_s = g.pivot_s;
+            prof.pivot_h = g.pivot_h;
+        }
+        r = optimise::solve_2d(prof, p.volume, w, p.y_min, tao);
+        std::vector<Real> h(static_cast<std::size_t>((n + 1) * 2));
+        for (int i = 0; i <= n; ++i)
+            for (int j = 0; j < 2; ++j) h[g.index(i, j)] = r.y_new[static_cast<std::size_t>(i)];
+        r.y_new = std::move(h);
+    } else {
+        if (g.discretisation == liner::Discretisation::radial)
+            throw InputError("<case>", "lifters.discretisation",
+                             "the 3D profile update (lifters.axial_segments > 1) supports "
+                             "\"vertical\" only; use one axial segment for the radial form");
+        optimise::Grid3D grid{g.s_nodes, g.z_nodes, g.h};
+        r = optimise::solve_3d(p.comm, grid, p.volume, w, p.y_min, tao);
+    }
+    sim::WearOutcome o;
+    o.heights = std::move(r.y_new);
+    o.removed = std::move(r.removed);
+    o.iterations = r.iterations;
+    o.s2 = r.s2;
+    o.terms = {{"volume", r.term_volume},     {"lambda", r.term_lambda},
+               {"delta", r.term_delta},       {"alpha", r.term_alpha},
+               {"gamma", r.term_gamma},       {"beta", r.term_beta},
+               {"coplanarity", r.term_coplanarity}};
+    o.sum_V = r.sum_V;
+    o.sum_V_removed = r.sum_V_removed;
+    o.max_coplanarity_residual = r.max_coplanarity_residual;
+    o.converged_reason = r.converged_reason;
+    o.nodes_at_y_min = r.nodes_at_y_min;
+    return o;
+}
+
+} // namespace mw::apps
