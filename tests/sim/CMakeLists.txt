@@ -31,3 +31,7 @@ mw_add_test(NAME test_mill SOURCES test_mill.cpp LIBS mw::sim RANKS 1 2 LABELS e
             TIMEOUT 600)
 mw_add_test(NAME test_checkpoint SOURCES test_checkpoint.cpp LIBS mw::sim RANKS 1 2
             LABELS engine checkpoint TIMEOUT 600)
+mw_add_test(NAME test_wear_cycle
+            SOURCES test_wear_cycle.cpp ${PROJECT_SOURCE_DIR}/src/apps/profile_solver.cpp
+            LIBS mw::sim mw::optimise RANKS 1 2 LABELS engine wear TIMEOUT 600)
+target_include_directories(test_wear_cycle PRIVATE ${PROJECT_SOURCE_DIR}/src/apps)
