@@ -36,48 +36,55 @@ add_test(NAME cases.count.valderrama1996
 add_test(NAME cases.count.lethabo_full3d
          COMMAND ${EXPECT} 0 "particles: 183684$" -- $<TARGET_FILE:millwear> check
                  ${CASES}/lethabo/full3d.toml)
-list(APPEND MW_CASE_TESTS cases.count.valderrama1996 cases.count.lethabo_full3d)
+# The tiny runs below rely on charge.count replacing the file's charge.filling.
+add_test(NAME cases.count.override
+         COMMAND ${EXPECT} 0 "particles: 300$" -- $<TARGET_FILE:millwear> check
+                 ${CASES}/lethabo/full3d.toml --set charge.count=300)
+list(APPEND MW_CASE_TESTS cases.count.valderrama1996 cases.count.lethabo_full3d
+     cases.count.override)
 
 # ---- tiny runs ------------------------------------------------------------------------------
-# Overrides: about 300 balls, a few hundred steps; the output goes to the build folder. The cases
-# give charge.filling, and --set cannot delete a key, so charge.count=300 would be refused ("give
-# either charge.filling or charge.count"): the tiny runs lower the filling instead (ball counts
-# from `millwear check` with the override, as the comments say).
-# Valderrama: 162,722 steps per revolution -> 0.003 rev = 488 steps; J 0.09 -> 304 balls.
-set(TINY_LAB --set charge.filling=0.09 --set run.settle_revolutions=0.001
-    --set run.record_revolutions=0.002)
-# Lethabo: 16,914 steps per revolution -> 0.03 rev = 507 steps; slice J 0.046 -> 302 balls,
-# full length J 0.0004 -> 304 balls.
-set(TINY_ESKOM --set run.settle_revolutions=0.01 --set run.record_revolutions=0.02)
-set(TINY_LETHABO_SLICE --set charge.filling=0.046 ${TINY_ESKOM})
-set(TINY_LETHABO_3D --set charge.filling=0.0004 ${TINY_ESKOM})
-# Matimba: 17,132 steps per revolution -> 514 steps; J 0.037 -> 299 balls.
-set(TINY_MATIMBA --set charge.filling=0.037 ${TINY_ESKOM})
-# Moys: 157,225 steps per revolution -> 472 steps; J 0.0144 -> 300 balls.
-set(TINY_MOYS --set charge.filling=0.0144 --set run.settle_revolutions=0.001
-    --set run.record_revolutions=0.002)
+# Overrides: 300 balls (charge.count replaces the case's charge.filling), short windows; the wear
+# cases keep their [wear] cycle (one window and one profile update per wear step). The output goes
+# to the build folder.
+set(TINY --set charge.count=300)
+# Valderrama: 162,722 steps per revolution. A window must let the balls fall from the initial
+# lattice onto the lifters, else no cell gets energy and the calibration stops ("the weighted
+# energy of all cells is 0"): 0.05 + 0.05 rev = 16,272 steps per wear step, 5 steps.
+set(TINY_LAB ${TINY} --set run.settle_revolutions=0.05 --set run.record_revolutions=0.05)
+# On 2 ranks the 5 mm slice is split along z into slabs thinner than a ball: every step exchanges
+# halos and the run is about 10 times slower than on 1 rank (measured 69 s against 7 s for the
+# window above). The 2-rank run is one wear step of 0.04 + 0.02 rev (9,763 steps).
+set(TINY_LAB_NP2 ${TINY} --set run.settle_revolutions=0.04 --set run.record_revolutions=0.02
+    --set wear.steps=1)
+# Eskom: 16,914 (Lethabo) and 17,132 (Matimba) steps per revolution -> 0.03 rev = 507, 514 steps
+# per wear step. The full 3D Lethabo mill is cut to 2 wear steps (its 8 took 36 s on 2 ranks).
+set(TINY_ESKOM ${TINY} --set run.settle_revolutions=0.01 --set run.record_revolutions=0.02)
+set(TINY_ESKOM_3D ${TINY_ESKOM} --set wear.steps=2)
+# Moys (no [wear]): 157,225 steps per revolution -> 0.003 rev = 472 steps.
+set(TINY_MOYS ${TINY} --set run.settle_revolutions=0.001 --set run.record_revolutions=0.002)
 set(MPI2 ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MW_MPIEXEC_EXTRA_FLAGS})
 
 add_test(NAME cases.run.valderrama1996.deflector.np2
-         COMMAND ${EXPECT} 0 "wrote" -- ${MPI2} $<TARGET_FILE:millwear> run
+         COMMAND ${EXPECT} 0 "wear step 1/1: W = " -- ${MPI2} $<TARGET_FILE:millwear> run
                  ${CASES}/valderrama1996/deflector.toml -o
-                 ${CMAKE_CURRENT_BINARY_DIR}/valderrama_deflector_np2.h5 ${TINY_LAB})
+                 ${CMAKE_CURRENT_BINARY_DIR}/valderrama_deflector_np2.h5 ${TINY_LAB_NP2})
 add_test(NAME cases.run.lethabo.slice.np2
-         COMMAND ${EXPECT} 0 "wrote" -- ${MPI2} $<TARGET_FILE:millwear> run
+         COMMAND ${EXPECT} 0 "wear step 8/8: W = " -- ${MPI2} $<TARGET_FILE:millwear> run
                  ${CASES}/lethabo/slice.toml -o ${CMAKE_CURRENT_BINARY_DIR}/lethabo_slice_np2.h5
-                 ${TINY_LETHABO_SLICE})
+                 ${TINY_ESKOM})
 add_test(NAME cases.run.valderrama1996.no_deflector
-         COMMAND ${EXPECT} 0 "wrote" -- $<TARGET_FILE:millwear> run
+         COMMAND ${EXPECT} 0 "wear step 5/5: W = " -- $<TARGET_FILE:millwear> run
                  ${CASES}/valderrama1996/no_deflector.toml -o
                  ${CMAKE_CURRENT_BINARY_DIR}/valderrama_no_deflector.h5 ${TINY_LAB})
 add_test(NAME cases.run.lethabo.full3d.np2
-         COMMAND ${EXPECT} 0 "wrote" -- ${MPI2} $<TARGET_FILE:millwear> run
+         COMMAND ${EXPECT} 0 "wear step 2/2: W = " -- ${MPI2} $<TARGET_FILE:millwear> run
                  ${CASES}/lethabo/full3d.toml -o ${CMAKE_CURRENT_BINARY_DIR}/lethabo_full3d_np2.h5
-                 ${TINY_LETHABO_3D})
+                 ${TINY_ESKOM_3D})
 add_test(NAME cases.run.matimba.slice
-         COMMAND ${EXPECT} 0 "wrote" -- $<TARGET_FILE:millwear> run
+         COMMAND ${EXPECT} 0 "wear step 5/5: W = " -- $<TARGET_FILE:millwear> run
                  ${CASES}/matimba/slice.toml -o ${CMAKE_CURRENT_BINARY_DIR}/matimba_slice.h5
-                 ${TINY_MATIMBA})
+                 ${TINY_ESKOM})
 add_test(NAME cases.run.moys2001.mill60
          COMMAND ${EXPECT} 0 "wrote" -- $<TARGET_FILE:millwear> run
                  ${CASES}/moys2001/mill60.toml -o ${CMAKE_CURRENT_BINARY_DIR}/moys60.h5
