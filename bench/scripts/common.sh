@@ -14,19 +14,38 @@ BENCH_STEP="$BUILD/bench/engine/bench_step"
 WORK="${MW_BENCH_WORK:-/tmp/mw-bench}"
 mkdir -p "$RESULTS" "$WORK"
 
-# Configure (Release) and build the programs the benchmarks run.
+# Configure (Release) and build the programs the benchmarks run. MW_BENCH_NOBUILD=1 keeps the
+# binaries already in $BUILD; so does a failed build (the tree is shared and may be mid-edit),
+# with a warning. Either way rows then carry "+prebuilt" after the commit: the binaries may be
+# older than the tree.
+BENCH_PREBUILT=""
 bench_build() {
+    BENCH_COMMIT=$(head_sha)
+    if [ "${MW_BENCH_NOBUILD:-0}" = 1 ]; then
+        BENCH_PREBUILT="+prebuilt"
+        return 0
+    fi
     if [ ! -f "$BUILD/CMakeCache.txt" ]; then
         cmake -S "$REPO" -B "$BUILD" -DCMAKE_BUILD_TYPE=Release >/dev/null
     fi
-    cmake --build "$BUILD" -j2 --target millwear bench_mill bench_step >/dev/null
+    if ! cmake --build "$BUILD" -j2 --target millwear bench_mill bench_step >"$WORK/build.log" 2>&1; then
+        echo "bench: build failed (see $WORK/build.log): using the binaries already in $BUILD" >&2
+        BENCH_PREBUILT="+prebuilt"
+        [ -x "$MILLWEAR" ] && [ -x "$BENCH_MILL" ] && [ -x "$BENCH_STEP" ]
+    fi
 }
 
-# HEAD, with "+wip" when src/ or include/ hold uncommitted changes (shared working tree).
-commit_sha() {
+# HEAD when the binaries were built, with "+wip" when src/ or include/ held uncommitted changes
+# then (shared working tree), "+prebuilt" when bench_build kept older binaries.
+head_sha() {
     local s; s=$(git -C "$REPO" rev-parse --short HEAD)
     if [ -n "$(git -C "$REPO" status --porcelain -- src include)" ]; then s="$s+wip"; fi
     echo "$s"
+}
+BENCH_COMMIT=""
+commit_sha() {
+    [ -n "$BENCH_COMMIT" ] || BENCH_COMMIT=$(head_sha)
+    echo "$BENCH_COMMIT$BENCH_PREBUILT"
 }
 cpu_model() { grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//; s/,/ /g'; }
 load1() { cut -d' ' -f1 /proc/loadavg; }

@@ -11,6 +11,7 @@
 #   coarse (default: 180-gon shell, 4 facets per lifter top, ~5 cm facets; the cheapest faithful
 #   mesh, i.e. the fairest to LIGGGHTS) or fine (720-gon shell, 22 facets per lifter top as
 #   millwear's wear cells, ~8 mm facets); a fine row re-runs LIGGGHTS only.
+#   --summary: only rewrite liggghts_compare.txt from the CSV.
 # writes bench/results/liggghts_compare.csv (one row per code, scene and rank count) and
 # bench/results/liggghts_compare.txt (the ratios). Installs the Debian package liggghts when
 # `liggghts` is missing (apt-get, needs root).
@@ -18,6 +19,9 @@ source "$(dirname "$0")/common.sh"
 CASE="$REPO/cases/moys2001/mill60.toml"
 CSV="$RESULTS/liggghts_compare.csv"
 TXT="$RESULTS/liggghts_compare.txt"
+runs=("$@")
+if [ "${1:-}" = --summary ]; then runs=(); fi
+if [ "${1:-}" != --summary ]; then
 if ! command -v liggghts >/dev/null; then
     echo "liggghts missing: apt-get install -y liggghts" >&2
     apt-get install -y liggghts >/dev/null
@@ -25,8 +29,8 @@ fi
 bench_build
 csv_init "$CSV" "code,scene,ranks,balls,settle_steps,steps,dt_s,skin_m,seconds,particle_steps_per_s,notes"
 
-runs=("$@")
 [ ${#runs[@]} -eq 0 ] && runs=(short:1 short:2 long:1 long:2 short:1:::fine)
+fi
 
 for spec in "${runs[@]}"; do
     IFS=: read -r scene ranks settle measure mesh <<<"$spec"
