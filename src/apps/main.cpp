@@ -5,11 +5,11 @@
 #include "millwear/optimise/solve.hpp"
 #include "millwear/sim/run.hpp"
 #include "millwear/wear/tool.hpp"
-#include "profile_solver.hpp"
 
 #include <CLI/CLI.hpp>
 #include <mpi.h>
 
+#include "profile_solver.hpp"
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -40,9 +40,9 @@ std::filesystem::path plot_script(const char* argv0) {
     namespace fs = std::filesystem;
     std::error_code ec;
     const fs::path exe = fs::canonical(fs::path("/proc/self/exe"), ec);
-    for (const fs::path& p : {exe.parent_path() / "millwear_plot.py",
-                              exe.parent_path() / "../share/millwear/millwear_plot.py",
-                              fs::path(MW_PLOT_SCRIPT)})
+    for (const fs::path& p :
+         {exe.parent_path() / "millwear_plot.py",
+          exe.parent_path() / "../share/millwear/millwear_plot.py", fs::path(MW_PLOT_SCRIPT)})
         if (!p.empty() && fs::exists(p)) return p;
     (void)argv0;
     return {};

@@ -21,9 +21,8 @@ optimise::Weights weights_of(const io::ObjectiveSpec& o) {
                     : o.coplanarity == io::Coplanarity::penalty ? optimise::Coplanarity::penalty
                                                                 : optimise::Coplanarity::off;
     w.coplanarity_weight = o.coplanarity_weight;
-    w.negative_wear = o.negative_wear == io::NegativeWear::penalty
-                          ? optimise::NegativeWear::penalty
-                          : optimise::NegativeWear::bound;
+    w.negative_wear = o.negative_wear == io::NegativeWear::penalty ? optimise::NegativeWear::penalty
+                                                                   : optimise::NegativeWear::bound;
     return w;
 }
 
@@ -71,9 +70,12 @@ sim::WearOutcome solve_profile(const sim::WearProblem& p) {
     o.removed = std::move(r.removed);
     o.iterations = r.iterations;
     o.s2 = r.s2;
-    o.terms = {{"volume", r.term_volume},     {"lambda", r.term_lambda},
-               {"delta", r.term_delta},       {"alpha", r.term_alpha},
-               {"gamma", r.term_gamma},       {"beta", r.term_beta},
+    o.terms = {{"volume", r.term_volume},
+               {"lambda", r.term_lambda},
+               {"delta", r.term_delta},
+               {"alpha", r.term_alpha},
+               {"gamma", r.term_gamma},
+               {"beta", r.term_beta},
                {"coplanarity", r.term_coplanarity}};
     o.sum_V = r.sum_V;
     o.sum_V_removed = r.sum_V_removed;

@@ -708,8 +708,7 @@ std::vector<std::string_view> excluded_by(std::string_view key) {
         {"charge.filling", "charge.count"},
         {"mill.speed.fraction_critical", "mill.speed.rpm"},
         {"lifters.profile", "lifters.shape", "lifters.height_grid"},
-        {"wear.rate", "wear.rate_real", "wear.target_area_fraction",
-         "wear.target_volume_fraction"},
+        {"wear.rate", "wear.rate_real", "wear.target_area_fraction", "wear.target_volume_fraction"},
     };
     std::vector<std::string_view> out;
     for (const auto& g : groups)

@@ -41,8 +41,8 @@ void check_case(MPI_Comm comm, const io::CaseSpec& c, std::ostream& out) {
     out << fmt::format("particles: {}\n", n);
     if (s.mill) {
         for (std::size_t k = 0; k < s.balls_per_class.size(); ++k)
-            out << fmt::format("  size class {}: d = {:.4g} m, {} balls\n", k,
-                               s.class_diameters[k], s.balls_per_class[k]);
+            out << fmt::format("  size class {}: d = {:.4g} m, {} balls\n", k, s.class_diameters[k],
+                               s.balls_per_class[k]);
         out << fmt::format("charge mass: {:.6g} kg\n", s.charge_mass);
         out << fmt::format("speed: {:.4g} rpm ({:.4g} of critical {:.4g} rpm), {:.5g} s per "
                            "revolution\n",
@@ -51,7 +51,7 @@ void check_case(MPI_Comm comm, const io::CaseSpec& c, std::ostream& out) {
     out << fmt::format("dt: {:.6g} s\n", s.engine.dt);
     out << fmt::format("critical dt scale: {:.6g} s ({}; dt limit {:.6g} s)\n", s.dt_scale,
                        s.engine.law.model == contact::Model::linear ? "2 sqrt(m_min/k_n)"
-                                                                     : "Hertz contact time",
+                                                                    : "Hertz contact time",
                        0.5 * s.dt_scale);
     if (s.mill) {
         out << fmt::format("steps per revolution: {}\n", s.steps_per_revolution);
@@ -61,8 +61,8 @@ void check_case(MPI_Comm comm, const io::CaseSpec& c, std::ostream& out) {
     }
     out << fmt::format("memory estimate: {:.1f} MiB ({:.0f} bytes per ball, measured on {} "
                        "balls)\n",
-                       bytes_per_ball * static_cast<double>(n) / (1024.0 * 1024.0),
-                       bytes_per_ball, n_cal);
+                       bytes_per_ball * static_cast<double>(n) / (1024.0 * 1024.0), bytes_per_ball,
+                       n_cal);
     const double total_steps = s.mill ? static_cast<double>(s.settle_steps + s.record_steps)
                                       : static_cast<double>(s.steps);
     const double per_step = static_cast<double>(n) / pps;

@@ -130,7 +130,8 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
         const auto counts = f.read_int64("/meta/rank_counts");
         const auto order = f.read_int64("/meta/order");
         const auto begin = std::accumulate(counts.begin(), counts.begin() + rank, std::int64_t{0});
-        ids.assign(order.begin() + begin, order.begin() + begin + counts[static_cast<std::size_t>(rank)]);
+        ids.assign(order.begin() + begin,
+                   order.begin() + begin + counts[static_cast<std::size_t>(rank)]);
     } else {
         const auto pos = f.read_double("/particles/position");
         for (std::int64_t k = 0; k < n_total; ++k)
@@ -183,9 +184,8 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
         ref.assign(all_ref.begin() + 3 * begin,
                    all_ref.begin() + 3 * (begin + counts[static_cast<std::size_t>(rank)]));
     }
-    eng.restore(s, std::move(hist), f.attr_double("/meta", "time_s"),
-                f.attr_int64("/meta", "step"), f.attr_int64("/meta", "rebuilds"),
-                same ? &bounds : nullptr, same ? &ref : nullptr);
+    eng.restore(s, std::move(hist), f.attr_double("/meta", "time_s"), f.attr_int64("/meta", "step"),
+                f.attr_int64("/meta", "rebuilds"), same ? &bounds : nullptr, same ? &ref : nullptr);
     eng.set_recording(f.attr_int64("/meta", "recording") != 0);
 
     // records: this rank's row, or (another rank count) the sum on rank 0
@@ -226,8 +226,10 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
             L.lifter_samples = keep.lifter_samples;
         }
     }
-    if (rank == 0) st.trace = f.read_double("/recorder/trace"); // sorted at the end anyway
-    else (void)f.read_double("/recorder/trace");
+    if (rank == 0)
+        st.trace = f.read_double("/recorder/trace"); // sorted at the end anyway
+    else
+        (void)f.read_double("/recorder/trace");
     rec.set_state(st);
 
     CheckpointMeta meta;

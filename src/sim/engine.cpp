@@ -133,8 +133,7 @@ void Engine::compute_forces() {
     }
 }
 
-template <class Law, class Table>
-void Engine::pair_forces(const Law& law, const Table& table) {
+template <class Law, class Table> void Engine::pair_forces(const Law& law, const Table& table) {
     ParticleStore& p = store_;
     const Real dt = cfg_.dt;
     const bool rec = recording_;
@@ -168,8 +167,8 @@ void Engine::pair_forces(const Law& law, const Table& table) {
         const Real ma = p.mass[a], mb = p.mass[b];
         const contact::ContactFrame frame{nrm, overlap, p.radius[a] * p.radius[b] / rsum,
                                           ma * mb / (ma + mb), vb - va};
-        const contact::ContactResult r = law.evaluate(table(p.material[a], p.material[b]), frame,
-                                                      st, dt);
+        const contact::ContactResult r =
+            law.evaluate(table(p.material[a], p.material[b]), frame, st, dt);
         p.force[a] += r.force;
         p.force[b] -= r.force;
         p.torque[a] += lever_a.cross(r.force);
@@ -271,8 +270,7 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
                     const Vec3 e_motion(-std::cos(th), -std::sin(th), 0);
                     const Vec3 f_on_lifter = -r.force;
                     ledger_.lifter_fn_now[static_cast<std::size_t>(k)] += f_on_lifter.dot(e_r);
-                    ledger_.lifter_ft_now[static_cast<std::size_t>(k)] -=
-                        f_on_lifter.dot(e_motion);
+                    ledger_.lifter_ft_now[static_cast<std::size_t>(k)] -= f_on_lifter.dot(e_motion);
                 }
             }
             max_ratio = std::max(max_ratio, c.overlap / radius);
@@ -413,9 +411,9 @@ void Engine::rebuild_with(std::vector<HistoryEntry> hist, bool reorganise) {
             const GlobalId ia = store_.id[static_cast<std::size_t>(pairs_.a[k])];
             const GlobalId ib = store_.id[static_cast<std::size_t>(pairs_.b[k])];
             const PairKey key{std::min(ia, ib), std::max(ia, ib)};
-            const auto it = std::lower_bound(
-                pair_hist.begin(), pair_hist.end(), key,
-                [](const auto& x, const PairKey& kk) { return x.first < kk; });
+            const auto it =
+                std::lower_bound(pair_hist.begin(), pair_hist.end(), key,
+                                 [](const auto& x, const PairKey& kk) { return x.first < kk; });
             if (it != pair_hist.end() && it->first == key) pair_state_[k] = it->second;
         }
     }
@@ -451,23 +449,20 @@ EnergyState Engine::energy() const {
                 const Real dist = d.norm();
                 const Real rsum = p.radius[a] + p.radius[b];
                 if (dist >= rsum) continue;
-                const contact::ContactFrame f{d / dist, rsum - dist,
-                                              p.radius[a] * p.radius[b] / rsum,
-                                              p.mass[a] * p.mass[b] / (p.mass[a] + p.mass[b]),
-                                              Vec3::Zero()};
+                const contact::ContactFrame f{
+                    d / dist, rsum - dist, p.radius[a] * p.radius[b] / rsum,
+                    p.mass[a] * p.mass[b] / (p.mass[a] + p.mass[b]), Vec3::Zero()};
                 stored += law.normal_energy(table(p.material[a], p.material[b]), f);
             }
             for (const auto& w : wall_prev_) {
                 const auto i = static_cast<std::size_t>(w.ball);
-                walls_.for_each_contact(p.position[i], p.radius[i], time_,
-                                        [&](const geometry::WallContact& c) {
-                                            if (c.slot != w.slot) return;
-                                            const contact::ContactFrame f{c.normal, c.overlap,
-                                                                          p.radius[i], p.mass[i],
-                                                                          Vec3::Zero()};
-                                            stored += law.normal_energy(
-                                                table(p.material[i], c.material), f);
-                                        });
+                walls_.for_each_contact(
+                    p.position[i], p.radius[i], time_, [&](const geometry::WallContact& c) {
+                        if (c.slot != w.slot) return;
+                        const contact::ContactFrame f{c.normal, c.overlap, p.radius[i], p.mass[i],
+                                                      Vec3::Zero()};
+                        stored += law.normal_energy(table(p.material[i], c.material), f);
+                    });
             }
         },
         law_);
@@ -494,8 +489,8 @@ void Engine::restore(const ParticleStore& owned, std::vector<HistoryEntry> histo
     time_ = time;
     step_ = step;
     if (bounds) decomp_.set_bounds(*bounds);
-    const bool exact = rebuild_positions != nullptr &&
-                       rebuild_positions->size() == 3 * store_.n_owned;
+    const bool exact =
+        rebuild_positions != nullptr && rebuild_positions->size() == 3 * store_.n_owned;
     std::vector<Real> now;
     if (exact) { // build from the positions of the last rebuild, in the same order
         now = store_.position.storage();

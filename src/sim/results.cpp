@@ -28,17 +28,16 @@ void sum_in_place(MPI_Comm comm, std::vector<Real>& v) {
 }
 constexpr Real nan = std::numeric_limits<Real>::quiet_NaN();
 
-
 } // namespace
 
 Real energy_balance_error(const EnergyState& e0, const EnergyState& e1) {
     const Real mech0 = e0.kinetic + e0.potential + e0.stored;
     const Real mech1 = e1.kinetic + e1.potential + e1.stored;
-    const Real residual = (mech1 - mech0) + (e1.dissipated - e0.dissipated) -
-                          (e1.drive_work - e0.drive_work);
-    const Real scale = std::max({std::abs(e1.drive_work - e0.drive_work),
-                                 std::abs(e1.dissipated - e0.dissipated),
-                                 std::abs(e0.kinetic + e0.stored), 1e-300});
+    const Real residual =
+        (mech1 - mech0) + (e1.dissipated - e0.dissipated) - (e1.drive_work - e0.drive_work);
+    const Real scale =
+        std::max({std::abs(e1.drive_work - e0.drive_work), std::abs(e1.dissipated - e0.dissipated),
+                  std::abs(e0.kinetic + e0.stored), 1e-300});
     return residual / scale;
 }
 
@@ -61,8 +60,7 @@ std::pair<Real, Real> toe_and_shoulder(std::span<const Real> f, Real threshold) 
     return {std::fmod(toe + 0.5, 360.0), std::fmod(last + 0.5, 360.0)};
 }
 
-RunRecorder::RunRecorder(const io::CaseSpec& c, const Scene& s, Engine& eng,
-                         output::H5File& file)
+RunRecorder::RunRecorder(const io::CaseSpec& c, const Scene& s, Engine& eng, output::H5File& file)
     : case_(c)
     , scene_(s)
     , file_(file) {
@@ -70,8 +68,8 @@ RunRecorder::RunRecorder(const io::CaseSpec& c, const Scene& s, Engine& eng,
     if (c.output.trajectory_every > 0) {
         traj_x_.emplace(file_.series("/particles/trajectory/position", 3, n_total_, "m"));
         traj_v_.emplace(file_.series("/particles/trajectory/velocity", 3, n_total_, "m/s"));
-        traj_w_.emplace(file_.series("/particles/trajectory/angular_velocity", 3, n_total_,
-                                     "rad/s"));
+        traj_w_.emplace(
+            file_.series("/particles/trajectory/angular_velocity", 3, n_total_, "rad/s"));
     }
     if (s.mill && c.output.pdp) {
         pdp_nx_ = static_cast<int>(c.output.pdp_nx);
@@ -105,8 +103,8 @@ void RunRecorder::sample(Engine& eng, bool initial) {
         for (std::size_t i = 0; i < p.n_owned; ++i)
             if (std::binary_search(trace_ids_.begin(), trace_ids_.end(), p.id[i])) {
                 const Vec3 x = p.position[i];
-                trace_rows_.insert(trace_rows_.end(), {static_cast<Real>(p.id[i]), eng.time(),
-                                                       x.x(), x.y(), x.z()});
+                trace_rows_.insert(trace_rows_.end(),
+                                   {static_cast<Real>(p.id[i]), eng.time(), x.x(), x.y(), x.z()});
             }
     }
     if (!eng.recording() || initial) return;
@@ -158,14 +156,14 @@ void RunRecorder::write_particles(Engine& eng) {
     const ParticleStore& p = eng.particles();
     const std::size_t n = p.n_owned;
     const std::span<const GlobalId> ids(p.id.data(), n);
-    file_.write_by_id("/particles/final/position", ids, p.position.raw().first(3 * n), 3,
-                      n_total_, "m");
-    file_.write_by_id("/particles/final/velocity", ids, p.velocity.raw().first(3 * n), 3,
-                      n_total_, "m/s");
+    file_.write_by_id("/particles/final/position", ids, p.position.raw().first(3 * n), 3, n_total_,
+                      "m");
+    file_.write_by_id("/particles/final/velocity", ids, p.velocity.raw().first(3 * n), 3, n_total_,
+                      "m/s");
     file_.write_by_id("/particles/final/angular_velocity", ids, p.omega.raw().first(3 * n), 3,
                       n_total_, "rad/s");
-    file_.write_by_id("/particles/final/radius", ids, std::span<const Real>(p.radius.data(), n),
-                      1, n_total_, "m");
+    file_.write_by_id("/particles/final/radius", ids, std::span<const Real>(p.radius.data(), n), 1,
+                      n_total_, "m");
     std::vector<std::int64_t> idv(p.id.begin(), p.id.begin() + static_cast<std::ptrdiff_t>(n));
     file_.write_by_id("/particles/final/id", ids, std::span<const std::int64_t>(idv), 1, n_total_);
     std::vector<std::int64_t> mat(n);
@@ -278,7 +276,8 @@ void RunRecorder::finish(Engine& eng, const RunTotals& t) {
         });
         std::vector<Real> sorted;
         sorted.reserve(all.size());
-        for (auto r : order) sorted.insert(sorted.end(), all.begin() + 5 * r, all.begin() + 5 * r + 5);
+        for (auto r : order)
+            sorted.insert(sorted.end(), all.begin() + 5 * r, all.begin() + 5 * r + 5);
         file_.write("/trace/rows", sorted, {rows, 5}, "id, s, m, m, m");
     }
 }

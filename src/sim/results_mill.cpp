@@ -46,8 +46,10 @@ void RunRecorder::write_mill(Engine& eng) {
             angle[ud] = d + 0.5;
             std::vector<Real> col_n(static_cast<std::size_t>(nl)), col_t(col_n.size());
             for (int k = 0; k < nl; ++k) {
-                col_n[static_cast<std::size_t>(k)] = w.force_normal[static_cast<std::size_t>(k * 360 + d)];
-                col_t[static_cast<std::size_t>(k)] = w.force_tangential[static_cast<std::size_t>(k * 360 + d)];
+                col_n[static_cast<std::size_t>(k)] =
+                    w.force_normal[static_cast<std::size_t>(k * 360 + d)];
+                col_t[static_cast<std::size_t>(k)] =
+                    w.force_tangential[static_cast<std::size_t>(k * 360 + d)];
             }
             mean_n[ud] = mean_finite(col_n, &sd_n[ud]);
             mean_t[ud] = mean_finite(col_t, &sd_t[ud]);
@@ -147,7 +149,8 @@ void RunRecorder::write_mill(Engine& eng) {
         }
         if (static_cast<int>(tris.size() / 3) == nf) {
             file_.write("/mesh/vertices", verts, {verts.size() / 3, 3}, "m");
-            file_.write("/mesh/triangles", std::span<const std::int64_t>(tris), {tris.size() / 3, 3});
+            file_.write("/mesh/triangles", std::span<const std::int64_t>(tris),
+                        {tris.size() / 3, 3});
             xdmf_.n_vertices = static_cast<std::int64_t>(verts.size() / 3);
             xdmf_.n_triangles = static_cast<std::int64_t>(tris.size() / 3);
             xdmf_.impact_energy = xdmf_.abrasion_energy = true;
@@ -191,9 +194,12 @@ void RunRecorder::write_mill(Engine& eng) {
         const Real total = std::accumulate(counts.begin(), counts.end(), 0.0);
         std::vector<Real> dens(counts.size());
         for (std::size_t k = 0; k < counts.size(); ++k) dens[k] = total > 0 ? counts[k] / total : 0;
-        std::vector<Real> xe(static_cast<std::size_t>(pdp_nx_) + 1), ye(static_cast<std::size_t>(pdp_ny_) + 1);
-        for (std::size_t k = 0; k < xe.size(); ++k) xe[k] = -pdp_half_ + 2 * pdp_half_ * static_cast<Real>(k) / pdp_nx_;
-        for (std::size_t k = 0; k < ye.size(); ++k) ye[k] = -pdp_half_ + 2 * pdp_half_ * static_cast<Real>(k) / pdp_ny_;
+        std::vector<Real> xe(static_cast<std::size_t>(pdp_nx_) + 1),
+            ye(static_cast<std::size_t>(pdp_ny_) + 1);
+        for (std::size_t k = 0; k < xe.size(); ++k)
+            xe[k] = -pdp_half_ + 2 * pdp_half_ * static_cast<Real>(k) / pdp_nx_;
+        for (std::size_t k = 0; k < ye.size(); ++k)
+            ye[k] = -pdp_half_ + 2 * pdp_half_ * static_cast<Real>(k) / pdp_ny_;
         const auto nx = static_cast<hsize_t>(pdp_nx_), ny = static_cast<hsize_t>(pdp_ny_);
         file_.write("/pdp/counts", counts, {nx, ny}, "samples");
         file_.write("/pdp/density", dens, {nx, ny}, "fraction");

@@ -50,10 +50,11 @@ public:
         last_ = el;
         const double sps = done / std::max(el, 1e-9);
         const double eta = (total_ - done) / std::max(sps, 1e-9);
-        std::string where = rev_ > 0 ? fmt::format("rev {:.3f}/{:.3f}", sim_time / rev_,
-                                                   total_ * dt_ / rev_)
-                                     : fmt::format("step {}/{}", done, total_);
-        std::fprintf(stderr, "[millwear] %s %s  t = %.5g s  %.0f steps/s  %.3g particle-steps/s  "
+        std::string where =
+            rev_ > 0 ? fmt::format("rev {:.3f}/{:.3f}", sim_time / rev_, total_ * dt_ / rev_)
+                     : fmt::format("step {}/{}", done, total_);
+        std::fprintf(stderr,
+                     "[millwear] %s %s  t = %.5g s  %.0f steps/s  %.3g particle-steps/s  "
                      "ETA %s\n",
                      phase, where.c_str(), sim_time, sps, sps * static_cast<double>(n_),
                      hms(eta).c_str());
@@ -70,7 +71,9 @@ private:
 };
 
 volatile std::sig_atomic_t g_signal = 0;
-extern "C" void on_stop_signal(int sig) { g_signal = sig; }
+extern "C" void on_stop_signal(int sig) {
+    g_signal = sig;
+}
 
 /// SIGINT and SIGTERM set a flag for the time loop (which checkpoints and stops) while the run
 /// lasts; the previous handlers come back afterwards.
@@ -92,7 +95,8 @@ public:
     StopSignals& operator=(const StopSignals&) = delete;
 
 private:
-    struct sigaction old_int_ {}, old_term_ {};
+    struct sigaction old_int_ {
+    }, old_term_{};
 };
 
 } // namespace
@@ -135,7 +139,8 @@ Real wear_rate(const io::CaseSpec& c, const liner::LifterGrid& g, const WindowSu
     const io::WearSpec& spec = *c.wear;
     const wear::EnergyWeights ew{spec.a_impact, spec.a_abrasion};
     switch (spec.scaling) {
-    case io::WearScaling::rate: return spec.rate;
+    case io::WearScaling::rate:
+        return spec.rate;
     case io::WearScaling::real_time:
         return wear::time_scaled_rate(spec.rate_real, spec.real_time, w.window);
     case io::WearScaling::target_area_fraction:
@@ -145,8 +150,8 @@ Real wear_rate(const io::CaseSpec& c, const liner::LifterGrid& g, const WindowSu
             std::vector<Real> y(g.s_nodes.size());
             for (int i = 0; i <= g.n(); ++i) y[static_cast<std::size_t>(i)] = g.h[g.index(i, 0)];
             st.calibrated_rate = wear::calibrate_rate_for_area(
-                g.s_nodes, y, w.cell_impact, w.cell_abrasion, ew, g.length(),
-                spec.target_fraction, static_cast<int>(spec.steps));
+                g.s_nodes, y, w.cell_impact, w.cell_abrasion, ew, g.length(), spec.target_fraction,
+                static_cast<int>(spec.steps));
         } else {
             st.calibrated_rate = wear::calibrate_rate_for_volume(
                 wear::grid_volume(g.s_nodes, g.z_nodes, g.h), w.cell_impact, w.cell_abrasion, ew,
@@ -272,16 +277,19 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
         wear.steps.push_back(r);
         wear.heights = o.heights;
         if (rank == 0 && opt.progress)
-            std::fprintf(stderr, "[millwear] wear step %lld/%lld: W = %.4g m^3/J, sum V = %.4g "
+            std::fprintf(stderr,
+                         "[millwear] wear step %lld/%lld: W = %.4g m^3/J, sum V = %.4g "
                          "m^3, sum V' = %.4g m^3, %d iterations, power %.4g W\n",
-                         static_cast<long long>(w + 1), static_cast<long long>(n_windows),
-                         r.rate, o.sum_V, o.sum_V_removed, o.iterations, r.power);
+                         static_cast<long long>(w + 1), static_cast<long long>(n_windows), r.rate,
+                         o.sum_V, o.sum_V_removed, o.iterations, r.power);
         if (rank == 0 && !o.nodes_at_y_min.empty()) {
-            std::string when = c.wear->scaling == io::WearScaling::real_time
-                                   ? fmt::format(", about {:.4g} h of service",
-                                                 static_cast<Real>(w + 1) * c.wear->real_time / 3600)
-                                   : std::string();
-            std::fprintf(stderr, "[millwear] replacement criterion: %zu node(s) reached "
+            std::string when =
+                c.wear->scaling == io::WearScaling::real_time
+                    ? fmt::format(", about {:.4g} h of service",
+                                  static_cast<Real>(w + 1) * c.wear->real_time / 3600)
+                    : std::string();
+            std::fprintf(stderr,
+                         "[millwear] replacement criterion: %zu node(s) reached "
                          "wear.y_min = %.4g m at wear step %lld%s\n",
                          o.nodes_at_y_min.size(), c.wear->y_min, static_cast<long long>(w + 1),
                          when.c_str());
@@ -314,10 +322,11 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
         if (opt.stop_after > 0 && k + 1 - k0 == opt.stop_after && k + 1 < total_steps) {
             checkpoint(k + 1);
             if (rank == 0)
-                std::fprintf(stderr, "[millwear] stopped after %lld steps at step %lld; "
+                std::fprintf(stderr,
+                             "[millwear] stopped after %lld steps at step %lld; "
                              "checkpoint %s (continue with --resume)\n",
-                             static_cast<long long>(opt.stop_after),
-                             static_cast<long long>(k + 1), ckpt.string().c_str());
+                             static_cast<long long>(opt.stop_after), static_cast<long long>(k + 1),
+                             ckpt.string().c_str());
             return; // the result file is not written: the run is not finished
         }
         if (wear_on && local + 1 == per_window) {

@@ -1,26 +1,27 @@
 #include "millwear/sim/scene.hpp"
 
-#include "scene_detail.hpp"
-
 #include "millwear/core/error.hpp"
 #include "millwear/geometry/mesh_io.hpp"
 
 #include <fmt/format.h>
 
+#include "scene_detail.hpp"
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
 namespace mw::sim {
 
-Vec3 to_vec(const io::Real3& a) { return Vec3(a[0], a[1], a[2]); }
+Vec3 to_vec(const io::Real3& a) {
+    return Vec3(a[0], a[1], a[2]);
+}
 
 contact::LawConfig law_config(const io::CaseSpec& c) {
     contact::LawConfig cfg;
-    cfg.model = c.contact.model == io::ContactModel::hertz ? contact::Model::hertz
-                                                             : contact::Model::linear;
+    cfg.model =
+        c.contact.model == io::ContactModel::hertz ? contact::Model::hertz : contact::Model::linear;
     cfg.tensile = c.contact.tensile == io::TensileMode::allow ? contact::Tensile::allow
-                                                               : contact::Tensile::clamp;
+                                                              : contact::Tensile::clamp;
     if (c.contact.linear) {
         cfg.k_n = c.contact.linear->k_n;
         cfg.k_t = c.contact.linear->k_t;
@@ -60,8 +61,7 @@ void choose_time_step(const io::CaseSpec& c, Scene& s, Real r_min, Real v_ref) {
     const std::string file = c.source.string();
     if (c.scene.dt) {
         const Real dt = *c.scene.dt;
-        if (!(dt > 0))
-            throw InputError(file, "scene.dt", fmt::format("must be > 0 s, got {}", dt));
+        if (!(dt > 0)) throw InputError(file, "scene.dt", fmt::format("must be > 0 s, got {}", dt));
         if (dt > 0.5 * s.dt_scale)
             throw InputError(file, "scene.dt",
                              fmt::format("dt = {:.4g} s is above the stability limit {:.4g} s "
@@ -94,8 +94,8 @@ Scene build_generic_scene(const io::CaseSpec& c) {
     for (std::size_t k = 0; k < c.particles.size(); ++k) {
         const auto& p = c.particles[k];
         const int mat = c.material_index(p.material);
-        const ParticleInit init{to_vec(p.position), to_vec(p.velocity),
-                                to_vec(p.angular_velocity), p.radius, static_cast<TypeId>(mat)};
+        const ParticleInit init{to_vec(p.position), to_vec(p.velocity), to_vec(p.angular_velocity),
+                                p.radius, static_cast<TypeId>(mat)};
         s.particles.push_back(init);
         const Real rho = s.engine.law.materials[static_cast<std::size_t>(mat)].density;
         s.m_min = std::min(s.m_min, rho * 4.0 / 3.0 * pi * p.radius * p.radius * p.radius);

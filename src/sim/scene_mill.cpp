@@ -5,10 +5,10 @@
 #include "millwear/geometry/mesh_io.hpp"
 #include "millwear/liner/lifter_grid.hpp"
 #include "millwear/liner/mill.hpp"
-#include "scene_detail.hpp"
 
 #include <fmt/format.h>
 
+#include "scene_detail.hpp"
 #include <algorithm>
 #include <cmath>
 
@@ -41,7 +41,8 @@ liner::LifterGrid lifter_grid(const io::CaseSpec& c) {
     }
     opt.source = c.source.string();
     const Real length = c.mill->length;
-    if (l.height_grid) return liner::make_grid(liner::read_height_table_csv(l.height_grid->string()), length, opt);
+    if (l.height_grid)
+        return liner::make_grid(liner::read_height_table_csv(l.height_grid->string()), length, opt);
     liner::Profile prof;
     if (l.profile) {
         prof = liner::read_profile_csv(l.profile->string());
@@ -154,8 +155,10 @@ Scene build_mill_scene(const io::CaseSpec& c) {
     const Real dt = s.engine.dt;
     s.steps_per_revolution = static_cast<std::int64_t>(std::llround(s.revolution_time / dt));
     const io::RunSpec& run = *c.run;
-    s.settle_steps = static_cast<std::int64_t>(std::llround(run.settle_revolutions * s.revolution_time / dt));
-    s.record_steps = static_cast<std::int64_t>(std::llround(run.record_revolutions * s.revolution_time / dt));
+    s.settle_steps =
+        static_cast<std::int64_t>(std::llround(run.settle_revolutions * s.revolution_time / dt));
+    s.record_steps =
+        static_cast<std::int64_t>(std::llround(run.record_revolutions * s.revolution_time / dt));
 
     s.engine.z_min = 0;
     s.engine.z_max = L;

@@ -61,8 +61,8 @@ WindowSummary summarise_window(Engine& eng, Real threshold) {
     Ledger& L = eng.ledger();
     std::vector<Real> e{L.rec_torque_time, 0.0};
     for (int k = 0; k < n_contact_kinds; ++k)
-        e[1] += L.rec_impact[static_cast<std::size_t>(k)] +
-                L.rec_abrasion[static_cast<std::size_t>(k)];
+        e[1] +=
+            L.rec_impact[static_cast<std::size_t>(k)] + L.rec_abrasion[static_cast<std::size_t>(k)];
     sum_all(comm, e);
     w.window = L.rec_time;
     w.torque = w.window > 0 ? e[0] / w.window : 0.0;
@@ -89,9 +89,10 @@ WindowSummary summarise_window(Engine& eng, Real threshold) {
             w.force_tangential[k] = cnt[k] > 0 ? w.force_tangential[k] / c : nan;
         }
         for (int k = 0; k < nl; ++k) {
-            const auto [a, b] = toe_and_shoulder(
-                std::span<const Real>(w.force_normal).subspan(static_cast<std::size_t>(k) * 360, 360),
-                threshold);
+            const auto [a, b] =
+                toe_and_shoulder(std::span<const Real>(w.force_normal)
+                                     .subspan(static_cast<std::size_t>(k) * 360, 360),
+                                 threshold);
             w.toe[static_cast<std::size_t>(k)] = a;
             w.shoulder[static_cast<std::size_t>(k)] = b;
         }
@@ -135,7 +136,8 @@ WindowSummary summarise_window(Engine& eng, Real threshold) {
     for (int k = 0; k < nl; ++k)
         for (std::size_t q = 0; q < nm; ++q) {
             w.cell_impact[q] += w.cell_impact_by_lifter[static_cast<std::size_t>(k) * nm + q] / nl;
-            w.cell_abrasion[q] += w.cell_abrasion_by_lifter[static_cast<std::size_t>(k) * nm + q] / nl;
+            w.cell_abrasion[q] +=
+                w.cell_abrasion_by_lifter[static_cast<std::size_t>(k) * nm + q] / nl;
         }
     return w;
 }

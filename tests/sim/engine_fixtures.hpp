@@ -7,7 +7,8 @@
 
 namespace mw::test {
 
-inline contact::LawConfig steel_law(Real e, Real mu, contact::Tensile tensile = contact::Tensile::clamp) {
+inline contact::LawConfig steel_law(Real e, Real mu,
+                                    contact::Tensile tensile = contact::Tensile::clamp) {
     contact::LawConfig law;
     law.model = contact::Model::linear;
     law.tensile = tensile;

@@ -36,13 +36,21 @@ std::string name(const char* what, int size) {
 }
 
 /// Every dataset of a result file that does not measure wall time.
-const char* compared[] = {"/particles/final/position", "/particles/final/velocity",
-                          "/particles/final/angular_velocity", "/particles/final/impact_energy",
-                          "/particles/final/abrasion_energy", "/timeseries/torque",
-                          "/timeseries/kinetic_energy", "/lifters/force_normal",
-                          "/lifters/force_tangential", "/cells/impact_energy",
-                          "/cells/abrasion_energy", "/facets/impact_energy", "/pdp/counts",
-                          "/spectra/ball_ball_energy", "/spectra/ball_wall_energy",
+const char* compared[] = {"/particles/final/position",
+                          "/particles/final/velocity",
+                          "/particles/final/angular_velocity",
+                          "/particles/final/impact_energy",
+                          "/particles/final/abrasion_energy",
+                          "/timeseries/torque",
+                          "/timeseries/kinetic_energy",
+                          "/lifters/force_normal",
+                          "/lifters/force_tangential",
+                          "/cells/impact_energy",
+                          "/cells/abrasion_energy",
+                          "/facets/impact_energy",
+                          "/pdp/counts",
+                          "/spectra/ball_ball_energy",
+                          "/spectra/ball_wall_energy",
                           "/trace/rows"};
 
 } // namespace

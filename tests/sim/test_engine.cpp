@@ -1,14 +1,14 @@
 // Engine-level verification: energy conservation and booking, rank-count independence,
 // conservation through migration (issue 2, item 8).
-#include "engine_fixtures.hpp"
 #include "millwear/charge/charge.hpp"
+#include "millwear/integrate/verlet.hpp"
 #include "millwear/liner/lifter_grid.hpp"
 #include "millwear/liner/mill.hpp"
-#include "millwear/integrate/verlet.hpp"
 
 #include <catch2/catch.hpp>
 #include <mpi.h>
 
+#include "engine_fixtures.hpp"
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -18,7 +18,9 @@ using namespace mw::test;
 
 namespace {
 
-Real mechanical(const sim::EnergyState& e) { return e.kinetic + e.potential + e.stored; }
+Real mechanical(const sim::EnergyState& e) {
+    return e.kinetic + e.potential + e.stored;
+}
 
 /// Positions of all particles gathered to every rank, ordered by id.
 std::vector<Real> gather_positions(const sim::Engine& eng) {
@@ -36,12 +38,14 @@ std::vector<Real> gather_positions(const sim::Engine& eng) {
     MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
     for (std::size_t r = 1; r < counts.size(); ++r) displs[r] = displs[r - 1] + counts[r - 1];
     std::vector<Real> all(static_cast<std::size_t>(displs.back() + counts.back()));
-    MPI_Allgatherv(mine.data(), n, MPI_DOUBLE, all.data(), counts.data(), displs.data(),
-                   MPI_DOUBLE, comm);
+    MPI_Allgatherv(mine.data(), n, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE,
+                   comm);
     std::vector<Real> out(all.size() / 4 * 3);
     for (std::size_t k = 0; k < all.size() / 4; ++k) {
         const auto id = static_cast<std::size_t>(all[4 * k]);
-        for (int c = 0; c < 3; ++c) out[3 * id + static_cast<std::size_t>(c)] = all[4 * k + 1 + static_cast<std::size_t>(c)];
+        for (int c = 0; c < 3; ++c)
+            out[3 * id + static_cast<std::size_t>(c)] =
+                all[4 * k + 1 + static_cast<std::size_t>(c)];
     }
     return out;
 }
@@ -166,7 +170,8 @@ TEST_CASE("particle count and momentum are conserved through migration over 1e5 
         const ParticleStore& p = eng.particles();
         std::vector<Real> v(4, 0.0);
         for (std::size_t i = 0; i < p.n_owned; ++i) {
-            for (int c = 0; c < 3; ++c) v[static_cast<std::size_t>(c)] += p.mass[i] * p.velocity[i][c];
+            for (int c = 0; c < 3; ++c)
+                v[static_cast<std::size_t>(c)] += p.mass[i] * p.velocity[i][c];
             v[3] += p.mass[i] * p.velocity[i].norm();
         }
         MPI_Allreduce(MPI_IN_PLACE, v.data(), 4, MPI_DOUBLE, MPI_SUM, eng.comm());
@@ -179,7 +184,9 @@ TEST_CASE("particle count and momentum are conserved through migration over 1e5 
         REQUIRE(eng.global_count() == static_cast<std::int64_t>(init.size()));
         const auto p1 = momentum();
         for (int c = 0; c < 3; ++c)
-            worst = std::max(worst, std::abs(p1[static_cast<std::size_t>(c)] - p0[static_cast<std::size_t>(c)]) / p0[3]);
+            worst = std::max(
+                worst, std::abs(p1[static_cast<std::size_t>(c)] - p0[static_cast<std::size_t>(c)]) /
+                           p0[3]);
     }
     INFO("momentum drift " << worst << " of sum |p|; rebuilds " << eng.rebuilds());
     CHECK(worst < 1e-12);

@@ -1,7 +1,6 @@
 // Mill scenes through the engine (issues 3 and 4): a ball in a lifter pocket turns with the mill
 // and loads the lifter with the expected force; a charge centrifuges at 180 % of critical speed;
 // balls are conserved over a revolution; power from torque equals power from dissipation.
-#include "engine_fixtures.hpp"
 #include "millwear/charge/charge.hpp"
 #include "millwear/liner/lifter_grid.hpp"
 #include "millwear/liner/mill.hpp"
@@ -10,6 +9,7 @@
 #include <catch2/catch.hpp>
 #include <mpi.h>
 
+#include "engine_fixtures.hpp"
 #include <cmath>
 
 using namespace mw;
@@ -40,7 +40,9 @@ contact::LawConfig ball_liner_law(Real mu_bb, Real e_bb, Real mu_bw, Real e_bw) 
     return law;
 }
 
-Real critical_omega(Real D, Real d) { return 2 * pi * 42.3 / std::sqrt(D - d) / 60; }
+Real critical_omega(Real D, Real d) {
+    return 2 * pi * 42.3 / std::sqrt(D - d) / 60;
+}
 
 std::vector<sim::ParticleInit> charge_of(int count, Real d, Real R, Real L, Real free_radius) {
     charge::ChargeRequest req;
@@ -130,8 +132,9 @@ TEST_CASE("a ball in a lifter pocket turns rigidly with the mill and presses the
         const Real N = -m * 9.81 * (std::sin(tl) + std::cos(tl) * std::tan(delta));
         const Real ft_expected = N * std::cos(tl - tc);
         const Real fn_expected = -N * std::sin(tc - tl);
-        INFO("centre angle " << centre_deg << " deg: F_t " << ft[static_cast<std::size_t>(centre_deg)]
-                             << " N, expected " << ft_expected << " N");
+        INFO("centre angle " << centre_deg << " deg: F_t "
+                             << ft[static_cast<std::size_t>(centre_deg)] << " N, expected "
+                             << ft_expected << " N");
         CHECK(ft[static_cast<std::size_t>(centre_deg)] == Approx(ft_expected).epsilon(0.02));
         CHECK(fn[static_cast<std::size_t>(centre_deg)] ==
               Approx(fn_expected).margin(0.02 * std::abs(ft_expected)));

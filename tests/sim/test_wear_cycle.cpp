@@ -5,11 +5,11 @@
 #include "millwear/output/h5file.hpp"
 #include "millwear/sim/checkpoint.hpp"
 #include "millwear/sim/run.hpp"
-#include "profile_solver.hpp"
 
 #include <catch2/catch.hpp>
 #include <mpi.h>
 
+#include "profile_solver.hpp"
 #include <filesystem>
 
 using namespace mw;
@@ -84,7 +84,8 @@ TEST_CASE("the wear cycle records every step and the lifter only loses material;
     a.resume = sim::checkpoint_path(a.output);
     sim::run_case(MPI_COMM_WORLD, c, a);
     const auto g = output::H5File::open_read(MPI_COMM_WORLD, a.output);
-    const auto x = f.read_double("/wear/step_003/height"), y = g.read_double("/wear/step_003/height");
+    const auto x = f.read_double("/wear/step_003/height"),
+               y = g.read_double("/wear/step_003/height");
     REQUIRE(x.size() == y.size());
     for (std::size_t q = 0; q < x.size(); ++q) CHECK(x[q] == y[q]);
 }

@@ -18,18 +18,18 @@ enum class Sync {
 };
 
 struct ParticleStore {
-    std::vector<GlobalId> id;       ///< global id, dense 0..N-1 at creation
-    std::vector<TypeId> material;   ///< index into the material table
-    std::vector<Real> radius;       ///< [m]
-    std::vector<Real> mass;         ///< [kg]
-    std::vector<Real> inv_inertia;  ///< 1 / (2/5 m r^2) [1/(kg m^2)]
-    Field3 position;                ///< [m]
-    Field3 velocity;                ///< [m/s]
-    Field3 omega;                   ///< angular velocity [rad/s]
-    Field3 force;                   ///< [N]
-    Field3 torque;                  ///< [N m]
-    std::vector<Real> e_impact;     ///< impact energy booked on this ball over the record window [J]
-    std::vector<Real> e_abrasion;   ///< abrasion (frictional) energy booked on this ball [J]
+    std::vector<GlobalId> id;      ///< global id, dense 0..N-1 at creation
+    std::vector<TypeId> material;  ///< index into the material table
+    std::vector<Real> radius;      ///< [m]
+    std::vector<Real> mass;        ///< [kg]
+    std::vector<Real> inv_inertia; ///< 1 / (2/5 m r^2) [1/(kg m^2)]
+    Field3 position;               ///< [m]
+    Field3 velocity;               ///< [m/s]
+    Field3 omega;                  ///< angular velocity [rad/s]
+    Field3 force;                  ///< [N]
+    Field3 torque;                 ///< [N m]
+    std::vector<Real> e_impact;    ///< impact energy booked on this ball over the record window [J]
+    std::vector<Real> e_abrasion;  ///< abrasion (frictional) energy booked on this ball [J]
 
     std::size_t n_owned = 0;
     std::size_t size() const noexcept { return id.size(); }
@@ -38,8 +38,7 @@ struct ParticleStore {
 
 /// Single source of truth for the field list: resize, migration, halo exchange, HDF5 output and
 /// checkpointing all iterate over this, so adding a field is a one-line change.
-template <class Store, class F>
-void for_each_field(Store& s, F&& f) {
+template <class Store, class F> void for_each_field(Store& s, F&& f) {
     f("id", s.id, Sync::on_ghost_create);
     f("material", s.material, Sync::on_ghost_create);
     f("radius", s.radius, Sync::on_ghost_create);
@@ -87,9 +86,15 @@ struct ContactState {
 
 /// Partner key of a wall contact: walls are numbered 0.. (one per connected surface patch), and
 /// their key is negative so it never collides with a particle id.
-constexpr GlobalId wall_partner(int wall) noexcept { return -1 - static_cast<GlobalId>(wall); }
-constexpr bool is_wall_partner(GlobalId p) noexcept { return p < 0; }
-constexpr int wall_of_partner(GlobalId p) noexcept { return static_cast<int>(-1 - p); }
+constexpr GlobalId wall_partner(int wall) noexcept {
+    return -1 - static_cast<GlobalId>(wall);
+}
+constexpr bool is_wall_partner(GlobalId p) noexcept {
+    return p < 0;
+}
+constexpr int wall_of_partner(GlobalId p) noexcept {
+    return static_cast<int>(-1 - p);
+}
 
 /// One live contact in the rank-independent form used at rebuilds, migration and checkpoints.
 /// `owner` is the particle whose rank computes the contact: for a ball-ball pair the smaller id,

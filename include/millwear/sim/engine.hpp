@@ -30,15 +30,15 @@ struct ParticleInit {
 };
 
 struct EngineConfig {
-    contact::LawConfig law;                   ///< contact model and per-pair parameters
-    Vec3 gravity = Vec3(0, -9.81, 0);         ///< [m/s^2]
-    Real dt = 0;                              ///< time step [s]
-    Real skin = 0;                            ///< Verlet skin [m]; 0: 0.1 x the smallest diameter
-    Real z_min = 0, z_max = 0;                ///< axial extent of the slab decomposition [m]
-    int rebalance_every = 20;                 ///< rebuilds between slab rebalances (0 = never)
-    int sort_every = 10;                      ///< rebuilds between spatial sorts (0 = never)
-    Real blowup_overlap = 0.5;                ///< largest overlap / radius before a run is stopped
-    Bookkeeping book;                         ///< which optional records to keep
+    contact::LawConfig law;           ///< contact model and per-pair parameters
+    Vec3 gravity = Vec3(0, -9.81, 0); ///< [m/s^2]
+    Real dt = 0;                      ///< time step [s]
+    Real skin = 0;                    ///< Verlet skin [m]; 0: 0.1 x the smallest diameter
+    Real z_min = 0, z_max = 0;        ///< axial extent of the slab decomposition [m]
+    int rebalance_every = 20;         ///< rebuilds between slab rebalances (0 = never)
+    int sort_every = 10;              ///< rebuilds between spatial sorts (0 = never)
+    Real blowup_overlap = 0.5;        ///< largest overlap / radius before a run is stopped
+    Bookkeeping book;                 ///< which optional records to keep
 };
 
 /// Energy totals over all ranks (collective to compute) [J].
@@ -123,8 +123,7 @@ private:
     /// `reorganise`: rebalance and spatially sort when due (off when restoring a checkpoint).
     void rebuild_with(std::vector<HistoryEntry> hist, bool reorganise = true);
     void compute_forces();
-    template <class Law, class Table>
-    void pair_forces(const Law& law, const Table& table);
+    template <class Law, class Table> void pair_forces(const Law& law, const Table& table);
     template <class Law, class Table, class WallSet>
     void wall_forces(const Law& law, const Table& table, const WallSet& walls);
     void check_health();

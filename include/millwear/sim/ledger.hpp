@@ -32,10 +32,12 @@ struct Bookkeeping {
 /// Contact kinds for the energy totals: ball-ball, then one per geometry::WallKind.
 inline constexpr int n_contact_kinds = 7;
 inline constexpr int kind_ball_ball = 0;
-inline int kind_index(geometry::WallKind k) noexcept { return 1 + static_cast<int>(k); }
+inline int kind_index(geometry::WallKind k) noexcept {
+    return 1 + static_cast<int>(k);
+}
 inline constexpr const char* kind_names[n_contact_kinds] = {
-    "ball_ball", "ball_shell", "ball_end_wall", "ball_lifter", "ball_static_mesh", "ball_plane",
-    "ball_mesh"};
+    "ball_ball",        "ball_shell", "ball_end_wall", "ball_lifter",
+    "ball_static_mesh", "ball_plane", "ball_mesh"};
 
 /// Log-binned histogram with under- and overflow, so that its total equals the events added.
 struct Spectrum {
@@ -79,26 +81,26 @@ struct Ledger {
     // ---- always on (the energy balance and power need them) -------------------------------
     std::array<Real, n_contact_kinds> impact{};   ///< impact energy by contact kind, whole run [J]
     std::array<Real, n_contact_kinds> abrasion{}; ///< abrasion energy by contact kind [J]
-    Real drive_work = 0;  ///< work of the moving walls on the balls, whole run [J]
+    Real drive_work = 0; ///< work of the moving walls on the balls, whole run [J]
     /// Tangential work that is not abrasion (it went into or came out of tangential springs,
     /// including what a sliding reset discards), whole run [J]. Closes the energy balance with
     /// the normal elastic energy as the stored energy; never booked on facets or balls.
     Real spring_work = 0;
-    Real torque_now = 0;  ///< drive torque of the last step (rank-local part) [N m]
+    Real torque_now = 0; ///< drive torque of the last step (rank-local part) [N m]
 
     // ---- recording window only -----------------------------------------------------------
     std::array<Real, n_contact_kinds> rec_impact{};   ///< as impact, recorded window only [J]
     std::array<Real, n_contact_kinds> rec_abrasion{}; ///< [J]
-    Real rec_drive_work = 0;       ///< [J]
-    Real rec_torque_time = 0;      ///< integral of the drive torque over the window [N m s]
-    Real rec_time = 0;             ///< length of the window [s]
+    Real rec_drive_work = 0;                          ///< [J]
+    Real rec_torque_time = 0; ///< integral of the drive torque over the window [N m s]
+    Real rec_time = 0;        ///< length of the window [s]
     std::int64_t rec_steps = 0;
     std::vector<Real> facet_impact, facet_abrasion; ///< [n_facets] [J]
     // lifter forces: per lifter, per 1-degree bin of the lifter's centre angle
     int n_lifters = 0;
     std::vector<Real> lifter_fn_sum, lifter_ft_sum; ///< [n_lifters * 360] sum over steps [N]
-    std::vector<std::int64_t> lifter_samples;      ///< [n_lifters * 360] steps in each bin
-    std::vector<Real> lifter_fn_now, lifter_ft_now;  ///< [n_lifters] this step (rank-local)
+    std::vector<std::int64_t> lifter_samples;       ///< [n_lifters * 360] steps in each bin
+    std::vector<Real> lifter_fn_now, lifter_ft_now; ///< [n_lifters] this step (rank-local)
     // collision-event spectra (events that ended inside the window)
     Spectrum spectrum_ball_ball, spectrum_ball_wall;
     std::int64_t events_ball_ball = 0, events_ball_wall = 0;

@@ -15,11 +15,11 @@
 namespace mw::sim {
 
 struct RunTotals {
-    EnergyState e0, e1;        ///< energies at the start and at the end
+    EnergyState e0, e1;           ///< energies at the start and at the end
     std::int64_t steps = 0;       ///< steps of the whole run
     std::int64_t timed_steps = 0; ///< steps this invocation ran (less after --resume)
-    double step_seconds = 0;   ///< wall time inside Engine::step of those (max over ranks) [s]
-    double setup_seconds = 0;  ///< [s]
+    double step_seconds = 0;      ///< wall time inside Engine::step of those (max over ranks) [s]
+    double setup_seconds = 0;     ///< [s]
     std::int64_t n_particles = 0;
 };
 
@@ -48,9 +48,9 @@ struct WindowSummary {
     int n = 0, m = 0;                                 ///< wear cells
     std::vector<Real> facet_impact, facet_abrasion;   ///< [n_facets] [J]
     std::vector<Real> cell_impact_by_lifter, cell_abrasion_by_lifter; ///< [n_lifters * n * m]
-    std::vector<Real> cell_impact, cell_abrasion;     ///< mean over lifters [n * m] [J]
-    std::vector<Real> cell_area;                      ///< [n * m] [m^2]
-    Real flank_impact = 0, flank_abrasion = 0;        ///< flanks, mean over lifters [J]
+    std::vector<Real> cell_impact, cell_abrasion; ///< mean over lifters [n * m] [J]
+    std::vector<Real> cell_area;                  ///< [n * m] [m^2]
+    Real flank_impact = 0, flank_abrasion = 0;    ///< flanks, mean over lifters [J]
 };
 WindowSummary summarise_window(Engine& eng, Real force_threshold);
 /// Clears the records of the recording window (a new wear step starts a new window).

@@ -17,22 +17,22 @@ struct Scene {
     std::vector<ParticleInit> particles;
     std::vector<std::string> material_names;
 
-    Real dt_scale = 0;      ///< 2 sqrt(m_min/k_n) (linear) or the Hertz contact time [s]
-    Real m_min = 0;         ///< smallest ball mass [kg]
+    Real dt_scale = 0; ///< 2 sqrt(m_min/k_n) (linear) or the Hertz contact time [s]
+    Real m_min = 0;    ///< smallest ball mass [kg]
     bool mill = false;
     // generic scene
     std::int64_t steps = 0; ///< total steps of a generic scene
     // mill scene
-    Real omega = 0;               ///< [rad/s]
-    Real rpm = 0;                 ///< [rev/min]
-    Real critical_rpm = 0;        ///< N_c [rev/min]
-    Real revolution_time = 0;     ///< [s]
+    Real omega = 0;           ///< [rad/s]
+    Real rpm = 0;             ///< [rev/min]
+    Real critical_rpm = 0;    ///< N_c [rev/min]
+    Real revolution_time = 0; ///< [s]
     std::int64_t steps_per_revolution = 0;
     std::int64_t settle_steps = 0;
     std::int64_t record_steps = 0;
     std::vector<std::int64_t> balls_per_class;
     std::vector<Real> class_diameters;
-    Real charge_mass = 0;         ///< [kg]
+    Real charge_mass = 0; ///< [kg]
 };
 
 /// Builds the scene. All ranks call it with the same case and get the same scene.

@@ -28,8 +28,10 @@ inline Real lifter_centre_angle(const liner::MillLiner& l, int k, Real rotation)
 class Walls {
 public:
     Walls() = default;
-    explicit Walls(geometry::StaticWalls w) : v_(std::move(w)) {}
-    explicit Walls(MillWalls m) : v_(std::move(m)) {}
+    explicit Walls(geometry::StaticWalls w)
+        : v_(std::move(w)) {}
+    explicit Walls(MillWalls m)
+        : v_(std::move(m)) {}
 
     bool is_mill() const noexcept { return std::holds_alternative<MillWalls>(v_); }
     const MillWalls* mill() const noexcept { return std::get_if<MillWalls>(&v_); }
@@ -57,8 +59,7 @@ public:
     }
 
     /// f(const WallContact&) for every contact of the sphere with any wall at time t.
-    template <class F>
-    void for_each_contact(const Vec3& centre, Real radius, Real t, F&& f) const {
+    template <class F> void for_each_contact(const Vec3& centre, Real radius, Real t, F&& f) const {
         if (const auto* m = mill())
             m->liner.for_each_contact(centre, radius, m->rotation0 + m->omega * t, m->omega, f);
         else
@@ -66,8 +67,7 @@ public:
     }
 
     /// Visit the concrete wall set once (the engine's wall loop is instantiated per alternative).
-    template <class F>
-    decltype(auto) visit(F&& f) const {
+    template <class F> decltype(auto) visit(F&& f) const {
         return std::visit(std::forward<F>(f), v_);
     }
 

@@ -43,11 +43,11 @@ using ProfileSolver = std::function<WearOutcome(const WearProblem&)>;
 
 /// What one wear step leaves in /wear/step_NNN.
 struct WearStepRecord {
-    std::vector<Real> height;          ///< heights before the step [(n+1) * (m+1)] [m]
-    std::vector<Real> s;               ///< node arc lengths before the step (radial grids move)
+    std::vector<Real> height;           ///< heights before the step [(n+1) * (m+1)] [m]
+    std::vector<Real> s;                ///< node arc lengths before the step (radial grids move)
     std::vector<Real> impact, abrasion; ///< cell energies of the window, mean over lifters [J]
-    std::vector<Real> predicted;       ///< V [m^3]
-    std::vector<Real> removed;         ///< V' [m^3]
+    std::vector<Real> predicted;        ///< V [m^3]
+    std::vector<Real> removed;          ///< V' [m^3]
     Real power = 0, torque = 0, toe = 0, shoulder = 0, rate = 0;
     int iterations = 0;
     Real s2 = 0, max_coplanarity_residual = 0;
