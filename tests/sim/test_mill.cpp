@@ -121,7 +121,9 @@ TEST_CASE("a ball in a lifter pocket turns rigidly with the mill and presses the
         ft[k] = n > 0 ? v[0] / n : std::nan("");
         fn[k] = n > 0 ? v[1] / n : std::nan("");
     }
-    const liner::MillLiner& ln = walls.mill()->liner;
+    const sim::MillWalls* mill = walls.mill();
+    REQUIRE(mill != nullptr);
+    const liner::MillLiner& ln = mill->liner;
     const Real centre_offset = (theta0 * pi / 180) - sim::lifter_centre_angle(ln, 0, 0.0);
     // Balance of the ball at rest in the mill frame, the shell's normal at the ball centre being
     // delta = rel0 ahead of the face: N = -m g (sin theta_l + cos theta_l tan delta) (the
