@@ -23,7 +23,7 @@ for np in $RANKS; do
     l0=$(load1)
     line=$("${MPIRUN[@]}" -np "$np" "$BENCH_STEP" 20 50 1000)
     IFS=, read -r r n st sec psps rb halo <<<"$line"
-    echo "$(row_prefix "$l0"),box_20000,$r,$n,100,$st,$sec,$psps,$rb,,$halo,,,,," >>"$CSV"
+    echo "$(row_prefix "$l0"),box_20000,$r,$n,100,$st,$sec,$psps,$rb,,$halo,,,," >>"$CSV"
     echo "box np$np: $line"
 done
 "$PY" - "$CSV" >"$RESULTS/scaling.txt" <<'PYEOF'
