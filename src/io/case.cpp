@@ -1177,7 +1177,9 @@ WearSpec read_wear(const Tab& t) {
         w.scaling = WearScaling::target_volume_fraction;
         w.target_fraction = t.real("target_volume_fraction", open_unit);
     }
-    w.y_min = t.real_or("y_min", w.y_min, non_negative);
+    // Heights are measured from a reference line, not always the shell: Lethabo's valley is
+    // h = 0 with a thick plate beneath, so y_min may be negative (validation/README.md §3).
+    w.y_min = t.real_or("y_min", w.y_min, Range{-inf, inf, false, false});
     if (const auto o = t.sub("objective")) {
         ObjectiveSpec& s = w.objective;
         s.lambda = o->real_or("lambda", s.lambda, non_negative);

@@ -18,22 +18,50 @@ void check_case(MPI_Comm comm, const io::CaseSpec& c, std::ostream& out) {
     const Scene s = build_scene(c); // validates everything, inserts the charge
     const auto n = static_cast<std::int64_t>(s.particles.size());
 
-    // Calibration: a short run of the scene's first balls (the bottom of the charge) with the
-    // scene's law, walls and time step measures this machine's particle-steps/s.
-    const std::int64_t n_cal = std::min<std::int64_t>(n, 4000);
-    std::vector<ParticleInit> cal(s.particles.begin(), s.particles.begin() + n_cal);
-    Engine eng(comm, s.engine, s.walls, cal);
-    const int cal_steps = 100;
+    // Calibration: a dense bed (a touching cubic lattice of the case's smallest balls in a box,
+    // under gravity, with the case's law and time step) measures this machine's cost of a
+    // particle-step in a settled charge; a mill's settled charge is about that dense.
+    const std::int64_t n_cal = std::min<std::int64_t>(std::max<std::int64_t>(n, 1), 4000);
+    Real r_min = s.particles.front().radius;
+    TypeId mat = s.particles.front().material;
+    for (const auto& p : s.particles)
+        if (p.radius < r_min) {
+            r_min = p.radius;
+            mat = p.material;
+        }
+    const int side = std::max(2, static_cast<int>(std::cbrt(static_cast<double>(n_cal))));
+    const Real h = 2 * r_min;
+    std::vector<ParticleInit> cal;
+    for (int i = 0; i < side; ++i)
+        for (int j = 0; j < side; ++j)
+            for (int k = 0; k < side; ++k)
+                cal.push_back({Vec3((i + 0.5) * h, (j + 0.5) * h, (k + 0.5) * h),
+                               Vec3(0.01 * ((i + j + k) % 3 - 1), 0, 0), Vec3::Zero(), r_min, mat});
+    const Real a = side * h;
+    geometry::StaticWalls box;
+    box.add_plane(Vec3(0, 0, 0), Vec3(1, 0, 0), mat);
+    box.add_plane(Vec3(a, 0, 0), Vec3(-1, 0, 0), mat);
+    box.add_plane(Vec3(0, 0, 0), Vec3(0, 1, 0), mat);
+    box.add_plane(Vec3(0, 0, 0), Vec3(0, 0, 1), mat);
+    box.add_plane(Vec3(0, 0, a), Vec3(0, 0, -1), mat);
+    EngineConfig ecfg = s.engine;
+    ecfg.z_min = 0;
+    ecfg.z_max = a;
+    Engine eng(comm, ecfg, Walls(box), cal);
+    eng.set_recording(true);
+    eng.run(20); // warm up
+    const int cal_steps = 200;
     const auto t0 = std::chrono::steady_clock::now();
     eng.run(cal_steps);
     const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     double el_max = el;
     MPI_Allreduce(&el, &el_max, 1, MPI_DOUBLE, MPI_MAX, comm);
-    const double pps = static_cast<double>(n_cal) * cal_steps / std::max(el_max, 1e-9);
+    const double n_used = static_cast<double>(cal.size());
+    const double pps = n_used * cal_steps / std::max(el_max, 1e-9);
     std::size_t mem = eng.memory_bytes();
     std::size_t mem_sum = mem;
     MPI_Allreduce(&mem, &mem_sum, 1, MPI_UNSIGNED_LONG, MPI_SUM, comm);
-    const double bytes_per_ball = static_cast<double>(mem_sum) / static_cast<double>(n_cal);
+    const double bytes_per_ball = static_cast<double>(mem_sum) / n_used;
     if (rank != 0) return;
 
     out << fmt::format("case: {}\n", c.source.string());
@@ -59,16 +87,16 @@ void check_case(MPI_Comm comm, const io::CaseSpec& c, std::ostream& out) {
     } else {
         out << fmt::format("steps: {}\n", s.steps);
     }
-    out << fmt::format("memory estimate: {:.1f} MiB ({:.0f} bytes per ball, measured on {} "
-                       "balls)\n",
+    out << fmt::format("memory estimate: {:.1f} MiB ({:.0f} bytes per ball of engine arrays, "
+                       "measured on a dense bed of {} balls)\n",
                        bytes_per_ball * static_cast<double>(n) / (1024.0 * 1024.0), bytes_per_ball,
-                       n_cal);
+                       cal.size());
     const double total_steps = s.mill ? static_cast<double>(s.settle_steps + s.record_steps)
                                       : static_cast<double>(s.steps);
     const double per_step = static_cast<double>(n) / pps;
     out << fmt::format("speed here: {:.3g} particle-steps/s on {} rank(s) (calibration: {} "
-                       "steps of {} balls)\n",
-                       pps, ranks, cal_steps, n_cal);
+                       "steps of a dense bed of {} balls)\n",
+                       pps, ranks, cal_steps, cal.size());
     if (s.mill)
         out << fmt::format("estimated time per revolution: {:.1f} s\n",
                            per_step * static_cast<double>(s.steps_per_revolution));

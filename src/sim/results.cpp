@@ -42,6 +42,10 @@ Real energy_balance_error(const EnergyState& e0, const EnergyState& e1) {
 }
 
 std::pair<Real, Real> toe_and_shoulder(std::span<const Real> f, Real threshold) {
+    // A per-degree curve over a few revolutions is noisy: a gap of up to `gap` degrees below the
+    // threshold inside the loaded arc does not end it, and the toe must start a run of at least
+    // `run` degrees above it.
+    constexpr int gap = 5, run = 3;
     const int n = static_cast<int>(f.size());
     if (n != 360) return {nan, nan};
     auto above = [&](int deg) {
@@ -49,14 +53,21 @@ std::pair<Real, Real> toe_and_shoulder(std::span<const Real> f, Real threshold) 
         return std::isfinite(v) && v > threshold;
     };
     int toe = -1;
-    for (int d = 90; d < 90 + 360; ++d)
-        if (above(d)) {
-            toe = d;
-            break;
-        }
+    for (int d = 90; d < 90 + 360 && toe < 0; ++d) {
+        bool ok = true;
+        for (int q = 0; q < run && ok; ++q) ok = above(d + q);
+        if (ok) toe = d;
+    }
     if (toe < 0) return {nan, nan};
     int last = toe;
-    for (int d = toe + 1; d < toe + 360 && above(d); ++d) last = d;
+    for (int d = toe + 1, below = 0; d < toe + 360; ++d) {
+        if (above(d)) {
+            last = d;
+            below = 0;
+        } else if (++below > gap) {
+            break;
+        }
+    }
     return {std::fmod(toe + 0.5, 360.0), std::fmod(last + 0.5, 360.0)};
 }
 
@@ -76,6 +87,14 @@ RunRecorder::RunRecorder(const io::CaseSpec& c, const Scene& s, Engine& eng, out
         pdp_ny_ = static_cast<int>(c.output.pdp_ny);
         pdp_half_ = 0.5 * c.mill->diameter;
         pdp_counts_.assign(static_cast<std::size_t>(pdp_nx_ * pdp_ny_), 0.0);
+    }
+    if (s.mill) {
+        // the sector of Figs. 8.2/8.6: a 10-degree wedge about 6 o'clock, through the charge
+        kin_lo_ = 175.0 * pi / 180;
+        kin_hi_ = 185.0 * pi / 180;
+        kin_R_ = 0.5 * c.mill->diameter;
+        kin_count_.assign(kin_bins_, 0.0);
+        kin_vsum_.assign(kin_bins_, 0.0);
     }
     trace_ids_ = c.output.trace_ids;
     std::sort(trace_ids_.begin(), trace_ids_.end());
@@ -119,6 +138,23 @@ void RunRecorder::sample(Engine& eng, bool initial) {
             com_x_ += p.mass[i] * x.x();
             com_y_ += p.mass[i] * x.y();
             com_w_ += p.mass[i];
+            // tangential velocity (along the rotation) against radius in the sector
+            Real th = std::atan2(-x.x(), x.y());
+            if (th < 0) th += 2 * pi;
+            if (th >= kin_lo_ && th < kin_hi_) {
+                const Real r = std::hypot(x.x(), x.y());
+                const Vec3 e_t(-x.y() / r, x.x() / r, 0); // z x e_r: direction of rotation
+                const Real vt = e_t.dot(p.velocity[i]);
+                const auto b =
+                    static_cast<std::size_t>(std::min<Real>(kin_bins_ - 1, r / kin_R_ * kin_bins_));
+                kin_count_[b] += 1;
+                kin_vsum_[b] += vt;
+                kin_fit_[0] += 1;
+                kin_fit_[1] += r;
+                kin_fit_[2] += vt;
+                kin_fit_[3] += r * r;
+                kin_fit_[4] += r * vt;
+            }
         }
     }
 }
@@ -130,13 +166,18 @@ RunRecorder::State RunRecorder::state() const {
         st.series.insert(st.series.end(), v->begin(), v->end());
     st.local = pdp_counts_;
     st.local.insert(st.local.end(), {com_x_, com_y_, com_w_});
+    st.local.insert(st.local.end(), kin_count_.begin(), kin_count_.end());
+    st.local.insert(st.local.end(), kin_vsum_.begin(), kin_vsum_.end());
+    st.local.insert(st.local.end(), kin_fit_.begin(), kin_fit_.end());
     st.trace = trace_rows_;
     return st;
 }
 
 void RunRecorder::set_state(const State& st) {
     const auto n = st.series.empty() ? std::size_t{0} : static_cast<std::size_t>(st.series[0]);
-    if (st.series.size() != 1 + 4 * n || st.local.size() != pdp_counts_.size() + 3)
+    const std::size_t nk = kin_count_.size();
+    if (st.series.size() != 1 + 4 * n ||
+        st.local.size() != pdp_counts_.size() + 3 + 2 * nk + kin_fit_.size())
         throw InputError("<checkpoint>", "recorder", "sampler sizes do not match this case");
     std::size_t k = 1;
     for (auto* v : {&ts_time_, &ts_torque_, &ts_power_, &ts_kinetic_}) {
@@ -149,6 +190,12 @@ void RunRecorder::set_state(const State& st) {
     com_x_ = st.local[pdp_counts_.size()];
     com_y_ = st.local[pdp_counts_.size() + 1];
     com_w_ = st.local[pdp_counts_.size() + 2];
+    auto at = st.local.begin() + static_cast<std::ptrdiff_t>(pdp_counts_.size() + 3);
+    std::copy(at, at + static_cast<std::ptrdiff_t>(nk), kin_count_.begin());
+    at += static_cast<std::ptrdiff_t>(nk);
+    std::copy(at, at + static_cast<std::ptrdiff_t>(nk), kin_vsum_.begin());
+    at += static_cast<std::ptrdiff_t>(nk);
+    std::copy(at, at + static_cast<std::ptrdiff_t>(kin_fit_.size()), kin_fit_.begin());
     trace_rows_ = st.trace;
 }
 
@@ -215,6 +262,14 @@ void RunRecorder::finish(Engine& eng, const RunTotals& t) {
         file_.attr(g, "recorded_abrasion_J", energies[static_cast<std::size_t>(4 * k + 3)], "J");
         rec_diss += energies[static_cast<std::size_t>(4 * k + 2)] +
                     energies[static_cast<std::size_t>(4 * k + 3)];
+    }
+    { // Table 8.5: ball-ball against ball-lifter energies of the recorded window
+        const std::size_t bb = 4 * kind_ball_ball,
+                          bl = 4 * static_cast<std::size_t>(kind_index(geometry::WallKind::lifter));
+        const Real ib = energies[bb + 2], il = energies[bl + 2];
+        const Real ab = energies[bb + 3], al = energies[bl + 3];
+        file_.attr("/energy", "ball_ball_over_ball_lifter_impact", il > 0 ? ib / il : nan);
+        file_.attr("/energy", "ball_ball_over_ball_lifter_abrasion", al > 0 ? ab / al : nan);
     }
     const Real rec_drive = energies[energies.size() - 2];
     const Real rec_torque_time = energies[energies.size() - 1];

@@ -181,6 +181,19 @@ void RunRecorder::write_mill(Engine& eng) {
             file_.write(p + "_energy", energy, {bins}, "J");
             std::int64_t total = under + over;
             for (auto c : counts) total += c;
+            // Fig. 8.7: frequency f_i, density d_i = f_i I_i (I_i the bin's geometric centre),
+            // cumulative E_i = sum_{k<=i} d_k
+            std::vector<Real> freq(bins), dens(bins), cum(bins);
+            Real run = 0;
+            for (std::size_t k = 0; k < bins; ++k) {
+                freq[k] = total > 0 ? static_cast<Real>(counts[k]) / static_cast<Real>(total) : 0;
+                dens[k] = freq[k] * std::sqrt(edges[k] * edges[k + 1]);
+                run += dens[k];
+                cum[k] = run;
+            }
+            file_.write(p + "_frequency", freq, {bins}, "1");
+            file_.write(p + "_density", dens, {bins}, "J");
+            file_.write(p + "_cumulative", cum, {bins}, "J");
             file_.attr(p, "underflow", under);
             file_.attr(p, "overflow", over);
             file_.attr(p, "events", total);
@@ -216,6 +229,33 @@ void RunRecorder::write_mill(Engine& eng) {
             file_.attr("/charge", "centre_of_mass_angle_deg", ang, "deg");
             file_.attr("/charge", "centre_of_mass_radius_m", std::hypot(cx, cy), "m");
         }
+    }
+
+    // ---- tangential velocity against radius in the sector about 6 o'clock ---------------
+    if (!kin_count_.empty()) {
+        std::vector<Real> cnt = kin_count_, vs = kin_vsum_;
+        std::vector<Real> fit(kin_fit_.begin(), kin_fit_.end());
+        sum_all(comm, cnt);
+        sum_all(comm, vs);
+        sum_all(comm, fit);
+        std::vector<Real> rc(cnt.size()), vm(cnt.size());
+        for (std::size_t b = 0; b < cnt.size(); ++b) {
+            rc[b] = (static_cast<Real>(b) + 0.5) * kin_R_ / static_cast<Real>(cnt.size());
+            vm[b] = cnt[b] > 0 ? vs[b] / cnt[b] : nan;
+        }
+        const auto nb = static_cast<hsize_t>(cnt.size());
+        file_.write("/kinematics/radius", rc, {nb}, "m");
+        file_.write("/kinematics/tangential_velocity", vm, {nb}, "m/s");
+        file_.write("/kinematics/samples", cnt, {nb}, "samples");
+        const Real n = fit[0], den = n * fit[3] - fit[1] * fit[1];
+        const Real slope = den != 0 ? (n * fit[4] - fit[1] * fit[2]) / den : nan;
+        const Real icpt = n > 0 ? (fit[2] - slope * fit[1]) / n : nan;
+        file_.attr("/kinematics", "sector_from_deg", kin_lo_ * 180 / pi, "deg");
+        file_.attr("/kinematics", "sector_to_deg", kin_hi_ * 180 / pi, "deg");
+        file_.attr("/kinematics", "fit_slope_per_s", slope, "1/s");
+        file_.attr("/kinematics", "fit_intercept_m_s", icpt, "m/s");
+        // where the fitted line crosses zero: the radius of the charge's "neutral" surface
+        file_.attr("/kinematics", "zero_velocity_radius_m", slope != 0 ? -icpt / slope : nan, "m");
     }
 
     // ---- ball wear per size class (App. L) -----------------------------------------------

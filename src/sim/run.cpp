@@ -204,6 +204,18 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
 
     Engine eng(comm, scene.engine, std::move(scene.walls), scene.particles);
     const std::int64_t n_total = eng.global_count();
+    {
+        int ranks = 1;
+        MPI_Comm_size(comm, &ranks);
+        const Real span = scene.engine.z_max - scene.engine.z_min;
+        const Real cutoff = eng.cutoff();
+        if (rank == 0 && ranks > 1 && span / ranks < cutoff)
+            std::fprintf(stderr,
+                         "[millwear] warning: %d slabs of %.3g m are thinner than the interaction "
+                         "cutoff %.3g m; every rank then holds most balls as ghosts and the run "
+                         "is slower than on fewer ranks (use at most %d)\n",
+                         ranks, span / ranks, cutoff, std::max(1, static_cast<int>(span / cutoff)));
+    }
     const bool wear_on = scene.mill && c.wear && c.wear->steps > 0;
     if (wear_on && !opt.solver)
         throw InputError(c.source.string(), "wear", "this program has no profile solver");
@@ -253,6 +265,16 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
         r.s = g.s;
         r.impact = ws.cell_impact;
         r.abrasion = ws.cell_abrasion;
+        Real weighted = 0;
+        for (std::size_t q = 0; q < ws.cell_impact.size(); ++q)
+            weighted +=
+                c.wear->a_impact * ws.cell_impact[q] + c.wear->a_abrasion * ws.cell_abrasion[q];
+        if (!(weighted > 0))
+            throw RunFailure(fmt::format(
+                "wear step {}: the recorded window booked no energy on the lifter cells, so "
+                "there is nothing to wear; record longer (run.record_revolutions) or check the "
+                "charge reaches the lifters",
+                w + 1));
         r.rate = wear_rate(c, g, ws, wear);
         r.predicted = wear::wear_volumes(ws.cell_impact, ws.cell_abrasion,
                                          {c.wear->a_impact, c.wear->a_abrasion}, r.rate);
@@ -272,7 +294,12 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
         r.iterations = o.iterations;
         r.s2 = o.s2;
         r.max_coplanarity_residual = o.max_coplanarity_residual;
-        r.nodes_at_y_min = static_cast<std::int64_t>(o.nodes_at_y_min.size());
+        // the replacement criterion: nodes that reached y_min in this step (not those that
+        // started there, like a profile's base nodes)
+        std::vector<int> reached;
+        for (int q : o.nodes_at_y_min)
+            if (g.h[static_cast<std::size_t>(q)] > c.wear->y_min + 1e-9) reached.push_back(q);
+        r.nodes_at_y_min = static_cast<std::int64_t>(reached.size());
         ln.set_heights(o.heights); // CGAL-checked; RunFailure if the worn mesh is invalid
         wear.steps.push_back(r);
         wear.heights = o.heights;
@@ -282,7 +309,7 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
                          "m^3, sum V' = %.4g m^3, %d iterations, power %.4g W\n",
                          static_cast<long long>(w + 1), static_cast<long long>(n_windows), r.rate,
                          o.sum_V, o.sum_V_removed, o.iterations, r.power);
-        if (rank == 0 && !o.nodes_at_y_min.empty()) {
+        if (rank == 0 && !reached.empty()) {
             std::string when =
                 c.wear->scaling == io::WearScaling::real_time
                     ? fmt::format(", about {:.4g} h of service",
@@ -291,7 +318,7 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
             std::fprintf(stderr,
                          "[millwear] replacement criterion: %zu node(s) reached "
                          "wear.y_min = %.4g m at wear step %lld%s\n",
-                         o.nodes_at_y_min.size(), c.wear->y_min, static_cast<long long>(w + 1),
+                         reached.size(), c.wear->y_min, static_cast<long long>(w + 1),
                          when.c_str());
         }
         if (w + 1 < n_windows) reset_window(eng.ledger()); // the last window goes to /cells

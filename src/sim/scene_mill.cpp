@@ -132,6 +132,22 @@ Scene build_mill_scene(const io::CaseSpec& c) {
     req.seed = ch.seed;
     const charge::MillSpace space{R, L, liner.wall_free_radius()};
     const std::vector<charge::Ball> balls = charge::place(req, space);
+    if (liner.static_walls().n_meshes() > 0) {
+        // the charge is placed in the mill's free space; a static mesh cutting into that bed
+        // would start the run with deep overlaps
+        for (const auto& b : balls) {
+            bool hit = false;
+            liner.static_walls().for_each_contact(
+                b.position, b.radius, [&](const geometry::WallContact&) { hit = true; });
+            if (hit)
+                throw InputError(file, "walls",
+                                 fmt::format("a static mesh overlaps the initial charge (a ball "
+                                             "at ({:.4g}, {:.4g}, {:.4g}) m); move the mesh "
+                                             "(walls.N.offset) out of the lower part of the "
+                                             "mill or lower charge.filling",
+                                             b.position.x(), b.position.y(), b.position.z()));
+        }
+    }
     const auto mat = static_cast<TypeId>(c.material_index(ch.material));
     const Real rho = s.engine.law.materials[mat].density;
     s.class_diameters.clear();

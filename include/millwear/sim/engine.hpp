@@ -83,6 +83,8 @@ public:
     std::int64_t rebuilds() const noexcept { return rebuilds_; }
     std::size_t halo_bytes_per_step() const noexcept;
     std::size_t n_pairs() const noexcept { return pairs_.size(); }
+    /// Interaction cutoff of the halo: 2 r_max + skin [m].
+    Real cutoff() const noexcept { return cutoff_; }
     /// Heap bytes held by this rank's particle, list and contact arrays (capacities).
     std::size_t memory_bytes() const noexcept;
     Ledger& ledger() noexcept { return ledger_; }

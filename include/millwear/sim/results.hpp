@@ -8,6 +8,7 @@
 #include "millwear/sim/engine.hpp"
 #include "millwear/sim/scene.hpp"
 
+#include <array>
 #include <filesystem>
 #include <optional>
 #include <vector>
@@ -31,8 +32,9 @@ double comm_max(MPI_Comm comm, double v);
 Real energy_balance_error(const EnergyState& e0, const EnergyState& e1);
 
 /// Toe and shoulder of one lifter from its normal force per 1-degree bin (PHYSICS.md §5): the toe
-/// is the first bin centre after 90 degrees where the force rises above `threshold`, the
-/// shoulder the last bin centre before it falls back to or below it. NaN when never above.
+/// is the first bin centre after 90 degrees where the force rises above `threshold` (and stays
+/// above for 3 degrees), the shoulder the last bin centre before it falls back to or below it
+/// for more than 5 degrees (short noisy gaps do not end the loaded arc). NaN when never above.
 std::pair<Real, Real> toe_and_shoulder(std::span<const Real> force_by_degree, Real threshold);
 
 /// The reduced records of the current recording window of a mill (collective).
@@ -97,8 +99,13 @@ private:
     Real pdp_half_ = 0;
     // charge centre of mass, time-averaged over the window [kg m], and mass-time [kg s]
     Real com_x_ = 0, com_y_ = 0, com_w_ = 0;
-    // tangential velocity against radius in a sector: sums for a linear fit
-    std::vector<Real> vt_r_, vt_v_;
+    // tangential velocity against radius in the sector [kin_lo_, kin_hi_] of mill angles
+    // (thesis Figs. 8.2, 8.6): per radius bin the count and the sum of v_t, and the sums of a
+    // least-squares line v_t = a + b r (n, r, v, r^2, r v)
+    static constexpr int kin_bins_ = 40;
+    Real kin_lo_ = 0, kin_hi_ = 0, kin_R_ = 0;
+    std::vector<Real> kin_count_, kin_vsum_;
+    std::array<Real, 5> kin_fit_{};
     // trace paths: (id, t, x, y, z) rows of the owned traced balls
     std::vector<Real> trace_rows_;
     std::vector<GlobalId> trace_ids_;
