@@ -716,7 +716,7 @@ std::vector<std::string_view> excluded_by(std::string_view key) {
             for (auto k : g)
                 if (k != key) out.push_back(k);
     if (key == "charge.count") out.push_back("charge.porosity"); // only used with filling
-    if (key == "wear.rate_real" || key == "wear.real_time")
+    if (key == "wear.rate_real")
         out = {"wear.rate", "wear.target_area_fraction", "wear.target_volume_fraction"};
     return out;
 }

@@ -244,7 +244,6 @@ TEST_CASE("--set errors name the key and say (from --set)", "[io][override]") {
         {"charge.filing=0.3", "moys_60.toml", "charge.filing", "did you mean \"charge.filling\""},
         {"charge.filling=0.8", "moys_60.toml", "charge.filling", "(0, 0.6]"},
         {"charge.filling=high", "moys_60.toml", "charge.filling", "must be a number"},
-        {"mill.speed.rpm=30", "moys_60.toml", "mill.speed.rpm", "not both"},
         {"charge.sizes.5.diameter=0.01", "--set", "charge.sizes.5.diameter", "out of range"},
         {"charge.filling.x=1", "--set", "charge.filling.x", "not a table"},
         {"charge.sizes.x=1", "--set", "charge.sizes.x", "element index"},
@@ -324,6 +323,20 @@ TEST_CASE("docs/case-reference.md: examples load and every key is documented", "
         INFO(d);
         CHECK(doc.find("`" + d + "`") != std::string::npos);
     }
+}
+
+TEST_CASE("--set of one of two exclusive keys replaces the other", "[io][override]") {
+    const fs::path f = data / "moys_60.toml";
+    const CaseSpec a = load_with(f, {"mill.speed.rpm=30"});
+    CHECK(a.mill->speed.rpm == Approx(30.0));
+    CHECK_FALSE(a.mill->speed.fraction_critical);
+    const CaseSpec b = load_with(f, {"charge.count=300"});
+    CHECK(*b.charge->count == 300);
+    CHECK_FALSE(b.charge->filling);
+    // both given on the command line: the last one wins
+    const CaseSpec c = load_with(f, {"charge.count=300", "charge.filling=0.25"});
+    CHECK(*c.charge->filling == Approx(0.25));
+    CHECK_FALSE(c.charge->count);
 }
 
 TEST_CASE("every known key is read and checked by the loader", "[io][docs]") {
