@@ -58,6 +58,7 @@ void RunRecorder::write_mill(Engine& eng) {
         file_.write("/lifters/angle_deg", angle, {360}, "deg");
         file_.write("/lifters/force_normal", w.force_normal, {nlh, 360}, "N");
         file_.write("/lifters/force_tangential", w.force_tangential, {nlh, 360}, "N");
+        file_.write("/lifters/force_magnitude", w.force_magnitude, {nlh, 360}, "N");
         file_.write("/lifters/force_normal_mean", mean_n, {360}, "N");
         file_.write("/lifters/force_normal_sd", sd_n, {360}, "N");
         file_.write("/lifters/force_tangential_mean", mean_t, {360}, "N");

@@ -31,7 +31,8 @@ double comm_max(MPI_Comm comm, double v);
 /// largest of the drive work, the dissipation and the initial mechanical energy of motion.
 Real energy_balance_error(const EnergyState& e0, const EnergyState& e1);
 
-/// Toe and shoulder of one lifter from its normal force per 1-degree bin (PHYSICS.md §5): the toe
+/// Toe and shoulder of one lifter from its force per 1-degree bin (PHYSICS.md §5; the driver
+/// passes the magnitude of the time-averaged normal and tangential force): the toe
 /// is the first bin centre after 90 degrees where the force rises above `threshold` (and stays
 /// above for 3 degrees), the shoulder the last bin centre before it falls back to or below it
 /// for more than 5 degrees (short noisy gaps do not end the loaded arc). NaN when never above.
@@ -45,10 +46,11 @@ struct WindowSummary {
     Real window = 0;            ///< window length [s]
     int n_lifters = 0;
     std::vector<Real> force_normal, force_tangential; ///< [n_lifters * 360], NaN: no sample
-    std::vector<Real> toe, shoulder;                  ///< per lifter [deg], NaN: none
-    Real toe_mean = 0, shoulder_mean = 0;             ///< over lifters [deg]
-    int n = 0, m = 0;                                 ///< wear cells
-    std::vector<Real> facet_impact, facet_abrasion;   ///< [n_facets] [J]
+    std::vector<Real> force_magnitude;              ///< |(normal, tangential)| of the averages [N]
+    std::vector<Real> toe, shoulder;                ///< per lifter [deg], NaN: none
+    Real toe_mean = 0, shoulder_mean = 0;           ///< over lifters [deg]
+    int n = 0, m = 0;                               ///< wear cells
+    std::vector<Real> facet_impact, facet_abrasion; ///< [n_facets] [J]
     std::vector<Real> cell_impact_by_lifter, cell_abrasion_by_lifter; ///< [n_lifters * n * m]
     std::vector<Real> cell_impact, cell_abrasion; ///< mean over lifters [n * m] [J]
     std::vector<Real> cell_area;                  ///< [n * m] [m^2]
