@@ -88,9 +88,15 @@ WindowSummary summarise_window(Engine& eng, Real threshold) {
             w.force_normal[k] = cnt[k] > 0 ? w.force_normal[k] / c : nan;
             w.force_tangential[k] = cnt[k] > 0 ? w.force_tangential[k] / c : nan;
         }
+        // toe and shoulder from the magnitude of the lifter force (normal and tangential
+        // together): the tangential push on the leading face lasts past the angle where balls
+        // leave the lifter top, as on Moys' instrumented lifter
+        w.force_magnitude.resize(w.force_normal.size());
+        for (std::size_t k = 0; k < w.force_normal.size(); ++k)
+            w.force_magnitude[k] = std::hypot(w.force_normal[k], w.force_tangential[k]);
         for (int k = 0; k < nl; ++k) {
             const auto [a, b] =
-                toe_and_shoulder(std::span<const Real>(w.force_normal)
+                toe_and_shoulder(std::span<const Real>(w.force_magnitude)
                                      .subspan(static_cast<std::size_t>(k) * 360, 360),
                                  threshold);
             w.toe[static_cast<std::size_t>(k)] = a;

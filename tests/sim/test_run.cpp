@@ -60,3 +60,52 @@ TEST_CASE("a generic scene runs end to end and writes its results in id order", 
     }
     MPI_Barrier(MPI_COMM_WORLD);
 }
+
+TEST_CASE("a short mill run writes the same energies and forces on 1 and N ranks",
+          "[run][io][mpi][mill]") {
+    int rank = 0, size = 1;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    // A short, non-chaotic window: 300 balls falling onto the shell and the lifters.
+    const std::vector<io::Override> o{io::parse_override("charge.count=300"),
+                                      io::parse_override("run.settle_revolutions=0.002"),
+                                      io::parse_override("run.record_revolutions=0.004")};
+    const io::CaseSpec c = io::load_case(fs::path(MW_SOURCE_DIR) / "cases/moys2001/mill60.toml", o);
+    sim::RunOptions opt;
+    opt.progress = false;
+    opt.output = fs::current_path() / ("mill_world_np" + std::to_string(size) + ".h5");
+    sim::run_case(MPI_COMM_WORLD, c, opt);
+    MPI_Comm self = MPI_COMM_NULL;
+    MPI_Comm_split(MPI_COMM_WORLD, rank == 0 ? 0 : MPI_UNDEFINED, 0, &self);
+    if (rank == 0) {
+        sim::RunOptions one = opt;
+        one.output = fs::current_path() / ("mill_self_np" + std::to_string(size) + ".h5");
+        sim::run_case(self, c, one);
+        const auto a = output::H5File::open_read(self, opt.output);
+        const auto b = output::H5File::open_read(self, one.output);
+        for (const char* path :
+             {"/facets/impact_energy", "/facets/abrasion_energy", "/cells/impact_energy",
+              "/cells/abrasion_energy", "/lifters/force_normal", "/lifters/force_tangential",
+              "/particles/final/position", "/particles/final/impact_energy"}) {
+            INFO(path);
+            const auto x = a.read_double(path), y = b.read_double(path);
+            REQUIRE(x.size() == y.size());
+            double scale = 0;
+            for (double v : y)
+                if (std::isfinite(v)) scale = std::max(scale, std::abs(v));
+            double worst = 0;
+            for (std::size_t k = 0; k < x.size(); ++k)
+                if (std::isfinite(x[k]) || std::isfinite(y[k]))
+                    worst = std::max(worst, std::abs(x[k] - y[k]));
+            INFO("largest difference " << worst << " of " << scale);
+            CHECK(scale > 0);
+            CHECK(worst <= 1e-9 * scale);
+        }
+        // the spectra count every collision event that ended in the window
+        const auto e = a.attr_int64("/spectra/ball_wall", "events");
+        CHECK(e > 0);
+        CHECK(e == b.attr_int64("/spectra/ball_wall", "events"));
+        MPI_Comm_free(&self);
+    }
+    MPI_Barrier(MPI_COMM_WORLD);
+}
