@@ -83,12 +83,14 @@ for (kind, v), rs in best.items():
     loads = [float(r["loadavg_1m_before"]) for r in sel]
     print("%-12s %12.3f %12.3f %+9.1f%% %+9.1f%%  %.2f-%.2f, %s" % (v, p, q, 100 * (p / p0 - 1), 100 * (q / q0 - 1), min(loads), max(loads), sel[0]["commit"]))
 print("b) engine bookkeeping (bench_mill --book), timed steps only")
-print("%-30s %12s %10s  %s" % ("records on", "loop [s]", "vs none", "load range, commit"))
-b0, _ = pick(best[("book", "none")], "step_loop_seconds")
+print("%-30s %12s %10s  %s" % ("records on", "loop [s]", "vs none", "load range, commit (none of the same commit)"))
+# each variant against the "none" rows of the same series (same commit column)
 for (kind, v), rs in best.items():
     if kind != "book":
         continue
     q, sel = pick(rs, "step_loop_seconds")
+    ref = [float(r["step_loop_seconds"]) for r in best[("book", "none")] if r["commit"] == sel[0]["commit"]]
+    b0 = min(ref) if ref else float("nan")
     loads = [float(r["loadavg_1m_before"]) for r in sel]
     print("%-30s %12.3f %+9.1f%%  %.2f-%.2f, %s" % (v, q, 100 * (q / b0 - 1), min(loads), max(loads), sel[0]["commit"]))
 PYEOF
