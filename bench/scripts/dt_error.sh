@@ -43,7 +43,7 @@ def cells(path):
     with h5py.File(path, "r") as f:
         return np.asarray(f["/cells/impact_energy"]) + np.asarray(f["/cells/abrasion_energy"])
 ref = last.get(80)
-print("Run time against error, Moys mill 60 %% critical (latest rows of dt_error.csv); reference f = 80")
+print("Run time against error, Moys mill 60 % critical (latest rows of dt_error.csv); reference f = 80")
 print("%4s %11s %10s %9s %9s %10s %10s %9s  %s" % ("f", "dt [s]", "s/rev", "P [W]", "dP/P", "d toe", "d shoulder", "cell L2", "load, commit, date"))
 E0 = cells(ref["file"]) if ref else None
 for f, r in sorted(last.items()):
