@@ -11,8 +11,7 @@ using namespace mw;
 
 namespace {
 
-template <class Pick>
-void run_law(benchmark::State& state, contact::Model model) {
+template <class Pick> void run_law(benchmark::State& state, contact::Model model) {
     contact::LawConfig cfg;
     cfg.model = model;
     cfg.k_n = 4e5;
@@ -48,9 +47,9 @@ void BM_linear(benchmark::State& s) {
         s, contact::Model::linear);
 }
 void BM_hertz(benchmark::State& s) {
-    run_law<std::pair<contact::HertzMindlinLaw,
-                      contact::PairTable<contact::HertzMindlinLaw::Params>>>(s,
-                                                                             contact::Model::hertz);
+    run_law<
+        std::pair<contact::HertzMindlinLaw, contact::PairTable<contact::HertzMindlinLaw::Params>>>(
+        s, contact::Model::hertz);
 }
 
 } // namespace

@@ -19,7 +19,7 @@ int main(int argc, char** argv) {
     int rank = 0, size = 1;
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
     MPI_Comm_size(MPI_COMM_WORLD, &size);
-    const int nx = argc > 1 ? std::atoi(argv[1]) : 20;   // 20 x 20 x 50 = 20,000 balls
+    const int nx = argc > 1 ? std::atoi(argv[1]) : 20; // 20 x 20 x 50 = 20,000 balls
     const int nz = argc > 2 ? std::atoi(argv[2]) : 50;
     const int steps = argc > 3 ? std::atoi(argv[3]) : 1000;
     const Real r = 0.005, gap = 1.001;
@@ -64,8 +64,8 @@ int main(int argc, char** argv) {
     const auto n = eng.global_count();
     if (rank == 0)
         std::printf("%d,%lld,%d,%.4f,%.4g,%lld,%lu\n", size, static_cast<long long>(n), steps, el,
-                    static_cast<double>(n) * steps / el, static_cast<long long>(eng.rebuilds() - rb0),
-                    halo_sum);
+                    static_cast<double>(n) * steps / el,
+                    static_cast<long long>(eng.rebuilds() - rb0), halo_sum);
     MPI_Finalize();
     return 0;
 }
