@@ -41,7 +41,7 @@ namespace detail {
 /// length (PHYSICS.md §2). |xi|^2 = |xi_p|^2 + (xi.n)^2, so the scale is sqrt(1 + q) with
 /// q = (xi.n)^2/|xi_p|^2; for q < 1e-4 the series 1 + q/2 - q^2/8 (error < q^3/16 < 1e-13) saves
 /// the sqrt in the usual case of a slowly turning normal.
-inline Vec3 rotate_history(const ContactState& s, const Vec3& n) noexcept {
+[[gnu::always_inline]] inline Vec3 rotate_history(const ContactState& s, const Vec3& n) noexcept {
     const Vec3 xi(s.spring[0], s.spring[1], s.spring[2]);
     const Real xn = xi.dot(n);
     if (xn == 0) return xi;
@@ -77,8 +77,8 @@ struct NormalPart {
     Real d_impact;
     Real remainder;
 };
-inline NormalPart normal_part(Real f_el, Real c_n, Real v_n, Tensile tensile, Real dt,
-                              Real kick) noexcept {
+[[gnu::always_inline]] inline NormalPart normal_part(Real f_el, Real c_n, Real v_n, Tensile tensile,
+                                                     Real dt, Real kick) noexcept {
     Real f = f_el - c_n * v_n;
     if (tensile == Tensile::clamp && f < 0) f = 0;
     const Real d = (f_el - f) * (v_n + kick * f) * dt;
@@ -96,8 +96,10 @@ struct TangentialPart {
     bool sliding;
     Real d_spring;
 };
-inline TangentialPart tangential_part(Real k_t, Real c_t, Real cap, const Vec3& n, const Vec3& v_t,
-                                      ContactState& s, Real dt, Real kick_t) noexcept {
+[[gnu::always_inline]] inline TangentialPart tangential_part(Real k_t, Real c_t, Real cap,
+                                                             const Vec3& n, const Vec3& v_t,
+                                                             ContactState& s, Real dt,
+                                                             Real kick_t) noexcept {
     Vec3 xi = rotate_history(s, n) + dt * v_t;
     Vec3 f = -k_t * xi - c_t * v_t;
     const Real f2 = f.squaredNorm();
@@ -121,8 +123,8 @@ inline TangentialPart tangential_part(Real k_t, Real c_t, Real cap, const Vec3& 
     return out;
 }
 
-inline ContactResult finish(const Vec3& n, const NormalPart& np, const TangentialPart& tp,
-                            ContactState& s) noexcept {
+[[gnu::always_inline]] inline ContactResult
+finish(const Vec3& n, const NormalPart& np, const TangentialPart& tp, ContactState& s) noexcept {
     s.impact += np.d_impact;
     s.abrasion += tp.d_abrasion;
     s.peak_force = std::max(s.peak_force, np.f_n);
