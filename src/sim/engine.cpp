@@ -211,6 +211,7 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
         if (lifter_forces) {
             std::fill(ledger_.lifter_fn_now.begin(), ledger_.lifter_fn_now.end(), 0.0);
             std::fill(ledger_.lifter_ft_now.begin(), ledger_.lifter_ft_now.end(), 0.0);
+            std::fill(ledger_.lifter_contacts_now.begin(), ledger_.lifter_contacts_now.end(), 0);
         }
     }
     Real torque = 0;
@@ -270,6 +271,7 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
                     const Vec3 e_motion(-std::cos(th), -std::sin(th), 0);
                     const Vec3 f_on_lifter = -r.force;
                     ledger_.lifter_fn_now[static_cast<std::size_t>(k)] += f_on_lifter.dot(e_r);
+                    ++ledger_.lifter_contacts_now[static_cast<std::size_t>(k)];
                     ledger_.lifter_ft_now[static_cast<std::size_t>(k)] -= f_on_lifter.dot(e_motion);
                 }
             }
@@ -313,6 +315,8 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
                 ledger_.lifter_fn_sum[at] += ledger_.lifter_fn_now[static_cast<std::size_t>(k)];
                 ledger_.lifter_ft_sum[at] += ledger_.lifter_ft_now[static_cast<std::size_t>(k)];
                 ++ledger_.lifter_samples[at];
+                ledger_.lifter_contacts[at] +=
+                    ledger_.lifter_contacts_now[static_cast<std::size_t>(k)];
             }
         }
     }

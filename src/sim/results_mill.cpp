@@ -59,6 +59,10 @@ void RunRecorder::write_mill(Engine& eng) {
         file_.write("/lifters/force_normal", w.force_normal, {nlh, 360}, "N");
         file_.write("/lifters/force_tangential", w.force_tangential, {nlh, 360}, "N");
         file_.write("/lifters/force_magnitude", w.force_magnitude, {nlh, 360}, "N");
+        file_.write("/lifters/force_normal_per_contact", w.force_normal_per_contact, {nlh, 360},
+                    "N");
+        file_.write("/lifters/force_tangential_per_contact", w.force_tangential_per_contact,
+                    {nlh, 360}, "N");
         file_.write("/lifters/force_normal_mean", mean_n, {360}, "N");
         file_.write("/lifters/force_normal_sd", sd_n, {360}, "N");
         file_.write("/lifters/force_tangential_mean", mean_t, {360}, "N");

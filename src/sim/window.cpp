@@ -47,6 +47,7 @@ void reset_window(Ledger& L) {
     std::fill(L.lifter_fn_sum.begin(), L.lifter_fn_sum.end(), 0.0);
     std::fill(L.lifter_ft_sum.begin(), L.lifter_ft_sum.end(), 0.0);
     std::fill(L.lifter_samples.begin(), L.lifter_samples.end(), 0);
+    std::fill(L.lifter_contacts.begin(), L.lifter_contacts.end(), 0);
     for (Spectrum* sp : {&L.spectrum_ball_ball, &L.spectrum_ball_wall}) {
         std::fill(sp->counts.begin(), sp->counts.end(), 0);
         std::fill(sp->energy.begin(), sp->energy.end(), 0.0);
@@ -82,6 +83,16 @@ WindowSummary summarise_window(Engine& eng, Real threshold) {
         w.force_tangential = L.lifter_ft_sum;
         sum_all(comm, w.force_normal);
         sum_all(comm, w.force_tangential);
+        // per contact (5.5): force sums over the summed contact counts
+        std::vector<Real> contacts(L.lifter_contacts.begin(), L.lifter_contacts.end());
+        sum_all(comm, contacts);
+        w.force_normal_per_contact.resize(contacts.size());
+        w.force_tangential_per_contact.resize(contacts.size());
+        for (std::size_t k = 0; k < contacts.size(); ++k) {
+            w.force_normal_per_contact[k] = contacts[k] > 0 ? w.force_normal[k] / contacts[k] : nan;
+            w.force_tangential_per_contact[k] =
+                contacts[k] > 0 ? w.force_tangential[k] / contacts[k] : nan;
+        }
         const auto& cnt = L.lifter_samples; // identical on every rank
         for (std::size_t k = 0; k < cnt.size(); ++k) {
             const auto c = static_cast<Real>(cnt[k]);

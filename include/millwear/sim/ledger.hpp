@@ -100,6 +100,10 @@ struct Ledger {
     int n_lifters = 0;
     std::vector<Real> lifter_fn_sum, lifter_ft_sum; ///< [n_lifters * 360] sum over steps [N]
     std::vector<std::int64_t> lifter_samples;       ///< [n_lifters * 360] steps in each bin
+    /// [n_lifters * 360] ball contacts summed over the steps in each bin: force sum / contacts is
+    /// the mean force per contact of the thesis' (5.5)
+    std::vector<std::int64_t> lifter_contacts;
+    std::vector<std::int64_t> lifter_contacts_now;  ///< [n_lifters] this step (rank-local)
     std::vector<Real> lifter_fn_now, lifter_ft_now; ///< [n_lifters] this step (rank-local)
     // collision-event spectra (events that ended inside the window)
     Spectrum spectrum_ball_ball, spectrum_ball_wall;
@@ -127,6 +131,7 @@ struct Ledger {
         put(lifter_fn_sum);
         put(lifter_ft_sum);
         put(lifter_samples);
+        put(lifter_contacts);
         for (const Spectrum* sp : {&spectrum_ball_ball, &spectrum_ball_wall}) {
             put(sp->counts);
             put(sp->energy);
@@ -161,6 +166,7 @@ struct Ledger {
         get(lifter_fn_sum);
         get(lifter_ft_sum);
         get(lifter_samples);
+        get(lifter_contacts);
         for (Spectrum* sp : {&spectrum_ball_ball, &spectrum_ball_wall}) {
             get(sp->counts);
             get(sp->energy);
@@ -191,6 +197,7 @@ struct Ledger {
         add(facet_abrasion, o.facet_abrasion);
         add(lifter_fn_sum, o.lifter_fn_sum);
         add(lifter_ft_sum, o.lifter_ft_sum);
+        add(lifter_contacts, o.lifter_contacts);
         add(spectrum_ball_ball.counts, o.spectrum_ball_ball.counts);
         add(spectrum_ball_ball.energy, o.spectrum_ball_ball.energy);
         add(spectrum_ball_wall.counts, o.spectrum_ball_wall.counts);
@@ -213,6 +220,8 @@ struct Ledger {
         lifter_fn_sum.assign(nb, 0.0);
         lifter_ft_sum.assign(nb, 0.0);
         lifter_samples.assign(nb, 0);
+        lifter_contacts.assign(nb, 0);
+        lifter_contacts_now.assign(static_cast<std::size_t>(n_lifters), 0);
         lifter_fn_now.assign(static_cast<std::size_t>(n_lifters), 0.0);
         lifter_ft_now.assign(static_cast<std::size_t>(n_lifters), 0.0);
         if (b.spectra) {

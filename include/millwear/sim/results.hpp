@@ -46,7 +46,9 @@ struct WindowSummary {
     Real window = 0;            ///< window length [s]
     int n_lifters = 0;
     std::vector<Real> force_normal, force_tangential; ///< [n_lifters * 360], NaN: no sample
-    std::vector<Real> force_magnitude;              ///< |(normal, tangential)| of the averages [N]
+    std::vector<Real> force_magnitude; ///< |(normal, tangential)| of the averages [N]
+    /// mean force per ball contact in each bin, the thesis' (5.5) [N]
+    std::vector<Real> force_normal_per_contact, force_tangential_per_contact;
     std::vector<Real> toe, shoulder;                ///< per lifter [deg], NaN: none
     Real toe_mean = 0, shoulder_mean = 0;           ///< over lifters [deg]
     int n = 0, m = 0;                               ///< wear cells
