@@ -35,13 +35,7 @@ int main(int argc, char** argv) {
     const Real h = 2 * r * gap, a = nx * h, c = nz * h;
     cfg.z_min = 0;
     cfg.z_max = c;
-    geometry::StaticWalls w;
-    w.add_plane(Vec3(0, 0, 0), Vec3(1, 0, 0), 0);
-    w.add_plane(Vec3(a, 0, 0), Vec3(-1, 0, 0), 0);
-    w.add_plane(Vec3(0, 0, 0), Vec3(0, 1, 0), 0);
-    w.add_plane(Vec3(0, a, 0), Vec3(0, -1, 0), 0);
-    w.add_plane(Vec3(0, 0, 0), Vec3(0, 0, 1), 0);
-    w.add_plane(Vec3(0, 0, c), Vec3(0, 0, -1), 0);
+    const geometry::StaticWalls w = geometry::box_walls(Vec3::Zero(), Vec3(a, a, c), 0);
     std::mt19937_64 rng(1);
     std::uniform_real_distribution<Real> u(-1, 1);
     std::vector<sim::ParticleInit> init;

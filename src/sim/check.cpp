@@ -38,12 +38,8 @@ void check_case(MPI_Comm comm, const io::CaseSpec& c, std::ostream& out) {
                 cal.push_back({Vec3((i + 0.5) * h, (j + 0.5) * h, (k + 0.5) * h),
                                Vec3(0.01 * ((i + j + k) % 3 - 1), 0, 0), Vec3::Zero(), r_min, mat});
     const Real a = side * h;
-    geometry::StaticWalls box;
-    box.add_plane(Vec3(0, 0, 0), Vec3(1, 0, 0), mat);
-    box.add_plane(Vec3(a, 0, 0), Vec3(-1, 0, 0), mat);
-    box.add_plane(Vec3(0, 0, 0), Vec3(0, 1, 0), mat);
-    box.add_plane(Vec3(0, 0, 0), Vec3(0, 0, 1), mat);
-    box.add_plane(Vec3(0, 0, a), Vec3(0, 0, -1), mat);
+    const geometry::StaticWalls box =
+        geometry::box_walls(Vec3::Zero(), Vec3(a, a, a), mat, /*open_top=*/true);
     EngineConfig ecfg = s.engine;
     ecfg.z_min = 0;
     ecfg.z_max = a;

@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "reduce.hpp"
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -21,11 +22,6 @@ double comm_max(MPI_Comm comm, double v) {
 
 namespace {
 
-void sum_in_place(MPI_Comm comm, std::vector<Real>& v) {
-    if (!v.empty())
-        MPI_Allreduce(MPI_IN_PLACE, v.data(), static_cast<int>(v.size()), MPI_DOUBLE, MPI_SUM,
-                      comm);
-}
 constexpr Real nan = std::numeric_limits<Real>::quiet_NaN();
 
 } // namespace
@@ -252,7 +248,7 @@ void RunRecorder::finish(Engine& eng, const RunTotals& t) {
     }
     energies.push_back(L.rec_drive_work);
     energies.push_back(L.rec_torque_time);
-    sum_in_place(comm, energies);
+    sum_all(comm, energies);
     Real rec_diss = 0;
     for (int k = 0; k < n_contact_kinds; ++k) {
         const std::string g = std::string("/energy/") + kind_names[k];

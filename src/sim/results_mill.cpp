@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include "reduce.hpp"
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -13,17 +14,6 @@ namespace mw::sim {
 namespace {
 
 constexpr Real nan = std::numeric_limits<Real>::quiet_NaN();
-
-void sum_all(MPI_Comm comm, std::vector<Real>& v) {
-    if (!v.empty())
-        MPI_Allreduce(MPI_IN_PLACE, v.data(), static_cast<int>(v.size()), MPI_DOUBLE, MPI_SUM,
-                      comm);
-}
-void sum_all(MPI_Comm comm, std::vector<std::int64_t>& v) {
-    if (!v.empty())
-        MPI_Allreduce(MPI_IN_PLACE, v.data(), static_cast<int>(v.size()), MPI_INT64_T, MPI_SUM,
-                      comm);
-}
 
 } // namespace
 

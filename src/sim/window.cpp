@@ -2,6 +2,7 @@
 // energy per facet and per cell (PHYSICS.md §5). Used by the result file and the wear cycle.
 #include "millwear/sim/results.hpp"
 
+#include "reduce.hpp"
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -10,12 +11,6 @@ namespace mw::sim {
 namespace {
 
 constexpr Real nan = std::numeric_limits<Real>::quiet_NaN();
-
-void sum_all(MPI_Comm comm, std::vector<Real>& v) {
-    if (!v.empty())
-        MPI_Allreduce(MPI_IN_PLACE, v.data(), static_cast<int>(v.size()), MPI_DOUBLE, MPI_SUM,
-                      comm);
-}
 
 } // namespace
 

@@ -28,14 +28,7 @@ inline Real linear_scale(Real r) {
 
 /// A closed box [0, a] x [0, b] x [0, c] of six planes.
 inline geometry::StaticWalls box_walls(Real a, Real b, Real c) {
-    geometry::StaticWalls w;
-    w.add_plane(Vec3(0, 0, 0), Vec3(1, 0, 0), 0);
-    w.add_plane(Vec3(a, 0, 0), Vec3(-1, 0, 0), 0);
-    w.add_plane(Vec3(0, 0, 0), Vec3(0, 1, 0), 0);
-    w.add_plane(Vec3(0, b, 0), Vec3(0, -1, 0), 0);
-    w.add_plane(Vec3(0, 0, 0), Vec3(0, 0, 1), 0);
-    w.add_plane(Vec3(0, 0, c), Vec3(0, 0, -1), 0);
-    return w;
+    return geometry::box_walls(Vec3::Zero(), Vec3(a, b, c), 0);
 }
 
 /// nx * ny * nz balls of radius r on a lattice of spacing `gap` * 2r inside the box, random

@@ -73,4 +73,18 @@ private:
     int n_slots_ = 0, n_facets_ = 0;
 };
 
+/// The inside of the box [lo, hi] as six planes facing in (`open_top`: no plane at y = hi.y),
+/// for test and benchmark beds.
+inline StaticWalls box_walls(const Vec3& lo, const Vec3& hi, TypeId material,
+                             bool open_top = false) {
+    StaticWalls w;
+    for (int d = 0; d < 3; ++d) {
+        Vec3 n = Vec3::Zero();
+        n[d] = 1;
+        w.add_plane(lo, n, material);
+        if (!(open_top && d == 1)) w.add_plane(hi, -n, material);
+    }
+    return w;
+}
+
 } // namespace mw::geometry
