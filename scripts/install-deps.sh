@@ -12,7 +12,7 @@ PKGS=(
   catch2
   libtomlplusplus-dev libcli11-dev libfmt-dev
   libbenchmark-dev
-  clang-format
+  clang-format clang libclang-rt-14-dev   # format check; libFuzzer target (-DMW_BUILD_FUZZ=ON)
   python3-numpy python3-h5py python3-matplotlib python3-scipy
 )
 missing=()
