@@ -263,16 +263,12 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
                     torque += c.point.x() * r.force.y() - c.point.y() * r.force.x();
                 }
                 if (lifter_forces && c.kind == geometry::WallKind::lifter) {
-                    const int k = ws.liner.facet(c.facet).lifter;
-                    // Force of the ball on the lifter, in the lifter's frame at its centre angle:
-                    // normal = radially outward, tangential = against the motion.
-                    const Real th = lifter_centre_angle(ws.liner, k, rotation);
-                    const Vec3 e_r(-std::sin(th), std::cos(th), 0);
-                    const Vec3 e_motion(-std::cos(th), -std::sin(th), 0);
-                    const Vec3 f_on_lifter = -r.force;
-                    ledger_.lifter_fn_now[static_cast<std::size_t>(k)] += f_on_lifter.dot(e_r);
-                    ++ledger_.lifter_contacts_now[static_cast<std::size_t>(k)];
-                    ledger_.lifter_ft_now[static_cast<std::size_t>(k)] -= f_on_lifter.dot(e_motion);
+                    // the force of the balls on lifter k, summed in the lab frame (x, y); it is
+                    // projected onto the lifter's frame once per step below
+                    const auto k = static_cast<std::size_t>(ws.liner.facet(c.facet).lifter);
+                    ledger_.lifter_fn_now[k] -= r.force.x();
+                    ledger_.lifter_ft_now[k] -= r.force.y();
+                    ++ledger_.lifter_contacts_now[k];
                 }
             }
             max_ratio = std::max(max_ratio, c.overlap / radius);
@@ -307,7 +303,13 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
     if constexpr (is_mill) {
         if (lifter_forces) {
             for (int k = 0; k < ledger_.n_lifters; ++k) {
+                // the lifter's frame at its centre angle: normal = radially outward,
+                // tangential = against the motion
+                const auto uk = static_cast<std::size_t>(k);
                 const Real th = lifter_centre_angle(ws.liner, k, rotation);
+                const Real fx = ledger_.lifter_fn_now[uk], fy = ledger_.lifter_ft_now[uk];
+                ledger_.lifter_fn_now[uk] = -fx * std::sin(th) + fy * std::cos(th);
+                ledger_.lifter_ft_now[uk] = fx * std::cos(th) + fy * std::sin(th);
                 Real deg = std::fmod(th * 180.0 / pi, 360.0);
                 if (deg < 0) deg += 360.0;
                 const auto bin = std::min<std::size_t>(static_cast<std::size_t>(deg), 359);

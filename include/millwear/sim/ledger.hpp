@@ -103,8 +103,9 @@ struct Ledger {
     /// [n_lifters * 360] ball contacts summed over the steps in each bin: force sum / contacts is
     /// the mean force per contact of the thesis' (5.5)
     std::vector<std::int64_t> lifter_contacts;
-    std::vector<std::int64_t> lifter_contacts_now;  ///< [n_lifters] this step (rank-local)
-    std::vector<Real> lifter_fn_now, lifter_ft_now; ///< [n_lifters] this step (rank-local)
+    std::vector<std::int64_t> lifter_contacts_now; ///< [n_lifters] this step (rank-local)
+    std::vector<Real> lifter_fn_now,
+        lifter_ft_now; // during a step: lab-frame x, y sums ///< [n_lifters] this step (rank-local)
     // collision-event spectra (events that ended inside the window)
     Spectrum spectrum_ball_ball, spectrum_ball_wall;
     std::int64_t events_ball_ball = 0, events_ball_wall = 0;
