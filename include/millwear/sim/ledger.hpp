@@ -104,8 +104,9 @@ struct Ledger {
     /// the mean force per contact of the thesis' (5.5)
     std::vector<std::int64_t> lifter_contacts;
     std::vector<std::int64_t> lifter_contacts_now; ///< [n_lifters] this step (rank-local)
-    std::vector<Real> lifter_fn_now,
-        lifter_ft_now; // during a step: lab-frame x, y sums ///< [n_lifters] this step (rank-local)
+    /// [n_lifters] this step (rank-local): the lab-frame x and y force sums during the contact
+    /// loop, then its normal and tangential components
+    std::vector<Real> lifter_fn_now, lifter_ft_now;
     // collision-event spectra (events that ended inside the window)
     Spectrum spectrum_ball_ball, spectrum_ball_wall;
     std::int64_t events_ball_ball = 0, events_ball_wall = 0;
