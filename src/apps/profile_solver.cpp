@@ -7,6 +7,9 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
+#include <cstdio>
+
 namespace mw::apps {
 namespace {
 
@@ -39,12 +42,15 @@ sim::WearOutcome solve_profile(const sim::WearProblem& p) {
     const optimise::Weights w = weights_of(*p.objective);
     const std::string tao = tao_options_of(*p.objective);
     const int n = g.n(), m = g.m();
+    // End nodes stay on or above the shell (they carry the flanks); interior nodes down to y_min.
+    const std::vector<Real> floor = liner::shell_floor(g);
     optimise::SolveReport r;
     if (m == 1) { // one axial cell: the thesis' 2D forms
         optimise::Profile2D prof;
         for (int i = 0; i <= n; ++i) {
             prof.s.push_back(g.s[g.index(i, 0)]);
             prof.y.push_back(g.h[g.index(i, 0)]);
+            prof.y_floor.push_back(floor[g.index(i, 0)]);
         }
         prof.length_L = p.length;
         if (g.discretisation == liner::Discretisation::radial) {
@@ -57,13 +63,35 @@ sim::WearOutcome solve_profile(const sim::WearProblem& p) {
         for (int i = 0; i <= n; ++i)
             for (int j = 0; j < 2; ++j) h[g.index(i, j)] = r.y_new[static_cast<std::size_t>(i)];
         r.y_new = std::move(h);
+        // node i of the profile is node (i, 0) of the grid (the layout of WearOutcome)
+        for (int& q : r.nodes_at_y_min) q = static_cast<int>(g.index(q, 0));
+        for (int& q : r.nodes_at_floor) q = static_cast<int>(g.index(q, 0));
     } else {
         if (g.discretisation == liner::Discretisation::radial)
             throw InputError("<case>", "lifters.discretisation",
                              "the 3D profile update (lifters.axial_segments > 1) supports "
                              "\"vertical\" only; use one axial segment for the radial form");
-        optimise::Grid3D grid{g.s_nodes, g.z_nodes, g.h};
+        optimise::Grid3D grid{g.s_nodes, g.z_nodes, g.h, floor};
         r = optimise::solve_3d(p.comm, grid, p.volume, w, p.y_min, tao);
+    }
+    // Tell the user when the update could not remove what the energies predict, and why.
+    if (r.sum_V > 0 && std::abs(r.sum_V_removed - r.sum_V) > 0.01 * r.sum_V) {
+        int rank = 0;
+        MPI_Comm_rank(p.comm == MPI_COMM_NULL ? MPI_COMM_WORLD : p.comm, &rank);
+        const std::size_t nodes = m == 1 ? static_cast<std::size_t>(n + 1) : g.h.size();
+        if (rank == 0)
+            std::fprintf(
+                stderr,
+                "[millwear] warning: the profile update removed %.4g m^3 for the predicted "
+                "%.4g m^3 (%.1f %%): %d of %zu nodes fixed (no energy on their cells), %zu at "
+                "wear.y_min, %zu at the shell (end nodes)%s\n",
+                r.sum_V_removed, r.sum_V, 100 * r.sum_V_removed / r.sum_V, r.fixed_nodes, nodes,
+                r.nodes_at_y_min.size(), r.nodes_at_floor.size(),
+                m > 1 && w.coplanarity == optimise::Coplanarity::enforce && r.fixed_nodes > 0
+                    ? "; with coplanarity enforced y' - y = a_i + b_j, so fixed nodes hold their "
+                      "whole row and column: record longer or use more balls so every cell gets "
+                      "energy, or set wear.objective.coplanarity = \"penalty\""
+                    : "");
     }
     sim::WearOutcome o;
     o.heights = std::move(r.y_new);

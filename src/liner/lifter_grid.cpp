@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -419,6 +420,15 @@ void LifterGrid::set_heights(std::span<const Real> heights) {
             s[q] = pivot_s + (heights[q] - pivot_h) * (pivot_s - s0[q]) / (pivot_h - h0[q]);
         }
     }
+}
+
+std::vector<Real> shell_floor(const LifterGrid& grid) {
+    std::vector<Real> f(grid.h.size(), -std::numeric_limits<Real>::infinity());
+    for (int j = 0; j <= grid.m(); ++j) {
+        f[grid.index(0, j)] = 0;
+        f[grid.index(grid.n(), j)] = 0;
+    }
+    return f;
 }
 
 } // namespace mw::liner

@@ -9,6 +9,7 @@
 #include "kernels.hpp"
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace mw::optimise {
 
@@ -50,6 +51,17 @@ void check_weights(const Weights& w, const std::string& file) {
 
 } // namespace
 
+namespace {
+/// A per-node floor is empty or one value per node, each a number (-infinity allowed).
+void check_floor(const std::vector<Real>& f, std::size_t nodes, const std::string& source) {
+    require(f.empty() || f.size() == nodes, source, "y_floor",
+            fmt::format("needs 0 or one floor per node ({}), got {}", nodes, f.size()));
+    for (std::size_t k = 0; k < f.size(); ++k)
+        require(!std::isnan(f[k]) && f[k] < std::numeric_limits<Real>::infinity(), source,
+                "y_floor", fmt::format("node {} has floor {}: must be a number < +inf", k, f[k]));
+}
+} // namespace
+
 void validate(const Profile2D& p, std::span<const Real> V, const std::string& source) {
     require(p.s.size() >= 2, source, "s", fmt::format("needs >= 2 nodes, got {}", p.s.size()));
     require(p.y.size() == p.s.size(), source, "y",
@@ -61,6 +73,7 @@ void validate(const Profile2D& p, std::span<const Real> V, const std::string& so
     require(V.size() + 1 == p.s.size(), source, "V",
             fmt::format("needs one volume per cell ({}), got {}", p.s.size() - 1, V.size()));
     check_finite(V, source, "V");
+    check_floor(p.y_floor, p.y.size(), source);
     if (p.disc == Discretisation::radial) {
         for (std::size_t i = 0; i < p.y.size(); ++i)
             require(std::abs(p.y[i] - p.pivot_h) > 1e-9, source, "pivot_h",
@@ -84,6 +97,7 @@ void validate(const Grid3D& g, std::span<const Real> V, const std::string& sourc
     require(V.size() == nc, source, "V",
             fmt::format("needs n m = {} cell volumes, got {}", nc, V.size()));
     check_finite(V, source, "V");
+    check_floor(g.y_floor, nn, source);
 }
 
 namespace detail {

@@ -105,6 +105,11 @@ std::string reason_name(Tao tao, int& iterations) {
     return TaoConvergedReasons[r];
 }
 
+/// Lower bound of node k (m): y_min, raised to the node's floor where one is given.
+Real node_lower_bound(Real y_min, const std::vector<Real>& floor, std::size_t k) {
+    return floor.empty() ? y_min : std::max(y_min, floor[k]);
+}
+
 void fill_terms(SolveReport& rep, const Terms& t) {
     rep.term_volume = t.volume;
     rep.term_lambda = t.lambda;
@@ -337,6 +342,7 @@ SolveReport solve_2d(const Profile2D& p, std::span<const Real> V, const Weights&
     const Real u = w.length_unit;
     // Bounds and start (thesis units).
     std::vector<Real> lo(nn), hi(nn), x0(nn);
+    int fixed = 0;
     for (int i = 0; i < nn; ++i) {
         const bool left = i > 0, right = i < P.n;
         const bool energised = (left && V[i - 1] != 0) || (right && V[i] != 0);
@@ -345,9 +351,9 @@ SolveReport solve_2d(const Profile2D& p, std::span<const Real> V, const Weights&
         if (left) depth += P.V[i - 1] / ((P.s[i] - P.s[i - 1]) * P.L), ++cnt;
         if (right) depth += P.V[i] / ((P.s[i + 1] - P.s[i]) * P.L), ++cnt;
         depth /= cnt;
-        lo[i] = std::min(y_min / u, P.y0[i]);
+        lo[i] = std::min(node_lower_bound(y_min, p.y_floor, i) / u, P.y0[i]);
         hi[i] = w.negative_wear == NegativeWear::bound ? P.y0[i] : PETSC_INFINITY;
-        if (!energised) lo[i] = hi[i] = P.y0[i];
+        if (!energised) lo[i] = hi[i] = P.y0[i], ++fixed;
         x0[i] = std::clamp(P.y0[i] - 0.5 * depth, lo[i], std::min(hi[i], P.y0[i] + 1e30));
     }
     SolveReport rep;
@@ -394,11 +400,16 @@ SolveReport solve_2d(const Profile2D& p, std::span<const Real> V, const Weights&
         rep.y_new.resize(nn);
         for (int i = 0; i < nn; ++i) rep.y_new[i] = xf[i] * u;
     }
+    rep.fixed_nodes = fixed;
     rep.removed = removed_volumes_2d(p, rep.y_new);
     for (Real v : V) rep.sum_V += v;
     for (Real v : rep.removed) rep.sum_V_removed += v;
-    for (int i = 0; i < nn; ++i)
-        if (rep.y_new[i] <= y_min + 1e-9) rep.nodes_at_y_min.push_back(i);
+    for (int i = 0; i < nn; ++i) {
+        if (rep.y_new[i] <= y_min + 1e-9)
+            rep.nodes_at_y_min.push_back(i);
+        else if (!p.y_floor.empty() && rep.y_new[i] <= p.y_floor[i] + 1e-9)
+            rep.nodes_at_floor.push_back(i);
+    }
     return rep;
 }
 
@@ -454,6 +465,7 @@ SolveReport solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V, co
             // means), so the start is coplanar wherever y is.
             std::vector<Real> D(static_cast<std::size_t>(n1) * m1, 0.0);
             std::vector<char> energised(D.size(), 0);
+            rep.fixed_nodes = 0;
             for (int j = 0; j < m1; ++j)
                 for (int i = 0; i < n1; ++i) {
                     Real depth = 0;
@@ -467,6 +479,7 @@ SolveReport solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V, co
                             ++cnt;
                         }
                     D[P.col(i, j)] = depth / cnt;
+                    rep.fixed_nodes += energised[P.col(i, j)] ? 0 : 1;
                 }
             if (w.coplanarity != Coplanarity::off) {
                 std::vector<Real> row(n1, 0.0), colm(m1, 0.0);
@@ -483,7 +496,10 @@ SolveReport solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V, co
             for (int j = j0; j < j1; ++j) {
                 for (int i = 0; i < n1; ++i) {
                     const Real y0 = P.y0[P.col(i, j)];
-                    Real lo = std::min(y_min / u, y0);
+                    Real lo = std::min(
+                        node_lower_bound(y_min, g.y_floor, static_cast<std::size_t>(i) * m1 + j) /
+                            u,
+                        y0);
                     Real hi = w.negative_wear == NegativeWear::bound ? y0 : PETSC_INFINITY;
                     if (!energised[P.col(i, j)]) lo = hi = y0;
                     const auto k = static_cast<std::size_t>((j - j0) * n1 + i);
@@ -624,8 +640,12 @@ SolveReport solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V, co
     for (Real v : V) rep.sum_V += v;
     for (Real v : rep.removed) rep.sum_V_removed += v;
     rep.max_coplanarity_residual = max_coplanarity_residual(g, rep.y_new);
-    for (std::size_t k = 0; k < rep.y_new.size(); ++k)
-        if (rep.y_new[k] <= y_min + 1e-9) rep.nodes_at_y_min.push_back(static_cast<int>(k));
+    for (std::size_t k = 0; k < rep.y_new.size(); ++k) {
+        if (rep.y_new[k] <= y_min + 1e-9)
+            rep.nodes_at_y_min.push_back(static_cast<int>(k));
+        else if (!g.y_floor.empty() && rep.y_new[k] <= g.y_floor[k] + 1e-9)
+            rep.nodes_at_floor.push_back(static_cast<int>(k));
+    }
     return rep;
 }
 

@@ -5,3 +5,5 @@ mw_add_test(NAME test_optimise_cgal_volume SOURCES test_cgal_volume.cpp
             LIBS mw::optimise CGAL::CGAL LABELS optimise unit TIMEOUT 60)
 mw_add_test(NAME test_optimise_solve SOURCES test_solve.cpp
             LIBS mw::optimise RANKS 1 2 LABELS optimise mpi TIMEOUT 120)
+mw_add_test(NAME test_optimise_bounds SOURCES test_bounds.cpp
+            LIBS mw::optimise RANKS 1 2 LABELS optimise mpi TIMEOUT 120)

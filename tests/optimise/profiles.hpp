@@ -21,6 +21,22 @@ inline optimise::Profile2D lethabo_wave(Real length_L = 0.05) {
     return p;
 }
 
+/// The whole Lethabo double-wave lifter (validation/lethabo_unworn.csv: 43 nodes, s = 0, 1, ...,
+/// 41, 42.2 cm; the valley node at s = 21 cm has h = 0, the reference line).
+inline optimise::Profile2D lethabo_double_wave(Real length_L = 0.05) {
+    const double h_cm[] = {1,    1.3,  1.45, 1.7, 2.25, 3.2,  3.9, 4.5,  4.8,  5.05, 5.15,
+                           5.05, 4.8,  4.5,  3.9, 3.2,  2.25, 1.4, 0.75, 0.35, 0.1,  0,
+                           0.1,  0.35, 0.75, 1.4, 2.25, 3.2,  3.9, 4.5,  4.8,  5.05, 5.15,
+                           5.05, 4.8,  4.5,  3.9, 3.2,  2.25, 1.7, 1.45, 1.3,  1};
+    optimise::Profile2D p;
+    for (int i = 0; i < 43; ++i) {
+        p.s.push_back(i < 42 ? 0.01 * i : 0.422);
+        p.y.push_back(0.01 * h_cm[i]);
+    }
+    p.length_L = length_L;
+    return p;
+}
+
 /// Every second node of lethabo_wave (11 nodes, 2 cm apart): a coarse grid for the 3D tests.
 inline optimise::Profile2D coarse_wave(Real length_L = 0.05) {
     const auto f = lethabo_wave(length_L);

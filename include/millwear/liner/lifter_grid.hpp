@@ -96,6 +96,13 @@ LifterGrid make_grid(const Profile& profile, Real length, const GridOptions& opt
 /// heights are interpolated bilinearly.
 LifterGrid make_grid(const HeightTable& table, Real length, const GridOptions& opt);
 
+/// Per-node floor of the profile update (PHYSICS.md §3, §7), layout of LifterGrid::h [m]: the end
+/// nodes i = 0 and i = n (every z) carry the lifter's flanks (or its edges) down to the shell and
+/// must stay on or above it, h >= 0; interior nodes have no floor of their own (-infinity), so
+/// wear.y_min alone bounds them and may be negative (heights measured from a reference line, e.g.
+/// the Lethabo valley line, validation README §3).
+std::vector<Real> shell_floor(const LifterGrid& grid);
+
 /// Interior corners of a profile: nodes where the slope changes by more than 1e-9 (relative).
 std::vector<int> profile_corners(const Profile& profile);
 

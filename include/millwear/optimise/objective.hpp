@@ -54,6 +54,10 @@ struct Profile2D {
     Real length_L = 0;
     Discretisation disc = Discretisation::vertical;
     Real pivot_s = 0, pivot_h = 0; ///< pivot (s_o, h_o) of the radial discretisation (m)
+    /// Per-node floor (m), one per node or empty. Node i's lower bound is max(y_min, y_floor[i])
+    /// (never above its start height): e.g. 0 at the end nodes that carry the lifter's flanks
+    /// down to the shell, -infinity (or any value <= y_min) elsewhere. Empty: y_min everywhere.
+    std::vector<Real> y_floor;
 };
 
 /// A 3D lifter height grid (vertical discretisation): y at node (i, j) is y[i * (m + 1) + j],
@@ -63,6 +67,9 @@ struct Grid3D {
     std::vector<Real> s_nodes;
     std::vector<Real> z_nodes;
     std::vector<Real> y;
+    /// Per-node floor (m), layout of y, or empty; node k's lower bound is max(y_min, y_floor[k])
+    /// (never above its start height). See Profile2D::y_floor.
+    std::vector<Real> y_floor;
 };
 
 /// Result of one profile update.
@@ -77,6 +84,12 @@ struct SolveReport {
     Real max_coplanarity_residual = 0; ///< max |y'1 - y'2 + y'3 - y'4| over cells (m); 0 in 2D
     std::string converged_reason;
     std::vector<int> nodes_at_y_min; ///< node indices (input layout) with y' <= y_min (+1e-9 m)
+    /// node indices (input layout) held at a per-node floor above y_min (y' <= floor + 1e-9 m)
+    std::vector<int> nodes_at_floor;
+    /// nodes fixed because none of their cells got a volume (lower = upper bound = y). With
+    /// coplanarity enforced the update is y' - y = a_i + b_j, so a fixed node ties a_i + b_j = 0:
+    /// one unworn row and one unworn column of cells force y' = y everywhere.
+    int fixed_nodes = 0;
 };
 
 /// The terms of S^2, each with its weight applied (thesis units).
@@ -86,7 +99,8 @@ struct Terms {
 };
 
 /// Checks a profile: at least 2 nodes, s strictly increasing, sizes equal, L > 0, V one per cell
-/// and finite; radial: no node at the pivot height. Throws mw::InputError naming `source`.
+/// and finite, y_floor empty or one per node and not NaN; radial: no node at the pivot height.
+/// Throws mw::InputError naming `source`.
 void validate(const Profile2D& p, std::span<const Real> V, const std::string& source = "profile");
 /// Same for a 3D grid (V has n * m entries, index i * m + j).
 void validate(const Grid3D& g, std::span<const Real> V, const std::string& source = "grid");
