@@ -83,6 +83,12 @@ int main(int argc, char** argv) {
         run->add_option("--stop-after", stop_after,
                         "write a checkpoint and stop after this many steps (batch queues)")
             ->check(CLI::PositiveNumber);
+        double force_dt_fraction = 0;
+        run->add_option("--force-dt-fraction", force_dt_fraction,
+                        "stress tests only: run at dt = F * 2 sqrt(m_min/k_n), even beyond the "
+                        "validated limit 0.5 of scene.dt_fraction (the run is then expected to "
+                        "blow up and stop with exit 1)")
+            ->check(CLI::PositiveNumber);
 
         auto* check = app.add_subcommand("check", "validate a case and estimate its cost");
         check->add_option("case", case_file, "case file (TOML)")->required();
@@ -157,6 +163,7 @@ int main(int argc, char** argv) {
                 if (!resume.empty()) opt.resume = resume;
                 opt.progress = !quiet;
                 opt.stop_after = stop_after;
+                opt.force_dt_fraction = force_dt_fraction;
                 opt.solver = mw::apps::solve_profile;
                 mw::sim::run_case(MPI_COMM_WORLD, c, opt);
             } else {

@@ -264,6 +264,102 @@ H5File H5File::open_read(MPI_Comm comm, const fs::path& path) {
     return H5File(comm, path, path, std::move(f), false);
 }
 
+H5File H5File::create_atomic_from(MPI_Comm comm, const fs::path& final_path, const fs::path& seed) {
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    int rank = 0;
+    MPI_Comm_rank(comm, &rank);
+    fs::path tmp = final_path;
+    tmp += ".tmp";
+    int state = 0; // 0 ok, 1 missing, 2 not HDF5, 3 copy failed
+    std::string err;
+    if (rank == 0) {
+        std::error_code ec;
+        if (!fs::is_regular_file(seed, ec)) {
+            state = 1;
+        } else if (H5Fis_hdf5(seed.c_str()) <= 0) {
+            state = 2;
+        } else {
+            fs::copy_file(seed, tmp, fs::copy_options::overwrite_existing, ec);
+            if (ec) {
+                state = 3;
+                err = ec.message();
+            }
+        }
+    }
+    MPI_Bcast(&state, 1, MPI_INT, 0, comm);
+    if (state == 1)
+        throw InputError(seed.string(), "--resume",
+                         "file not found (the trajectory "
+                         "frames of the checkpoint)");
+    if (state == 2) throw InputError(seed.string(), "--resume", "not an HDF5 file");
+    if (state == 3)
+        throw InputError(
+            final_path.string(), "output.file",
+            fmt::format("cannot copy '{}' to '{}': {}", seed.string(), tmp.string(), err));
+    Hid fapl = plist(H5P_FILE_ACCESS);
+    H5Pset_fapl_mpio(fapl.get(), comm, MPI_INFO_NULL);
+    Hid f(H5Fopen(tmp.c_str(), H5F_ACC_RDWR, fapl.get()), H5Fclose);
+    if (!all_ok(comm, static_cast<bool>(f)))
+        throw InputError(seed.string(), "--resume",
+                         "cannot open the copy of this HDF5 file read-write (corrupt?)");
+    return H5File(comm, final_path, tmp, std::move(f), true);
+}
+
+void H5File::copy_atomic(MPI_Comm comm, const fs::path& src, const fs::path& dst) {
+    int rank = 0;
+    MPI_Comm_rank(comm, &rank);
+    int status = 0;
+    std::string err;
+    if (rank == 0) {
+        fs::path tmp = dst;
+        tmp += ".tmp";
+        std::error_code ec;
+        fs::copy_file(src, tmp, fs::copy_options::overwrite_existing, ec);
+        if (ec) {
+            status = 1;
+            err = ec.message();
+        }
+        if (status == 0) {
+            const int fd = ::open(tmp.c_str(), O_RDONLY);
+            if (fd < 0 || ::fsync(fd) != 0) {
+                status = 2;
+                err = std::strerror(errno);
+            }
+            if (fd >= 0) ::close(fd);
+        }
+        if (status == 0 && std::rename(tmp.c_str(), dst.c_str()) != 0) {
+            status = 3;
+            err = std::strerror(errno);
+        }
+        if (status == 0) {
+            fs::path dir = dst.parent_path();
+            if (dir.empty()) dir = ".";
+            const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+            if (dfd >= 0) {
+                ::fsync(dfd);
+                ::close(dfd);
+            }
+        } else {
+            fs::remove(tmp, ec);
+        }
+    }
+    MPI_Bcast(&status, 1, MPI_INT, 0, comm);
+    if (status != 0) {
+        int len = static_cast<int>(err.size());
+        MPI_Bcast(&len, 1, MPI_INT, 0, comm);
+        err.resize(static_cast<std::size_t>(len));
+        MPI_Bcast(err.data(), len, MPI_CHAR, 0, comm);
+        throw RunFailure(
+            fmt::format("{}: copying '{}' failed: {}", dst.string(), src.string(), err));
+    }
+}
+
+void H5File::flush() {
+    require_writable("flush");
+    const bool ok = H5Fflush(file_.get(), H5F_SCOPE_GLOBAL) >= 0;
+    if (!all_ok(comm_, ok)) fail("flushing the file failed");
+}
+
 void H5File::commit() {
     require_writable("commit");
     bool ok = H5Fflush(file_.get(), H5F_SCOPE_GLOBAL) >= 0;
@@ -555,6 +651,17 @@ H5File::Series H5File::series(const std::string& path, int ncomp, std::int64_t n
         dims.push_back(static_cast<hsize_t>(ncomp));
         maxd.push_back(static_cast<hsize_t>(ncomp));
     }
+    std::string group = parent_of(path);
+    std::string time_path = (group == "/" ? std::string{} : group) + "/time";
+    if (exists(path)) { // continue the frames of a seeded file (create_atomic_from)
+        const std::vector<hsize_t> have = this->dims(path);
+        if (have.size() != dims.size() ||
+            !std::equal(have.begin() + 1, have.end(), dims.begin() + 1) || !exists(time_path))
+            fail(fmt::format("series '{}' exists with another frame shape", path));
+        Series s(this, path, time_path, ncomp, n_total);
+        s.frames_ = have[0];
+        return s;
+    }
     // One frame deep, at most ~1 MiB of rows per chunk.
     std::vector<hsize_t> chunk = maxd;
     chunk[0] = 1;
@@ -568,8 +675,6 @@ H5File::Series H5File::series(const std::string& path, int ncomp, std::int64_t n
     create_dataset(file_.get(), path, H5T_IEEE_F64LE, space.get(), dcpl.get(), units,
                    final_.string());
 
-    std::string group = parent_of(path);
-    std::string time_path = (group == "/" ? std::string{} : group) + "/time";
     if (!exists(time_path)) {
         hsize_t t0 = 0, tmax = H5S_UNLIMITED, tchunk = 1024;
         Hid tcpl = plist(H5P_DATASET_CREATE);
@@ -579,6 +684,30 @@ H5File::Series H5File::series(const std::string& path, int ncomp, std::int64_t n
                        final_.string());
     }
     return Series(this, path, time_path, ncomp, n_total);
+}
+
+void H5File::Series::truncate(hsize_t frames) {
+    H5File& f = *file_;
+    f.require_writable("Series::truncate");
+    if (frames > frames_)
+        throw std::invalid_argument(fmt::format("Series::truncate '{}': it holds {} frames, not {}",
+                                                path_, frames_, frames));
+    if (frames == frames_) return;
+    Hid d(H5Dopen2(f.file_.get(), path_.c_str(), H5P_DEFAULT), H5Dclose);
+    if (!d) f.fail("cannot open series '" + path_ + "'");
+    std::vector<hsize_t> dims{frames, static_cast<hsize_t>(n_total_)};
+    if (ncomp_ > 1) dims.push_back(static_cast<hsize_t>(ncomp_));
+    if (H5Dset_extent(d.get(), dims.data()) < 0) f.fail("cannot shrink '" + path_ + "'");
+    Hid t(H5Dopen2(f.file_.get(), time_path_.c_str(), H5P_DEFAULT), H5Dclose);
+    if (!t) f.fail("cannot open '" + time_path_ + "'");
+    hsize_t tn = 0;
+    {
+        Hid ts(H5Dget_space(t.get()), H5Sclose);
+        H5Sget_simple_extent_dims(ts.get(), &tn, nullptr);
+    }
+    if (tn > frames && H5Dset_extent(t.get(), &frames) < 0)
+        f.fail("cannot shrink '" + time_path_ + "'");
+    frames_ = frames;
 }
 
 void H5File::Series::append(std::span<const GlobalId> ids, std::span<const double> rows,

@@ -33,6 +33,28 @@ std::filesystem::path checkpoint_path(const std::filesystem::path& result) {
     return p.string() + ".ckpt.h5";
 }
 
+std::filesystem::path trajectory_frames_path(const std::filesystem::path& checkpoint) {
+    std::filesystem::path p = checkpoint;
+    p.replace_extension();
+    return p.string() + ".frames.h5";
+}
+
+std::filesystem::path failure_dump_path(const std::filesystem::path& result) {
+    std::filesystem::path p = result;
+    p.replace_extension();
+    return p.string() + ".failed.h5";
+}
+
+std::int64_t checkpoint_trajectory_frames(MPI_Comm comm, const std::filesystem::path& checkpoint) {
+    const auto f = output::H5File::open_read(comm, checkpoint);
+    if (!f.has_attr("/meta", "format_version") ||
+        f.attr_int64("/meta", "format_version") != format_version)
+        throw InputError(checkpoint.string(), "--resume",
+                         "not a millwear checkpoint (format version 1)");
+    return f.has_attr("/meta", "trajectory_frames") ? f.attr_int64("/meta", "trajectory_frames")
+                                                    : 0;
+}
+
 void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunRecorder& rec,
                       const CheckpointMeta& meta) {
     const MPI_Comm comm = eng.comm();
@@ -100,6 +122,7 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
     f.attr("/meta", "loop_step", meta.loop_step);
     f.attr("/meta", "wear_step", meta.wear_step);
     f.attr("/meta", "case", meta.case_file);
+    f.attr("/meta", "trajectory_frames", meta.trajectory_frames);
     const std::vector<Real> e0{meta.e0.kinetic, meta.e0.potential, meta.e0.stored,
                                meta.e0.dissipated, meta.e0.drive_work};
     f.write("/meta/initial_energy", e0, {5}, "J");
@@ -239,6 +262,8 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
     const auto e0 = f.read_double("/meta/initial_energy");
     meta.e0 = {e0.at(0), e0.at(1), e0.at(2), e0.at(3), e0.at(4)};
     meta.extra = f.read_double("/meta/driver_state");
+    meta.trajectory_frames =
+        f.has_attr("/meta", "trajectory_frames") ? f.attr_int64("/meta", "trajectory_frames") : 0;
     return meta;
 }
 

@@ -195,6 +195,22 @@ void RunRecorder::set_state(const State& st) {
     trace_rows_ = st.trace;
 }
 
+void RunRecorder::keep_trajectory_frames(std::int64_t frames, const std::string& source) {
+    if (!traj_x_) {
+        if (frames > 0)
+            throw InputError(source, "output.trajectory_every",
+                             "the checkpoint has trajectory frames but this case writes none");
+        return;
+    }
+    for (auto* s : {&*traj_x_, &*traj_v_, &*traj_w_}) {
+        if (static_cast<std::int64_t>(s->frames()) < frames)
+            throw InputError(source, "--resume",
+                             fmt::format("holds {} trajectory frames, the checkpoint needs {}",
+                                         s->frames(), frames));
+        s->truncate(static_cast<hsize_t>(frames));
+    }
+}
+
 void RunRecorder::write_particles(Engine& eng) {
     const ParticleStore& p = eng.particles();
     const std::size_t n = p.n_owned;

@@ -10,11 +10,18 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <fstream>
+#include <limits>
+#include <numeric>
+#include <optional>
 #include <ostream>
+#include <string>
+#include <vector>
 
 namespace mw::sim {
 namespace {
@@ -194,11 +201,209 @@ void write_wear(output::H5File& f, const WearState& st, const liner::LifterGrid&
 
 } // namespace
 
+namespace {
+
+/// Resident set size of this process [bytes] (VmRSS of /proc/self/status; 0 where absent).
+double resident_bytes() {
+    std::ifstream in("/proc/self/status");
+    std::string line;
+    while (std::getline(in, line))
+        if (line.rfind("VmRSS:", 0) == 0) return 1024.0 * std::atof(line.c_str() + 6);
+    return 0.0;
+}
+
+/// Steps between the energy and ball-count checks of the time loop (also done before every
+/// checkpoint and at the end). At 1,000 steps they cost well under 1 % of a step's time.
+constexpr std::int64_t health_every = 1000;
+/// Largest energy the balance may gain, as a fraction of the energy scale (HealthWatch).
+constexpr Real energy_growth_limit = 0.5;
+
+/// Energy-growth, NaN and lost-ball watch of the time loop (docs/robustness.md). The energy
+/// balance of PHYSICS.md §4, E = kinetic + potential + stored + dissipated - drive work, is
+/// constant for an exact integrator; an unstable time step makes it grow without bound. The run
+/// is stopped when E - E0 > energy_growth_limit * scale, where
+///   scale = max(|drive work|, |dissipated|, kinetic0 + stored0, M |g| L)
+/// (the energy flows since the start, the initial energy of motion, and the energy of lifting
+/// the whole charge, mass M, over the mill diameter or the extent L of the initial balls) [J].
+/// A normal run closes its balance to about 1 % of that scale (cases/moys2001/README.md).
+class HealthWatch {
+public:
+    HealthWatch(Engine& eng, const EnergyState& e0, const Scene& scene, const io::CaseSpec& c,
+                std::int64_t n_total)
+        : e0_(e0)
+        , n_total_(n_total) {
+        const ParticleStore& p = eng.particles();
+        Real v[7] = {0,
+                     std::numeric_limits<Real>::infinity(),
+                     std::numeric_limits<Real>::infinity(),
+                     std::numeric_limits<Real>::infinity(),
+                     -std::numeric_limits<Real>::infinity(),
+                     -std::numeric_limits<Real>::infinity(),
+                     -std::numeric_limits<Real>::infinity()};
+        for (std::size_t i = 0; i < p.n_owned; ++i) {
+            v[0] += p.mass[i];
+            for (int d = 0; d < 3; ++d) {
+                v[1 + d] = std::min(v[1 + d], p.position[i][d]);
+                v[4 + d] = std::max(v[4 + d], p.position[i][d]);
+            }
+        }
+        Real mass = 0, lo[3], hi[3];
+        MPI_Allreduce(&v[0], &mass, 1, MPI_DOUBLE, MPI_SUM, eng.comm());
+        MPI_Allreduce(&v[1], lo, 3, MPI_DOUBLE, MPI_MIN, eng.comm());
+        MPI_Allreduce(&v[4], hi, 3, MPI_DOUBLE, MPI_MAX, eng.comm());
+        Real extent = 0;
+        for (int d = 0; d < 3; ++d)
+            if (hi[d] >= lo[d]) extent = std::max(extent, hi[d] - lo[d]);
+        if (scene.mill && c.mill) extent = std::max(extent, c.mill->diameter);
+        lift_ = mass * scene.engine.gravity.norm() * extent;
+    }
+
+    /// Collective: the energies now; throws RunFailure on a non-finite energy, an energy growth
+    /// beyond the limit or a changed ball count.
+    EnergyState check(Engine& eng) const {
+        const EnergyState e = eng.energy();
+        const std::int64_t count = eng.global_count();
+        if (count != n_total_)
+            throw RunFailure(fmt::format("{} ball(s) lost at step {} (t = {:.6g} s): {} of {} "
+                                         "are left",
+                                         n_total_ - count, eng.step_count(), eng.time(), count,
+                                         n_total_));
+        if (!std::isfinite(e.total()))
+            throw RunFailure(fmt::format(
+                "unstable at step {} (t = {:.6g} s): the energy is not finite (a ball's position "
+                "or velocity is NaN or infinite); reduce scene.dt or scene.dt_fraction "
+                "(dt = {:.4g} s)",
+                eng.step_count(), eng.time(), eng.dt()));
+        const Real gained = e.total() - e0_.total();
+        const Real sc = scale(e);
+        if (gained > energy_growth_limit * sc)
+            throw RunFailure(fmt::format(
+                "unstable at step {} (t = {:.6g} s): the energy balance gained {:.4g} J, {:.3g} "
+                "times the energy scale {:.4g} J (limit {}); reduce scene.dt or "
+                "scene.dt_fraction (dt = {:.4g} s)",
+                eng.step_count(), eng.time(), gained, gained / sc, sc, energy_growth_limit,
+                eng.dt()));
+        return e;
+    }
+
+private:
+    Real scale(const EnergyState& e) const {
+        return std::max({std::abs(e.drive_work - e0_.drive_work),
+                         std::abs(e.dissipated - e0_.dissipated), e0_.kinetic + e0_.stored, lift_,
+                         1e-300});
+    }
+    EnergyState e0_;
+    std::int64_t n_total_;
+    Real lift_ = 0;
+};
+
+/// Angle of a point about the mill axis [deg]: 0 at the top (+y), increasing in the direction
+/// of rotation (z x e_r, as the sector of RunRecorder).
+Real lab_angle_deg(Real x, Real y) {
+    Real th = std::atan2(-x, y) * 180 / pi;
+    return th < 0 ? th + 360 : th;
+}
+
+/// What the failure handler found in the failing state (collective to build).
+struct FailureScan {
+    std::vector<Real> escaped;      ///< rows (id, x, y, z, distance from the axis) of every rank
+    std::int64_t non_finite = 0;    ///< balls with a NaN or infinite position or velocity
+    std::vector<std::int64_t> flag; ///< per owned ball: 1 non-finite, 2 outside the mill
+};
+
+FailureScan scan_failure(Engine& eng) {
+    FailureScan f;
+    const ParticleStore& p = eng.particles();
+    const MillWalls* mill = eng.walls().mill();
+    const EngineConfig& cfg = eng.config();
+    std::vector<Real> mine;
+    std::int64_t bad = 0;
+    f.flag.assign(p.n_owned, 0);
+    for (std::size_t i = 0; i < p.n_owned; ++i) {
+        const Vec3 x = p.position[i];
+        if (!std::isfinite(x.squaredNorm()) || !std::isfinite(p.velocity[i].squaredNorm())) {
+            f.flag[i] |= 1;
+            ++bad;
+        }
+        if (mill) {
+            const Real rho = std::hypot(x.x(), x.y());
+            const Real rad = p.radius[i];
+            if (rho > mill->liner.radius() + rad || x.z() < cfg.z_min - rad ||
+                x.z() > cfg.z_max + rad) {
+                f.flag[i] |= 2;
+                mine.insert(mine.end(), {static_cast<Real>(p.id[i]), x.x(), x.y(), x.z(), rho});
+            }
+        }
+    }
+    MPI_Allreduce(&bad, &f.non_finite, 1, MPI_INT64_T, MPI_SUM, eng.comm());
+    int ranks = 1;
+    MPI_Comm_size(eng.comm(), &ranks);
+    int n = static_cast<int>(mine.size());
+    std::vector<int> counts(static_cast<std::size_t>(ranks)), displs(counts.size(), 0);
+    MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, eng.comm());
+    std::partial_sum(counts.begin(), counts.end() - 1, displs.begin() + 1);
+    f.escaped.resize(static_cast<std::size_t>(displs.back() + counts.back()));
+    MPI_Allgatherv(mine.data(), n, MPI_DOUBLE, f.escaped.data(), counts.data(), displs.data(),
+                   MPI_DOUBLE, eng.comm());
+    return f;
+}
+
+/// Collective: the failing state for inspection (docs/robustness.md): the balls by id with a
+/// flag (1 non-finite, 2 outside the mill), the escaped rows and the reason. Not a checkpoint.
+void write_failure_dump(const std::filesystem::path& path, Engine& eng, const FailureScan& f,
+                        const std::string& why) {
+    output::H5File d = output::H5File::create_atomic(eng.comm(), path);
+    const ParticleStore& p = eng.particles();
+    const std::size_t n = p.n_owned;
+    const std::int64_t n_total = eng.global_count();
+    const std::span<const GlobalId> ids(p.id.data(), n);
+    d.write_by_id("/particles/position", ids, p.position.raw().first(3 * n), 3, n_total, "m");
+    d.write_by_id("/particles/velocity", ids, p.velocity.raw().first(3 * n), 3, n_total, "m/s");
+    d.write_by_id("/particles/angular_velocity", ids, p.omega.raw().first(3 * n), 3, n_total,
+                  "rad/s");
+    d.write_by_id("/particles/radius", ids, std::span<const Real>(p.radius.data(), n), 1, n_total,
+                  "m");
+    d.write_by_id("/particles/flag", ids, std::span<const std::int64_t>(f.flag), 1, n_total);
+    const auto rows = static_cast<hsize_t>(f.escaped.size() / 5);
+    d.write("/failure/escaped", f.escaped, {rows, 5}, "id, m, m, m, m");
+    d.attr("/failure", "reason", why);
+    d.attr("/failure", "step", eng.step_count());
+    d.attr("/failure", "time_s", eng.time(), "s");
+    d.attr("/failure", "dt_s", eng.dt(), "s");
+    d.attr("/failure", "non_finite_balls", f.non_finite);
+    d.attr("/failure", "escaped_balls", static_cast<std::int64_t>(rows));
+    d.commit();
+}
+
+} // namespace
+
 void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
     int rank = 0;
     MPI_Comm_rank(comm, &rank);
     const auto setup_start = Clock::now();
     Scene scene = build_scene(c);
+    if (opt.force_dt_fraction > 0) {
+        // the case's own dt passed the input checks; this one is taken as given (stress tests)
+        const Real dt = opt.force_dt_fraction * scene.dt_scale;
+        scene.engine.dt = dt;
+        if (scene.mill) {
+            auto steps = [&](Real revolutions) {
+                return static_cast<std::int64_t>(
+                    std::llround(revolutions * scene.revolution_time / dt));
+            };
+            scene.steps_per_revolution = steps(1.0);
+            scene.settle_steps = steps(c.run->settle_revolutions);
+            scene.record_steps = steps(c.run->record_revolutions);
+        } else if (c.scene.duration) {
+            scene.steps = static_cast<std::int64_t>(std::ceil(*c.scene.duration / dt - 1e-9));
+        }
+        if (rank == 0)
+            std::fprintf(stderr,
+                         "[millwear] warning: --force-dt-fraction %.4g: dt = %.4g s, %s the "
+                         "validated limit 0.5 of 2 sqrt(m_min/k_n) = %.4g s\n",
+                         opt.force_dt_fraction, dt,
+                         opt.force_dt_fraction > 0.5 ? "beyond" : "within", scene.dt_scale);
+    }
     const std::filesystem::path out =
         opt.output.empty() ? c.source.parent_path() / c.output.file : opt.output;
 
@@ -223,15 +428,31 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
     const std::int64_t n_windows = wear_on ? c.wear->steps : 1;
     const std::int64_t total_steps = scene.mill ? per_window * n_windows : scene.steps;
     WearState wear;
-    output::H5File file = output::H5File::create_atomic(comm, out);
+    // A resumed run's result starts as the copy of the unfinished result file its checkpoint
+    // kept, so that it holds the trajectory frames written before the checkpoint.
+    const std::int64_t resume_frames =
+        opt.resume ? checkpoint_trajectory_frames(comm, *opt.resume) : 0;
+    output::H5File file =
+        resume_frames > 0
+            ? output::H5File::create_atomic_from(comm, out, trajectory_frames_path(*opt.resume))
+            : output::H5File::create_atomic(comm, out);
     RunRecorder rec(c, scene, eng, file);
     const std::filesystem::path ckpt = checkpoint_path(out);
     CheckpointMeta meta;
     meta.case_file = c.source.string();
     std::int64_t k0 = 0;
+    // the checkpoint a failure message names: the last one written (or resumed from)
+    std::optional<std::filesystem::path> good_ckpt;
+    std::int64_t good_step = 0;
+    Real good_time = 0;
     if (opt.resume) {
         const CheckpointMeta old = read_checkpoint(*opt.resume, eng, rec);
+        rec.keep_trajectory_frames(old.trajectory_frames,
+                                   trajectory_frames_path(*opt.resume).string());
         k0 = old.loop_step;
+        good_ckpt = *opt.resume;
+        good_step = k0;
+        good_time = eng.time();
         meta.e0 = old.e0;
         wear = WearState::unpack(old.extra);
         if (liner::MillLiner* lp = eng.mill_liner(); wear_on && lp && !wear.heights.empty())
@@ -246,10 +467,98 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
     const double setup_seconds = seconds_since(setup_start);
     StopSignals signals;
     eng.set_interrupt_flag(&g_signal);
+    const HealthWatch watch(eng, e0, scene, c, n_total);
+    const std::filesystem::path dump = failure_dump_path(out);
+
+    // A run that blew up or lost balls (docs/robustness.md): its state cannot be resumed, so the
+    // last good checkpoint is left as it is and named, the failing state goes to a diagnostic
+    // dump, and the message says where balls escaped and what time step to try. Collective (the
+    // engine and the watch throw on every rank together).
+    auto fail_run = [&](const std::string& why) {
+        const FailureScan f = scan_failure(eng);
+        std::string msg = why;
+        const std::size_t n_esc = f.escaped.size() / 5;
+        if (n_esc > 0) {
+            msg += fmt::format("; {} ball(s) outside the mill:", n_esc);
+            const Real turned = eng.walls().omega() * eng.time() * 180 / pi;
+            for (std::size_t q = 0; q < std::min<std::size_t>(n_esc, 5); ++q) {
+                const Real* r = &f.escaped[5 * q];
+                const Real lab = lab_angle_deg(r[1], r[2]);
+                Real mill_frame = std::fmod(lab - turned, 360.0);
+                if (mill_frame < 0) mill_frame += 360;
+                msg += fmt::format("{} ball {} at {:.1f} deg ({:.1f} deg in the mill frame), "
+                                   "{:.4g} m from the axis, z = {:.4g} m",
+                                   q == 0 ? "" : ";", static_cast<long long>(r[0]), lab, mill_frame,
+                                   r[4], r[3]);
+            }
+            if (n_esc > 5) msg += fmt::format("; and {} more", n_esc - 5);
+        }
+        if (f.non_finite > 0)
+            msg += fmt::format("; {} ball(s) with a NaN or infinite position or velocity",
+                               f.non_finite);
+        if (good_ckpt)
+            msg += fmt::format("; last good checkpoint: {} (step {}, t = {:.6g} s)",
+                               good_ckpt->string(), good_step, good_time);
+        else
+            msg += fmt::format("; no checkpoint was written before (output.checkpoint_every = {})",
+                               c.output.checkpoint_every);
+        try {
+            write_failure_dump(dump, eng, f, why);
+            msg += fmt::format("; the failing state is in {} (for inspection, not for --resume)",
+                               dump.string());
+        } catch (const RunFailure& e) {
+            msg += fmt::format("; the diagnostic dump could not be written ({})", e.what());
+        }
+        if (scene.dt_scale > 0) {
+            const Real f_now = eng.dt() / scene.dt_scale;
+            msg += fmt::format("; {}rerun with a smaller time step, e.g. scene.dt_fraction = "
+                               "{:.3g} (now {:.3g})",
+                               n_esc > 0 ? "if no gap in the walls explains it, " : "", 0.5 * f_now,
+                               f_now);
+        }
+        throw RunFailure(msg);
+    };
+    // The watch at a check point; its failure goes through fail_run like the engine's.
+    auto watched = [&]() -> EnergyState {
+        try {
+            return watch.check(eng);
+        } catch (const Interrupted&) {
+            throw;
+        } catch (const RunFailure& e) {
+            fail_run(e.what());
+        }
+        return {};
+    };
     auto checkpoint = [&](std::int64_t done) {
+        (void)watched(); // never checkpoint a state that has blown up
         meta.loop_step = done;
         meta.extra = wear.pack();
+        meta.trajectory_frames = rec.trajectory_frames();
+        if (meta.trajectory_frames > 0) { // the frames so far, beside the checkpoint
+            file.flush();
+            output::H5File::copy_atomic(comm, file.open_path(), trajectory_frames_path(ckpt));
+        }
         write_checkpoint(ckpt, eng, rec, meta);
+        good_ckpt = ckpt;
+        good_step = done;
+        good_time = eng.time();
+    };
+    // Per revolution of a mill, a line for long runs (bench/scripts/soak.sh reads it): balls,
+    // the energy balance error since the start and over the revolution, RSS, wall time.
+    const std::int64_t per_rev = scene.mill ? scene.steps_per_revolution : 0;
+    std::optional<EnergyState> rev_start;
+    const auto run_start = Clock::now();
+    auto revolution_line = [&](std::int64_t done, const EnergyState& e) {
+        const double rss = comm_max(comm, resident_bytes());
+        if (rank == 0 && opt.progress)
+            std::fprintf(stderr,
+                         "[millwear] revolution %lld: %lld balls, energy balance %.4e (this "
+                         "revolution %.4e), RSS %.1f MiB, %.1f s\n",
+                         static_cast<long long>(done / per_rev), static_cast<long long>(n_total),
+                         energy_balance_error(e0, e),
+                         energy_balance_error(rev_start ? *rev_start : e0, e),
+                         rss / (1024.0 * 1024.0), seconds_since(run_start));
+        rev_start = e;
     };
     if (!scene.mill) eng.set_recording(true); // a generic scene's whole run is its window
 
@@ -334,11 +643,20 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
         const std::int64_t local = scene.mill ? k % per_window : k;
         if (scene.mill) eng.set_recording(local >= scene.settle_steps);
         const auto t0 = Clock::now();
-        eng.step();
+        try {
+            eng.step();
+        } catch (const RunFailure& e) {
+            fail_run(e.what());
+        }
         step_seconds += seconds_since(t0);
         rec.sample(eng, false);
         progress.update(k + 1, eng.time(),
                         eng.recording() ? "record" : (scene.mill ? "settle" : "run"));
+        if (per_rev > 0 && (k + 1) % per_rev == 0) {
+            revolution_line(k + 1, watched());
+        } else if ((k + 1) % health_every == 0) {
+            (void)watched();
+        }
         if (eng.interrupted()) {
             checkpoint(k + 1);
             throw Interrupted(fmt::format("stopped by signal {} at step {} (t = {:.6g} s); "
@@ -363,7 +681,7 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
             checkpoint(k + 1);
         }
     }
-    const EnergyState e1 = eng.energy();
+    const EnergyState e1 = watched(); // a run that blew up in its last steps writes no result
     RunTotals totals;
     totals.e0 = e0;
     totals.e1 = e1;

@@ -26,6 +26,7 @@ io::CaseSpec tiny_moys(std::int64_t checkpoint_every) {
         io::parse_override("output.timeseries_every=100"),
         io::parse_override("output.trace.ids=[3, 200]"),
         io::parse_override("output.trace.every=50"),
+        io::parse_override("output.trajectory_every=400"), // frames on both sides of a stop
     };
     return io::load_case(fs::path(MW_SOURCE_DIR) / "cases/moys2001/mill60.toml", o);
 }
@@ -51,7 +52,11 @@ const char* compared[] = {"/particles/final/position",
                           "/pdp/counts",
                           "/spectra/ball_ball_energy",
                           "/spectra/ball_wall_energy",
-                          "/trace/rows"};
+                          "/trace/rows",
+                          "/particles/trajectory/position",
+                          "/particles/trajectory/velocity",
+                          "/particles/trajectory/angular_velocity",
+                          "/particles/trajectory/time"};
 
 } // namespace
 
@@ -122,6 +127,11 @@ TEST_CASE("a checkpoint resumes on another number of ranks", "[checkpoint][mpi]"
         CHECK(f.attr_int64("/summary", "n_particles") == 300);
         CHECK(f.attr_int64("/summary", "ranks") == 1);
         CHECK(f.read_double("/particles/final/position").size() == 900);
+        // every trajectory frame of the run, those before the checkpoint included
+        const auto t = f.read_double("/particles/trajectory/time");
+        CHECK(t.size() == static_cast<std::size_t>(f.attr_int64("/summary", "n_steps") / 400 + 1));
+        CHECK(t.front() == 0.0);
+        CHECK(f.dims("/particles/trajectory/position") == std::vector<hsize_t>{t.size(), 300, 3});
         CHECK(std::abs(f.attr_double("/summary", "energy_balance_error")) < 0.05);
         MPI_Comm_free(&self);
     }

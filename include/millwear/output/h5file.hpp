@@ -89,6 +89,17 @@ public:
     /// Collective. Opens an existing file read-only; mw::InputError(file, "", ...) if it is missing
     /// or not an HDF5 file.
     static H5File open_read(MPI_Comm comm, const std::filesystem::path& path);
+    /// Collective. Like create_atomic(), but the tmp file starts as a byte copy of the HDF5 file
+    /// `seed` (opened read-write): a resumed run continues the trajectory frames its checkpoint
+    /// kept (docs/robustness.md). mw::InputError(seed, "--resume", ...) if `seed` is missing or
+    /// not HDF5.
+    static H5File create_atomic_from(MPI_Comm comm, const std::filesystem::path& final_path,
+                                     const std::filesystem::path& seed);
+    /// Collective. Copies the bytes of `src` to `dst` atomically (dst + ".tmp", fsync, rename):
+    /// `dst` is always either its previous content or a complete copy. Call flush() on an open
+    /// writable `src` first. mw::RunFailure on every rank if the copy fails.
+    static void copy_atomic(MPI_Comm comm, const std::filesystem::path& src,
+                            const std::filesystem::path& dst);
 
     H5File(H5File&&) noexcept;
     H5File& operator=(H5File&&) = delete;
@@ -101,8 +112,14 @@ public:
     /// Throws mw::RunFailure on every rank if any step failed.
     void commit();
 
+    /// Collective: flushes everything written so far to the file on disk (H5Fflush, global), so
+    /// that a byte copy of open_path() is a consistent HDF5 file.
+    void flush();
+
     /// The final path (where the committed file lives).
     const std::filesystem::path& path() const noexcept { return final_; }
+    /// The file actually open: the tmp path while writing, the final path when reading.
+    const std::filesystem::path& open_path() const noexcept { return open_path_; }
     MPI_Comm comm() const noexcept { return comm_; }
     bool writable() const noexcept { return writable_; }
 
@@ -153,6 +170,10 @@ public:
         void append(std::span<const GlobalId> ids, std::span<const double> rows, double time);
         /// Frames written so far.
         hsize_t frames() const noexcept { return frames_; }
+        /// Collective: drops the frames from `frames` on (this dataset and the group's time axis
+        /// shrink to `frames` rows); the next append() writes frame `frames`. Nothing happens when
+        /// it holds no more than that. std::invalid_argument if it holds fewer.
+        void truncate(hsize_t frames);
 
     private:
         friend class H5File;
@@ -170,7 +191,9 @@ public:
         hsize_t frames_ = 0;
     };
     /// Collective: creates the (empty) series dataset at `path` and, if absent, its group's "time".
-    /// The Series refers to this H5File, which must outlive it and stay where it is (not moved).
+    /// If the dataset exists already (a file from create_atomic_from()) with the same frame shape,
+    /// the Series continues it: frames() is its current length. The Series refers to this
+    /// H5File, which must outlive it and stay where it is (not moved).
     Series series(const std::string& path, int ncomp, std::int64_t n_total,
                   const std::string& units);
 

@@ -85,6 +85,15 @@ public:
     /// and zeros elsewhere, and `trace` is all old rows on rank 0.
     void set_state(const State& s);
 
+    /// Trajectory frames written to the result file so far (0: no trajectory output).
+    std::int64_t trajectory_frames() const noexcept {
+        return traj_x_ ? static_cast<std::int64_t>(traj_x_->frames()) : 0;
+    }
+    /// Collective: keeps the first `frames` trajectory frames of a result file seeded from a
+    /// checkpoint's frames file (H5File::create_atomic_from) and continues after them.
+    /// mw::InputError naming `source` when the file holds fewer frames than that.
+    void keep_trajectory_frames(std::int64_t frames, const std::string& source);
+
 private:
     void write_mill(Engine& eng);
     void write_particles(Engine& eng);

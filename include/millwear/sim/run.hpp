@@ -19,6 +19,10 @@ struct RunOptions {
     std::optional<std::filesystem::path> resume; ///< checkpoint to continue from
     bool progress = true;                        ///< progress lines on rank 0 (stderr)
     std::int64_t stop_after = 0; ///< > 0: checkpoint and stop after this many steps (batch queues)
+    /// > 0: run at dt = force_dt_fraction * 2 sqrt(m_min/k_n) even beyond the validated limit
+    /// (0.5) that the case loader enforces: for stress tests of the blow-up detection
+    /// (`millwear run --force-dt-fraction`, docs/robustness.md). The run prints a warning.
+    Real force_dt_fraction = 0;
     /// The profile update of the wear cycle; a case with [wear] needs one (the `millwear`
     /// command passes one built on PETSc/TAO).
     ProfileSolver solver;
