@@ -441,3 +441,36 @@ TEST_CASE("interior heights may wear below the shell; flank nodes may not", "[li
     CHECK_THROWS_AS(m.set_heights(bad), mw::RunFailure);
     CHECK(m.grid().h == h);
 }
+
+TEST_CASE("Lethabo: interior nodes may wear below the reference line, end nodes stay on the shell",
+          "[liner][mill][wear]") {
+    // cases/lethabo: D = 4.267 m, 30 double-wave lifters whose heights are measured from the
+    // valley line (validation README §3); end nodes at 1 cm carry the flanks.
+    MillConfig cfg;
+    cfg.radius = 2.1335;
+    cfg.length = 0.05;
+    cfg.n_lifters = 30;
+    GridOptions opt;
+    opt.resample = Resample::keep;
+    opt.axial_segments = 1;
+    MillLiner m(cfg, make_grid(read_profile_csv(mesh_dir + "lethabo/unworn.csv"), 0.05, opt));
+    const LifterGrid& g = m.grid();
+    const std::vector<Real> floor = shell_floor(g);
+    REQUIRE(floor.size() == g.h.size());
+    for (int j = 0; j <= g.m(); ++j) {
+        CHECK(floor[g.index(0, j)] == 0);
+        CHECK(floor[g.index(g.n(), j)] == 0);
+        for (int i = 1; i < g.n(); ++i) CHECK(std::isinf(floor[g.index(i, j)]));
+    }
+    // Worn 2 cm everywhere, clipped to the floors: the valley (s = 21 cm) at -2 cm, the ends at 0.
+    std::vector<Real> worn = g.h;
+    for (std::size_t q = 0; q < worn.size(); ++q) worn[q] = std::max(floor[q], worn[q] - 0.02);
+    m.set_heights(worn);
+    CHECK(m.grid().h[g.index(21, 0)] == Approx(-0.02));
+    CHECK(m.grid().h[g.index(0, 0)] == 0);
+    // An end node below its floor is refused, and the grid is left as it was.
+    std::vector<Real> bad = worn;
+    bad[g.index(0, 1)] = bad[g.index(0, 0)] = -0.001;
+    CHECK_THROWS_AS(m.set_heights(bad), mw::RunFailure);
+    CHECK(m.grid().h == worn);
+}
