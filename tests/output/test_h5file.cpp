@@ -357,3 +357,52 @@ TEST_CASE("write_concat joins the rows of the ranks in rank order", "[output][mp
     CHECK(all == expect);
     CHECK(r.units("/history/value") == "J");
 }
+
+TEST_CASE("a copied unfinished file seeds a new one that continues and trims its series",
+          "[output][mpi][resume]") {
+    const std::int64_t n = 23;
+    const auto ids = my_ids(n);
+    auto rows = [&](double t) {
+        std::vector<double> r;
+        for (GlobalId id : ids)
+            for (int c = 0; c < 3; ++c) r.push_back(value(id, c) + t);
+        return r;
+    };
+    const fs::path first = name("seed-first"), frames = name("seed-frames"),
+                   second = name("seed-second");
+    {
+        H5File f = H5File::create_atomic(MPI_COMM_WORLD, first);
+        auto s = f.series("/traj/x", 3, n, "m");
+        for (double t : {0.0, 1.0, 2.0}) s.append(ids, rows(t), t);
+        f.flush(); // the tmp is a consistent HDF5 file from here
+        H5File::copy_atomic(MPI_COMM_WORLD, f.open_path(), frames);
+        // the writer goes on; the copy keeps the three frames
+        s.append(ids, rows(3.0), 3.0);
+    } // not committed: the tmp goes, the copy stays
+    REQUIRE(fs::exists(frames));
+    CHECK_FALSE(fs::exists(fs::path(first.string() + ".tmp")));
+    {
+        H5File f = H5File::create_atomic_from(MPI_COMM_WORLD, second, frames);
+        auto s = f.series("/traj/x", 3, n, "m");
+        CHECK(s.frames() == 3);
+        s.truncate(2); // the checkpoint counted two frames
+        CHECK(s.frames() == 2);
+        CHECK_THROWS_AS(s.truncate(5), std::invalid_argument);
+        s.append(ids, rows(7.0), 7.0);
+        f.commit();
+    }
+    std::vector<hsize_t> dims;
+    const auto t = serial_read(second, "/traj/time", dims);
+    CHECK(t == std::vector<double>{0.0, 1.0, 7.0});
+    const auto x = serial_read(second, "/traj/x", dims);
+    CHECK(dims == std::vector<hsize_t>{3, static_cast<hsize_t>(n), 3});
+    for (GlobalId id = 0; id < n; ++id)
+        for (int c = 0; c < 3; ++c) {
+            const auto k = static_cast<std::size_t>(id * 3 + c);
+            CHECK(x[k] == value(id, c));
+            CHECK(x[2 * static_cast<std::size_t>(n) * 3 + k] == value(id, c) + 7.0);
+        }
+    CHECK_THROWS_AS(
+        H5File::create_atomic_from(MPI_COMM_WORLD, name("seed-third"), name("no-such-seed")),
+        mw::InputError);
+}

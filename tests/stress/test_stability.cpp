@@ -6,6 +6,7 @@
 #include <hdf5.h>
 
 #include "stress_support.hpp"
+#include <limits>
 #include <string>
 
 using namespace mw;
@@ -23,6 +24,23 @@ std::string failure_of(const io::CaseSpec& c, const sim::RunOptions& opt) {
         return e.what();
     }
     return {};
+}
+
+/// Rank 0 rewrites a [N, 3] dataset of a checkpoint in place (serial HDF5) with `edit`.
+template <class Edit> void edit_checkpoint(const fs::path& ck, const char* dataset, Edit edit) {
+    if (world_rank() == 0) {
+        const hid_t f = H5Fopen(ck.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+        REQUIRE(f >= 0);
+        const hid_t d = H5Dopen2(f, dataset, H5P_DEFAULT);
+        REQUIRE(d >= 0);
+        std::vector<double> x(900);
+        REQUIRE(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, x.data()) >= 0);
+        edit(x);
+        REQUIRE(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, x.data()) >= 0);
+        H5Dclose(d);
+        H5Fclose(f);
+    }
+    MPI_Barrier(MPI_COMM_WORLD);
 }
 
 } // namespace
@@ -95,21 +113,12 @@ TEST_CASE("balls outside the mill are counted and located, never silently lost",
     // direction of rotation: x = -R - 2 cm) and ball 7 past the end wall z = L, as balls
     // that got through a gap would be.
     const double R = 0.5 * c.mill->diameter, L = c.mill->length;
-    if (world_rank() == 0) {
-        const hid_t f = H5Fopen(ck.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-        REQUIRE(f >= 0);
-        const hid_t d = H5Dopen2(f, "/particles/position", H5P_DEFAULT);
-        std::vector<double> x(900);
-        REQUIRE(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, x.data()) >= 0);
+    edit_checkpoint(ck, "/particles/position", [&](std::vector<double>& x) {
         x[3 * 5] = -(R + 0.02);
         x[3 * 5 + 1] = 0;
         x[3 * 5 + 2] = 0.5 * L;
         x[3 * 7 + 2] = L + 0.05;
-        REQUIRE(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, x.data()) >= 0);
-        H5Dclose(d);
-        H5Fclose(f);
-    }
-    MPI_Barrier(MPI_COMM_WORLD);
+    });
     sim::RunOptions r = opt;
     r.stop_after = 0;
     r.resume = ck;
@@ -129,4 +138,30 @@ TEST_CASE("balls outside the mill are counted and located, never silently lost",
     CHECK((flag.at(5) & 2) == 2);
     CHECK((flag.at(7) & 2) == 2);
     CHECK(df.dims("/failure/escaped") == std::vector<hsize_t>{2, 5});
+}
+
+TEST_CASE("a NaN in the ball state stops the run", "[stress][nan]") {
+    const io::CaseSpec c = moys({});
+    sim::RunOptions opt;
+    opt.progress = false;
+    opt.output = fresh_output("nan");
+    opt.stop_after = 500;
+    sim::run_case(MPI_COMM_WORLD, c, opt);
+    const fs::path ck = sim::checkpoint_path(opt.output);
+    edit_checkpoint(ck, "/particles/velocity", [](std::vector<double>& v) {
+        v[3 * 9 + 1] = std::numeric_limits<double>::quiet_NaN();
+    });
+    sim::RunOptions r = opt;
+    r.stop_after = 0;
+    r.resume = ck;
+    r.output = fresh_output("nan_resumed");
+    const std::string msg = failure_of(c, r);
+    INFO(msg);
+    CHECK(msg.find("unstable at step") != std::string::npos);
+    // the NaN spreads through the contacts of ball 9 until the next check (a rebuild, or at
+    // most 1,000 steps), then every ball it reached is counted
+    CHECK(msg.find("ball(s) with a NaN or infinite position or velocity") != std::string::npos);
+    const auto df = output::H5File::open_read(MPI_COMM_WORLD, sim::failure_dump_path(r.output));
+    CHECK(df.attr_int64("/failure", "non_finite_balls") >= 1);
+    CHECK((df.read_int64("/particles/flag").at(9) & 1) == 1);
 }
