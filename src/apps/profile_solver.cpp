@@ -67,11 +67,17 @@ sim::WearOutcome solve_profile(const sim::WearProblem& p) {
         for (int& q : r.nodes_at_y_min) q = static_cast<int>(g.index(q, 0));
         for (int& q : r.nodes_at_floor) q = static_cast<int>(g.index(q, 0));
     } else {
-        if (g.discretisation == liner::Discretisation::radial)
-            throw InputError("<case>", "lifters.discretisation",
-                             "the 3D profile update (lifters.axial_segments > 1) supports "
-                             "\"vertical\" only; use one axial segment for the radial form");
-        optimise::Grid3D grid{g.s_nodes, g.z_nodes, g.h, floor};
+        optimise::Grid3D grid;
+        grid.s_nodes = g.s_nodes;
+        grid.z_nodes = g.z_nodes;
+        grid.y = g.h;
+        grid.y_floor = floor;
+        if (g.discretisation == liner::Discretisation::radial) {
+            grid.disc = optimise::Discretisation::radial;
+            grid.pivot_s = g.pivot_s;
+            grid.pivot_h = g.pivot_h;
+            grid.s = g.s; // current node positions: each moves on its line to the pivot
+        }
         r = optimise::solve_3d(p.comm, grid, p.volume, w, p.y_min, tao);
     }
     // Tell the user when the update could not remove what the energies predict, and why.
@@ -79,19 +85,23 @@ sim::WearOutcome solve_profile(const sim::WearProblem& p) {
         int rank = 0;
         MPI_Comm_rank(p.comm == MPI_COMM_NULL ? MPI_COMM_WORLD : p.comm, &rank);
         const std::size_t nodes = m == 1 ? static_cast<std::size_t>(n + 1) : g.h.size();
+        std::string why;
+        if (m > 1 && w.coplanarity == optimise::Coplanarity::enforce && r.fixed_nodes > 0 &&
+            r.sum_V_removed < r.sum_V)
+            why = "; with coplanarity enforced a fixed node holds its neighbours (vertical grid: "
+                  "y' - y = a_i + b_j, one unworn row and column of cells fix the lifter): record "
+                  "longer or use more balls so every cell gets energy, or set "
+                  "wear.objective.coplanarity = \"penalty\"";
+        else if (r.sum_V_removed > r.sum_V && r.term_lambda + r.term_delta > r.term_volume)
+            why = "; the smoothing terms outweigh the volume term (V is small for the cells: "
+                  "docs/wear.md, \"lambda on the Valderrama lab lifter\")";
         if (rank == 0)
-            std::fprintf(
-                stderr,
-                "[millwear] warning: the profile update removed %.4g m^3 for the predicted "
-                "%.4g m^3 (%.1f %%): %d of %zu nodes fixed (no energy on their cells), %zu at "
-                "wear.y_min, %zu at the shell (end nodes)%s\n",
-                r.sum_V_removed, r.sum_V, 100 * r.sum_V_removed / r.sum_V, r.fixed_nodes, nodes,
-                r.nodes_at_y_min.size(), r.nodes_at_floor.size(),
-                m > 1 && w.coplanarity == optimise::Coplanarity::enforce && r.fixed_nodes > 0
-                    ? "; with coplanarity enforced y' - y = a_i + b_j, so fixed nodes hold their "
-                      "whole row and column: record longer or use more balls so every cell gets "
-                      "energy, or set wear.objective.coplanarity = \"penalty\""
-                    : "");
+            std::fprintf(stderr,
+                         "[millwear] warning: the profile update removed %.4g m^3 for the "
+                         "predicted %.4g m^3 (%.1f %%): %d of %zu nodes fixed (no energy on their "
+                         "cells), %zu at wear.y_min, %zu at the shell (end nodes)%s\n",
+                         r.sum_V_removed, r.sum_V, 100 * r.sum_V_removed / r.sum_V, r.fixed_nodes,
+                         nodes, r.nodes_at_y_min.size(), r.nodes_at_floor.size(), why.c_str());
     }
     sim::WearOutcome o;
     o.heights = std::move(r.y_new);

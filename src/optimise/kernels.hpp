@@ -4,6 +4,7 @@
 /// objective functions and the TAO driver. Not installed, not PETSc.
 #include "millwear/optimise/objective.hpp"
 
+#include <array>
 #include <vector>
 
 namespace mw::optimise::detail {
@@ -36,7 +37,16 @@ struct Problem3D {
     /// sum_cells (mult c + rho/2 c^2) is added (c in thesis units, mult index i * m + j).
     std::vector<Real> mult;
     Real rho = 0;
+    /// Node positions in s and dX/dy' (column-major): s_i and 0 on a vertical grid; the current s
+    /// and (x_o - s)/(y_o - y) on a radial one.
+    std::vector<Real> S, k;
+    bool radial = false;
     int col(int i, int j) const { return j * (n + 1) + i; }
+    /// s of node (i, j) at height yn (thesis units).
+    Real X(int i, int j, Real yn) const {
+        const int c = col(i, j);
+        return S[c] + (yn - y0[c]) * k[c];
+    }
 };
 Problem3D make_problem(const Grid3D& g, std::span<const Real> V, const Weights& w);
 /// The terms of S^2 whose anchor column lies in [j_begin, j_end). xw holds the node columns
@@ -44,7 +54,13 @@ Problem3D make_problem(const Grid3D& g, std::span<const Real> V, const Weights& 
 /// layout, may be null) receives the gradient contributions, added.
 Real eval_3d(const Problem3D& P, int j_begin, int j_end, int jw0, const Real* xw, Real* gw,
              Terms* t);
-/// V'(i, j) in thesis units^3 from the window.
-Real removed_volume_3d(const Problem3D& P, int i, int j, int jw0, const Real* xw);
+/// V'(i, j) in thesis units^3 from the window; with dv, its derivatives by the heights of the
+/// corners (i,j), (i+1,j), (i+1,j+1), (i,j+1).
+Real removed_volume_3d(const Problem3D& P, int i, int j, int jw0, const Real* xw,
+                       std::array<Real, 4>* dv = nullptr);
+/// Coplanarity residual c(i, j) (thesis units, see Grid3D) and, with dc, its derivatives by the
+/// heights of the same four corners.
+Real coplanarity_3d(const Problem3D& P, int i, int j, int jw0, const Real* xw,
+                    std::array<Real, 4>* dc = nullptr);
 
 } // namespace mw::optimise::detail

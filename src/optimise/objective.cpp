@@ -98,6 +98,15 @@ void validate(const Grid3D& g, std::span<const Real> V, const std::string& sourc
             fmt::format("needs n m = {} cell volumes, got {}", nc, V.size()));
     check_finite(V, source, "V");
     check_floor(g.y_floor, nn, source);
+    if (g.disc == Discretisation::radial) {
+        require(g.s.empty() || g.s.size() == nn, source, "s",
+                fmt::format("needs 0 or one s per node ({}), got {}", nn, g.s.size()));
+        check_finite(g.s, source, "s");
+        for (std::size_t q = 0; q < nn; ++q)
+            require(std::abs(g.y[q] - g.pivot_h) > 1e-9, source, "pivot_h",
+                    fmt::format("must differ from every node height; node {} has y = {} = pivot", q,
+                                g.y[q]));
+    }
 }
 
 namespace detail {
@@ -230,22 +239,89 @@ Problem3D make_problem(const Grid3D& gr, std::span<const Real> V, const Weights&
     for (Real s : gr.s_nodes) P.s.push_back(s / u);
     for (Real z : gr.z_nodes) P.z.push_back(z / u);
     P.y0.resize(gr.y.size());
+    P.S.resize(gr.y.size());
+    P.k.assign(gr.y.size(), 0.0);
+    P.radial = gr.disc == Discretisation::radial;
     for (int i = 0; i <= P.n; ++i)
-        for (int j = 0; j <= P.m; ++j) P.y0[P.col(i, j)] = gr.y[i * (P.m + 1) + j] / u;
+        for (int j = 0; j <= P.m; ++j) {
+            const auto q = static_cast<std::size_t>(i * (P.m + 1) + j);
+            const int c = P.col(i, j);
+            P.y0[c] = gr.y[q] / u;
+            P.S[c] = (P.radial && !gr.s.empty() ? gr.s[q] : gr.s_nodes[i]) / u;
+            if (P.radial) P.k[c] = (gr.pivot_s / u - P.S[c]) / (gr.pivot_h / u - P.y0[c]);
+        }
     for (Real v : V) P.V.push_back(v / (u * u * u));
     return P;
 }
 
-Real removed_volume_3d(const Problem3D& P, int i, int j, int jw0, const Real* xw) {
+namespace {
+/// Adds the gradient of the signed tetrahedron volume (b - a) . ((c - a) x (d - a)) / 6 by its
+/// four vertices, times `f`, into ga..gd.
+void tetra_gradient(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d, Real f, Vec3& ga,
+                    Vec3& gb, Vec3& gc, Vec3& gd) {
+    const Vec3 B = b - a, C = c - a, D = d - a;
+    const Vec3 db = C.cross(D) * (f / 6), dc = D.cross(B) * (f / 6), dd = B.cross(C) * (f / 6);
+    gb += db;
+    gc += dc;
+    gd += dd;
+    ga -= db + dc + dd;
+}
+} // namespace
+
+Real removed_volume_3d(const Problem3D& P, int i, int j, int jw0, const Real* xw,
+                       std::array<Real, 4>* dv) {
     const int n1 = P.n + 1;
     const int ii[4] = {i, i + 1, i + 1, i};
     const int jj[4] = {j, j, j + 1, j + 1};
     std::array<Vec3, 4> o, nw;
     for (int k = 0; k < 4; ++k) {
-        o[k] = Vec3(P.s[ii[k]], P.y0[P.col(ii[k], jj[k])], P.z[jj[k]]);
-        nw[k] = Vec3(P.s[ii[k]], xw[(jj[k] - jw0) * n1 + ii[k]], P.z[jj[k]]);
+        const Real yn = xw[(jj[k] - jw0) * n1 + ii[k]];
+        o[k] = Vec3(P.S[P.col(ii[k], jj[k])], P.y0[P.col(ii[k], jj[k])], P.z[jj[k]]);
+        nw[k] = Vec3(P.X(ii[k], jj[k], yn), yn, P.z[jj[k]]);
+    }
+    if (dv) {
+        if (!P.radial) { // dV'/dy'_k = -dx dz / 6 (2, 1, 2, 1)
+            const Real c = -(P.s[i + 1] - P.s[i]) * (P.z[j + 1] - P.z[j]) / 6;
+            *dv = {2 * c, c, 2 * c, c};
+        } else { // the six tetrahedra of cell_volume_3d, differentiated by the moved corners
+            std::array<Vec3, 4> go{}, gn{};
+            for (auto& v : go) v.setZero();
+            for (auto& v : gn) v.setZero();
+            auto prism = [&](int a, int b, int c) {
+                tetra_gradient(o[a], o[b], o[c], nw[a], 1, go[a], go[b], go[c], gn[a]);
+                tetra_gradient(o[b], o[c], nw[a], nw[b], 1, go[b], go[c], gn[a], gn[b]);
+                tetra_gradient(o[c], nw[a], nw[b], nw[c], 1, go[c], gn[a], gn[b], gn[c]);
+            };
+            prism(0, 1, 2);
+            prism(0, 2, 3);
+            for (int k = 0; k < 4; ++k) (*dv)[k] = gn[k].x() * P.k[P.col(ii[k], jj[k])] + gn[k].y();
+        }
     }
     return cell_volume_3d(o, nw);
+}
+
+Real coplanarity_3d(const Problem3D& P, int i, int j, int jw0, const Real* xw,
+                    std::array<Real, 4>* dc) {
+    const int n1 = P.n + 1;
+    const int ii[4] = {i, i + 1, i + 1, i};
+    const int jj[4] = {j, j, j + 1, j + 1};
+    Real y[4];
+    for (int k = 0; k < 4; ++k) y[k] = xw[(jj[k] - jw0) * n1 + ii[k]];
+    if (!P.radial) {
+        if (dc) *dc = {1, -1, 1, -1};
+        return y[0] - y[1] + y[2] - y[3];
+    }
+    // (P1 - P0) . ((P2 - P0) x (P3 - P0)) / (dx dz): 6 x the signed tetrahedron (P0, P1, P2, P3).
+    std::array<Vec3, 4> p;
+    for (int k = 0; k < 4; ++k) p[k] = Vec3(P.X(ii[k], jj[k], y[k]), y[k], P.z[jj[k]]);
+    const Real scale = 6 / ((P.s[i + 1] - P.s[i]) * (P.z[j + 1] - P.z[j]));
+    if (dc) {
+        std::array<Vec3, 4> g;
+        for (auto& v : g) v.setZero();
+        tetra_gradient(p[0], p[1], p[2], p[3], scale, g[0], g[1], g[2], g[3]);
+        for (int k = 0; k < 4; ++k) (*dc)[k] = g[k].x() * P.k[P.col(ii[k], jj[k])] + g[k].y();
+    }
+    return tetra_volume(p[0], p[1], p[2], p[3]) * scale;
 }
 
 Real eval_3d(const Problem3D& P, int j_begin, int j_end, int jw0, const Real* xw, Real* gw,
@@ -262,41 +338,60 @@ Real eval_3d(const Problem3D& P, int j_begin, int j_end, int jw0, const Real* xw
     // Cells: volume term and coplanarity penalty (anchor = cell column j < m).
     const int cj1 = std::min(j_end, m);
     for (int j = j_begin; j < cj1; ++j) {
-        const Real dz = P.z[j + 1] - P.z[j];
         for (int i = 0; i < n; ++i) {
-            const Real dx = P.s[i + 1] - P.s[i];
-            const Real r = removed_volume_3d(P, i, j, jw0, xw) - P.V[i * m + j];
+            // corners (i,j), (i+1,j), (i+1,j+1), (i,j+1) and the derivatives by their heights
+            auto G4 = [&](const std::array<Real, 4>& d, Real f) {
+                G(i, j, f * d[0]);
+                G(i + 1, j, f * d[1]);
+                G(i + 1, j + 1, f * d[2]);
+                G(i, j + 1, f * d[3]);
+            };
+            std::array<Real, 4> dv{}, dc{};
+            const Real r = removed_volume_3d(P, i, j, jw0, xw, gw ? &dv : nullptr) - P.V[i * m + j];
             T.volume += r * r;
-            // dV'/dy'_k = -dx dz / 6 * (2, 1, 2, 1) for corners (i,j), (i+1,j), (i+1,j+1), (i,j+1)
-            const Real c = -2 * r * dx * dz / 6;
-            G(i, j, 2 * c);
-            G(i + 1, j, c);
-            G(i + 1, j + 1, 2 * c);
-            G(i, j + 1, c);
+            if (gw) G4(dv, 2 * r);
             if (w.coplanarity == Coplanarity::penalty) {
-                const Real cp = X(i, j) - X(i + 1, j) + X(i + 1, j + 1) - X(i, j + 1);
+                const Real cp = coplanarity_3d(P, i, j, jw0, xw, gw ? &dc : nullptr);
                 T.coplanarity += w.coplanarity_weight * cp * cp;
-                const Real d = 2 * w.coplanarity_weight * cp;
-                G(i, j, d);
-                G(i + 1, j, -d);
-                G(i + 1, j + 1, d);
-                G(i, j + 1, -d);
+                if (gw) G4(dc, 2 * w.coplanarity_weight * cp);
             } else if (w.coplanarity == Coplanarity::enforce && P.rho > 0) {
-                const Real cp = X(i, j) - X(i + 1, j) + X(i + 1, j + 1) - X(i, j + 1);
+                const Real cp = coplanarity_3d(P, i, j, jw0, xw, gw ? &dc : nullptr);
                 const Real mu = P.mult[i * m + j];
                 T.coplanarity += mu * cp + 0.5 * P.rho * cp * cp;
-                const Real d = mu + P.rho * cp;
-                G(i, j, d);
-                G(i + 1, j, -d);
-                G(i + 1, j + 1, d);
-                G(i, j + 1, -d);
+                if (gw) G4(dc, mu + P.rho * cp);
             }
         }
     }
     // Per node column j: circumferential slope change (lambda), slope vs initial (alpha), beta.
     const int nj1 = std::min(j_end, m + 1);
-    for (int j = j_begin; j < nj1; ++j) {
+    for (int j = j_begin; j < nj1 && P.radial; ++j) {
+        // Radial: slopes q_i = (y'_i+1 - y'_i) / (X'_i+1 - X'_i) with the moved X (as 2D radial).
+        std::vector<Real> q(n), dqa(n), dqb(n);
+        for (int i = 0; i < n; ++i) {
+            const Real D = P.X(i + 1, j, X(i + 1, j)) - P.X(i, j, X(i, j));
+            q[i] = (X(i + 1, j) - X(i, j)) / D;
+            dqb[i] = (1 - q[i] * P.k[P.col(i + 1, j)]) / D; // dq_i / dy'_i+1
+            dqa[i] = -(1 - q[i] * P.k[P.col(i, j)]) / D;    // dq_i / dy'_i
+        }
         for (int i = 0; i + 1 < n && w.lambda > 0; ++i) {
+            const Real e = q[i + 1] - q[i];
+            T.lambda += w.lambda * e * e;
+            const Real c = 2 * w.lambda * e;
+            G(i + 1, j, c * dqa[i + 1] - c * dqb[i]);
+            G(i + 2, j, c * dqb[i + 1]);
+            G(i, j, -c * dqa[i]);
+        }
+        for (int i = 0; i < n && w.alpha > 0; ++i) {
+            const Real q0 = (Y0(i + 1, j) - Y0(i, j)) / (P.S[P.col(i + 1, j)] - P.S[P.col(i, j)]);
+            const Real e = q0 - q[i];
+            T.alpha += w.alpha * e * e;
+            const Real c = -2 * w.alpha * e;
+            G(i, j, c * dqa[i]);
+            G(i + 1, j, c * dqb[i]);
+        }
+    }
+    for (int j = j_begin; j < nj1; ++j) {
+        for (int i = 0; i + 1 < n && w.lambda > 0 && !P.radial; ++i) {
             const Real d0 = P.s[i + 1] - P.s[i], d1 = P.s[i + 2] - P.s[i + 1];
             const Real e = (X(i + 2, j) - X(i + 1, j)) / d1 - (X(i + 1, j) - X(i, j)) / d0;
             T.lambda += w.lambda * e * e;
@@ -305,7 +400,7 @@ Real eval_3d(const Problem3D& P, int j_begin, int j_end, int jw0, const Real* xw
             G(i + 1, j, -c / d1 - c / d0);
             G(i, j, c / d0);
         }
-        for (int i = 0; i < n && w.alpha > 0; ++i) {
+        for (int i = 0; i < n && w.alpha > 0 && !P.radial; ++i) {
             const Real d = P.s[i + 1] - P.s[i];
             const Real e = ((Y0(i + 1, j) - Y0(i, j)) - (X(i + 1, j) - X(i, j))) / d;
             T.alpha += w.alpha * e * e;
@@ -443,10 +538,25 @@ Real cell_volume_3d(const std::array<Vec3, 4>& o, const std::array<Vec3, 4>& nw)
 Real max_coplanarity_residual(const Grid3D& g, std::span<const Real> y_new) {
     const std::size_t n = g.s_nodes.size() - 1, m = g.z_nodes.size() - 1, m1 = m + 1;
     Real r = 0;
+    if (g.disc != Discretisation::radial) {
+        for (std::size_t i = 0; i < n; ++i)
+            for (std::size_t j = 0; j < m; ++j)
+                r = std::max(r, std::abs(y_new[i * m1 + j] - y_new[(i + 1) * m1 + j] +
+                                         y_new[(i + 1) * m1 + j + 1] - y_new[i * m1 + j + 1]));
+        return r;
+    }
+    Weights w;
+    w.length_unit = 1.0; // SI directly
+    const auto P = detail::make_problem(g, std::vector<Real>(n * m, 0.0), w);
+    std::vector<Real> x(y_new.size());
+    for (std::size_t i = 0; i <= n; ++i)
+        for (std::size_t j = 0; j < m1; ++j)
+            x[static_cast<std::size_t>(P.col(static_cast<int>(i), static_cast<int>(j)))] =
+                y_new[i * m1 + j];
     for (std::size_t i = 0; i < n; ++i)
         for (std::size_t j = 0; j < m; ++j)
-            r = std::max(r, std::abs(y_new[i * m1 + j] - y_new[(i + 1) * m1 + j] +
-                                     y_new[(i + 1) * m1 + j + 1] - y_new[i * m1 + j + 1]));
+            r = std::max(r, std::abs(detail::coplanarity_3d(P, static_cast<int>(i),
+                                                            static_cast<int>(j), 0, x.data())));
     return r;
 }
 

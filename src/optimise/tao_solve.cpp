@@ -436,6 +436,10 @@ SolveReport solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V, co
     const bool enforce = w.coplanarity == Coplanarity::enforce;
     const bool almm = enforce && w.enforce_method == Weights::Enforce::almm;
     const bool multipliers = enforce && !almm;
+    if (almm && P.radial)
+        throw InputError("objective", "wear.objective.enforce_method",
+                         "TAOALMM takes linear coplanarity equalities only: use the method of "
+                         "multipliers (default) with the radial discretisation");
     const Real u = w.length_unit;
     const int j0 = first_column(m1, rank, size), j1 = first_column(m1, rank + 1, size);
     const int jw0 = j0, jw1 = std::min(j1 + 2, m1);
@@ -612,8 +616,7 @@ SolveReport solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V, co
             const Real rho = P.rho;
             for (int i = 0; i < n; ++i)
                 for (int j = 0; j < m; ++j) {
-                    const Real c = xf[P.col(i, j)] - xf[P.col(i + 1, j)] + xf[P.col(i + 1, j + 1)] -
-                                   xf[P.col(i, j + 1)];
+                    const Real c = detail::coplanarity_3d(P, i, j, 0, xf.data());
                     cmax = std::max(cmax, std::abs(c));
                     P.mult[i * m + j] += rho * c;
                 }

@@ -116,6 +116,59 @@ TEST_CASE("3D gradients match central differences, penalty coplanarity included"
     }
 }
 
+TEST_CASE("3D radial gradients match central differences, penalty coplanarity included",
+          "[optimise]") {
+    // Nodes move on lines to a pivot below the lifter (PHYSICS.md §3); moved s positions (a grid
+    // after earlier wear steps) and a pivot on either side.
+    std::mt19937 rng(9);
+    std::uniform_real_distribution<Real> u(-1, 1);
+    for (int trial = 0; trial < 4; ++trial) {
+        Grid3D g;
+        g.disc = Discretisation::radial;
+        g.pivot_s = 0.03 + 0.01 * u(rng);
+        g.pivot_h = trial % 2 == 0 ? -0.05 : 0.2;
+        for (int i = 0; i <= 6; ++i) g.s_nodes.push_back(0.01 * i + 0.002 * u(rng) * (i % 6 != 0));
+        for (int j = 0; j <= 5; ++j) g.z_nodes.push_back(0.03 * j + 0.005 * u(rng) * (j % 5 != 0));
+        for (int i = 0; i <= 6; ++i)
+            for (int j = 0; j <= 5; ++j) {
+                g.y.push_back(0.03 + 0.01 * u(rng));
+                g.s.push_back(g.s_nodes[i] + 0.001 * u(rng));
+            }
+        std::vector<Real> V(6 * 5);
+        for (auto& v : V) v = 3e-6 * (1 + 0.5 * u(rng));
+        std::vector<Real> y(g.y);
+        for (auto& v : y) v -= 0.003 * (1 + u(rng));
+        for (auto nw : {NegativeWear::bound, NegativeWear::penalty}) {
+            const Weights w = all_terms(nw);
+            auto f = [&](const std::vector<Real>& x, std::span<Real> gr) {
+                return objective_3d(g, V, w, x, gr);
+            };
+            INFO("trial " << trial);
+            CHECK(gradient_error(f, y, 1e-7) < 1e-6);
+        }
+    }
+}
+
+TEST_CASE("3D radial: V' of a cell is the volume between the old and the moved surface",
+          "[optimise]") {
+    // A flat 1 cm x 1 cm cell lowered by d along lines to a pivot at depth H under its centre: the
+    // new top shrinks to (1 - d/(h + H))^2 of the old one, so V' is the frustum between them.
+    Grid3D g;
+    g.disc = Discretisation::radial;
+    g.s_nodes = {0, 0.01};
+    g.z_nodes = {0, 0.01};
+    g.y = {0.02, 0.02, 0.02, 0.02};
+    g.pivot_s = 0.005;
+    g.pivot_h = -0.08;
+    const Real d = 0.004, H = 0.1; // pivot 0.1 m below the surface
+    const std::vector<Real> yn(4, 0.02 - d);
+    const Real f = 1 - d / H;
+    // Only s moves (z is kept): the new top is 1 cm x f cm; prism-like volume with a linearly
+    // shrinking width, d * 1 cm * (1 + f)/2 cm.
+    CHECK(removed_volumes_3d(g, yn)[0] == Approx(d * 0.01 * 0.01 * (1 + f) / 2).epsilon(1e-12));
+    CHECK(max_coplanarity_residual(g, yn) < 1e-15);
+}
+
 TEST_CASE("terms of S^2 are reported separately and sum to S^2", "[optimise]") {
     auto p = test::lethabo_wave(0.05);
     const auto V = test::noisy_volumes(p, 0.004, 0.5, 1);

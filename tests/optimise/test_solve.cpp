@@ -296,6 +296,44 @@ TEST_CASE("3D: penalty coplanarity shrinks the residual that `off` leaves", "[op
     CHECK(off.term_coplanarity == 0);
 }
 
+TEST_CASE("3D radial: volume conserved, coplanar, and the vertical limit",
+          "[optimise][solve][mpi]") {
+    const auto p = test::coarse_wave(0.05);
+    auto g = test::grid_from(p, 6, 0.05);
+    const auto V = test::noisy_volumes_3d(g, 0.004, 0.5, 41);
+    g.disc = Discretisation::radial;
+    g.pivot_s = 0.1; // under the middle of the wave, 10 cm below the shell
+    g.pivot_h = -0.1;
+    const auto r = solve_3d(MPI_COMM_WORLD, g, V, thesis_weights(), kNoYmin);
+    WARN("3D radial enforce: " << r.converged_reason << ", " << r.iterations
+                               << " Newton iterations, residual " << r.max_coplanarity_residual
+                               << " m, (V'-V)/V = " << (r.sum_V_removed - r.sum_V) / r.sum_V);
+    CHECK(r.converged_reason.find("CONVERGED") != std::string::npos);
+    CHECK(r.max_coplanarity_residual <= 1e-9);
+    CHECK(std::abs(r.sum_V_removed - r.sum_V) <= 0.01 * r.sum_V);
+    for (std::size_t k = 0; k < g.y.size(); ++k) CHECK(r.y_new[k] <= g.y[k] + 1e-12);
+    // The nodes really move in s: the first column's s' differs from s by (y' - y) k.
+    const Real k0 = (g.pivot_s - g.s_nodes[0]) / (g.pivot_h - g.y[0]);
+    CHECK(std::abs((r.y_new[0] - g.y[0]) * k0) > 1e-5);
+    // A pivot 1 km below the shell moves the nodes (almost) vertically: the vertical solution.
+    Grid3D far = g;
+    far.pivot_h = -1000;
+    Grid3D vert = g;
+    vert.disc = Discretisation::vertical;
+    const auto rf = solve_3d(MPI_COMM_WORLD, far, V, thesis_weights(), kNoYmin);
+    const auto rv = solve_3d(MPI_COMM_WORLD, vert, V, thesis_weights(), kNoYmin);
+    Real diff = 0;
+    for (std::size_t k = 0; k < g.y.size(); ++k)
+        diff = std::max(diff, std::abs(rf.y_new[k] - rv.y_new[k]));
+    CHECK(diff < 1e-6);
+    // The same radial solve on one rank.
+    const auto serial = solve_3d(MPI_COMM_SELF, g, V, thesis_weights(), kNoYmin);
+    Real d12 = 0;
+    for (std::size_t k = 0; k < g.y.size(); ++k)
+        d12 = std::max(d12, std::abs(r.y_new[k] - serial.y_new[k]));
+    CHECK(d12 <= 1e-8);
+}
+
 TEST_CASE("PetscSession only finalises what it initialised", "[optimise]") {
     CHECK(PetscSession::initialized()); // the run's session (petsc_listener.hpp)
     {

@@ -60,9 +60,16 @@ struct Profile2D {
     std::vector<Real> y_floor;
 };
 
-/// A 3D lifter height grid (vertical discretisation): y at node (i, j) is y[i * (m + 1) + j],
-/// i over s_nodes (n + 1 of them), j over z_nodes (m + 1). Cell (i, j) = [s_i, s_i+1] x [z_j,
-/// z_j+1].
+/// A 3D lifter height grid: y at node (i, j) is y[i * (m + 1) + j], i over s_nodes (n + 1 of
+/// them), j over z_nodes (m + 1). Cell (i, j) = [s_i, s_i+1] x [z_j, z_j+1].
+///
+/// Vertical discretisation: node (i, j) stays at s_nodes[i]. Radial (PHYSICS.md §3, (4.17) per z
+/// line): node (i, j) sits at s[k] (k = i * (m + 1) + j; empty s = s_nodes[i]) and moves on the
+/// line through (s[k], y[k]) and the pivot (pivot_s, pivot_h): X(y') = s + (y' - y) k_n with
+/// k_n = (pivot_s - s) / (pivot_h - y). V' of a cell is then the six signed tetrahedra between
+/// the old and the moved corners, slopes use the moved X, and the coplanarity residual is the
+/// triple product (P1 - P0) . ((P2 - P0) x (P3 - P0)) / ((s_i+1 - s_i) dz), which is the vertical
+/// grid's y0 - y1 + y2 - y3 when nodes do not move in s.
 struct Grid3D {
     std::vector<Real> s_nodes;
     std::vector<Real> z_nodes;
@@ -70,6 +77,9 @@ struct Grid3D {
     /// Per-node floor (m), layout of y, or empty; node k's lower bound is max(y_min, y_floor[k])
     /// (never above its start height). See Profile2D::y_floor.
     std::vector<Real> y_floor;
+    Discretisation disc = Discretisation::vertical;
+    Real pivot_s = 0, pivot_h = 0; ///< radial pivot (m)
+    std::vector<Real> s;           ///< radial: current s of every node (m), layout of y, or empty
 };
 
 /// Result of one profile update.
@@ -138,7 +148,8 @@ Real tetra_volume_cayley_menger(const Vec3& a, const Vec3& b, const Vec3& c, con
 /// dx dz / 6 (2 d0 + d1 + 2 d2 + d3), d_k = y_k - y'_k.
 Real cell_volume_3d(const std::array<Vec3, 4>& old_corners, const std::array<Vec3, 4>& new_corners);
 
-/// Largest |y'(i,j) - y'(i+1,j) + y'(i+1,j+1) - y'(i,j+1)| over the cells (m).
+/// Largest |y'(i,j) - y'(i+1,j) + y'(i+1,j+1) - y'(i,j+1)| over the cells (m); radial grids: the
+/// normalised triple product of Grid3D (m).
 Real max_coplanarity_residual(const Grid3D& g, std::span<const Real> y_new);
 
 } // namespace mw::optimise
