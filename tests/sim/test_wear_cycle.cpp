@@ -89,3 +89,68 @@ TEST_CASE("the wear cycle records every step and the lifter only loses material;
     REQUIRE(x.size() == y.size());
     for (std::size_t q = 0; q < x.size(); ++q) CHECK(x[q] == y[q]);
 }
+
+namespace {
+/// The Lethabo lifter as the wear cycle holds it, 3 cells of 2 cm along z.
+liner::LifterGrid lethabo_grid(liner::Discretisation disc, int axial) {
+    liner::GridOptions opt;
+    opt.resample = liner::Resample::keep;
+    opt.axial_segments = axial;
+    opt.discretisation = disc;
+    opt.pivot_s = 0.211; // under the valley, 20 cm below the shell
+    opt.pivot_h = -0.2;
+    return liner::make_grid(
+        liner::read_profile_csv((fs::path(MW_SOURCE_DIR) / "mesh/lethabo/unworn.csv").string()),
+        0.02 * axial, opt);
+}
+/// 12 mm of wear per cell (18 mm at the leading edge), more than the 10 mm end nodes have.
+std::vector<Real> deep_wear(const liner::LifterGrid& g) {
+    std::vector<Real> V;
+    for (int i = 0; i < g.n(); ++i)
+        for (int j = 0; j < g.m(); ++j) {
+            const Real ds = g.s_nodes[i + 1] - g.s_nodes[i], dz = g.z_nodes[j + 1] - g.z_nodes[j];
+            V.push_back(0.012 * (1.5 - Real(i) / g.n()) * ds * dz);
+        }
+    return V;
+}
+} // namespace
+
+TEST_CASE("the cycle's profile update keeps end nodes on the shell and lets interior nodes go "
+          "below 0, in 2D, 3D vertical and 3D radial",
+          "[wear][cycle]") {
+    optimise::PetscSession petsc(MPI_COMM_WORLD);
+    io::ObjectiveSpec obj;
+    for (auto [disc, axial] : {std::pair{liner::Discretisation::vertical, 1},
+                               std::pair{liner::Discretisation::vertical, 3},
+                               std::pair{liner::Discretisation::radial, 3}}) {
+        liner::LifterGrid g = lethabo_grid(disc, axial);
+        sim::WearProblem prob;
+        prob.comm = MPI_COMM_WORLD;
+        prob.grid = &g;
+        prob.volume = deep_wear(g);
+        prob.length = g.length();
+        prob.y_min = -0.03;
+        prob.objective = &obj;
+        const sim::WearOutcome o = apps::solve_profile(prob);
+        INFO("axial cells " << axial << ", radial " << (disc == liner::Discretisation::radial)
+                            << ": " << o.converged_reason << ", V " << o.sum_V << ", V' "
+                            << o.sum_V_removed);
+        REQUIRE(o.heights.size() == g.h.size());
+        CHECK(o.converged_reason.find("CONVERGED") != std::string::npos);
+        CHECK(std::abs(o.sum_V_removed - o.sum_V) <= 0.05 * o.sum_V);
+        CHECK(o.max_coplanarity_residual <= 1e-9);
+        for (int j = 0; j <= g.m(); ++j) {
+            CHECK(o.heights[g.index(0, j)] >= -1e-12);
+            CHECK(o.heights[g.index(g.n(), j)] >= -1e-12);
+            CHECK(o.heights[g.index(21, j)] < -0.005); // the valley below the reference line
+        }
+        for (Real h : o.heights) CHECK(h >= -0.03 - 1e-12);
+        CHECK(o.nodes_at_y_min.empty());
+        const std::vector<Real> s_before = g.s;
+        g.set_heights(o.heights);
+        if (disc == liner::Discretisation::radial)
+            CHECK(std::abs(g.s[g.index(3, 0)] - s_before[g.index(3, 0)]) > 1e-5);
+        else
+            CHECK(g.s == s_before);
+    }
+}
