@@ -1,6 +1,7 @@
 // Step throughput of a mill case, driven through sim::build_scene and sim::Engine directly (as
-// bench_step.cpp does for a box), so that engine settings without a case key (the Verlet skin)
-// can be swept. Usage (under mpirun for several ranks):
+// bench_step.cpp does for a box), so that engine settings can be swept in metres (--skin; the
+// case key is scene.skin, a multiple of the smallest radius) and the records one by one. Usage
+// (under mpirun for several ranks):
 //
 //   bench_mill CASE.toml [--settle N] [--steps M] [--skin S] [--record 0|1] [--book LIST]
 //              [--set KEY=VALUE]...
@@ -89,7 +90,7 @@ int main(int argc, char** argv) {
     try {
         const io::CaseSpec c = io::load_case(case_file, sets);
         sim::Scene scene = sim::build_scene(c);
-        scene.engine.skin = skin;
+        if (skin > 0) scene.engine.skin = skin; // else the case's scene.skin
         if (book != "case") {
             sim::Bookkeeping& b = scene.engine.book;
             b.facet_energies = b.ball_energies = b.lifter_forces = b.spectra = false;
@@ -111,6 +112,7 @@ int main(int argc, char** argv) {
             }
         }
         sim::Engine eng(MPI_COMM_WORLD, scene.engine, std::move(scene.walls), scene.particles);
+        scene.particles = {}; // the engine holds its own copy (as sim::run_case should)
         eng.run(settle);
         eng.set_recording(record);
         const Real torque_time0 = eng.ledger().rec_torque_time, time0 = eng.ledger().rec_time;

@@ -28,6 +28,7 @@ constexpr std::string_view schema[] = {
     "scene.gravity",
     "scene.dt",
     "scene.dt_fraction",
+    "scene.skin",
     "scene.duration",
     "scene.steps",
     "contact.model",
@@ -797,6 +798,7 @@ SceneSpec read_scene(const std::optional<Tab>& t, CaseKind kind, const Tab& root
         if (s.dt) t->fail("dt_fraction", "give either scene.dt or scene.dt_fraction, not both");
         s.dt_fraction = *f;
     }
+    s.skin = t->real_or("skin", s.skin, Range{0.0, 4.0, false, true});
     s.duration = t->opt_real("duration", positive);
     s.steps = t->opt_int("steps", 1, std::int64_t{1} << 50);
     if (kind == CaseKind::mill) {

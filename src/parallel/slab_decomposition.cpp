@@ -115,7 +115,8 @@ int SlabDecomposition::owner_of(Real z) const noexcept {
     return static_cast<int>(std::upper_bound(first, last, z) - first);
 }
 
-MigrationStats SlabDecomposition::migrate(ParticleStore& s, std::vector<HistoryEntry>& history) {
+MigrationStats SlabDecomposition::migrate(ParticleStore& s, std::vector<HistoryEntry>& history,
+                                          bool sort_history) {
     if (s.size() != s.n_owned)
         throw std::logic_error("SlabDecomposition::migrate: drop the ghosts first");
     const std::size_t n = s.n_owned;
@@ -148,17 +149,21 @@ MigrationStats SlabDecomposition::migrate(ParticleStore& s, std::vector<HistoryE
     }
     std::sort(leaving_ids.begin(), leaving_ids.end());
 
-    // History entries leave with their owner.
+    // History entries leave with their owner; the others are compacted in place (no copy: the
+    // history of a large charge is the largest array of a rebuild).
     std::vector<std::vector<HistoryEntry>> hist_out(p);
-    std::vector<HistoryEntry> hist_keep;
-    hist_keep.reserve(history.size());
-    for (const HistoryEntry& h : history) {
-        const auto it = std::lower_bound(leaving_ids.begin(), leaving_ids.end(),
-                                         std::pair<GlobalId, int>{h.owner, -1});
-        if (it != leaving_ids.end() && it->first == h.owner)
-            hist_out[static_cast<std::size_t>(it->second)].push_back(h);
-        else
-            hist_keep.push_back(h);
+    if (!leaving_ids.empty()) {
+        std::size_t w = 0;
+        for (std::size_t q = 0; q < history.size(); ++q) {
+            const HistoryEntry& h = history[q];
+            const auto it = std::lower_bound(leaving_ids.begin(), leaving_ids.end(),
+                                             std::pair<GlobalId, int>{h.owner, -1});
+            if (it != leaving_ids.end() && it->first == h.owner)
+                hist_out[static_cast<std::size_t>(it->second)].push_back(h);
+            else if (w++ != q)
+                history[w - 1] = h;
+        }
+        history.resize(w);
     }
 
     // Pack: [n_particles][n_history][field 0 of all][field 1 of all]...[history entries].
@@ -210,7 +215,6 @@ MigrationStats SlabDecomposition::migrate(ParticleStore& s, std::vector<HistoryE
     }
     resize(s, kept + arrived);
     s.n_owned = kept + arrived;
-    history = std::move(hist_keep);
     {
         const std::byte* q = recv.data();
         std::size_t at = kept;
@@ -239,10 +243,11 @@ MigrationStats SlabDecomposition::migrate(ParticleStore& s, std::vector<HistoryE
                   [&](std::size_t a, std::size_t b) { return s.id[kept + a] < s.id[kept + b]; });
         permute_range(s, kept, perm);
     }
-    std::stable_sort(history.begin(), history.end(),
-                     [](const HistoryEntry& a, const HistoryEntry& b) {
-                         return a.owner != b.owner ? a.owner < b.owner : a.partner < b.partner;
-                     });
+    if (sort_history)
+        std::stable_sort(history.begin(), history.end(),
+                         [](const HistoryEntry& a, const HistoryEntry& b) {
+                             return a.owner != b.owner ? a.owner < b.owner : a.partner < b.partner;
+                         });
     return {n - kept, arrived};
 }
 

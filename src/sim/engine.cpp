@@ -25,12 +25,6 @@ Real max_radius(const std::vector<ParticleInit>& init) {
     return r;
 }
 
-/// Key of a ball-ball history entry: (smaller id, larger id).
-struct PairKey {
-    GlobalId lo, hi;
-    auto operator<=>(const PairKey&) const = default;
-};
-
 } // namespace
 
 Engine::Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<ParticleInit>& init)
@@ -44,7 +38,7 @@ Engine::Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<P
     // Every rank reduces the same list: r_min/r_max are global without communication.
     const Real r_min = min_radius(init), r_max = max_radius(init);
     if (!(r_min > 0)) throw InputError("<engine>", "particles.radius", "must be > 0");
-    if (cfg_.skin <= 0) cfg_.skin = 0.2 * r_min;
+    if (cfg_.skin <= 0) cfg_.skin = 0.8 * r_min; // the case default (scene.skin)
     cutoff_ = 2 * r_max + cfg_.skin;
 
     const std::size_t n_mat = cfg_.law.materials.size();
@@ -83,7 +77,12 @@ std::size_t Engine::memory_bytes() const noexcept {
             b += v.capacity() * sizeof(typename V::value_type);
     });
     b += (pairs_.a.capacity() + pairs_.b.capacity()) * sizeof(LocalIndex);
-    b += pair_state_.capacity() * sizeof(ContactState);
+    b += pair_slot_.capacity() * sizeof(std::int32_t);
+    b +=
+        contacts_.capacity() * sizeof(HistoryEntry) + free_slots_.capacity() * sizeof(std::int32_t);
+    b += class_of_.capacity() +
+         (local_of_id_.capacity() + touching_.capacity()) * sizeof(std::int32_t);
+    b += verlet_.memory_bytes();
     b += (wall_prev_.capacity() + wall_next_.capacity()) * sizeof(WallRecord);
     return b;
 }
@@ -133,42 +132,125 @@ void Engine::compute_forces() {
     }
 }
 
+namespace {
+
+/// The constants of one pair of balls (radii r_a, r_b [m], masses m_a, m_b [kg], materials):
+/// R* = r_a r_b / (r_a + r_b), m* = m_a m_b / (m_a + m_b) (frame.hpp), the law's Coef and the
+/// pair's contact distance. The same arithmetic as a per-contact ContactFrame, so both give
+/// bitwise the same forces.
+template <class Coef, class Law, class Table>
+[[gnu::always_inline]] inline Coef make_pair_coef(const Law& law, const Table& table, Real r_a,
+                                                  Real r_b, Real m_a, Real m_b, TypeId mat_a,
+                                                  TypeId mat_b, Real dt) noexcept {
+    Coef c;
+    c.rsum = r_a + r_b;
+    c.rsum2 = c.rsum * c.rsum;
+    c.r_a = r_a;
+    c.r_b = r_b;
+    c.inv_rmin = 1 / std::min(r_a, r_b);
+    c.law = law.coef(table(mat_a, mat_b), r_a * r_b / c.rsum, m_a * m_b / (m_a + m_b), dt);
+    return c;
+}
+
+} // namespace
+
 template <class Law, class Table> void Engine::pair_forces(const Law& law, const Table& table) {
+    if (class_table_)
+        pair_loop<true>(law, table);
+    else
+        pair_loop<false>(law, table);
+}
+
+template <bool ByClass, class Law, class Table>
+void Engine::pair_loop(const Law& law, const Table& table) {
+    using Coef = PairCoef<Law>;
     ParticleStore& p = store_;
     const Real dt = cfg_.dt;
     const bool rec = recording_;
     const bool book_balls = rec && cfg_.book.ball_energies;
     const bool spectra = rec && cfg_.book.spectra;
     Real d_imp = 0, d_abr = 0, d_spr = 0, max_ratio = max_overlap_ratio_;
+    const Coef* coefs = nullptr;
+    if constexpr (ByClass) coefs = std::get<std::vector<Coef>>(pair_coef_).data();
+    const std::size_t n_cls = classes_.size();
+    const std::uint8_t* cls = class_of_.data();
+    const Real* x = p.position.raw().data();
+    const Real* v = p.velocity.raw().data();
+    const Real* w = p.omega.raw().data();
+    const LocalIndex* pa = pairs_.a.data();
+    const LocalIndex* pb = pairs_.b.data();
+    std::int32_t* slot = pair_slot_.data();
     const std::size_t np = pairs_.size();
+    // Pass 1, over every listed pair: which pairs touch. Branch-free (a touching pair is
+    // written to the list and the cursor advances by the test's result), so the half of the
+    // list that does not touch costs no mispredicted branch; only an ending contact branches.
+    touching_.resize(np);
+    std::int32_t* list = touching_.data();
+    std::size_t n_touch = 0;
     for (std::size_t k = 0; k < np; ++k) {
-        const auto a = static_cast<std::size_t>(pairs_.a[k]);
-        const auto b = static_cast<std::size_t>(pairs_.b[k]);
-        ContactState& st = pair_state_[k];
-        const Vec3 d = p.position[b] - p.position[a];
-        const Real rsum = p.radius[a] + p.radius[b];
-        const Real dist2 = d.squaredNorm();
-        if (dist2 >= rsum * rsum) {
-            if (st.steps != 0) { // a collision event ended
-                if (spectra) {
-                    ledger_.spectrum_ball_ball.add(st.impact);
-                    ++ledger_.events_ball_ball;
-                }
-                st = ContactState{};
-            }
-            continue;
+        const auto a = static_cast<std::size_t>(pa[k]);
+        const auto b = static_cast<std::size_t>(pb[k]);
+        const Real dx = x[3 * b] - x[3 * a], dy = x[3 * b + 1] - x[3 * a + 1],
+                   dz = x[3 * b + 2] - x[3 * a + 2];
+        Real rsum2;
+        if constexpr (ByClass) {
+            rsum2 = coefs[cls[a] * n_cls + cls[b]].rsum2;
+        } else {
+            const Real rsum = p.radius[a] + p.radius[b];
+            rsum2 = rsum * rsum;
         }
+        const bool touch = dx * dx + dy * dy + dz * dz < rsum2;
+        list[n_touch] = static_cast<std::int32_t>(k);
+        n_touch += touch ? 1 : 0;
+        if (!touch && slot[k] >= 0) [[unlikely]] { // a collision event ended
+            const std::int32_t s = slot[k];
+            ContactState& st = contacts_[static_cast<std::size_t>(s)].state;
+            if (spectra) {
+                ledger_.spectrum_ball_ball.add(st.impact);
+                ++ledger_.events_ball_ball;
+            }
+            st = ContactState{};
+            free_slots_.push_back(s);
+            slot[k] = -1;
+        }
+    }
+    // Pass 2, over the touching pairs in list order (the force sums keep the pair order).
+    for (std::size_t m = 0; m < n_touch; ++m) {
+        const auto k = static_cast<std::size_t>(list[m]);
+        const auto a = static_cast<std::size_t>(pa[k]);
+        const auto b = static_cast<std::size_t>(pb[k]);
+        const Vec3 d = Eigen::Map<const Vec3>(x + 3 * b) - Eigen::Map<const Vec3>(x + 3 * a);
+        const Real dist2 = d.x() * d.x() + d.y() * d.y() + d.z() * d.z(); // as in pass 1
+        Coef own;
+        const Coef* c = &own;
+        if constexpr (ByClass)
+            c = &coefs[cls[a] * n_cls + cls[b]];
+        else
+            own = make_pair_coef<Coef>(law, table, p.radius[a], p.radius[b], p.mass[a], p.mass[b],
+                                       p.material[a], p.material[b], dt);
+        std::int32_t s = slot[k];
+        if (s < 0) { // a new contact: (owner, partner) = (id a, id b), id[a] < id[b]
+            if (free_slots_.empty()) {
+                s = static_cast<std::int32_t>(contacts_.size());
+                contacts_.push_back({p.id[a], p.id[b], ContactState{}});
+            } else {
+                s = free_slots_.back();
+                free_slots_.pop_back();
+                contacts_[static_cast<std::size_t>(s)].owner = p.id[a];
+                contacts_[static_cast<std::size_t>(s)].partner = p.id[b];
+            }
+            slot[k] = s;
+        }
+        ContactState& st = contacts_[static_cast<std::size_t>(s)].state;
         const Real dist = std::sqrt(dist2);
         const Vec3 nrm = d / dist;
-        const Real overlap = rsum - dist;
-        const Vec3 lever_a = p.radius[a] * nrm, lever_b = -p.radius[b] * nrm;
-        const Vec3 va = p.velocity[a] + p.omega[a].cross(lever_a);
-        const Vec3 vb = p.velocity[b] + p.omega[b].cross(lever_b);
-        const Real ma = p.mass[a], mb = p.mass[b];
-        const contact::ContactFrame frame{nrm, overlap, p.radius[a] * p.radius[b] / rsum,
-                                          ma * mb / (ma + mb), vb - va};
-        const contact::ContactResult r =
-            law.evaluate(table(p.material[a], p.material[b]), frame, st, dt);
+        const Real overlap = c->rsum - dist;
+        const Vec3 lever_a = c->r_a * nrm, lever_b = -c->r_b * nrm;
+        const Vec3 va =
+            Eigen::Map<const Vec3>(v + 3 * a) + Eigen::Map<const Vec3>(w + 3 * a).cross(lever_a);
+        const Vec3 vb =
+            Eigen::Map<const Vec3>(v + 3 * b) + Eigen::Map<const Vec3>(w + 3 * b).cross(lever_b);
+        const contact::ContactResult r = law.evaluate(c->law, nrm, overlap, vb - va, st, dt);
         p.force[a] += r.force;
         p.force[b] -= r.force;
         p.torque[a] += lever_a.cross(r.force);
@@ -182,7 +264,7 @@ template <class Law, class Table> void Engine::pair_forces(const Law& law, const
             p.e_abrasion[a] += 0.5 * r.d_abrasion;
             p.e_abrasion[b] += 0.5 * r.d_abrasion;
         }
-        max_ratio = std::max(max_ratio, overlap / std::min(p.radius[a], p.radius[b]));
+        max_ratio = std::max(max_ratio, overlap * c->inv_rmin);
     }
     ledger_.impact[kind_ball_ball] += d_imp;
     ledger_.abrasion[kind_ball_ball] += d_abr;
@@ -192,6 +274,52 @@ template <class Law, class Table> void Engine::pair_forces(const Law& law, const
         ledger_.rec_abrasion[kind_ball_ball] += d_abr;
     }
     max_overlap_ratio_ = max_ratio;
+}
+
+void Engine::classify() {
+    const std::size_t n = store_.size();
+    class_of_.resize(n);
+    const std::size_t before = classes_.size();
+    class_table_ = true;
+    std::size_t last = 0; // neighbours in store order mostly share a class
+    for (std::size_t i = 0; i < n && class_table_; ++i) {
+        const Real r = store_.radius[i], m = store_.mass[i];
+        const TypeId mat = store_.material[i];
+        const auto same = [&](const BallClass& c) {
+            return c.radius == r && c.mass == m && c.material == mat;
+        };
+        if (last < classes_.size() && same(classes_[last])) {
+            class_of_[i] = static_cast<std::uint8_t>(last);
+            continue;
+        }
+        std::size_t c = 0;
+        while (c < classes_.size() && !same(classes_[c])) ++c;
+        if (c == classes_.size()) {
+            if (c == max_classes) {
+                class_table_ = false; // a continuous size distribution: constants per contact
+                break;
+            }
+            classes_.push_back({r, m, mat});
+        }
+        class_of_[i] = static_cast<std::uint8_t>(c);
+        last = c;
+    }
+    if (!class_table_ || classes_.size() == before) return;
+    const std::size_t nc = classes_.size();
+    std::visit(
+        [&](const auto& lt) {
+            using Law = std::decay_t<decltype(lt.first)>;
+            using Coef = PairCoef<Law>;
+            std::vector<Coef>& t = pair_coef_.template emplace<std::vector<Coef>>(nc * nc);
+            for (std::size_t ca = 0; ca < nc; ++ca)
+                for (std::size_t cb = 0; cb < nc; ++cb) {
+                    const BallClass &A = classes_[ca], &B = classes_[cb];
+                    t[ca * nc + cb] =
+                        make_pair_coef<Coef>(lt.first, lt.second, A.radius, B.radius, A.mass,
+                                             B.mass, A.material, B.material, cfg_.dt);
+                }
+        },
+        law_);
 }
 
 template <class Law, class Table, class WallSet>
@@ -329,12 +457,9 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
 // ---------------------------------------------------------------------------------------------
 std::vector<HistoryEntry> Engine::history() const {
     std::vector<HistoryEntry> h;
-    for (std::size_t k = 0; k < pairs_.size(); ++k) {
-        if (pair_state_[k].steps == 0) continue;
-        const GlobalId ia = store_.id[static_cast<std::size_t>(pairs_.a[k])];
-        const GlobalId ib = store_.id[static_cast<std::size_t>(pairs_.b[k])];
-        h.push_back({std::min(ia, ib), std::max(ia, ib), pair_state_[k]});
-    }
+    h.reserve(contacts_.size() - free_slots_.size() + wall_prev_.size());
+    for (const auto& c : contacts_)
+        if (c.state.steps != 0) h.push_back(c); // freed entries have steps == 0
     for (const auto& w : wall_prev_)
         h.push_back({store_.id[static_cast<std::size_t>(w.ball)], wall_partner(w.slot), w.state});
     return h;
@@ -376,12 +501,23 @@ void Engine::check_health() {
 
 void Engine::rebuild() {
     check_health();
-    rebuild_with(history());
+    // The live contacts leave contacts_ without a copy: freed entries dropped, wall records
+    // appended in the same form.
+    std::vector<HistoryEntry> hist = std::move(contacts_);
+    contacts_ = {};
+    std::erase_if(hist, [](const HistoryEntry& h) { return h.state.steps == 0; });
+    hist.reserve(hist.size() + wall_prev_.size());
+    for (const auto& w : wall_prev_)
+        hist.push_back(
+            {store_.id[static_cast<std::size_t>(w.ball)], wall_partner(w.slot), w.state});
+    rebuild_with(std::move(hist));
 }
 
 void Engine::rebuild_with(std::vector<HistoryEntry> hist, bool reorganise) {
     resize(store_, store_.n_owned); // drop ghosts
     wall_prev_.clear();
+    contacts_.clear();
+    free_slots_.clear();
 
     if (reorganise && cfg_.rebalance_every > 0 && decomp_.size() > 1 &&
         rebuilds_ % cfg_.rebalance_every == 0) {
@@ -392,51 +528,89 @@ void Engine::rebuild_with(std::vector<HistoryEntry> hist, bool reorganise) {
         const Real floor = std::min(cutoff_, 0.5 * (cfg_.z_max - cfg_.z_min) / decomp_.size());
         decomp_.rebalance(z, cost, floor);
     }
-    decomp_.migrate(store_, hist);
+    decomp_.migrate(store_, hist, /*sort_history=*/false); // entries are looked up by id below
     if (reorganise && cfg_.sort_every > 0 && rebuilds_ % cfg_.sort_every == 0)
         neighbor::apply_permutation(store_, neighbor::spatial_sort(store_, cutoff_));
 
     halo_.emplace(decomp_.build_halo(store_, cutoff_));
+    const std::size_t listed = pairs_.size();
+    pairs_.a.reserve(listed + listed / 8); // the list grows little between rebuilds
+    pairs_.b.reserve(listed + listed / 8);
     verlet_.build(store_, cfg_.skin, pairs_);
     ++rebuilds_;
+    classify();
 
-    // History back in: ball-ball entries by (lo, hi) id, wall entries by owner.
-    std::vector<std::pair<PairKey, ContactState>> pair_hist;
-    std::vector<std::pair<GlobalId, std::pair<int, ContactState>>> wall_hist;
-    for (const auto& h : hist) {
-        if (is_wall_partner(h.partner))
-            wall_hist.push_back({h.owner, {wall_of_partner(h.partner), h.state}});
-        else
-            pair_hist.push_back({PairKey{h.owner, h.partner}, h.state});
+    // History back in, by global id, in O(entries): owners through a dense id -> local index
+    // map of the owned particles (ids are dense 0..N-1), ball-ball partners through a per-owner
+    // list that each new pair (owner a, partner b) scans.
+    const std::size_t n_owned = store_.n_owned;
+    GlobalId id_end = 0;
+    for (std::size_t i = 0; i < n_owned; ++i) id_end = std::max(id_end, store_.id[i] + 1);
+    local_of_id_.assign(static_cast<std::size_t>(id_end), -1);
+    for (std::size_t i = 0; i < n_owned; ++i)
+        local_of_id_[static_cast<std::size_t>(store_.id[i])] = static_cast<std::int32_t>(i);
+    const auto local_of = [&](GlobalId id) -> std::int32_t {
+        return id >= 0 && id < id_end ? local_of_id_[static_cast<std::size_t>(id)] : -1;
+    };
+    // wall entries to the end, then into wall_prev_ (sorted by ball, then slot)
+    const auto wall_begin = std::partition(hist.begin(), hist.end(), [](const HistoryEntry& h) {
+        return !is_wall_partner(h.partner);
+    });
+    for (auto it = wall_begin; it != hist.end(); ++it) {
+        const std::int32_t i = local_of(it->owner);
+        if (i < 0) continue; // not owned here: cannot be
+        wall_prev_.push_back({i, wall_of_partner(it->partner), it->state});
     }
-    std::sort(pair_hist.begin(), pair_hist.end(),
-              [](const auto& x, const auto& y) { return x.first < y.first; });
-    pair_state_.assign(pairs_.size(), ContactState{});
-    if (!pair_hist.empty()) {
-        for (std::size_t k = 0; k < pairs_.size(); ++k) {
-            const GlobalId ia = store_.id[static_cast<std::size_t>(pairs_.a[k])];
-            const GlobalId ib = store_.id[static_cast<std::size_t>(pairs_.b[k])];
-            const PairKey key{std::min(ia, ib), std::max(ia, ib)};
-            const auto it =
-                std::lower_bound(pair_hist.begin(), pair_hist.end(), key,
-                                 [](const auto& x, const PairKey& kk) { return x.first < kk; });
-            if (it != pair_hist.end() && it->first == key) pair_state_[k] = it->second;
+    std::sort(wall_prev_.begin(), wall_prev_.end(), [](const auto& x, const auto& y) {
+        return x.ball != y.ball ? x.ball < y.ball : x.slot < y.slot;
+    });
+    hist.erase(wall_begin, hist.end());
+
+    // ball-ball entries: per-owner rows (counting sort by the owner's local index)
+    const std::size_t n_hist = hist.size();
+    std::vector<std::int32_t> row(n_owned + 1, 0), entry(n_hist);
+    std::vector<std::int32_t> owner(n_hist);
+    for (std::size_t e = 0; e < n_hist; ++e) {
+        owner[e] = local_of(hist[e].owner);
+        if (owner[e] >= 0) ++row[static_cast<std::size_t>(owner[e]) + 1];
+    }
+    for (std::size_t i = 0; i < n_owned; ++i) row[i + 1] += row[i];
+    {
+        std::vector<std::int32_t> fill(row.begin(), row.end() - 1);
+        for (std::size_t e = 0; e < n_hist; ++e)
+            if (owner[e] >= 0)
+                entry[static_cast<std::size_t>(fill[static_cast<std::size_t>(owner[e])]++)] =
+                    static_cast<std::int32_t>(e);
+    }
+    owner = {};
+    // each pair takes its entry; target[e] = the entry's place in pair order
+    pair_slot_.assign(pairs_.size(), -1);
+    std::vector<std::int32_t> target(n_hist, -1);
+    std::int32_t live = 0;
+    for (std::size_t k = 0; k < pairs_.size(); ++k) {
+        const auto a = static_cast<std::size_t>(pairs_.a[k]);
+        const GlobalId partner = store_.id[static_cast<std::size_t>(pairs_.b[k])];
+        for (std::int32_t q = row[a]; q < row[a + 1]; ++q) {
+            const auto e = static_cast<std::size_t>(entry[static_cast<std::size_t>(q)]);
+            if (hist[e].partner == partner && target[e] < 0) {
+                target[e] = live;
+                pair_slot_[k] = live++;
+                break;
+            }
         }
     }
-    if (!wall_hist.empty()) {
-        std::vector<std::pair<GlobalId, std::size_t>> by_id(store_.n_owned);
-        for (std::size_t i = 0; i < store_.n_owned; ++i) by_id[i] = {store_.id[i], i};
-        std::sort(by_id.begin(), by_id.end());
-        for (const auto& [owner, ws] : wall_hist) {
-            const auto it = std::lower_bound(by_id.begin(), by_id.end(),
-                                             std::pair<GlobalId, std::size_t>{owner, 0});
-            if (it == by_id.end() || it->first != owner) continue; // not owned here: cannot be
-            wall_prev_.push_back({static_cast<LocalIndex>(it->second), ws.first, ws.second});
+    // entries of no listed pair (none in a run: a touching pair is always listed) go last
+    std::int32_t next = live;
+    for (auto& t : target)
+        if (t < 0) t = next++;
+    for (std::size_t e = 0; e < n_hist; ++e) // apply the permutation in place, cycle by cycle
+        while (target[e] != static_cast<std::int32_t>(e)) {
+            const auto to = static_cast<std::size_t>(target[e]);
+            std::swap(hist[e], hist[to]);
+            std::swap(target[e], target[to]);
         }
-        std::sort(wall_prev_.begin(), wall_prev_.end(), [](const auto& x, const auto& y) {
-            return x.ball != y.ball ? x.ball < y.ball : x.slot < y.slot;
-        });
-    }
+    hist.resize(static_cast<std::size_t>(live));
+    contacts_ = std::move(hist);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -448,7 +622,7 @@ EnergyState Engine::energy() const {
             const auto& table = lt.second;
             const ParticleStore& p = store_;
             for (std::size_t k = 0; k < pairs_.size(); ++k) {
-                if (pair_state_[k].steps == 0) continue;
+                if (pair_slot_[k] < 0) continue;
                 const auto a = static_cast<std::size_t>(pairs_.a[k]);
                 const auto b = static_cast<std::size_t>(pairs_.b[k]);
                 const Vec3 d = p.position[b] - p.position[a];

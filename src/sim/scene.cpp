@@ -58,6 +58,7 @@ Bookkeeping bookkeeping(const io::CaseSpec& c) {
 /// (PHYSICS.md §2: dt <= 2 sqrt(m_min/k_n)/2) is refused, naming scene.dt.
 void choose_time_step(const io::CaseSpec& c, Scene& s, Real r_min, Real v_ref) {
     s.dt_scale = contact::critical_time_scale(s.engine.law, s.m_min, r_min, v_ref);
+    s.engine.skin = c.scene.skin * r_min; // Verlet skin [m] (docs/performance.md §3)
     const std::string file = c.source.string();
     if (c.scene.dt) {
         const Real dt = *c.scene.dt;

@@ -9,7 +9,8 @@ Vec3 to_vec(const io::Real3& a);
 /// (pairs no case uses get mu = 0, e = 1: they never meet).
 contact::LawConfig law_config(const io::CaseSpec& c);
 /// Sets s.dt_scale and s.engine.dt from scene.dt or scene.dt_fraction (needs s.m_min and
-/// s.engine.law); refuses a dt above the stability limit, naming scene.dt.
+/// s.engine.law); refuses a dt above the stability limit, naming scene.dt. Also sets the Verlet
+/// skin s.engine.skin = scene.skin x r_min [m].
 void choose_time_step(const io::CaseSpec& c, Scene& s, Real r_min, Real v_ref);
 /// Which optional records the case asks for ([output]).
 Bookkeeping bookkeeping(const io::CaseSpec& c);

@@ -109,6 +109,9 @@ TEST_CASE("1 rank and N ranks give the same positions after 100 steps of a 2000-
     cfg.z_min = 0;
     cfg.z_max = 0.12;
     cfg.rebalance_every = 1;
+    // A thin Verlet skin (0.2 x the smallest radius, 0.8 r), so that the 100 steps rebuild,
+    // rebalance and migrate several times (the engine default, 0.8 r_min, rebuilds less often).
+    cfg.skin = 0.2 * 0.8 * r;
     // A 0.2 m mill with 8 square lifters turning at 2 x critical speed, its charge thrown about
     // by random initial velocities: a dense, colliding, moving bed.
     liner::MillConfig mc;

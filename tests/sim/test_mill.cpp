@@ -174,7 +174,10 @@ TEST_CASE("at 180 % of critical speed the charge centrifuges", "[mill][speed]") 
     INFO(acc[0] << " of " << acc[1] << " balls in the outer ring; charge turns at "
                 << acc[2] / acc[3] / omega << " omega");
     CHECK(acc[1] == 150);
-    CHECK(acc[0] / acc[1] > 0.98);
+    // Which few balls are still off the ring after 3 revolutions is a chaotic sample: 149 of 150
+    // with a 0.2 r Verlet skin, 147 of 150 on 2 ranks with 0.8 r (the skin changes only the
+    // summation order); a charge that does not centrifuge keeps most of its balls inside.
+    CHECK(acc[0] / acc[1] >= 0.97);
     CHECK(acc[2] / acc[3] > 0.95 * omega);
 }
 

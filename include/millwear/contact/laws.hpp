@@ -23,11 +23,18 @@ enum class Model { linear, hertz };
 enum class Tensile { clamp, allow };
 
 /// The whole contract of a contact law: per-pair Params, a noexcept evaluate() returning force and
-/// dissipation split, and the stored energies.
+/// dissipation split, the stored energies, and the same evaluate() split in two: coef() (what
+/// depends only on the two bodies and dt, computed once per pair class) and evaluate(Coef, ...)
+/// (per contact and step). Both ways give bitwise the same result.
 template <class L>
 concept ContactLaw = requires(const L law, const typename L::Params& p, const ContactFrame& c,
-                              ContactState& s, const ContactState& cs, Real dt) {
+                              ContactState& s, const ContactState& cs, Real dt,
+                              const typename L::Coef& k) {
     { law.evaluate(p, c, s, dt) }
+    noexcept->std::same_as<ContactResult>;
+    { law.coef(p, c.r_eff, c.m_eff, dt) }
+    noexcept->std::same_as<typename L::Coef>;
+    { law.evaluate(k, c.normal, c.overlap, c.v_rel, s, dt) }
     noexcept->std::same_as<ContactResult>;
     { law.stored_energy(p, c, cs) }
     noexcept->std::same_as<Real>;
@@ -154,19 +161,40 @@ struct LinearLaw {
     };
     Tensile tensile = Tensile::clamp;
 
-    ContactResult evaluate(const Params& p, const ContactFrame& c, ContactState& s,
-                           Real dt) const noexcept {
-        const Vec3& n = c.normal;
-        const Real v_n = c.v_rel.dot(n);
-        const Vec3 v_t = c.v_rel - v_n * n;
-        const Real sqrt_m = std::sqrt(c.m_eff);
-        const Real kick = dt / (2 * c.m_eff);
-        const auto np =
-            detail::normal_part(p.k_n * c.overlap, p.damp_n * sqrt_m, v_n, tensile, dt, kick);
-        const auto tp =
-            detail::tangential_part(p.k_t, p.damp_t * sqrt_m, p.mu * std::max(np.f_n, Real(0)), n,
-                                    v_t, s, dt, Real(3.5) * kick);
+    /// What evaluate() needs of one pair of bodies that does not change while they touch:
+    /// everything that depends only on their radii, masses, materials and dt. A driver computes it
+    /// once per pair class (engine: per pair of ball classes at a rebuild) instead of per contact.
+    struct Coef {
+        Real k_n = 0;    ///< [N/m]
+        Real k_t = 0;    ///< [N/m]
+        Real c_n = 0;    ///< C_n = damp_n sqrt(m*) [N s/m]
+        Real c_t = 0;    ///< C_t = damp_t sqrt(m*) [N s/m]
+        Real mu = 0;     ///< [-]
+        Real kick = 0;   ///< dt / (2 m*) [s/kg]
+        Real kick_t = 0; ///< 7/2 dt / (2 m*) [s/kg]
+    };
+    /// The Coef of a pair with effective radius r_eff [m] (unused by this law) and mass m_eff [kg].
+    [[gnu::always_inline]] Coef coef(const Params& p, Real /*r_eff*/, Real m_eff,
+                                     Real dt) const noexcept {
+        const Real sqrt_m = std::sqrt(m_eff);
+        const Real kick = dt / (2 * m_eff);
+        return {p.k_n, p.k_t, p.damp_n * sqrt_m, p.damp_t * sqrt_m, p.mu, kick, Real(3.5) * kick};
+    }
+    /// The law with its pair constants precomputed (the hot kernel of the ball-ball loop): unit
+    /// normal n, overlap delta [m], contact-point relative velocity v_rel [m/s] (frame.hpp).
+    [[gnu::always_inline]] ContactResult evaluate(const Coef& k, const Vec3& n, Real overlap,
+                                                  const Vec3& v_rel, ContactState& s,
+                                                  Real dt) const noexcept {
+        const Real v_n = v_rel.dot(n);
+        const Vec3 v_t = v_rel - v_n * n;
+        const auto np = detail::normal_part(k.k_n * overlap, k.c_n, v_n, tensile, dt, k.kick);
+        const auto tp = detail::tangential_part(k.k_t, k.c_t, k.mu * std::max(np.f_n, Real(0)), n,
+                                                v_t, s, dt, k.kick_t);
         return detail::finish(n, np, tp, s);
+    }
+    [[gnu::always_inline]] ContactResult evaluate(const Params& p, const ContactFrame& c,
+                                                  ContactState& s, Real dt) const noexcept {
+        return evaluate(coef(p, c.r_eff, c.m_eff, dt), c.normal, c.overlap, c.v_rel, s, dt);
     }
     /// Normal elastic energy U_n = k_n delta^2 / 2 [J]: with the booked d_spring, the stored energy
     /// to use in an energy closure (docs/contact.md §7).
@@ -200,22 +228,42 @@ struct HertzMindlinLaw {
     };
     Tensile tensile = Tensile::clamp;
 
-    ContactResult evaluate(const Params& p, const ContactFrame& c, ContactState& s,
-                           Real dt) const noexcept {
-        const Vec3& n = c.normal;
-        const Real v_n = c.v_rel.dot(n);
-        const Vec3 v_t = c.v_rel - v_n * n;
-        const Real a = std::sqrt(c.r_eff * c.overlap); // contact radius [m]
-        const Real s_n = 2 * p.e_star * a;
-        const Real s_t = 8 * p.g_star * a;
-        const Real c_n = p.damp * std::sqrt(s_n * c.m_eff);
-        const Real kick = dt / (2 * c.m_eff);
+    /// Per-pair constants (see LinearLaw::Coef); the stiffnesses depend on the overlap and stay
+    /// in evaluate().
+    struct Coef {
+        Real e_star = 0;  ///< [Pa]
+        Real g_star = 0;  ///< [Pa]
+        Real damp = 0;    ///< [-]
+        Real t_ratio = 0; ///< [-]
+        Real mu = 0;      ///< [-]
+        Real r_eff = 0;   ///< R* [m]
+        Real m_eff = 0;   ///< m* [kg]
+        Real kick = 0;    ///< dt / (2 m*) [s/kg]
+        Real kick_t = 0;  ///< 7/2 dt / (2 m*) [s/kg]
+    };
+    [[gnu::always_inline]] Coef coef(const Params& p, Real r_eff, Real m_eff,
+                                     Real dt) const noexcept {
+        const Real kick = dt / (2 * m_eff);
+        return {p.e_star, p.g_star, p.damp, p.t_ratio, p.mu, r_eff, m_eff, kick, Real(3.5) * kick};
+    }
+    [[gnu::always_inline]] ContactResult evaluate(const Coef& k, const Vec3& n, Real overlap,
+                                                  const Vec3& v_rel, ContactState& s,
+                                                  Real dt) const noexcept {
+        const Real v_n = v_rel.dot(n);
+        const Vec3 v_t = v_rel - v_n * n;
+        const Real a = std::sqrt(k.r_eff * overlap); // contact radius [m]
+        const Real s_n = 2 * k.e_star * a;
+        const Real s_t = 8 * k.g_star * a;
+        const Real c_n = k.damp * std::sqrt(s_n * k.m_eff);
         const auto np =
-            detail::normal_part(Real(2) / 3 * s_n * c.overlap, c_n, v_n, tensile, dt, kick);
-        const auto tp =
-            detail::tangential_part(s_t, p.t_ratio * c_n, p.mu * std::max(np.f_n, Real(0)), n, v_t,
-                                    s, dt, Real(3.5) * kick);
+            detail::normal_part(Real(2) / 3 * s_n * overlap, c_n, v_n, tensile, dt, k.kick);
+        const auto tp = detail::tangential_part(
+            s_t, k.t_ratio * c_n, k.mu * std::max(np.f_n, Real(0)), n, v_t, s, dt, k.kick_t);
         return detail::finish(n, np, tp, s);
+    }
+    [[gnu::always_inline]] ContactResult evaluate(const Params& p, const ContactFrame& c,
+                                                  ContactState& s, Real dt) const noexcept {
+        return evaluate(coef(p, c.r_eff, c.m_eff, dt), c.normal, c.overlap, c.v_rel, s, dt);
     }
     /// Normal elastic energy U_n = 8/15 E* sqrt(R*) delta^{5/2} [J] (see LinearLaw::normal_energy).
     Real normal_energy(const Params& p, const ContactFrame& c) const noexcept {

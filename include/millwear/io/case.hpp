@@ -39,6 +39,7 @@ struct SceneSpec {
     Real3 gravity{0.0, -9.81, 0.0};    ///< gravitational acceleration [m/s^2]
     std::optional<Real> dt;            ///< explicit time step [s]; excludes dt_fraction
     Real dt_fraction = 0.1;            ///< dt = dt_fraction * 2 sqrt(m_min/k_n), in (0, 0.5] [-]
+    Real skin = 0.8;                   ///< Verlet skin / smallest ball radius, in (0, 4] [-]
     std::optional<Real> duration;      ///< simulated time of a generic scene [s]
     std::optional<std::int64_t> steps; ///< number of steps of a generic scene (excludes duration)
 };

@@ -32,6 +32,11 @@ public:
     const std::vector<LocalIndex>& entries() const noexcept { return entries_; }
     /// Linear cell of every particle as of the last build.
     const std::vector<std::int64_t>& cell_of_particle() const noexcept { return cell_; }
+    /// Heap bytes held (capacities).
+    std::size_t memory_bytes() const noexcept {
+        return start_.capacity() * sizeof(std::size_t) + entries_.capacity() * sizeof(LocalIndex) +
+               cell_.capacity() * sizeof(std::int64_t);
+    }
 
 private:
     Real h_ = 0;

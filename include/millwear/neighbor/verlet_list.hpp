@@ -37,6 +37,11 @@ public:
     /// Positions of the owned particles when the list was built (interleaved), for checkpoints.
     const std::vector<Real>& reference_positions() const noexcept { return ref_; }
     const CellList& cells() const noexcept { return cells_; }
+    /// Heap bytes of the reference positions, the packed copy and the cell list (capacities).
+    std::size_t memory_bytes() const noexcept {
+        return ref_.capacity() * sizeof(Real) + packed_.capacity() * sizeof(Packed) +
+               cells_.memory_bytes();
+    }
 
 private:
     Real skin_ = 0;

@@ -46,9 +46,12 @@ public:
     /// is outside this slab to its owner with all its fields (for_each_field) and the history
     /// entries whose owner is that particle; appends what arrives. Order afterwards: particles that
     /// stayed keep their relative order, arrivals follow sorted by id; `history` is sorted by
-    /// (owner, partner). A history entry whose owner is not an owned particle here stays here.
+    /// (owner, partner), or with `sort_history = false` (a caller that looks entries up by id,
+    /// as the engine) holds the entries that stayed in their order, then the arrivals in rank
+    /// order. A history entry whose owner is not an owned particle here stays here.
     /// Collective. Throws RunFailure for a non-finite position.
-    MigrationStats migrate(ParticleStore& store, std::vector<HistoryEntry>& history);
+    MigrationStats migrate(ParticleStore& store, std::vector<HistoryEntry>& history,
+                           bool sort_history = true);
 
     /// Drops existing ghosts, then appends as ghosts copies of every owned particle within
     /// `cutoff` [m] (distance in z to the slab, <= cutoff) of another rank's slab (every such rank,

@@ -16,6 +16,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <variant>
 #include <vector>
 
 namespace mw::sim {
@@ -33,7 +34,7 @@ struct EngineConfig {
     contact::LawConfig law;           ///< contact model and per-pair parameters
     Vec3 gravity = Vec3(0, -9.81, 0); ///< [m/s^2]
     Real dt = 0;                      ///< time step [s]
-    Real skin = 0;                    ///< Verlet skin [m]; 0: 0.1 x the smallest diameter
+    Real skin = 0;                    ///< Verlet skin [m]; 0: 0.8 x the smallest radius
     Real z_min = 0, z_max = 0;        ///< axial extent of the slab decomposition [m]
     int rebalance_every = 20;         ///< rebuilds between slab rebalances (0 = never)
     int sort_every = 10;              ///< rebuilds between spatial sorts (0 = never)
@@ -126,6 +127,8 @@ private:
     void rebuild_with(std::vector<HistoryEntry> hist, bool reorganise = true);
     void compute_forces();
     template <class Law, class Table> void pair_forces(const Law& law, const Table& table);
+    template <bool ByClass, class Law, class Table>
+    void pair_loop(const Law& law, const Table& table);
     template <class Law, class Table, class WallSet>
     void wall_forces(const Law& law, const Table& table, const WallSet& walls);
     void check_health();
@@ -139,7 +142,43 @@ private:
     ParticleStore store_;
     neighbor::VerletList verlet_;
     neighbor::PairList pairs_;
-    std::vector<ContactState> pair_state_; ///< aligned with pairs_
+    /// Aligned with pairs_: the index in contacts_ of the pair's live contact, -1 while the two
+    /// balls do not touch (about half of the listed pairs), which then cost no state at all.
+    std::vector<std::int32_t> pair_slot_;
+    /// Live ball-ball contacts in rank-independent form (owner = smaller id): this is the history
+    /// that migrate() moves at a rebuild, so a rebuild copies no contact state. A contact that
+    /// ends leaves its entry to free_slots_ for the next one; a rebuild compacts the array into
+    /// pair order.
+    std::vector<HistoryEntry> contacts_;
+    std::vector<std::int32_t> free_slots_;
+    std::vector<std::int32_t> touching_; ///< scratch of the pair loop: touching pairs this step
+
+    /// Ball classes: distinct (radius, mass, material); a charge has a few (its size classes),
+    /// so the constants of every pair of classes are precomputed once (pair_coef_) instead of
+    /// per contact and step. Above max_classes the pair loop computes them per contact.
+    struct BallClass {
+        Real radius, mass;
+        TypeId material;
+    };
+    static constexpr std::size_t max_classes = 64;
+    std::vector<BallClass> classes_;
+    std::vector<std::uint8_t> class_of_; ///< per local particle (owned and ghosts), at rebuild
+    bool class_table_ = false;           ///< every local particle has a class
+    /// Per pair of classes (row-major): the law's Coef and the pair geometry.
+    template <class Law> struct PairCoef {
+        typename Law::Coef law;
+        Real r_a = 0, r_b = 0; ///< radii [m]
+        Real rsum2 = 0;        ///< (r_a + r_b)^2 [m^2]
+        Real rsum = 0;         ///< [m]
+        Real inv_rmin = 0;     ///< 1 / min(r_a, r_b) [1/m]
+    };
+    std::variant<std::vector<PairCoef<contact::LinearLaw>>,
+                 std::vector<PairCoef<contact::HertzMindlinLaw>>>
+        pair_coef_;
+    /// Classify the local particles (after a rebuild) and refresh pair_coef_ for new classes.
+    void classify();
+    /// Local index of each global id present on this rank (-1 absent), rebuilt at a rebuild.
+    std::vector<std::int32_t> local_of_id_;
 
     struct WallRecord {
         LocalIndex ball;
