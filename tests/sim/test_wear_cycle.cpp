@@ -1,5 +1,6 @@
 // The wear cycle of `millwear run` (issue 5): every step's heights, V and V' are recorded, the
 // lifter only loses material, the cycle resumes at a wear-step boundary bit for bit.
+#define CATCH_CONFIG_EXTERNAL_INTERFACES // for the PETSc listener (one session per test run)
 #include "millwear/io/case.hpp"
 #include "millwear/optimise/solve.hpp"
 #include "millwear/output/h5file.hpp"
@@ -9,6 +10,7 @@
 #include <catch2/catch.hpp>
 #include <mpi.h>
 
+#include "../optimise/petsc_listener.hpp"
 #include "profile_solver.hpp"
 #include <filesystem>
 
@@ -43,7 +45,6 @@ TEST_CASE("the wear cycle records every step and the lifter only loses material;
     int rank = 0, size = 1;
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
     MPI_Comm_size(MPI_COMM_WORLD, &size);
-    optimise::PetscSession petsc(MPI_COMM_WORLD);
     const io::CaseSpec c = tiny_wear_case();
     sim::RunOptions opt;
     opt.progress = false;
@@ -118,7 +119,6 @@ std::vector<Real> deep_wear(const liner::LifterGrid& g) {
 TEST_CASE("the cycle's profile update keeps end nodes on the shell and lets interior nodes go "
           "below 0, in 2D, 3D vertical and 3D radial",
           "[wear][cycle]") {
-    optimise::PetscSession petsc(MPI_COMM_WORLD);
     io::ObjectiveSpec obj;
     for (auto [disc, axial] : {std::pair{liner::Discretisation::vertical, 1},
                                std::pair{liner::Discretisation::vertical, 3},
