@@ -111,8 +111,9 @@ int main(int argc, char** argv) {
                     usage("--book takes none or a comma list of facets, balls, lifters, spectra");
             }
         }
-        sim::Engine eng(MPI_COMM_WORLD, scene.engine, std::move(scene.walls), scene.particles);
-        scene.particles = {}; // the engine holds its own copy (as sim::run_case should)
+        // the engine frees the particle list once the balls are in its store
+        sim::Engine eng(MPI_COMM_WORLD, scene.engine, std::move(scene.walls),
+                        std::move(scene.particles));
         eng.run(settle);
         eng.set_recording(record);
         const Real torque_time0 = eng.ledger().rec_torque_time, time0 = eng.ledger().rec_time;

@@ -5,31 +5,39 @@
 # f = 80: power (|P - P_ref| / P_ref), toe and shoulder [deg], the cell energy map (impact +
 # abrasion per lifter cell, mean over lifters: ||E - E_ref||_2 / ||E_ref||_2), beside the step
 # loop time per revolution (wall_seconds / (SETTLE + RECORD)).
-# usage: bench/scripts/dt_error.sh [SETTLE [RECORD [F...]]]   (default 0.5 0.25 80 40 20 10 5)
+# A run spec is F or F@KEY=VALUE (one --set on top of dt = t_c/F), e.g. 10@scene.skin=0.2 (the
+# Verlet skin: no physics, only the summation order) or 10@charge.seed=2 (another insertion: the
+# chaotic spread of the same physics, i.e. the noise floor of every error in the table).
+# usage: bench/scripts/dt_error.sh [SETTLE [RECORD [SPEC...]]]
+#   (default 0.5 0.25 80 40 20 10 5 10@charge.seed=2 10@scene.skin=0.2 10@scene.skin=1.6)
 # writes bench/results/dt_error.csv and bench/results/dt_error.txt
 source "$(dirname "$0")/common.sh"
 SETTLE=${1:-0.5}
 RECORD=${2:-0.25}
 shift $(($# > 2 ? 2 : $#))
 FS=("$@")
-[ ${#FS[@]} -eq 0 ] && FS=(80 40 20 10 5)
+[ ${#FS[@]} -eq 0 ] && FS=(80 40 20 10 5 10@charge.seed=2 10@scene.skin=0.2 10@scene.skin=1.6)
 CASE="$REPO/cases/moys2001/mill60.toml"
 CSV="$RESULTS/dt_error.csv"
 bench_build
 csv_init "$CSV" "f,dt_s,settle_rev,record_rev,n_steps,wall_seconds,seconds_per_revolution,power_W,toe_deg,shoulder_deg,file"
-for f in "${FS[@]}"; do
-    out="$WORK/dt_f$f.h5"
+for spec in "${FS[@]}"; do
+    f=${spec%%@*}
+    extra=()
+    [ "$spec" != "$f" ] && extra=(--set "${spec#*@}")
+    tag=$(tr -c 'A-Za-z0-9.=\n' _ <<<"$spec")
+    out="$WORK/dt_f$tag.h5"
     l0=$(load1)
     "$MILLWEAR" run "$CASE" -o "$out" --set scene.dt_fraction="$("$PY" -c "print(1/$f)")" \
         --set run.settle_revolutions="$SETTLE" --set run.record_revolutions="$RECORD" \
-        --set output.xdmf=false 2>"$WORK/dt_f$f.log"
+        --set output.xdmf=false "${extra[@]}" 2>"$WORK/dt_f$tag.log"
     read -r dt n wall p toe sh <<<"$("$PY" -c "
 import h5py,sys
 s=h5py.File(sys.argv[1],'r')['/summary'].attrs
 print(s['dt_s'], s['n_steps'], s['wall_seconds'], s['power_W'], s['toe_deg'], s['shoulder_deg'])" "$out")"
     spr=$("$PY" -c "print('%.4g' % ($wall / ($SETTLE + $RECORD)))")
-    echo "$(row_prefix "$l0"),$f,$dt,$SETTLE,$RECORD,$n,$wall,$spr,$p,$toe,$sh,$out" >>"$CSV"
-    echo "f=$f: $spr s/rev, P = $p W, toe $toe, shoulder $sh"
+    echo "$(row_prefix "$l0"),$spec,$dt,$SETTLE,$RECORD,$n,$wall,$spr,$p,$toe,$sh,$out" >>"$CSV"
+    echo "f=$spec: $spr s/rev, P = $p W, toe $toe, shoulder $sh"
 done
 "$PY" - "$CSV" >"$RESULTS/dt_error.txt" <<'PYEOF'
 import csv, sys
@@ -38,15 +46,18 @@ import numpy as np
 rows = list(csv.DictReader(open(sys.argv[1])))
 last = {}
 for r in rows:
-    last[int(r["f"])] = r
+    last[r["f"]] = r
 def cells(path):
     with h5py.File(path, "r") as f:
         return np.asarray(f["/cells/impact_energy"]) + np.asarray(f["/cells/abrasion_energy"])
-ref = last.get(80)
+ref = last.get("80")
 print("Run time against error, Moys mill 60 % critical (latest rows of dt_error.csv); reference f = 80")
-print("%4s %11s %10s %9s %9s %10s %10s %9s  %s" % ("f", "dt [s]", "s/rev", "P [W]", "dP/P", "d toe", "d shoulder", "cell L2", "load, commit, date"))
+print("%-20s %11s %10s %9s %9s %10s %10s %9s  %s" % ("f", "dt [s]", "s/rev", "P [W]", "dP/P", "d toe", "d shoulder", "cell L2", "load, commit, date"))
 E0 = cells(ref["file"]) if ref else None
-for f, r in sorted(last.items()):
+def order(item):
+    f = item[0].split("@")
+    return (len(f) > 1, -float(f[0]), item[0])
+for f, r in sorted(last.items(), key=order):
     if ref:
         dp = abs(float(r["power_W"]) - float(ref["power_W"])) / abs(float(ref["power_W"]))
         dtoe = float(r["toe_deg"]) - float(ref["toe_deg"])
@@ -55,7 +66,7 @@ for f, r in sorted(last.items()):
         l2 = np.linalg.norm(E - E0) / np.linalg.norm(E0)
     else:
         dp = dtoe = dsh = l2 = float("nan")
-    print("%4d %11.4g %10s %9.4g %9.3f %10.2f %10.2f %9.3f  %s/%s, %s, %s" % (f, float(r["dt_s"]), r["seconds_per_revolution"],
+    print("%-20s %11.4g %10s %9.4g %9.3f %10.2f %10.2f %9.3f  %s/%s, %s, %s" % (f, float(r["dt_s"]), r["seconds_per_revolution"],
           float(r["power_W"]), dp, dtoe, dsh, l2, r["loadavg_1m_before"], r["loadavg_1m_after"], r["commit"], r["date_utc"]))
 PYEOF
 cat "$RESULTS/dt_error.txt"

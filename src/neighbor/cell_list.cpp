@@ -44,7 +44,7 @@ void CellList::build(const Field3& position, std::size_t n, Real cell_size) {
     }
     const auto nc = static_cast<std::size_t>(dims_[0] * dims_[1] * dims_[2]);
     start_.assign(nc + 1, 0);
-    cell_.resize(n);
+    std::vector<std::int64_t> cell_(n); // linear cell of every particle (this build only)
     entries_.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
         const auto c = cell_of(x + 3 * i);

@@ -25,58 +25,77 @@ void VerletList::build(const ParticleStore& s, Real skin, PairList& out) {
     packed_.resize(n);
     for (std::size_t e = 0; e < n; ++e) {
         const auto i = static_cast<std::size_t>(entries[e]);
-        packed_[e] = {x[3 * i],    x[3 * i + 1], x[3 * i + 2],
-                      s.radius[i], s.id[i],      static_cast<LocalIndex>(i),
-                      i < n_owned};
+        packed_[e] = {x[3 * i], x[3 * i + 1], x[3 * i + 2], s.radius[i],
+                      static_cast<LocalIndex>(i)};
     }
     // Half stencil: every unordered pair is tested once, from the cell that comes first in
     // z-major order (same cell with f > e, the +x cell, the +y row, the three +z rows). A hit is
     // listed as (smaller id, larger id) if the smaller-id particle is owned (the pair rule), which
     // also drops ghost-ghost pairs.
     const auto dims = cells_.dims();
-    const auto test_range = [&](const Packed& pi, std::size_t f0, std::size_t f1) {
-        for (std::size_t f = f0; f < f1; ++f) {
-            const Packed& pj = packed_[f];
-            const Real dx = pj.x - pi.x, dy = pj.y - pi.y, dz = pj.z - pi.z;
-            const Real cut = pi.r + pj.r + skin;
-            if (dx * dx + dy * dy + dz * dz < cut * cut) {
-                const bool i_lo = pi.id < pj.id;
-                const Packed& lo = i_lo ? pi : pj;
-                const Packed& hi = i_lo ? pj : pi;
-                if (lo.owned) {
-                    out.a.push_back(lo.index);
-                    out.b.push_back(hi.index);
+    // sweep(hit) calls hit(lo, hi) for every listed pair in list order.
+    const auto sweep = [&](auto&& hit) {
+        const auto test_range = [&](const Packed& pi, std::size_t f0, std::size_t f1) {
+            for (std::size_t f = f0; f < f1; ++f) {
+                const Packed& pj = packed_[f];
+                const Real dx = pj.x - pi.x, dy = pj.y - pi.y, dz = pj.z - pi.z;
+                const Real cut = pi.r + pj.r + skin;
+                if (dx * dx + dy * dy + dz * dz < cut * cut) {
+                    const auto ii = static_cast<std::size_t>(pi.index);
+                    const auto jj = static_cast<std::size_t>(pj.index);
+                    const bool i_lo = s.id[ii] < s.id[jj];
+                    if ((i_lo ? ii : jj) < n_owned)
+                        i_lo ? hit(pi.index, pj.index) : hit(pj.index, pi.index);
                 }
             }
-        }
+        };
+        for (std::int64_t cz = 0; cz < dims[2]; ++cz)
+            for (std::int64_t cy = 0; cy < dims[1]; ++cy)
+                for (std::int64_t cx = 0; cx < dims[0]; ++cx) {
+                    const std::int64_t c = cells_.linear(cx, cy, cz);
+                    const std::size_t h0 = cells_.begin(c), h1 = cells_.begin(c + 1);
+                    if (h0 == h1) continue;
+                    const std::int64_t x0 = std::max<std::int64_t>(cx - 1, 0);
+                    const std::int64_t x1 = std::min(cx + 1, dims[0] - 1);
+                    // the x-neighbours of one (y, z) row are one contiguous range in cell order
+                    const auto row = [&](std::int64_t iy, std::int64_t iz) {
+                        return std::pair{cells_.begin(cells_.linear(x0, iy, iz)),
+                                         cells_.begin(cells_.linear(x1, iy, iz) + 1)};
+                    };
+                    std::pair<std::size_t, std::size_t> rows[4];
+                    int n_rows = 0;
+                    if (cy + 1 < dims[1]) rows[n_rows++] = row(cy + 1, cz);
+                    if (cz + 1 < dims[2])
+                        for (std::int64_t iy = std::max<std::int64_t>(cy - 1, 0);
+                             iy <= std::min(cy + 1, dims[1] - 1); ++iy)
+                            rows[n_rows++] = row(iy, cz + 1);
+                    const std::size_t own_end = cells_.begin(cells_.linear(x1, cy, cz) + 1);
+                    for (std::size_t e = h0; e < h1; ++e) {
+                        const Packed& pi = packed_[e];
+                        test_range(pi, e + 1, own_end); // rest of this cell and the +x cell
+                        for (int k = 0; k < n_rows; ++k)
+                            test_range(pi, rows[k].first, rows[k].second);
+                    }
+                }
     };
-    for (std::int64_t cz = 0; cz < dims[2]; ++cz)
-        for (std::int64_t cy = 0; cy < dims[1]; ++cy)
-            for (std::int64_t cx = 0; cx < dims[0]; ++cx) {
-                const std::int64_t c = cells_.linear(cx, cy, cz);
-                const std::size_t h0 = cells_.begin(c), h1 = cells_.begin(c + 1);
-                if (h0 == h1) continue;
-                const std::int64_t x0 = std::max<std::int64_t>(cx - 1, 0);
-                const std::int64_t x1 = std::min(cx + 1, dims[0] - 1);
-                // the x-neighbours of one (y, z) row are one contiguous range in cell order
-                const auto row = [&](std::int64_t iy, std::int64_t iz) {
-                    return std::pair{cells_.begin(cells_.linear(x0, iy, iz)),
-                                     cells_.begin(cells_.linear(x1, iy, iz) + 1)};
-                };
-                std::pair<std::size_t, std::size_t> rows[4];
-                int n_rows = 0;
-                if (cy + 1 < dims[1]) rows[n_rows++] = row(cy + 1, cz);
-                if (cz + 1 < dims[2])
-                    for (std::int64_t iy = std::max<std::int64_t>(cy - 1, 0);
-                         iy <= std::min(cy + 1, dims[1] - 1); ++iy)
-                        rows[n_rows++] = row(iy, cz + 1);
-                const std::size_t own_end = cells_.begin(cells_.linear(x1, cy, cz) + 1);
-                for (std::size_t e = h0; e < h1; ++e) {
-                    const Packed& pi = packed_[e];
-                    test_range(pi, e + 1, own_end); // rest of this cell and the +x cell
-                    for (int k = 0; k < n_rows; ++k) test_range(pi, rows[k].first, rows[k].second);
-                }
-            }
+    // The pair arrays are the largest of a run: the first build counts before it allocates
+    // (exact size), later builds reuse the capacity and grow by 1/4 (a vector doubles).
+    if (out.a.capacity() == 0) {
+        std::size_t count = 0;
+        sweep([&](LocalIndex, LocalIndex) { ++count; });
+        out.a.reserve(count + count / 16);
+        out.b.reserve(count + count / 16);
+    }
+    sweep([&](LocalIndex lo, LocalIndex hi) {
+        if (out.a.size() == out.a.capacity()) {
+            const std::size_t cap = out.a.size() + out.a.size() / 4 + 1024;
+            out.a.reserve(cap);
+            out.b.reserve(cap);
+        }
+        out.a.push_back(lo);
+        out.b.push_back(hi);
+    });
+    std::vector<Packed>().swap(packed_); // not needed between builds
     n_ref_ = n_owned;
     ref_.assign(x, x + 3 * n_owned);
 }

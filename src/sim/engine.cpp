@@ -25,9 +25,17 @@ Real max_radius(const std::vector<ParticleInit>& init) {
     return r;
 }
 
+/// Resize v to n; when it must grow, to 1/8 more than n (a vector's own growth doubles: up to
+/// 2x the memory of the largest per-pair arrays).
+template <class T> void grow(std::vector<T>& v, std::size_t n) {
+    if (n > v.capacity()) v.reserve(n + n / 8);
+    v.resize(n);
+}
+
 } // namespace
 
-Engine::Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<ParticleInit>& init)
+Engine::Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<ParticleInit>& init,
+               std::vector<ParticleInit>* consume)
     : comm_(comm)
     , cfg_(std::move(cfg))
     , law_(contact::make_law(cfg_.law))
@@ -42,6 +50,9 @@ Engine::Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<P
     cutoff_ = 2 * r_max + cfg_.skin;
 
     const std::size_t n_mat = cfg_.law.materials.size();
+    std::size_t mine = 0;
+    for (const auto& p : init) mine += decomp_.owner_of(p.position.z()) == decomp_.rank() ? 1 : 0;
+    reserve(store_, mine);
     for (std::size_t k = 0; k < init.size(); ++k) {
         const auto& p = init[k];
         if (p.material >= n_mat)
@@ -54,6 +65,7 @@ Engine::Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<P
                       p.velocity, p.omega);
     }
     store_.n_owned = store_.size();
+    if (consume != nullptr) std::vector<ParticleInit>().swap(*consume); // frees `init`
     ledger_.init(cfg_.book, walls_.n_facets(), walls_.n_lifters());
     rebuild();
     compute_forces(); // forces at t = 0 for the first half step
@@ -80,8 +92,7 @@ std::size_t Engine::memory_bytes() const noexcept {
     b += pair_slot_.capacity() * sizeof(std::int32_t);
     b +=
         contacts_.capacity() * sizeof(HistoryEntry) + free_slots_.capacity() * sizeof(std::int32_t);
-    b += class_of_.capacity() +
-         (local_of_id_.capacity() + touching_.capacity()) * sizeof(std::int32_t);
+    b += class_of_.capacity() + local_of_id_.capacity() * sizeof(std::int32_t);
     b += verlet_.memory_bytes();
     b += (wall_prev_.capacity() + wall_next_.capacity()) * sizeof(WallRecord);
     return b;
@@ -181,51 +192,34 @@ void Engine::pair_loop(const Law& law, const Table& table) {
     const LocalIndex* pb = pairs_.b.data();
     std::int32_t* slot = pair_slot_.data();
     const std::size_t np = pairs_.size();
-    // Pass 1, over every listed pair: which pairs touch. Branch-free (a touching pair is
-    // written to the list and the cursor advances by the test's result), so the half of the
-    // list that does not touch costs no mispredicted branch; only an ending contact branches.
-    touching_.resize(np);
-    std::int32_t* list = touching_.data();
-    std::size_t n_touch = 0;
     for (std::size_t k = 0; k < np; ++k) {
         const auto a = static_cast<std::size_t>(pa[k]);
         const auto b = static_cast<std::size_t>(pb[k]);
-        const Real dx = x[3 * b] - x[3 * a], dy = x[3 * b + 1] - x[3 * a + 1],
-                   dz = x[3 * b + 2] - x[3 * a + 2];
-        Real rsum2;
-        if constexpr (ByClass) {
-            rsum2 = coefs[cls[a] * n_cls + cls[b]].rsum2;
-        } else {
-            const Real rsum = p.radius[a] + p.radius[b];
-            rsum2 = rsum * rsum;
-        }
-        const bool touch = dx * dx + dy * dy + dz * dz < rsum2;
-        list[n_touch] = static_cast<std::int32_t>(k);
-        n_touch += touch ? 1 : 0;
-        if (!touch && slot[k] >= 0) [[unlikely]] { // a collision event ended
-            const std::int32_t s = slot[k];
-            ContactState& st = contacts_[static_cast<std::size_t>(s)].state;
-            if (spectra) {
-                ledger_.spectrum_ball_ball.add(st.impact);
-                ++ledger_.events_ball_ball;
-            }
-            st = ContactState{};
-            free_slots_.push_back(s);
-            slot[k] = -1;
-        }
-    }
-    // Pass 2, over the touching pairs in list order (the force sums keep the pair order).
-    for (std::size_t m = 0; m < n_touch; ++m) {
-        const auto k = static_cast<std::size_t>(list[m]);
-        const auto a = static_cast<std::size_t>(pa[k]);
-        const auto b = static_cast<std::size_t>(pb[k]);
         const Vec3 d = Eigen::Map<const Vec3>(x + 3 * b) - Eigen::Map<const Vec3>(x + 3 * a);
-        const Real dist2 = d.x() * d.x() + d.y() * d.y() + d.z() * d.z(); // as in pass 1
+        const Real dist2 = d.squaredNorm();
         Coef own;
         const Coef* c = &own;
-        if constexpr (ByClass)
+        if constexpr (ByClass) {
             c = &coefs[cls[a] * n_cls + cls[b]];
-        else
+        } else {
+            own.rsum = p.radius[a] + p.radius[b];
+            own.rsum2 = own.rsum * own.rsum;
+        }
+        if (dist2 >= c->rsum2) {
+            const std::int32_t s = slot[k];
+            if (s >= 0) { // a collision event ended
+                ContactState& st = contacts_[static_cast<std::size_t>(s)].state;
+                if (spectra) {
+                    ledger_.spectrum_ball_ball.add(st.impact);
+                    ++ledger_.events_ball_ball;
+                }
+                st = ContactState{};
+                free_slots_.push_back(s);
+                slot[k] = -1;
+            }
+            continue;
+        }
+        if constexpr (!ByClass)
             own = make_pair_coef<Coef>(law, table, p.radius[a], p.radius[b], p.mass[a], p.mass[b],
                                        p.material[a], p.material[b], dt);
         std::int32_t s = slot[k];
@@ -533,9 +527,6 @@ void Engine::rebuild_with(std::vector<HistoryEntry> hist, bool reorganise) {
         neighbor::apply_permutation(store_, neighbor::spatial_sort(store_, cutoff_));
 
     halo_.emplace(decomp_.build_halo(store_, cutoff_));
-    const std::size_t listed = pairs_.size();
-    pairs_.a.reserve(listed + listed / 8); // the list grows little between rebuilds
-    pairs_.b.reserve(listed + listed / 8);
     verlet_.build(store_, cfg_.skin, pairs_);
     ++rebuilds_;
     classify();
@@ -584,7 +575,8 @@ void Engine::rebuild_with(std::vector<HistoryEntry> hist, bool reorganise) {
     }
     owner = {};
     // each pair takes its entry; target[e] = the entry's place in pair order
-    pair_slot_.assign(pairs_.size(), -1);
+    grow(pair_slot_, pairs_.size());
+    std::fill(pair_slot_.begin(), pair_slot_.end(), -1);
     std::vector<std::int32_t> target(n_hist, -1);
     std::int32_t live = 0;
     for (std::size_t k = 0; k < pairs_.size(); ++k) {

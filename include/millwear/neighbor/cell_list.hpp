@@ -30,12 +30,9 @@ public:
     /// Particles of cell c are entries()[begin(c) .. begin(c+1)), ascending index.
     std::size_t begin(std::int64_t c) const noexcept { return start_[static_cast<std::size_t>(c)]; }
     const std::vector<LocalIndex>& entries() const noexcept { return entries_; }
-    /// Linear cell of every particle as of the last build.
-    const std::vector<std::int64_t>& cell_of_particle() const noexcept { return cell_; }
     /// Heap bytes held (capacities).
     std::size_t memory_bytes() const noexcept {
-        return start_.capacity() * sizeof(std::size_t) + entries_.capacity() * sizeof(LocalIndex) +
-               cell_.capacity() * sizeof(std::int64_t);
+        return start_.capacity() * sizeof(std::size_t) + entries_.capacity() * sizeof(LocalIndex);
     }
 
 private:
@@ -44,7 +41,6 @@ private:
     std::array<std::int64_t, 3> dims_ = {0, 0, 0};
     std::vector<std::size_t> start_;
     std::vector<LocalIndex> entries_;
-    std::vector<std::int64_t> cell_;
 };
 
 } // namespace mw::neighbor

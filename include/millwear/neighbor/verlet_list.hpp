@@ -48,14 +48,13 @@ private:
     std::size_t n_ref_ = 0;
     std::vector<Real> ref_; ///< interleaved reference positions of the owned particles
     CellList cells_;
-    /// One particle in cell order: position, radius, id, store index, owned flag.
+    /// One particle in cell order: position, radius, store index (40 bytes; the id and the
+    /// owned flag are looked up in the store for the few tests that hit).
     struct Packed {
         Real x, y, z, r;
-        GlobalId id;
         LocalIndex index;
-        bool owned;
     };
-    std::vector<Packed> packed_; ///< reused between builds
+    std::vector<Packed> packed_; ///< during a build only
 };
 
 } // namespace mw::neighbor

@@ -57,6 +57,17 @@ inline void resize(ParticleStore& s, std::size_t n) {
     for_each_field(s, [n](auto, auto& v, Sync) { v.resize(n); });
 }
 
+/// Capacity for n particles in every field (push_particle one by one then allocates exactly
+/// once instead of doubling: no up-to-2x slack in the largest arrays of a run).
+inline void reserve(ParticleStore& s, std::size_t n) {
+    for_each_field(s, [n](auto, auto& v, Sync) {
+        if constexpr (requires { v.storage(); })
+            v.storage().reserve(3 * n);
+        else
+            v.reserve(n);
+    });
+}
+
 /// Append one particle (owned or ghost: the caller keeps n_owned right). Returns its index.
 inline std::size_t push_particle(ParticleStore& s, GlobalId id, TypeId mat, Real radius, Real mass,
                                  const Vec3& x, const Vec3& v, const Vec3& w) {

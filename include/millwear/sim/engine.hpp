@@ -57,7 +57,12 @@ struct EnergyState {
 
 class Engine {
 public:
-    Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<ParticleInit>& init);
+    Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<ParticleInit>& init)
+        : Engine(comm, std::move(cfg), std::move(walls), init, nullptr) {}
+    /// The same, and frees `init` once its particles are in the store, before the first pair
+    /// list is built (the peak memory of a run is then no longer that list plus the store).
+    Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, std::vector<ParticleInit>&& init)
+        : Engine(comm, std::move(cfg), std::move(walls), init, &init) {}
 
     /// One velocity-Verlet step of every stage (DESIGN.md §1).
     void step();
@@ -122,6 +127,8 @@ public:
     bool recording() const noexcept { return recording_; }
 
 private:
+    Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<ParticleInit>& init,
+           std::vector<ParticleInit>* consume);
     void rebuild();
     /// `reorganise`: rebalance and spatially sort when due (off when restoring a checkpoint).
     void rebuild_with(std::vector<HistoryEntry> hist, bool reorganise = true);
@@ -151,7 +158,6 @@ private:
     /// pair order.
     std::vector<HistoryEntry> contacts_;
     std::vector<std::int32_t> free_slots_;
-    std::vector<std::int32_t> touching_; ///< scratch of the pair loop: touching pairs this step
 
     /// Ball classes: distinct (radius, mass, material); a charge has a few (its size classes),
     /// so the constants of every pair of classes are precomputed once (pair_coef_) instead of
