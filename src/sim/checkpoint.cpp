@@ -33,10 +33,11 @@ std::filesystem::path checkpoint_path(const std::filesystem::path& result) {
     return p.string() + ".ckpt.h5";
 }
 
-std::filesystem::path trajectory_frames_path(const std::filesystem::path& checkpoint) {
+std::filesystem::path trajectory_frames_path(const std::filesystem::path& checkpoint,
+                                             const std::string& tag) {
     std::filesystem::path p = checkpoint;
     p.replace_extension();
-    return p.string() + ".frames.h5";
+    return p.string() + ".frames-" + tag + ".h5";
 }
 
 std::filesystem::path failure_dump_path(const std::filesystem::path& result) {
@@ -45,14 +46,23 @@ std::filesystem::path failure_dump_path(const std::filesystem::path& result) {
     return p.string() + ".failed.h5";
 }
 
-std::int64_t checkpoint_trajectory_frames(MPI_Comm comm, const std::filesystem::path& checkpoint) {
+CheckpointFrames checkpoint_trajectory(MPI_Comm comm, const std::filesystem::path& checkpoint) {
     const auto f = output::H5File::open_read(comm, checkpoint);
     if (!f.has_attr("/meta", "format_version") ||
         f.attr_int64("/meta", "format_version") != format_version)
         throw InputError(checkpoint.string(), "--resume",
                          "not a millwear checkpoint (format version 1)");
-    return f.has_attr("/meta", "trajectory_frames") ? f.attr_int64("/meta", "trajectory_frames")
-                                                    : 0;
+    CheckpointFrames out;
+    if (f.has_attr("/meta", "trajectory_frames"))
+        out.frames = f.attr_int64("/meta", "trajectory_frames");
+    if (f.has_attr("/meta", "trajectory_file")) {
+        const std::string name = f.attr_string("/meta", "trajectory_file");
+        if (!name.empty()) out.file = checkpoint.parent_path() / name;
+    }
+    if (out.frames > 0 && out.file.empty())
+        throw InputError(checkpoint.string(), "--resume",
+                         "the checkpoint counts trajectory frames but names no frames file");
+    return out;
 }
 
 void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunRecorder& rec,
@@ -123,6 +133,7 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
     f.attr("/meta", "wear_step", meta.wear_step);
     f.attr("/meta", "case", meta.case_file);
     f.attr("/meta", "trajectory_frames", meta.trajectory_frames);
+    f.attr("/meta", "trajectory_file", meta.trajectory_file);
     const std::vector<Real> e0{meta.e0.kinetic, meta.e0.potential, meta.e0.stored,
                                meta.e0.dissipated, meta.e0.drive_work};
     f.write("/meta/initial_energy", e0, {5}, "J");
@@ -264,6 +275,8 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
     meta.extra = f.read_double("/meta/driver_state");
     meta.trajectory_frames =
         f.has_attr("/meta", "trajectory_frames") ? f.attr_int64("/meta", "trajectory_frames") : 0;
+    if (f.has_attr("/meta", "trajectory_file"))
+        meta.trajectory_file = f.attr_string("/meta", "trajectory_file");
     return meta;
 }
 

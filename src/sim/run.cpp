@@ -224,7 +224,8 @@ constexpr Real energy_growth_limit = 0.5;
 /// is stopped when E - E0 > energy_growth_limit * scale, where
 ///   scale = max(|drive work|, |dissipated|, kinetic0 + stored0, M |g| L)
 /// (the energy flows since the start, the initial energy of motion, and the energy of lifting
-/// the whole charge, mass M, over the mill diameter or the extent L of the initial balls) [J].
+/// the whole charge, mass M, over the mill diameter or the extent L of the initial balls, at
+/// least a ball diameter) [J].
 /// A normal run closes its balance to about 1 % of that scale (cases/moys2001/README.md).
 class HealthWatch {
 public:
@@ -240,8 +241,10 @@ public:
                      -std::numeric_limits<Real>::infinity(),
                      -std::numeric_limits<Real>::infinity(),
                      -std::numeric_limits<Real>::infinity()};
+        Real r_max = 0;
         for (std::size_t i = 0; i < p.n_owned; ++i) {
             v[0] += p.mass[i];
+            r_max = std::max(r_max, p.radius[i]);
             for (int d = 0; d < 3; ++d) {
                 v[1 + d] = std::min(v[1 + d], p.position[i][d]);
                 v[4 + d] = std::max(v[4 + d], p.position[i][d]);
@@ -251,7 +254,8 @@ public:
         MPI_Allreduce(&v[0], &mass, 1, MPI_DOUBLE, MPI_SUM, eng.comm());
         MPI_Allreduce(&v[1], lo, 3, MPI_DOUBLE, MPI_MIN, eng.comm());
         MPI_Allreduce(&v[4], hi, 3, MPI_DOUBLE, MPI_MAX, eng.comm());
-        Real extent = 0;
+        MPI_Allreduce(MPI_IN_PLACE, &r_max, 1, MPI_DOUBLE, MPI_MAX, eng.comm());
+        Real extent = 2 * r_max; // at least a ball diameter (one ball, or balls in a plane)
         for (int d = 0; d < 3; ++d)
             if (hi[d] >= lo[d]) extent = std::max(extent, hi[d] - lo[d]);
         if (scene.mill && c.mill) extent = std::max(extent, c.mill->diameter);
@@ -288,8 +292,10 @@ public:
 
 private:
     Real scale(const EnergyState& e) const {
+        // the last term: rounding of the sums themselves, for scenes where all else is 0
         return std::max({std::abs(e.drive_work - e0_.drive_work),
                          std::abs(e.dissipated - e0_.dissipated), e0_.kinetic + e0_.stored, lift_,
+                         1e-9 * (std::abs(e.kinetic) + std::abs(e.potential) + std::abs(e.stored)),
                          1e-300});
     }
     EnergyState e0_;
@@ -430,12 +436,11 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
     WearState wear;
     // A resumed run's result starts as the copy of the unfinished result file its checkpoint
     // kept, so that it holds the trajectory frames written before the checkpoint.
-    const std::int64_t resume_frames =
-        opt.resume ? checkpoint_trajectory_frames(comm, *opt.resume) : 0;
-    output::H5File file =
-        resume_frames > 0
-            ? output::H5File::create_atomic_from(comm, out, trajectory_frames_path(*opt.resume))
-            : output::H5File::create_atomic(comm, out);
+    const CheckpointFrames resume_frames =
+        opt.resume ? checkpoint_trajectory(comm, *opt.resume) : CheckpointFrames{};
+    output::H5File file = resume_frames.frames > 0
+                              ? output::H5File::create_atomic_from(comm, out, resume_frames.file)
+                              : output::H5File::create_atomic(comm, out);
     RunRecorder rec(c, scene, eng, file);
     const std::filesystem::path ckpt = checkpoint_path(out);
     CheckpointMeta meta;
@@ -447,8 +452,7 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
     Real good_time = 0;
     if (opt.resume) {
         const CheckpointMeta old = read_checkpoint(*opt.resume, eng, rec);
-        rec.keep_trajectory_frames(old.trajectory_frames,
-                                   trajectory_frames_path(*opt.resume).string());
+        rec.keep_trajectory_frames(old.trajectory_frames, resume_frames.file.string());
         k0 = old.loop_step;
         good_ckpt = *opt.resume;
         good_step = k0;
@@ -529,16 +533,41 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
         }
         return {};
     };
+    // A tag unique to this run (its start time on rank 0) for the frames files of its
+    // checkpoints: a kill between the frames and the checkpoint leaves the previous pair intact.
+    long long run_tag = std::chrono::duration_cast<std::chrono::milliseconds>(
+                            std::chrono::system_clock::now().time_since_epoch())
+                            .count();
+    MPI_Bcast(&run_tag, 1, MPI_LONG_LONG, 0, comm);
     auto checkpoint = [&](std::int64_t done) {
         (void)watched(); // never checkpoint a state that has blown up
+        // the frames file of the checkpoint this one replaces, removed once it is replaced
+        int had = 0;
+        if (rank == 0) had = std::filesystem::exists(ckpt) ? 1 : 0;
+        MPI_Bcast(&had, 1, MPI_INT, 0, comm);
+        std::filesystem::path old_frames;
+        if (had) {
+            try {
+                old_frames = checkpoint_trajectory(comm, ckpt).file;
+            } catch (const InputError&) { // not a checkpoint: it is replaced anyway
+            }
+        }
         meta.loop_step = done;
         meta.extra = wear.pack();
         meta.trajectory_frames = rec.trajectory_frames();
+        meta.trajectory_file.clear();
+        std::filesystem::path frames;
         if (meta.trajectory_frames > 0) { // the frames so far, beside the checkpoint
+            frames = trajectory_frames_path(ckpt, fmt::format("{}-{:x}", done, run_tag));
             file.flush();
-            output::H5File::copy_atomic(comm, file.open_path(), trajectory_frames_path(ckpt));
+            output::H5File::copy_atomic(comm, file.open_path(), frames);
+            meta.trajectory_file = frames.filename().string();
         }
         write_checkpoint(ckpt, eng, rec, meta);
+        if (rank == 0 && !old_frames.empty() && old_frames != frames) {
+            std::error_code ec;
+            std::filesystem::remove(old_frames, ec);
+        }
         good_ckpt = ckpt;
         good_step = done;
         good_time = eng.time();
@@ -554,8 +583,9 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
             std::fprintf(stderr,
                          "[millwear] revolution %lld: %lld balls, energy balance %.4e (this "
                          "revolution %.4e), RSS %.1f MiB, %.1f s\n",
-                         static_cast<long long>(done / per_rev), static_cast<long long>(n_total),
-                         energy_balance_error(e0, e),
+                         static_cast<long long>(std::llround(static_cast<double>(done) /
+                                                             static_cast<double>(per_rev))),
+                         static_cast<long long>(n_total), energy_balance_error(e0, e),
                          energy_balance_error(rev_start ? *rev_start : e0, e),
                          rss / (1024.0 * 1024.0), seconds_since(run_start));
         rev_start = e;
@@ -652,7 +682,7 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
         rec.sample(eng, false);
         progress.update(k + 1, eng.time(),
                         eng.recording() ? "record" : (scene.mill ? "settle" : "run"));
-        if (per_rev > 0 && (k + 1) % per_rev == 0) {
+        if (per_rev > 0 && ((k + 1) % per_rev == 0 || k + 1 == total_steps)) {
             revolution_line(k + 1, watched());
         } else if ((k + 1) % health_every == 0) {
             (void)watched();

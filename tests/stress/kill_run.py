@@ -15,6 +15,7 @@ line), and at random times. After every kill:
     the reference bit for bit.
 Exit status 0 when every check passed.
 """
+import glob
 import os
 import random
 import signal
@@ -104,10 +105,13 @@ def after_kill(label):
 caught = False
 for attempt in range(8):
     p = run(out, ["-q"])
-    tmps = [ckpt + ".tmp", os.path.join(WORK, "killed.ckpt.frames.h5.tmp")]
-    if kill_when(p, lambda: os.path.exists(ckpt) and any(os.path.exists(t) for t in tmps),
+
+    def tmps():  # the checkpoint's tmp, or the tmp of its frames copy (killed.ckpt.frames-*)
+        return [ckpt + ".tmp"] + glob.glob(os.path.join(WORK, "killed.ckpt.frames-*.h5.tmp"))
+
+    if kill_when(p, lambda: os.path.exists(ckpt) and any(os.path.exists(t) for t in tmps()),
                  4 * t_run + 10):
-        caught = any(os.path.exists(t) for t in tmps)  # left behind: the kill hit the write
+        caught = any(os.path.exists(t) for t in tmps())  # left behind: the kill hit the write
         if caught:
             after_kill(f"kill during a checkpoint write (attempt {attempt + 1})")
             break

@@ -42,13 +42,11 @@ inline int world_rank() {
 }
 
 /// A result path in the test's working folder, per rank count; stale files of an earlier run
-/// (result, checkpoint, frames, dump) are removed first.
+/// (result, checkpoint, dump) are removed first.
 inline fs::path fresh_output(const std::string& what) {
     const fs::path out = fs::current_path() / (what + "_np" + std::to_string(world_size()) + ".h5");
     if (world_rank() == 0)
-        for (const fs::path& p :
-             {out, sim::checkpoint_path(out),
-              sim::trajectory_frames_path(sim::checkpoint_path(out)), sim::failure_dump_path(out)})
+        for (const fs::path& p : {out, sim::checkpoint_path(out), sim::failure_dump_path(out)})
             fs::remove(p);
     MPI_Barrier(MPI_COMM_WORLD);
     return out;

@@ -23,8 +23,9 @@ struct CheckpointMeta {
     EnergyState e0;             ///< energies at the start of the run (for the energy balance)
     std::vector<Real> extra;    ///< the driver's own state (wear cycle), same on every rank
     /// trajectory frames the result file held when the checkpoint was written; they are kept in
-    /// trajectory_frames_path(checkpoint) (a copy of the unfinished result file)
+    /// `trajectory_file` (a copy of the unfinished result file, named in the same folder)
     std::int64_t trajectory_frames = 0;
+    std::string trajectory_file; ///< file name of that copy ("" without trajectory frames)
 };
 
 /// Collective. Writes `path` atomically; changes nothing in the run (a run that checkpoints
@@ -39,13 +40,21 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
 /// Default checkpoint path of a result file: OUT.h5 -> OUT.ckpt.h5
 std::filesystem::path checkpoint_path(const std::filesystem::path& result);
 
-/// The trajectory frames kept beside a checkpoint: OUT.ckpt.h5 -> OUT.ckpt.frames.h5 (written
-/// before the checkpoint, atomically; it may hold more frames than the checkpoint counts).
-std::filesystem::path trajectory_frames_path(const std::filesystem::path& checkpoint);
+/// The trajectory frames kept beside one checkpoint: OUT.ckpt.h5 -> OUT.ckpt.frames-TAG.h5, TAG
+/// unique to that checkpoint (its step and the run's start time), so that a kill between writing
+/// the frames and the checkpoint never pairs a checkpoint with another checkpoint's frames.
+std::filesystem::path trajectory_frames_path(const std::filesystem::path& checkpoint,
+                                             const std::string& tag);
 
-/// Collective: the trajectory frames a checkpoint counts (0 for a checkpoint without any);
-/// read before the run's result file is created. InputError as read_checkpoint().
-std::int64_t checkpoint_trajectory_frames(MPI_Comm comm, const std::filesystem::path& checkpoint);
+/// What a checkpoint says of its trajectory frames: how many, and the file that holds them
+/// (empty path: none).
+struct CheckpointFrames {
+    std::int64_t frames = 0;
+    std::filesystem::path file;
+};
+/// Collective: read before the run's result file is created. InputError as read_checkpoint(),
+/// and when a checkpoint with frames names no frames file.
+CheckpointFrames checkpoint_trajectory(MPI_Comm comm, const std::filesystem::path& checkpoint);
 
 /// The diagnostic dump of a failed run (blow-up, escaped balls): OUT.h5 -> OUT.failed.h5
 std::filesystem::path failure_dump_path(const std::filesystem::path& result);
