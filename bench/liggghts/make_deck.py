@@ -43,7 +43,7 @@ def main():
     ap.add_argument("--mu-bw", type=float, default=0.39)
     ap.add_argument("--e-bw", type=float, default=0.36)
     ap.add_argument("--tangential-ratio", type=float, default=0.75)
-    ap.add_argument("--skin", type=float, default=0.0, help="0: 0.2 r_min (millwear default)")
+    ap.add_argument("--skin", type=float, default=0.0, help="0: 0.8 r_min (millwear's default scene.skin)")
     ap.add_argument("--steps", type=int, required=True)
     ap.add_argument("--ranks", type=int, default=1)
     a = ap.parse_args()
@@ -58,7 +58,7 @@ def main():
     rad = float(r[0])
     m = a.density * 4.0 / 3.0 * math.pi * rad ** 3
     cbb, cbw = c_n(a.e_bb, 0.5 * m, a.kn), c_n(a.e_bw, m, a.kn)
-    skin = a.skin if a.skin > 0 else 0.2 * rad
+    skin = a.skin if a.skin > 0 else 0.8 * rad
     os.makedirs(a.dir, exist_ok=True)
     R = a.radius_mill + 0.005
     with open(os.path.join(a.dir, "data.mill"), "w") as f:

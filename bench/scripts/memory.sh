@@ -33,5 +33,9 @@ for n, r in sorted(last.items()):
     b = float(r["peak_rss_bytes_per_ball"])
     print("%9d %12s %14s %16s %8s  %s/%s, %s, %s" % (n, r["peak_rss_kb"], r["peak_rss_bytes_per_ball"], r["engine_bytes_per_ball"],
           "met" if b <= 600 else "NOT met", r["loadavg_1m_before"], r["loadavg_1m_after"], r["commit"], r["date_utc"]))
+ns = sorted(last)
+for lo, hi in zip(ns, ns[1:]):
+    slope = (float(last[hi]["peak_rss_kb"]) - float(last[lo]["peak_rss_kb"])) * 1024 / (hi - lo)
+    print("slope %d -> %d balls: %.1f B of peak RSS per added ball" % (lo, hi, slope))
 PYEOF
 cat "$RESULTS/memory.txt"

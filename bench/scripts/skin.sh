@@ -1,8 +1,8 @@
 #!/bin/bash
-# Verlet skin sweep (EngineConfig::skin has no case key: bench_mill --skin sets it): the Moys
-# mill, SETTLE untimed steps then STEPS timed steps with all records on, 1 rank, for skins
-# given as multiples of the ball radius (default 0.05 0.1 0.2 0.4 0.8; the engine's default is
-# 0.2 r_min). The skin changes no physics (lists are rebuilt before any pair can be missed), so
+# Verlet skin sweep (the case key is scene.skin, a multiple of r_min; bench_mill --skin sets it in
+# metres): the Moys mill, SETTLE untimed steps then STEPS timed steps with all records on, 1 rank,
+# for skins given as multiples of the ball radius (default 0.2 0.4 0.8 1.2 1.6; the default
+# scene.skin is 0.8). The skin changes no physics (lists are rebuilt before any pair can be missed), so
 # the power over the timed steps differs only by the order of the force sums (chaotic growth).
 # usage: bench/scripts/skin.sh [SETTLE [STEPS [MULTIPLE...]]]   (default 20000 20000)
 # writes bench/results/skin.csv and bench/results/skin.txt
@@ -11,7 +11,7 @@ SETTLE=${1:-20000}
 STEPS=${2:-20000}
 shift $(($# > 2 ? 2 : $#))
 MS=("$@")
-[ ${#MS[@]} -eq 0 ] && MS=(0.05 0.1 0.2 0.4 0.8)
+[ ${#MS[@]} -eq 0 ] && MS=(0.2 0.4 0.8 1.2 1.6)
 CASE="$REPO/cases/moys2001/mill60.toml"
 CSV="$RESULTS/skin.csv"
 bench_build

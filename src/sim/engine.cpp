@@ -653,10 +653,10 @@ EnergyState Engine::energy() const {
     return {v[0], v[1], v[2], v[3], v[4]};
 }
 
-void Engine::restore(const ParticleStore& owned, std::vector<HistoryEntry> history, Real time,
+void Engine::restore(ParticleStore owned, std::vector<HistoryEntry> history, Real time,
                      std::int64_t step, std::int64_t rebuilds, const std::vector<Real>* bounds,
                      const std::vector<Real>* rebuild_positions) {
-    store_ = owned;
+    store_ = std::move(owned);
     store_.n_owned = store_.size();
     time_ = time;
     step_ = step;

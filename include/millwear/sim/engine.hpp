@@ -112,8 +112,9 @@ public:
     /// rebuild; the halo and lists are then rebuilt from those positions, which reproduces the
     /// lists of the interrupted run, and the current positions are put back. Without them
     /// (another rank count) the particles are redistributed and the lists built afresh.
-    /// Collective.
-    void restore(const ParticleStore& owned, std::vector<HistoryEntry> history, Real time,
+    /// Pass `owned` and `history` with std::move where the caller no longer needs them (no copy of
+    /// the largest arrays while the lists are rebuilt). Collective.
+    void restore(ParticleStore owned, std::vector<HistoryEntry> history, Real time,
                  std::int64_t step, std::int64_t rebuilds, const std::vector<Real>* bounds,
                  const std::vector<Real>* rebuild_positions);
 
