@@ -8,10 +8,12 @@
 # A run spec is F or F@KEY=VALUE (one --set on top of dt = t_c/F), e.g. 10@scene.skin=0.2 (the
 # Verlet skin: no physics, only the summation order) or 10@charge.seed=2 (another insertion: the
 # chaotic spread of the same physics, i.e. the noise floor of every error in the table).
-# usage: bench/scripts/dt_error.sh [SETTLE [RECORD [SPEC...]]]
+# usage: bench/scripts/dt_error.sh [--summary] [SETTLE [RECORD [SPEC...]]]
 #   (default 0.5 0.25 80 40 20 10 5 10@charge.seed=2 10@scene.skin=0.2 10@scene.skin=1.6)
 # writes bench/results/dt_error.csv and bench/results/dt_error.txt
 source "$(dirname "$0")/common.sh"
+SUMMARY_ONLY=0
+if [ "${1:-}" = --summary ]; then SUMMARY_ONLY=1; shift; fi
 SETTLE=${1:-0.5}
 RECORD=${2:-0.25}
 shift $(($# > 2 ? 2 : $#))
@@ -19,9 +21,11 @@ FS=("$@")
 [ ${#FS[@]} -eq 0 ] && FS=(80 40 20 10 5 10@charge.seed=2 10@scene.skin=0.2 10@scene.skin=1.6)
 CASE="$REPO/cases/moys2001/mill60.toml"
 CSV="$RESULTS/dt_error.csv"
-bench_build
+[ "$SUMMARY_ONLY" = 1 ] && FS=(none)
+[ "$SUMMARY_ONLY" = 1 ] || bench_build
 csv_init "$CSV" "f,dt_s,settle_rev,record_rev,n_steps,wall_seconds,seconds_per_revolution,power_W,toe_deg,shoulder_deg,file"
 for spec in "${FS[@]}"; do
+    [ "$SUMMARY_ONLY" = 1 ] && break
     f=${spec%%@*}
     extra=()
     [ "$spec" != "$f" ] && extra=(--set "${spec#*@}")
@@ -50,9 +54,12 @@ for r in rows:
 def cells(path):
     with h5py.File(path, "r") as f:
         return np.asarray(f["/cells/impact_energy"]) + np.asarray(f["/cells/abrasion_energy"])
+def balance(path):
+    with h5py.File(path, "r") as f:
+        return float(f["/summary"].attrs["energy_balance_error"])
 ref = last.get("80")
 print("Run time against error, Moys mill 60 % critical (latest rows of dt_error.csv); reference f = 80")
-print("%-20s %11s %10s %9s %9s %10s %10s %9s  %s" % ("f", "dt [s]", "s/rev", "P [W]", "dP/P", "d toe", "d shoulder", "cell L2", "load, commit, date"))
+print("%-20s %11s %10s %9s %9s %10s %10s %9s %9s  %s" % ("f", "dt [s]", "s/rev", "P [W]", "dP/P", "d toe", "d shoulder", "cell L2", "balance", "load, commit, date"))
 E0 = cells(ref["file"]) if ref else None
 def order(item):
     f = item[0].split("@")
@@ -66,7 +73,9 @@ for f, r in sorted(last.items(), key=order):
         l2 = np.linalg.norm(E - E0) / np.linalg.norm(E0)
     else:
         dp = dtoe = dsh = l2 = float("nan")
-    print("%-20s %11.4g %10s %9.4g %9.3f %10.2f %10.2f %9.3f  %s/%s, %s, %s" % (f, float(r["dt_s"]), r["seconds_per_revolution"],
-          float(r["power_W"]), dp, dtoe, dsh, l2, r["loadavg_1m_before"], r["loadavg_1m_after"], r["commit"], r["date_utc"]))
+    print("%-20s %11.4g %10s %9.4g %9.3f %10.2f %10.2f %9.3f %8.2f%%  %s/%s, %s, %s" % (f, float(r["dt_s"]), r["seconds_per_revolution"],
+          float(r["power_W"]), dp, dtoe, dsh, l2, 100 * balance(r["file"]), r["loadavg_1m_before"], r["loadavg_1m_after"], r["commit"], r["date_utc"]))
+print("dP/P, cell L2: relative to f = 80; d toe, d shoulder in degrees; balance: the run's energy balance error")
+print("(PHYSICS.md section 4). s/rev: step loop per revolution at the load shown (not a quiet-machine time).")
 PYEOF
 cat "$RESULTS/dt_error.txt"
