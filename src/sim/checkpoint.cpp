@@ -194,32 +194,36 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
     // history entries of the particles this rank owns
     std::vector<GlobalId> sorted = ids;
     std::sort(sorted.begin(), sorted.end());
-    const auto hid = f.read_int64("/history/ids");
-    const auto hstate = f.read_double("/history/state");
     std::vector<HistoryEntry> hist;
-    for (std::size_t k = 0; k < hid.size() / 3; ++k) {
-        if (!std::binary_search(sorted.begin(), sorted.end(), hid[3 * k])) continue;
-        HistoryEntry h;
-        h.owner = hid[3 * k];
-        h.partner = hid[3 * k + 1];
-        h.state.steps = hid[3 * k + 2];
-        for (int c = 0; c < 3; ++c) h.state.spring[c] = hstate[6 * k + static_cast<std::size_t>(c)];
-        h.state.impact = hstate[6 * k + 3];
-        h.state.abrasion = hstate[6 * k + 4];
-        h.state.peak_force = hstate[6 * k + 5];
-        hist.push_back(h);
+    { // the file's rows are freed before the engine takes the store (peak memory on resume)
+        const auto hid = f.read_int64("/history/ids");
+        const auto hstate = f.read_double("/history/state");
+        for (std::size_t k = 0; k < hid.size() / 3; ++k) {
+            if (!std::binary_search(sorted.begin(), sorted.end(), hid[3 * k])) continue;
+            HistoryEntry h;
+            h.owner = hid[3 * k];
+            h.partner = hid[3 * k + 1];
+            h.state.steps = hid[3 * k + 2];
+            for (int c = 0; c < 3; ++c)
+                h.state.spring[c] = hstate[6 * k + static_cast<std::size_t>(c)];
+            h.state.impact = hstate[6 * k + 3];
+            h.state.abrasion = hstate[6 * k + 4];
+            h.state.peak_force = hstate[6 * k + 5];
+            hist.push_back(h);
+        }
     }
     const std::vector<Real> bounds = f.read_double("/meta/bounds");
-    const std::vector<Real> all_ref = f.read_double("/meta/rebuild_positions");
     std::vector<Real> ref;
     if (same) {
+        const std::vector<Real> all_ref = f.read_double("/meta/rebuild_positions");
         const auto counts = f.read_int64("/meta/rank_counts");
         const auto begin = std::accumulate(counts.begin(), counts.begin() + rank, std::int64_t{0});
         ref.assign(all_ref.begin() + 3 * begin,
                    all_ref.begin() + 3 * (begin + counts[static_cast<std::size_t>(rank)]));
     }
-    eng.restore(s, std::move(hist), f.attr_double("/meta", "time_s"), f.attr_int64("/meta", "step"),
-                f.attr_int64("/meta", "rebuilds"), same ? &bounds : nullptr, same ? &ref : nullptr);
+    eng.restore(std::move(s), std::move(hist), f.attr_double("/meta", "time_s"),
+                f.attr_int64("/meta", "step"), f.attr_int64("/meta", "rebuilds"),
+                same ? &bounds : nullptr, same ? &ref : nullptr);
     eng.set_recording(f.attr_int64("/meta", "recording") != 0);
 
     // records: this rank's row, or (another rank count) the sum on rank 0

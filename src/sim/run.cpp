@@ -42,10 +42,13 @@ std::string hms(double s) {
 /// Progress lines on rank 0 every `interval` wall seconds (INTERFACE.md: stderr).
 class Progress {
 public:
-    Progress(bool on, double interval, std::int64_t total, std::int64_t n_particles,
-             Real revolution_time)
+    /// `first`: the step the run starts from (the checkpoint's step on --resume), so that the rate
+    /// counts only the steps taken by this process.
+    Progress(bool on, double interval, std::int64_t first, std::int64_t total,
+             std::int64_t n_particles, Real revolution_time)
         : on_(on)
         , interval_(interval)
+        , first_(first)
         , total_(total)
         , n_(n_particles)
         , rev_(revolution_time) {}
@@ -55,7 +58,7 @@ public:
         const double el = seconds_since(t0_);
         if (el - last_ < interval_ && done < total_) return;
         last_ = el;
-        const double sps = done / std::max(el, 1e-9);
+        const double sps = static_cast<double>(done - first_) / std::max(el, 1e-9);
         const double eta = (total_ - done) / std::max(sps, 1e-9);
         std::string where =
             rev_ > 0 ? fmt::format("rev {:.3f}/{:.3f}", sim_time / rev_, total_ * dt_ / rev_)
@@ -71,7 +74,7 @@ public:
 private:
     bool on_;
     double interval_;
-    std::int64_t total_, n_;
+    std::int64_t first_, total_, n_;
     Real rev_, dt_ = 0;
     Clock::time_point t0_ = Clock::now();
     double last_ = 0;
@@ -413,7 +416,9 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
     const std::filesystem::path out =
         opt.output.empty() ? c.source.parent_path() / c.output.file : opt.output;
 
-    Engine eng(comm, scene.engine, std::move(scene.walls), scene.particles);
+    // the engine takes the particle list and frees it once its store is built (memory:
+    // docs/performance.md)
+    Engine eng(comm, scene.engine, std::move(scene.walls), std::move(scene.particles));
     const std::int64_t n_total = eng.global_count();
     {
         int ranks = 1;
@@ -663,8 +668,8 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
         if (w + 1 < n_windows) reset_window(eng.ledger()); // the last window goes to /cells
     };
 
-    Progress progress(opt.progress && rank == 0, c.output.progress_interval, total_steps, n_total,
-                      scene.mill ? scene.revolution_time : 0.0);
+    Progress progress(opt.progress && rank == 0, c.output.progress_interval, k0, total_steps,
+                      n_total, scene.mill ? scene.revolution_time : 0.0);
     progress.set_dt(eng.dt());
     double step_seconds = 0;
     if (k0 == 0) rec.sample(eng, true);
