@@ -92,15 +92,26 @@ TEST_CASE("2D gradient error is detected (the check can fail)", "[optimise]") {
     CHECK(gradient_error(wrong, y, 1e-7) > 1e-3);
 }
 
-TEST_CASE("3D gradients match central differences, penalty coplanarity included", "[optimise]") {
-    std::mt19937 rng(5);
+/// Random 7 x 6 node grids (vertical, or radial with a pivot below or above the lifter and moved s
+/// positions, as after earlier wear steps): the analytic 3D gradient, every term on, against
+/// central differences, for both negative-wear modes.
+static void check_3d_gradients(unsigned seed, bool radial) {
+    std::mt19937 rng(seed);
     std::uniform_real_distribution<Real> u(-1, 1);
     for (int trial = 0; trial < 4; ++trial) {
         Grid3D g;
+        if (radial) {
+            g.disc = Discretisation::radial;
+            g.pivot_s = 0.03 + 0.01 * u(rng);
+            g.pivot_h = trial % 2 == 0 ? -0.05 : 0.2;
+        }
         for (int i = 0; i <= 6; ++i) g.s_nodes.push_back(0.01 * i + 0.002 * u(rng) * (i % 6 != 0));
         for (int j = 0; j <= 5; ++j) g.z_nodes.push_back(0.03 * j + 0.005 * u(rng) * (j % 5 != 0));
         for (int i = 0; i <= 6; ++i)
-            for (int j = 0; j <= 5; ++j) g.y.push_back(0.03 + 0.01 * u(rng));
+            for (int j = 0; j <= 5; ++j) {
+                g.y.push_back(0.03 + 0.01 * u(rng));
+                if (radial) g.s.push_back(g.s_nodes[i] + 0.001 * u(rng));
+            }
         std::vector<Real> V(6 * 5);
         for (auto& v : V) v = 3e-6 * (1 + 0.5 * u(rng));
         std::vector<Real> y(g.y);
@@ -116,37 +127,14 @@ TEST_CASE("3D gradients match central differences, penalty coplanarity included"
     }
 }
 
+TEST_CASE("3D gradients match central differences, penalty coplanarity included", "[optimise]") {
+    check_3d_gradients(5, false);
+}
+
 TEST_CASE("3D radial gradients match central differences, penalty coplanarity included",
           "[optimise]") {
-    // Nodes move on lines to a pivot below the lifter (PHYSICS.md §3); moved s positions (a grid
-    // after earlier wear steps) and a pivot on either side.
-    std::mt19937 rng(9);
-    std::uniform_real_distribution<Real> u(-1, 1);
-    for (int trial = 0; trial < 4; ++trial) {
-        Grid3D g;
-        g.disc = Discretisation::radial;
-        g.pivot_s = 0.03 + 0.01 * u(rng);
-        g.pivot_h = trial % 2 == 0 ? -0.05 : 0.2;
-        for (int i = 0; i <= 6; ++i) g.s_nodes.push_back(0.01 * i + 0.002 * u(rng) * (i % 6 != 0));
-        for (int j = 0; j <= 5; ++j) g.z_nodes.push_back(0.03 * j + 0.005 * u(rng) * (j % 5 != 0));
-        for (int i = 0; i <= 6; ++i)
-            for (int j = 0; j <= 5; ++j) {
-                g.y.push_back(0.03 + 0.01 * u(rng));
-                g.s.push_back(g.s_nodes[i] + 0.001 * u(rng));
-            }
-        std::vector<Real> V(6 * 5);
-        for (auto& v : V) v = 3e-6 * (1 + 0.5 * u(rng));
-        std::vector<Real> y(g.y);
-        for (auto& v : y) v -= 0.003 * (1 + u(rng));
-        for (auto nw : {NegativeWear::bound, NegativeWear::penalty}) {
-            const Weights w = all_terms(nw);
-            auto f = [&](const std::vector<Real>& x, std::span<Real> gr) {
-                return objective_3d(g, V, w, x, gr);
-            };
-            INFO("trial " << trial);
-            CHECK(gradient_error(f, y, 1e-7) < 1e-6);
-        }
-    }
+    // Nodes move on lines to a pivot below the lifter (PHYSICS.md §3).
+    check_3d_gradients(9, true);
 }
 
 TEST_CASE("3D radial: V' of a cell is the volume between the old and the moved surface",

@@ -109,7 +109,7 @@ struct OutputSpec {
     bool pdp = true;                       ///< [output.pdp] enabled: position density plot
     std::int64_t pdp_nx = 100;             ///< [output.pdp] nx: cells along x
     std::int64_t pdp_ny = 100;             ///< [output.pdp] ny: cells along y
-    std::int64_t pdp_every = 1;            ///< [output.pdp] every: steps between samples
+    std::int64_t pdp_every = 10;           ///< [output.pdp] every: steps between samples
     std::vector<GlobalId> trace_ids;       ///< [output.trace] ids: particles whose paths are kept
     std::int64_t trace_every = 10;         ///< [output.trace] every: steps between samples
 };
