@@ -2,6 +2,7 @@
 
 #include "millwear/core/error.hpp"
 #include "millwear/integrate/verlet.hpp"
+#include "millwear/liner/mill.hpp"
 #include "millwear/output/xdmf.hpp"
 
 #include <fmt/format.h>
@@ -135,8 +136,7 @@ void RunRecorder::sample(Engine& eng, bool initial) {
             com_y_ += p.mass[i] * x.y();
             com_w_ += p.mass[i];
             // tangential velocity (along the rotation) against radius in the sector
-            Real th = std::atan2(-x.x(), x.y());
-            if (th < 0) th += 2 * pi;
+            const Real th = liner::mill_angle(x.x(), x.y());
             if (th >= kin_lo_ && th < kin_hi_) {
                 const Real r = std::hypot(x.x(), x.y());
                 const Vec3 e_t(-x.y() / r, x.x() / r, 0); // z x e_r: direction of rotation

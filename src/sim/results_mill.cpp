@@ -1,5 +1,6 @@
 // Mill results (PHYSICS.md §5; INTERFACE.md): lifter forces by angle with toe and shoulder,
 // energy maps per facet and per cell, spectra, position density, charge centre, ball wear.
+#include "millwear/liner/mill.hpp"
 #include "millwear/sim/results.hpp"
 
 #include <fmt/format.h>
@@ -217,8 +218,7 @@ void RunRecorder::write_mill(Engine& eng) {
         sum_all(comm, com);
         if (com[2] > 0) {
             const Real cx = com[0] / com[2], cy = com[1] / com[2];
-            Real ang = std::atan2(-cx, cy) * 180.0 / pi;
-            if (ang < 0) ang += 360.0;
+            const Real ang = liner::mill_angle(cx, cy) * 180.0 / pi;
             file_.attr("/charge", "centre_of_mass_x_m", cx, "m");
             file_.attr("/charge", "centre_of_mass_y_m", cy, "m");
             file_.attr("/charge", "centre_of_mass_angle_deg", ang, "deg");

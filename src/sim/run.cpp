@@ -1,6 +1,7 @@
 #include "millwear/sim/run.hpp"
 
 #include "millwear/core/error.hpp"
+#include "millwear/liner/mill.hpp"
 #include "millwear/output/h5file.hpp"
 #include "millwear/sim/checkpoint.hpp"
 #include "millwear/sim/engine.hpp"
@@ -306,13 +307,6 @@ private:
     Real lift_ = 0;
 };
 
-/// Angle of a point about the mill axis [deg]: 0 at the top (+y), increasing in the direction
-/// of rotation (z x e_r, as the sector of RunRecorder).
-Real lab_angle_deg(Real x, Real y) {
-    Real th = std::atan2(-x, y) * 180 / pi;
-    return th < 0 ? th + 360 : th;
-}
-
 /// What the failure handler found in the failing state (collective to build).
 struct FailureScan {
     std::vector<Real> escaped;      ///< rows (id, x, y, z, distance from the axis) of every rank
@@ -492,7 +486,7 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
             const Real turned = eng.walls().omega() * eng.time() * 180 / pi;
             for (std::size_t q = 0; q < std::min<std::size_t>(n_esc, 5); ++q) {
                 const Real* r = &f.escaped[5 * q];
-                const Real lab = lab_angle_deg(r[1], r[2]);
+                const Real lab = liner::mill_angle(r[1], r[2]) * 180 / pi;
                 Real mill_frame = std::fmod(lab - turned, 360.0);
                 if (mill_frame < 0) mill_frame += 360;
                 msg += fmt::format("{} ball {} at {:.1f} deg ({:.1f} deg in the mill frame), "

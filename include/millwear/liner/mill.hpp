@@ -6,6 +6,7 @@
 /// +z with omega z-hat; `rotation` phi is the angle the mill has turned (omega t for a constant
 /// speed). Lifter k's leading edge is at mill angle theta0 + k 2 pi / N + phi; its node (s, h, z)
 /// is at mill angle theta_k - s/R, radius R - h.
+#include "millwear/core/types.hpp"
 #include "millwear/geometry/surface_mesh.hpp"
 #include "millwear/geometry/wall_contact.hpp"
 #include "millwear/geometry/walls.hpp"
@@ -17,6 +18,13 @@
 #include <vector>
 
 namespace mw::liner {
+
+/// Mill angle of a point about the axis (PHYSICS.md §1): theta = atan2(-x, y) wrapped to
+/// [0, 2 pi) [rad]; 0 at the top (+y), increasing in the direction of rotation.
+inline Real mill_angle(Real x, Real y) {
+    const Real th = std::atan2(-x, y);
+    return th < 0 ? th + 2 * pi : th;
+}
 
 struct MillConfig {
     Real radius = 0;     ///< shell radius R = D/2 [m]
