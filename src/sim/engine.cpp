@@ -143,28 +143,6 @@ void Engine::compute_forces() {
     }
 }
 
-namespace {
-
-/// The constants of one pair of balls (radii r_a, r_b [m], masses m_a, m_b [kg], materials):
-/// R* = r_a r_b / (r_a + r_b), m* = m_a m_b / (m_a + m_b) (frame.hpp), the law's Coef and the
-/// pair's contact distance. The same arithmetic as a per-contact ContactFrame, so both give
-/// bitwise the same forces.
-template <class Coef, class Law, class Table>
-[[gnu::always_inline]] inline Coef make_pair_coef(const Law& law, const Table& table, Real r_a,
-                                                  Real r_b, Real m_a, Real m_b, TypeId mat_a,
-                                                  TypeId mat_b, Real dt) noexcept {
-    Coef c;
-    c.rsum = r_a + r_b;
-    c.rsum2 = c.rsum * c.rsum;
-    c.r_a = r_a;
-    c.r_b = r_b;
-    c.inv_rmin = 1 / std::min(r_a, r_b);
-    c.law = law.coef(table(mat_a, mat_b), r_a * r_b / c.rsum, m_a * m_b / (m_a + m_b), dt);
-    return c;
-}
-
-} // namespace
-
 template <class Law, class Table> void Engine::pair_forces(const Law& law, const Table& table) {
     if (class_table_)
         pair_loop<true>(law, table);
@@ -172,93 +150,174 @@ template <class Law, class Table> void Engine::pair_forces(const Law& law, const
         pair_loop<false>(law, table);
 }
 
+/// The ball-ball contacts of the pair list, a batch at a time (contact/batch.hpp): listed pairs
+/// are tested in list order; touching ones are gathered into the lanes of a PairBatch, which is
+/// evaluated by the vectorised law and then scattered back in list order. Every force, torque and
+/// energy is summed in the same order as a one-pair-at-a-time loop, so the result is the same.
 template <bool ByClass, class Law, class Table>
 void Engine::pair_loop(const Law& law, const Table& table) {
     using Coef = PairCoef<Law>;
+    constexpr int B = contact::batch_size;
     ParticleStore& p = store_;
     const Real dt = cfg_.dt;
     const bool rec = recording_;
     const bool book_balls = rec && cfg_.book.ball_energies;
     const bool spectra = rec && cfg_.book.spectra;
     Real d_imp = 0, d_abr = 0, d_spr = 0, max_ratio = max_overlap_ratio_;
-    const Coef* coefs = nullptr;
-    if constexpr (ByClass) coefs = std::get<std::vector<Coef>>(pair_coef_).data();
-    const std::size_t n_cls = classes_.size();
+    const Coef* class_coefs = nullptr;
+    if constexpr (ByClass) class_coefs = std::get<std::vector<Coef>>(pair_coef_).data();
+    const auto n_cls = static_cast<std::int32_t>(classes_.size());
     const std::uint8_t* cls = class_of_.data();
     const Real* x = p.position.raw().data();
     const Real* v = p.velocity.raw().data();
     const Real* w = p.omega.raw().data();
+    Real* f = p.force.raw().data();
+    Real* t = p.torque.raw().data();
     const LocalIndex* pa = pairs_.a.data();
     const LocalIndex* pb = pairs_.b.data();
     std::int32_t* slot = pair_slot_.data();
     const std::size_t np = pairs_.size();
-    for (std::size_t k = 0; k < np; ++k) {
+
+    contact::PairBatch bt;           // the lanes (about 19 KB, in L1)
+    LocalIndex lane_a[B], lane_b[B]; // the pair of each lane
+    std::int32_t lane_slot[B];       // its entry in contacts_
+    Coef lane_coef[ByClass ? 1 : B]; // per-lane constants without a class table
+    int m = 0;                       // lanes filled
+    bool uniform = true;             // all lanes share bt.coef[0]
+    const auto flush = [&] {
+        contact::evaluate_batch(law, ByClass ? class_coefs : lane_coef, bt, m, uniform, dt);
+        for (int i = 0; i < m; ++i) {
+            const auto a = static_cast<std::size_t>(lane_a[i]);
+            const auto b = static_cast<std::size_t>(lane_b[i]);
+            for (int q = 0; q < 3; ++q) {
+                f[3 * a + q] += bt.f[q][i];
+                f[3 * b + q] -= bt.f[q][i];
+                t[3 * a + q] += bt.ta[q][i];
+                t[3 * b + q] += bt.tb[q][i];
+            }
+            ContactState& st = contacts_[static_cast<std::size_t>(lane_slot[i])].state;
+            st.spring[0] = bt.xi[0][i];
+            st.spring[1] = bt.xi[1][i];
+            st.spring[2] = bt.xi[2][i];
+            st.impact = bt.impact[i];
+            st.abrasion = bt.abrasion[i];
+            st.peak_force = bt.peak[i];
+            st.steps = bt.steps[i];
+            d_imp += bt.d_impact[i];
+            d_abr += bt.d_abrasion[i];
+            d_spr += bt.d_spring[i];
+            if (book_balls) {
+                p.e_impact[a] += 0.5 * bt.d_impact[i];
+                p.e_impact[b] += 0.5 * bt.d_impact[i];
+                p.e_abrasion[a] += 0.5 * bt.d_abrasion[i];
+                p.e_abrasion[b] += 0.5 * bt.d_abrasion[i];
+            }
+            max_ratio = std::max(max_ratio, bt.ratio[i]);
+        }
+        m = 0;
+        uniform = true;
+    };
+
+    // A collision event starts or ends (the rare case): book it and give or take the slot.
+    const auto event = [&](std::size_t k, bool touching) {
         const auto a = static_cast<std::size_t>(pa[k]);
         const auto b = static_cast<std::size_t>(pb[k]);
-        const Vec3 d = Eigen::Map<const Vec3>(x + 3 * b) - Eigen::Map<const Vec3>(x + 3 * a);
-        const Real dist2 = d.squaredNorm();
-        Coef own;
-        const Coef* c = &own;
-        if constexpr (ByClass) {
-            c = &coefs[cls[a] * n_cls + cls[b]];
+        if (!touching) {
+            const auto s = static_cast<std::size_t>(slot[k]);
+            ContactState& st = contacts_[s].state;
+            if (spectra) {
+                ledger_.spectrum_ball_ball.add(st.impact);
+                ++ledger_.events_ball_ball;
+            }
+            st = ContactState{};
+            free_slots_.push_back(slot[k]);
+            slot[k] = -1;
+            return;
+        }
+        // a new contact: (owner, partner) = (id a, id b), id[a] < id[b]
+        std::int32_t s;
+        if (free_slots_.empty()) {
+            s = static_cast<std::int32_t>(contacts_.size());
+            contacts_.push_back({p.id[a], p.id[b], ContactState{}});
         } else {
-            own.rsum = p.radius[a] + p.radius[b];
-            own.rsum2 = own.rsum * own.rsum;
+            s = free_slots_.back();
+            free_slots_.pop_back();
+            contacts_[static_cast<std::size_t>(s)].owner = p.id[a];
+            contacts_[static_cast<std::size_t>(s)].partner = p.id[b];
         }
-        if (dist2 >= c->rsum2) {
-            const std::int32_t s = slot[k];
-            if (s >= 0) { // a collision event ended
-                ContactState& st = contacts_[static_cast<std::size_t>(s)].state;
-                if (spectra) {
-                    ledger_.spectrum_ball_ball.add(st.impact);
-                    ++ledger_.events_ball_ball;
-                }
-                st = ContactState{};
-                free_slots_.push_back(s);
-                slot[k] = -1;
-            }
-            continue;
-        }
-        if constexpr (!ByClass)
-            own = make_pair_coef<Coef>(law, table, p.radius[a], p.radius[b], p.mass[a], p.mass[b],
-                                       p.material[a], p.material[b], dt);
-        std::int32_t s = slot[k];
-        if (s < 0) { // a new contact: (owner, partner) = (id a, id b), id[a] < id[b]
-            if (free_slots_.empty()) {
-                s = static_cast<std::int32_t>(contacts_.size());
-                contacts_.push_back({p.id[a], p.id[b], ContactState{}});
+        slot[k] = s;
+    };
+
+    std::size_t lane_pair[B];         // pass 1 -> pass 2: the listed pair of each touching lane
+    constexpr std::size_t ahead = 16; // prefetch distance of the contact state [pairs]
+    for (std::size_t k = 0; k < np;) {
+        // Pass 1: test listed pairs until B touch, without a branch on the outcome (half the
+        // pairs of a dense charge touch: a branch there is mispredicted half the time). The
+        // distance of every pair is written to the next lane; only a touching one keeps it.
+        m = 0;
+        for (; k < np && m < B; ++k) {
+            if (k + ahead < np) __builtin_prefetch(contacts_.data() + std::max(slot[k + ahead], 0));
+            const auto a = static_cast<std::size_t>(pa[k]);
+            const auto b = static_cast<std::size_t>(pb[k]);
+            const Real dx = x[3 * b] - x[3 * a], dy = x[3 * b + 1] - x[3 * a + 1],
+                       dz = x[3 * b + 2] - x[3 * a + 2];
+            const Real dist2 = Vec3(dx, dy, dz).squaredNorm(); // Eigen's order: as the laws
+            std::int32_t ci = 0;
+            Real rsum2;
+            if constexpr (ByClass) {
+                ci = cls[a] * n_cls + cls[b];
+                rsum2 = class_coefs[ci].rsum2;
             } else {
-                s = free_slots_.back();
-                free_slots_.pop_back();
-                contacts_[static_cast<std::size_t>(s)].owner = p.id[a];
-                contacts_[static_cast<std::size_t>(s)].partner = p.id[b];
+                const Real rsum = p.radius[a] + p.radius[b];
+                rsum2 = rsum * rsum;
             }
-            slot[k] = s;
+            const bool touching = dist2 < rsum2;
+            if (touching != (slot[k] >= 0)) event(k, touching);
+            bt.coef[m] = ci;
+            bt.dx[m] = dx;
+            bt.dy[m] = dy;
+            bt.dz[m] = dz;
+            bt.d2[m] = dist2;
+            lane_pair[m] = k;
+            m += touching ? 1 : 0;
         }
-        ContactState& st = contacts_[static_cast<std::size_t>(s)].state;
-        const Real dist = std::sqrt(dist2);
-        const Vec3 nrm = d / dist;
-        const Real overlap = c->rsum - dist;
-        const Vec3 lever_a = c->r_a * nrm, lever_b = -c->r_b * nrm;
-        const Vec3 va =
-            Eigen::Map<const Vec3>(v + 3 * a) + Eigen::Map<const Vec3>(w + 3 * a).cross(lever_a);
-        const Vec3 vb =
-            Eigen::Map<const Vec3>(v + 3 * b) + Eigen::Map<const Vec3>(w + 3 * b).cross(lever_b);
-        const contact::ContactResult r = law.evaluate(c->law, nrm, overlap, vb - va, st, dt);
-        p.force[a] += r.force;
-        p.force[b] -= r.force;
-        p.torque[a] += lever_a.cross(r.force);
-        p.torque[b] += lever_b.cross(Vec3(-r.force));
-        d_imp += r.d_impact;
-        d_abr += r.d_abrasion;
-        d_spr += r.d_spring;
-        if (book_balls) {
-            p.e_impact[a] += 0.5 * r.d_impact;
-            p.e_impact[b] += 0.5 * r.d_impact;
-            p.e_abrasion[a] += 0.5 * r.d_abrasion;
-            p.e_abrasion[b] += 0.5 * r.d_abrasion;
+        if (m == 0) continue;
+        // Pass 2: the rest of each touching pair into its lane.
+        for (int i = 0; i < m; ++i) {
+            const std::size_t kk = lane_pair[i];
+            const auto a = static_cast<std::size_t>(pa[kk]);
+            const auto b = static_cast<std::size_t>(pb[kk]);
+            if constexpr (!ByClass) {
+                lane_coef[i] =
+                    contact::ball_pair_coef(law, table(p.material[a], p.material[b]), p.radius[a],
+                                            p.radius[b], p.mass[a], p.mass[b], dt);
+                bt.coef[i] = i;
+            }
+            for (int q = 0; q < 3; ++q) {
+                bt.va[q][i] = v[3 * a + q];
+                bt.wa[q][i] = w[3 * a + q];
+                bt.vb[q][i] = v[3 * b + q];
+                bt.wb[q][i] = w[3 * b + q];
+            }
+            const std::int32_t s = slot[kk];
+            const ContactState& st = contacts_[static_cast<std::size_t>(s)].state;
+            bt.xi[0][i] = st.spring[0];
+            bt.xi[1][i] = st.spring[1];
+            bt.xi[2][i] = st.spring[2];
+            bt.impact[i] = st.impact;
+            bt.abrasion[i] = st.abrasion;
+            bt.peak[i] = st.peak_force;
+            bt.steps[i] = st.steps;
+            lane_a[i] = pa[kk];
+            lane_b[i] = pb[kk];
+            lane_slot[i] = s;
         }
-        max_ratio = std::max(max_ratio, overlap * c->inv_rmin);
+        if constexpr (ByClass) {
+            for (int i = 1; i < m; ++i) uniform = uniform && bt.coef[i] == bt.coef[0];
+        } else {
+            uniform = false;
+        }
+        flush();
     }
     ledger_.impact[kind_ball_ball] += d_imp;
     ledger_.abrasion[kind_ball_ball] += d_abr;
@@ -309,8 +368,8 @@ void Engine::classify() {
                 for (std::size_t cb = 0; cb < nc; ++cb) {
                     const BallClass &A = classes_[ca], &B = classes_[cb];
                     t[ca * nc + cb] =
-                        make_pair_coef<Coef>(lt.first, lt.second, A.radius, B.radius, A.mass,
-                                             B.mass, A.material, B.material, cfg_.dt);
+                        contact::ball_pair_coef(lt.first, lt.second(A.material, B.material),
+                                                A.radius, B.radius, A.mass, B.mass, cfg_.dt);
                 }
         },
         law_);

@@ -47,17 +47,18 @@ namespace detail {
 /// Rotate the tangential history xi onto the tangent plane of the current normal n keeping its
 /// length (PHYSICS.md §2). |xi|^2 = |xi_p|^2 + (xi.n)^2, so the scale is sqrt(1 + q) with
 /// q = (xi.n)^2/|xi_p|^2; for q < 1e-4 the series 1 + q/2 - q^2/8 (error < q^3/16 < 1e-13) saves
-/// the sqrt in the usual case of a slowly turning normal.
+/// the sqrt in the usual case of a slowly turning normal. A history purely normal (|xi_p| = 0) has
+/// no tangent direction to keep and becomes 0; xi.n = 0 gives q = 0 and xi unchanged.
+/// Branch-free (selects, no early return) so that a batch of contacts vectorises (batch.hpp).
 [[gnu::always_inline]] inline Vec3 rotate_history(const ContactState& s, const Vec3& n) noexcept {
     const Vec3 xi(s.spring[0], s.spring[1], s.spring[2]);
     const Real xn = xi.dot(n);
-    if (xn == 0) return xi;
     const Vec3 xp = xi - xn * n;
     const Real lp2 = xp.squaredNorm();
-    if (lp2 <= 0) return Vec3::Zero(); // history purely normal: no tangent direction to keep
-    const Real q = xn * xn / lp2;
-    const Real scale = q < 1e-4 ? 1 + q * (Real(0.5) - q * Real(0.125)) : std::sqrt(1 + q);
-    return scale * xp;
+    const Real q = xn * xn / lp2; // not used when lp2 = 0
+    const Real series = 1 + q * (Real(0.5) - q * Real(0.125));
+    const Real scale = q < 1e-4 ? series : std::sqrt(1 + q);
+    return (lp2 > 0 ? scale : Real(0)) * xp;
 }
 
 /// Time quadrature of the dissipation (docs/contact.md §7). The laws see the half-step velocity
@@ -86,10 +87,10 @@ struct NormalPart {
 };
 [[gnu::always_inline]] inline NormalPart normal_part(Real f_el, Real c_n, Real v_n, Tensile tensile,
                                                      Real dt, Real kick) noexcept {
-    Real f = f_el - c_n * v_n;
-    if (tensile == Tensile::clamp && f < 0) f = 0;
+    const Real f_raw = f_el - c_n * v_n;
+    const Real f = tensile == Tensile::clamp && f_raw < 0 ? Real(0) : f_raw;
     const Real d = (f_el - f) * (v_n + kick * f) * dt;
-    return d >= 0 ? NormalPart{f, d, 0} : NormalPart{f, 0, d};
+    return NormalPart{f, d >= 0 ? d : Real(0), d >= 0 ? Real(0) : d};
 }
 
 /// Tangential spring-dashpot-slider (PHYSICS.md §2), stiffness k_t [N/m], damping c_t [N s/m],
@@ -107,21 +108,22 @@ struct TangentialPart {
                                                              const Vec3& n, const Vec3& v_t,
                                                              ContactState& s, Real dt,
                                                              Real kick_t) noexcept {
-    Vec3 xi = rotate_history(s, n) + dt * v_t;
-    Vec3 f = -k_t * xi - c_t * v_t;
-    const Real f2 = f.squaredNorm();
+    const Vec3 xi_stick = rotate_history(s, n) + dt * v_t;
+    const Vec3 f_stick = -k_t * xi_stick - c_t * v_t;
+    const Real f2 = f_stick.squaredNorm();
+    // branch-free: both outcomes are computed and the Coulomb test selects (batch.hpp)
+    const bool sliding = f2 > cap * cap;
+    const Real shrink = cap / std::sqrt(f2); // used only when sliding (f2 > cap^2 >= 0)
+    const Vec3 f = (sliding ? shrink : Real(1)) * f_stick;
+    const Vec3 xi_slide = -(f + c_t * v_t) / k_t; // consistent reset
+    const Vec3 xi(sliding ? xi_slide.x() : xi_stick.x(), sliding ? xi_slide.y() : xi_stick.y(),
+                  sliding ? xi_slide.z() : xi_stick.z());
     TangentialPart out{};
-    if (f2 > cap * cap) {
-        f *= cap / std::sqrt(f2);
-        xi = -(f + c_t * v_t) / k_t; // consistent reset
-        out.sliding = true;
-    } else {
-        out.sliding = false;
-    }
+    out.sliding = sliding;
     const Vec3 v_end = v_t + kick_t * f;
     const Real work = -f.dot(v_end) * dt; // energy taken from the bodies by F_t this step
     // sticking: the dashpot's quadrature value, clipped at 0 like the normal part
-    out.d_abrasion = out.sliding ? std::abs(work) : std::max(Real(0), c_t * v_t.dot(v_end) * dt);
+    out.d_abrasion = sliding ? std::abs(work) : std::max(Real(0), c_t * v_t.dot(v_end) * dt);
     out.d_spring = work - out.d_abrasion;
     out.f_t_on_j = f;
     s.spring[0] = xi.x();

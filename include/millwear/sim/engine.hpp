@@ -4,6 +4,7 @@
 /// time step that ties them together (DESIGN.md §1). The step reads top to bottom in
 /// Engine::step(); physics formulas live in `contact`, `integrate` and `geometry`/`liner`, and
 /// communication in `parallel` — this file only orders the stages and books the results.
+#include "millwear/contact/batch.hpp"
 #include "millwear/contact/table.hpp"
 #include "millwear/core/types.hpp"
 #include "millwear/neighbor/verlet_list.hpp"
@@ -172,13 +173,7 @@ private:
     std::vector<std::uint8_t> class_of_; ///< per local particle (owned and ghosts), at rebuild
     bool class_table_ = false;           ///< every local particle has a class
     /// Per pair of classes (row-major): the law's Coef and the pair geometry.
-    template <class Law> struct PairCoef {
-        typename Law::Coef law;
-        Real r_a = 0, r_b = 0; ///< radii [m]
-        Real rsum2 = 0;        ///< (r_a + r_b)^2 [m^2]
-        Real rsum = 0;         ///< [m]
-        Real inv_rmin = 0;     ///< 1 / min(r_a, r_b) [1/m]
-    };
+    template <class Law> using PairCoef = contact::BallPairCoef<Law>;
     std::variant<std::vector<PairCoef<contact::LinearLaw>>,
                  std::vector<PairCoef<contact::HertzMindlinLaw>>>
         pair_coef_;
