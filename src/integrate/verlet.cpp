@@ -1,28 +1,93 @@
 #include "millwear/integrate/verlet.hpp"
 
+#include <algorithm>
 #include <cstddef>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace mw::integrate {
 namespace {
 
-/// v += h (F/m + g); omega += h T/I on raw interleaved arrays (one pass, vectorisable).
-void kick(ParticleStore& p, Real h, const Vec3& g) {
-    Real* v = p.velocity.storage().data();
-    Real* w = p.omega.storage().data();
-    const Real* f = p.force.storage().data();
-    const Real* t = p.torque.storage().data();
-    const Real* m = p.mass.data();
-    const Real* ii = p.inv_inertia.data();
-    const Real gx = g.x(), gy = g.y(), gz = g.z();
-    for (std::size_t i = 0; i < p.n_owned; ++i) {
-        const Real hm = h / m[i], hi = h * ii[i];
-        v[3 * i + 0] += hm * f[3 * i + 0] + h * gx;
-        v[3 * i + 1] += hm * f[3 * i + 1] + h * gy;
-        v[3 * i + 2] += hm * f[3 * i + 2] + h * gz;
-        w[3 * i + 0] += hi * t[3 * i + 0];
-        w[3 * i + 1] += hi * t[3 * i + 1];
-        w[3 * i + 2] += hi * t[3 * i + 2];
+/// The raw interleaved arrays of the owned particles a step reads and writes.
+struct Arrays {
+    Real* x;
+    Real* v;
+    Real* w;
+    Real* f;
+    Real* t;
+    const Real* m;
+    const Real* ii;
+    std::size_t n;
+    explicit Arrays(ParticleStore& p)
+        : x(p.position.storage().data())
+        , v(p.velocity.storage().data())
+        , w(p.omega.storage().data())
+        , f(p.force.storage().data())
+        , t(p.torque.storage().data())
+        , m(p.mass.data())
+        , ii(p.inv_inertia.data())
+        , n(p.n_owned) {}
+};
+
+/// Ball i: v += h/m F + h g; omega += (h I^-1) T, in this order of operations (the reference
+/// arithmetic: every path below gives bitwise these values).
+inline void kick_one(const Arrays& a, std::size_t i, Real h, Real hgx, Real hgy, Real hgz) {
+    const Real hm = h / a.m[i], hi = h * a.ii[i];
+    a.v[3 * i + 0] += hm * a.f[3 * i + 0] + hgx;
+    a.v[3 * i + 1] += hm * a.f[3 * i + 1] + hgy;
+    a.v[3 * i + 2] += hm * a.f[3 * i + 2] + hgz;
+    a.w[3 * i + 0] += hi * a.t[3 * i + 0];
+    a.w[3 * i + 1] += hi * a.t[3 * i + 1];
+    a.w[3 * i + 2] += hi * a.t[3 * i + 2];
+}
+
+#if defined(__SSE2__)
+/// kick_one() for balls i and i + 1 with SSE2 (their 6 interleaved components are three
+/// 2-lane vectors; IEEE-754 lane arithmetic, the same operations: bitwise kick_one()).
+struct Kick2 {
+    __m128d h, g01, g23, g45;
+    Kick2(Real hh, Real hgx, Real hgy, Real hgz)
+        : h(_mm_set1_pd(hh))
+        , g01(_mm_set_pd(hgy, hgx))
+        , g23(_mm_set_pd(hgx, hgz))
+        , g45(_mm_set_pd(hgz, hgy)) {}
+    inline void operator()(const Arrays& a, std::size_t i) const {
+        const __m128d hm = _mm_div_pd(h, _mm_loadu_pd(a.m + i));
+        const __m128d hi = _mm_mul_pd(h, _mm_loadu_pd(a.ii + i));
+        const __m128d m0 = _mm_unpacklo_pd(hm, hm), m2 = _mm_unpackhi_pd(hm, hm);
+        const __m128d i0 = _mm_unpacklo_pd(hi, hi), i2 = _mm_unpackhi_pd(hi, hi);
+        Real* v = a.v + 3 * i;
+        Real* w = a.w + 3 * i;
+        const Real* f = a.f + 3 * i;
+        const Real* t = a.t + 3 * i;
+        const __m128d v0 =
+            _mm_add_pd(_mm_loadu_pd(v), _mm_add_pd(_mm_mul_pd(m0, _mm_loadu_pd(f)), g01));
+        const __m128d v1 =
+            _mm_add_pd(_mm_loadu_pd(v + 2), _mm_add_pd(_mm_mul_pd(hm, _mm_loadu_pd(f + 2)), g23));
+        const __m128d v2 =
+            _mm_add_pd(_mm_loadu_pd(v + 4), _mm_add_pd(_mm_mul_pd(m2, _mm_loadu_pd(f + 4)), g45));
+        _mm_storeu_pd(v, v0);
+        _mm_storeu_pd(v + 2, v1);
+        _mm_storeu_pd(v + 4, v2);
+        _mm_storeu_pd(w, _mm_add_pd(_mm_loadu_pd(w), _mm_mul_pd(i0, _mm_loadu_pd(t))));
+        _mm_storeu_pd(w + 2, _mm_add_pd(_mm_loadu_pd(w + 2), _mm_mul_pd(hi, _mm_loadu_pd(t + 2))));
+        _mm_storeu_pd(w + 4, _mm_add_pd(_mm_loadu_pd(w + 4), _mm_mul_pd(i2, _mm_loadu_pd(t + 4))));
     }
+};
+#endif
+
+/// v += h (F/m + g); omega += h T/I on the owned particles (one pass).
+void kick(ParticleStore& p, Real h, const Vec3& g) {
+    const Arrays a(p);
+    const Real hgx = h * g.x(), hgy = h * g.y(), hgz = h * g.z();
+    std::size_t i = 0;
+#if defined(__SSE2__)
+    const Kick2 kick2(h, hgx, hgy, hgz);
+    for (; i + 2 <= a.n; i += 2) kick2(a, i);
+#endif
+    for (; i < a.n; ++i) kick_one(a, i, h, hgx, hgy, hgz);
 }
 
 } // namespace
@@ -36,6 +101,44 @@ void first_half(ParticleStore& p, Real dt, const Vec3& gravity) {
 
 void second_half(ParticleStore& p, Real dt, const Vec3& gravity) {
     kick(p, dt / 2, gravity);
+}
+
+bool first_half_step(ParticleStore& p, Real dt, const Vec3& gravity, std::span<const Real> ref,
+                     Real limit2) {
+    const Arrays a(p);
+    const Real h = dt / 2;
+    const Real hgx = h * gravity.x(), hgy = h * gravity.y(), hgz = h * gravity.z();
+    const bool test = ref.size() == 3 * a.n;
+    const Real* r = test ? ref.data() : a.x; // without a reference, moved is 1 already
+    int moved = test ? 0 : 1;
+    // Ball i after its kick: drift, displacement test, force and torque zeroed once read.
+    const auto rest = [&](std::size_t i) {
+        Real* x = a.x + 3 * i;
+        const Real* v = a.v + 3 * i;
+        const Real* ri = r + 3 * i;
+        const Real px = x[0] + dt * v[0], py = x[1] + dt * v[1], pz = x[2] + dt * v[2];
+        x[0] = px;
+        x[1] = py;
+        x[2] = pz;
+        const Real dx = px - ri[0], dy = py - ri[1], dz = pz - ri[2];
+        moved |= dx * dx + dy * dy + dz * dz > limit2 ? 1 : 0;
+        std::fill_n(a.f + 3 * i, 3, 0.0);
+        std::fill_n(a.t + 3 * i, 3, 0.0);
+    };
+    std::size_t i = 0;
+#if defined(__SSE2__)
+    const Kick2 kick2(h, hgx, hgy, hgz);
+    for (; i + 2 <= a.n; i += 2) {
+        kick2(a, i);
+        rest(i);
+        rest(i + 1);
+    }
+#endif
+    for (; i < a.n; ++i) {
+        kick_one(a, i, h, hgx, hgy, hgz);
+        rest(i);
+    }
+    return moved != 0;
 }
 
 Real kinetic_energy(const ParticleStore& p) {

@@ -20,6 +20,37 @@ Vec3 rotate_z(const Vec3& p, Real a) {
     return {c * p.x() - s * p.y(), s * p.x() + c * p.y(), p.z()};
 }
 
+/// (c x - s y, s x + c y, z): rotate_z(p, a) with c = cos(a), s = sin(a) given.
+Vec3 rotate_cs(const Vec3& p, Real c, Real s) {
+    return {c * p.x() - s * p.y(), s * p.x() + c * p.y(), p.z()};
+}
+
+/// Bound on |approx_atan2(y, x) - atan2(y, x)| [rad]: 26 times the largest error of the
+/// polynomial measured on 2e7 points of [0, 1] (3.8e-8 rad), far above the round-off.
+constexpr Real atan2_error = 1e-6;
+
+/// atan2(y, x) [rad] in (-pi, pi] to within atan2_error (0 at the origin): octant reduction and
+/// the 8-term odd polynomial of Abramowitz & Stegun 4.4.49 for atan on [0, 1]; several times
+/// cheaper than std::atan2, for lookups that widen their margin by atan2_error.
+Real approx_atan2(Real y, Real x) {
+    const Real ax = std::abs(x), ay = std::abs(y);
+    const Real hi = std::max(ax, ay), lo = std::min(ax, ay);
+    if (!(hi > 0)) return 0;
+    const Real a = lo / hi, a2 = a * a;
+    Real t = -0.0040540580;
+    t = t * a2 + 0.0218612288;
+    t = t * a2 - 0.0559098861;
+    t = t * a2 + 0.0964200441;
+    t = t * a2 - 0.1390853351;
+    t = t * a2 + 0.1994653599;
+    t = t * a2 - 0.3332985605;
+    t = t * a2 + 0.9999993329;
+    t *= a;
+    if (ay > ax) t = pi / 2 - t;
+    if (x < 0) t = pi - t;
+    return y < 0 ? -t : t;
+}
+
 /// x wrapped into [lo, lo + period).
 Real wrap(Real x, Real lo, Real period) {
     Real y = std::fmod(x - lo, period);
@@ -303,17 +334,43 @@ void MillLiner::set_heights(std::span<const Real> heights) {
     }
 }
 
+void MillLiner::update_lifter_angles(Real rotation) const {
+    const int N = cfg_.n_lifters;
+    const Real delta = pitch_angle();
+    lifter_cs_.resize(4 * static_cast<std::size_t>(N));
+    for (int k = 0; k < N; ++k) {
+        const Real rot = rotation + k * delta;
+        Real* cs = lifter_cs_.data() + 4 * k;
+        cs[0] = std::cos(-rot);
+        cs[1] = std::sin(-rot);
+        cs[2] = std::cos(rot);
+        cs[3] = std::sin(rot);
+    }
+    lifter_cs_rotation_ = rotation;
+}
+
 void MillLiner::lifter_contacts(const Vec3& centre, Real radius, Real rotation, Real omega,
                                 Sink out, void* ctx) const {
     const int N = cfg_.n_lifters;
     const Real delta = pitch_angle();
-    const Real rho = std::hypot(centre.x(), centre.y());
+    if (!(rotation == lifter_cs_rotation_)) update_lifter_angles(rotation);
+    // The lookup below only selects candidate lifters and bins; the contacts come from the
+    // exact geometry of the candidates (geometry::surface_contacts, which a superset of candidates
+    // does not change). So cheap bounds serve here: rho to within an ulp, the half angle the ball
+    // subtends bounded above by tan(asin(r/rho)) = (r/rho) / sqrt(1 - (r/rho)^2) >= asin(r/rho),
+    // and the ball's angle from approx_atan2(), off by at most atan2_error (the margin m_ang
+    // covers both the ulps and that error).
+    const Real rho = std::sqrt(centre.x() * centre.x() + centre.y() * centre.y());
     const bool everywhere = rho <= radius;
-    const Real m_ang = everywhere ? pi : std::asin(radius / rho) * (1 + 1e-9) + 1e-12;
+    const Real ratio = radius / rho;
+    const Real m_ang =
+        everywhere
+            ? pi
+            : std::min(pi, ratio / std::sqrt(1 - ratio * ratio)) * (1 + 1e-9) + 1e-12 + atan2_error;
     const Real s_lo = bin_s0_, s_hi = bin_s0_ + bin_ds_ * bins_s_;
     // Ball angle ahead of lifter 0's leading edge; lifter k spans [k delta - s_hi/R, k delta -
     // s_lo/R].
-    const Real b = wrap(std::atan2(-centre.x(), centre.y()) - rotation - theta0_, 0, 2 * pi);
+    const Real b = wrap(approx_atan2(-centre.x(), centre.y()) - rotation - theta0_, 0, 2 * pi);
     int k_lo = static_cast<int>(std::ceil((b + s_lo / R_ - m_ang) / delta));
     int k_hi = static_cast<int>(std::floor((b + s_hi / R_ + m_ang) / delta));
     if (k_hi - k_lo + 1 >= N) {
@@ -325,8 +382,8 @@ void MillLiner::lifter_contacts(const Vec3& centre, Real radius, Real rotation, 
     std::vector<int> heap_cand;
     std::array<geometry::SurfaceContact, geometry::max_contacts_per_patch> found;
     auto process = [&](int k) {
-        const Real rot = rotation + k * delta;
-        const Vec3 c = rotate_z(centre, -rot);
+        const Real* cs = lifter_cs_.data() + 4 * k; // cos, sin of -rot and rot
+        const Vec3 c = rotate_cs(centre, cs[0], cs[1]);
         const Real s_mid = 0.5 * (s_lo + s_hi);
         // s of the ball relative to lifter k: (theta_k - theta_ball) R = (k delta - b) R.
         const Real s_ball = wrap((k * delta - b) * R_, s_mid - pi * R_, 2 * pi * R_);
@@ -363,19 +420,30 @@ void MillLiner::lifter_contacts(const Vec3& centre, Real radius, Real rotation, 
         }
         std::span<int> cand = heap_cand.empty() ? std::span<int>(inline_cand.data(), n_cand)
                                                 : std::span<int>(heap_cand);
-        std::sort(cand.begin(), cand.end());
+        // The bins' lists are ascending and the bins come in facet order (s, then z), so the
+        // candidates are nearly sorted: an insertion sort is linear then (small lists only).
+        if (cand.size() <= 64) {
+            for (std::size_t u = 1; u < cand.size(); ++u) {
+                const int key = cand[u];
+                std::size_t w = u;
+                for (; w > 0 && cand[w - 1] > key; --w) cand[w] = cand[w - 1];
+                cand[w] = key;
+            }
+        } else {
+            std::sort(cand.begin(), cand.end());
+        }
         const auto last = std::unique(cand.begin(), cand.end());
         const std::span<const int> unique_cand(cand.data(),
                                                static_cast<std::size_t>(last - cand.begin()));
         const int nc = geometry::surface_contacts(reference_, unique_cand, c, radius, found);
         for (int q = 0; q < nc; ++q) {
             const geometry::SurfaceContact& sc = found[q];
-            const Vec3 p = rotate_z(sc.point, rot);
-            out(ctx,
-                geometry::WallContact{3 + geometry::max_contacts_per_patch * k + q,
-                                      k * facets_per_lifter() + sc.triangle, cfg_.lifter_material,
-                                      geometry::WallKind::lifter, p, rotate_z(sc.normal, rot),
-                                      sc.overlap, Vec3(-omega * p.y(), omega * p.x(), 0)});
+            const Vec3 p = rotate_cs(sc.point, cs[2], cs[3]);
+            out(ctx, geometry::WallContact{3 + geometry::max_contacts_per_patch * k + q,
+                                           k * facets_per_lifter() + sc.triangle,
+                                           cfg_.lifter_material, geometry::WallKind::lifter, p,
+                                           rotate_cs(sc.normal, cs[2], cs[3]), sc.overlap,
+                                           Vec3(-omega * p.y(), omega * p.x(), 0)});
         }
     };
     // Lifters in ascending k (the candidates are consecutive modulo N).

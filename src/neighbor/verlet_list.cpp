@@ -3,7 +3,9 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 
 namespace mw::neighbor {
@@ -34,18 +36,32 @@ void VerletList::build(const ParticleStore& s, Real skin, PairList& out) {
     // also drops ghost-ghost pairs.
     const auto dims = cells_.dims();
     // sweep(hit) calls hit(lo, hi) for every listed pair in list order.
+    const Packed* const packed = packed_.data();
+    const GlobalId* const id = s.id.data();
     const auto sweep = [&](auto&& hit) {
+        // Two passes per chunk of candidates: the distance tests write every candidate to `near`
+        // and advance by the outcome (no branch on it: about half the tests hit, a branch would
+        // mispredict), then the hits go through the pair rule in the same order.
+        constexpr std::size_t chunk = 64;
+        std::array<std::uint32_t, chunk> near;
         const auto test_range = [&](const Packed& pi, std::size_t f0, std::size_t f1) {
-            for (std::size_t f = f0; f < f1; ++f) {
-                const Packed& pj = packed_[f];
-                const Real dx = pj.x - pi.x, dy = pj.y - pi.y, dz = pj.z - pi.z;
-                const Real cut = pi.r + pj.r + skin;
-                if (dx * dx + dy * dy + dz * dz < cut * cut) {
-                    const auto ii = static_cast<std::size_t>(pi.index);
-                    const auto jj = static_cast<std::size_t>(pj.index);
-                    const bool i_lo = s.id[ii] < s.id[jj];
-                    if ((i_lo ? ii : jj) < n_owned)
-                        i_lo ? hit(pi.index, pj.index) : hit(pj.index, pi.index);
+            for (std::size_t c0 = f0; c0 < f1; c0 += chunk) {
+                const std::size_t c1 = std::min(f1, c0 + chunk);
+                std::size_t n_near = 0;
+                for (std::size_t f = c0; f < c1; ++f) {
+                    const Packed& pj = packed[f];
+                    const Real dx = pj.x - pi.x, dy = pj.y - pi.y, dz = pj.z - pi.z;
+                    const Real cut = pi.r + pj.r + skin;
+                    near[n_near] = static_cast<std::uint32_t>(f);
+                    n_near += dx * dx + dy * dy + dz * dz < cut * cut ? 1 : 0;
+                }
+                const auto ii = static_cast<std::size_t>(pi.index);
+                const GlobalId id_i = id[ii];
+                for (std::size_t q = 0; q < n_near; ++q) {
+                    const LocalIndex j = packed[near[q]].index;
+                    const auto jj = static_cast<std::size_t>(j);
+                    const bool i_lo = id_i < id[jj];
+                    if ((i_lo ? ii : jj) < n_owned) i_lo ? hit(pi.index, j) : hit(j, pi.index);
                 }
             }
         };
@@ -103,7 +119,7 @@ void VerletList::build(const ParticleStore& s, Real skin, PairList& out) {
 bool VerletList::exceeded_half_skin(const ParticleStore& s) const {
     if (s.n_owned != n_ref_) return true;
     const Real* x = s.position.raw().data();
-    const Real lim = 0.25 * skin_ * skin_;
+    const Real lim = half_skin_limit2();
     for (std::size_t i = 0; i < n_ref_; ++i) {
         const Real dx = x[3 * i] - ref_[3 * i], dy = x[3 * i + 1] - ref_[3 * i + 1],
                    dz = x[3 * i + 2] - ref_[3 * i + 2];

@@ -102,20 +102,25 @@ std::size_t Engine::memory_bytes() const noexcept {
 // The time step (DESIGN.md §1), top to bottom.
 // ---------------------------------------------------------------------------------------------
 void Engine::step() {
-    integrate::first_half(store_, cfg_.dt, cfg_.gravity); // v(n+1/2), x(n+1)
+    // v(n+1/2), x(n+1), the half-skin test and the owned force/torque zeroed, in one pass
+    const int moved =
+        integrate::first_half_step(store_, cfg_.dt, cfg_.gravity, verlet_.reference_positions(),
+                                   verlet_.half_skin_limit2())
+            ? 1
+            : 0;
     time_ += cfg_.dt;
     ++step_;
 
-    const int moved = verlet_.exceeded_half_skin(store_) ? 1 : 0;
     const int stop = (interrupt_ != nullptr && *interrupt_ != 0) ? 2 : 0;
     const int flags = decomp_.comm().max(moved | stop);
     if (flags & 2) interrupted_ = true;
     if (flags & 1) {
-        rebuild(); // migrate, re-sort, new halo and lists; carries contact history
+        rebuild();        // migrate, re-sort, new halo and lists; carries contact history
+        compute_forces(); // F(n+1), dissipation and records
     } else {
-        halo_->forward(store_); // ghost positions and velocities
+        halo_->forward(store_);         // ghost positions and velocities
+        compute_forces(store_.n_owned); // the owned force/torque are 0 already
     }
-    compute_forces(); // F(n+1), dissipation and records
 
     integrate::second_half(store_, cfg_.dt, cfg_.gravity); // v(n+1)
     if (recording_) {
@@ -124,10 +129,10 @@ void Engine::step() {
     }
 }
 
-void Engine::compute_forces() {
+void Engine::compute_forces(std::size_t zero_from) {
     const std::size_t n = store_.size();
-    std::fill_n(store_.force.raw().data(), 3 * n, 0.0);
-    std::fill_n(store_.torque.raw().data(), 3 * n, 0.0);
+    std::fill(store_.force.raw().data() + 3 * zero_from, store_.force.raw().data() + 3 * n, 0.0);
+    std::fill(store_.torque.raw().data() + 3 * zero_from, store_.torque.raw().data() + 3 * n, 0.0);
     ledger_.torque_now = 0;
     std::visit(
         [&](const auto& lt) {

@@ -92,3 +92,68 @@ TEST_CASE("only owned particles move; energies count owned only", "[integrate]")
     CHECK(p.position[0].x() == Approx(0.01));
     CHECK(p.velocity[0].y() == Approx(-9.81 * 0.01));
 }
+
+TEST_CASE("first_half_step: bitwise first_half, owned force/torque zeroed, half-skin test",
+          "[integrate]") {
+    // three owned balls with forces and torques, one ghost
+    ParticleStore a;
+    for (int k = 0; k < 3; ++k)
+        push_particle(a, k, 0, 0.01 + 0.002 * k, 0.3 + 0.1 * k, Vec3(0.1 * k, -0.2, 0.05 * k),
+                      Vec3(0.7, -1.3 + k, 0.2), Vec3(3.0, -k, 11.0));
+    push_particle(a, 3, 0, 0.01, 0.4, Vec3(1, 1, 1), Vec3(2, 2, 2), Vec3(4, 4, 4));
+    a.n_owned = 3;
+    for (std::size_t k = 0; k < 4; ++k) {
+        a.force[k] = Vec3(0.3 * k - 1.1, 2.7, -0.01 * k);
+        a.torque[k] = Vec3(1e-4 * k, -3e-5, 7e-6);
+    }
+    const Vec3 g(0, -9.81, 0);
+    const Real dt = 1.7e-4;
+    std::vector<Real> ref(a.position.storage().begin(),
+                          a.position.storage().begin() + 3 * static_cast<std::ptrdiff_t>(3));
+    ParticleStore b = a;
+    integrate::first_half(a, dt, g);
+    // ball 1 moves by |v| dt; a limit just below and just above its squared displacement
+    Real moved2 = 0;
+    for (int d = 0; d < 3; ++d) {
+        const Real dx = a.position[1][d] - ref[3 + static_cast<std::size_t>(d)];
+        moved2 += dx * dx;
+    }
+    Real biggest = 0;
+    for (std::size_t k = 0; k < 3; ++k) {
+        Real m2 = 0;
+        for (int d = 0; d < 3; ++d) {
+            const Real dx = a.position[k][d] - ref[3 * k + static_cast<std::size_t>(d)];
+            m2 += dx * dx;
+        }
+        biggest = std::max(biggest, m2);
+    }
+    REQUIRE(biggest > 0);
+    {
+        ParticleStore c = b;
+        CHECK(integrate::first_half_step(c, dt, g, ref, std::nextafter(biggest, 0.0)));
+        ParticleStore e = b;
+        CHECK_FALSE(integrate::first_half_step(e, dt, g, ref, biggest)); // strictly greater
+        CHECK(moved2 <= biggest);
+    }
+    const bool moved = integrate::first_half_step(b, dt, g, ref, 1.0);
+    CHECK_FALSE(moved);
+    for (std::size_t k = 0; k < 4; ++k) {
+        for (int d = 0; d < 3; ++d) { // bitwise
+            CHECK(b.position[k][d] == a.position[k][d]);
+            CHECK(b.velocity[k][d] == a.velocity[k][d]);
+            CHECK(b.omega[k][d] == a.omega[k][d]);
+        }
+        if (k < 3) {
+            CHECK(b.force[k] == Vec3::Zero());
+            CHECK(b.torque[k] == Vec3::Zero());
+        } else { // the ghost keeps its force and state
+            CHECK(b.force[k] == a.force[k]);
+            CHECK(b.torque[k] == a.torque[k]);
+        }
+    }
+    // no reference for this owned count: "moved", as after a migration
+    ParticleStore c = a;
+    CHECK(integrate::first_half_step(c, dt, g, std::span<const Real>(ref.data(), 6), 1.0));
+    ParticleStore empty;
+    CHECK_FALSE(integrate::first_half_step(empty, dt, g, {}, 1.0));
+}

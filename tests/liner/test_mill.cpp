@@ -474,3 +474,42 @@ TEST_CASE("Lethabo: interior nodes may wear below the reference line, end nodes 
     CHECK_THROWS_AS(m.set_heights(bad), mw::RunFailure);
     CHECK(m.grid().h == worn);
 }
+
+TEST_CASE("lifter contacts do not depend on the rotations queried before (angle cache)",
+          "[liner][mill]") {
+    const MillLiner m = moys();
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<Real> unit(0, 1);
+    const Real R = m.radius(), L = m.length();
+    const Real phis[3] = {0.3, 2.9, -11.0};
+    // each of these is only ever queried at one rotation; m at all three in turn
+    const MillLiner fixed[3] = {moys(), moys(), moys()};
+    std::vector<mw::geometry::SurfaceMesh> lab;
+    for (const Real phi : phis) lab.push_back(m.lifters_mesh(phi));
+    int compared = 0;
+    for (int q = 0; q < 300; ++q) {
+        const Real r = 0.004 + 0.01 * unit(rng);
+        const Real rho = R - m.h_max() - r + (m.h_max() + 0.7 * r) * unit(rng);
+        const Real th = 2 * mw::pi * unit(rng);
+        const Vec3 c(-rho * std::sin(th), rho * std::cos(th), L * unit(rng));
+        const Real phi = phis[q % 3];
+        const auto a = lookup(m, c, r, phi, 2.0, true);
+        const auto b = lookup(fixed[q % 3], c, r, phi, 2.0, true);
+        const auto e = brute(lab[static_cast<std::size_t>(q % 3)], m, c, r, 2.0);
+        REQUIRE(a.size() == b.size());
+        REQUIRE(a.size() == e.size());
+        for (std::size_t k = 0; k < a.size(); ++k) {
+            CHECK((a[k].point - e[k].point).norm() < 1e-12);
+            CHECK(a[k].slot == b[k].slot);
+            CHECK(a[k].facet == b[k].facet);
+            for (int d = 0; d < 3; ++d) { // bitwise
+                CHECK(a[k].point[d] == b[k].point[d]);
+                CHECK(a[k].normal[d] == b[k].normal[d]);
+                CHECK(a[k].wall_velocity[d] == b[k].wall_velocity[d]);
+            }
+            CHECK(a[k].overlap == b[k].overlap);
+            ++compared;
+        }
+    }
+    CHECK(compared > 50);
+}

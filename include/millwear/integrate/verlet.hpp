@@ -9,10 +9,23 @@
 #include "millwear/core/types.hpp"
 #include "millwear/particles/store.hpp"
 
+#include <span>
+
 namespace mw::integrate {
 
 /// v += dt/2 (F/m + g); omega += dt/2 T/I; x += dt v   (uses the force and torque of the last step)
 void first_half(ParticleStore& p, Real dt, const Vec3& gravity);
+
+/// first_half() and the start of the force computation in one pass over the owned particles
+/// (the state of a large charge does not fit in cache; every pass streams it from memory):
+/// bitwise the same v, omega and x as first_half(); then the owned force and torque, once read,
+/// are set to 0 (the step recomputes them: only the ghosts' need zeroing after this). Returns
+/// true if ref.size() != 3 n_owned or some owned particle's new position x satisfies
+/// |x - ref_i|^2 > limit2 (ref: interleaved reference positions [m], limit2 [m^2]), i.e.
+/// neighbor::VerletList::exceeded_half_skin() with ref = reference_positions() and limit2 =
+/// half_skin_limit2().
+bool first_half_step(ParticleStore& p, Real dt, const Vec3& gravity, std::span<const Real> ref,
+                     Real limit2);
 
 /// v += dt/2 (F/m + g); omega += dt/2 T/I   (with the force and torque of the new positions)
 void second_half(ParticleStore& p, Real dt, const Vec3& gravity);

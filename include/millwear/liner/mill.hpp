@@ -13,6 +13,7 @@
 #include "millwear/liner/lifter_grid.hpp"
 
 #include <cmath>
+#include <limits>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -158,6 +159,8 @@ private:
     }
     void lifter_contacts(const Vec3& centre, Real radius, Real rotation, Real omega, Sink sink,
                          void* ctx) const;
+    /// Fills lifter_cs_ for `rotation` (lifter_contacts() does when the rotation changed).
+    void update_lifter_angles(Real rotation) const;
     int static_slot_base() const noexcept {
         return 3 + geometry::max_contacts_per_patch * cfg_.n_lifters;
     }
@@ -177,6 +180,11 @@ private:
     Real bin_s0_ = 0, bin_ds_ = 1, bin_dz_ = 1;
     int bins_s_ = 1, bins_z_ = 1;
     std::vector<int> bin_start_, bin_facets_;
+    /// Per lifter k at rotation lifter_cs_rotation_ (rot = rotation + k pitch_angle()): cos(-rot),
+    /// sin(-rot), cos(rot), sin(rot), computed once per rotation instead of once per ball and
+    /// lifter (a cache: the same values as computing them on the spot).
+    mutable std::vector<Real> lifter_cs_;
+    mutable Real lifter_cs_rotation_ = std::numeric_limits<Real>::quiet_NaN();
 };
 
 } // namespace mw::liner

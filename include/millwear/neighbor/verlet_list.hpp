@@ -34,6 +34,8 @@ public:
     bool exceeded_half_skin(const ParticleStore& s) const;
 
     Real skin() const noexcept { return skin_; }
+    /// (skin/2)^2 [m^2]: the squared displacement exceeded_half_skin() compares against.
+    Real half_skin_limit2() const noexcept { return 0.25 * skin_ * skin_; }
     /// Positions of the owned particles when the list was built (interleaved), for checkpoints.
     const std::vector<Real>& reference_positions() const noexcept { return ref_; }
     const CellList& cells() const noexcept { return cells_; }

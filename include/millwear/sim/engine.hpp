@@ -133,7 +133,9 @@ private:
     void rebuild();
     /// `reorganise`: rebalance and spatially sort when due (off when restoring a checkpoint).
     void rebuild_with(std::vector<HistoryEntry> hist, bool reorganise = true);
-    void compute_forces();
+    /// Zeroes force and torque of the local particles [zero_from, size) (those below must be 0
+    /// already: step() zeroes the owned ones as it reads them), then computes them.
+    void compute_forces(std::size_t zero_from = 0);
     template <class Law, class Table> void pair_forces(const Law& law, const Table& table);
     template <bool ByClass, class Law, class Table>
     void pair_loop(const Law& law, const Table& table);
