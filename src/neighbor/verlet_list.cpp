@@ -60,8 +60,9 @@ void VerletList::build(const ParticleStore& s, Real skin, PairList& out) {
                 for (std::size_t q = 0; q < n_near; ++q) {
                     const LocalIndex j = packed[near[q]].index;
                     const auto jj = static_cast<std::size_t>(j);
-                    const bool i_lo = id_i < id[jj];
-                    if ((i_lo ? ii : jj) < n_owned) i_lo ? hit(pi.index, j) : hit(j, pi.index);
+                    const bool i_lo = id_i < id[jj]; // selects, not branches: a coin flip
+                    const LocalIndex lo = i_lo ? pi.index : j, hi = i_lo ? j : pi.index;
+                    if (static_cast<std::size_t>(lo) < n_owned) hit(lo, hi);
                 }
             }
         };

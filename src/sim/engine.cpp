@@ -478,10 +478,12 @@ void Engine::check_health() {
             !std::isfinite(store_.velocity[i].squaredNorm()))
             local_bad = std::numeric_limits<Real>::infinity();
         if (mill) {
-            const Real rr = std::hypot(x.x(), x.y());
             const Real rad = store_.radius[i];
-            if (rr > r_limit + rad || x.z() < cfg_.z_min - rad || x.z() > cfg_.z_max + rad)
-                ++local_escaped;
+            const Real lim = r_limit + rad;
+            // hypot only near the limit: well inside it, x^2 + y^2 (a few ulps off) decides alike
+            const bool inside = x.x() * x.x() + x.y() * x.y() < lim * lim * (1 - 1e-9) ||
+                                !(std::hypot(x.x(), x.y()) > lim);
+            if (!inside || x.z() < cfg_.z_min - rad || x.z() > cfg_.z_max + rad) ++local_escaped;
         }
     }
     const Real ratio = decomp_.comm().max(std::max(max_overlap_ratio_, local_bad));
