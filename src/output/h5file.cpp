@@ -117,6 +117,24 @@ const std::vector<T>& redistribute(MPI_Comm comm, int size, int rank, std::span<
                                    RowScratch& scratch, bool& ok) {
     const std::size_t nc = static_cast<std::size_t>(ncomp);
     auto& buf = scratch.rows<T>();
+    if (size == 1) { // one rank: each row straight to its place (no send and receive copies)
+        const auto len = static_cast<std::size_t>(n_total);
+        buf.out.resize(len * nc);
+        scratch.seen.assign(len, 0);
+        ok = ids.size() == len;
+        for (std::size_t i = 0; i < ids.size() && ok; ++i) {
+            const std::int64_t k = ids[i];
+            if (k < 0 || k >= n_total || scratch.seen[static_cast<std::size_t>(k)]) {
+                ok = false;
+                break;
+            }
+            scratch.seen[static_cast<std::size_t>(k)] = 1;
+            std::copy_n(rows.begin() + static_cast<std::ptrdiff_t>(i * nc), nc,
+                        buf.out.begin() +
+                            static_cast<std::ptrdiff_t>(static_cast<std::size_t>(k) * nc));
+        }
+        return buf.out;
+    }
     std::vector<int> send_n(static_cast<std::size_t>(size), 0);
     std::vector<int>& owner = scratch.owner;
     owner.resize(ids.size());
@@ -575,6 +593,9 @@ void H5File::write_rows(const std::string& path, std::span<const GlobalId> ids,
     Hid xfer = collective_xfer();
     const herr_t rc =
         H5Dwrite(d.get(), H5Traits<T>::mem(), mem.get(), space.get(), xfer.get(), block.data());
+    // a one-off write (a checkpoint's or a result's per-ball fields) keeps no row buffers: only
+    // trajectory frames (Series::append) reuse them
+    *scratch_ = RowScratch{};
     if (!all_ok(comm_, rc >= 0)) fail("writing '" + path + "' failed");
 }
 

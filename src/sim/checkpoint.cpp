@@ -5,9 +5,16 @@
 
 #include <fmt/format.h>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include <algorithm>
+#include <array>
 #include <numeric>
+#include <stdexcept>
 #include <type_traits>
+#include <utility>
 
 namespace mw::sim {
 namespace {
@@ -24,8 +31,128 @@ int comm_rank(MPI_Comm c) {
     MPI_Comm_rank(c, &r);
     return r;
 }
+/// True on every rank iff `ok` is true on every rank.
+bool all_true(MPI_Comm c, bool ok) {
+    int v = ok ? 1 : 0;
+    MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_INT, MPI_MIN, c);
+    return v == 1;
+}
+
+/// Gives the heap's free pages back to the system (malloc_trim). The MPI library turns off
+/// glibc's mmap of large blocks and its heap trimming, so the buffers of a checkpoint read or
+/// write would otherwise stay resident for the rest of the run and later transients stack on
+/// top of them (peak memory, docs/performance.md §5).
+void release_free_memory() {
+#if defined(__GLIBC__)
+    malloc_trim(0);
+#endif
+}
+
+/// Rows of the contact history read or written at a time (set_checkpoint_block_rows()).
+std::size_t history_block = 65536;
+
+/// Collective: the rows [begin, begin + rows) of the [N, ncomp] dataset `path` into `out`
+/// (resized to rows * ncomp). Every rank calls it the same number of times; the row ranges may
+/// differ between ranks.
+template <class T>
+void read_rows_range(const output::H5File& f, const std::string& path, hsize_t begin, hsize_t rows,
+                     hsize_t ncomp, std::vector<T>& out) {
+    static_assert(std::is_same_v<T, double> || std::is_same_v<T, std::int64_t>);
+    const std::vector<hsize_t> dims = f.dims(path);
+    if (dims.size() != 2 || dims[1] != ncomp || begin + rows > dims[0])
+        throw InputError(f.path().string(), path,
+                         fmt::format("expected [N, {}] with N >= {}", ncomp, begin + rows));
+    out.resize(static_cast<std::size_t>(rows * ncomp));
+    const output::Hid d(H5Dopen2(f.handle(), path.c_str(), H5P_DEFAULT), H5Dclose);
+    const output::Hid space(H5Dget_space(d.get()), H5Sclose);
+    const std::array<hsize_t, 2> start{begin, 0}, count{rows, ncomp};
+    const output::Hid mem(H5Screate_simple(2, count.data(), nullptr), H5Sclose);
+    if (rows == 0) {
+        H5Sselect_none(space.get());
+        H5Sselect_none(mem.get());
+    } else {
+        H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
+                            nullptr);
+    }
+    const output::Hid xfer(H5Pcreate(H5P_DATASET_XFER), H5Pclose);
+    H5Pset_dxpl_mpio(xfer.get(), H5FD_MPIO_COLLECTIVE);
+    const hid_t type = std::is_same_v<T, double> ? H5T_NATIVE_DOUBLE : H5T_NATIVE_INT64;
+    const herr_t rc = H5Dread(d.get(), type, mem.get(), space.get(), xfer.get(), out.data());
+    if (!all_true(f.comm(), rc >= 0)) throw InputError(f.path().string(), path, "cannot be read");
+}
+
+/// Collective: the [sum of rows, ncomp] dataset `path` of write_concat() (rank 0's rows, then
+/// rank 1's, ...; "units" ""), this rank's `rows` rows produced history_block rows at a time by
+/// `fill(first, out)` (rows [first, first + out.size() / ncomp) into `out`), so that no array of
+/// all rows exists. Every rank makes the same number of writes (empty ones when it has no more).
+template <class T, class Fill>
+void write_rows_in_blocks(output::H5File& f, const std::string& path, std::size_t rows,
+                          hsize_t ncomp, Fill&& fill) {
+    static_assert(std::is_same_v<T, double> || std::is_same_v<T, std::int64_t>);
+    const MPI_Comm comm = f.comm();
+    const auto mine = static_cast<std::int64_t>(rows);
+    std::int64_t before = 0, total = 0, blocks = 0;
+    MPI_Exscan(&mine, &before, 1, MPI_INT64_T, MPI_SUM, comm);
+    if (comm_rank(comm) == 0) before = 0; // MPI_Exscan leaves rank 0's result undefined
+    MPI_Allreduce(&mine, &total, 1, MPI_INT64_T, MPI_SUM, comm);
+    const auto my_blocks = static_cast<std::int64_t>((rows + history_block - 1) / history_block);
+    MPI_Allreduce(&my_blocks, &blocks, 1, MPI_INT64_T, MPI_MAX, comm);
+
+    const std::array<hsize_t, 2> dims{static_cast<hsize_t>(total), ncomp};
+    const output::Hid space(H5Screate_simple(2, dims.data(), nullptr), H5Sclose);
+    const bool dbl = std::is_same_v<T, double>;
+    const output::Hid lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
+    H5Pset_create_intermediate_group(lcpl.get(), 1);
+    const output::Hid d(H5Dcreate2(f.handle(), path.c_str(), dbl ? H5T_IEEE_F64LE : H5T_STD_I64LE,
+                                   space.get(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT),
+                        H5Dclose);
+    bool ok = static_cast<bool>(d);
+    if (ok) { // the "units" attribute every dataset carries (empty: counts, ids, mixed units)
+        const output::Hid t(H5Tcopy(H5T_C_S1), H5Tclose);
+        H5Tset_size(t.get(), 1);
+        H5Tset_strpad(t.get(), H5T_STR_NULLPAD);
+        H5Tset_cset(t.get(), H5T_CSET_UTF8);
+        const output::Hid as(H5Screate(H5S_SCALAR), H5Sclose);
+        const output::Hid a(
+            H5Acreate2(d.get(), "units", t.get(), as.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+        const char empty[1] = {'\0'};
+        ok = a && H5Awrite(a.get(), t.get(), empty) >= 0;
+    }
+    if (!all_true(comm, ok))
+        throw RunFailure(fmt::format("{}: cannot create dataset '{}'", f.path().string(), path));
+    const output::Hid xfer(H5Pcreate(H5P_DATASET_XFER), H5Pclose);
+    H5Pset_dxpl_mpio(xfer.get(), H5FD_MPIO_COLLECTIVE);
+    std::vector<T> buf;
+    for (std::int64_t b = 0; b < blocks; ++b) {
+        const std::size_t first = static_cast<std::size_t>(b) * history_block;
+        const std::size_t n = first < rows ? std::min<std::size_t>(history_block, rows - first) : 0;
+        buf.resize(n * ncomp);
+        if (n > 0) fill(first, std::span<T>(buf));
+        const std::array<hsize_t, 2> start{static_cast<hsize_t>(before) + first, 0};
+        const std::array<hsize_t, 2> count{n, ncomp};
+        const output::Hid fs(H5Dget_space(d.get()), H5Sclose);
+        const output::Hid ms(H5Screate_simple(2, count.data(), nullptr), H5Sclose);
+        if (n == 0) {
+            H5Sselect_none(fs.get());
+            H5Sselect_none(ms.get());
+        } else {
+            H5Sselect_hyperslab(fs.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
+                                nullptr);
+        }
+        ok = H5Dwrite(d.get(), dbl ? H5T_NATIVE_DOUBLE : H5T_NATIVE_INT64, ms.get(), fs.get(),
+                      xfer.get(), buf.data()) >= 0 &&
+             ok;
+    }
+    if (!all_true(comm, ok))
+        throw RunFailure(fmt::format("{}: writing '{}' failed", f.path().string(), path));
+}
 
 } // namespace
+
+std::size_t set_checkpoint_block_rows(std::size_t rows) {
+    if (rows == 0) throw std::invalid_argument("set_checkpoint_block_rows: rows must be > 0");
+    return std::exchange(history_block, rows);
+}
 
 std::filesystem::path checkpoint_path(const std::filesystem::path& result) {
     std::filesystem::path p = result;
@@ -75,6 +202,41 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
     const std::int64_t n_total = eng.global_count();
     const std::span<const GlobalId> ids(p.id.data(), n);
 
+    // contact history first (the by-id writes below keep row buffers while the file is open),
+    // straight from the engine's contacts in blocks of rows: no copy of the history
+    std::size_t n_hist = 0;
+    eng.for_each_history([&](GlobalId, GlobalId, const ContactState&) { ++n_hist; });
+    // rows [first, first + out.size() / ncomp) of the history through `row(k, entry, out row)`
+    const auto history_rows = [&eng](std::size_t first, auto out, std::size_t ncomp, auto row) {
+        const std::size_t end = first + out.size() / ncomp;
+        std::size_t k = 0;
+        eng.for_each_history([&](GlobalId owner, GlobalId partner, const ContactState& st) {
+            if (k >= first && k < end) row(owner, partner, st, out.data() + (k - first) * ncomp);
+            ++k;
+        });
+    };
+    write_rows_in_blocks<std::int64_t>(
+        f, "/history/ids", n_hist, 3, [&](std::size_t first, std::span<std::int64_t> out) {
+            history_rows(
+                first, out, 3,
+                [](GlobalId owner, GlobalId partner, const ContactState& st, std::int64_t* r) {
+                    r[0] = owner;
+                    r[1] = partner;
+                    r[2] = st.steps;
+                });
+        });
+    write_rows_in_blocks<Real>(
+        f, "/history/state", n_hist, 6, [&](std::size_t first, std::span<Real> out) {
+            history_rows(first, out, 6, [](GlobalId, GlobalId, const ContactState& st, Real* r) {
+                r[0] = st.spring[0];
+                r[1] = st.spring[1];
+                r[2] = st.spring[2];
+                r[3] = st.impact;
+                r[4] = st.abrasion;
+                r[5] = st.peak_force;
+            });
+        });
+
     for_each_field(const_cast<ParticleStore&>(p), [&](const char* name, const auto& v, Sync) {
         using V = std::decay_t<decltype(v)>;
         const std::string key = std::string("/particles/") + name;
@@ -88,8 +250,7 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
         }
     });
     // per-rank order and slab bounds: a resume on the same rank count continues bit for bit
-    std::vector<std::int64_t> order(p.id.begin(), p.id.begin() + static_cast<std::ptrdiff_t>(n));
-    f.write_concat("/meta/order", std::span<const std::int64_t>(order), 1);
+    f.write_concat("/meta/order", std::span<const std::int64_t>(p.id.data(), n), 1);
     std::vector<std::int64_t> counts(static_cast<std::size_t>(size));
     const auto mine = static_cast<std::int64_t>(n);
     MPI_Allgather(&mine, 1, MPI_INT64_T, counts.data(), 1, MPI_INT64_T, comm);
@@ -100,18 +261,6 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
     // positions at the last rebuild, in store order: the resumed run rebuilds the same lists
     f.write_concat("/meta/rebuild_positions", std::span<const Real>(eng.rebuild_positions()), 3,
                    "m");
-
-    // contact history
-    const std::vector<HistoryEntry> hist = eng.history();
-    std::vector<std::int64_t> hid;
-    std::vector<Real> hstate;
-    for (const auto& h : hist) {
-        hid.insert(hid.end(), {h.owner, h.partner, h.state.steps});
-        hstate.insert(hstate.end(), {h.state.spring[0], h.state.spring[1], h.state.spring[2],
-                                     h.state.impact, h.state.abrasion, h.state.peak_force});
-    }
-    f.write_concat("/history/ids", std::span<const std::int64_t>(hid), 3);
-    f.write_concat("/history/state", std::span<const Real>(hstate), 6, "");
 
     // booked records and samplers
     const std::vector<Real> led = eng.ledger().pack();
@@ -139,6 +288,7 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
     f.write("/meta/initial_energy", e0, {5}, "J");
     f.write("/meta/driver_state", meta.extra, {meta.extra.size()}, "");
     f.commit();
+    release_free_memory();
 }
 
 CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, RunRecorder& rec) {
@@ -172,7 +322,9 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
             if (eng.decomposition().owner_of(pos[3 * static_cast<std::size_t>(k) + 2]) == rank)
                 ids.push_back(k);
     }
-    ParticleStore s;
+    // read straight into the engine's own arrays: the particles it was built with (the case's
+    // insertion) are overwritten, so that two stores never coexist (peak memory on resume)
+    ParticleStore& s = eng.particles();
     resize(s, ids.size());
     for_each_field(s, [&](const char* name, auto& v, Sync) {
         using V = std::decay_t<decltype(v)>;
@@ -191,35 +343,58 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
     });
     s.n_owned = ids.size();
 
-    // history entries of the particles this rank owns
-    std::vector<GlobalId> sorted = ids;
+    // history entries of the particles this rank owns, read in blocks of rows (every rank reads
+    // the whole history; no copy of the file's rows is held beside the entries)
+    std::vector<GlobalId> sorted = std::move(ids); // the store is read: only the set is needed
     std::sort(sorted.begin(), sorted.end());
+    const auto mine = [&](std::int64_t owner) {
+        return std::binary_search(sorted.begin(), sorted.end(), owner);
+    };
+    const hsize_t n_rows = f.dims("/history/ids").at(0);
+    if (f.dims("/history/state").at(0) != n_rows)
+        throw InputError(file, "/history/state", "not one row per row of /history/ids");
     std::vector<HistoryEntry> hist;
-    { // the file's rows are freed before the engine takes the store (peak memory on resume)
-        const auto hid = f.read_int64("/history/ids");
-        const auto hstate = f.read_double("/history/state");
-        for (std::size_t k = 0; k < hid.size() / 3; ++k) {
-            if (!std::binary_search(sorted.begin(), sorted.end(), hid[3 * k])) continue;
-            HistoryEntry h;
-            h.owner = hid[3 * k];
-            h.partner = hid[3 * k + 1];
-            h.state.steps = hid[3 * k + 2];
-            for (int c = 0; c < 3; ++c)
-                h.state.spring[c] = hstate[6 * k + static_cast<std::size_t>(c)];
-            h.state.impact = hstate[6 * k + 3];
-            h.state.abrasion = hstate[6 * k + 4];
-            h.state.peak_force = hstate[6 * k + 5];
-            hist.push_back(h);
+    {
+        std::vector<std::int64_t> hid;
+        std::vector<Real> hstate;
+        std::size_t count = 0;
+        const auto blk = static_cast<hsize_t>(history_block);
+        for (hsize_t b = 0; b < n_rows; b += blk) {
+            read_rows_range(f, "/history/ids", b, std::min(blk, n_rows - b), 3, hid);
+            for (std::size_t k = 0; k < hid.size() / 3; ++k) count += mine(hid[3 * k]) ? 1 : 0;
+        }
+        // room for the contacts that begin before the first rebuild (Engine::rebuild_with)
+        hist.reserve(count + count / 8);
+        for (hsize_t b = 0; b < n_rows; b += blk) {
+            const hsize_t rows = std::min(blk, n_rows - b);
+            read_rows_range(f, "/history/ids", b, rows, 3, hid);
+            read_rows_range(f, "/history/state", b, rows, 6, hstate);
+            for (std::size_t k = 0; k < rows; ++k) {
+                if (!mine(hid[3 * k])) continue;
+                HistoryEntry h;
+                h.owner = hid[3 * k];
+                h.partner = hid[3 * k + 1];
+                h.state.steps = hid[3 * k + 2];
+                for (int c = 0; c < 3; ++c)
+                    h.state.spring[c] = hstate[6 * k + static_cast<std::size_t>(c)];
+                h.state.impact = hstate[6 * k + 3];
+                h.state.abrasion = hstate[6 * k + 4];
+                h.state.peak_force = hstate[6 * k + 5];
+                hist.push_back(h);
+            }
         }
     }
+    std::vector<GlobalId>().swap(sorted);
     const std::vector<Real> bounds = f.read_double("/meta/bounds");
     std::vector<Real> ref;
-    if (same) {
-        const std::vector<Real> all_ref = f.read_double("/meta/rebuild_positions");
+    if (same) { // this rank's rows only
         const auto counts = f.read_int64("/meta/rank_counts");
         const auto begin = std::accumulate(counts.begin(), counts.begin() + rank, std::int64_t{0});
-        ref.assign(all_ref.begin() + 3 * begin,
-                   all_ref.begin() + 3 * (begin + counts[static_cast<std::size_t>(rank)]));
+        const auto n_ref = static_cast<hsize_t>(counts[static_cast<std::size_t>(rank)]);
+        if (f.dims("/meta/rebuild_positions").at(0) !=
+            static_cast<hsize_t>(std::accumulate(counts.begin(), counts.end(), std::int64_t{0})))
+            throw InputError(file, "/meta/rebuild_positions", "not one row per particle");
+        read_rows_range(f, "/meta/rebuild_positions", static_cast<hsize_t>(begin), n_ref, 3, ref);
     }
     eng.restore(std::move(s), std::move(hist), f.attr_double("/meta", "time_s"),
                 f.attr_int64("/meta", "step"), f.attr_int64("/meta", "rebuilds"),
@@ -281,6 +456,7 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
         f.has_attr("/meta", "trajectory_frames") ? f.attr_int64("/meta", "trajectory_frames") : 0;
     if (f.has_attr("/meta", "trajectory_file"))
         meta.trajectory_file = f.attr_string("/meta", "trajectory_file");
+    release_free_memory();
     return meta;
 }
 

@@ -500,7 +500,10 @@ void Engine::rebuild() {
     std::vector<HistoryEntry> hist = std::move(contacts_);
     contacts_ = {};
     std::erase_if(hist, [](const HistoryEntry& h) { return h.state.steps == 0; });
-    hist.reserve(hist.size() + wall_prev_.size());
+    // rebuild_with() leaves room for the wall records; more room only when it is short (an
+    // exact reserve would copy the whole array again at the next rebuild)
+    const std::size_t need = hist.size() + wall_prev_.size();
+    if (need > hist.capacity()) hist.reserve(need + need / 8);
     for (const auto& w : wall_prev_)
         hist.push_back(
             {store_.id[static_cast<std::size_t>(w.ball)], wall_partner(w.slot), w.state});
@@ -602,6 +605,18 @@ void Engine::rebuild_with(std::vector<HistoryEntry> hist, bool reorganise) {
             std::swap(target[e], target[to]);
         }
     hist.resize(static_cast<std::size_t>(live));
+    // Room for the contacts that begin before the next rebuild (1/8 of the live ones) and for
+    // the wall records rebuild() appends. An array of more than twice that (a restored history
+    // with its wall entries, a charge that came to rest after its contacts had grown) is copied
+    // into one of that size: the largest per-contact array no longer holds twice its contacts.
+    const std::size_t want =
+        static_cast<std::size_t>(live) + static_cast<std::size_t>(live) / 8 + 2 * wall_prev_.size();
+    if (hist.capacity() > 2 * want) {
+        std::vector<HistoryEntry> fit;
+        fit.reserve(want);
+        fit.assign(hist.begin(), hist.end());
+        hist = std::move(fit);
+    }
     contacts_ = std::move(hist);
 }
 
@@ -655,7 +670,7 @@ EnergyState Engine::energy() const {
 
 void Engine::restore(ParticleStore owned, std::vector<HistoryEntry> history, Real time,
                      std::int64_t step, std::int64_t rebuilds, const std::vector<Real>* bounds,
-                     const std::vector<Real>* rebuild_positions) {
+                     std::vector<Real>* rebuild_positions) {
     store_ = std::move(owned);
     store_.n_owned = store_.size();
     time_ = time;
@@ -663,14 +678,19 @@ void Engine::restore(ParticleStore owned, std::vector<HistoryEntry> history, Rea
     if (bounds) decomp_.set_bounds(*bounds);
     const bool exact =
         rebuild_positions != nullptr && rebuild_positions->size() == 3 * store_.n_owned;
-    std::vector<Real> now;
-    if (exact) { // build from the positions of the last rebuild, in the same order
-        now = store_.position.storage();
-        std::copy(rebuild_positions->begin(), rebuild_positions->end(),
-                  store_.position.storage().begin());
-    }
+    // build from the positions of the last rebuild, in the same order: swapped in and back out
+    // (no copy of the positions while the lists are built)
+    if (exact) store_.position.storage().swap(*rebuild_positions);
     rebuild_with(std::move(history), !exact);
-    if (exact) std::copy(now.begin(), now.end(), store_.position.storage().begin());
+    if (exact) { // the owned positions back; the ghosts keep the positions they were built with
+        std::vector<Real>& pos = store_.position.storage();
+        std::vector<Real>& now = *rebuild_positions;
+        const std::size_t owned3 = 3 * store_.n_owned;
+        now.resize(pos.size());
+        std::copy(pos.begin() + static_cast<std::ptrdiff_t>(owned3), pos.end(),
+                  now.begin() + static_cast<std::ptrdiff_t>(owned3));
+        pos.swap(now);
+    }
     rebuilds_ = rebuilds;
 }
 

@@ -157,3 +157,53 @@ TEST_CASE("a checkpoint of another case is refused with a clear error", "[checkp
     r.resume = sim::checkpoint_path(opt.output);
     CHECK_THROWS_AS(sim::run_case(MPI_COMM_WORLD, other, r), InputError);
 }
+
+TEST_CASE("the contact history is written and read in blocks of rows", "[checkpoint]") {
+    // a checkpoint written and read two rows at a time (several blocks per rank; on 2 ranks
+    // with a different number of blocks each) holds the same history and resumes to the same
+    // end, bit for bit, as one written and read in one block
+    int rank = 0, size = 1;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    const io::CaseSpec c = tiny_moys(0);
+    sim::RunOptions opt;
+    opt.progress = false;
+    const auto run_in_blocks = [&](const char* what, std::size_t rows) {
+        const std::size_t before = sim::set_checkpoint_block_rows(rows);
+        opt.output = name(what, size);
+        opt.resume.reset();
+        opt.stop_after = 1500;
+        sim::run_case(MPI_COMM_WORLD, c, opt);
+        opt.stop_after = 0;
+        opt.resume = sim::checkpoint_path(opt.output);
+        opt.output = name((std::string(what) + "_end").c_str(), size);
+        sim::run_case(MPI_COMM_WORLD, c, opt);
+        sim::set_checkpoint_block_rows(before);
+    };
+    run_in_blocks("ckpt_one_block", 1 << 20);
+    run_in_blocks("ckpt_blocks", 2);
+
+    const auto a = output::H5File::open_read(MPI_COMM_WORLD,
+                                             sim::checkpoint_path(name("ckpt_one_block", size)));
+    const auto b =
+        output::H5File::open_read(MPI_COMM_WORLD, sim::checkpoint_path(name("ckpt_blocks", size)));
+    const auto ids = a.read_int64("/history/ids");
+    REQUIRE(ids.size() >= 3 * 5); // three blocks or more
+    CHECK(ids == b.read_int64("/history/ids"));
+    CHECK(a.read_double("/history/state") == b.read_double("/history/state"));
+    CHECK(a.units("/history/state") == b.units("/history/state"));
+    CHECK(a.read_double("/particles/position") == b.read_double("/particles/position"));
+
+    const auto x = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_one_block_end", size));
+    const auto y = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_blocks_end", size));
+    for (const char* path : compared) {
+        INFO(path);
+        const auto u = x.read_double(path), v = y.read_double(path);
+        REQUIRE(u.size() == v.size());
+        std::size_t differ = 0;
+        for (std::size_t k = 0; k < u.size(); ++k)
+            if (!(u[k] == v[k] || (std::isnan(u[k]) && std::isnan(v[k])))) ++differ;
+        CHECK(differ == 0);
+    }
+    CHECK_THROWS_AS(sim::set_checkpoint_block_rows(0), std::invalid_argument);
+}

@@ -195,3 +195,46 @@ TEST_CASE("particle count and momentum are conserved through migration over 1e5 
     CHECK(worst < 1e-12);
     CHECK(eng.rebuilds() > 10);
 }
+
+TEST_CASE("a restored engine keeps room for its contacts, not the capacity it was handed",
+          "[engine][memory]") {
+    // Engine::restore() takes the history by value: a vector with a large capacity (a
+    // checkpoint's history with its wall entries, a grown array) is not kept whole, and the
+    // restored contacts are the ones handed in
+    const Real r = 0.005;
+    sim::EngineConfig cfg;
+    cfg.law = steel_law(0.5, 0.3);
+    cfg.gravity = Vec3(0, -9.81, 0);
+    cfg.dt = 0.05 * linear_scale(r);
+    auto init = lattice(6, 6, 6, r, 1.0, 0.0, 3);
+    const Real a = 6 * 2 * r;
+    cfg.z_min = 0;
+    cfg.z_max = a;
+    sim::Engine eng(MPI_COMM_WORLD, cfg, sim::Walls(box_walls(a, a, a)), init);
+    eng.run(1000); // the lattice falls and touches
+    std::vector<HistoryEntry> hist = eng.history();
+    const std::size_t live = eng.decomposition().comm().sum(static_cast<std::int64_t>(hist.size()));
+    REQUIRE(live > 100);
+    const std::size_t before = eng.memory_bytes();
+    const ParticleStore owned = [&] {
+        ParticleStore s = eng.particles();
+        resize(s, s.n_owned);
+        return s;
+    }();
+    const std::vector<HistoryEntry> expected = hist;
+    hist.reserve(50 * hist.size() + 1000);
+    eng.restore(owned, std::move(hist), eng.time(), eng.step_count(), eng.rebuilds(), nullptr,
+                nullptr);
+    CHECK(eng.memory_bytes() < before + 2 * expected.size() * sizeof(HistoryEntry) + 4096);
+    const std::vector<HistoryEntry> now = eng.history();
+    REQUIRE(now.size() == expected.size());
+    std::size_t same = 0; // the same contacts (the order follows the rebuilt lists)
+    for (const auto& h : expected)
+        for (const auto& g : now)
+            if (g.owner == h.owner && g.partner == h.partner && g.state.steps == h.state.steps &&
+                g.state.spring[0] == h.state.spring[0]) {
+                ++same;
+                break;
+            }
+    CHECK(same == expected.size());
+}

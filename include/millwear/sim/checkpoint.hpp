@@ -37,6 +37,12 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
 /// Throws InputError naming the file when it is not a checkpoint of this case.
 CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, RunRecorder& rec);
 
+/// Rows of the contact history that write_checkpoint() and read_checkpoint() hold at a time (the
+/// history is never held whole beside the engine's own: peak memory, docs/performance.md §5);
+/// default 65,536. Tests set a small one to cover several blocks. Returns the previous value;
+/// std::invalid_argument for 0. Set the same value on every rank.
+std::size_t set_checkpoint_block_rows(std::size_t rows);
+
 /// Default checkpoint path of a result file: OUT.h5 -> OUT.ckpt.h5
 std::filesystem::path checkpoint_path(const std::filesystem::path& result);
 

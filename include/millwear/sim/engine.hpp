@@ -102,6 +102,14 @@ public:
     EnergyState energy() const;
     /// Live contacts in rank-independent form (for checkpoints).
     std::vector<HistoryEntry> history() const;
+    /// Calls `f(owner, partner, state)` for each entry of history(), in the same order, without
+    /// a copy of the history (a checkpoint writes it column by column).
+    template <class F> void for_each_history(F&& f) const {
+        for (const auto& c : contacts_)
+            if (c.state.steps != 0) f(c.owner, c.partner, c.state); // freed entries: steps == 0
+        for (const auto& w : wall_prev_)
+            f(store_.id[static_cast<std::size_t>(w.ball)], wall_partner(w.slot), w.state);
+    }
     /// Positions of the owned particles at the last rebuild (interleaved, store order).
     const std::vector<Real>& rebuild_positions() const noexcept {
         return verlet_.reference_positions();
@@ -113,10 +121,13 @@ public:
     /// lists of the interrupted run, and the current positions are put back. Without them
     /// (another rank count) the particles are redistributed and the lists built afresh.
     /// Pass `owned` and `history` with std::move where the caller no longer needs them (no copy of
-    /// the largest arrays while the lists are rebuilt). Collective.
+    /// the largest arrays while the lists are rebuilt); `owned` may be particles() itself (a
+    /// checkpoint read straight into the engine's arrays). `rebuild_positions` is swapped with the
+    /// store's positions for the build (no copy): its content is unspecified afterwards.
+    /// Collective.
     void restore(ParticleStore owned, std::vector<HistoryEntry> history, Real time,
                  std::int64_t step, std::int64_t rebuilds, const std::vector<Real>* bounds,
-                 const std::vector<Real>* rebuild_positions);
+                 std::vector<Real>* rebuild_positions);
 
     /// A flag (set from a signal handler) that stops the run: step() folds it into the rebuild
     /// reduction at no extra cost, and interrupted() is then true on every rank.
