@@ -511,6 +511,7 @@ void Engine::rebuild() {
 }
 
 void Engine::rebuild_with(std::vector<HistoryEntry> hist, bool reorganise) {
+    const std::size_t ghosts_before = store_.size() - store_.n_owned;
     resize(store_, store_.n_owned); // drop ghosts
     wall_prev_.clear();
     contacts_.clear();
@@ -529,6 +530,12 @@ void Engine::rebuild_with(std::vector<HistoryEntry> hist, bool reorganise) {
     if (reorganise && cfg_.sort_every > 0 && rebuilds_ % cfg_.sort_every == 0)
         neighbor::apply_permutation(store_, neighbor::spatial_sort(store_, cutoff_));
 
+    // The ghosts are appended to the store: room for as many as the last build had, and at
+    // least 1/8 of the owned, so that appending them does not double every field of the store
+    // (reallocated one field at a time when it grows).
+    if (decomp_.size() > 1)
+        reserve(store_,
+                store_.n_owned + std::max(ghosts_before + ghosts_before / 8, store_.n_owned / 8));
     halo_.emplace(decomp_.build_halo(store_, cutoff_));
     verlet_.build(store_, cfg_.skin, pairs_);
     ++rebuilds_;

@@ -155,6 +155,9 @@ Scene build_mill_scene(const io::CaseSpec& c) {
     s.balls_per_class.assign(ch.sizes.size(), 0);
     s.m_min = std::numeric_limits<Real>::infinity();
     Real r_min = std::numeric_limits<Real>::infinity();
+    // reserved: grown by doubling, the list held up to 2x its balls, and 3x while it was copied
+    // (the largest allocation of a run's set-up, on every rank: docs/performance.md §5)
+    s.particles.reserve(balls.size());
     for (const auto& b : balls) {
         s.particles.push_back({b.position, Vec3::Zero(), Vec3::Zero(), b.radius, mat});
         ++s.balls_per_class[static_cast<std::size_t>(b.size_class)];
