@@ -149,18 +149,71 @@ void Engine::compute_forces(std::size_t zero_from) {
 }
 
 template <class Law, class Table> void Engine::pair_forces(const Law& law, const Table& table) {
-    if (class_table_)
-        pair_loop<true>(law, table);
+    if (class_table_ && classes_.size() == 1)
+        pair_loop<PairConstants::one_class>(law, table);
+    else if (class_table_)
+        pair_loop<PairConstants::class_table>(law, table);
     else
-        pair_loop<false>(law, table);
+        pair_loop<PairConstants::per_contact>(law, table);
 }
+
+namespace {
+
+/// Pass 1 of the pair loop: tests listed pairs from k on, in list order, until B of them touch or
+/// B collision events (a contact starts or ends) are found, and returns the next pair to test.
+/// No branch depends on the outcome (half the pairs of a dense charge touch: such a branch is
+/// mispredicted half the time): every pair's distance is written to lane m and lane_pair[m], and
+/// only a touching pair advances m; every pair is written to ev[ne] and only an event advances
+/// ne. `Mode`: how the contact distance is found (one class: a constant; class table; radii).
+template <PairConstants Mode, class Coef>
+[[gnu::always_inline]] inline std::size_t
+scan_pairs(std::size_t k, std::size_t np, const LocalIndex* pa, const LocalIndex* pb, const Real* x,
+           const Real* radius, const std::int32_t* slot, const std::uint8_t* cls,
+           std::int32_t n_cls, const Coef* coefs, const HistoryEntry* contacts,
+           contact::PairBatch& bt, std::size_t* lane_pair, int& m, std::size_t* ev,
+           int& ne) noexcept {
+    constexpr int B = contact::batch_size;
+    constexpr std::size_t ahead = 16; // prefetch distance of the contact state [pairs]
+    const Real rsum2_one = Mode == PairConstants::one_class ? coefs[0].rsum2 : Real(0);
+    for (; k < np && m < B && ne < B; ++k) {
+        if (k + ahead < np) __builtin_prefetch(contacts + std::max(slot[k + ahead], 0));
+        const auto a = static_cast<std::size_t>(pa[k]);
+        const auto b = static_cast<std::size_t>(pb[k]);
+        const Real dx = x[3 * b] - x[3 * a], dy = x[3 * b + 1] - x[3 * a + 1],
+                   dz = x[3 * b + 2] - x[3 * a + 2];
+        const Real dist2 = Vec3(dx, dy, dz).squaredNorm(); // Eigen's order: as the laws
+        std::int32_t ci = 0;
+        Real rsum2 = rsum2_one;
+        if constexpr (Mode == PairConstants::class_table) {
+            ci = cls[a] * n_cls + cls[b];
+            rsum2 = coefs[ci].rsum2;
+        } else if constexpr (Mode == PairConstants::per_contact) {
+            const Real rsum = radius[a] + radius[b];
+            rsum2 = rsum * rsum;
+        }
+        const bool touching = dist2 < rsum2;
+        ev[ne] = k;
+        ne += touching != (slot[k] >= 0) ? 1 : 0;
+        bt.coef[m] = ci;
+        bt.dx[m] = dx;
+        bt.dy[m] = dy;
+        bt.dz[m] = dz;
+        bt.d2[m] = dist2;
+        lane_pair[m] = k;
+        m += touching ? 1 : 0;
+    }
+    return k;
+}
+
+} // namespace
 
 /// The ball-ball contacts of the pair list, a batch at a time (contact/batch.hpp): listed pairs
 /// are tested in list order; touching ones are gathered into the lanes of a PairBatch, which is
 /// evaluated by the vectorised law and then scattered back in list order. Every force, torque and
 /// energy is summed in the same order as a one-pair-at-a-time loop, so the result is the same.
-template <bool ByClass, class Law, class Table>
+template <PairConstants Mode, class Law, class Table>
 void Engine::pair_loop(const Law& law, const Table& table) {
+    constexpr bool ByClass = Mode != PairConstants::per_contact;
     using Coef = PairCoef<Law>;
     constexpr int B = contact::batch_size;
     ParticleStore& p = store_;
@@ -224,10 +277,10 @@ void Engine::pair_loop(const Law& law, const Table& table) {
     };
 
     // A collision event starts or ends (the rare case): book it and give or take the slot.
-    const auto event = [&](std::size_t k, bool touching) {
+    const auto event = [&](std::size_t k) {
         const auto a = static_cast<std::size_t>(pa[k]);
         const auto b = static_cast<std::size_t>(pb[k]);
-        if (!touching) {
+        if (slot[k] >= 0) { // ended
             const auto s = static_cast<std::size_t>(slot[k]);
             ContactState& st = contacts_[s].state;
             if (spectra) {
@@ -253,39 +306,15 @@ void Engine::pair_loop(const Law& law, const Table& table) {
         slot[k] = s;
     };
 
-    std::size_t lane_pair[B];         // pass 1 -> pass 2: the listed pair of each touching lane
-    constexpr std::size_t ahead = 16; // prefetch distance of the contact state [pairs]
+    std::size_t lane_pair[B]; // pass 1 -> pass 2: the listed pair of each touching lane
+    std::size_t ev[B];        // pass 1: the pairs whose collision event starts or ends
+    m = 0;
     for (std::size_t k = 0; k < np;) {
-        // Pass 1: test listed pairs until B touch, without a branch on the outcome (half the
-        // pairs of a dense charge touch: a branch there is mispredicted half the time). The
-        // distance of every pair is written to the next lane; only a touching one keeps it.
-        m = 0;
-        for (; k < np && m < B; ++k) {
-            if (k + ahead < np) __builtin_prefetch(contacts_.data() + std::max(slot[k + ahead], 0));
-            const auto a = static_cast<std::size_t>(pa[k]);
-            const auto b = static_cast<std::size_t>(pb[k]);
-            const Real dx = x[3 * b] - x[3 * a], dy = x[3 * b + 1] - x[3 * a + 1],
-                       dz = x[3 * b + 2] - x[3 * a + 2];
-            const Real dist2 = Vec3(dx, dy, dz).squaredNorm(); // Eigen's order: as the laws
-            std::int32_t ci = 0;
-            Real rsum2;
-            if constexpr (ByClass) {
-                ci = cls[a] * n_cls + cls[b];
-                rsum2 = class_coefs[ci].rsum2;
-            } else {
-                const Real rsum = p.radius[a] + p.radius[b];
-                rsum2 = rsum * rsum;
-            }
-            const bool touching = dist2 < rsum2;
-            if (touching != (slot[k] >= 0)) event(k, touching);
-            bt.coef[m] = ci;
-            bt.dx[m] = dx;
-            bt.dy[m] = dy;
-            bt.dz[m] = dz;
-            bt.d2[m] = dist2;
-            lane_pair[m] = k;
-            m += touching ? 1 : 0;
-        }
+        int ne = 0;
+        k = scan_pairs<Mode>(k, np, pa, pb, x, p.radius.data(), slot, cls, n_cls, class_coefs,
+                             contacts_.data(), bt, lane_pair, m, ev, ne);
+        for (int e = 0; e < ne; ++e) event(ev[e]); // in list order, as the slots are reused
+        if (m < B && k < np) continue;             // the batch is not full yet
         if (m == 0) continue;
         // Pass 2: the rest of each touching pair into its lane.
         for (int i = 0; i < m; ++i) {

@@ -56,6 +56,10 @@ struct EnergyState {
     Real total() const { return kinetic + potential + stored + dissipated - drive_work; }
 };
 
+/// How the engine's pair loop finds a pair's constants: one ball class (one set for every pair),
+/// a table per pair of classes, or computed per contact (more than Engine::max_classes classes).
+enum class PairConstants { one_class, class_table, per_contact };
+
 class Engine {
 public:
     Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<ParticleInit>& init)
@@ -149,7 +153,7 @@ private:
     /// already: step() zeroes the owned ones as it reads them), then computes them.
     void compute_forces(std::size_t zero_from = 0);
     template <class Law, class Table> void pair_forces(const Law& law, const Table& table);
-    template <bool ByClass, class Law, class Table>
+    template <PairConstants Mode, class Law, class Table>
     void pair_loop(const Law& law, const Table& table);
     template <class Law, class Table, class WallSet>
     void wall_forces(const Law& law, const Table& table, const WallSet& walls);
