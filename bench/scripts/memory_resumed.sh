@@ -10,7 +10,7 @@
 # the charge of docs/performance.md §6: 10,185 steps, 0.6 revolution, landed and tumbling). When
 # it is missing the script makes its own: SETTLE_STEPS (default 10185) steps of the case from its
 # insertion on 1 rank with --stop-after, whose stop checkpoint is then resumed. That takes long
-# (docs/performance.md §6: 11-13 steps/s on one shared core, i.e. about 15 minutes); it is made
+# (about 15 minutes at the 11-13 steps/s of docs/performance.md §6; not timed); it is made
 # once and kept in $WORK/settled/.
 # usage: bench/scripts/memory_resumed.sh [RANKS...]   (default 1 2; STEPS=100)
 # writes bench/results/memory_resumed.csv and bench/results/memory_resumed.txt
