@@ -206,7 +206,8 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
     // straight from the engine's contacts in blocks of rows: no copy of the history
     std::size_t n_hist = 0;
     eng.for_each_history([&](GlobalId, GlobalId, const ContactState&) { ++n_hist; });
-    // rows [first, first + out.size() / ncomp) of the history through `row(k, entry, out row)`
+    // rows [first, first + out.size() / ncomp) of the history, each through
+    // `row(owner, partner, state, its ncomp values in out)` (a scan of the contacts per block)
     const auto history_rows = [&eng](std::size_t first, auto out, std::size_t ncomp, auto row) {
         const std::size_t end = first + out.size() / ncomp;
         std::size_t k = 0;
