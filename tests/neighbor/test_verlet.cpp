@@ -252,3 +252,64 @@ TEST_CASE("Verlet build of 20,000 balls is O(N) and fast", "[neighbor][speed]") 
     CHECK(pl.size() > n); // dense enough to be a real test
     CHECK(ms < 100.0);    // generous on a shared 2-core machine; O(N^2) would take ~1 s
 }
+
+TEST_CASE("pair list order: the half-stencil sweep, pair by pair (one test per candidate)",
+          "[neighbor][verlet]") {
+    // One large particle makes the cells large: rows of far more than 64 candidates, so the
+    // chunked, branch-free distance tests cross chunk boundaries.
+    for (const unsigned seed : {3u, 4u}) {
+        ParticleStore s = random_store(4000, 600, 1.0, 0.01, 0.03, seed);
+        s.radius[7] = 0.12;
+        VerletList vl;
+        PairList pl;
+        const Real skin = 0.02;
+        vl.build(s, skin, pl);
+        CHECK(vl.half_skin_limit2() == 0.25 * skin * skin);
+        // the reference: every candidate of the stencil in sweep order, one branch per test
+        const auto& cells = vl.cells();
+        const auto dims = cells.dims();
+        const auto& ent = cells.entries();
+        std::vector<LocalIndex> ra, rb;
+        std::size_t longest_row = 0;
+        auto test = [&](LocalIndex i, LocalIndex j) {
+            const auto ii = static_cast<std::size_t>(i), jj = static_cast<std::size_t>(j);
+            const Vec3 d = s.position[jj] - s.position[ii];
+            const Real cut = s.radius[ii] + s.radius[jj] + skin;
+            if (d.x() * d.x() + d.y() * d.y() + d.z() * d.z() < cut * cut) {
+                const bool i_lo = s.id[ii] < s.id[jj];
+                if ((i_lo ? ii : jj) < s.n_owned) {
+                    ra.push_back(i_lo ? i : j);
+                    rb.push_back(i_lo ? j : i);
+                }
+            }
+        };
+        for (std::int64_t cz = 0; cz < dims[2]; ++cz)
+            for (std::int64_t cy = 0; cy < dims[1]; ++cy)
+                for (std::int64_t cx = 0; cx < dims[0]; ++cx) {
+                    const std::int64_t c = cells.linear(cx, cy, cz);
+                    const std::int64_t x0 = std::max<std::int64_t>(cx - 1, 0);
+                    const std::int64_t x1 = std::min(cx + 1, dims[0] - 1);
+                    std::vector<std::pair<std::size_t, std::size_t>> rows;
+                    if (cy + 1 < dims[1])
+                        rows.emplace_back(cells.begin(cells.linear(x0, cy + 1, cz)),
+                                          cells.begin(cells.linear(x1, cy + 1, cz) + 1));
+                    if (cz + 1 < dims[2])
+                        for (std::int64_t iy = std::max<std::int64_t>(cy - 1, 0);
+                             iy <= std::min(cy + 1, dims[1] - 1); ++iy)
+                            rows.emplace_back(cells.begin(cells.linear(x0, iy, cz + 1)),
+                                              cells.begin(cells.linear(x1, iy, cz + 1) + 1));
+                    const std::size_t own_end = cells.begin(cells.linear(x1, cy, cz) + 1);
+                    for (std::size_t e = cells.begin(c); e < cells.begin(c + 1); ++e) {
+                        for (std::size_t f = e + 1; f < own_end; ++f) test(ent[e], ent[f]);
+                        for (const auto& [f0, f1] : rows) {
+                            longest_row = std::max(longest_row, f1 - f0);
+                            for (std::size_t f = f0; f < f1; ++f) test(ent[e], ent[f]);
+                        }
+                    }
+                }
+        CHECK(longest_row > 64);
+        REQUIRE(ra.size() > 1000);
+        CHECK(pl.a == ra);
+        CHECK(pl.b == rb);
+    }
+}
