@@ -405,6 +405,14 @@ void Engine::classify() {
                         contact::ball_pair_coef(lt.first, lt.second(A.material, B.material),
                                                 A.radius, B.radius, A.mass, B.mass, cfg_.dt);
                 }
+            const std::size_t nm = cfg_.law.materials.size();
+            auto& wt = wall_coef_.template emplace<std::vector<typename Law::Coef>>(nc * nm);
+            for (std::size_t ca = 0; ca < nc; ++ca)
+                for (std::size_t w = 0; w < nm; ++w) {
+                    const BallClass& A = classes_[ca];
+                    wt[ca * nm + w] = lt.first.coef(lt.second(A.material, static_cast<TypeId>(w)),
+                                                    A.radius, A.mass, cfg_.dt);
+                }
         },
         law_);
 }
@@ -429,6 +437,10 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
             std::fill(ledger_.lifter_contacts_now.begin(), ledger_.lifter_contacts_now.end(), 0);
         }
     }
+    const typename Law::Coef* wall_coefs =
+        class_table_ ? std::get<std::vector<typename Law::Coef>>(wall_coef_).data() : nullptr;
+    const std::size_t n_mat = cfg_.law.materials.size();
+    const std::uint8_t* cls = class_of_.data();
     Real torque = 0;
     Real max_ratio = max_overlap_ratio_;
     wall_next_.clear();
@@ -450,10 +462,16 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
                 }
             const Vec3 lever = radius * c.normal;
             const Vec3 vb = p.velocity[i] + p.omega[i].cross(lever);
-            const contact::ContactFrame frame{c.normal, c.overlap, radius, p.mass[i],
-                                              c.wall_velocity - vb};
+            // the constants of this ball class against this wall material, precomputed
+            // (classify()): the same values evaluate(Params, frame) would compute per contact
             const contact::ContactResult r =
-                law.evaluate(table(p.material[i], c.material), frame, st, dt);
+                wall_coefs != nullptr
+                    ? law.evaluate(wall_coefs[std::size_t{cls[i]} * n_mat + c.material], c.normal,
+                                   c.overlap, c.wall_velocity - vb, st, dt)
+                    : law.evaluate(table(p.material[i], c.material),
+                                   contact::ContactFrame{c.normal, c.overlap, radius, p.mass[i],
+                                                         c.wall_velocity - vb},
+                                   st, dt);
             p.force[i] += r.force;
             p.torque[i] += lever.cross(r.force);
             const int kind = kind_index(c.kind);

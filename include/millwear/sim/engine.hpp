@@ -194,7 +194,13 @@ private:
     std::variant<std::vector<PairCoef<contact::LinearLaw>>,
                  std::vector<PairCoef<contact::HertzMindlinLaw>>>
         pair_coef_;
-    /// Classify the local particles (after a rebuild) and refresh pair_coef_ for new classes.
+    /// Per (ball class, wall material) (row-major): the law's Coef of a ball against a wall
+    /// (R* = r, m* = m), for the wall contacts.
+    std::variant<std::vector<typename contact::LinearLaw::Coef>,
+                 std::vector<typename contact::HertzMindlinLaw::Coef>>
+        wall_coef_;
+    /// Classify the local particles (after a rebuild) and refresh pair_coef_ and wall_coef_ for
+    /// new classes.
     void classify();
     /// Local index of each global id present on this rank (-1 absent), rebuilt at a rebuild.
     std::vector<std::int32_t> local_of_id_;
