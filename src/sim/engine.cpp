@@ -169,14 +169,11 @@ template <PairConstants Mode, class Coef>
 [[gnu::always_inline]] inline std::size_t
 scan_pairs(std::size_t k, std::size_t np, const LocalIndex* pa, const LocalIndex* pb, const Real* x,
            const Real* radius, const std::int32_t* slot, const std::uint8_t* cls,
-           std::int32_t n_cls, const Coef* coefs, const HistoryEntry* contacts,
-           contact::PairBatch& bt, std::size_t* lane_pair, int& m, std::size_t* ev,
-           int& ne) noexcept {
+           std::int32_t n_cls, const Coef* coefs, contact::PairBatch& bt, std::size_t* lane_pair,
+           int& m, std::size_t* ev, int& ne) noexcept {
     constexpr int B = contact::batch_size;
-    constexpr std::size_t ahead = 16; // prefetch distance of the contact state [pairs]
     const Real rsum2_one = Mode == PairConstants::one_class ? coefs[0].rsum2 : Real(0);
     for (; k < np && m < B && ne < B; ++k) {
-        if (k + ahead < np) __builtin_prefetch(contacts + std::max(slot[k + ahead], 0));
         const auto a = static_cast<std::size_t>(pa[k]);
         const auto b = static_cast<std::size_t>(pb[k]);
         const Real dx = x[3 * b] - x[3 * a], dy = x[3 * b + 1] - x[3 * a + 1],
@@ -311,8 +308,8 @@ void Engine::pair_loop(const Law& law, const Table& table) {
     m = 0;
     for (std::size_t k = 0; k < np;) {
         int ne = 0;
-        k = scan_pairs<Mode>(k, np, pa, pb, x, p.radius.data(), slot, cls, n_cls, class_coefs,
-                             contacts_.data(), bt, lane_pair, m, ev, ne);
+        k = scan_pairs<Mode>(k, np, pa, pb, x, p.radius.data(), slot, cls, n_cls, class_coefs, bt,
+                             lane_pair, m, ev, ne);
         for (int e = 0; e < ne; ++e) event(ev[e]); // in list order, as the slots are reused
         if (m < B && k < np) continue;             // the batch is not full yet
         if (m == 0) continue;
