@@ -17,7 +17,7 @@ CASE="$REPO/cases/lethabo/full3d.toml"
 CSV="$RESULTS/lethabo_full3d.csv"
 SETTLE_STEPS=${SETTLE_STEPS:-10185}
 SETTLED=${SETTLED:-$WORK/lethabo_settled.ckpt.h5}
-STEPS=16914 # one revolution at 15.7 rpm, dt = 2.259e-4 s
+STEPS=${STEPS:-16914} # one revolution at 15.7 rpm, dt = 2.259e-4 s (fewer: a trial of the script)
 bench_build
 csv_init "$CSV" "ranks,balls,steps,process_wall_s,fixed_cost_s,particle_steps_per_s,max_rank_rss_kb,notes"
 
