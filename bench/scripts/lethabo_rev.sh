@@ -50,4 +50,8 @@ rss=$(awk '{print $2}' "$WORK/lethabo_time.txt") # /usr/bin/time of mpirun: its 
 balls=$("$PY" -c "import h5py,sys; print(len(h5py.File(sys.argv[1],'r')['/particles/final/radius']))" "$WORK/lethabo_rev.h5" 2>/dev/null || echo 183684)
 rate=$("$PY" -c "print('%.3g' % ($STEPS * $balls / ($wall - $fixed)))")
 echo "$(row_prefix "$l0"),$RANKS,$balls,$STEPS,$wall,$fixed,$rate,$rss,\"one recorded revolution resumed from $(basename "$SETTLED") (settle to $settle_rev rev); fixed_cost = the same command with --stop-after 1; rate = steps x balls / (wall - fixed)\"" >>"$CSV"
-echo "Lethabo full3d, $RANKS ranks: one revolution in $wall s (fixed $fixed s), $rate particle-steps/s; target <= 300 s: $("$PY" -c "print('met' if $wall <= 300 else 'NOT met')")"
+if [ "$STEPS" = 16914 ]; then
+    echo "Lethabo full3d, $RANKS ranks: one revolution in $wall s (fixed $fixed s), $rate particle-steps/s; target <= 300 s: $("$PY" -c "print('met' if $wall <= 300 else 'NOT met')")"
+else
+    echo "Lethabo full3d, $RANKS ranks: a trial of $STEPS steps in $wall s (fixed $fixed s), $rate particle-steps/s (not a revolution: no target)"
+fi
