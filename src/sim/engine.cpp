@@ -250,14 +250,7 @@ void Engine::pair_loop(const Law& law, const Table& table) {
                 t[3 * a + q] += bt.ta[q][i];
                 t[3 * b + q] += bt.tb[q][i];
             }
-            ContactState& st = contacts_[static_cast<std::size_t>(lane_slot[i])].state;
-            st.spring[0] = bt.xi[0][i];
-            st.spring[1] = bt.xi[1][i];
-            st.spring[2] = bt.xi[2][i];
-            st.impact = bt.impact[i];
-            st.abrasion = bt.abrasion[i];
-            st.peak_force = bt.peak[i];
-            st.steps = bt.steps[i];
+            contacts_[static_cast<std::size_t>(lane_slot[i])].state = bt.state(i);
             d_imp += bt.d_impact[i];
             d_abr += bt.d_abrasion[i];
             d_spr += bt.d_spring[i];
@@ -331,14 +324,7 @@ void Engine::pair_loop(const Law& law, const Table& table) {
                 bt.wb[q][i] = w[3 * b + q];
             }
             const std::int32_t s = slot[kk];
-            const ContactState& st = contacts_[static_cast<std::size_t>(s)].state;
-            bt.xi[0][i] = st.spring[0];
-            bt.xi[1][i] = st.spring[1];
-            bt.xi[2][i] = st.spring[2];
-            bt.impact[i] = st.impact;
-            bt.abrasion[i] = st.abrasion;
-            bt.peak[i] = st.peak_force;
-            bt.steps[i] = st.steps;
+            bt.set_state(i, contacts_[static_cast<std::size_t>(s)].state);
             lane_a[i] = pa[kk];
             lane_b[i] = pb[kk];
             lane_slot[i] = s;

@@ -54,6 +54,28 @@ struct alignas(64) PairBatch {
     std::int32_t coef[batch_size];
     Real f[3][batch_size], ta[3][batch_size], tb[3][batch_size];
     Real d_impact[batch_size], d_abrasion[batch_size], d_spring[batch_size], ratio[batch_size];
+
+    /// The contact state of lane i, in and out.
+    [[gnu::always_inline]] ContactState state(int i) const noexcept {
+        ContactState st;
+        st.spring[0] = xi[0][i];
+        st.spring[1] = xi[1][i];
+        st.spring[2] = xi[2][i];
+        st.impact = impact[i];
+        st.abrasion = abrasion[i];
+        st.peak_force = peak[i];
+        st.steps = steps[i];
+        return st;
+    }
+    [[gnu::always_inline]] void set_state(int i, const ContactState& st) noexcept {
+        xi[0][i] = st.spring[0];
+        xi[1][i] = st.spring[1];
+        xi[2][i] = st.spring[2];
+        impact[i] = st.impact;
+        abrasion[i] = st.abrasion;
+        peak[i] = st.peak_force;
+        steps[i] = st.steps;
+    }
 };
 
 /// Lanes [0, m) of `b` (0 < m <= batch_size; |d| < r_a + r_b): the law on each, the state updated
@@ -77,26 +99,15 @@ template <bool Uniform, class Law>
                         Vec3(b.wa[0][i], b.wa[1][i], b.wa[2][i]).cross(lever_a);
         const Vec3 vb = Vec3(b.vb[0][i], b.vb[1][i], b.vb[2][i]) +
                         Vec3(b.wb[0][i], b.wb[1][i], b.wb[2][i]).cross(lever_b);
-        ContactState st;
-        st.spring[0] = b.xi[0][i];
-        st.spring[1] = b.xi[1][i];
-        st.spring[2] = b.xi[2][i];
-        st.impact = b.impact[i];
-        st.abrasion = b.abrasion[i];
-        st.peak_force = b.peak[i];
-        st.steps = b.steps[i];
+        ContactState st = b.state(i);
         const ContactResult r = law.evaluate(c.law, nrm, overlap, vb - va, st, dt);
         const Vec3 ta = lever_a.cross(r.force), tb = lever_b.cross(Vec3(-r.force));
         for (int q = 0; q < 3; ++q) {
             b.f[q][i] = r.force[q];
             b.ta[q][i] = ta[q];
             b.tb[q][i] = tb[q];
-            b.xi[q][i] = st.spring[q];
         }
-        b.impact[i] = st.impact;
-        b.abrasion[i] = st.abrasion;
-        b.peak[i] = st.peak_force;
-        b.steps[i] = st.steps;
+        b.set_state(i, st);
         b.d_impact[i] = r.d_impact;
         b.d_abrasion[i] = r.d_abrasion;
         b.d_spring[i] = r.d_spring;
