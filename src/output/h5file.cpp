@@ -68,6 +68,19 @@ Hid collective_xfer() {
     return p;
 }
 
+/// Selects rows [first, first + n) x [0, ncomp) of a 2-D file space and the whole [n, ncomp]
+/// memory space, or nothing in both when n = 0 (a rank with no rows still takes part in the
+/// collective call).
+void select_rows(hid_t file_space, hid_t mem_space, hsize_t first, hsize_t n, hsize_t ncomp) {
+    if (n == 0) {
+        H5Sselect_none(file_space);
+        H5Sselect_none(mem_space);
+        return;
+    }
+    const std::array<hsize_t, 2> start{first, 0}, count{n, ncomp};
+    H5Sselect_hyperslab(file_space, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
+}
+
 Hid string_type(std::size_t len) {
     Hid t(H5Tcopy(H5T_C_S1), H5Tclose);
     H5Tset_size(t.get(), std::max<std::size_t>(len, 1));
@@ -631,21 +644,69 @@ std::int64_t H5File::write_cat(const std::string& path, std::span<const T> rows,
     Hid d = create_dataset(file_.get(), path, H5Traits<T>::file(), space.get(), H5P_DEFAULT, units,
                            final_.string());
     if (total == 0) return 0;
-    const std::array<hsize_t, 2> start{static_cast<hsize_t>(before), 0};
     const std::array<hsize_t, 2> count{static_cast<hsize_t>(mine), static_cast<hsize_t>(ncomp)};
     Hid mem(H5Screate_simple(nd, count.data(), nullptr), H5Sclose);
-    if (mine == 0) {
-        H5Sselect_none(space.get());
-        H5Sselect_none(mem.get());
-    } else {
-        H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
-                            nullptr);
-    }
+    select_rows(space.get(), mem.get(), static_cast<hsize_t>(before), count[0], count[1]);
     Hid xfer = collective_xfer();
     const herr_t rc =
         H5Dwrite(d.get(), H5Traits<T>::mem(), mem.get(), space.get(), xfer.get(), rows.data());
     if (!all_ok(comm_, rc >= 0)) fail("writing '" + path + "' failed");
     return total;
+}
+
+template <class T>
+void H5File::write_cat_blocks(const std::string& path, std::size_t rows, int ncomp,
+                              std::size_t block_rows,
+                              const std::function<void(std::size_t, std::span<T>)>& fill,
+                              const std::string& units) {
+    require_writable("write_concat_blocks");
+    if (ncomp < 1 || block_rows < 1)
+        throw std::invalid_argument(
+            fmt::format("H5File::write_concat_blocks '{}': ncomp {} and block_rows {} must be >= 1",
+                        path, ncomp, block_rows));
+    const auto mine = static_cast<std::int64_t>(rows);
+    std::int64_t before = 0, total = 0, blocks = 0;
+    MPI_Exscan(&mine, &before, 1, MPI_INT64_T, MPI_SUM, comm_);
+    if (rank_ == 0) before = 0; // MPI_Exscan leaves rank 0's result undefined
+    MPI_Allreduce(&mine, &total, 1, MPI_INT64_T, MPI_SUM, comm_);
+    const auto my_blocks = static_cast<std::int64_t>((rows + block_rows - 1) / block_rows);
+    MPI_Allreduce(&my_blocks, &blocks, 1, MPI_INT64_T, MPI_MAX, comm_);
+
+    const auto nc = static_cast<hsize_t>(ncomp);
+    const std::array<hsize_t, 2> dims{static_cast<hsize_t>(total), nc};
+    Hid space(H5Screate_simple(2, dims.data(), nullptr), H5Sclose);
+    Hid d = create_dataset(file_.get(), path, H5Traits<T>::file(), space.get(), H5P_DEFAULT, units,
+                           final_.string());
+    Hid xfer = collective_xfer();
+    bool ok = true;
+    std::vector<T> buf;
+    for (std::int64_t b = 0; b < blocks; ++b) {
+        const std::size_t first = static_cast<std::size_t>(b) * block_rows;
+        const std::size_t n = first < rows ? std::min(block_rows, rows - first) : 0;
+        buf.resize(n * nc);
+        if (n > 0) fill(first, std::span<T>(buf));
+        const std::array<hsize_t, 2> count{n, nc};
+        Hid fs(H5Dget_space(d.get()), H5Sclose);
+        Hid ms(H5Screate_simple(2, count.data(), nullptr), H5Sclose);
+        select_rows(fs.get(), ms.get(), static_cast<hsize_t>(before) + first, n, nc);
+        ok = H5Dwrite(d.get(), H5Traits<T>::mem(), ms.get(), fs.get(), xfer.get(), buf.data()) >=
+                 0 &&
+             ok;
+    }
+    if (!all_ok(comm_, ok)) fail("writing '" + path + "' failed");
+}
+
+void H5File::write_concat_blocks(const std::string& path, std::size_t rows, int ncomp,
+                                 std::size_t block_rows,
+                                 const std::function<void(std::size_t, std::span<double>)>& fill,
+                                 const std::string& units) {
+    write_cat_blocks<double>(path, rows, ncomp, block_rows, fill, units);
+}
+void H5File::write_concat_blocks(
+    const std::string& path, std::size_t rows, int ncomp, std::size_t block_rows,
+    const std::function<void(std::size_t, std::span<std::int64_t>)>& fill,
+    const std::string& units) {
+    write_cat_blocks<std::int64_t>(path, rows, ncomp, block_rows, fill, units);
 }
 
 std::int64_t H5File::write_concat(const std::string& path, std::span<const double> rows, int ncomp,
@@ -850,6 +911,34 @@ template <class T> std::vector<T> H5File::read_all(const std::string& path) cons
         H5Dread(d.get(), H5Traits<T>::mem(), H5S_ALL, H5S_ALL, xfer.get(), out.data());
     if (!all_ok(comm_, rc >= 0)) fail("reading '" + path + "' failed");
     return out;
+}
+
+template <class T>
+void H5File::read_range(const std::string& path, hsize_t begin, hsize_t rows, hsize_t ncomp,
+                        std::vector<T>& out) const {
+    const std::vector<hsize_t> dd = dims(path);
+    if (dd.size() != 2 || dd[1] != ncomp || begin + rows > dd[0])
+        throw InputError(final_.string(), path,
+                         fmt::format("expected [N, {}] with N >= {}", ncomp, begin + rows));
+    out.resize(static_cast<std::size_t>(rows * ncomp));
+    Hid d(H5Dopen2(file_.get(), path.c_str(), H5P_DEFAULT), H5Dclose);
+    Hid space(H5Dget_space(d.get()), H5Sclose);
+    const std::array<hsize_t, 2> count{rows, ncomp};
+    Hid mem(H5Screate_simple(2, count.data(), nullptr), H5Sclose);
+    select_rows(space.get(), mem.get(), begin, rows, ncomp);
+    Hid xfer = collective_xfer();
+    const herr_t rc =
+        H5Dread(d.get(), H5Traits<T>::mem(), mem.get(), space.get(), xfer.get(), out.data());
+    if (!all_ok(comm_, rc >= 0)) throw InputError(final_.string(), path, "cannot be read");
+}
+
+void H5File::read_row_range(const std::string& path, hsize_t begin, hsize_t rows, hsize_t ncomp,
+                            std::vector<double>& out) const {
+    read_range<double>(path, begin, rows, ncomp, out);
+}
+void H5File::read_row_range(const std::string& path, hsize_t begin, hsize_t rows, hsize_t ncomp,
+                            std::vector<std::int64_t>& out) const {
+    read_range<std::int64_t>(path, begin, rows, ncomp, out);
 }
 
 std::vector<double> H5File::read_double(const std::string& path) const {

@@ -31,12 +31,6 @@ int comm_rank(MPI_Comm c) {
     MPI_Comm_rank(c, &r);
     return r;
 }
-/// True on every rank iff `ok` is true on every rank.
-bool all_true(MPI_Comm c, bool ok) {
-    int v = ok ? 1 : 0;
-    MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_INT, MPI_MIN, c);
-    return v == 1;
-}
 
 /// Gives the heap's free pages back to the system (malloc_trim). The MPI library turns off
 /// glibc's mmap of large blocks and its heap trimming, so the buffers of a checkpoint read or
@@ -50,102 +44,6 @@ void release_free_memory() {
 
 /// Rows of the contact history read or written at a time (set_checkpoint_block_rows()).
 std::size_t history_block = 65536;
-
-/// Collective: the rows [begin, begin + rows) of the [N, ncomp] dataset `path` into `out`
-/// (resized to rows * ncomp). Every rank calls it the same number of times; the row ranges may
-/// differ between ranks.
-template <class T>
-void read_rows_range(const output::H5File& f, const std::string& path, hsize_t begin, hsize_t rows,
-                     hsize_t ncomp, std::vector<T>& out) {
-    static_assert(std::is_same_v<T, double> || std::is_same_v<T, std::int64_t>);
-    const std::vector<hsize_t> dims = f.dims(path);
-    if (dims.size() != 2 || dims[1] != ncomp || begin + rows > dims[0])
-        throw InputError(f.path().string(), path,
-                         fmt::format("expected [N, {}] with N >= {}", ncomp, begin + rows));
-    out.resize(static_cast<std::size_t>(rows * ncomp));
-    const output::Hid d(H5Dopen2(f.handle(), path.c_str(), H5P_DEFAULT), H5Dclose);
-    const output::Hid space(H5Dget_space(d.get()), H5Sclose);
-    const std::array<hsize_t, 2> start{begin, 0}, count{rows, ncomp};
-    const output::Hid mem(H5Screate_simple(2, count.data(), nullptr), H5Sclose);
-    if (rows == 0) {
-        H5Sselect_none(space.get());
-        H5Sselect_none(mem.get());
-    } else {
-        H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
-                            nullptr);
-    }
-    const output::Hid xfer(H5Pcreate(H5P_DATASET_XFER), H5Pclose);
-    H5Pset_dxpl_mpio(xfer.get(), H5FD_MPIO_COLLECTIVE);
-    const hid_t type = std::is_same_v<T, double> ? H5T_NATIVE_DOUBLE : H5T_NATIVE_INT64;
-    const herr_t rc = H5Dread(d.get(), type, mem.get(), space.get(), xfer.get(), out.data());
-    if (!all_true(f.comm(), rc >= 0)) throw InputError(f.path().string(), path, "cannot be read");
-}
-
-/// Collective: the [sum of rows, ncomp] dataset `path` of write_concat() (rank 0's rows, then
-/// rank 1's, ...; "units" ""), this rank's `rows` rows produced history_block rows at a time by
-/// `fill(first, out)` (rows [first, first + out.size() / ncomp) into `out`), so that no array of
-/// all rows exists. Every rank makes the same number of writes (empty ones when it has no more).
-template <class T, class Fill>
-void write_rows_in_blocks(output::H5File& f, const std::string& path, std::size_t rows,
-                          hsize_t ncomp, Fill&& fill) {
-    static_assert(std::is_same_v<T, double> || std::is_same_v<T, std::int64_t>);
-    const MPI_Comm comm = f.comm();
-    const auto mine = static_cast<std::int64_t>(rows);
-    std::int64_t before = 0, total = 0, blocks = 0;
-    MPI_Exscan(&mine, &before, 1, MPI_INT64_T, MPI_SUM, comm);
-    if (comm_rank(comm) == 0) before = 0; // MPI_Exscan leaves rank 0's result undefined
-    MPI_Allreduce(&mine, &total, 1, MPI_INT64_T, MPI_SUM, comm);
-    const auto my_blocks = static_cast<std::int64_t>((rows + history_block - 1) / history_block);
-    MPI_Allreduce(&my_blocks, &blocks, 1, MPI_INT64_T, MPI_MAX, comm);
-
-    const std::array<hsize_t, 2> dims{static_cast<hsize_t>(total), ncomp};
-    const output::Hid space(H5Screate_simple(2, dims.data(), nullptr), H5Sclose);
-    const bool dbl = std::is_same_v<T, double>;
-    const output::Hid lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
-    H5Pset_create_intermediate_group(lcpl.get(), 1);
-    const output::Hid d(H5Dcreate2(f.handle(), path.c_str(), dbl ? H5T_IEEE_F64LE : H5T_STD_I64LE,
-                                   space.get(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT),
-                        H5Dclose);
-    bool ok = static_cast<bool>(d);
-    if (ok) { // the "units" attribute every dataset carries (empty: counts, ids, mixed units)
-        const output::Hid t(H5Tcopy(H5T_C_S1), H5Tclose);
-        H5Tset_size(t.get(), 1);
-        H5Tset_strpad(t.get(), H5T_STR_NULLPAD);
-        H5Tset_cset(t.get(), H5T_CSET_UTF8);
-        const output::Hid as(H5Screate(H5S_SCALAR), H5Sclose);
-        const output::Hid a(
-            H5Acreate2(d.get(), "units", t.get(), as.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-        const char empty[1] = {'\0'};
-        ok = a && H5Awrite(a.get(), t.get(), empty) >= 0;
-    }
-    if (!all_true(comm, ok))
-        throw RunFailure(fmt::format("{}: cannot create dataset '{}'", f.path().string(), path));
-    const output::Hid xfer(H5Pcreate(H5P_DATASET_XFER), H5Pclose);
-    H5Pset_dxpl_mpio(xfer.get(), H5FD_MPIO_COLLECTIVE);
-    std::vector<T> buf;
-    for (std::int64_t b = 0; b < blocks; ++b) {
-        const std::size_t first = static_cast<std::size_t>(b) * history_block;
-        const std::size_t n = first < rows ? std::min<std::size_t>(history_block, rows - first) : 0;
-        buf.resize(n * ncomp);
-        if (n > 0) fill(first, std::span<T>(buf));
-        const std::array<hsize_t, 2> start{static_cast<hsize_t>(before) + first, 0};
-        const std::array<hsize_t, 2> count{n, ncomp};
-        const output::Hid fs(H5Dget_space(d.get()), H5Sclose);
-        const output::Hid ms(H5Screate_simple(2, count.data(), nullptr), H5Sclose);
-        if (n == 0) {
-            H5Sselect_none(fs.get());
-            H5Sselect_none(ms.get());
-        } else {
-            H5Sselect_hyperslab(fs.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
-                                nullptr);
-        }
-        ok = H5Dwrite(d.get(), dbl ? H5T_NATIVE_DOUBLE : H5T_NATIVE_INT64, ms.get(), fs.get(),
-                      xfer.get(), buf.data()) >= 0 &&
-             ok;
-    }
-    if (!all_true(comm, ok))
-        throw RunFailure(fmt::format("{}: writing '{}' failed", f.path().string(), path));
-}
 
 } // namespace
 
@@ -216,18 +114,19 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
             ++k;
         });
     };
-    write_rows_in_blocks<std::int64_t>(
-        f, "/history/ids", n_hist, 3, [&](std::size_t first, std::span<std::int64_t> out) {
-            history_rows(
-                first, out, 3,
-                [](GlobalId owner, GlobalId partner, const ContactState& st, std::int64_t* r) {
-                    r[0] = owner;
-                    r[1] = partner;
-                    r[2] = st.steps;
-                });
-        });
-    write_rows_in_blocks<Real>(
-        f, "/history/state", n_hist, 6, [&](std::size_t first, std::span<Real> out) {
+    f.write_concat_blocks("/history/ids", n_hist, 3, history_block,
+                          [&](std::size_t first, std::span<std::int64_t> out) {
+                              history_rows(first, out, 3,
+                                           [](GlobalId owner, GlobalId partner,
+                                              const ContactState& st, std::int64_t* r) {
+                                               r[0] = owner;
+                                               r[1] = partner;
+                                               r[2] = st.steps;
+                                           });
+                          });
+    f.write_concat_blocks(
+        "/history/state", n_hist, 6, history_block,
+        [&](std::size_t first, std::span<Real> out) {
             history_rows(first, out, 6, [](GlobalId, GlobalId, const ContactState& st, Real* r) {
                 r[0] = st.spring[0];
                 r[1] = st.spring[1];
@@ -236,7 +135,8 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
                 r[4] = st.abrasion;
                 r[5] = st.peak_force;
             });
-        });
+        },
+        "");
 
     for_each_field(const_cast<ParticleStore&>(p), [&](const char* name, const auto& v, Sync) {
         using V = std::decay_t<decltype(v)>;
@@ -361,15 +261,15 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
         std::size_t count = 0;
         const auto blk = static_cast<hsize_t>(history_block);
         for (hsize_t b = 0; b < n_rows; b += blk) {
-            read_rows_range(f, "/history/ids", b, std::min(blk, n_rows - b), 3, hid);
+            f.read_row_range("/history/ids", b, std::min(blk, n_rows - b), 3, hid);
             for (std::size_t k = 0; k < hid.size() / 3; ++k) count += mine(hid[3 * k]) ? 1 : 0;
         }
         // room for the contacts that begin before the first rebuild (Engine::rebuild_with)
         hist.reserve(count + count / 8);
         for (hsize_t b = 0; b < n_rows; b += blk) {
             const hsize_t rows = std::min(blk, n_rows - b);
-            read_rows_range(f, "/history/ids", b, rows, 3, hid);
-            read_rows_range(f, "/history/state", b, rows, 6, hstate);
+            f.read_row_range("/history/ids", b, rows, 3, hid);
+            f.read_row_range("/history/state", b, rows, 6, hstate);
             for (std::size_t k = 0; k < rows; ++k) {
                 if (!mine(hid[3 * k])) continue;
                 HistoryEntry h;
@@ -395,7 +295,7 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
         if (f.dims("/meta/rebuild_positions").at(0) !=
             static_cast<hsize_t>(std::accumulate(counts.begin(), counts.end(), std::int64_t{0})))
             throw InputError(file, "/meta/rebuild_positions", "not one row per particle");
-        read_rows_range(f, "/meta/rebuild_positions", static_cast<hsize_t>(begin), n_ref, 3, ref);
+        f.read_row_range("/meta/rebuild_positions", static_cast<hsize_t>(begin), n_ref, 3, ref);
     }
     eng.restore(std::move(s), std::move(hist), f.attr_double("/meta", "time_s"),
                 f.attr_int64("/meta", "step"), f.attr_int64("/meta", "rebuilds"),

@@ -21,6 +21,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -160,6 +161,18 @@ public:
                               const std::string& units);
     std::int64_t write_concat(const std::string& path, std::span<const std::int64_t> rows,
                               int ncomp, const std::string& units = "");
+    /// write_concat without an array of all rows: this rank's `rows` rows are produced
+    /// `block_rows` at a time by `fill(first, out)` (rows [first, first + out.size() / ncomp)
+    /// into `out`); shape [sum of rows, ncomp]. Every rank makes the same number of collective
+    /// writes (empty ones when it has no more rows).
+    void write_concat_blocks(const std::string& path, std::size_t rows, int ncomp,
+                             std::size_t block_rows,
+                             const std::function<void(std::size_t, std::span<double>)>& fill,
+                             const std::string& units);
+    void write_concat_blocks(const std::string& path, std::size_t rows, int ncomp,
+                             std::size_t block_rows,
+                             const std::function<void(std::size_t, std::span<std::int64_t>)>& fill,
+                             const std::string& units = "");
 
     /// Appendable frames [T, n_total, ncomp] ([T, n_total] for ncomp == 1), chunked one frame
     /// deep, rows written by id as in write_by_id, with a [T] dataset "time" (units "s") in the
@@ -207,6 +220,13 @@ public:
     /// A whole dataset, on every rank (row-major).
     std::vector<double> read_double(const std::string& path) const;
     std::vector<std::int64_t> read_int64(const std::string& path) const;
+    /// Rows [begin, begin + rows) of the [N, ncomp] dataset `path` into `out` (resized to
+    /// rows * ncomp; its capacity is reused). The row ranges may differ between ranks. Throws
+    /// mw::InputError naming the file and dataset if the shape does not hold the rows.
+    void read_row_range(const std::string& path, hsize_t begin, hsize_t rows, hsize_t ncomp,
+                        std::vector<double>& out) const;
+    void read_row_range(const std::string& path, hsize_t begin, hsize_t rows, hsize_t ncomp,
+                        std::vector<std::int64_t>& out) const;
     /// Rows of a [N] or [N, ncomp] dataset for the ids this rank asks for, in the order asked
     /// (ids.size() * ncomp values). Each rank reads its contiguous id block with one collective
     /// hyperslab read and the rows travel to the ranks that asked (MPI_Alltoallv).
@@ -233,6 +253,14 @@ private:
     std::int64_t write_cat(const std::string& path, std::span<const T> rows, int ncomp,
                            const std::string& units);
     template <class T> std::vector<T> read_all(const std::string& path) const;
+    template <class T>
+    void write_cat_blocks(const std::string& path, std::size_t rows, int ncomp,
+                          std::size_t block_rows,
+                          const std::function<void(std::size_t, std::span<T>)>& fill,
+                          const std::string& units);
+    template <class T>
+    void read_range(const std::string& path, hsize_t begin, hsize_t rows, hsize_t ncomp,
+                    std::vector<T>& out) const;
     template <class T>
     std::vector<T> read_rows(const std::string& path, std::span<const GlobalId> ids) const;
     Hid open_or_create_group(const std::string& group);
