@@ -349,6 +349,28 @@ void MillLiner::update_lifter_angles(Real rotation) const {
     lifter_cs_rotation_ = rotation;
 }
 
+bool MillLiner::lifter_reachable(const Vec3& centre, Real radius, Real reach, Real rotation,
+                                 Real window) const {
+    if (cfg_.n_lifters == 0) return false;
+    const Real rho = std::sqrt(centre.x() * centre.x() + centre.y() * centre.y());
+    const Real rho_min = rho - reach;
+    if (!(rho_min > radius + reach)) return true; // near the axis: every direction
+    // lifter_contacts() takes lifters k with k delta in [b + s_lo/R - m, b + s_hi/R + m], b the
+    // ball's angle from approx_atan2 and m = t(r / rho) (1 + 1e-9) + 1e-12 + atan2_error with
+    // t(u) = u / sqrt(1 - u^2) >= asin(u). Within `reach` the ball's true angle moves by at most
+    // asin(reach / rho) <= t(reach / rho) and its rho stays >= rho_min; the rotation moves b by
+    // at most `window`; two more atan2_error cover this lookup's own approx_atan2. The interval
+    // below contains every such interval (and is not empty where any of them is not).
+    const auto t = [](Real u) { return u / std::sqrt(1 - u * u); };
+    const Real m = (t(reach / rho) + t(radius / rho_min)) * (1 + 1e-9) + 1e-12 +
+                   3 * atan2_error + std::abs(window) + 1e-9;
+    if (!(m < pi)) return true;
+    const Real delta = pitch_angle();
+    const Real s_lo = bin_s0_, s_hi = bin_s0_ + bin_ds_ * bins_s_;
+    const Real b = wrap(approx_atan2(-centre.x(), centre.y()) - rotation - theta0_, 0, 2 * pi);
+    return std::floor((b + s_hi / R_ + m) / delta) >= std::ceil((b + s_lo / R_ - m) / delta);
+}
+
 void MillLiner::lifter_contacts(const Vec3& centre, Real radius, Real rotation, Real omega,
                                 Sink out, void* ctx) const {
     const int N = cfg_.n_lifters;

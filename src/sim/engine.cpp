@@ -427,8 +427,19 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
     Real torque = 0;
     Real max_ratio = max_overlap_ratio_;
     wall_next_.clear();
+    bool all = true;
+    if constexpr (is_mill) {
+        // the liner changed since the rebuild (a wear step): the candidates again
+        if (ws.liner.wall_free_radius() != wall_cand_free_ ||
+            ws.liner.length() != wall_cand_length_ ||
+            !(std::abs(rotation - wall_cand_rotation_) <= wall_cand_window_))
+            find_wall_candidates();
+        all = wall_cand_all_;
+    }
+    const std::size_t n_visit = all ? p.n_owned : wall_cand_.size();
     std::size_t cursor = 0; // wall_prev_ is sorted by ball
-    for (std::size_t i = 0; i < p.n_owned; ++i) {
+    for (std::size_t u = 0; u < n_visit; ++u) {
+        const std::size_t i = all ? u : static_cast<std::size_t>(wall_cand_[u]);
         const auto li = static_cast<LocalIndex>(i);
         const std::size_t prev_begin = cursor;
         while (cursor < wall_prev_.size() && wall_prev_[cursor].ball == li) ++cursor;
@@ -491,7 +502,8 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
             wall_next_.push_back({li, c.slot, st});
         };
         if constexpr (is_mill) {
-            ws.liner.for_each_contact(x, radius, rotation, omega, on_contact);
+            ws.liner.for_each_contact(x, radius, rotation, omega, on_contact,
+                                      all || wall_cand_lifter_[u] != 0);
         } else {
             ws.for_each_contact(x, radius, on_contact);
         }
@@ -721,6 +733,46 @@ void Engine::rebuild_with(std::vector<HistoryEntry> hist, bool reorganise) {
         hist = std::move(fit);
     }
     contacts_ = std::move(hist);
+    find_wall_candidates();
+}
+
+void Engine::find_wall_candidates() {
+    wall_cand_.clear();
+    wall_cand_lifter_.clear();
+    const MillWalls* m = walls_.mill();
+    const std::size_t n = store_.n_owned;
+    const std::vector<Real>& ref = verlet_.reference_positions();
+    wall_cand_all_ = m == nullptr || m->liner.static_walls().n_meshes() > 0 || ref.size() != 3 * n;
+    if (wall_cand_all_) return;
+    const liner::MillLiner& liner = m->liner;
+    const Real free = liner.wall_free_radius(), len = liner.length();
+    wall_cand_free_ = free;
+    wall_cand_length_ = len;
+    // half a skin (the most a ball moves before the next rebuild) and a margin for rounding
+    const Real h = 0.5 * cfg_.skin * (1 + 1e-6) + 1e-9 * (free + len);
+    // the lifters' reach is checked for a window of rotation that they turn through while a
+    // ball at the shell moves half a skin (then the candidates are found again)
+    const Real rotation = walls_.rotation(time_);
+    wall_cand_rotation_ = rotation;
+    wall_cand_window_ = 0.5 * cfg_.skin / liner.radius();
+    std::size_t cursor = 0; // wall_prev_ is sorted by ball
+    for (std::size_t i = 0; i < n; ++i) {
+        while (cursor < wall_prev_.size() && static_cast<std::size_t>(wall_prev_[cursor].ball) < i)
+            ++cursor;
+        const bool record =
+            cursor < wall_prev_.size() && static_cast<std::size_t>(wall_prev_[cursor].ball) == i;
+        const Real x = ref[3 * i], y = ref[3 * i + 1], z = ref[3 * i + 2], r = store_.radius[i];
+        const Real rho = std::sqrt(x * x + y * y);
+        const bool shell_zone = !(rho + h < free - r);
+        const bool near = shell_zone || !(z - h > r) || !(len - z - h > r);
+        if (!near && !record) continue;
+        wall_cand_.push_back(static_cast<LocalIndex>(i));
+        wall_cand_lifter_.push_back(
+            record || (shell_zone && liner.lifter_reachable(Vec3(x, y, z), r, h, rotation,
+                                                            wall_cand_window_))
+                ? 1
+                : 0);
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -77,8 +77,10 @@ public:
     /// - static meshes (wall velocity 0).
     /// The wall velocity of shell, end walls and lifters is omega z-hat x point [m/s].
     /// Shell and lifters are skipped with one compare when rho < wall_free_radius() - radius.
+    /// `lifters` = false skips the lifters (for a ball that lifter_reachable() rules out).
     template <class F>
-    void for_each_contact(const Vec3& centre, Real radius, Real rotation, Real omega, F&& f) const {
+    void for_each_contact(const Vec3& centre, Real radius, Real rotation, Real omega, F&& f,
+                          bool lifters = true) const {
         using geometry::WallContact;
         using geometry::WallKind;
         auto wall_velocity = [omega](const Vec3& p) {
@@ -94,7 +96,7 @@ public:
                 f(WallContact{0, -1, cfg_.shell_material, WallKind::shell, p, n,
                               radius - (R_ - rho), wall_velocity(p)});
             }
-            if (n_lifters() > 0) {
+            if (lifters && n_lifters() > 0) {
                 lifter_contacts(centre, radius, rotation, omega, &sink<F>,
                                 const_cast<void*>(static_cast<const void*>(&f)));
             }
@@ -119,6 +121,13 @@ public:
             });
         }
     }
+
+    /// False only if no ball of `radius` whose centre is within `reach` of `centre` can touch a
+    /// lifter at any rotation within `window` [rad] of `rotation` (the lifter lookup of
+    /// for_each_contact then finds no candidate lifter, with all its margins). True without
+    /// lifters is false; near the axis it is true.
+    bool lifter_reachable(const Vec3& centre, Real radius, Real reach, Real rotation,
+                          Real window) const;
 
     int n_slots() const noexcept { return static_slot_base() + statics_.n_slots(); }
     int n_facets() const noexcept { return static_facet_base() + statics_.n_facets(); }

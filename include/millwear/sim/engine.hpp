@@ -211,6 +211,20 @@ private:
         ContactState state;
     };
     std::vector<WallRecord> wall_prev_, wall_next_; ///< sorted by ball
+    /// The owned balls that can touch a wall before the next rebuild (ascending), in a mill
+    /// without static meshes: those whose position at the last rebuild is within half a skin
+    /// of the shell/lifter zone (rho >= wall_free_radius - r) or of an end wall, plus those with
+    /// a wall record. A ball moves less than half a skin between rebuilds, so the others touch
+    /// nothing and the wall loop skips them (the same contacts, in the same order).
+    /// With each candidate, whether it can reach a lifter (MillLiner::lifter_reachable within
+    /// half a skin and wall_cand_window_ of the rotation wall_cand_rotation_); the candidates are
+    /// found again when the rotation leaves that window or the liner changes.
+    std::vector<LocalIndex> wall_cand_;
+    std::vector<std::uint8_t> wall_cand_lifter_;
+    bool wall_cand_all_ = true; ///< every owned ball is a candidate (and may reach a lifter)
+    Real wall_cand_free_ = 0, wall_cand_length_ = 0; ///< the liner's, when wall_cand_ was made
+    Real wall_cand_rotation_ = 0, wall_cand_window_ = 0; ///< [rad]
+    void find_wall_candidates();
 
     Ledger ledger_;
     Real time_ = 0;
