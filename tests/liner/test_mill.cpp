@@ -513,3 +513,39 @@ TEST_CASE("lifter contacts do not depend on the rotations queried before (angle 
     }
     CHECK(compared > 50);
 }
+
+TEST_CASE("lifter_reachable is false only where no nearby ball at a nearby rotation touches a lifter",
+          "[liner]") {
+    // Balls near the shell of the Moys mill and of the Valderrama mill, each moved by up to
+    // `reach` and the mill turned by up to `window`: wherever the moved ball touches a lifter,
+    // lifter_reachable at the unmoved centre and rotation must be true. And it must rule out
+    // most balls between the lifters (else the wall loop would gain nothing).
+    for (const MillLiner& liner : {moys(), valderrama()}) {
+        std::mt19937_64 rng(42);
+        std::uniform_real_distribution<Real> u(0, 1);
+        const Real R = liner.radius(), L = liner.length();
+        const Real radius = 0.00335, reach = 0.00134, window = reach / R;
+        int touching = 0, ruled_out = 0, n = 0;
+        for (int trial = 0; trial < 20000; ++trial) {
+            const Real rho = R - radius - (liner.h_max() + 2 * radius) * u(rng);
+            const Real phi = 2 * mw::pi * u(rng), rot = 2 * mw::pi * u(rng);
+            const Vec3 c(rho * std::cos(phi), rho * std::sin(phi), L * u(rng));
+            const bool reachable = liner.lifter_reachable(c, radius, reach, rot, window);
+            ++n;
+            ruled_out += reachable ? 0 : 1;
+            for (int k = 0; k < 8; ++k) {
+                Vec3 d(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
+                d *= reach * u(rng) / std::max(d.norm(), Real(1e-12));
+                const Real r2 = rot + window * (2 * u(rng) - 1);
+                bool lifter = false;
+                liner.for_each_contact(c + d, radius, r2, 1.0, [&](const WallContact& w) {
+                    lifter = lifter || w.kind == WallKind::lifter;
+                });
+                touching += lifter ? 1 : 0;
+                if (lifter && !reachable) FAIL("a ball in reach touches a lifter");
+            }
+        }
+        CHECK(touching > 100);
+        CHECK(ruled_out > n / 4);
+    }
+}
