@@ -509,9 +509,9 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
         }
         // keep this ball's records in slot order: the state does not depend on query order
         for (std::size_t q = next_begin + 1; q < wall_next_.size(); ++q)
-            for (std::size_t u = q; u > next_begin && wall_next_[u - 1].slot > wall_next_[u].slot;
-                 --u)
-                std::swap(wall_next_[u - 1], wall_next_[u]);
+            for (std::size_t w = q; w > next_begin && wall_next_[w - 1].slot > wall_next_[w].slot;
+                 --w)
+                std::swap(wall_next_[w - 1], wall_next_[w]);
         // Contacts of this ball that ended this step: collision events for the spectra.
         if (spectra) {
             for (std::size_t q = prev_begin; q < prev_end; ++q) {
