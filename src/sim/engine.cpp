@@ -742,7 +742,8 @@ void Engine::find_wall_candidates() {
     const MillWalls* m = walls_.mill();
     const std::size_t n = store_.n_owned;
     const std::vector<Real>& ref = verlet_.reference_positions();
-    wall_cand_all_ = m == nullptr || m->liner.static_walls().n_meshes() > 0 || ref.size() != 3 * n;
+    wall_cand_all_ = !cfg_.wall_candidates || m == nullptr ||
+                     m->liner.static_walls().n_meshes() > 0 || ref.size() != 3 * n;
     if (wall_cand_all_) return;
     const liner::MillLiner& liner = m->liner;
     const Real free = liner.wall_free_radius(), len = liner.length();

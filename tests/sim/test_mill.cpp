@@ -11,6 +11,7 @@
 
 #include "engine_fixtures.hpp"
 #include <cmath>
+#include <memory>
 
 using namespace mw;
 using namespace mw::test;
@@ -218,4 +219,55 @@ TEST_CASE("balls are conserved over a revolution and power from torque equals po
     CHECK(std::abs(p_torque - p_diss) / p_torque < 0.02);
     INFO("energy balance error " << sim::energy_balance_error(e0, e1));
     CHECK(std::abs(sim::energy_balance_error(e0, e1)) < 0.02);
+}
+
+TEST_CASE("the wall loop over the wall candidates gives bitwise the result of the loop over every "
+          "ball",
+          "[mill][mpi][walls]") {
+    // A tumbling charge against shell, lifters and end walls, recorded: positions, velocities,
+    // forces, the booked energies and the lifter forces after 3,000 steps (many rebuilds and
+    // candidate refreshes) are the same bits with and without the candidate list.
+    const Real R = 0.1, L = 0.03, d = 0.008;
+    const Real omega = 0.75 * critical_omega(2 * R, d);
+    const sim::Walls walls = small_mill(R, L, 8, 0.01, 0.0, omega);
+    const auto init = charge_of(250, d, R, L, walls.mill()->liner.wall_free_radius());
+    const auto run = [&](bool candidates) {
+        sim::EngineConfig cfg;
+        cfg.law = ball_liner_law(0.3, 0.5, 0.4, 0.4);
+        cfg.dt = 0.1 * linear_scale(d / 2);
+        cfg.z_min = 0;
+        cfg.z_max = L;
+        cfg.wall_candidates = candidates;
+        auto eng = std::make_unique<sim::Engine>(MPI_COMM_WORLD, cfg, walls, init);
+        eng->run(1500);
+        eng->set_recording(true);
+        eng->run(1500);
+        return eng;
+    };
+    const auto with = run(true), without = run(false);
+    const ParticleStore &a = with->particles(), &b = without->particles();
+    REQUIRE(a.n_owned == b.n_owned);
+    REQUIRE(with->rebuilds() == without->rebuilds());
+    REQUIRE(with->rebuilds() >= 5);
+    for (std::size_t i = 0; i < a.n_owned; ++i) {
+        REQUIRE(a.id[i] == b.id[i]);
+        REQUIRE(a.position[i] == b.position[i]);
+        REQUIRE(a.velocity[i] == b.velocity[i]);
+        REQUIRE(a.omega[i] == b.omega[i]);
+        REQUIRE(a.force[i] == b.force[i]);
+    }
+    const sim::Ledger &la = with->ledger(), &lb = without->ledger();
+    for (int k = 0; k < sim::n_contact_kinds; ++k) {
+        CHECK(la.rec_impact[static_cast<std::size_t>(k)] ==
+              lb.rec_impact[static_cast<std::size_t>(k)]);
+        CHECK(la.rec_abrasion[static_cast<std::size_t>(k)] ==
+              lb.rec_abrasion[static_cast<std::size_t>(k)]);
+    }
+    CHECK(la.rec_torque_time == lb.rec_torque_time);
+    CHECK(la.lifter_fn_sum == lb.lifter_fn_sum);
+    CHECK(la.facet_impact == lb.facet_impact);
+    Real lifter_impact = la.rec_impact[static_cast<std::size_t>(sim::kind_index(
+        geometry::WallKind::lifter))];
+    MPI_Allreduce(MPI_IN_PLACE, &lifter_impact, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+    CHECK(lifter_impact > 0); // the lifters were hit
 }

@@ -41,6 +41,9 @@ struct EngineConfig {
     int sort_every = 10;              ///< rebuilds between spatial sorts (0 = never)
     Real blowup_overlap = 0.5;        ///< largest overlap / radius before a run is stopped
     Bookkeeping book;                 ///< which optional records to keep
+    /// Visit only the balls that can reach a wall before the next rebuild (Engine's wall
+    /// candidates); false visits every ball (the same result, slower: for tests).
+    bool wall_candidates = true;
 };
 
 /// Energy totals over all ranks (collective to compute) [J].
