@@ -144,8 +144,12 @@ int main(int argc, char** argv) {
             return code == 0 ? 0 : 2;
         }
 
-        // One PETSc session for the whole program (PETSc cannot start twice in a process).
-        mw::optimise::PetscSession petsc(MPI_COMM_WORLD);
+        // One PETSc session for the whole program (PETSc cannot start twice in a process),
+        // started by the first profile update: the PETSc/TAO plug-in, and PETSc with the ~60
+        // libraries it pulls in, are loaded only by a run with a wear step or by `wear`
+        // (docs/performance.md §5: 15 MB of RSS per process). It ends before MPI_Finalize.
+        mw::optimise::PetscSession petsc(MPI_COMM_WORLD, "",
+                                         mw::optimise::PetscSession::Start::on_first_solve);
         if (*wear) {
             namespace op = mw::optimise;
             wa.weights.coplanarity = coplanarity == "enforce"   ? op::Coplanarity::enforce
@@ -157,6 +161,8 @@ int main(int argc, char** argv) {
             rc = mw::wear::wear_tool(wa);
         } else if (*run || *check) {
             const mw::io::CaseSpec c = mw::io::load_case(case_file, overrides(sets));
+            // A wear step needs the plug-in: say so now, not after the first window's DEM run.
+            if (*run && c.wear && c.wear->steps > 0) (void)mw::optimise::tao_plugin_path();
             if (*run) {
                 mw::sim::RunOptions opt;
                 opt.output = out_file;

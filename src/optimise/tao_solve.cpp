@@ -1,5 +1,8 @@
-// PETSc/TAO driver of the profile update. PETSc is confined to this translation unit; every
-// callback is noexcept and turns C++ exceptions into PETSc error codes (house style).
+// PETSc/TAO driver of the profile update, built into the plug-in libmillwear_tao.so (with a copy
+// of objective.cpp), which the program loads only when it solves (tao_plugin.hpp, tao_loader.cpp).
+// PETSc is confined to this translation unit; every callback is noexcept and turns C++ exceptions
+// into PETSc error codes, and every entry of the plug-in's table turns them into a TaoError
+// (house style).
 #include "millwear/core/error.hpp"
 #include "millwear/optimise/solve.hpp"
 
@@ -7,6 +10,7 @@
 #include <petsctao.h>
 
 #include "kernels.hpp"
+#include "tao_plugin.hpp"
 #include <algorithm>
 #include <cmath>
 #include <exception>
@@ -83,8 +87,14 @@ private:
 /// 0.19 s on a 22 x 41 grid with enforced coplanarity).
 constexpr const char* kDirect = "-tao_bnk_ksp_type preonly -tao_bnk_pc_type lu";
 
+bool petsc_initialized() {
+    PetscBool b = PETSC_FALSE;
+    PetscInitialized(&b);
+    return b == PETSC_TRUE;
+}
+
 void require_session() {
-    if (!PetscSession::initialized())
+    if (!petsc_initialized())
         throw RunFailure("PETSc is not initialised: create one mw::optimise::PetscSession for the "
                          "lifetime of the program (after MPI_Init, before the first solve)");
 }
@@ -300,39 +310,12 @@ PetscErrorCode eq_jac_3d(Tao, Vec, Mat, Mat, void*) noexcept {
 
 } // namespace
 
-// ---- PetscSession ---------------------------------------------------------------------------
-
-bool PetscSession::initialized() {
-    PetscBool b = PETSC_FALSE;
-    PetscInitialized(&b);
-    return b == PETSC_TRUE;
-}
-
-PetscSession::PetscSession(MPI_Comm comm, const std::string& options) {
-    if (!initialized()) {
-        PETSC_COMM_WORLD = comm;
-        check(PetscInitializeNoArguments(), "PetscInitialize");
-        owns_ = true;
-    }
-    if (!options.empty()) {
-        if (PetscOptionsInsertString(nullptr, options.c_str()) != 0)
-            throw InputError("tao_options", "wear.tao_options",
-                             fmt::format("not a valid PETSc options string: '{}'", options));
-        session_options() += " " + options;
-    }
-}
-
-PetscSession::~PetscSession() {
-    if (owns_) {
-        session_options().clear();
-        PetscFinalize();
-    }
-}
-
 // ---- solve_2d -------------------------------------------------------------------------------
 
-SolveReport solve_2d(const Profile2D& p, std::span<const Real> V, const Weights& w, Real y_min,
-                     const std::string& tao_options) {
+namespace {
+
+SolveReport tao_solve_2d(const Profile2D& p, std::span<const Real> V, const Weights& w, Real y_min,
+                         const std::string& tao_options) {
     validate(p, V);
     if (!std::isfinite(y_min))
         throw InputError("objective", "y_min", fmt::format("must be finite, got {}", y_min));
@@ -415,15 +398,13 @@ SolveReport solve_2d(const Profile2D& p, std::span<const Real> V, const Weights&
 
 // ---- solve_3d ----
 
-namespace {
 constexpr Real kRho = 1e4;           ///< initial multiplier-method penalty (thesis units^-2)
 constexpr Real kRhoMax = 1e8;        ///< largest penalty the method stiffens to
 constexpr Real kCoplanarTol = 1e-10; ///< m, largest coplanarity residual accepted
 constexpr int kMaxOuter = 50;        ///< multiplier updates at most
-} // namespace
 
-SolveReport solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V, const Weights& w,
-                     Real y_min, const std::string& tao_options) {
+SolveReport tao_solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V, const Weights& w,
+                         Real y_min, const std::string& tao_options) {
     validate(g, V);
     if (!std::isfinite(y_min))
         throw InputError("objective", "y_min", fmt::format("must be finite, got {}", y_min));
@@ -652,4 +633,103 @@ SolveReport solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V, co
     return rep;
 }
 
+// ---- the plug-in's table (tao_plugin.hpp) ---------------------------------------------------
+
+using plugin::TaoError;
+
+/// Runs f, turning an exception into *err and a nonzero return (nothing crosses the boundary).
+template <class F>
+int guarded(TaoError* err, F&& f) noexcept {
+    try {
+        f();
+        return 0;
+    } catch (const InputError& e) {
+        err->kind = TaoError::Kind::input;
+        err->file = e.file();
+        err->key = e.key();
+        err->why = e.why();
+        err->line = e.line();
+        err->message = e.what();
+    } catch (const std::exception& e) {
+        err->kind = TaoError::Kind::run;
+        err->message = e.what();
+    } catch (...) {
+        err->kind = TaoError::Kind::run;
+        err->message = "unknown exception in the PETSc/TAO plug-in";
+    }
+    return 1;
+}
+
+int p_initialized() {
+    return petsc_initialized() ? 1 : 0;
+}
+
+int p_initialize(MPI_Comm comm, TaoError* err) {
+    return guarded(err, [&] {
+        if (petsc_initialized()) return;
+        PETSC_COMM_WORLD = comm;
+        check(PetscInitializeNoArguments(), "PetscInitialize");
+    });
+}
+
+int p_insert_options(const char* options, TaoError* err) {
+    return guarded(err, [&] {
+        const std::string o = options ? options : "";
+        if (o.empty()) return;
+        if (PetscOptionsInsertString(nullptr, o.c_str()) != 0)
+            throw InputError("tao_options", "wear.tao_options",
+                             fmt::format("not a valid PETSc options string: '{}'", o));
+        session_options() += " " + o;
+    });
+}
+
+int p_finalize(TaoError* err) {
+    return guarded(err, [&] {
+        session_options().clear();
+        if (petsc_initialized()) check(PetscFinalize(), "PetscFinalize");
+    });
+}
+
+int p_solve_2d(const Profile2D* p, const Real* V, std::size_t nV, const Weights* w, Real y_min,
+               const char* tao_options, SolveReport* out, TaoError* err) {
+    return guarded(err, [&] {
+        *out = tao_solve_2d(*p, std::span<const Real>(V, nV), *w, y_min,
+                            tao_options ? tao_options : "");
+    });
+}
+
+int p_solve_3d(MPI_Comm comm, const Grid3D* g, const Real* V, std::size_t nV, const Weights* w,
+               Real y_min, const char* tao_options, SolveReport* out, TaoError* err) {
+    return guarded(err, [&] {
+        *out = tao_solve_3d(comm, *g, std::span<const Real>(V, nV), *w, y_min,
+                            tao_options ? tao_options : "");
+    });
+}
+
+#define MW_STR2(x) #x
+#define MW_STR(x) MW_STR2(x)
+constexpr plugin::Table kTable{plugin::kAbiVersion,
+                               sizeof(plugin::Table),
+                               sizeof(SolveReport),
+                               sizeof(Weights),
+                               sizeof(Profile2D),
+                               sizeof(Grid3D),
+                               sizeof(TaoError),
+                               MW_STR(PETSC_VERSION_MAJOR) "." MW_STR(
+                                   PETSC_VERSION_MINOR) "." MW_STR(PETSC_VERSION_SUBMINOR),
+                               p_initialized,
+                               p_initialize,
+                               p_insert_options,
+                               p_finalize,
+                               p_solve_2d,
+                               p_solve_3d};
+
+} // namespace
+
 } // namespace mw::optimise
+
+/// The plug-in's one exported symbol (the module is built with hidden visibility).
+extern "C" __attribute__((visibility("default"))) const mw::optimise::plugin::Table*
+millwear_tao_plugin_v1() {
+    return &mw::optimise::kTable;
+}

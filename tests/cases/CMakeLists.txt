@@ -132,4 +132,41 @@ add_test(NAME cases.bad.base_is_valid
          COMMAND ${EXPECT} 0 "particles: 200$" -- $<TARGET_FILE:millwear> check ${DATA}/good.toml)
 list(APPEND MW_CASE_TESTS cases.bad.run_filling_08 cases.bad.base_is_valid)
 
+# ---- PETSc is a plug-in, loaded only by a profile update (docs/performance.md §5) ----------
+# loads.sh traces the shared objects each process loads (LD_DEBUG=files).
+set(LOADS ${CMAKE_CURRENT_SOURCE_DIR}/../support/loads.sh)
+set(TINY_WEAR1 ${TINY_ESKOM} --set wear.steps=1)
+add_test(NAME cases.plugin.run_without_wear_loads_no_petsc
+         COMMAND ${LOADS} no "petsc|millwear_tao" "wrote" -- $<TARGET_FILE:millwear> run
+                 ${CASES}/moys2001/mill60.toml -o ${CMAKE_CURRENT_BINARY_DIR}/moys60_noplugin.h5
+                 ${TINY_MOYS})
+add_test(NAME cases.plugin.run_without_wear_loads_no_petsc.np2
+         COMMAND ${LOADS} no "petsc|millwear_tao" "wrote" -- ${MPI2} $<TARGET_FILE:millwear> run
+                 ${CASES}/moys2001/mill60.toml -o
+                 ${CMAKE_CURRENT_BINARY_DIR}/moys60_noplugin_np2.h5 ${TINY_MOYS})
+add_test(NAME cases.plugin.check_loads_no_petsc
+         COMMAND ${LOADS} no "petsc|millwear_tao" "particles: 200$" -- $<TARGET_FILE:millwear>
+                 check ${DATA}/good.toml)
+add_test(NAME cases.plugin.wear_run_loads_it
+         COMMAND ${LOADS} yes "libmillwear_tao" "wear step 1/1: W = " -- $<TARGET_FILE:millwear>
+                 run ${CASES}/matimba/slice.toml -o ${CMAKE_CURRENT_BINARY_DIR}/matimba_plugin.h5
+                 ${TINY_WEAR1})
+# A missing plug-in stops a wear run before its first window, naming the file; one that is not
+# a shared object stops it at the first profile update, naming the file and dlopen's reason.
+add_test(NAME cases.plugin.missing
+         COMMAND ${CMAKE_COMMAND} -E env
+                 MILLWEAR_TAO_PLUGIN=${CMAKE_CURRENT_BINARY_DIR}/no_such_plugin.so
+                 ${EXPECT} 1 "MILLWEAR_TAO_PLUGIN=.*no_such_plugin\\.so: no such file" --
+                 $<TARGET_FILE:millwear> run ${CASES}/matimba/slice.toml -o
+                 ${CMAKE_CURRENT_BINARY_DIR}/matimba_missing.h5 ${TINY_WEAR1})
+add_test(NAME cases.plugin.broken
+         COMMAND ${CMAKE_COMMAND} -E env MILLWEAR_TAO_PLUGIN=${DATA}/good.toml
+                 ${EXPECT} 1 "cannot load the PETSc/TAO plug-in .*good\\.toml: .*MILLWEAR_TAO_PLUGIN" --
+                 $<TARGET_FILE:millwear> run ${CASES}/matimba/slice.toml -o
+                 ${CMAKE_CURRENT_BINARY_DIR}/matimba_broken.h5 ${TINY_WEAR1})
+set_tests_properties(cases.plugin.run_without_wear_loads_no_petsc.np2 PROPERTIES PROCESSORS 2)
+list(APPEND MW_CASE_TESTS cases.plugin.run_without_wear_loads_no_petsc
+     cases.plugin.run_without_wear_loads_no_petsc.np2 cases.plugin.check_loads_no_petsc
+     cases.plugin.wear_run_loads_it cases.plugin.missing cases.plugin.broken)
+
 set_tests_properties(${MW_CASE_TESTS} PROPERTIES LABELS "cases;cli" TIMEOUT 120)

@@ -7,3 +7,6 @@ mw_add_test(NAME test_optimise_solve SOURCES test_solve.cpp
             LIBS mw::optimise RANKS 1 2 LABELS optimise mpi TIMEOUT 120)
 mw_add_test(NAME test_optimise_bounds SOURCES test_bounds.cpp
             LIBS mw::optimise RANKS 1 2 LABELS optimise mpi TIMEOUT 120)
+# the PETSc/TAO plug-in is loaded on demand (no petsc_listener.hpp here: nothing starts PETSc early)
+mw_add_test(NAME test_optimise_plugin SOURCES test_plugin.cpp
+            LIBS mw::optimise RANKS 1 2 LABELS optimise mpi TIMEOUT 120)
