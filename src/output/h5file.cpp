@@ -949,7 +949,8 @@ std::vector<std::int64_t> H5File::read_int64(const std::string& path) const {
 }
 
 template <class T>
-std::vector<T> H5File::read_rows(const std::string& path, std::span<const GlobalId> ids) const {
+void H5File::read_rows(const std::string& path, std::span<const GlobalId> ids,
+                       const std::function<std::span<T>(std::size_t)>& target) const {
     const std::vector<hsize_t> dd = dims(path);
     if (dd.empty() || dd.size() > 2)
         throw InputError(final_.string(), path, "expected a [N] or [N, ncomp] dataset");
@@ -962,6 +963,10 @@ std::vector<T> H5File::read_rows(const std::string& path, std::span<const Global
         throw InputError(final_.string(), path,
                          fmt::format("an id asked for is outside [0, {})", n_total));
 
+    const std::span<T> out = target(nc);
+    if (!all_ok(comm_, out.size() == ids.size() * nc))
+        throw InputError(final_.string(), path,
+                         fmt::format("rows of {} values: not the rows the reader expects", nc));
     // 1. my block, one collective read
     const IdBlock blk = id_block(n_total, size_, rank_);
     const std::array<hsize_t, 2> start{static_cast<hsize_t>(blk.begin), 0};
@@ -985,6 +990,13 @@ std::vector<T> H5File::read_rows(const std::string& path, std::span<const Global
             rc = H5Dread(d.get(), H5Traits<T>::mem(), mem.get(), space.get(), xfer.get(),
                          block.data());
         if (!all_ok(comm_, rc >= 0)) fail("reading '" + path + "' failed");
+    }
+    if (size_ == 1) { // the block is the whole dataset: each row straight to its place
+        for (std::size_t i = 0; i < ids.size(); ++i)
+            std::copy_n(block.begin() + static_cast<std::ptrdiff_t>(ids[i]) *
+                                            static_cast<std::ptrdiff_t>(nc),
+                        nc, out.begin() + static_cast<std::ptrdiff_t>(i * nc));
+        return;
     }
     // 2. requests to the block owners, 3. rows back
     const auto P = static_cast<std::size_t>(size_);
@@ -1017,25 +1029,45 @@ std::vector<T> H5File::read_rows(const std::string& path, std::span<const Global
         std::copy_n(block.begin() + static_cast<std::ptrdiff_t>(k * nc), nc,
                     reply.begin() + static_cast<std::ptrdiff_t>(i * nc));
     }
+    std::vector<T>().swap(block); // what was asked for is in the reply
+    std::vector<GlobalId>().swap(in);
+    std::vector<GlobalId>().swap(req);
     for (auto* v : {&req_n, &req_off, &in_n, &in_off})
         for (int& x : *v) x *= ncomp;
     std::vector<T> got(ids.size() * nc);
     MPI_Alltoallv(reply.data(), in_n.data(), in_off.data(), H5Traits<T>::mpi(), got.data(),
                   req_n.data(), req_off.data(), H5Traits<T>::mpi(), comm_);
-    std::vector<T> out(ids.size() * nc);
+    std::vector<T>().swap(reply);
     for (std::size_t i = 0; i < ids.size(); ++i)
         std::copy_n(got.begin() + static_cast<std::ptrdiff_t>(slot[i] * nc), nc,
                     out.begin() + static_cast<std::ptrdiff_t>(i * nc));
-    return out;
 }
 
 std::vector<double> H5File::read_by_id(const std::string& path,
                                        std::span<const GlobalId> ids) const {
-    return read_rows<double>(path, ids);
+    std::vector<double> v;
+    read_rows<double>(path, ids, [&](std::size_t nc) {
+        v.resize(ids.size() * nc);
+        return std::span<double>(v);
+    });
+    return v;
 }
 std::vector<std::int64_t> H5File::read_int64_by_id(const std::string& path,
                                                    std::span<const GlobalId> ids) const {
-    return read_rows<std::int64_t>(path, ids);
+    std::vector<std::int64_t> v;
+    read_rows<std::int64_t>(path, ids, [&](std::size_t nc) {
+        v.resize(ids.size() * nc);
+        return std::span<std::int64_t>(v);
+    });
+    return v;
+}
+void H5File::read_by_id(const std::string& path, std::span<const GlobalId> ids,
+                        std::span<double> out) const {
+    read_rows<double>(path, ids, [&](std::size_t) { return out; });
+}
+void H5File::read_by_id(const std::string& path, std::span<const GlobalId> ids,
+                        std::span<std::int64_t> out) const {
+    read_rows<std::int64_t>(path, ids, [&](std::size_t) { return out; });
 }
 
 namespace {

@@ -230,12 +230,12 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
     for_each_field(s, [&](const char* name, auto& v, Sync) {
         using V = std::decay_t<decltype(v)>;
         const std::string key = std::string("/particles/") + name;
+        // rows straight into the field (no copy of a column beside the store)
         if constexpr (std::is_same_v<V, Field3>) {
-            const auto rows = f.read_by_id(key, ids);
-            std::copy(rows.begin(), rows.end(), v.raw().begin());
-        } else if constexpr (std::is_same_v<typename V::value_type, Real>) {
-            const auto rows = f.read_by_id(key, ids);
-            std::copy(rows.begin(), rows.end(), v.begin());
+            f.read_by_id(key, ids, v.raw().first(3 * ids.size()));
+        } else if constexpr (std::is_same_v<typename V::value_type, Real> ||
+                             std::is_same_v<typename V::value_type, std::int64_t>) {
+            f.read_by_id(key, ids, std::span<typename V::value_type>(v.data(), ids.size()));
         } else {
             const auto rows = f.read_int64_by_id(key, ids);
             for (std::size_t k = 0; k < rows.size(); ++k)
@@ -301,11 +301,12 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
                 f.attr_int64("/meta", "step"), f.attr_int64("/meta", "rebuilds"),
                 same ? &bounds : nullptr, same ? &ref : nullptr);
     eng.set_recording(f.attr_int64("/meta", "recording") != 0);
+    std::vector<Real>().swap(ref); // the restore's rebuild is done (4.4 MB at 183,684 balls)
 
     // records: this rank's row, or (another rank count) the sum on rank 0
     const auto led_rows = f.read_double("/ledger/rows");
     Ledger& L = eng.ledger();
-    const std::size_t len = L.pack().size();
+    const std::size_t len = L.packed_size();
     if (led_rows.size() != len * static_cast<std::size_t>(old_ranks))
         throw InputError(file, "--resume", "the booked records do not match this case's outputs");
     auto row = [&](int r) {

@@ -233,6 +233,14 @@ public:
     std::vector<double> read_by_id(const std::string& path, std::span<const GlobalId> ids) const;
     std::vector<std::int64_t> read_int64_by_id(const std::string& path,
                                                std::span<const GlobalId> ids) const;
+    /// The same rows into `out` (ids.size() * ncomp values, e.g. a field of a particle store):
+    /// no copy of them is returned, and on one rank each row goes from the block read straight to
+    /// its place (no request or reply buffers). Throws mw::InputError if the dataset's rows do not
+    /// have out.size() / ids.size() components.
+    void read_by_id(const std::string& path, std::span<const GlobalId> ids,
+                    std::span<double> out) const;
+    void read_by_id(const std::string& path, std::span<const GlobalId> ids,
+                    std::span<std::int64_t> out) const;
     double attr_double(const std::string& object, const std::string& name) const;
     std::int64_t attr_int64(const std::string& object, const std::string& name) const;
     std::string attr_string(const std::string& object, const std::string& name) const;
@@ -262,7 +270,9 @@ private:
     void read_range(const std::string& path, hsize_t begin, hsize_t rows, hsize_t ncomp,
                     std::vector<T>& out) const;
     template <class T>
-    std::vector<T> read_rows(const std::string& path, std::span<const GlobalId> ids) const;
+    /// target(ncomp) gives the span the rows go to (ids.size() * ncomp values).
+    void read_rows(const std::string& path, std::span<const GlobalId> ids,
+                   const std::function<std::span<T>(std::size_t)>& target) const;
     Hid open_or_create_group(const std::string& group);
     Hid open_object(const std::string& path) const;
     void require_writable(const char* what) const;

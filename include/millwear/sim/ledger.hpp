@@ -111,9 +111,20 @@ struct Ledger {
     Spectrum spectrum_ball_ball, spectrum_ball_wall;
     std::int64_t events_ball_ball = 0, events_ball_wall = 0;
 
+    /// Length of pack(), without building it.
+    std::size_t packed_size() const {
+        std::size_t n = impact.size() + abrasion.size() + 3 + rec_impact.size() +
+                        rec_abrasion.size() + 4 + facet_impact.size() + facet_abrasion.size() +
+                        lifter_fn_sum.size() + lifter_ft_sum.size() + lifter_samples.size() +
+                        lifter_contacts.size() + 2;
+        for (const Spectrum* sp : {&spectrum_ball_ball, &spectrum_ball_wall})
+            n += sp->counts.size() + sp->energy.size() + 2;
+        return n;
+    }
     /// Everything in one flat array (checkpoints): counts travel as doubles (exact below 2^53).
     std::vector<Real> pack() const {
         std::vector<Real> v;
+        v.reserve(packed_size()); // one allocation (growing by doubling held up to 3x its size)
         auto put = [&v](const auto& c) {
             for (const auto& x : c) v.push_back(static_cast<Real>(x));
         };
@@ -147,7 +158,7 @@ struct Ledger {
     /// Inverse of pack() for a ledger initialised with the same Bookkeeping and sizes.
     /// Returns false if the sizes do not match.
     bool unpack(std::span<const Real> v) {
-        if (v.size() != pack().size()) return false;
+        if (v.size() != packed_size()) return false;
         std::size_t k = 0;
         auto get = [&v, &k](auto& c) {
             for (auto& x : c) x = static_cast<std::remove_reference_t<decltype(x)>>(v[k++]);
