@@ -43,18 +43,25 @@ void CellList::build(const Field3& position, std::size_t n, Real cell_size) {
             static_cast<std::int64_t>(std::floor((hi[c] - lo[c]) / h_)) + 1;
     }
     const auto nc = static_cast<std::size_t>(dims_[0] * dims_[1] * dims_[2]);
-    start_.assign(nc + 1, 0);
-    std::vector<std::int64_t> cell_(n); // linear cell of every particle (this build only)
-    entries_.resize(n);
-    for (std::size_t i = 0; i < n; ++i) {
-        const auto c = cell_of(x + 3 * i);
-        cell_[i] = linear(c[0], c[1], c[2]);
-        ++start_[static_cast<std::size_t>(cell_[i]) + 1];
+    // Memory (docs/performance.md §5): the cell starts keep 1/8 headroom, so that the grid
+    // growing by a layer as the charge moves does not reallocate them at every rebuild (each
+    // reallocation left a hole in the heap), and a particle's cell is computed again in the
+    // fill pass instead of being kept in an array of n cells (the same cells: same arithmetic).
+    if (start_.capacity() < nc + 1) {
+        std::vector<std::uint32_t>().swap(start_);
+        start_.reserve(nc + 1 + (nc + 1) / 8);
     }
+    start_.assign(nc + 1, 0);
+    entries_.resize(n);
+    const auto cell_index = [&](std::size_t i) {
+        const auto c = cell_of(x + 3 * i);
+        return static_cast<std::size_t>(linear(c[0], c[1], c[2]));
+    };
+    for (std::size_t i = 0; i < n; ++i) ++start_[cell_index(i) + 1];
     for (std::size_t c = 0; c < nc; ++c) start_[c + 1] += start_[c];
     // Fill with a running cursor per cell kept in start_ shifted by one, then shift back.
     for (std::size_t i = 0; i < n; ++i)
-        entries_[start_[static_cast<std::size_t>(cell_[i])]++] = static_cast<LocalIndex>(i);
+        entries_[start_[cell_index(i)]++] = static_cast<LocalIndex>(i);
     for (std::size_t c = nc; c > 0; --c) start_[c] = start_[c - 1];
     start_[0] = 0;
 }

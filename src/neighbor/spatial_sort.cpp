@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <numeric>
 #include <stdexcept>
@@ -24,16 +25,42 @@ std::vector<std::size_t> spatial_sort(const ParticleStore& s, Real cell_size) {
     for (int c = 0; c < 3; ++c) lo[c] = s.position[0][c];
     for (std::size_t i = 0; i < n; ++i)
         for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], s.position[i][c]);
-    struct Key {
-        std::int64_t z, y, x;
-        GlobalId id;
-    };
-    std::vector<Key> key(n);
+    // Sort keys (z, y, x cell, then id): packed into one 64-bit cell code when the cells fit in
+    // 21 bits per axis (16 bytes a particle instead of 32; the largest temporary of a sort, with
+    // the permutation itself), else kept as three numbers. The order is the same either way.
     const auto cell = [&](Real v, int c) {
         const Real f = std::floor((v - lo[c]) / cell_size);
         return std::isfinite(f) ? static_cast<std::int64_t>(std::clamp(f, Real(0), Real(4e18)))
                                 : std::int64_t{0};
     };
+    constexpr std::int64_t kBits = 21, kLimit = std::int64_t{1} << kBits;
+    bool packs = true;
+    for (std::size_t i = 0; i < n && packs; ++i)
+        for (int c = 0; c < 3; ++c) packs = packs && cell(s.position[i][c], c) < kLimit;
+    if (packs) {
+        struct Key {
+            std::uint64_t zyx;
+            GlobalId id;
+        };
+        std::vector<Key> key(n);
+        for (std::size_t i = 0; i < n; ++i) {
+            const auto x = s.position[i];
+            key[i] = {(static_cast<std::uint64_t>(cell(x.z(), 2)) << (2 * kBits)) |
+                          (static_cast<std::uint64_t>(cell(x.y(), 1)) << kBits) |
+                          static_cast<std::uint64_t>(cell(x.x(), 0)),
+                      s.id[i]};
+        }
+        std::sort(perm.begin(), perm.end(), [&key](std::size_t a, std::size_t b) {
+            const Key &p = key[a], &q = key[b];
+            return std::tie(p.zyx, p.id) < std::tie(q.zyx, q.id);
+        });
+        return perm;
+    }
+    struct Key {
+        std::int64_t z, y, x;
+        GlobalId id;
+    };
+    std::vector<Key> key(n);
     for (std::size_t i = 0; i < n; ++i) {
         const auto x = s.position[i];
         key[i] = {cell(x.z(), 2), cell(x.y(), 1), cell(x.x(), 0), s.id[i]};
@@ -56,7 +83,8 @@ void apply_permutation(ParticleStore& s, const std::vector<std::size_t>& perm) {
             throw std::invalid_argument("apply_permutation: not a permutation of 0..n_owned-1");
         seen[k] = 1;
     }
-    std::vector<std::byte> tmp;
+    // In place, cycle by cycle (new[k] = old[perm[k]]): no copy of a field beside the store
+    // (a Field3 is 24 bytes a particle; docs/performance.md §5).
     for_each_field(s, [&](const char*, auto& f, Sync) {
         using F = std::remove_reference_t<decltype(f)>;
         std::size_t eb = 0;
@@ -69,10 +97,22 @@ void apply_permutation(ParticleStore& s, const std::vector<std::size_t>& perm) {
             eb = sizeof(typename F::value_type);
             data = reinterpret_cast<std::byte*>(f.data());
         }
-        tmp.resize(n * eb);
-        for (std::size_t k = 0; k < n; ++k)
-            std::memcpy(tmp.data() + k * eb, data + perm[k] * eb, eb);
-        if (n > 0) std::memcpy(data, tmp.data(), n * eb);
+        std::byte held[3 * sizeof(Real)];
+        std::fill(seen.begin(), seen.end(), 0);
+        for (std::size_t start = 0; start < n; ++start) {
+            if (seen[start]) continue;
+            std::memcpy(held, data + start * eb, eb);
+            for (std::size_t j = start;;) {
+                seen[j] = 1;
+                const std::size_t k = perm[j];
+                if (k == start) {
+                    std::memcpy(data + j * eb, held, eb);
+                    break;
+                }
+                std::memcpy(data + j * eb, data + k * eb, eb);
+                j = k;
+            }
+        }
     });
 }
 

@@ -21,22 +21,36 @@ void VerletList::build(const ParticleStore& s, Real skin, PairList& out) {
     const Real h = 2 * r_max + skin;
     cells_.build(s.position, n, h > 0 ? h : Real(1));
 
-    // Copies in cell order, so the inner loop reads contiguous memory.
+    // Copies in cell order, so the inner loop reads contiguous memory. The half stencil of a
+    // cell reaches its own z layer and the next one only, so the copy holds two layers of cells
+    // at a time (entries [base, base + packed_.size()) in cell order), refilled per layer: a
+    // few layers' particles instead of all n (7.3 MB for the 183,684 balls of the full Lethabo
+    // mill, the largest temporary of a rebuild; the pairs and their order are the same).
     const Real* x = s.position.raw().data();
     const auto& entries = cells_.entries();
-    packed_.resize(n);
-    for (std::size_t e = 0; e < n; ++e) {
-        const auto i = static_cast<std::size_t>(entries[e]);
-        packed_[e] = {x[3 * i], x[3 * i + 1], x[3 * i + 2], s.radius[i],
-                      static_cast<LocalIndex>(i)};
-    }
+    const auto dims = cells_.dims();
+    const auto layer_begin = [&](std::int64_t cz) {
+        return cells_.begin(cells_.linear(0, 0, std::min(cz, dims[2])));
+    };
+    std::size_t window = 0;
+    for (std::int64_t cz = 0; cz < dims[2]; ++cz)
+        window = std::max(window, layer_begin(cz + 2) - layer_begin(cz));
+    packed_.resize(window);
+    std::size_t base = 0; // cell-order index of packed_[0]
+    const auto pack_layers = [&](std::int64_t cz) {
+        base = layer_begin(cz);
+        const std::size_t end = layer_begin(cz + 2);
+        for (std::size_t e = base; e < end; ++e) {
+            const auto i = static_cast<std::size_t>(entries[e]);
+            packed_[e - base] = {x[3 * i], x[3 * i + 1], x[3 * i + 2], s.radius[i],
+                                 static_cast<LocalIndex>(i)};
+        }
+    };
     // Half stencil: every unordered pair is tested once, from the cell that comes first in
     // z-major order (same cell with f > e, the +x cell, the +y row, the three +z rows). A hit is
     // listed as (smaller id, larger id) if the smaller-id particle is owned (the pair rule), which
     // also drops ghost-ghost pairs.
-    const auto dims = cells_.dims();
     // sweep(hit) calls hit(lo, hi) for every listed pair in list order.
-    const Packed* const packed = packed_.data();
     const GlobalId* const id = s.id.data();
     const auto sweep = [&](auto&& hit) {
         // Two passes per chunk of candidates: the distance tests write every candidate to `near`
@@ -44,11 +58,12 @@ void VerletList::build(const ParticleStore& s, Real skin, PairList& out) {
         // mispredict), then the hits go through the pair rule in the same order.
         constexpr std::size_t chunk = 64;
         std::array<std::uint32_t, chunk> near;
+        const Packed* const packed = packed_.data();
         const auto test_range = [&](const Packed& pi, std::size_t f0, std::size_t f1) {
             for (std::size_t c0 = f0; c0 < f1; c0 += chunk) {
                 const std::size_t c1 = std::min(f1, c0 + chunk);
                 std::size_t n_near = 0;
-                for (std::size_t f = c0; f < c1; ++f) {
+                for (std::size_t f = c0 - base; f < c1 - base; ++f) {
                     const Packed& pj = packed[f];
                     const Real dx = pj.x - pi.x, dy = pj.y - pi.y, dz = pj.z - pi.z;
                     const Real cut = pi.r + pj.r + skin;
@@ -66,7 +81,8 @@ void VerletList::build(const ParticleStore& s, Real skin, PairList& out) {
                 }
             }
         };
-        for (std::int64_t cz = 0; cz < dims[2]; ++cz)
+        for (std::int64_t cz = 0; cz < dims[2]; ++cz) {
+            pack_layers(cz);
             for (std::int64_t cy = 0; cy < dims[1]; ++cy)
                 for (std::int64_t cx = 0; cx < dims[0]; ++cx) {
                     const std::int64_t c = cells_.linear(cx, cy, cz);
@@ -88,12 +104,13 @@ void VerletList::build(const ParticleStore& s, Real skin, PairList& out) {
                             rows[n_rows++] = row(iy, cz + 1);
                     const std::size_t own_end = cells_.begin(cells_.linear(x1, cy, cz) + 1);
                     for (std::size_t e = h0; e < h1; ++e) {
-                        const Packed& pi = packed_[e];
+                        const Packed& pi = packed[e - base];
                         test_range(pi, e + 1, own_end); // rest of this cell and the +x cell
                         for (int k = 0; k < n_rows; ++k)
                             test_range(pi, rows[k].first, rows[k].second);
                     }
                 }
+        }
     };
     // The pair arrays are the largest of a run: the first build counts before it allocates
     // (exact size), later builds reuse the capacity and grow by 1/4 (a vector doubles).

@@ -32,14 +32,15 @@ public:
     const std::vector<LocalIndex>& entries() const noexcept { return entries_; }
     /// Heap bytes held (capacities).
     std::size_t memory_bytes() const noexcept {
-        return start_.capacity() * sizeof(std::size_t) + entries_.capacity() * sizeof(LocalIndex);
+        return start_.capacity() * sizeof(std::uint32_t) +
+               entries_.capacity() * sizeof(LocalIndex);
     }
 
 private:
     Real h_ = 0;
     Real origin_[3] = {0, 0, 0};
     std::array<std::int64_t, 3> dims_ = {0, 0, 0};
-    std::vector<std::size_t> start_;
+    std::vector<std::uint32_t> start_; ///< entries of cell c: [start_[c], start_[c+1]) (< 2^31)
     std::vector<LocalIndex> entries_;
 };
 

@@ -56,7 +56,7 @@ private:
         Real x, y, z, r;
         LocalIndex index;
     };
-    std::vector<Packed> packed_; ///< during a build only
+    std::vector<Packed> packed_; ///< during a build only: two z layers of cells at a time
 };
 
 } // namespace mw::neighbor
