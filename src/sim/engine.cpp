@@ -663,23 +663,20 @@ void Engine::rebuild_with(std::vector<HistoryEntry> hist, bool reorganise) {
     });
     hist.erase(wall_begin, hist.end());
 
-    // ball-ball entries: per-owner rows (counting sort by the owner's local index)
+    // ball-ball entries: per-owner rows (counting sort by the owner's local index). The counts
+    // go to row[o + 2], so that after the prefix sum row[o + 1] is owner o's start and the fill
+    // advances it to o's end: row[o] is then o's start (no cursor or owner array beside it; the
+    // peak of a restore, docs/performance.md §5).
     const std::size_t n_hist = hist.size();
-    std::vector<std::int32_t> row(n_owned + 1, 0), entry(n_hist);
-    std::vector<std::int32_t> owner(n_hist);
-    for (std::size_t e = 0; e < n_hist; ++e) {
-        owner[e] = local_of(hist[e].owner);
-        if (owner[e] >= 0) ++row[static_cast<std::size_t>(owner[e]) + 1];
-    }
-    for (std::size_t i = 0; i < n_owned; ++i) row[i + 1] += row[i];
-    {
-        std::vector<std::int32_t> fill(row.begin(), row.end() - 1);
-        for (std::size_t e = 0; e < n_hist; ++e)
-            if (owner[e] >= 0)
-                entry[static_cast<std::size_t>(fill[static_cast<std::size_t>(owner[e])]++)] =
-                    static_cast<std::int32_t>(e);
-    }
-    owner = {};
+    std::vector<std::int32_t> row(n_owned + 2, 0), entry(n_hist);
+    for (std::size_t e = 0; e < n_hist; ++e)
+        if (const std::int32_t o = local_of(hist[e].owner); o >= 0)
+            ++row[static_cast<std::size_t>(o) + 2];
+    for (std::size_t i = 0; i + 1 < row.size(); ++i) row[i + 1] += row[i];
+    for (std::size_t e = 0; e < n_hist; ++e)
+        if (const std::int32_t o = local_of(hist[e].owner); o >= 0)
+            entry[static_cast<std::size_t>(row[static_cast<std::size_t>(o) + 1]++)] =
+                static_cast<std::int32_t>(e);
     // each pair takes its entry; target[e] = the entry's place in pair order
     grow(pair_slot_, pairs_.size());
     std::fill(pair_slot_.begin(), pair_slot_.end(), -1);
