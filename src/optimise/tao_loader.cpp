@@ -105,10 +105,9 @@ const plugin::Table& api() {
     else if (t->abi_version != plugin::kAbiVersion)
         bad = fmt::format("it is of interface version {}, this program needs {}", t->abi_version,
                           plugin::kAbiVersion);
-    else if (t->sizeof_table != sizeof(plugin::Table) ||
-             t->sizeof_report != sizeof(SolveReport) || t->sizeof_weights != sizeof(Weights) ||
-             t->sizeof_profile != sizeof(Profile2D) || t->sizeof_grid != sizeof(Grid3D) ||
-             t->sizeof_error != sizeof(TaoError))
+    else if (t->sizeof_table != sizeof(plugin::Table) || t->sizeof_report != sizeof(SolveReport) ||
+             t->sizeof_weights != sizeof(Weights) || t->sizeof_profile != sizeof(Profile2D) ||
+             t->sizeof_grid != sizeof(Grid3D) || t->sizeof_error != sizeof(TaoError))
         bad = "its data layouts differ from this program's (built from other sources)";
     if (!bad.empty()) {
         dlclose(h);
@@ -169,9 +168,9 @@ std::string tao_plugin_path() {
                                      kEnvVar, env, kEnvVar, MW_TAO_PLUGIN_NAME));
     std::string list;
     for (const auto& p : c) list += (list.empty() ? "" : ", ") + p.string();
-    throw RunFailure(
-        fmt::format("the PETSc/TAO plug-in {} was not found (searched: {}). {}", MW_TAO_PLUGIN_NAME,
-                    list.empty() ? "nowhere" : list, what_to_do()));
+    throw RunFailure(fmt::format("the PETSc/TAO plug-in {} was not found (searched: {}). {}",
+                                 MW_TAO_PLUGIN_NAME, list.empty() ? "nowhere" : list,
+                                 what_to_do()));
 }
 
 bool PetscSession::plugin_loaded() {
@@ -225,8 +224,7 @@ SolveReport solve_2d(const Profile2D& p, std::span<const Real> V, const Weights&
     const plugin::Table& t = live();
     SolveReport r;
     TaoError e;
-    if (t.solve_2d(&p, V.data(), V.size(), &w, y_min, tao_options.c_str(), &r, &e) != 0)
-        rethrow(e);
+    if (t.solve_2d(&p, V.data(), V.size(), &w, y_min, tao_options.c_str(), &r, &e) != 0) rethrow(e);
     return r;
 }
 

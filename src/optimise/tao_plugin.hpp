@@ -41,7 +41,6 @@ struct Table {
     /// sizeof of the types passed by pointer, as the plug-in was compiled (checked by the loader)
     std::size_t sizeof_table, sizeof_report, sizeof_weights, sizeof_profile, sizeof_grid,
         sizeof_error;
-    const char* petsc_version; ///< "3.18.x", from PETSc's headers
     /// PetscInitialized (1 or 0).
     int (*initialized)();
     /// PETSC_COMM_WORLD = comm, PetscInitializeNoArguments (collective over comm; reads the
@@ -53,9 +52,8 @@ struct Table {
     int (*finalize)(TaoError* err);
     int (*solve_2d)(const Profile2D* p, const Real* V, std::size_t nV, const Weights* w, Real y_min,
                     const char* tao_options, SolveReport* out, TaoError* err);
-    int (*solve_3d)(MPI_Comm comm, const Grid3D* g, const Real* V, std::size_t nV,
-                    const Weights* w, Real y_min, const char* tao_options, SolveReport* out,
-                    TaoError* err);
+    int (*solve_3d)(MPI_Comm comm, const Grid3D* g, const Real* V, std::size_t nV, const Weights* w,
+                    Real y_min, const char* tao_options, SolveReport* out, TaoError* err);
 };
 
 using EntryFn = const Table* (*)();

@@ -638,8 +638,7 @@ SolveReport tao_solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V
 using plugin::TaoError;
 
 /// Runs f, turning an exception into *err and a nonzero return (nothing crosses the boundary).
-template <class F>
-int guarded(TaoError* err, F&& f) noexcept {
+template <class F> int guarded(TaoError* err, F&& f) noexcept {
     try {
         f();
         return 0;
@@ -706,23 +705,19 @@ int p_solve_3d(MPI_Comm comm, const Grid3D* g, const Real* V, std::size_t nV, co
     });
 }
 
-#define MW_STR2(x) #x
-#define MW_STR(x) MW_STR2(x)
-constexpr plugin::Table kTable{plugin::kAbiVersion,
-                               sizeof(plugin::Table),
-                               sizeof(SolveReport),
-                               sizeof(Weights),
-                               sizeof(Profile2D),
-                               sizeof(Grid3D),
-                               sizeof(TaoError),
-                               MW_STR(PETSC_VERSION_MAJOR) "." MW_STR(
-                                   PETSC_VERSION_MINOR) "." MW_STR(PETSC_VERSION_SUBMINOR),
-                               p_initialized,
-                               p_initialize,
-                               p_insert_options,
-                               p_finalize,
-                               p_solve_2d,
-                               p_solve_3d};
+constexpr plugin::Table kTable{.abi_version = plugin::kAbiVersion,
+                               .sizeof_table = sizeof(plugin::Table),
+                               .sizeof_report = sizeof(SolveReport),
+                               .sizeof_weights = sizeof(Weights),
+                               .sizeof_profile = sizeof(Profile2D),
+                               .sizeof_grid = sizeof(Grid3D),
+                               .sizeof_error = sizeof(TaoError),
+                               .initialized = p_initialized,
+                               .initialize = p_initialize,
+                               .insert_options = p_insert_options,
+                               .finalize = p_finalize,
+                               .solve_2d = p_solve_2d,
+                               .solve_3d = p_solve_3d};
 
 } // namespace
 

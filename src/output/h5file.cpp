@@ -993,8 +993,8 @@ void H5File::read_rows(const std::string& path, std::span<const GlobalId> ids,
     }
     if (size_ == 1) { // the block is the whole dataset: each row straight to its place
         for (std::size_t i = 0; i < ids.size(); ++i)
-            std::copy_n(block.begin() + static_cast<std::ptrdiff_t>(ids[i]) *
-                                            static_cast<std::ptrdiff_t>(nc),
+            std::copy_n(block.begin() +
+                            static_cast<std::ptrdiff_t>(ids[i]) * static_cast<std::ptrdiff_t>(nc),
                         nc, out.begin() + static_cast<std::ptrdiff_t>(i * nc));
         return;
     }

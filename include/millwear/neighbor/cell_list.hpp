@@ -32,8 +32,7 @@ public:
     const std::vector<LocalIndex>& entries() const noexcept { return entries_; }
     /// Heap bytes held (capacities).
     std::size_t memory_bytes() const noexcept {
-        return start_.capacity() * sizeof(std::uint32_t) +
-               entries_.capacity() * sizeof(LocalIndex);
+        return start_.capacity() * sizeof(std::uint32_t) + entries_.capacity() * sizeof(LocalIndex);
     }
 
 private:
