@@ -160,7 +160,8 @@ std::string tao_plugin_path() {
     const auto c = candidates();
     for (const auto& p : c) {
         std::error_code ec;
-        if (fs::is_regular_file(p, ec)) return p.string();
+        // absolute: dlopen() would look a bare file name up in the library path, not here
+        if (fs::is_regular_file(p, ec)) return fs::absolute(p, ec).string();
     }
     if (const char* env = std::getenv(kEnvVar); env && *env)
         throw RunFailure(fmt::format("{}={}: no such file. Unset {} to search the default places, "
