@@ -730,6 +730,10 @@ void Engine::rebuild_with(std::vector<HistoryEntry> hist, bool reorganise) {
         hist = std::move(fit);
     }
     contacts_ = std::move(hist);
+    // the candidates after this build's temporaries are gone (no higher peak of the heap)
+    std::vector<std::int32_t>().swap(row);
+    std::vector<std::int32_t>().swap(entry);
+    std::vector<std::int32_t>().swap(target);
     find_wall_candidates();
 }
 
@@ -753,24 +757,42 @@ void Engine::find_wall_candidates() {
     const Real rotation = walls_.rotation(time_);
     wall_cand_rotation_ = rotation;
     wall_cand_window_ = 0.5 * cfg_.skin / liner.radius();
-    std::size_t cursor = 0; // wall_prev_ is sorted by ball
-    for (std::size_t i = 0; i < n; ++i) {
-        while (cursor < wall_prev_.size() && static_cast<std::size_t>(wall_prev_[cursor].ball) < i)
-            ++cursor;
-        const bool record =
-            cursor < wall_prev_.size() && static_cast<std::size_t>(wall_prev_[cursor].ball) == i;
-        const Real x = ref[3 * i], y = ref[3 * i + 1], z = ref[3 * i + 2], r = store_.radius[i];
-        const Real rho = std::sqrt(x * x + y * y);
-        const bool shell_zone = !(rho + h < free - r);
-        const bool near = shell_zone || !(z - h > r) || !(len - z - h > r);
-        if (!near && !record) continue;
+    // Each candidate in ascending order: f(i, shell_zone, record).
+    const auto for_each_candidate = [&](auto&& f) {
+        std::size_t cursor = 0; // wall_prev_ is sorted by ball
+        for (std::size_t i = 0; i < n; ++i) {
+            while (cursor < wall_prev_.size() &&
+                   static_cast<std::size_t>(wall_prev_[cursor].ball) < i)
+                ++cursor;
+            const bool record = cursor < wall_prev_.size() &&
+                                static_cast<std::size_t>(wall_prev_[cursor].ball) == i;
+            const Real x = ref[3 * i], y = ref[3 * i + 1], z = ref[3 * i + 2];
+            const Real r = store_.radius[i];
+            const Real rho = std::sqrt(x * x + y * y);
+            const bool shell_zone = !(rho + h < free - r);
+            if (shell_zone || record || !(z - h > r) || !(len - z - h > r))
+                f(i, shell_zone, record);
+        }
+    };
+    // counted first, so that the arrays hold what they need (a rebuild's peak of the heap is
+    // not raised by their doubling), and reallocated only when that changed a lot
+    std::size_t count = 0;
+    for_each_candidate([&](std::size_t, bool, bool) { ++count; });
+    if (wall_cand_.capacity() < count || wall_cand_.capacity() > 2 * count + 1024) {
+        std::vector<LocalIndex>().swap(wall_cand_);
+        std::vector<std::uint8_t>().swap(wall_cand_lifter_);
+        wall_cand_.reserve(count + count / 8);
+        wall_cand_lifter_.reserve(count + count / 8);
+    }
+    for_each_candidate([&](std::size_t i, bool shell_zone, bool record) {
+        const Vec3 c(ref[3 * i], ref[3 * i + 1], ref[3 * i + 2]);
         wall_cand_.push_back(static_cast<LocalIndex>(i));
         wall_cand_lifter_.push_back(
-            record || (shell_zone && liner.lifter_reachable(Vec3(x, y, z), r, h, rotation,
+            record || (shell_zone && liner.lifter_reachable(c, store_.radius[i], h, rotation,
                                                             wall_cand_window_))
                 ? 1
                 : 0);
-    }
+    });
 }
 
 // ---------------------------------------------------------------------------------------------
