@@ -362,8 +362,8 @@ bool MillLiner::lifter_reachable(const Vec3& centre, Real radius, Real reach, Re
     // at most `window`; two more atan2_error cover this lookup's own approx_atan2. The interval
     // below contains every such interval (and is not empty where any of them is not).
     const auto t = [](Real u) { return u / std::sqrt(1 - u * u); };
-    const Real m = (t(reach / rho) + t(radius / rho_min)) * (1 + 1e-9) + 1e-12 +
-                   3 * atan2_error + std::abs(window) + 1e-9;
+    const Real m = (t(reach / rho) + t(radius / rho_min)) * (1 + 1e-9) + 1e-12 + 3 * atan2_error +
+                   std::abs(window) + 1e-9;
     if (!(m < pi)) return true;
     const Real delta = pitch_angle();
     const Real s_lo = bin_s0_, s_hi = bin_s0_ + bin_ds_ * bins_s_;

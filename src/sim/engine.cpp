@@ -788,8 +788,8 @@ void Engine::find_wall_candidates() {
         const Vec3 c(ref[3 * i], ref[3 * i + 1], ref[3 * i + 2]);
         wall_cand_.push_back(static_cast<LocalIndex>(i));
         wall_cand_lifter_.push_back(
-            record || (shell_zone && liner.lifter_reachable(c, store_.radius[i], h, rotation,
-                                                            wall_cand_window_))
+            record || (shell_zone &&
+                       liner.lifter_reachable(c, store_.radius[i], h, rotation, wall_cand_window_))
                 ? 1
                 : 0);
     });

@@ -514,8 +514,9 @@ TEST_CASE("lifter contacts do not depend on the rotations queried before (angle 
     CHECK(compared > 50);
 }
 
-TEST_CASE("lifter_reachable is false only where no nearby ball at a nearby rotation touches a lifter",
-          "[liner]") {
+TEST_CASE(
+    "lifter_reachable is false only where no nearby ball at a nearby rotation touches a lifter",
+    "[liner]") {
     // Balls near the shell of the Moys mill and of the Valderrama mill, each moved by up to
     // `reach` and the mill turned by up to `window`: wherever the moved ball touches a lifter,
     // lifter_reachable at the unmoved centre and rotation must be true. And it must rule out

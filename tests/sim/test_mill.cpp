@@ -266,8 +266,8 @@ TEST_CASE("the wall loop over the wall candidates gives bitwise the result of th
     CHECK(la.rec_torque_time == lb.rec_torque_time);
     CHECK(la.lifter_fn_sum == lb.lifter_fn_sum);
     CHECK(la.facet_impact == lb.facet_impact);
-    Real lifter_impact = la.rec_impact[static_cast<std::size_t>(sim::kind_index(
-        geometry::WallKind::lifter))];
+    Real lifter_impact =
+        la.rec_impact[static_cast<std::size_t>(sim::kind_index(geometry::WallKind::lifter))];
     MPI_Allreduce(MPI_IN_PLACE, &lifter_impact, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
     CHECK(lifter_impact > 0); // the lifters were hit
 }

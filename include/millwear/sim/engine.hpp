@@ -225,7 +225,7 @@ private:
     std::vector<LocalIndex> wall_cand_;
     std::vector<std::uint8_t> wall_cand_lifter_;
     bool wall_cand_all_ = true; ///< every owned ball is a candidate (and may reach a lifter)
-    Real wall_cand_free_ = 0, wall_cand_length_ = 0; ///< the liner's, when wall_cand_ was made
+    Real wall_cand_free_ = 0, wall_cand_length_ = 0;     ///< the liner's, when wall_cand_ was made
     Real wall_cand_rotation_ = 0, wall_cand_window_ = 0; ///< [rad]
     void find_wall_candidates();
 
