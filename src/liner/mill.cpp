@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <utility>
 
@@ -63,12 +64,21 @@ Real wrap(Real x, Real lo, Real period) {
 MillLiner::MillLiner(const MillConfig& cfg)
     : MillLiner(cfg, LifterGrid{}) {}
 
+namespace {
+/// A new MillLiner::revision() number (process-wide, so two liners never share one).
+std::uint64_t next_revision() {
+    static std::atomic<std::uint64_t> counter{0};
+    return ++counter;
+}
+} // namespace
+
 MillLiner::MillLiner(const MillConfig& cfg, LifterGrid grid)
     : cfg_(cfg)
     , grid_(std::move(grid))
     , R_(cfg.radius)
     , L_(cfg.length)
-    , theta0_(cfg.theta0_deg * pi / 180) {
+    , theta0_(cfg.theta0_deg * pi / 180)
+    , revision_(next_revision()) {
     const std::string& src = cfg_.source;
     if (!(R_ > 0) || !std::isfinite(R_)) {
         throw InputError(src, "mill.diameter", fmt::format("must be > 0, got radius {}", R_));
@@ -152,6 +162,7 @@ MillLiner::MillLiner(const MillConfig& cfg, LifterGrid grid)
 }
 
 std::string MillLiner::build() {
+    revision_ = next_revision();
     const int n = grid_.n(), m = grid_.m();
     auto node_point = [&](Real s, Real h, Real z) {
         const Real th = theta0_ - s / R_, rho = R_ - h;
@@ -302,6 +313,7 @@ std::string MillLiner::build() {
 }
 
 void MillLiner::add_static_mesh(geometry::SurfaceMesh mesh, TypeId material) {
+    revision_ = next_revision();
     for (int t = 0; t < mesh.n_triangles(); ++t) facets_.push_back({-1, -1, -1, mesh.area(t)});
     statics_.add_mesh(std::move(mesh), material);
 }

@@ -430,8 +430,7 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
     bool all = true;
     if constexpr (is_mill) {
         // the liner changed since the rebuild (a wear step): the candidates again
-        if (ws.liner.wall_free_radius() != wall_cand_free_ ||
-            ws.liner.length() != wall_cand_length_ ||
+        if (ws.liner.revision() != wall_cand_revision_ ||
             !(std::abs(rotation - wall_cand_rotation_) <= wall_cand_window_))
             find_wall_candidates();
         all = wall_cand_all_;
@@ -439,7 +438,7 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
     const std::size_t n_visit = all ? p.n_owned : wall_cand_.size();
     std::size_t cursor = 0; // wall_prev_ is sorted by ball
     for (std::size_t u = 0; u < n_visit; ++u) {
-        const std::size_t i = all ? u : static_cast<std::size_t>(wall_cand_[u]);
+        const std::size_t i = all ? u : static_cast<std::size_t>(wall_cand_[u].ball);
         const auto li = static_cast<LocalIndex>(i);
         const std::size_t prev_begin = cursor;
         while (cursor < wall_prev_.size() && wall_prev_[cursor].ball == li) ++cursor;
@@ -503,7 +502,7 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
         };
         if constexpr (is_mill) {
             ws.liner.for_each_contact(x, radius, rotation, omega, on_contact,
-                                      all || wall_cand_lifter_[u] != 0);
+                                      all || wall_cand_[u].lifter);
         } else {
             ws.for_each_contact(x, radius, on_contact);
         }
@@ -558,10 +557,9 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
 std::vector<HistoryEntry> Engine::history() const {
     std::vector<HistoryEntry> h;
     h.reserve(contacts_.size() - free_slots_.size() + wall_prev_.size());
-    for (const auto& c : contacts_)
-        if (c.state.steps != 0) h.push_back(c); // freed entries have steps == 0
-    for (const auto& w : wall_prev_)
-        h.push_back({store_.id[static_cast<std::size_t>(w.ball)], wall_partner(w.slot), w.state});
+    for_each_history([&](GlobalId owner, GlobalId partner, const ContactState& st) {
+        h.push_back({owner, partner, st});
+    });
     return h;
 }
 
@@ -612,9 +610,7 @@ void Engine::rebuild() {
     // exact reserve would copy the whole array again at the next rebuild)
     const std::size_t need = hist.size() + wall_prev_.size();
     if (need > hist.capacity()) hist.reserve(need + need / 8);
-    for (const auto& w : wall_prev_)
-        hist.push_back(
-            {store_.id[static_cast<std::size_t>(w.ball)], wall_partner(w.slot), w.state});
+    for (const auto& w : wall_prev_) hist.push_back(wall_entry(w));
     rebuild_with(std::move(hist));
 }
 
@@ -730,16 +726,11 @@ void Engine::rebuild_with(std::vector<HistoryEntry> hist, bool reorganise) {
         hist = std::move(fit);
     }
     contacts_ = std::move(hist);
-    // the candidates after this build's temporaries are gone (no higher peak of the heap)
-    std::vector<std::int32_t>().swap(row);
-    std::vector<std::int32_t>().swap(entry);
-    std::vector<std::int32_t>().swap(target);
     find_wall_candidates();
 }
 
 void Engine::find_wall_candidates() {
-    wall_cand_.clear();
-    wall_cand_lifter_.clear();
+    wall_cand_.clear(); // keeps its capacity: found again every few steps
     const MillWalls* m = walls_.mill();
     const std::size_t n = store_.n_owned;
     const std::vector<Real>& ref = verlet_.reference_positions();
@@ -747,52 +738,30 @@ void Engine::find_wall_candidates() {
                      m->liner.static_walls().n_meshes() > 0 || ref.size() != 3 * n;
     if (wall_cand_all_) return;
     const liner::MillLiner& liner = m->liner;
+    wall_cand_revision_ = liner.revision();
     const Real free = liner.wall_free_radius(), len = liner.length();
-    wall_cand_free_ = free;
-    wall_cand_length_ = len;
     // half a skin (the most a ball moves before the next rebuild) and a margin for rounding
     const Real h = 0.5 * cfg_.skin * (1 + 1e-6) + 1e-9 * (free + len);
     // the lifters' reach is checked for a window of rotation that they turn through while a
     // ball at the shell moves half a skin (then the candidates are found again)
-    const Real rotation = walls_.rotation(time_);
-    wall_cand_rotation_ = rotation;
+    wall_cand_rotation_ = walls_.rotation(time_);
     wall_cand_window_ = 0.5 * cfg_.skin / liner.radius();
-    // Each candidate in ascending order: f(i, shell_zone, record).
-    const auto for_each_candidate = [&](auto&& f) {
-        std::size_t cursor = 0; // wall_prev_ is sorted by ball
-        for (std::size_t i = 0; i < n; ++i) {
-            while (cursor < wall_prev_.size() &&
-                   static_cast<std::size_t>(wall_prev_[cursor].ball) < i)
-                ++cursor;
-            const bool record = cursor < wall_prev_.size() &&
-                                static_cast<std::size_t>(wall_prev_[cursor].ball) == i;
-            const Real x = ref[3 * i], y = ref[3 * i + 1], z = ref[3 * i + 2];
-            const Real r = store_.radius[i];
-            const Real rho = std::sqrt(x * x + y * y);
-            const bool shell_zone = !(rho + h < free - r);
-            if (shell_zone || record || !(z - h > r) || !(len - z - h > r))
-                f(i, shell_zone, record);
-        }
-    };
-    // counted first, so that the arrays hold what they need (a rebuild's peak of the heap is
-    // not raised by their doubling), and reallocated only when that changed a lot
-    std::size_t count = 0;
-    for_each_candidate([&](std::size_t, bool, bool) { ++count; });
-    if (wall_cand_.capacity() < count || wall_cand_.capacity() > 2 * count + 1024) {
-        std::vector<LocalIndex>().swap(wall_cand_);
-        std::vector<std::uint8_t>().swap(wall_cand_lifter_);
-        wall_cand_.reserve(count + count / 8);
-        wall_cand_lifter_.reserve(count + count / 8);
-    }
-    for_each_candidate([&](std::size_t i, bool shell_zone, bool record) {
+    std::size_t cursor = 0; // wall_prev_ is sorted by ball
+    for (std::size_t i = 0; i < n; ++i) {
+        while (cursor < wall_prev_.size() && static_cast<std::size_t>(wall_prev_[cursor].ball) < i)
+            ++cursor;
+        const bool record =
+            cursor < wall_prev_.size() && static_cast<std::size_t>(wall_prev_[cursor].ball) == i;
         const Vec3 c(ref[3 * i], ref[3 * i + 1], ref[3 * i + 2]);
-        wall_cand_.push_back(static_cast<LocalIndex>(i));
-        wall_cand_lifter_.push_back(
-            record || (shell_zone &&
-                       liner.lifter_reachable(c, store_.radius[i], h, rotation, wall_cand_window_))
-                ? 1
-                : 0);
-    });
+        const Real r = store_.radius[i];
+        const Real rho = std::sqrt(c.x() * c.x() + c.y() * c.y());
+        const bool shell_zone = !(rho + h < free - r);
+        if (!shell_zone && !record && c.z() - h > r && len - c.z() - h > r) continue;
+        wall_cand_.push_back(
+            {static_cast<LocalIndex>(i),
+             record || (shell_zone &&
+                        liner.lifter_reachable(c, r, h, wall_cand_rotation_, wall_cand_window_))});
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

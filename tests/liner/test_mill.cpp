@@ -318,6 +318,22 @@ TEST_CASE("worn heights rebuild the mesh; crossing nodes are a RunFailure", "[li
     CHECK(m.grid().h == worn); // unchanged after the failure
 }
 
+TEST_CASE("a liner's revision changes with its geometry and no two liners share one", "[liner]") {
+    MillLiner a = moys(), b = moys();
+    CHECK(a.revision() != b.revision());
+    const std::uint64_t r0 = a.revision();
+    MillLiner copy = a; // a copy is the same geometry
+    CHECK(copy.revision() == r0);
+    std::vector<Real> worn = a.grid().h;
+    for (int i = a.grid().n() / 2; i <= a.grid().n(); ++i)
+        for (int j = 0; j <= a.grid().m(); ++j) worn[a.grid().index(i, j)] -= 0.001;
+    a.set_heights(worn); // the trailing half of the top a millimetre lower
+    const std::uint64_t r1 = a.revision();
+    CHECK(r1 != r0);
+    a.add_static_mesh(mw::geometry::read_stl(mesh_dir + "valderrama/deflector.stl"), 2);
+    CHECK(a.revision() != r1);
+}
+
 TEST_CASE("Valderrama deflector plate as a static mesh", "[liner][mill]") {
     const auto plate = mw::geometry::read_mesh(mesh_dir + "valderrama/deflector.stl");
     const auto chk = mw::geometry::check_mesh_cgal(plate);

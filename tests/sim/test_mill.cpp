@@ -12,6 +12,7 @@
 #include "engine_fixtures.hpp"
 #include <cmath>
 #include <memory>
+#include <stdexcept>
 
 using namespace mw;
 using namespace mw::test;
@@ -270,4 +271,42 @@ TEST_CASE("the wall loop over the wall candidates gives bitwise the result of th
         la.rec_impact[static_cast<std::size_t>(sim::kind_index(geometry::WallKind::lifter))];
     MPI_Allreduce(MPI_IN_PLACE, &lifter_impact, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
     CHECK(lifter_impact > 0); // the lifters were hit
+}
+
+TEST_CASE("the wall candidates follow a change of the liner between steps", "[mill][mpi][walls]") {
+    // Lifters worn between two runs of steps (the wear cycle's set_heights): with and without
+    // the candidate list the engine gives bitwise the same state after the change.
+    const Real R = 0.1, L = 0.03, d = 0.008;
+    const Real omega = 0.75 * critical_omega(2 * R, d);
+    const sim::Walls walls = small_mill(R, L, 8, 0.01, 0.0, omega);
+    const auto init = charge_of(250, d, R, L, walls.mill()->liner.wall_free_radius());
+    const auto run = [&](bool candidates) {
+        sim::EngineConfig cfg;
+        cfg.law = ball_liner_law(0.3, 0.5, 0.4, 0.4);
+        cfg.dt = 0.1 * linear_scale(d / 2);
+        cfg.z_min = 0;
+        cfg.z_max = L;
+        cfg.wall_candidates = candidates;
+        auto eng = std::make_unique<sim::Engine>(MPI_COMM_WORLD, cfg, walls, init);
+        eng->set_recording(true);
+        eng->run(1500);
+        liner::MillLiner* ln = eng->mill_liner();
+        if (ln == nullptr) throw std::logic_error("the test's scene has no mill liner");
+        std::vector<Real> worn = ln->grid().h;
+        for (Real& h : worn) h *= 0.5;
+        ln->set_heights(worn);
+        eng->run(1500);
+        return eng;
+    };
+    const auto with = run(true), without = run(false);
+    const ParticleStore &a = with->particles(), &b = without->particles();
+    REQUIRE(a.n_owned == b.n_owned);
+    for (std::size_t i = 0; i < a.n_owned; ++i) {
+        REQUIRE(a.id[i] == b.id[i]);
+        REQUIRE(a.position[i] == b.position[i]);
+        REQUIRE(a.velocity[i] == b.velocity[i]);
+        REQUIRE(a.force[i] == b.force[i]);
+    }
+    CHECK(with->ledger().facet_impact == without->ledger().facet_impact);
+    CHECK(with->ledger().lifter_fn_sum == without->ledger().lifter_fn_sum);
 }

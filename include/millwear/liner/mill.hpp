@@ -13,6 +13,7 @@
 #include "millwear/liner/lifter_grid.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <string>
 #include <type_traits>
@@ -160,6 +161,10 @@ public:
     /// All lifters in the lab frame at rotation phi; triangle t is global facet t.
     geometry::SurfaceMesh lifters_mesh(Real rotation) const;
     const geometry::StaticWalls& static_walls() const noexcept { return statics_; }
+    /// A number that changes whenever the geometry changes (construction, set_heights,
+    /// add_static_mesh), unique in the process: what was derived from the liner (the engine's
+    /// wall candidates) is stale when it differs.
+    std::uint64_t revision() const noexcept { return revision_; }
 
 private:
     using Sink = void (*)(void*, const geometry::WallContact&);
@@ -194,6 +199,7 @@ private:
     /// lifter (a cache: the same values as computing them on the spot).
     mutable std::vector<Real> lifter_cs_;
     mutable Real lifter_cs_rotation_ = std::numeric_limits<Real>::quiet_NaN();
+    std::uint64_t revision_ = 0;
 };
 
 } // namespace mw::liner

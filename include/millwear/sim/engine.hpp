@@ -115,8 +115,10 @@ public:
     template <class F> void for_each_history(F&& f) const {
         for (const auto& c : contacts_)
             if (c.state.steps != 0) f(c.owner, c.partner, c.state); // freed entries: steps == 0
-        for (const auto& w : wall_prev_)
-            f(store_.id[static_cast<std::size_t>(w.ball)], wall_partner(w.slot), w.state);
+        for (const auto& w : wall_prev_) {
+            const HistoryEntry h = wall_entry(w);
+            f(h.owner, h.partner, h.state);
+        }
     }
     /// Positions of the owned particles at the last rebuild (interleaved, store order).
     const std::vector<Real>& rebuild_positions() const noexcept {
@@ -214,18 +216,25 @@ private:
         ContactState state;
     };
     std::vector<WallRecord> wall_prev_, wall_next_; ///< sorted by ball
+    /// A wall record in rank-independent form (the ball's id, the wall's partner code).
+    HistoryEntry wall_entry(const WallRecord& w) const {
+        return {store_.id[static_cast<std::size_t>(w.ball)], wall_partner(w.slot), w.state};
+    }
     /// The owned balls that can touch a wall before the next rebuild (ascending), in a mill
     /// without static meshes: those whose position at the last rebuild is within half a skin
     /// of the shell/lifter zone (rho >= wall_free_radius - r) or of an end wall, plus those with
     /// a wall record. A ball moves less than half a skin between rebuilds, so the others touch
     /// nothing and the wall loop skips them (the same contacts, in the same order).
-    /// With each candidate, whether it can reach a lifter (MillLiner::lifter_reachable within
-    /// half a skin and wall_cand_window_ of the rotation wall_cand_rotation_); the candidates are
-    /// found again when the rotation leaves that window or the liner changes.
-    std::vector<LocalIndex> wall_cand_;
-    std::vector<std::uint8_t> wall_cand_lifter_;
+    /// `lifter`: whether it can reach a lifter (MillLiner::lifter_reachable within half a skin
+    /// and wall_cand_window_ of the rotation wall_cand_rotation_). The candidates are found again
+    /// when the rotation leaves that window or the liner's revision changes.
+    struct WallCandidate {
+        LocalIndex ball;
+        bool lifter;
+    };
+    std::vector<WallCandidate> wall_cand_;
     bool wall_cand_all_ = true; ///< every owned ball is a candidate (and may reach a lifter)
-    Real wall_cand_free_ = 0, wall_cand_length_ = 0;     ///< the liner's, when wall_cand_ was made
+    std::uint64_t wall_cand_revision_ = 0;               ///< the liner's, when wall_cand_ was made
     Real wall_cand_rotation_ = 0, wall_cand_window_ = 0; ///< [rad]
     void find_wall_candidates();
 
