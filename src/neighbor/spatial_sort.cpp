@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <tuple>
 #include <type_traits>
+#include <utility>
 
 namespace mw::neighbor {
 
@@ -21,54 +22,43 @@ std::vector<std::size_t> spatial_sort(const ParticleStore& s, Real cell_size) {
     std::vector<std::size_t> perm(n);
     std::iota(perm.begin(), perm.end(), std::size_t{0});
     if (n == 0) return perm;
-    Real lo[3];
-    for (int c = 0; c < 3; ++c) lo[c] = s.position[0][c];
+    Real lo[3], hi[3];
+    for (int c = 0; c < 3; ++c) lo[c] = hi[c] = s.position[0][c];
     for (std::size_t i = 0; i < n; ++i)
-        for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], s.position[i][c]);
-    // Sort keys (z, y, x cell, then id): packed into one 64-bit cell code when the cells fit in
-    // 21 bits per axis (16 bytes a particle instead of 32; the largest temporary of a sort, with
-    // the permutation itself), else kept as three numbers. The order is the same either way.
+        for (int c = 0; c < 3; ++c) {
+            lo[c] = std::min(lo[c], s.position[i][c]);
+            hi[c] = std::max(hi[c], s.position[i][c]);
+        }
     const auto cell = [&](Real v, int c) {
         const Real f = std::floor((v - lo[c]) / cell_size);
         return std::isfinite(f) ? static_cast<std::int64_t>(std::clamp(f, Real(0), Real(4e18)))
                                 : std::int64_t{0};
     };
-    constexpr std::int64_t kBits = 21, kLimit = std::int64_t{1} << kBits;
-    bool packs = true;
-    for (std::size_t i = 0; i < n && packs; ++i)
-        for (int c = 0; c < 3; ++c) packs = packs && cell(s.position[i][c], c) < kLimit;
-    if (packs) {
-        struct Key {
-            std::uint64_t zyx;
-            GlobalId id;
-        };
-        std::vector<Key> key(n);
-        for (std::size_t i = 0; i < n; ++i) {
-            const auto x = s.position[i];
-            key[i] = {(static_cast<std::uint64_t>(cell(x.z(), 2)) << (2 * kBits)) |
-                          (static_cast<std::uint64_t>(cell(x.y(), 1)) << kBits) |
-                          static_cast<std::uint64_t>(cell(x.x(), 0)),
-                      s.id[i]};
-        }
-        std::sort(perm.begin(), perm.end(), [&key](std::size_t a, std::size_t b) {
-            const Key &p = key[a], &q = key[b];
-            return std::tie(p.zyx, p.id) < std::tie(q.zyx, q.id);
-        });
-        return perm;
-    }
-    struct Key {
-        std::int64_t z, y, x;
-        GlobalId id;
+    // Sort by the key of each particle (z, y, x cell, then id).
+    const auto sort_by = [&](auto key_of) {
+        std::vector<decltype(key_of(std::size_t{0}))> key(n);
+        for (std::size_t i = 0; i < n; ++i) key[i] = key_of(i);
+        std::sort(perm.begin(), perm.end(),
+                  [&key](std::size_t a, std::size_t b) { return key[a] < key[b]; });
     };
-    std::vector<Key> key(n);
-    for (std::size_t i = 0; i < n; ++i) {
-        const auto x = s.position[i];
-        key[i] = {cell(x.z(), 2), cell(x.y(), 1), cell(x.x(), 0), s.id[i]};
+    // The cells packed into one 64-bit code when they fit in 21 bits per axis (the cell of the
+    // largest coordinate is the largest: 16 bytes a particle instead of 32, the largest
+    // temporary of a sort with the permutation itself), else three numbers: the same order.
+    constexpr std::int64_t kBits = 21, kLimit = std::int64_t{1} << kBits;
+    if (cell(hi[0], 0) < kLimit && cell(hi[1], 1) < kLimit && cell(hi[2], 2) < kLimit) {
+        sort_by([&](std::size_t i) {
+            const auto x = s.position[i];
+            return std::pair{(static_cast<std::uint64_t>(cell(x.z(), 2)) << (2 * kBits)) |
+                                 (static_cast<std::uint64_t>(cell(x.y(), 1)) << kBits) |
+                                 static_cast<std::uint64_t>(cell(x.x(), 0)),
+                             s.id[i]};
+        });
+    } else {
+        sort_by([&](std::size_t i) {
+            const auto x = s.position[i];
+            return std::tuple{cell(x.z(), 2), cell(x.y(), 1), cell(x.x(), 0), s.id[i]};
+        });
     }
-    std::sort(perm.begin(), perm.end(), [&key](std::size_t a, std::size_t b) {
-        const Key &p = key[a], &q = key[b];
-        return std::tie(p.z, p.y, p.x, p.id) < std::tie(q.z, q.y, q.x, q.id);
-    });
     return perm;
 }
 
