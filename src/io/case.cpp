@@ -29,6 +29,7 @@ constexpr std::string_view schema[] = {
     "scene.dt",
     "scene.dt_fraction",
     "scene.skin",
+    "scene.balance",
     "scene.duration",
     "scene.steps",
     "contact.model",
@@ -799,6 +800,8 @@ SceneSpec read_scene(const std::optional<Tab>& t, CaseKind kind, const Tab& root
         s.dt_fraction = *f;
     }
     s.skin = t->real_or("skin", s.skin, Range{0.0, 4.0, false, true});
+    s.balance = t->choice("balance", s.balance,
+                          {{"count", SlabBalance::count}, {"time", SlabBalance::time}});
     s.duration = t->opt_real("duration", positive);
     s.steps = t->opt_int("steps", 1, std::int64_t{1} << 50);
     if (kind == CaseKind::mill) {

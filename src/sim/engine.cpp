@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -48,6 +49,7 @@ Engine::Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<P
     if (!(r_min > 0)) throw InputError("<engine>", "particles.radius", "must be > 0");
     if (cfg_.skin <= 0) cfg_.skin = 0.8 * r_min; // the case default (scene.skin)
     cutoff_ = 2 * r_max + cfg_.skin;
+    timed_ = cfg_.balance_by_time && decomp_.size() > 1 && cfg_.rebalance_every > 0;
 
     const std::size_t n_mat = cfg_.law.materials.size();
     std::size_t mine = 0;
@@ -69,6 +71,12 @@ Engine::Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<P
     ledger_.init(cfg_.book, walls_.n_facets(), walls_.n_lifters());
     rebuild();
     compute_forces(); // forces at t = 0 for the first half step
+}
+
+double Engine::work_now() const {
+    if (cfg_.work_clock != nullptr) return cfg_.work_clock();
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+        .count();
 }
 
 std::int64_t Engine::global_count() const {
@@ -103,11 +111,13 @@ std::size_t Engine::memory_bytes() const noexcept {
 // ---------------------------------------------------------------------------------------------
 void Engine::step() {
     // v(n+1/2), x(n+1), the half-skin test and the owned force/torque zeroed, in one pass
+    work_begin();
     const int moved =
         integrate::first_half_step(store_, cfg_.dt, cfg_.gravity, verlet_.reference_positions(),
                                    verlet_.half_skin_limit2())
             ? 1
             : 0;
+    work_end();
     time_ += cfg_.dt;
     ++step_;
 
@@ -122,7 +132,9 @@ void Engine::step() {
         compute_forces(store_.n_owned); // the owned force/torque are 0 already
     }
 
+    work_begin();
     integrate::second_half(store_, cfg_.dt, cfg_.gravity); // v(n+1)
+    work_end();
     if (recording_) {
         ledger_.rec_time += cfg_.dt;
         ++ledger_.rec_steps;
@@ -131,6 +143,7 @@ void Engine::step() {
 
 void Engine::compute_forces(std::size_t zero_from) {
     const std::size_t n = store_.size();
+    work_begin();
     std::fill(store_.force.raw().data() + 3 * zero_from, store_.force.raw().data() + 3 * n, 0.0);
     std::fill(store_.torque.raw().data() + 3 * zero_from, store_.torque.raw().data() + 3 * n, 0.0);
     ledger_.torque_now = 0;
@@ -140,6 +153,7 @@ void Engine::compute_forces(std::size_t zero_from) {
             walls_.visit([&](const auto& w) { wall_forces(lt.first, lt.second, w); });
         },
         law_);
+    work_end();
     halo_->reverse(store_); // ghost force, torque and ball energies back to their owners
     ledger_.drive_work += walls_.omega() * ledger_.torque_now * cfg_.dt;
     if (recording_) {
@@ -623,7 +637,15 @@ void Engine::rebuild_with(std::vector<HistoryEntry> hist, bool reorganise) {
 
     if (reorganise && cfg_.rebalance_every > 0 && decomp_.size() > 1 &&
         rebuilds_ % cfg_.rebalance_every == 0) {
-        std::vector<Real> z(store_.n_owned), cost(store_.n_owned, 1.0);
+        // one per ball, or (balance_by_time) this rank's compute seconds per owned ball since
+        // the last rebalance: a slab on a slower core, or with costlier balls, gets fewer
+        // (on every rank, or on none: the first rebalance has no timings yet)
+        const bool by_time = timed_ && decomp_.comm().min(work_seconds_ > 0 ? 1 : 0) == 1;
+        const Real per_ball = by_time && store_.n_owned > 0
+                                  ? work_seconds_ / static_cast<Real>(store_.n_owned)
+                                  : Real(1);
+        work_seconds_ = 0;
+        std::vector<Real> z(store_.n_owned), cost(store_.n_owned, per_ball);
         for (std::size_t i = 0; i < store_.n_owned; ++i) z[i] = store_.position[i].z();
         // Slabs thinner than the cutoff still work (ghosts then come from two slabs away), so
         // the floor only stops a slab from vanishing when the charge is short.

@@ -59,6 +59,7 @@ Bookkeeping bookkeeping(const io::CaseSpec& c) {
 void choose_time_step(const io::CaseSpec& c, Scene& s, Real r_min, Real v_ref) {
     s.dt_scale = contact::critical_time_scale(s.engine.law, s.m_min, r_min, v_ref);
     s.engine.skin = c.scene.skin * r_min; // Verlet skin [m] (docs/performance.md §3)
+    s.engine.balance_by_time = c.scene.balance == io::SlabBalance::time; // docs/parallel.md §5
     const std::string file = c.source.string();
     if (c.scene.dt) {
         const Real dt = *c.scene.dt;

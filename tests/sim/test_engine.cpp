@@ -238,3 +238,61 @@ TEST_CASE("a restored engine keeps room for its contacts, not the capacity it wa
             }
     CHECK(same == expected.size());
 }
+
+namespace {
+// A fake compute clock for scene.balance = "time": each reading advances by g_factor times the
+// owned balls of g_engine, so the work between two readings is g_factor x n_owned (a rank with
+// g_factor = 3 computes three times slower per ball). Deterministic, unlike a real clock.
+const sim::Engine* g_engine = nullptr;
+double g_factor = 1, g_clock = 0;
+double fake_clock() {
+    if (g_engine != nullptr)
+        g_clock += g_factor * static_cast<double>(g_engine->particles().n_owned);
+    return g_clock;
+}
+} // namespace
+
+TEST_CASE("balance by time gives a slower rank fewer balls; balance by count gives each the same",
+          "[engine][mpi][rebalance]") {
+    const Real r = 0.004;
+    sim::EngineConfig cfg;
+    cfg.law = steel_law(1.0, 0.0);
+    cfg.gravity = Vec3::Zero();
+    cfg.dt = 0.1 * linear_scale(r);
+    cfg.rebalance_every = 2;
+    // 864 balls in a long closed box, moving at up to 0.3 m/s: a rebuild every few hundred steps
+    const auto init = lattice(6, 6, 24, r, 1.05, 0.3, 11);
+    const Real h = 2 * r * 1.05;
+    cfg.z_min = 0;
+    cfg.z_max = 24 * h;
+    int size = 1, rank = 0;
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    const bool time = GENERATE(false, true);
+    cfg.balance_by_time = time;
+    cfg.work_clock = &fake_clock;
+    g_factor = rank == size - 1 ? 3.0 : 1.0; // the last rank is the slow one
+    g_clock = 0;
+    sim::Engine eng(MPI_COMM_WORLD, cfg, sim::Walls(box_walls(6 * h, 6 * h, 24 * h)), init);
+    g_engine = &eng;
+    eng.run(8000);
+    g_engine = nullptr;
+    const auto n = static_cast<Real>(init.size());
+    const Real mine = static_cast<Real>(eng.particles().n_owned);
+    Real last = rank == size - 1 ? mine : Real(0);
+    MPI_Allreduce(MPI_IN_PLACE, &last, 1, MPI_DOUBLE, MPI_SUM, eng.comm());
+    INFO("balance by " << (time ? "time" : "count") << ", ranks " << size << ", rebuilds "
+                       << eng.rebuilds() << ", last rank owns " << last << " of " << n);
+    REQUIRE(eng.global_count() == static_cast<std::int64_t>(init.size()));
+    REQUIRE(eng.rebuilds() >= 8); // at least four rebalances
+    if (size == 1) {
+        CHECK(last == n); // nothing to balance
+    } else if (!time) {
+        CHECK(std::abs(last - n / size) <= 0.06 * n / size);
+    } else {
+        // per-ball cost 3 on the last rank, 1 elsewhere: it should own 1/3 of a fast rank's
+        // share, n / (3 (size - 1) + 1); a rebalance only acts on more than 5 % imbalance
+        const Real want = n / (3.0 * (size - 1) + 1.0);
+        CHECK(std::abs(last - want) <= 0.2 * want);
+    }
+}

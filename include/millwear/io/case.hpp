@@ -35,11 +35,17 @@ enum class NegativeWear { bound, penalty };
 enum class WearScaling { rate, real_time, target_area_fraction, target_volume_fraction };
 
 /// [scene]: time stepping and gravity.
+/// scene.balance: what the slab rebalance equalises across the ranks.
+enum class SlabBalance { count, time };
+
 struct SceneSpec {
-    Real3 gravity{0.0, -9.81, 0.0};    ///< gravitational acceleration [m/s^2]
-    std::optional<Real> dt;            ///< explicit time step [s]; excludes dt_fraction
-    Real dt_fraction = 0.1;            ///< dt = dt_fraction * 2 sqrt(m_min/k_n), in (0, 0.5] [-]
-    Real skin = 0.8;                   ///< Verlet skin / smallest ball radius, in (0, 4] [-]
+    Real3 gravity{0.0, -9.81, 0.0}; ///< gravitational acceleration [m/s^2]
+    std::optional<Real> dt;         ///< explicit time step [s]; excludes dt_fraction
+    Real dt_fraction = 0.1;         ///< dt = dt_fraction * 2 sqrt(m_min/k_n), in (0, 0.5] [-]
+    Real skin = 0.8;                ///< Verlet skin / smallest ball radius, in (0, 4] [-]
+    /// What the slabs of a run on several ranks balance (docs/parallel.md §5): the balls
+    /// ("count", reproducible) or each rank's measured compute time ("time")
+    SlabBalance balance = SlabBalance::count;
     std::optional<Real> duration;      ///< simulated time of a generic scene [s]
     std::optional<std::int64_t> steps; ///< number of steps of a generic scene (excludes duration)
 };

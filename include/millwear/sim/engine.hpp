@@ -38,9 +38,15 @@ struct EngineConfig {
     Real skin = 0;                    ///< Verlet skin [m]; 0: 0.8 x the smallest radius
     Real z_min = 0, z_max = 0;        ///< axial extent of the slab decomposition [m]
     int rebalance_every = 20;         ///< rebuilds between slab rebalances (0 = never)
-    int sort_every = 10;              ///< rebuilds between spatial sorts (0 = never)
-    Real blowup_overlap = 0.5;        ///< largest overlap / radius before a run is stopped
-    Bookkeeping book;                 ///< which optional records to keep
+    /// Rebalance on each rank's measured compute time per owned ball instead of one per ball
+    /// (scene.balance = "time"): slabs on slower cores get fewer balls. The bounds then depend
+    /// on timings, so a rerun is not bitwise the same.
+    bool balance_by_time = false;
+    /// The clock of balance_by_time [s] (steady_clock when null; tests give a fake one).
+    double (*work_clock)() = nullptr;
+    int sort_every = 10;       ///< rebuilds between spatial sorts (0 = never)
+    Real blowup_overlap = 0.5; ///< largest overlap / radius before a run is stopped
+    Bookkeeping book;          ///< which optional records to keep
     /// Visit only the balls that can reach a wall before the next rebuild (Engine's wall
     /// candidates); false visits every ball (the same result, slower: for tests).
     bool wall_candidates = true;
@@ -237,6 +243,18 @@ private:
     std::uint64_t wall_cand_revision_ = 0;               ///< the liner's, when wall_cand_ was made
     Real wall_cand_rotation_ = 0, wall_cand_window_ = 0; ///< [rad]
     void find_wall_candidates();
+
+    /// balance_by_time: compute seconds of this rank since the last rebalance, counted between
+    /// work_begin() and work_end() (the waits of the halo and the step's reduction are outside).
+    double work_seconds_ = 0, work_from_ = 0;
+    bool timed_ = false; ///< balance_by_time on more than one rank
+    void work_begin() {
+        if (timed_) work_from_ = work_now();
+    }
+    void work_end() {
+        if (timed_) work_seconds_ += work_now() - work_from_;
+    }
+    double work_now() const;
 
     Ledger ledger_;
     Real time_ = 0;
