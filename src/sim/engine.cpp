@@ -761,7 +761,7 @@ void Engine::find_wall_candidates() {
     if (wall_cand_all_) return;
     const liner::MillLiner& liner = m->liner;
     wall_cand_revision_ = liner.revision();
-    const Real free = liner.wall_free_radius(), len = liner.length();
+    const Real free = liner.wall_free_radius(), len = liner.length(), shell = liner.radius();
     // half a skin (the most a ball moves before the next rebuild) and a margin for rounding
     const Real h = 0.5 * cfg_.skin * (1 + 1e-6) + 1e-9 * (free + len);
     // the lifters' reach is checked for a window of rotation that they turn through while a
@@ -778,11 +778,15 @@ void Engine::find_wall_candidates() {
         const Real r = store_.radius[i];
         const Real rho = std::sqrt(c.x() * c.x() + c.y() * c.y());
         const bool shell_zone = !(rho + h < free - r);
-        if (!shell_zone && !record && c.z() - h > r && len - c.z() - h > r) continue;
-        wall_cand_.push_back(
-            {static_cast<LocalIndex>(i),
-             record || (shell_zone &&
-                        liner.lifter_reachable(c, r, h, wall_cand_rotation_, wall_cand_window_))});
+        const bool ends = !(c.z() - h > r && len - c.z() - h > r);
+        if (!shell_zone && !record && !ends) continue;
+        const bool lifter =
+            record ||
+            (shell_zone && liner.lifter_reachable(c, r, h, wall_cand_rotation_, wall_cand_window_));
+        // in the lifters' band but out of their reach and of the shell's (between two lifters,
+        // nearer the axis than one radius off the shell): nothing to touch either
+        if (!lifter && !ends && rho + h < shell - r) continue;
+        wall_cand_.push_back({static_cast<LocalIndex>(i), lifter});
     }
 }
 

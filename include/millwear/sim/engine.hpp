@@ -228,8 +228,8 @@ private:
     }
     /// The owned balls that can touch a wall before the next rebuild (ascending), in a mill
     /// without static meshes: those whose position at the last rebuild is within half a skin
-    /// of the shell/lifter zone (rho >= wall_free_radius - r) or of an end wall, plus those with
-    /// a wall record. A ball moves less than half a skin between rebuilds, so the others touch
+    /// of an end wall, of the shell, or of the lifter zone (rho >= wall_free_radius - r) where a
+    /// lifter can be in reach, plus those with a wall record. A ball moves less than half a skin between rebuilds, so the others touch
     /// nothing and the wall loop skips them (the same contacts, in the same order).
     /// `lifter`: whether it can reach a lifter (MillLiner::lifter_reachable within half a skin
     /// and wall_cand_window_ of the rotation wall_cand_rotation_). The candidates are found again
