@@ -10,7 +10,7 @@
 
 namespace mw::neighbor {
 
-void VerletList::build(const ParticleStore& s, Real skin, PairList& out) {
+void VerletList::build(const ParticleStore& s, Real skin, PairList& out, bool record_reference) {
     if (!(skin >= 0) || !std::isfinite(skin))
         throw std::invalid_argument(fmt::format("VerletList: skin must be >= 0, got {}", skin));
     out.clear();
@@ -130,6 +130,11 @@ void VerletList::build(const ParticleStore& s, Real skin, PairList& out) {
         out.b.push_back(hi);
     });
     std::vector<Packed>().swap(packed_); // not needed between builds
+    if (!record_reference) {
+        n_ref_ = 0;
+        std::vector<Real>().swap(ref_);
+        return;
+    }
     n_ref_ = n_owned;
     ref_.assign(x, x + 3 * n_owned);
 }

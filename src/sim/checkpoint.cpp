@@ -43,7 +43,7 @@ void release_free_memory() {
 }
 
 /// Rows of the contact history read or written at a time (set_checkpoint_block_rows()).
-std::size_t history_block = 65536;
+std::size_t history_block = 16384;
 
 } // namespace
 

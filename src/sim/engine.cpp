@@ -628,7 +628,7 @@ void Engine::rebuild() {
     rebuild_with(std::move(hist));
 }
 
-void Engine::rebuild_with(std::vector<HistoryEntry> hist, bool reorganise) {
+void Engine::rebuild_with(std::vector<HistoryEntry> hist, bool reorganise, bool own_reference) {
     const std::size_t ghosts_before = store_.size() - store_.n_owned;
     resize(store_, store_.n_owned); // drop ghosts
     wall_prev_.clear();
@@ -663,7 +663,7 @@ void Engine::rebuild_with(std::vector<HistoryEntry> hist, bool reorganise) {
         reserve(store_,
                 store_.n_owned + std::max(ghosts_before + ghosts_before / 8, store_.n_owned / 8));
     halo_.emplace(decomp_.build_halo(store_, cutoff_));
-    verlet_.build(store_, cfg_.skin, pairs_);
+    verlet_.build(store_, cfg_.skin, pairs_, own_reference);
     ++rebuilds_;
     classify();
 
@@ -748,7 +748,7 @@ void Engine::rebuild_with(std::vector<HistoryEntry> hist, bool reorganise) {
         hist = std::move(fit);
     }
     contacts_ = std::move(hist);
-    find_wall_candidates();
+    if (own_reference) find_wall_candidates();
 }
 
 void Engine::find_wall_candidates() {
@@ -848,10 +848,11 @@ void Engine::restore(ParticleStore owned, std::vector<HistoryEntry> history, Rea
     if (bounds) decomp_.set_bounds(*bounds);
     const bool exact =
         rebuild_positions != nullptr && rebuild_positions->size() == 3 * store_.n_owned;
-    // build from the positions of the last rebuild, in the same order: swapped in and back out
-    // (no copy of the positions while the lists are built)
+    // build from the positions of the last rebuild, in the same order: swapped in and back out,
+    // and then the Verlet list's reference positions (no copy of the positions while the lists
+    // are built: two arrays of positions at the peak of a restore, not three)
     if (exact) store_.position.storage().swap(*rebuild_positions);
-    rebuild_with(std::move(history), !exact);
+    rebuild_with(std::move(history), !exact, !exact);
     if (exact) { // the owned positions back; the ghosts keep the positions they were built with
         std::vector<Real>& pos = store_.position.storage();
         std::vector<Real>& now = *rebuild_positions;
@@ -860,6 +861,10 @@ void Engine::restore(ParticleStore owned, std::vector<HistoryEntry> history, Rea
         std::copy(pos.begin() + static_cast<std::ptrdiff_t>(owned3), pos.end(),
                   now.begin() + static_cast<std::ptrdiff_t>(owned3));
         pos.swap(now);
+        now.resize(owned3); // the positions the list was built from, owned particles only
+        verlet_.set_reference(std::move(now));
+        now = std::vector<Real>();
+        find_wall_candidates();
     }
     rebuilds_ = rebuilds;
 }

@@ -78,7 +78,9 @@ bool bitwise_equal(const std::vector<double>& a, const std::vector<double>& b) {
 } // namespace
 
 TEST_CASE("write_by_id gives the same file content on any number of ranks", "[output][mpi]") {
-    const std::int64_t n = 1003; // not a multiple of 2 or 4: uneven id blocks
+    // not a multiple of 2 or 4: uneven id blocks; more than two of the 32,768-row blocks that
+    // one rank writes at a time
+    const std::int64_t n = 70003;
     const fs::path file = name("same_content");
     const auto ids = my_ids(n);
     std::vector<double> pos, rad;
@@ -122,12 +124,12 @@ TEST_CASE("write_by_id gives the same file content on any number of ranks", "[ou
                 for (int c = 0; c < 3; ++c) expect_traj.push_back(value(id, c) + t);
         std::vector<hsize_t> dims;
         CHECK(bitwise_equal(serial_read(file, "/particles/final/position", dims), expect_pos));
-        CHECK(dims == std::vector<hsize_t>{1003, 3});
+        CHECK(dims == std::vector<hsize_t>{70003, 3});
         CHECK(bitwise_equal(serial_read(file, "/particles/final/radius", dims), expect_rad));
-        CHECK(dims == std::vector<hsize_t>{1003});
+        CHECK(dims == std::vector<hsize_t>{70003});
         CHECK(
             bitwise_equal(serial_read(file, "/particles/trajectory/position", dims), expect_traj));
-        CHECK(dims == std::vector<hsize_t>{3, 1003, 3});
+        CHECK(dims == std::vector<hsize_t>{3, 70003, 3});
         CHECK(serial_read(file, "/particles/trajectory/time", dims) ==
               std::vector<double>{0.0, 0.25, 0.5});
         CHECK(serial_read(file, "/spectra/edges", dims) == std::vector<double>{0.5, 1.5, 2.5});
@@ -144,9 +146,9 @@ TEST_CASE("write_by_id gives the same file content on any number of ranks", "[ou
     CHECK(r.attr_string("/summary", "case") == "lab mill");
     CHECK(r.exists("/particles/final/radius"));
     CHECK_FALSE(r.exists("/nothing/here"));
-    CHECK(r.dims("/particles/trajectory/position") == std::vector<hsize_t>{3, 1003, 3});
+    CHECK(r.dims("/particles/trajectory/position") == std::vector<hsize_t>{3, 70003, 3});
     const auto tags = r.read_int64("/particles/final/tag");
-    REQUIRE(tags.size() == 1003);
+    REQUIRE(tags.size() == 70003);
     for (std::int64_t k = 0; k < n; ++k) REQUIRE(tags[static_cast<std::size_t>(k)] == 3 * k + 1);
 
     // read_by_id: each rank asks for another scattered set (with a repeat).
@@ -224,6 +226,9 @@ TEST_CASE("write_by_id refuses ids that are not a permutation", "[output][mpi]")
     const std::vector<double> rows{1.0, 2.0};
     if (size_of() > 1)
         CHECK_THROWS_AS(f.write_by_id("/a", dup, rows, 1, n, ""), std::invalid_argument);
+    else // one rank writes in blocks through its own id map: a duplicate there too
+        CHECK_THROWS_AS(f.write_by_id("/a", std::vector<GlobalId>{1, 1}, rows, 1, n, ""),
+                        std::invalid_argument);
     // an id out of range
     std::vector<GlobalId> ids{2 * rank_of(), 2 * rank_of() + 1};
     if (rank_of() == 0) ids[1] = n;

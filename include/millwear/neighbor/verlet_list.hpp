@@ -6,6 +6,7 @@
 #include "millwear/particles/store.hpp"
 
 #include <cstddef>
+#include <utility>
 #include <vector>
 
 namespace mw::neighbor {
@@ -27,8 +28,16 @@ class VerletList {
 public:
     /// Builds `out` (cleared first) with a cell list of edge 2 r_max + skin over owned + ghosts
     /// (half stencil: each pair's distance is computed once) and records the reference positions of
-    /// the owned particles. skin >= 0 [m], else std::invalid_argument.
-    void build(const ParticleStore& s, Real skin, PairList& out);
+    /// the owned particles (unless `record_reference` is false: the caller then hands them over
+    /// with set_reference()). skin >= 0 [m], else std::invalid_argument.
+    void build(const ParticleStore& s, Real skin, PairList& out, bool record_reference = true);
+    /// Takes `ref` (interleaved positions of the owned particles, 3 per particle) as the
+    /// reference positions of the list last built: a restore that built the list from saved
+    /// positions passes them in without a copy.
+    void set_reference(std::vector<Real>&& ref) noexcept {
+        ref_ = std::move(ref);
+        n_ref_ = ref_.size() / 3;
+    }
     /// True if any owned particle moved more than skin/2 [m] from its reference position (strictly
     /// greater), or if the owned count changed since build. Local: the caller reduces over ranks.
     bool exceeded_half_skin(const ParticleStore& s) const;

@@ -39,7 +39,7 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
 
 /// Rows of the contact history that write_checkpoint() and read_checkpoint() hold at a time (the
 /// history is never held whole beside the engine's own: peak memory, docs/performance.md §5);
-/// default 65,536. Tests set a small one to cover several blocks. Returns the previous value;
+/// default 16,384. Tests set a small one to cover several blocks. Returns the previous value;
 /// std::invalid_argument for 0. Set the same value on every rank.
 std::size_t set_checkpoint_block_rows(std::size_t rows);
 

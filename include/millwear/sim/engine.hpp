@@ -159,7 +159,10 @@ private:
            std::vector<ParticleInit>* consume);
     void rebuild();
     /// `reorganise`: rebalance and spatially sort when due (off when restoring a checkpoint).
-    void rebuild_with(std::vector<HistoryEntry> hist, bool reorganise = true);
+    /// `own_reference`: the Verlet list copies its reference positions (false: restore() hands
+    /// them over afterwards, and finds the wall candidates then).
+    void rebuild_with(std::vector<HistoryEntry> hist, bool reorganise = true,
+                      bool own_reference = true);
     /// Zeroes force and torque of the local particles [zero_from, size) (those below must be 0
     /// already: step() zeroes the owned ones as it reads them), then computes them.
     void compute_forces(std::size_t zero_from = 0);
@@ -229,11 +232,12 @@ private:
     /// The owned balls that can touch a wall before the next rebuild (ascending), in a mill
     /// without static meshes: those whose position at the last rebuild is within half a skin
     /// of an end wall, of the shell, or of the lifter zone (rho >= wall_free_radius - r) where a
-    /// lifter can be in reach, plus those with a wall record. A ball moves less than half a skin between rebuilds, so the others touch
-    /// nothing and the wall loop skips them (the same contacts, in the same order).
-    /// `lifter`: whether it can reach a lifter (MillLiner::lifter_reachable within half a skin
-    /// and wall_cand_window_ of the rotation wall_cand_rotation_). The candidates are found again
-    /// when the rotation leaves that window or the liner's revision changes.
+    /// lifter can be in reach, plus those with a wall record. A ball moves less than half a skin
+    /// between rebuilds, so the others touch nothing and the wall loop skips them (the same
+    /// contacts, in the same order). `lifter`: whether it can reach a lifter
+    /// (MillLiner::lifter_reachable within half a skin and wall_cand_window_ of the rotation
+    /// wall_cand_rotation_). The candidates are found again when the rotation leaves that window or
+    /// the liner's revision changes.
     struct WallCandidate {
         LocalIndex ball;
         bool lifter;
