@@ -579,86 +579,57 @@ void H5File::write_rows(const std::string& path, std::span<const GlobalId> ids,
             "H5File::write_by_id '{}': ids must be a permutation of 0..{} with {} values each "
             "({} rows given over all ranks)",
             path, n_total - 1, ncomp, global));
-    if (size_ == 1) {
-        write_rows_in_blocks<T>(path, ids, rows, ncomp, n_total, units);
-        return;
-    }
-    const std::vector<T>& block =
-        redistribute<T>(comm_, size_, rank_, ids, rows, ncomp, n_total, *scratch_, ok);
-    if (!all_ok(comm_, ok))
-        throw std::invalid_argument(
-            fmt::format("H5File::write_by_id '{}': duplicate ids over the ranks", path));
-
     const std::vector<hsize_t> dims = row_dims(n_total, ncomp);
     const int rank_n = static_cast<int>(dims.size());
     Hid space(H5Screate_simple(rank_n, dims.data(), nullptr), H5Sclose);
     Hid d = create_dataset(file_.get(), path, H5Traits<T>::file(), space.get(), H5P_DEFAULT, units,
                            final_.string());
-    if (n_total == 0) return;
-    const IdBlock blk = id_block(n_total, size_, rank_);
-    std::vector<hsize_t> start(dims.size(), 0), count = dims;
-    start[0] = static_cast<hsize_t>(blk.begin);
-    count[0] = static_cast<hsize_t>(blk.end - blk.begin);
-    Hid mem(H5Screate_simple(rank_n, count.data(), nullptr), H5Sclose);
-    if (count[0] == 0) {
-        H5Sselect_none(space.get());
-        H5Sselect_none(mem.get());
-    } else {
-        H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
-                            nullptr);
-    }
+    // In rounds of ids, each rank writing at most 32,768 rows a round: the redistribution's
+    // send, receive and output buffers hold a round, not the whole dataset (the stop checkpoint
+    // of Lethabo held 7.1 MB of them on each of 2 ranks; docs/performance.md §5)
+    const auto nc = static_cast<std::size_t>(ncomp);
+    const std::int64_t round = std::int64_t{32768} * size_;
+    std::vector<GlobalId> sub_ids;
+    std::vector<T> sub_rows;
     Hid xfer = collective_xfer();
-    const herr_t rc =
-        H5Dwrite(d.get(), H5Traits<T>::mem(), mem.get(), space.get(), xfer.get(), block.data());
+    for (std::int64_t g0 = 0; g0 < n_total; g0 += round) {
+        const std::int64_t len = std::min(round, n_total - g0);
+        sub_ids.clear();
+        sub_rows.clear();
+        for (std::size_t i = 0; i < ids.size(); ++i) {
+            if (ids[i] < g0 || ids[i] >= g0 + len) continue;
+            sub_ids.push_back(ids[i] - g0);
+            sub_rows.insert(sub_rows.end(), rows.begin() + static_cast<std::ptrdiff_t>(i * nc),
+                            rows.begin() + static_cast<std::ptrdiff_t>((i + 1) * nc));
+        }
+        const std::vector<T>& block = redistribute<T>(
+            comm_, size_, rank_, sub_ids, std::span<const T>(sub_rows), ncomp, len, *scratch_, ok);
+        if (!all_ok(comm_, ok)) { // nothing of a refused write stays in the file
+            d = Hid();
+            H5Ldelete(file_.get(), path.c_str(), H5P_DEFAULT);
+            *scratch_ = RowScratch{};
+            throw std::invalid_argument(
+                fmt::format("H5File::write_by_id '{}': duplicate ids over the ranks", path));
+        }
+        const IdBlock blk = id_block(len, size_, rank_);
+        std::vector<hsize_t> start(dims.size(), 0), count = dims;
+        start[0] = static_cast<hsize_t>(g0 + blk.begin);
+        count[0] = static_cast<hsize_t>(blk.end - blk.begin);
+        Hid mem(H5Screate_simple(rank_n, count.data(), nullptr), H5Sclose);
+        if (count[0] == 0) {
+            H5Sselect_none(space.get());
+            H5Sselect_none(mem.get());
+        } else {
+            H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
+                                nullptr);
+        }
+        const herr_t rc =
+            H5Dwrite(d.get(), H5Traits<T>::mem(), mem.get(), space.get(), xfer.get(), block.data());
+        if (!all_ok(comm_, rc >= 0)) fail("writing '" + path + "' failed");
+    }
     // a one-off write (a checkpoint's or a result's per-ball fields) keeps no row buffers: only
     // trajectory frames (Series::append) reuse them
     *scratch_ = RowScratch{};
-    if (!all_ok(comm_, rc >= 0)) fail("writing '" + path + "' failed");
-}
-
-template <class T>
-void H5File::write_rows_in_blocks(const std::string& path, std::span<const GlobalId> ids,
-                                  std::span<const T> rows, int ncomp, std::int64_t n_total,
-                                  const std::string& units) {
-    // One rank: the rows in id order a block at a time, through an id -> row map (4 bytes a
-    // row), instead of the whole dataset in id order beside the rows (the peak of a checkpoint
-    // on one rank: 4.4 MB for the positions of 183,684 balls; docs/performance.md §5).
-    const auto n = static_cast<std::size_t>(n_total);
-    const auto nc = static_cast<std::size_t>(ncomp);
-    std::vector<std::int32_t> row_of(n, -1);
-    bool ok = true;
-    for (std::size_t i = 0; i < ids.size() && ok; ++i) {
-        std::int32_t& r = row_of[static_cast<std::size_t>(ids[i])]; // in range: rows_valid
-        ok = r < 0;
-        r = static_cast<std::int32_t>(i);
-    }
-    if (!ok)
-        throw std::invalid_argument(
-            fmt::format("H5File::write_by_id '{}': duplicate ids over the ranks", path));
-    const std::vector<hsize_t> dims = row_dims(n_total, ncomp);
-    const int rank_n = static_cast<int>(dims.size());
-    Hid space(H5Screate_simple(rank_n, dims.data(), nullptr), H5Sclose);
-    Hid d = create_dataset(file_.get(), path, H5Traits<T>::file(), space.get(), H5P_DEFAULT, units,
-                           final_.string());
-    constexpr std::size_t block_rows = 32768;
-    std::vector<T> buf(std::min(block_rows, n) * nc);
-    Hid xfer = collective_xfer();
-    herr_t rc = 0;
-    for (std::size_t b0 = 0; b0 < n && rc >= 0; b0 += block_rows) {
-        const std::size_t len = std::min(block_rows, n - b0);
-        for (std::size_t k = 0; k < len; ++k)
-            std::copy_n(rows.begin() + static_cast<std::ptrdiff_t>(
-                                           static_cast<std::size_t>(row_of[b0 + k]) * nc),
-                        nc, buf.begin() + static_cast<std::ptrdiff_t>(k * nc));
-        std::vector<hsize_t> start(dims.size(), 0), count = dims;
-        start[0] = static_cast<hsize_t>(b0);
-        count[0] = static_cast<hsize_t>(len);
-        Hid mem(H5Screate_simple(rank_n, count.data(), nullptr), H5Sclose);
-        H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
-                            nullptr);
-        rc = H5Dwrite(d.get(), H5Traits<T>::mem(), mem.get(), space.get(), xfer.get(), buf.data());
-    }
-    if (rc < 0) fail("writing '" + path + "' failed");
 }
 
 void H5File::write_by_id(const std::string& path, std::span<const GlobalId> ids,

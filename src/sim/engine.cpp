@@ -658,10 +658,14 @@ void Engine::rebuild_with(std::vector<HistoryEntry> hist, bool reorganise, bool 
 
     // The ghosts are appended to the store: room for as many as the last build had, and at
     // least 1/8 of the owned, so that appending them does not double every field of the store
-    // (reallocated one field at a time when it grows).
-    if (decomp_.size() > 1)
-        reserve(store_,
-                store_.n_owned + std::max(ghosts_before + ghosts_before / 8, store_.n_owned / 8));
+    // (reallocated one field at a time when it grows). Grown only when short, and then by 1/16
+    // more: a slab that gains a few balls at each rebuild reallocated every field at every
+    // rebuild, and the freed fields grew its heap by 12 MB in 100 steps (docs/performance.md §5).
+    if (decomp_.size() > 1) {
+        const std::size_t want =
+            store_.n_owned + std::max(ghosts_before + ghosts_before / 8, store_.n_owned / 8);
+        if (want > store_.id.capacity()) reserve(store_, want + want / 16);
+    }
     halo_.emplace(decomp_.build_halo(store_, cutoff_));
     verlet_.build(store_, cfg_.skin, pairs_, own_reference);
     ++rebuilds_;

@@ -258,10 +258,6 @@ private:
     void write_rows(const std::string& path, std::span<const GlobalId> ids, std::span<const T> rows,
                     int ncomp, std::int64_t n_total, const std::string& units);
     template <class T>
-    void write_rows_in_blocks(const std::string& path, std::span<const GlobalId> ids,
-                              std::span<const T> rows, int ncomp, std::int64_t n_total,
-                              const std::string& units);
-    template <class T>
     std::int64_t write_cat(const std::string& path, std::span<const T> rows, int ncomp,
                            const std::string& units);
     template <class T> std::vector<T> read_all(const std::string& path) const;
