@@ -5,12 +5,14 @@
 # 41,640 balls). Same initial charge (millwear's insertion, zero steps), same dt, skin, speed;
 # both run SETTLE steps and then MEASURE timed steps on this machine.
 #
-# usage: bench/scripts/liggghts_compare.sh [SCENE[:RANKS[:SETTLE:MEASURE[:MESH]]]]...
+# usage: bench/scripts/liggghts_compare.sh [SCENE[:RANKS[:SETTLE:MEASURE[:MESH[:BALANCE]]]]]...
 #   default: short:1 short:2 long:1 long:2 short:1:::fine
 #   (short 40000+20000 steps, long 10000+5000 steps). MESH is the LIGGGHTS liner mesh:
 #   coarse (default: 180-gon shell, 4 facets per lifter top, ~5 cm facets; the cheapest faithful
 #   mesh, i.e. the fairest to LIGGGHTS) or fine (720-gon shell, 22 facets per lifter top as
-#   millwear's wear cells, ~8 mm facets); a fine row re-runs LIGGGHTS only.
+#   millwear's wear cells, ~8 mm facets); a fine row re-runs LIGGGHTS only. BALANCE is
+#   millwear's scene.balance on several ranks: count (default, the case's) or time (slabs
+#   balanced on measured compute time; its rows are listed apart, with their own LIGGGHTS row).
 #   --summary: only rewrite liggghts_compare.txt from the CSV.
 # writes bench/results/liggghts_compare.csv (one row per code, scene and rank count) and
 # bench/results/liggghts_compare.txt (the ratios). Installs the Debian package liggghts when
@@ -33,9 +35,14 @@ csv_init "$CSV" "code,scene,ranks,balls,settle_steps,steps,dt_s,skin_m,seconds,p
 fi
 
 for spec in "${runs[@]}"; do
-    IFS=: read -r scene ranks settle measure mesh <<<"$spec"
+    IFS=: read -r scene ranks settle measure mesh balance <<<"$spec"
     ranks=${ranks:-1}
     mesh=${mesh:-coarse}
+    balance=${balance:-count}
+    case "$balance" in
+    count | time) ;;
+    *) echo "unknown balance $balance (count | time)" >&2; exit 2 ;;
+    esac
     case "$mesh" in
     coarse) mesh_opts=(--segments 4 --shell-segments 180 --edge 0.05) ;;
     fine) mesh_opts=(--segments 22 --shell-segments 720 --edge 0.008) ;;
@@ -68,10 +75,10 @@ for spec in "${runs[@]}"; do
     skin=$(grep '^neighbor' "$dk/in.mill" | awk '{print $2}')
     l0=$(load1)
     if [ "$mesh" = coarse ]; then
-    line=$("${MPIRUN[@]}" -np $ranks "$BENCH_MILL" "$CASE" "${sets[@]}" --settle $settle --steps $measure)
+    line=$("${MPIRUN[@]}" -np $ranks "$BENCH_MILL" "$CASE" "${sets[@]}" --set scene.balance=$balance --settle $settle --steps $measure)
     IFS=, read -r _r n _s st sec psps rb skin halo halomax mem rss pairs power <<<"$line"
-    echo "$(row_prefix $l0),millwear,$scene,$ranks,$n,$settle,$st,$dt,$skin,$sec,$psps,rebuilds=$rb halo_bytes=$halo power_W=$power" >>"$CSV"
-    echo "millwear $scene np$ranks: $psps particle-steps/s"
+    echo "$(row_prefix $l0),millwear,$scene,$ranks,$n,$settle,$st,$dt,$skin,$sec,$psps,rebuilds=$rb halo_bytes=$halo power_W=$power balance=$balance" >>"$CSV"
+    echo "millwear $scene np$ranks ($balance balance): $psps particle-steps/s"
     fi
 
     l0=$(load1)
@@ -80,7 +87,7 @@ for spec in "${runs[@]}"; do
     sec=$(awk '{print $4}' <<<"$loop")
     natoms=$(sed -n 's/.* with \([0-9]*\) atoms.*/\1/p' <<<"$loop")
     lpsps=$("$PY" -c "print('%.5g' % ($natoms*$measure/$sec))")
-    echo "$(row_prefix $l0),liggghts,$scene,$ranks,$natoms,$settle,$measure,$dt,$skin,$sec,$lpsps,mesh=${mesh}_$(awk '{print $2}' "$d/mesh.log")_triangles" >>"$CSV"
+    echo "$(row_prefix $l0),liggghts,$scene,$ranks,$natoms,$settle,$measure,$dt,$skin,$sec,$lpsps,mesh=${mesh}_$(awk '{print $2}' "$d/mesh.log")_triangles balance=$balance" >>"$CSV"
     echo "liggghts $scene np$ranks: $lpsps particle-steps/s ($natoms atoms left)"
 done
 
@@ -91,7 +98,8 @@ rows = list(csv.DictReader(open(sys.argv[1])))
 last = {}
 for r in rows:
     code = r["code"] + ("_fine" if "mesh=fine" in r["notes"] else "")
-    last[(r["scene"], r["ranks"], code)] = r
+    scene = r["scene"] + (" (time bal.)" if "balance=time" in r["notes"] else "")
+    last[(scene, r["ranks"], code)] = r
 print("millwear vs LIGGGHTS 3.8, particle-steps/s over the timed steps (latest rows of liggghts_compare.csv)")
 print("%-17s %5s %8s %14s %14s %7s %8s  %s" % ("scene", "ranks", "balls", "millwear", "liggghts", "ratio", "target", "load before/after, commit, date"))
 for (scene, ranks, code), r in sorted(last.items()):
