@@ -204,6 +204,21 @@ const std::vector<T>& redistribute(MPI_Comm comm, int size, int rank, std::span<
     return buf.out;
 }
 
+/// Selects the block [start, start + count) of the file space `space` and returns a memory space
+/// of shape `count`; a rank with no rows (count[row_axis] = 0) selects nothing in either, and
+/// still takes part in the collective write.
+Hid select_rows(hid_t space, const std::vector<hsize_t>& start, const std::vector<hsize_t>& count,
+                std::size_t row_axis) {
+    Hid mem(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr), H5Sclose);
+    if (count[row_axis] == 0) {
+        H5Sselect_none(space);
+        H5Sselect_none(mem.get());
+    } else {
+        H5Sselect_hyperslab(space, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
+    }
+    return mem;
+}
+
 /// Checks the arguments of a by-id operation on this rank: sizes consistent, ids in range.
 bool rows_valid(std::span<const GlobalId> ids, std::size_t n_values, int ncomp,
                 std::int64_t n_total) {
@@ -615,14 +630,7 @@ void H5File::write_rows(const std::string& path, std::span<const GlobalId> ids,
         std::vector<hsize_t> start(dims.size(), 0), count = dims;
         start[0] = static_cast<hsize_t>(g0 + blk.begin);
         count[0] = static_cast<hsize_t>(blk.end - blk.begin);
-        Hid mem(H5Screate_simple(rank_n, count.data(), nullptr), H5Sclose);
-        if (count[0] == 0) {
-            H5Sselect_none(space.get());
-            H5Sselect_none(mem.get());
-        } else {
-            H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
-                                nullptr);
-        }
+        const Hid mem = select_rows(space.get(), start, count, 0);
         const herr_t rc =
             H5Dwrite(d.get(), H5Traits<T>::mem(), mem.get(), space.get(), xfer.get(), block.data());
         if (!all_ok(comm_, rc >= 0)) fail("writing '" + path + "' failed");
@@ -841,14 +849,7 @@ void H5File::Series::append(std::span<const GlobalId> ids, std::span<const doubl
     count[0] = 1;
     start[1] = static_cast<hsize_t>(blk.begin);
     count[1] = static_cast<hsize_t>(blk.end - blk.begin);
-    Hid mem(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr), H5Sclose);
-    if (count[1] == 0) {
-        H5Sselect_none(space.get());
-        H5Sselect_none(mem.get());
-    } else {
-        H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
-                            nullptr);
-    }
+    const Hid mem = select_rows(space.get(), start, count, 1);
     Hid xfer = collective_xfer();
     herr_t rc = 0;
     if (n_total_ > 0)
