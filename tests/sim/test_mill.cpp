@@ -222,24 +222,32 @@ TEST_CASE("balls are conserved over a revolution and power from torque equals po
     CHECK(std::abs(sim::energy_balance_error(e0, e1)) < 0.02);
 }
 
+namespace {
+/// The [walls] tests' scene: 250 balls of 8 mm tumbling at 75 % of critical in a mill of R = 0.1 m
+/// and L = 0.03 m with 8 lifters, with or without the engine's wall candidates.
+std::unique_ptr<sim::Engine> tumbling_mill(bool candidates) {
+    const Real R = 0.1, L = 0.03, d = 0.008;
+    const Real omega = 0.75 * critical_omega(2 * R, d);
+    const sim::Walls walls = small_mill(R, L, 8, 0.01, 0.0, omega);
+    const auto init = charge_of(250, d, R, L, walls.mill()->liner.wall_free_radius());
+    sim::EngineConfig cfg;
+    cfg.law = ball_liner_law(0.3, 0.5, 0.4, 0.4);
+    cfg.dt = 0.1 * linear_scale(d / 2);
+    cfg.z_min = 0;
+    cfg.z_max = L;
+    cfg.wall_candidates = candidates;
+    return std::make_unique<sim::Engine>(MPI_COMM_WORLD, cfg, walls, init);
+}
+} // namespace
+
 TEST_CASE("the wall loop over the wall candidates gives bitwise the result of the loop over every "
           "ball",
           "[mill][mpi][walls]") {
     // A tumbling charge against shell, lifters and end walls, recorded: positions, velocities,
     // forces, the booked energies and the lifter forces after 3,000 steps (many rebuilds and
     // candidate refreshes) are the same bits with and without the candidate list.
-    const Real R = 0.1, L = 0.03, d = 0.008;
-    const Real omega = 0.75 * critical_omega(2 * R, d);
-    const sim::Walls walls = small_mill(R, L, 8, 0.01, 0.0, omega);
-    const auto init = charge_of(250, d, R, L, walls.mill()->liner.wall_free_radius());
-    const auto run = [&](bool candidates) {
-        sim::EngineConfig cfg;
-        cfg.law = ball_liner_law(0.3, 0.5, 0.4, 0.4);
-        cfg.dt = 0.1 * linear_scale(d / 2);
-        cfg.z_min = 0;
-        cfg.z_max = L;
-        cfg.wall_candidates = candidates;
-        auto eng = std::make_unique<sim::Engine>(MPI_COMM_WORLD, cfg, walls, init);
+    const auto run = [](bool candidates) {
+        auto eng = tumbling_mill(candidates);
         eng->run(1500);
         eng->set_recording(true);
         eng->run(1500);
@@ -276,18 +284,8 @@ TEST_CASE("the wall loop over the wall candidates gives bitwise the result of th
 TEST_CASE("the wall candidates follow a change of the liner between steps", "[mill][mpi][walls]") {
     // Lifters worn between two runs of steps (the wear cycle's set_heights): with and without
     // the candidate list the engine gives bitwise the same state after the change.
-    const Real R = 0.1, L = 0.03, d = 0.008;
-    const Real omega = 0.75 * critical_omega(2 * R, d);
-    const sim::Walls walls = small_mill(R, L, 8, 0.01, 0.0, omega);
-    const auto init = charge_of(250, d, R, L, walls.mill()->liner.wall_free_radius());
-    const auto run = [&](bool candidates) {
-        sim::EngineConfig cfg;
-        cfg.law = ball_liner_law(0.3, 0.5, 0.4, 0.4);
-        cfg.dt = 0.1 * linear_scale(d / 2);
-        cfg.z_min = 0;
-        cfg.z_max = L;
-        cfg.wall_candidates = candidates;
-        auto eng = std::make_unique<sim::Engine>(MPI_COMM_WORLD, cfg, walls, init);
+    const auto run = [](bool candidates) {
+        auto eng = tumbling_mill(candidates);
         eng->set_recording(true);
         eng->run(1500);
         liner::MillLiner* ln = eng->mill_liner();
