@@ -13,7 +13,8 @@
 #   millwear's wear cells, ~8 mm facets); a fine row re-runs LIGGGHTS only. BALANCE is
 #   millwear's scene.balance on several ranks: count (default, the case's) or time (slabs
 #   balanced on measured compute time; its rows are listed apart, with their own LIGGGHTS row).
-#   --summary: only rewrite liggghts_compare.txt from the CSV.
+#   --summary: only rewrite liggghts_compare.txt from the CSV. REPEAT=N runs the list N times;
+#   the summary gives the median and range of the back-to-back pairs of the latest commit.
 # writes bench/results/liggghts_compare.csv (one row per code, scene and rank count) and
 # bench/results/liggghts_compare.txt (the ratios). Installs the Debian package liggghts when
 # `liggghts` is missing (apt-get, needs root).
@@ -34,7 +35,10 @@ csv_init "$CSV" "code,scene,ranks,balls,settle_steps,steps,dt_s,skin_m,seconds,p
 [ ${#runs[@]} -eq 0 ] && runs=(short:1 short:2 long:1 long:2 short:1:::fine)
 fi
 
-for spec in "${runs[@]}"; do
+# REPEAT=N runs the whole list N times (pairs for the median of the summary)
+repeated=()
+for ((rep = 0; rep < ${REPEAT:-1}; ++rep)); do repeated+=("${runs[@]}"); done
+for spec in "${repeated[@]}"; do
     IFS=: read -r scene ranks settle measure mesh balance <<<"$spec"
     ranks=${ranks:-1}
     mesh=${mesh:-coarse}
@@ -114,5 +118,27 @@ for (scene, ranks, code), r in sorted(last.items()):
         scene + ("" if lc == "liggghts" else "(fine mesh)"), ranks, r["balls"], r["particle_steps_per_s"], l["particle_steps_per_s"], ratio,
         "met" if ratio >= 3 else "NOT met", r["loadavg_1m_before"], r["loadavg_1m_after"],
         l["loadavg_1m_before"], l["loadavg_1m_after"], r["commit"], r["date_utc"]))
+# Every back-to-back pair (a millwear row and the coarse-mesh LIGGGHTS row after it) of the
+# latest millwear commit per scene: the host varies by up to 30 % between runs, so one pair is
+# not the measure; the median of several is.
+pending, pairs = {}, {}
+for r in rows:
+    scene = r["scene"] + (" (time bal.)" if "balance=time" in r["notes"] else "")
+    key = (scene, r["ranks"])
+    if r["code"] == "millwear":
+        pending[key] = r
+    elif r["code"] == "liggghts" and "mesh=fine" not in r["notes"] and key in pending:
+        m = pending.pop(key)
+        pairs.setdefault(key, []).append((m["commit"], float(m["particle_steps_per_s"]) / float(r["particle_steps_per_s"]), m["date_utc"]))
+print()
+print("back-to-back pairs of the latest millwear commit (coarse LIGGGHTS mesh)")
+print("%-17s %5s %5s %7s %13s  %s" % ("scene", "ranks", "pairs", "median", "range", "commit, first .. last date"))
+for (scene, ranks), ps in sorted(pairs.items()):
+    commit = ps[-1][0]
+    mine = [p for p in ps if p[0] == commit]
+    ratios = sorted(p[1] for p in mine)
+    n = len(ratios)
+    med = ratios[n // 2] if n % 2 else 0.5 * (ratios[n // 2 - 1] + ratios[n // 2])
+    print("%-17s %5s %5d %7.2f %6.2f-%-6.2f  %s, %s .. %s" % (scene, ranks, n, med, ratios[0], ratios[-1], commit, mine[0][2], mine[-1][2]))
 PYEOF
 cat "$TXT"
