@@ -59,7 +59,6 @@ Bookkeeping bookkeeping(const io::CaseSpec& c) {
 void choose_time_step(const io::CaseSpec& c, Scene& s, Real r_min, Real v_ref) {
     s.dt_scale = contact::critical_time_scale(s.engine.law, s.m_min, r_min, v_ref);
     s.engine.skin = c.scene.skin * r_min; // Verlet skin [m] (docs/performance.md §3)
-    s.engine.balance_by_time = c.scene.balance == io::SlabBalance::time; // docs/parallel.md §5
     const std::string file = c.source.string();
     if (c.scene.dt) {
         const Real dt = *c.scene.dt;
@@ -80,12 +79,17 @@ void choose_time_step(const io::CaseSpec& c, Scene& s, Real r_min, Real v_ref) {
     }
 }
 
-Scene build_generic_scene(const io::CaseSpec& c) {
-    Scene s;
+void engine_settings(const io::CaseSpec& c, Scene& s) {
     s.engine.law = law_config(c);
     for (const auto& m : c.materials) s.material_names.push_back(m.name);
     s.engine.gravity = to_vec(c.scene.gravity);
     s.engine.book = bookkeeping(c);
+    s.engine.balance_by_time = c.scene.balance == io::SlabBalance::time; // docs/parallel.md §5
+}
+
+Scene build_generic_scene(const io::CaseSpec& c) {
+    Scene s;
+    engine_settings(c, s);
     const std::string file = c.source.string();
     if (c.particles.empty())
         throw InputError(file, "particles", "a generic scene needs at least one [[particles]]");

@@ -14,6 +14,9 @@ contact::LawConfig law_config(const io::CaseSpec& c);
 void choose_time_step(const io::CaseSpec& c, Scene& s, Real r_min, Real v_ref);
 /// Which optional records the case asks for ([output]).
 Bookkeeping bookkeeping(const io::CaseSpec& c);
+/// The engine settings both builders take straight from the case: the contact law, the
+/// material names, gravity, the records (bookkeeping) and the slab balance (scene.balance).
+void engine_settings(const io::CaseSpec& c, Scene& s);
 Scene build_generic_scene(const io::CaseSpec& c);
 Scene build_mill_scene(const io::CaseSpec& c);
 

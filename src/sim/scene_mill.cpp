@@ -80,9 +80,7 @@ Scene build_mill_scene(const io::CaseSpec& c) {
     Scene s;
     s.mill = true;
     const std::string file = c.source.string();
-    s.engine.law = law_config(c);
-    for (const auto& m : c.materials) s.material_names.push_back(m.name);
-    s.engine.gravity = to_vec(c.scene.gravity);
+    engine_settings(c, s);
     const io::MillSpec& mill = *c.mill;
     const Real R = 0.5 * mill.diameter, L = mill.length;
 
@@ -181,7 +179,6 @@ Scene build_mill_scene(const io::CaseSpec& c) {
 
     s.engine.z_min = 0;
     s.engine.z_max = L;
-    s.engine.book = bookkeeping(c);
     s.walls = Walls(MillWalls{std::move(liner), s.omega, 0.0});
     return s;
 }
