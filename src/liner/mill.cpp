@@ -383,8 +383,9 @@ bool MillLiner::lifter_reachable(const Vec3& centre, Real radius, Real reach, Re
     return std::floor((b + s_hi / R_ + m) / delta) >= std::ceil((b + s_lo / R_ - m) / delta);
 }
 
-void MillLiner::lifter_contacts(const Vec3& centre, Real radius, Real rotation, Real omega,
-                                Sink out, void* ctx) const {
+template <class F>
+void MillLiner::visit_lifter_candidates(const Vec3& centre, Real radius, Real rotation,
+                                        F&& on_lifter) const {
     const int N = cfg_.n_lifters;
     const Real delta = pitch_angle();
     if (!(rotation == lifter_cs_rotation_)) update_lifter_angles(rotation);
@@ -414,7 +415,6 @@ void MillLiner::lifter_contacts(const Vec3& centre, Real radius, Real rotation, 
     constexpr std::size_t inline_capacity = 256;
     std::array<int, inline_capacity> inline_cand;
     std::vector<int> heap_cand;
-    std::array<geometry::SurfaceContact, geometry::max_contacts_per_patch> found;
     auto process = [&](int k) {
         const Real* cs = lifter_cs_.data() + 4 * k; // cos, sin of -rot and rot
         const Vec3 c = rotate_cs(centre, cs[0], cs[1]);
@@ -467,18 +467,8 @@ void MillLiner::lifter_contacts(const Vec3& centre, Real radius, Real rotation, 
             std::sort(cand.begin(), cand.end());
         }
         const auto last = std::unique(cand.begin(), cand.end());
-        const std::span<const int> unique_cand(cand.data(),
-                                               static_cast<std::size_t>(last - cand.begin()));
-        const int nc = geometry::surface_contacts(reference_, unique_cand, c, radius, found);
-        for (int q = 0; q < nc; ++q) {
-            const geometry::SurfaceContact& sc = found[q];
-            const Vec3 p = rotate_cs(sc.point, cs[2], cs[3]);
-            out(ctx, geometry::WallContact{3 + geometry::max_contacts_per_patch * k + q,
-                                           k * facets_per_lifter() + sc.triangle,
-                                           cfg_.lifter_material, geometry::WallKind::lifter, p,
-                                           rotate_cs(sc.normal, cs[2], cs[3]), sc.overlap,
-                                           Vec3(-omega * p.y(), omega * p.x(), 0)});
-        }
+        on_lifter(k, c,
+                  std::span<const int>(cand.data(), static_cast<std::size_t>(last - cand.begin())));
     };
     // Lifters in ascending k (the candidates are consecutive modulo N).
     const int count = k_hi - k_lo + 1;
@@ -488,6 +478,76 @@ void MillLiner::lifter_contacts(const Vec3& centre, Real radius, Real rotation, 
     } else {
         for (int k = 0; k < first + count - N; ++k) process(k);
         for (int k = first; k < N; ++k) process(k);
+    }
+}
+
+void MillLiner::emit_lifter_contacts(int k, const Vec3& c, Real radius, Real omega,
+                                     std::span<const int> candidates, Sink out, void* ctx) const {
+    std::array<geometry::SurfaceContact, geometry::max_contacts_per_patch> found;
+    const Real* cs = lifter_cs_.data() + 4 * k; // cos, sin of -rot and rot
+    const int nc = geometry::surface_contacts(reference_, candidates, c, radius, found);
+    for (int q = 0; q < nc; ++q) {
+        const geometry::SurfaceContact& sc = found[q];
+        const Vec3 p = rotate_cs(sc.point, cs[2], cs[3]);
+        out(ctx,
+            geometry::WallContact{3 + geometry::max_contacts_per_patch * k + q,
+                                  k * facets_per_lifter() + sc.triangle, cfg_.lifter_material,
+                                  geometry::WallKind::lifter, p, rotate_cs(sc.normal, cs[2], cs[3]),
+                                  sc.overlap, Vec3(-omega * p.y(), omega * p.x(), 0)});
+    }
+}
+
+void MillLiner::lifter_contacts(const Vec3& centre, Real radius, Real rotation, Real omega,
+                                Sink out, void* ctx) const {
+    visit_lifter_candidates(centre, radius, rotation,
+                            [&](int k, const Vec3& c, std::span<const int> cand) {
+                                emit_lifter_contacts(k, c, radius, omega, cand, out, ctx);
+                            });
+}
+
+void MillLiner::lifter_candidates(const Vec3& centre, Real radius, Real reach, Real rotation,
+                                  Real window, std::vector<int>& runs) const {
+    if (cfg_.n_lifters == 0) return;
+    // In lifter k's frame a ball within `reach` of `centre`, at a rotation within `window` of
+    // `rotation`, is within reach + rho' window of where `centre` is at `rotation` (a turn by w
+    // moves a point at rho' by 2 rho' sin(w/2) <= rho' w), rho' = rho + reach. Every triangle it
+    // can touch is within radius + that of `centre` there: the lookup for that larger ball, kept
+    // to the triangles that near, plus a margin for rounding far above it.
+    const Real rho = std::sqrt(centre.x() * centre.x() + centre.y() * centre.y());
+    const Real far = (radius + reach + (rho + reach) * std::abs(window)) * (1 + 1e-6) + 1e-9 * R_;
+    const Real far2 = far * far;
+    visit_lifter_candidates(
+        centre, far, rotation, [&](int k, const Vec3& c, std::span<const int> cand) {
+            const std::size_t head = runs.size();
+            runs.push_back(k);
+            runs.push_back(0);
+            for (const int t : cand) {
+                if (!reference_.triangle_box(t).touches(c, far)) continue;
+                const auto& tri = reference_.triangle(t);
+                const geometry::ClosestPoint cp = geometry::closest_point_triangle(
+                    c, reference_.vertex(tri[0]), reference_.vertex(tri[1]),
+                    reference_.vertex(tri[2]));
+                if (!((cp.point - c).squaredNorm() < far2)) continue;
+                runs.push_back(t);
+            }
+            const auto n = static_cast<int>(runs.size() - head - 2);
+            if (n == 0)
+                runs.resize(head);
+            else
+                runs[head + 1] = n;
+        });
+}
+
+void MillLiner::listed_lifter_contacts(const Vec3& centre, Real radius, Real rotation, Real omega,
+                                       std::span<const int> runs, Sink out, void* ctx) const {
+    if (!(rotation == lifter_cs_rotation_)) update_lifter_angles(rotation);
+    for (std::size_t q = 0; q < runs.size();) {
+        const int k = runs[q];
+        const auto n = static_cast<std::size_t>(runs[q + 1]);
+        const Real* cs = lifter_cs_.data() + 4 * k;
+        emit_lifter_contacts(k, rotate_cs(centre, cs[0], cs[1]), radius, omega,
+                             runs.subspan(q + 2, n), out, ctx);
+        q += 2 + n;
     }
 }
 

@@ -515,8 +515,12 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
             wall_next_.push_back({li, c.slot, st});
         };
         if constexpr (is_mill) {
-            ws.liner.for_each_contact(x, radius, rotation, omega, on_contact,
-                                      all || wall_cand_[u].lifter);
+            const liner::LifterLookup lookup =
+                all ? liner::LifterLookup::all()
+                    : liner::LifterLookup::listed(
+                          std::span<const int>(wall_runs_.data() + wall_cand_[u].run_begin,
+                                               wall_cand_[u].run_end - wall_cand_[u].run_begin));
+            ws.liner.for_each_contact(x, radius, rotation, omega, on_contact, lookup);
         } else {
             ws.for_each_contact(x, radius, on_contact);
         }
@@ -757,6 +761,7 @@ void Engine::rebuild_with(std::vector<HistoryEntry> hist, bool reorganise, bool 
 
 void Engine::find_wall_candidates() {
     wall_cand_.clear(); // keeps its capacity: found again every few steps
+    wall_runs_.clear();
     const MillWalls* m = walls_.mill();
     const std::size_t n = store_.n_owned;
     const std::vector<Real>& ref = verlet_.reference_positions();
@@ -784,13 +789,16 @@ void Engine::find_wall_candidates() {
         const bool shell_zone = !(rho + h < free - r);
         const bool ends = !(c.z() - h > r && len - c.z() - h > r);
         if (!shell_zone && !record && !ends) continue;
-        const bool lifter =
-            record ||
-            (shell_zone && liner.lifter_reachable(c, r, h, wall_cand_rotation_, wall_cand_window_));
+        // the lifter triangles it may touch before the candidates are found again
+        const auto run_begin = static_cast<std::uint32_t>(wall_runs_.size());
+        if (shell_zone && liner.lifter_reachable(c, r, h, wall_cand_rotation_, wall_cand_window_))
+            liner.lifter_candidates(c, r, h, wall_cand_rotation_, wall_cand_window_, wall_runs_);
+        const auto run_end = static_cast<std::uint32_t>(wall_runs_.size());
         // in the lifters' band but out of their reach and of the shell's (between two lifters,
-        // nearer the axis than one radius off the shell): nothing to touch either
-        if (!lifter && !ends && rho + h < shell - r) continue;
-        wall_cand_.push_back({static_cast<LocalIndex>(i), lifter});
+        // nearer the axis than one radius off the shell): nothing to touch either; a ball with a
+        // wall record is visited all the same (its contact's end is an event)
+        if (!record && run_end == run_begin && !ends && rho + h < shell - r) continue;
+        wall_cand_.push_back({static_cast<LocalIndex>(i), run_begin, run_end});
     }
 }
 

@@ -566,3 +566,58 @@ TEST_CASE(
         CHECK(ruled_out > n / 4);
     }
 }
+
+TEST_CASE("lifter_candidates' runs give the sector lookup's contacts bit for bit", "[liner]") {
+    // Balls anywhere in the Moys and Valderrama mills (most near the lifters), each moved by up
+    // to `reach` and the mill turned by up to `window`: the contacts found from the runs listed
+    // at the unmoved centre and rotation are those of the sector lookup, field by field. The runs
+    // hold fewer triangles than the sector lookup tests (else they would gain nothing).
+    for (const MillLiner& liner : {moys(), valderrama()}) {
+        std::mt19937_64 rng(7);
+        std::uniform_real_distribution<Real> u(0, 1);
+        const Real R = liner.radius(), L = liner.length();
+        const Real radius = 0.00335, reach = 0.00134, window = reach / R;
+        int lifter_contacts = 0, listed_triangles = 0, balls_listed = 0;
+        std::vector<int> runs;
+        for (int trial = 0; trial < 20000; ++trial) {
+            const Real rho =
+                trial % 10 == 0 ? R * u(rng) : R - radius - (liner.h_max() + 2 * radius) * u(rng);
+            const Real phi = 2 * mw::pi * u(rng), rot = 2 * mw::pi * u(rng);
+            const Vec3 c(rho * std::cos(phi), rho * std::sin(phi), L * (1.2 * u(rng) - 0.1));
+            runs.clear();
+            liner.lifter_candidates(c, radius, reach, rot, window, runs);
+            for (std::size_t q = 0; q < runs.size();
+                 q += 2 + static_cast<std::size_t>(runs[q + 1])) {
+                REQUIRE(runs[q + 1] > 0);
+                listed_triangles += runs[q + 1];
+                if (q > 0) CHECK(runs[q] > runs[0]);
+            }
+            balls_listed += runs.empty() ? 0 : 1;
+            for (int k = 0; k < 8; ++k) {
+                Vec3 d(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
+                d *= reach * u(rng) / std::max(d.norm(), Real(1e-12));
+                const Real r2 = rot + window * (2 * u(rng) - 1);
+                std::vector<WallContact> full, listed;
+                liner.for_each_contact(c + d, radius, r2, 1.3,
+                                       [&](const WallContact& w) { full.push_back(w); });
+                liner.for_each_contact(
+                    c + d, radius, r2, 1.3, [&](const WallContact& w) { listed.push_back(w); },
+                    LifterLookup::listed(runs));
+                REQUIRE(listed.size() == full.size());
+                for (std::size_t q = 0; q < full.size(); ++q) {
+                    const WallContact &a = full[q], &b = listed[q];
+                    const bool same = a.slot == b.slot && a.facet == b.facet &&
+                                      a.material == b.material && a.kind == b.kind &&
+                                      a.point == b.point && a.normal == b.normal &&
+                                      a.overlap == b.overlap && a.wall_velocity == b.wall_velocity;
+                    if (!same) FAIL("a listed contact differs from the sector lookup's");
+                    lifter_contacts += a.kind == WallKind::lifter ? 1 : 0;
+                }
+            }
+        }
+        CHECK(lifter_contacts > 1000);
+        CHECK(balls_listed > 1000);
+        // a few triangles per listed ball, not the lifter's whole mesh
+        CHECK(listed_triangles < balls_listed * liner.facets_per_lifter() / 4);
+    }
+}

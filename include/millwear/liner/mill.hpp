@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <span>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -43,6 +44,16 @@ struct MillConfig {
 /// global index k * facets_per_lifter() + f; static meshes follow. Local facet numbering of a
 /// lifter: top cells 2 (i m + j) + {0, 1}, then the leading flank 2n m + 2j + {0, 1}, then the
 /// trailing flank (flanks only where the initial profile starts/ends above the shell).
+/// Where MillLiner::for_each_contact looks up the lifter contacts.
+struct LifterLookup {
+    enum class Mode : std::uint8_t { all, none, listed };
+    Mode mode = Mode::all;
+    std::span<const int> runs{}; ///< Mode::listed: the runs of MillLiner::lifter_candidates
+    static LifterLookup all() noexcept { return {}; }
+    static LifterLookup none() noexcept { return {Mode::none, {}}; }
+    static LifterLookup listed(std::span<const int> r) noexcept { return {Mode::listed, r}; }
+};
+
 class MillLiner {
 public:
     struct FacetInfo {
@@ -78,10 +89,12 @@ public:
     /// - static meshes (wall velocity 0).
     /// The wall velocity of shell, end walls and lifters is omega z-hat x point [m/s].
     /// Shell and lifters are skipped with one compare when rho < wall_free_radius() - radius.
-    /// `lifters` = false skips the lifters (for a ball that lifter_reachable() rules out).
+    /// `lifters` says where the lifter contacts are looked up: LifterLookup::all() (the sector
+    /// lookup), none() (a ball that lifter_reachable() rules out) or listed(runs), the runs of
+    /// lifter_candidates() for this ball (the same contacts, without the sector lookup).
     template <class F>
     void for_each_contact(const Vec3& centre, Real radius, Real rotation, Real omega, F&& f,
-                          bool lifters = true) const {
+                          LifterLookup lifters = LifterLookup::all()) const {
         using geometry::WallContact;
         using geometry::WallKind;
         auto wall_velocity = [omega](const Vec3& p) {
@@ -97,9 +110,12 @@ public:
                 f(WallContact{0, -1, cfg_.shell_material, WallKind::shell, p, n,
                               radius - (R_ - rho), wall_velocity(p)});
             }
-            if (lifters && n_lifters() > 0) {
+            if (lifters.mode == LifterLookup::Mode::all && n_lifters() > 0) {
                 lifter_contacts(centre, radius, rotation, omega, &sink<F>,
                                 const_cast<void*>(static_cast<const void*>(&f)));
+            } else if (lifters.mode == LifterLookup::Mode::listed) {
+                listed_lifter_contacts(centre, radius, rotation, omega, lifters.runs, &sink<F>,
+                                       const_cast<void*>(static_cast<const void*>(&f)));
             }
         }
         if (centre.z() < radius) {
@@ -129,6 +145,13 @@ public:
     /// lifters is false; near the axis it is true.
     bool lifter_reachable(const Vec3& centre, Real radius, Real reach, Real rotation,
                           Real window) const;
+    /// Appends to `runs` the lifter triangles that a ball of `radius` whose centre is within
+    /// `reach` of `centre` can touch at any rotation within `window` [rad] of `rotation`: for each
+    /// such lifter k, ascending, the run {k, n, t_1 < ... < t_n} of its local triangles (none for
+    /// a lifter out of reach). for_each_contact with LifterLookup::listed(runs) then finds the
+    /// same contacts as the sector lookup, for any such centre and rotation, bit for bit.
+    void lifter_candidates(const Vec3& centre, Real radius, Real reach, Real rotation, Real window,
+                           std::vector<int>& runs) const;
 
     int n_slots() const noexcept { return static_slot_base() + statics_.n_slots(); }
     int n_facets() const noexcept { return static_facet_base() + statics_.n_facets(); }
@@ -173,6 +196,16 @@ private:
     }
     void lifter_contacts(const Vec3& centre, Real radius, Real rotation, Real omega, Sink sink,
                          void* ctx) const;
+    void listed_lifter_contacts(const Vec3& centre, Real radius, Real rotation, Real omega,
+                                std::span<const int> runs, Sink sink, void* ctx) const;
+    /// The sector lookup: on_lifter(k, centre in the reference lifter's frame, its candidate
+    /// triangles ascending) for each lifter k the ball of `radius` may touch, ascending.
+    template <class F>
+    void visit_lifter_candidates(const Vec3& centre, Real radius, Real rotation,
+                                 F&& on_lifter) const;
+    /// The contacts of lifter k (centre c in its frame) among `candidates`, to the sink.
+    void emit_lifter_contacts(int k, const Vec3& c, Real radius, Real omega,
+                              std::span<const int> candidates, Sink sink, void* ctx) const;
     /// Fills lifter_cs_ for `rotation` (lifter_contacts() does when the rotation changed).
     void update_lifter_angles(Real rotation) const;
     int static_slot_base() const noexcept {

@@ -240,10 +240,11 @@ private:
     /// the liner's revision changes.
     struct WallCandidate {
         LocalIndex ball;
-        bool lifter;
+        std::uint32_t run_begin, run_end; ///< its lifter triangles: wall_runs_[begin, end)
     };
     std::vector<WallCandidate> wall_cand_;
-    bool wall_cand_all_ = true; ///< every owned ball is a candidate (and may reach a lifter)
+    std::vector<int> wall_runs_; ///< MillLiner::lifter_candidates' runs of all candidates
+    bool wall_cand_all_ = true;  ///< every owned ball is a candidate (and may reach a lifter)
     std::uint64_t wall_cand_revision_ = 0;               ///< the liner's, when wall_cand_ was made
     Real wall_cand_rotation_ = 0, wall_cand_window_ = 0; ///< [rad]
     void find_wall_candidates();
