@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -417,6 +418,8 @@ void Engine::classify() {
 template <class Law, class Table, class WallSet>
 void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) {
     constexpr bool is_mill = std::is_same_v<WallSet, MillWalls>;
+    constexpr int B = contact::batch_size;
+    using Coef = typename Law::Coef;
     ParticleStore& p = store_;
     const Real dt = cfg_.dt;
     const bool rec = recording_;
@@ -434,8 +437,8 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
             std::fill(ledger_.lifter_contacts_now.begin(), ledger_.lifter_contacts_now.end(), 0);
         }
     }
-    const typename Law::Coef* wall_coefs =
-        class_table_ ? std::get<std::vector<typename Law::Coef>>(wall_coef_).data() : nullptr;
+    const Coef* wall_coefs =
+        class_table_ ? std::get<std::vector<Coef>>(wall_coef_).data() : nullptr;
     const std::size_t n_mat = cfg_.law.materials.size();
     const std::uint8_t* cls = class_of_.data();
     Real torque = 0;
@@ -449,6 +452,71 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
             find_wall_candidates();
         all = wall_cand_all_;
     }
+
+    // The contacts are found ball by ball and gathered into the lanes of a WallBatch; the law
+    // runs on a full batch at once (contact/batch.hpp), and the forces, torques and energies are
+    // then summed in contact order: the same sums as one contact at a time.
+    contact::WallBatch wb;
+    struct Lane {
+        std::size_t ball, record; // the ball and its wall_next_ entry
+        int facet;
+        geometry::WallKind kind;
+        Vec3 point;
+    };
+    std::array<Lane, B> lanes;
+    std::array<Coef, B> lane_coef; // without a class table: the constants per contact
+    int m = 0;
+    const auto flush = [&] {
+        if (m == 0) return;
+        bool uniform = wall_coefs != nullptr;
+        for (int q = 1; q < m && uniform; ++q) uniform = wb.coef[q] == wb.coef[0];
+        contact::evaluate_wall_batch(law, wall_coefs != nullptr ? wall_coefs : lane_coef.data(), wb,
+                                     m, uniform, dt);
+        for (int q = 0; q < m; ++q) {
+            const Lane& ln = lanes[static_cast<std::size_t>(q)];
+            const std::size_t i = ln.ball;
+            const Vec3 force(wb.f[0][q], wb.f[1][q], wb.f[2][q]);
+            const Vec3 normal(wb.n[0][q], wb.n[1][q], wb.n[2][q]);
+            const Real radius = p.radius[i];
+            const Vec3 lever = radius * normal;
+            p.force[i] += force;
+            p.torque[i] += lever.cross(force);
+            const auto kind = static_cast<std::size_t>(kind_index(ln.kind));
+            ledger_.impact[kind] += wb.d_impact[q];
+            ledger_.abrasion[kind] += wb.d_abrasion[q];
+            ledger_.spring_work += wb.d_spring[q];
+            if (rec) {
+                ledger_.rec_impact[kind] += wb.d_impact[q];
+                ledger_.rec_abrasion[kind] += wb.d_abrasion[q];
+            }
+            if (book_balls) {
+                p.e_impact[i] += wb.d_impact[q];
+                p.e_abrasion[i] += wb.d_abrasion[q];
+            }
+            if (book_facets && ln.facet >= 0) {
+                ledger_.facet_impact[static_cast<std::size_t>(ln.facet)] += wb.d_impact[q];
+                ledger_.facet_abrasion[static_cast<std::size_t>(ln.facet)] += wb.d_abrasion[q];
+            }
+            if constexpr (is_mill) {
+                if (ln.kind != geometry::WallKind::static_mesh) {
+                    // T = -sum (x_c x F_ball->wall) . z = sum (x_c x F_on_ball) . z
+                    torque += ln.point.x() * force.y() - ln.point.y() * force.x();
+                }
+                if (lifter_forces && ln.kind == geometry::WallKind::lifter) {
+                    // the force of the balls on lifter k, summed in the lab frame (x, y); it is
+                    // projected onto the lifter's frame once per step below
+                    const auto k = static_cast<std::size_t>(ws.liner.facet(ln.facet).lifter);
+                    ledger_.lifter_fn_now[k] -= force.x();
+                    ledger_.lifter_ft_now[k] -= force.y();
+                    ++ledger_.lifter_contacts_now[k];
+                }
+            }
+            max_ratio = std::max(max_ratio, wb.overlap[q] / radius);
+            wall_next_[ln.record].state = wb.state(q);
+        }
+        m = 0;
+    };
+
     const std::size_t n_visit = all ? p.n_owned : wall_cand_.size();
     std::size_t cursor = 0; // wall_prev_ is sorted by ball
     for (std::size_t u = 0; u < n_visit; ++u) {
@@ -469,50 +537,25 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
                 }
             const Vec3 lever = radius * c.normal;
             const Vec3 vb = p.velocity[i] + p.omega[i].cross(lever);
+            const Vec3 v_rel = c.wall_velocity - vb;
             // the constants of this ball class against this wall material, precomputed
-            // (classify()): the same values evaluate(Params, frame) would compute per contact
-            const contact::ContactResult r =
-                wall_coefs != nullptr
-                    ? law.evaluate(wall_coefs[std::size_t{cls[i]} * n_mat + c.material], c.normal,
-                                   c.overlap, c.wall_velocity - vb, st, dt)
-                    : law.evaluate(table(p.material[i], c.material),
-                                   contact::ContactFrame{c.normal, c.overlap, radius, p.mass[i],
-                                                         c.wall_velocity - vb},
-                                   st, dt);
-            p.force[i] += r.force;
-            p.torque[i] += lever.cross(r.force);
-            const int kind = kind_index(c.kind);
-            ledger_.impact[static_cast<std::size_t>(kind)] += r.d_impact;
-            ledger_.abrasion[static_cast<std::size_t>(kind)] += r.d_abrasion;
-            ledger_.spring_work += r.d_spring;
-            if (rec) {
-                ledger_.rec_impact[static_cast<std::size_t>(kind)] += r.d_impact;
-                ledger_.rec_abrasion[static_cast<std::size_t>(kind)] += r.d_abrasion;
+            // (classify()), or the same values computed here
+            if (wall_coefs != nullptr) {
+                wb.coef[m] = static_cast<std::int32_t>(std::size_t{cls[i]} * n_mat + c.material);
+            } else {
+                lane_coef[static_cast<std::size_t>(m)] =
+                    law.coef(table(p.material[i], c.material), radius, p.mass[i], dt);
+                wb.coef[m] = m;
             }
-            if (book_balls) {
-                p.e_impact[i] += r.d_impact;
-                p.e_abrasion[i] += r.d_abrasion;
+            for (int q = 0; q < 3; ++q) {
+                wb.n[q][m] = c.normal[q];
+                wb.v[q][m] = v_rel[q];
             }
-            if (book_facets && c.facet >= 0) {
-                ledger_.facet_impact[static_cast<std::size_t>(c.facet)] += r.d_impact;
-                ledger_.facet_abrasion[static_cast<std::size_t>(c.facet)] += r.d_abrasion;
-            }
-            if constexpr (is_mill) {
-                if (c.kind != geometry::WallKind::static_mesh) {
-                    // T = -sum (x_c x F_ball->wall) . z = sum (x_c x F_on_ball) . z
-                    torque += c.point.x() * r.force.y() - c.point.y() * r.force.x();
-                }
-                if (lifter_forces && c.kind == geometry::WallKind::lifter) {
-                    // the force of the balls on lifter k, summed in the lab frame (x, y); it is
-                    // projected onto the lifter's frame once per step below
-                    const auto k = static_cast<std::size_t>(ws.liner.facet(c.facet).lifter);
-                    ledger_.lifter_fn_now[k] -= r.force.x();
-                    ledger_.lifter_ft_now[k] -= r.force.y();
-                    ++ledger_.lifter_contacts_now[k];
-                }
-            }
-            max_ratio = std::max(max_ratio, c.overlap / radius);
+            wb.overlap[m] = c.overlap;
+            wb.set_state(m, st);
+            lanes[static_cast<std::size_t>(m)] = {i, wall_next_.size(), c.facet, c.kind, c.point};
             wall_next_.push_back({li, c.slot, st});
+            if (++m == B) flush();
         };
         if constexpr (is_mill) {
             const liner::LifterLookup lookup =
@@ -524,11 +567,6 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
         } else {
             ws.for_each_contact(x, radius, on_contact);
         }
-        // keep this ball's records in slot order: the state does not depend on query order
-        for (std::size_t q = next_begin + 1; q < wall_next_.size(); ++q)
-            for (std::size_t w = q; w > next_begin && wall_next_[w - 1].slot > wall_next_[w].slot;
-                 --w)
-                std::swap(wall_next_[w - 1], wall_next_[w]);
         // Contacts of this ball that ended this step: collision events for the spectra.
         if (spectra) {
             for (std::size_t q = prev_begin; q < prev_end; ++q) {
@@ -541,6 +579,16 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
                 }
             }
         }
+    }
+    flush();
+    // each ball's records in slot order: the state does not depend on query order
+    for (std::size_t b0 = 0; b0 < wall_next_.size();) {
+        std::size_t b1 = b0 + 1;
+        for (; b1 < wall_next_.size() && wall_next_[b1].ball == wall_next_[b0].ball; ++b1) {
+            for (std::size_t w = b1; w > b0 && wall_next_[w - 1].slot > wall_next_[w].slot; --w)
+                std::swap(wall_next_[w - 1], wall_next_[w]);
+        }
+        b0 = b1;
     }
     wall_prev_.swap(wall_next_);
     ledger_.torque_now += torque;

@@ -106,12 +106,12 @@ void check_batches(const Law& law, const std::vector<BallPairCoef<Law>>& coefs,
                     b.wa[q][i] = l.wa[q];
                     b.vb[q][i] = l.vb[q];
                     b.wb[q][i] = l.wb[q];
-                    b.xi[q][i] = l.st.spring[q];
+                    b.st.xi[q][i] = l.st.spring[q];
                 }
-                b.impact[i] = l.st.impact;
-                b.abrasion[i] = l.st.abrasion;
-                b.peak[i] = l.st.peak_force;
-                b.steps[i] = l.st.steps;
+                b.st.impact[i] = l.st.impact;
+                b.st.abrasion[i] = l.st.abrasion;
+                b.st.peak[i] = l.st.peak_force;
+                b.st.steps[i] = l.st.steps;
                 b.coef[i] = l.coef;
             }
             evaluate_batch(law, coefs.data(), b, m, uniform, dt);
@@ -123,12 +123,12 @@ void check_batches(const Law& law, const std::vector<BallPairCoef<Law>>& coefs,
                     REQUIRE(b.f[q][i] == r.force[q]);
                     REQUIRE(b.ta[q][i] == r.ta[q]);
                     REQUIRE(b.tb[q][i] == r.tb[q]);
-                    REQUIRE(b.xi[q][i] == r.st.spring[q]);
+                    REQUIRE(b.st.xi[q][i] == r.st.spring[q]);
                 }
-                REQUIRE(b.impact[i] == r.st.impact);
-                REQUIRE(b.abrasion[i] == r.st.abrasion);
-                REQUIRE(b.peak[i] == r.st.peak_force);
-                REQUIRE(b.steps[i] == l.st.steps + 1);
+                REQUIRE(b.st.impact[i] == r.st.impact);
+                REQUIRE(b.st.abrasion[i] == r.st.abrasion);
+                REQUIRE(b.st.peak[i] == r.st.peak_force);
+                REQUIRE(b.st.steps[i] == l.st.steps + 1);
                 REQUIRE(b.d_impact[i] == r.d_impact);
                 REQUIRE(b.d_abrasion[i] == r.d_abrasion);
                 REQUIRE(b.d_spring[i] == r.d_spring);
@@ -206,5 +206,79 @@ TEST_CASE("batched Hertz-Mindlin law equals the one-contact law bit for bit", "[
         const AnyLaw any = make_law(config(Model::hertz, t));
         const auto& law = std::get<1>(any).first;
         check_batches(law, coefs_of<HertzMindlinLaw>(any, dt, g), g, dt, 23 + static_cast<int>(t));
+    }
+}
+
+namespace {
+
+/// Ball-wall lanes against law.evaluate(coef, n, overlap, v, ...) one at a time: random normals,
+/// overlaps, velocities and histories (as random_lane), per-lane constants, partial batches.
+template <class Law> void check_wall_batches(const Law& law, const AnyLaw& any, Real dt) {
+    const auto& lt = std::get<std::pair<Law, PairTable<typename Law::Params>>>(any);
+    std::vector<typename Law::Coef> coefs;
+    for (const Real r : {0.00335, 0.006, 0.025})
+        coefs.push_back(law.coef(lt.second(0, 0), r, 7800 * 4.0 / 3 * pi * r * r * r, dt));
+    const auto g = geometry_of(dt);
+    std::mt19937_64 rng(31);
+    int lanes = 0, sliding = 0, sticking = 0;
+    for (int m : {1, 5, 8, 33, batch_size}) {
+        WallBatch b;
+        std::vector<Lane> in;
+        std::vector<Vec3> normal;
+        std::vector<Real> overlap;
+        for (int i = 0; i < m; ++i) {
+            const int ci = static_cast<int>(rng() % coefs.size());
+            const Lane l = random_lane(rng, g[static_cast<std::size_t>(4 * ci)], ci);
+            in.push_back(l);
+            normal.push_back(l.d.normalized());
+            overlap.push_back(g[static_cast<std::size_t>(4 * ci)].rsum - l.d.norm());
+            for (int q = 0; q < 3; ++q) {
+                b.n[q][i] = normal.back()[q];
+                b.v[q][i] = l.vb[q] - l.va[q];
+            }
+            b.overlap[i] = overlap.back();
+            b.set_state(i, l.st);
+            b.coef[i] = ci;
+        }
+        const bool uniform = m % 2 == 1; // odd m: every lane has the constants of lane 0
+        if (uniform)
+            for (int i = 1; i < m; ++i) b.coef[i] = b.coef[0];
+        evaluate_wall_batch(law, coefs.data(), b, m, uniform, dt);
+        for (int i = 0; i < m; ++i) {
+            const auto u = static_cast<std::size_t>(i);
+            const Lane& l = in[u];
+            ContactState st = l.st;
+            const ContactResult r = law.evaluate(coefs[static_cast<std::size_t>(b.coef[i])],
+                                                 normal[u], overlap[u], l.vb - l.va, st, dt);
+            INFO("m " << m << " lane " << i);
+            for (int q = 0; q < 3; ++q) {
+                REQUIRE(b.f[q][i] == r.force[q]);
+                REQUIRE(b.st.xi[q][i] == st.spring[q]);
+            }
+            REQUIRE(b.st.impact[i] == st.impact);
+            REQUIRE(b.st.abrasion[i] == st.abrasion);
+            REQUIRE(b.st.peak[i] == st.peak_force);
+            REQUIRE(b.st.steps[i] == l.st.steps + 1);
+            REQUIRE(b.d_impact[i] == r.d_impact);
+            REQUIRE(b.d_abrasion[i] == r.d_abrasion);
+            REQUIRE(b.d_spring[i] == r.d_spring);
+            sliding += r.sliding ? 1 : 0;
+            sticking += r.sliding ? 0 : 1;
+            ++lanes;
+        }
+    }
+    CHECK(lanes > 100);
+    CHECK(sliding > 0);
+    CHECK(sticking > 0);
+}
+
+} // namespace
+
+TEST_CASE("batched ball-wall contacts equal the one-contact law bit for bit", "[contact][batch]") {
+    for (const Tensile t : {Tensile::clamp, Tensile::allow}) {
+        const AnyLaw lin = make_law(config(Model::linear, t));
+        check_wall_batches(std::get<0>(lin).first, lin, 1e-5);
+        const AnyLaw hz = make_law(config(Model::hertz, t));
+        check_wall_batches(std::get<1>(hz).first, hz, 1e-6);
     }
 }

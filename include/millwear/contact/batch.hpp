@@ -41,22 +41,13 @@ ball_pair_coef(const Law& law, const typename Law::Params& params, Real r_a, Rea
 /// Lanes per batch: 64 keeps a PairBatch (about 19 KB) in the L1 cache.
 inline constexpr int batch_size = 64;
 
-/// One batch of touching ball pairs (a, b) in structure-of-arrays form. Inputs: the centre
-/// distance vector d = x_b - x_a [m] and |d|^2, the velocities [m/s] and angular velocities
-/// [rad/s] of both balls, the contact state and the index of the pair's BallPairCoef. Outputs: the
-/// force on a (b receives its negative) [N], the torques on a and b [N m], the energies of this
-/// step [J] and overlap / min radius.
-struct alignas(64) PairBatch {
-    Real dx[batch_size], dy[batch_size], dz[batch_size], d2[batch_size];
-    Real va[3][batch_size], wa[3][batch_size], vb[3][batch_size], wb[3][batch_size];
+/// The contact states of a batch's lanes (ContactState, one array per field).
+struct StateLanes {
     Real xi[3][batch_size], impact[batch_size], abrasion[batch_size], peak[batch_size];
     std::int64_t steps[batch_size];
-    std::int32_t coef[batch_size];
-    Real f[3][batch_size], ta[3][batch_size], tb[3][batch_size];
-    Real d_impact[batch_size], d_abrasion[batch_size], d_spring[batch_size], ratio[batch_size];
 
     /// The contact state of lane i, in and out.
-    [[gnu::always_inline]] ContactState state(int i) const noexcept {
+    [[gnu::always_inline]] ContactState get(int i) const noexcept {
         ContactState st;
         st.spring[0] = xi[0][i];
         st.spring[1] = xi[1][i];
@@ -67,7 +58,7 @@ struct alignas(64) PairBatch {
         st.steps = steps[i];
         return st;
     }
-    [[gnu::always_inline]] void set_state(int i, const ContactState& st) noexcept {
+    [[gnu::always_inline]] void set(int i, const ContactState& st) noexcept {
         xi[0][i] = st.spring[0];
         xi[1][i] = st.spring[1];
         xi[2][i] = st.spring[2];
@@ -76,6 +67,38 @@ struct alignas(64) PairBatch {
         peak[i] = st.peak_force;
         steps[i] = st.steps;
     }
+};
+
+/// One batch of touching ball pairs (a, b) in structure-of-arrays form. Inputs: the centre
+/// distance vector d = x_b - x_a [m] and |d|^2, the velocities [m/s] and angular velocities
+/// [rad/s] of both balls, the contact state and the index of the pair's BallPairCoef. Outputs: the
+/// force on a (b receives its negative) [N], the torques on a and b [N m], the energies of this
+/// step [J] and overlap / min radius.
+struct alignas(64) PairBatch {
+    Real dx[batch_size], dy[batch_size], dz[batch_size], d2[batch_size];
+    Real va[3][batch_size], wa[3][batch_size], vb[3][batch_size], wb[3][batch_size];
+    StateLanes st;
+    std::int32_t coef[batch_size];
+    Real f[3][batch_size], ta[3][batch_size], tb[3][batch_size];
+    Real d_impact[batch_size], d_abrasion[batch_size], d_spring[batch_size], ratio[batch_size];
+
+    [[gnu::always_inline]] ContactState state(int i) const noexcept { return st.get(i); }
+    [[gnu::always_inline]] void set_state(int i, const ContactState& s) noexcept { st.set(i, s); }
+};
+
+/// One batch of ball-wall contacts in structure-of-arrays form. Inputs: the unit normal from the
+/// ball's centre toward the wall, the overlap [m], the contact-point velocity of the wall
+/// relative to the ball [m/s], the contact state and the index of the lane's Law::Coef. Outputs:
+/// the force on the ball [N] and the energies of this step [J].
+struct alignas(64) WallBatch {
+    Real n[3][batch_size], overlap[batch_size], v[3][batch_size];
+    StateLanes st;
+    std::int32_t coef[batch_size];
+    Real f[3][batch_size];
+    Real d_impact[batch_size], d_abrasion[batch_size], d_spring[batch_size];
+
+    [[gnu::always_inline]] ContactState state(int i) const noexcept { return st.get(i); }
+    [[gnu::always_inline]] void set_state(int i, const ContactState& s) noexcept { st.set(i, s); }
 };
 
 /// Lanes [0, m) of `b` (0 < m <= batch_size; |d| < r_a + r_b): the law on each, the state updated
@@ -115,12 +138,38 @@ template <bool Uniform, class Law>
     }
 }
 
-/// evaluate_batch_impl for the built laws, compiled once per instruction set (x86-64: AVX-512,
-/// AVX2 and the baseline, chosen at load time) in src/contact/batch.cpp. `uniform`: all lanes
-/// have the same b.coef.
+/// Lanes [0, m) of `b` (0 < m <= batch_size, overlap > 0): the law on each with the constants
+/// coefs[b.coef[i]], the state updated in place; bitwise law.evaluate(coef, n, overlap, v, ...).
+/// `Uniform`: every lane has coefs[b.coef[0]] (loaded once, no gathers).
+template <bool Uniform, class Law>
+[[gnu::always_inline]] inline void evaluate_wall_batch_impl(const Law& law,
+                                                            const typename Law::Coef* coefs,
+                                                            WallBatch& b, int m, Real dt) noexcept {
+    const typename Law::Coef c0 = coefs[b.coef[0]];
+    for (int i = 0; i < m; ++i) {
+        const typename Law::Coef& c = Uniform ? c0 : coefs[b.coef[i]];
+        const Vec3 nrm(b.n[0][i], b.n[1][i], b.n[2][i]);
+        const Vec3 v(b.v[0][i], b.v[1][i], b.v[2][i]);
+        ContactState st = b.state(i);
+        const ContactResult r = law.evaluate(c, nrm, b.overlap[i], v, st, dt);
+        for (int q = 0; q < 3; ++q) b.f[q][i] = r.force[q];
+        b.set_state(i, st);
+        b.d_impact[i] = r.d_impact;
+        b.d_abrasion[i] = r.d_abrasion;
+        b.d_spring[i] = r.d_spring;
+    }
+}
+
+/// evaluate_batch_impl and evaluate_wall_batch_impl for the built laws, compiled once per
+/// instruction set (x86-64: AVX-512, AVX2 and the baseline, chosen at load time) in
+/// src/contact/batch.cpp. `uniform`: all lanes have the same b.coef.
 void evaluate_batch(const LinearLaw& law, const BallPairCoef<LinearLaw>* coefs, PairBatch& b, int m,
                     bool uniform, Real dt) noexcept;
 void evaluate_batch(const HertzMindlinLaw& law, const BallPairCoef<HertzMindlinLaw>* coefs,
                     PairBatch& b, int m, bool uniform, Real dt) noexcept;
+void evaluate_wall_batch(const LinearLaw& law, const LinearLaw::Coef* coefs, WallBatch& b, int m,
+                         bool uniform, Real dt) noexcept;
+void evaluate_wall_batch(const HertzMindlinLaw& law, const HertzMindlinLaw::Coef* coefs,
+                         WallBatch& b, int m, bool uniform, Real dt) noexcept;
 
 } // namespace mw::contact
