@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cstring>
 #include <utility>
 
 namespace mw::parallel {
@@ -9,6 +10,27 @@ namespace mw::parallel {
 namespace {
 constexpr int tag_forward = 101;
 constexpr int tag_reverse = 102;
+
+/// memcpy of one field entry: the usual sizes (a Vec3, a double, an index) with a constant size,
+/// which the compiler turns into a few moves instead of a libc call per particle and field.
+inline void copy_entry(std::byte* to, const std::byte* from, std::size_t n) noexcept {
+    switch (n) {
+    case 24:
+        std::memcpy(to, from, 24);
+        break;
+    case 8:
+        std::memcpy(to, from, 8);
+        break;
+    case 4:
+        std::memcpy(to, from, 4);
+        break;
+    case 1:
+        std::memcpy(to, from, 1);
+        break;
+    default:
+        std::memcpy(to, from, n);
+    }
+}
 } // namespace
 
 HaloPlan::HaloPlan(std::shared_ptr<const Comm> comm,
@@ -52,8 +74,8 @@ void HaloPlan::check_size(std::size_t n) const {
 void HaloPlan::forward_bytes(std::byte* data, std::size_t elem_bytes) const {
     buf_.resize(send_index_.size() * elem_bytes);
     for (std::size_t k = 0; k < send_index_.size(); ++k)
-        std::memcpy(buf_.data() + k * elem_bytes,
-                    data + static_cast<std::size_t>(send_index_[k]) * elem_bytes, elem_bytes);
+        copy_entry(buf_.data() + k * elem_bytes,
+                   data + static_cast<std::size_t>(send_index_[k]) * elem_bytes, elem_bytes);
     requests_.resize(send_peers_.size() + recv_peers_.size());
     std::size_t q = 0;
     std::byte* ghosts = data + n_owned_ * elem_bytes;
@@ -117,7 +139,7 @@ void HaloPlan::forward_where(ParticleStore& s, bool with_ghost_create) const {
     std::byte* w = buf_.data();
     for (const LocalIndex i : send_index_)
         for (const auto& f : fs) {
-            std::memcpy(w, f.data + static_cast<std::size_t>(i) * f.elem_bytes, f.elem_bytes);
+            copy_entry(w, f.data + static_cast<std::size_t>(i) * f.elem_bytes, f.elem_bytes);
             w += f.elem_bytes;
         }
     rbuf_.resize(recv_total_ * bytes);
@@ -125,7 +147,7 @@ void HaloPlan::forward_where(ParticleStore& s, bool with_ghost_create) const {
     const std::byte* r = rbuf_.data();
     for (std::size_t g = n_owned_; g < n_owned_ + recv_total_; ++g)
         for (const auto& f : fs) {
-            std::memcpy(f.data + g * f.elem_bytes, r, f.elem_bytes);
+            copy_entry(f.data + g * f.elem_bytes, r, f.elem_bytes);
             r += f.elem_bytes;
         }
 }
@@ -154,7 +176,7 @@ void HaloPlan::reverse(ParticleStore& s) const {
     std::byte* w = rbuf_.data();
     for (std::size_t g = n_owned_; g < n_owned_ + recv_total_; ++g)
         for (const auto& f : fs) {
-            std::memcpy(w, f.data + g * f.elem_bytes, f.elem_bytes);
+            copy_entry(w, f.data + g * f.elem_bytes, f.elem_bytes);
             w += f.elem_bytes;
         }
     buf_.resize(send_index_.size() * bytes);
