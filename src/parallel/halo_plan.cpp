@@ -107,12 +107,6 @@ const std::vector<std::byte>& HaloPlan::reverse_bytes(const std::byte* data,
 
 void HaloPlan::exchange_packed(const std::vector<std::byte>& out, std::vector<std::byte>& in,
                                std::size_t bytes, bool reverse) const {
-    const std::size_t q = post_packed(out, in, bytes, reverse);
-    MPI_Waitall(static_cast<int>(q), requests_.data(), MPI_STATUSES_IGNORE);
-}
-
-std::size_t HaloPlan::post_packed(const std::vector<std::byte>& out, std::vector<std::byte>& in,
-                                  std::size_t bytes, bool reverse) const {
     // forward: out holds the send list, in receives the ghost blocks; reverse: the opposite.
     const auto& to = reverse ? recv_peers_ : send_peers_;
     const auto& from = reverse ? send_peers_ : recv_peers_;
@@ -125,21 +119,14 @@ std::size_t HaloPlan::post_packed(const std::vector<std::byte>& out, std::vector
     for (const Peer& t : to)
         MPI_Isend(out.data() + t.offset * bytes, static_cast<int>(t.count * bytes), MPI_BYTE,
                   t.rank, tag, comm_->get(), &requests_[q++]);
-    return q;
+    MPI_Waitall(static_cast<int>(q), requests_.data(), MPI_STATUSES_IGNORE);
 }
 
 void HaloPlan::forward_where(ParticleStore& s, bool with_ghost_create) const {
-    forward_post(s, with_ghost_create);
-    forward_end(s);
-}
-
-void HaloPlan::forward_post(ParticleStore& s, bool with_ghost_create) const {
     if (s.n_owned != n_owned_)
         throw std::logic_error("HaloPlan::forward: store changed since the plan was built");
-    if (pending_) throw std::logic_error("HaloPlan::forward: the last forward_begin() has no end");
     // All selected fields of one particle travel together: one message per peer and call.
-    std::vector<detail::FieldBytes>& fs = pending_fields_;
-    fs.clear();
+    std::vector<detail::FieldBytes> fs;
     std::size_t bytes = 0;
     for_each_field(s, [&](const char*, auto& f, Sync sync) {
         if (sync == Sync::every_step || (with_ghost_create && sync == Sync::on_ghost_create)) {
@@ -156,24 +143,10 @@ void HaloPlan::forward_post(ParticleStore& s, bool with_ghost_create) const {
             w += f.elem_bytes;
         }
     rbuf_.resize(recv_total_ * bytes);
-    pending_requests_ = post_packed(buf_, rbuf_, bytes, false);
-    pending_bytes_ = bytes;
-    pending_ = true;
-}
-
-void HaloPlan::forward_begin(ParticleStore& s) const {
-    forward_post(s, false);
-}
-
-void HaloPlan::forward_end(ParticleStore& s) const {
-    if (!pending_) throw std::logic_error("HaloPlan::forward_end without forward_begin");
-    if (s.n_owned != n_owned_ || s.size() != n_owned_ + recv_total_)
-        throw std::logic_error("HaloPlan::forward: store changed since the plan was built");
-    MPI_Waitall(static_cast<int>(pending_requests_), requests_.data(), MPI_STATUSES_IGNORE);
-    pending_ = false;
+    exchange_packed(buf_, rbuf_, bytes, false);
     const std::byte* r = rbuf_.data();
     for (std::size_t g = n_owned_; g < n_owned_ + recv_total_; ++g)
-        for (const auto& f : pending_fields_) {
+        for (const auto& f : fs) {
             copy_entry(f.data + g * f.elem_bytes, r, f.elem_bytes);
             r += f.elem_bytes;
         }

@@ -129,8 +129,8 @@ void Engine::step() {
         rebuild();        // migrate, re-sort, new halo and lists; carries contact history
         compute_forces(); // F(n+1), dissipation and records
     } else {
-        halo_->forward_begin(store_);         // ghost positions and velocities, on their way
-        compute_forces(store_.n_owned, true); // the owned force/torque are 0 already
+        halo_->forward(store_);         // ghost positions and velocities
+        compute_forces(store_.n_owned); // the owned force/torque are 0 already
     }
 
     work_begin();
@@ -142,7 +142,7 @@ void Engine::step() {
     }
 }
 
-void Engine::compute_forces(std::size_t zero_from, bool halo_in_flight) {
+void Engine::compute_forces(std::size_t zero_from) {
     const std::size_t n = store_.size();
     work_begin();
     std::fill(store_.force.raw().data() + 3 * zero_from, store_.force.raw().data() + 3 * n, 0.0);
@@ -150,14 +150,8 @@ void Engine::compute_forces(std::size_t zero_from, bool halo_in_flight) {
     ledger_.torque_now = 0;
     std::visit(
         [&](const auto& lt) {
-            walls_.visit([&](const auto& w) { wall_contacts(lt.first, lt.second, w); });
-            if (halo_in_flight) {
-                work_end(); // waiting for the ghosts is not work
-                halo_->forward_end(store_);
-                work_begin();
-            }
             pair_forces(lt.first, lt.second);
-            walls_.visit([&](const auto& w) { apply_wall_forces(w); });
+            walls_.visit([&](const auto& w) { wall_forces(lt.first, lt.second, w); });
         },
         law_);
     work_end();
@@ -422,24 +416,34 @@ void Engine::classify() {
 }
 
 template <class Law, class Table, class WallSet>
-void Engine::wall_contacts(const Law& law, const Table& table, const WallSet& ws) {
+void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) {
     constexpr bool is_mill = std::is_same_v<WallSet, MillWalls>;
     constexpr int B = contact::batch_size;
     using Coef = typename Law::Coef;
     ParticleStore& p = store_;
     const Real dt = cfg_.dt;
-    const bool spectra = recording_ && cfg_.book.spectra;
+    const bool rec = recording_;
+    const bool book_balls = rec && cfg_.book.ball_energies;
+    const bool book_facets = rec && cfg_.book.facet_energies;
+    const bool spectra = rec && cfg_.book.spectra;
+    const bool lifter_forces = rec && ledger_.n_lifters > 0;
     Real rotation = 0, omega = 0;
     if constexpr (is_mill) {
         rotation = ws.rotation0 + ws.omega * time_;
         omega = ws.omega;
+        if (lifter_forces) {
+            std::fill(ledger_.lifter_fn_now.begin(), ledger_.lifter_fn_now.end(), 0.0);
+            std::fill(ledger_.lifter_ft_now.begin(), ledger_.lifter_ft_now.end(), 0.0);
+            std::fill(ledger_.lifter_contacts_now.begin(), ledger_.lifter_contacts_now.end(), 0);
+        }
     }
     const Coef* wall_coefs =
         class_table_ ? std::get<std::vector<Coef>>(wall_coef_).data() : nullptr;
     const std::size_t n_mat = cfg_.law.materials.size();
     const std::uint8_t* cls = class_of_.data();
+    Real torque = 0;
+    Real max_ratio = max_overlap_ratio_;
     wall_next_.clear();
-    wall_hits_.clear();
     bool all = true;
     if constexpr (is_mill) {
         // the liner changed since the rebuild (a wear step): the candidates again
@@ -450,11 +454,16 @@ void Engine::wall_contacts(const Law& law, const Table& table, const WallSet& ws
     }
 
     // The contacts are found ball by ball and gathered into the lanes of a WallBatch; the law
-    // runs on a full batch at once (contact/batch.hpp) and the results go to wall_hits_ in
-    // contact order.
+    // runs on a full batch at once (contact/batch.hpp), and the forces, torques and energies are
+    // then summed in contact order: the same sums as one contact at a time.
     contact::WallBatch wb;
-    std::array<geometry::WallContact, B> lanes;
-    std::array<std::size_t, B> lane_ball, lane_record; // the ball and its wall_next_ entry
+    struct Lane {
+        std::size_t ball, record; // the ball and its wall_next_ entry
+        int facet;
+        geometry::WallKind kind;
+        Vec3 point;
+    };
+    std::array<Lane, B> lanes;
     std::array<Coef, B> lane_coef; // without a class table: the constants per contact
     int m = 0;
     const auto flush = [&] {
@@ -464,12 +473,46 @@ void Engine::wall_contacts(const Law& law, const Table& table, const WallSet& ws
         contact::evaluate_wall_batch(law, wall_coefs != nullptr ? wall_coefs : lane_coef.data(), wb,
                                      m, uniform, dt);
         for (int q = 0; q < m; ++q) {
-            const auto u = static_cast<std::size_t>(q);
-            const geometry::WallContact& c = lanes[u];
-            wall_hits_.push_back({lane_ball[u], Vec3(wb.f[0][q], wb.f[1][q], wb.f[2][q]), c.normal,
-                                  c.point, wb.d_impact[q], wb.d_abrasion[q], wb.d_spring[q],
-                                  c.overlap, c.facet, c.kind});
-            wall_next_[lane_record[u]].state = wb.state(q);
+            const Lane& ln = lanes[static_cast<std::size_t>(q)];
+            const std::size_t i = ln.ball;
+            const Vec3 force(wb.f[0][q], wb.f[1][q], wb.f[2][q]);
+            const Vec3 normal(wb.n[0][q], wb.n[1][q], wb.n[2][q]);
+            const Real radius = p.radius[i];
+            const Vec3 lever = radius * normal;
+            p.force[i] += force;
+            p.torque[i] += lever.cross(force);
+            const auto kind = static_cast<std::size_t>(kind_index(ln.kind));
+            ledger_.impact[kind] += wb.d_impact[q];
+            ledger_.abrasion[kind] += wb.d_abrasion[q];
+            ledger_.spring_work += wb.d_spring[q];
+            if (rec) {
+                ledger_.rec_impact[kind] += wb.d_impact[q];
+                ledger_.rec_abrasion[kind] += wb.d_abrasion[q];
+            }
+            if (book_balls) {
+                p.e_impact[i] += wb.d_impact[q];
+                p.e_abrasion[i] += wb.d_abrasion[q];
+            }
+            if (book_facets && ln.facet >= 0) {
+                ledger_.facet_impact[static_cast<std::size_t>(ln.facet)] += wb.d_impact[q];
+                ledger_.facet_abrasion[static_cast<std::size_t>(ln.facet)] += wb.d_abrasion[q];
+            }
+            if constexpr (is_mill) {
+                if (ln.kind != geometry::WallKind::static_mesh) {
+                    // T = -sum (x_c x F_ball->wall) . z = sum (x_c x F_on_ball) . z
+                    torque += ln.point.x() * force.y() - ln.point.y() * force.x();
+                }
+                if (lifter_forces && ln.kind == geometry::WallKind::lifter) {
+                    // the force of the balls on lifter k, summed in the lab frame (x, y); it is
+                    // projected onto the lifter's frame once per step below
+                    const auto k = static_cast<std::size_t>(ws.liner.facet(ln.facet).lifter);
+                    ledger_.lifter_fn_now[k] -= force.x();
+                    ledger_.lifter_ft_now[k] -= force.y();
+                    ++ledger_.lifter_contacts_now[k];
+                }
+            }
+            max_ratio = std::max(max_ratio, wb.overlap[q] / radius);
+            wall_next_[ln.record].state = wb.state(q);
         }
         m = 0;
     };
@@ -510,9 +553,7 @@ void Engine::wall_contacts(const Law& law, const Table& table, const WallSet& ws
             }
             wb.overlap[m] = c.overlap;
             wb.set_state(m, st);
-            lanes[static_cast<std::size_t>(m)] = c;
-            lane_ball[static_cast<std::size_t>(m)] = i;
-            lane_record[static_cast<std::size_t>(m)] = wall_next_.size();
+            lanes[static_cast<std::size_t>(m)] = {i, wall_next_.size(), c.facet, c.kind, c.point};
             wall_next_.push_back({li, c.slot, st});
             if (++m == B) flush();
         };
@@ -550,64 +591,6 @@ void Engine::wall_contacts(const Law& law, const Table& table, const WallSet& ws
         b0 = b1;
     }
     wall_prev_.swap(wall_next_);
-}
-
-template <class WallSet> void Engine::apply_wall_forces(const WallSet& ws) {
-    constexpr bool is_mill = std::is_same_v<WallSet, MillWalls>;
-    ParticleStore& p = store_;
-    const bool rec = recording_;
-    const bool book_balls = rec && cfg_.book.ball_energies;
-    const bool book_facets = rec && cfg_.book.facet_energies;
-    const bool lifter_forces = rec && ledger_.n_lifters > 0;
-    Real rotation = 0;
-    if constexpr (is_mill) {
-        rotation = ws.rotation0 + ws.omega * time_;
-        if (lifter_forces) {
-            std::fill(ledger_.lifter_fn_now.begin(), ledger_.lifter_fn_now.end(), 0.0);
-            std::fill(ledger_.lifter_ft_now.begin(), ledger_.lifter_ft_now.end(), 0.0);
-            std::fill(ledger_.lifter_contacts_now.begin(), ledger_.lifter_contacts_now.end(), 0);
-        }
-    }
-    Real torque = 0;
-    Real max_ratio = max_overlap_ratio_;
-    for (const WallHit& h : wall_hits_) {
-        const std::size_t i = h.ball;
-        const Real radius = p.radius[i];
-        const Vec3 lever = radius * h.normal;
-        p.force[i] += h.force;
-        p.torque[i] += lever.cross(h.force);
-        const auto kind = static_cast<std::size_t>(kind_index(h.kind));
-        ledger_.impact[kind] += h.d_impact;
-        ledger_.abrasion[kind] += h.d_abrasion;
-        ledger_.spring_work += h.d_spring;
-        if (rec) {
-            ledger_.rec_impact[kind] += h.d_impact;
-            ledger_.rec_abrasion[kind] += h.d_abrasion;
-        }
-        if (book_balls) {
-            p.e_impact[i] += h.d_impact;
-            p.e_abrasion[i] += h.d_abrasion;
-        }
-        if (book_facets && h.facet >= 0) {
-            ledger_.facet_impact[static_cast<std::size_t>(h.facet)] += h.d_impact;
-            ledger_.facet_abrasion[static_cast<std::size_t>(h.facet)] += h.d_abrasion;
-        }
-        if constexpr (is_mill) {
-            if (h.kind != geometry::WallKind::static_mesh) {
-                // T = -sum (x_c x F_ball->wall) . z = sum (x_c x F_on_ball) . z
-                torque += h.point.x() * h.force.y() - h.point.y() * h.force.x();
-            }
-            if (lifter_forces && h.kind == geometry::WallKind::lifter) {
-                // the force of the balls on lifter k, summed in the lab frame (x, y); it is
-                // projected onto the lifter's frame once per step below
-                const auto k = static_cast<std::size_t>(ws.liner.facet(h.facet).lifter);
-                ledger_.lifter_fn_now[k] -= h.force.x();
-                ledger_.lifter_ft_now[k] -= h.force.y();
-                ++ledger_.lifter_contacts_now[k];
-            }
-        }
-        max_ratio = std::max(max_ratio, h.overlap / radius);
-    }
     ledger_.torque_now += torque;
     max_overlap_ratio_ = max_ratio;
     if constexpr (is_mill) {

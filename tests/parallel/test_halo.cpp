@@ -170,23 +170,6 @@ TEST_CASE("halo forward and reverse move the right fields", "[parallel][halo]") 
     }
     CHECK(bad == 0);
 
-    // forward in two halves: the owners change once more, and after forward_end (not before:
-    // forward_begin has packed the new values and posted them) the ghosts hold the new values
-    for (std::size_t i = 0; i < s.n_owned; ++i)
-        s.velocity[i] = Vec3(7, -static_cast<Real>(s.id[i]), 2);
-    plan.forward_begin(s);
-    CHECK_THROWS_AS(plan.forward_begin(s), std::logic_error); // one at a time
-    plan.forward_end(s);
-    CHECK_THROWS_AS(plan.forward_end(s), std::logic_error); // no begin pending
-    std::size_t bad_split = 0;
-    for (std::size_t g = s.n_owned; g < s.size(); ++g) {
-        const auto id = static_cast<Real>(s.id[g]);
-        if (s.position[g] != Vec3(id, 2 * id, 3 * id) || s.velocity[g] != Vec3(7, -id, 2) ||
-            s.omega[g] != Vec3(0, id, 0))
-            ++bad_split;
-    }
-    CHECK(bad_split == 0);
-
     // forward of an arbitrary per-particle field
     std::vector<int> tag(s.size(), -7);
     for (std::size_t i = 0; i < s.n_owned; ++i) tag[i] = static_cast<int>(s.id[i]) * 3 + 1;

@@ -46,11 +46,6 @@ public:
     /// Owner -> ghost copy of every every_step field (positions, velocities, spins), all fields of
     /// a particle in one message per peer.
     void forward(ParticleStore& s) const;
-    /// forward(s) in two halves, to overlap the transfer with work on the owned particles:
-    /// begin packs and posts the messages; end waits for them and fills the ghost entries. In
-    /// between the store must not change size and its ghost entries must not be read.
-    void forward_begin(ParticleStore& s) const;
-    void forward_end(ParticleStore& s) const;
     /// Ghost -> owner sum of every reverse_sum field (forces, torques, energies): owner entries
     /// gain the ghost contributions, then the ghost entries are set to zero.
     void reverse(ParticleStore& s) const;
@@ -99,11 +94,7 @@ private:
                                                 std::size_t elem_bytes) const;
     void exchange_packed(const std::vector<std::byte>& out, std::vector<std::byte>& in,
                          std::size_t bytes, bool reverse) const;
-    /// exchange_packed's first half: posts the messages, returns the number of requests.
-    std::size_t post_packed(const std::vector<std::byte>& out, std::vector<std::byte>& in,
-                            std::size_t bytes, bool reverse) const;
     void forward_where(ParticleStore& s, bool with_ghost_create) const;
-    void forward_post(ParticleStore& s, bool with_ghost_create) const;
     /// Adds the packed contributions in buf_ (`bytes` per particle, this field at byte `off`).
     template <class T>
     void add_packed(T* data, std::size_t comps, std::size_t off, std::size_t bytes) const {
@@ -134,10 +125,6 @@ private:
     std::size_t n_owned_ = 0, recv_total_ = 0, bytes_fwd_ = 0;
     mutable std::vector<std::byte> buf_, rbuf_; ///< reused pack / unpack buffers
     mutable std::vector<MPI_Request> requests_; ///< reused request array
-    /// A forward_begin() without its forward_end() yet: the fields, bytes per particle, requests.
-    mutable std::vector<detail::FieldBytes> pending_fields_;
-    mutable std::size_t pending_bytes_ = 0, pending_requests_ = 0;
-    mutable bool pending_ = false;
 };
 
 } // namespace mw::parallel

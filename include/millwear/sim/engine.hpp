@@ -165,18 +165,12 @@ private:
                       bool own_reference = true);
     /// Zeroes force and torque of the local particles [zero_from, size) (those below must be 0
     /// already: step() zeroes the owned ones as it reads them), then computes them.
-    /// `halo_in_flight`: a halo_->forward_begin() is pending; the wall contacts (owned balls
-    /// only) are computed while the ghosts arrive, and forward_end() comes before the pairs.
-    void compute_forces(std::size_t zero_from = 0, bool halo_in_flight = false);
+    void compute_forces(std::size_t zero_from = 0);
     template <class Law, class Table> void pair_forces(const Law& law, const Table& table);
     template <PairConstants Mode, class Law, class Table>
     void pair_loop(const Law& law, const Table& table);
-    /// The ball-wall contacts of this step: found, evaluated and their states kept (wall_next_
-    /// becomes wall_prev_); their forces and energies wait in wall_hits_ for apply_wall_forces(),
-    /// which sums them in contact order after the pairs (the order of one loop doing both).
     template <class Law, class Table, class WallSet>
-    void wall_contacts(const Law& law, const Table& table, const WallSet& walls);
-    template <class WallSet> void apply_wall_forces(const WallSet& walls);
+    void wall_forces(const Law& law, const Table& table, const WallSet& walls);
     void check_health();
 
     MPI_Comm comm_;
@@ -231,15 +225,6 @@ private:
         ContactState state;
     };
     std::vector<WallRecord> wall_prev_, wall_next_; ///< sorted by ball
-    /// One ball-wall contact of this step, evaluated, not yet summed (wall_contacts()).
-    struct WallHit {
-        std::size_t ball;
-        Vec3 force, normal, point; ///< on the ball [N]; toward the wall; contact point [m]
-        Real d_impact, d_abrasion, d_spring, overlap;
-        int facet;
-        geometry::WallKind kind;
-    };
-    std::vector<WallHit> wall_hits_;
     /// A wall record in rank-independent form (the ball's id, the wall's partner code).
     HistoryEntry wall_entry(const WallRecord& w) const {
         return {store_.id[static_cast<std::size_t>(w.ball)], wall_partner(w.slot), w.state};
