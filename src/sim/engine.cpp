@@ -519,9 +519,19 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
 
     const std::size_t n_visit = all ? p.n_owned : wall_cand_.size();
     std::size_t cursor = 0; // wall_prev_ is sorted by ball
+    // The candidates are scattered through the store (the balls at the walls): their data is
+    // fetched a few candidates ahead, else every candidate waits for its position.
+    constexpr std::size_t ahead = 8;
     for (std::size_t u = 0; u < n_visit; ++u) {
         const std::size_t i = all ? u : static_cast<std::size_t>(wall_cand_[u].ball);
         const auto li = static_cast<LocalIndex>(i);
+        if (!all && u + ahead < n_visit) {
+            const auto j = static_cast<std::size_t>(wall_cand_[u + ahead].ball);
+            __builtin_prefetch(p.position.raw().data() + 3 * j);
+            __builtin_prefetch(p.velocity.raw().data() + 3 * j);
+            __builtin_prefetch(p.omega.raw().data() + 3 * j);
+            __builtin_prefetch(p.radius.data() + j);
+        }
         const std::size_t prev_begin = cursor;
         while (cursor < wall_prev_.size() && wall_prev_[cursor].ball == li) ++cursor;
         const std::size_t prev_end = cursor;
