@@ -101,10 +101,13 @@ SurfaceMesh::SurfaceMesh(std::vector<Real> vertices, std::vector<Triangle> trian
     build_csr(n_patches_, patch_pairs, patch_start_, patch_tris_);
     boxes_.assign(triangles_.size(), Box{});
     patch_boxes_.assign(static_cast<std::size_t>(n_patches_), Box{});
+    planes_.assign(triangles_.size(), Plane{});
     for (int t = 0; t < nt; ++t) {
         for (int k = 0; k < 3; ++k) boxes_[t].add(vertex(triangles_[t][k]));
         patch_boxes_[patch_[t]].add(boxes_[t].lo);
         patch_boxes_[patch_[t]].add(boxes_[t].hi);
+        const Vec3 n = normal(t);
+        planes_[t] = {n, n.dot(vertex(triangles_[t][0]))};
     }
 }
 
@@ -153,8 +156,16 @@ int surface_contacts(const SurfaceMesh& mesh, std::span<const int> candidates, c
         return q < inline_capacity ? inline_hits[q] : heap_hits[q - inline_capacity];
     };
     const Real r2 = radius * radius;
+    // A triangle whose plane is farther than the radius cannot be closer: half the candidates
+    // that pass the box test are rejected here. The margin (1e-9 of the radius, 1e-12 of the
+    // coordinates) is far above the round-off of the plane distance and of the closest point, so
+    // no triangle that the exact test below would take is dropped.
+    const Real far = radius * (1 + 1e-9) + 1e-12 * centre.cwiseAbs().maxCoeff();
     for (const int t : candidates) {
         if (!mesh.triangle_box(t).touches(centre, radius)) continue;
+        const SurfaceMesh::Plane& pl = mesh.plane(t);
+        if (std::abs(pl.normal.dot(centre) - pl.offset) >= far + 1e-12 * std::abs(pl.offset))
+            continue;
         bool seen = false;
         for (std::size_t q = 0; q < n_hits && !seen; ++q) seen = hit_at(q).triangle == t;
         if (seen) continue;

@@ -149,6 +149,12 @@ TEST_CASE("sphere on a randomly triangulated plane feels exactly the analytic pl
         const Real t = step / 5000.0;
         check_at(0.25 + 0.5 * t, 0.3 + 0.37 * t, 1, 0.04, 0.035);
     }
+    // Grazing: a centre a hair inside the radius of the plane still touches it (surface_contacts'
+    // plane pre-test must not drop it), one a hair outside does not.
+    for (int q = 0; q < 500; ++q)
+        check_at(0.25 + 0.5 * unit(rng), 0.25 + 0.5 * unit(rng), q % 2 == 0 ? 1 : -1, 0.05,
+                 0.05 * (1 - 1e-10));
+    CHECK(surface_contacts(mesh, cand, T + Q * Vec3(0.5, 0.5, 0.05 * (1 + 1e-7)), 0.05, out) == 0);
     CHECK(n_checked > 9000);
     CHECK(on_vertex > 10); // the rule was exercised on vertices and edges, not only faces
     CHECK(on_edge > 10);

@@ -63,6 +63,13 @@ public:
     }
     const Box& patch_box(int p) const { return patch_boxes_[p]; }
     const Box& triangle_box(int t) const { return boxes_[t]; }
+    /// The plane of triangle t: unit normal (zero for a degenerate triangle) and offset, so that
+    /// normal . p - offset is the signed distance of p from the plane [m].
+    struct Plane {
+        Vec3 normal = Vec3::Zero();
+        Real offset = 0;
+    };
+    const Plane& plane(int t) const { return planes_[t]; }
     /// Unit normal (right-hand rule), zero for a degenerate triangle.
     Vec3 normal(int t) const;
     Real area(int t) const;
@@ -78,6 +85,7 @@ private:
     std::vector<int> vert_tri_start_, vert_tris_;
     std::vector<int> patch_, patch_start_, patch_tris_;
     std::vector<Box> boxes_, patch_boxes_;
+    std::vector<Plane> planes_;
     int n_patches_ = 0;
 };
 
