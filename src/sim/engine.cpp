@@ -835,28 +835,53 @@ void Engine::find_wall_candidates() {
     // ball at the shell moves half a skin (then the candidates are found again)
     wall_cand_rotation_ = walls_.rotation(time_);
     wall_cand_window_ = 0.5 * cfg_.skin / liner.radius();
-    std::size_t cursor = 0; // wall_prev_ is sorted by ball
-    for (std::size_t i = 0; i < n; ++i) {
-        while (cursor < wall_prev_.size() && static_cast<std::size_t>(wall_prev_[cursor].ball) < i)
-            ++cursor;
-        const bool record =
-            cursor < wall_prev_.size() && static_cast<std::size_t>(wall_prev_[cursor].ball) == i;
-        const Vec3 c(ref[3 * i], ref[3 * i + 1], ref[3 * i + 2]);
-        const Real r = store_.radius[i];
-        const Real rho = std::sqrt(c.x() * c.x() + c.y() * c.y());
-        const bool shell_zone = !(rho + h < free - r);
-        const bool ends = !(c.z() - h > r && len - c.z() - h > r);
-        if (!shell_zone && !record && !ends) continue;
-        // the lifter triangles it may touch before the candidates are found again
-        const auto run_begin = static_cast<std::uint32_t>(wall_runs_.size());
-        if (shell_zone && liner.lifter_reachable(c, r, h, wall_cand_rotation_, wall_cand_window_))
-            liner.lifter_candidates(c, r, h, wall_cand_rotation_, wall_cand_window_, wall_runs_);
-        const auto run_end = static_cast<std::uint32_t>(wall_runs_.size());
-        // in the lifters' band but out of their reach and of the shell's (between two lifters,
-        // nearer the axis than one radius off the shell): nothing to touch either; a ball with a
-        // wall record is visited all the same (its contact's end is an event)
-        if (!record && run_end == run_begin && !ends && rho + h < shell - r) continue;
-        wall_cand_.push_back({static_cast<LocalIndex>(i), run_begin, run_end});
+    // Each ball's runs are made in a scratch array and appended while they fit: the runs' array
+    // is never grown by doubling (the steps it frees raised glibc's mmap threshold and left 1-3 MB
+    // of holes in the heap of a resumed Lethabo run, docs/performance.md §5). When they do not
+    // fit, the search goes on counting, the array is made for the total and a quarter more, and
+    // the search is made again. Returns 0, or the total that did not fit.
+    std::vector<int> scratch;
+    const auto search = [&]() -> std::size_t {
+        wall_cand_.clear();
+        wall_runs_.clear();
+        bool fits = true;
+        std::size_t total = 0;
+        std::size_t cursor = 0; // wall_prev_ is sorted by ball
+        for (std::size_t i = 0; i < n; ++i) {
+            while (cursor < wall_prev_.size() &&
+                   static_cast<std::size_t>(wall_prev_[cursor].ball) < i)
+                ++cursor;
+            const bool record = cursor < wall_prev_.size() &&
+                                static_cast<std::size_t>(wall_prev_[cursor].ball) == i;
+            const Vec3 c(ref[3 * i], ref[3 * i + 1], ref[3 * i + 2]);
+            const Real r = store_.radius[i];
+            const Real rho = std::sqrt(c.x() * c.x() + c.y() * c.y());
+            const bool shell_zone = !(rho + h < free - r);
+            const bool ends = !(c.z() - h > r && len - c.z() - h > r);
+            if (!shell_zone && !record && !ends) continue;
+            // the lifter triangles it may touch before the candidates are found again
+            scratch.clear();
+            if (shell_zone &&
+                liner.lifter_reachable(c, r, h, wall_cand_rotation_, wall_cand_window_))
+                liner.lifter_candidates(c, r, h, wall_cand_rotation_, wall_cand_window_, scratch);
+            total += scratch.size();
+            fits = fits && wall_runs_.size() + scratch.size() <= wall_runs_.capacity();
+            if (!fits) continue;
+            // in the lifters' band but out of their reach and of the shell's (between two
+            // lifters, nearer the axis than one radius off the shell): nothing to touch either;
+            // a ball with a wall record is visited all the same (its contact's end is an event)
+            if (!record && scratch.empty() && !ends && rho + h < shell - r) continue;
+            const auto run_begin = static_cast<std::uint32_t>(wall_runs_.size());
+            wall_runs_.insert(wall_runs_.end(), scratch.begin(), scratch.end());
+            wall_cand_.push_back({static_cast<LocalIndex>(i), run_begin,
+                                  static_cast<std::uint32_t>(wall_runs_.size())});
+        }
+        return fits ? 0 : total;
+    };
+    if (const std::size_t need = search(); need > 0) {
+        std::vector<int>().swap(wall_runs_);
+        wall_runs_.reserve(need + need / 4);
+        search();
     }
 }
 
