@@ -113,7 +113,8 @@ void VerletList::build(const ParticleStore& s, Real skin, PairList& out, bool re
         }
     };
     // The pair arrays are the largest of a run: the first build counts before it allocates
-    // (exact size), later builds reuse the capacity and grow by 1/4 (a vector doubles).
+    // (exact size), later builds reuse the capacity and grow by 1/4 (PodArrays: in place, no
+    // copy), and the pages past a shorter list go back to the system.
     if (out.a.capacity() == 0) {
         std::size_t count = 0;
         sweep([&](LocalIndex, LocalIndex) { ++count; });
@@ -129,6 +130,8 @@ void VerletList::build(const ParticleStore& s, Real skin, PairList& out, bool re
         out.a.push_back(lo);
         out.b.push_back(hi);
     });
+    out.a.release_tail();
+    out.b.release_tail();
     std::vector<Packed>().swap(packed_); // not needed between builds
     if (!record_reference) {
         n_ref_ = 0;

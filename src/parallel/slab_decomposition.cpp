@@ -115,7 +115,7 @@ int SlabDecomposition::owner_of(Real z) const noexcept {
     return static_cast<int>(std::upper_bound(first, last, z) - first);
 }
 
-MigrationStats SlabDecomposition::migrate(ParticleStore& s, std::vector<HistoryEntry>& history,
+MigrationStats SlabDecomposition::migrate(ParticleStore& s, HistoryList& history,
                                           bool sort_history) {
     if (s.size() != s.n_owned)
         throw std::logic_error("SlabDecomposition::migrate: drop the ghosts first");

@@ -254,7 +254,7 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
     const hsize_t n_rows = f.dims("/history/ids").at(0);
     if (f.dims("/history/state").at(0) != n_rows)
         throw InputError(file, "/history/state", "not one row per row of /history/ids");
-    std::vector<HistoryEntry> hist;
+    HistoryList hist;
     {
         std::vector<std::int64_t> hid;
         std::vector<Real> hstate;

@@ -29,9 +29,10 @@ Real max_radius(const std::vector<ParticleInit>& init) {
 
 /// Resize v to n; when it must grow, to 1/8 more than n (a vector's own growth doubles: up to
 /// 2x the memory of the largest per-pair arrays).
-template <class T> void grow(std::vector<T>& v, std::size_t n) {
+template <class V> void grow(V& v, std::size_t n) {
     if (n > v.capacity()) v.reserve(n + n / 8);
     v.resize(n);
+    if constexpr (requires { v.release_tail(); }) v.release_tail();
 }
 
 } // namespace
@@ -97,10 +98,8 @@ std::size_t Engine::memory_bytes() const noexcept {
         else
             b += v.capacity() * sizeof(typename V::value_type);
     });
-    b += (pairs_.a.capacity() + pairs_.b.capacity()) * sizeof(LocalIndex);
-    b += pair_slot_.capacity() * sizeof(std::int32_t);
-    b +=
-        contacts_.capacity() * sizeof(HistoryEntry) + free_slots_.capacity() * sizeof(std::int32_t);
+    b += pairs_.a.bytes() + pairs_.b.bytes() + pair_slot_.bytes();
+    b += contacts_.bytes() + free_slots_.capacity() * sizeof(std::int32_t);
     b += class_of_.capacity() + local_of_id_.capacity() * sizeof(std::int32_t);
     b += verlet_.memory_bytes();
     b += (wall_prev_.capacity() + wall_next_.capacity()) * sizeof(WallRecord);
@@ -679,9 +678,11 @@ void Engine::rebuild() {
     check_health();
     // The live contacts leave contacts_ without a copy: freed entries dropped, wall records
     // appended in the same form.
-    std::vector<HistoryEntry> hist = std::move(contacts_);
+    HistoryList hist = std::move(contacts_);
     contacts_ = {};
-    std::erase_if(hist, [](const HistoryEntry& h) { return h.state.steps == 0; });
+    hist.erase(std::remove_if(hist.begin(), hist.end(),
+                              [](const HistoryEntry& h) { return h.state.steps == 0; }),
+               hist.end());
     // rebuild_with() leaves room for the wall records; more room only when it is short (an
     // exact reserve would copy the whole array again at the next rebuild)
     const std::size_t need = hist.size() + wall_prev_.size();
@@ -690,7 +691,7 @@ void Engine::rebuild() {
     rebuild_with(std::move(hist));
 }
 
-void Engine::rebuild_with(std::vector<HistoryEntry> hist, bool reorganise, bool own_reference) {
+void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference) {
     const std::size_t ghosts_before = store_.size() - store_.n_owned;
     resize(store_, store_.n_owned); // drop ghosts
     wall_prev_.clear();
@@ -802,17 +803,13 @@ void Engine::rebuild_with(std::vector<HistoryEntry> hist, bool reorganise, bool 
         }
     hist.resize(static_cast<std::size_t>(live));
     // Room for the contacts that begin before the next rebuild (1/8 of the live ones) and for
-    // the wall records rebuild() appends. An array of more than twice that (a restored history
-    // with its wall entries, a charge that came to rest after its contacts had grown) is copied
-    // into one of that size: the largest per-contact array no longer holds twice its contacts.
-    const std::size_t want =
-        static_cast<std::size_t>(live) + static_cast<std::size_t>(live) / 8 + 2 * wall_prev_.size();
-    if (hist.capacity() > 2 * want) {
-        std::vector<HistoryEntry> fit;
-        fit.reserve(want);
-        fit.assign(hist.begin(), hist.end());
-        hist = std::move(fit);
-    }
+    // the wall records rebuild() appends. The array is a PodArray: room is address space until a
+    // contact is written there, it grows without a copy, and the pages past the live contacts
+    // (those of a restored history's wall entries, of a landing charge's contacts that ended)
+    // go back to the system here.
+    hist.reserve(static_cast<std::size_t>(live) + static_cast<std::size_t>(live) / 8 +
+                 2 * wall_prev_.size());
+    hist.release_tail();
     contacts_ = std::move(hist);
     if (own_reference) find_wall_candidates();
 }
@@ -933,8 +930,8 @@ EnergyState Engine::energy() const {
     return {v[0], v[1], v[2], v[3], v[4]};
 }
 
-void Engine::restore(ParticleStore owned, std::vector<HistoryEntry> history, Real time,
-                     std::int64_t step, std::int64_t rebuilds, const std::vector<Real>* bounds,
+void Engine::restore(ParticleStore owned, HistoryList history, Real time, std::int64_t step,
+                     std::int64_t rebuilds, const std::vector<Real>* bounds,
                      std::vector<Real>* rebuild_positions) {
     store_ = std::move(owned);
     store_.n_owned = store_.size();

@@ -309,7 +309,7 @@ TEST_CASE("pair list order: the half-stencil sweep, pair by pair (one test per c
                 }
         CHECK(longest_row > 64);
         REQUIRE(ra.size() > 1000);
-        CHECK(pl.a == ra);
-        CHECK(pl.b == rb);
+        CHECK(std::equal(pl.a.begin(), pl.a.end(), ra.begin(), ra.end()));
+        CHECK(std::equal(pl.b.begin(), pl.b.end(), rb.begin(), rb.end()));
     }
 }

@@ -80,7 +80,8 @@ inline std::vector<std::byte> gather_bytes(const parallel::Comm& c, const std::b
     return out;
 }
 
-template <class T> std::vector<T> gather(const parallel::Comm& c, const std::vector<T>& v) {
+template <class V> auto gather(const parallel::Comm& c, const V& v) {
+    using T = typename V::value_type;
     const auto b =
         gather_bytes(c, reinterpret_cast<const std::byte*>(v.data()), v.size(), sizeof(T));
     std::vector<T> out(b.size() / sizeof(T));

@@ -66,7 +66,7 @@ TEST_CASE("halo + Verlet lists compute every pair exactly once on one rank", "[p
         ParticleStore ref = test::reference(n, cfg.box, cfg.seed);
         ParticleStore s = test::round_robin(n, cfg.box, cfg.seed, comm);
         SlabDecomposition dec(MPI_COMM_WORLD, cfg.box.z_lo, cfg.box.z_hi);
-        std::vector<HistoryEntry> hist;
+        HistoryList hist;
         dec.migrate(s, hist);
         const Real cutoff = 2 * cfg.box.r_hi + cfg.skin;
         const parallel::HaloPlan plan = dec.build_halo(s, cutoff);
@@ -139,7 +139,7 @@ TEST_CASE("halo forward and reverse move the right fields", "[parallel][halo]") 
     const std::size_t n = 500;
     ParticleStore s = test::round_robin(n, box, 21, comm);
     SlabDecomposition dec(MPI_COMM_WORLD, 0.0, 1.0);
-    std::vector<HistoryEntry> hist;
+    HistoryList hist;
     dec.migrate(s, hist);
     const parallel::HaloPlan plan = dec.build_halo(s, 0.05);
 
@@ -262,7 +262,7 @@ TEST_CASE("owned and ghost order do not depend on the initial distribution", "[p
             test::push_random(s2, static_cast<GlobalId>(k), box, seed);
     s2.n_owned = s2.size();
     SlabDecomposition dec(MPI_COMM_WORLD, 0.0, 1.0);
-    std::vector<HistoryEntry> h1, h2;
+    HistoryList h1, h2;
     dec.migrate(s1, h1);
     dec.migrate(s2, h2);
     neighbor::apply_permutation(s1, neighbor::spatial_sort(s1, 0.05));
@@ -295,7 +295,7 @@ TEST_CASE("moving balls: skin rebuilds never miss a contact on any rank count",
     ParticleStore ref = test::reference(n, box, seed);
     ParticleStore s = test::round_robin(n, box, seed, comm);
     SlabDecomposition dec(MPI_COMM_WORLD, 0.0, 1.0);
-    std::vector<HistoryEntry> hist;
+    HistoryList hist;
     const auto move = [&](ParticleStore& p, std::size_t i) {
         auto x = p.position[i];
         auto v = p.velocity[i];

@@ -16,8 +16,8 @@ namespace {
 
 /// Deterministic history of particle `id`: a ball-ball entry with id+1 and, for even ids, a wall
 /// entry. The state is a function of (owner, partner).
-std::vector<HistoryEntry> history_of(GlobalId id) {
-    std::vector<HistoryEntry> h;
+HistoryList history_of(GlobalId id) {
+    HistoryList h;
     const auto make = [id](GlobalId partner) {
         HistoryEntry e;
         e.owner = id;
@@ -83,7 +83,7 @@ TEST_CASE("migrate preserves every particle, field and history entry", "[paralle
         if (ref.id[i] % 50 == 0)
             ref.velocity[i] = Vec3(0.1, 0.0, 12.0 + 0.01 * static_cast<Real>(ref.id[i]));
 
-    std::vector<HistoryEntry> hist, ref_hist;
+    HistoryList hist, ref_hist;
     for (std::size_t i = 0; i < s.n_owned; ++i)
         for (const auto& e : history_of(s.id[i])) hist.push_back(e);
     for (std::size_t i = 0; i < n; ++i)
@@ -166,7 +166,7 @@ TEST_CASE("a particle jumps over several slabs in one migrate", "[parallel][migr
     push_particle(s, 100 + comm.rank(), 0, 0.01, 1.0, Vec3(0, 0, comm.rank() % 2 == 0 ? -5.0 : 7.0),
                   Vec3::Zero(), Vec3::Zero());
     s.n_owned = 2;
-    std::vector<HistoryEntry> hist(1);
+    HistoryList hist(1);
     hist[0].owner = comm.rank();
     hist[0].partner = wall_partner(comm.rank());
     hist[0].state.steps = 42 + comm.rank();
@@ -192,7 +192,7 @@ TEST_CASE("migrate refuses ghosts and non-finite positions", "[parallel][migrate
     SlabDecomposition dec(MPI_COMM_WORLD, 0.0, 1.0);
     ParticleStore s;
     push_particle(s, 0, 0, 0.01, 1.0, Vec3(0, 0, 0.5), Vec3::Zero(), Vec3::Zero());
-    std::vector<HistoryEntry> hist;
+    HistoryList hist;
     s.n_owned = 0; // one "ghost"
     CHECK_THROWS_AS(dec.migrate(s, hist), std::logic_error);
     // A lost ball on rank 0 only: every rank throws (none is left waiting in a collective).

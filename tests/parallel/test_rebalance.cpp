@@ -54,7 +54,7 @@ TEST_CASE("rebalance evens out a strongly skewed charge", "[parallel][rebalance]
     const Real length = 2.0, tol = 0.05, t_min = 1e-5;
     SlabDecomposition dec(MPI_COMM_WORLD, 0.0, length);
     ParticleStore s = skewed(comm, 4000, length);
-    std::vector<HistoryEntry> hist;
+    HistoryList hist;
     dec.migrate(s, hist);
     const auto before = cost_per_rank(comm, s);
     const Real mean = std::accumulate(before.begin(), before.end(), Real(0)) / comm.size();
@@ -86,7 +86,7 @@ TEST_CASE("rebalance honours the minimum slab thickness", "[parallel][rebalance]
     const Real t_min = 0.9 * length / comm.size(); // binding: the skewed optimum wants thin slabs
     SlabDecomposition dec(MPI_COMM_WORLD, 0.0, length);
     ParticleStore s = skewed(comm, 2000, length);
-    std::vector<HistoryEntry> hist;
+    HistoryList hist;
     dec.migrate(s, hist);
     const bool changed = dec.rebalance(z_of(s), costs(s), t_min, 0.05);
     CHECK(changed == (comm.size() > 1));
@@ -163,7 +163,7 @@ TEST_CASE("bounds restored for a restart", "[parallel][slab]") {
     const Real length = 2.0;
     SlabDecomposition dec(MPI_COMM_WORLD, 0.0, length);
     ParticleStore s = skewed(comm, 1000, length);
-    std::vector<HistoryEntry> hist;
+    HistoryList hist;
     dec.rebalance(z_of(s), costs(s), 1e-5, 0.05);
     SlabDecomposition resumed(MPI_COMM_WORLD, 0.0, length);
     resumed.set_bounds(dec.bounds());

@@ -212,7 +212,8 @@ TEST_CASE("a restored engine keeps room for its contacts, not the capacity it wa
     cfg.z_max = a;
     sim::Engine eng(MPI_COMM_WORLD, cfg, sim::Walls(box_walls(a, a, a)), init);
     eng.run(1000); // the lattice falls and touches
-    std::vector<HistoryEntry> hist = eng.history();
+    const std::vector<HistoryEntry> all = eng.history();
+    HistoryList hist(all.begin(), all.end());
     const std::size_t live = eng.decomposition().comm().sum(static_cast<std::int64_t>(hist.size()));
     REQUIRE(live > 100);
     const std::size_t before = eng.memory_bytes();
@@ -221,7 +222,7 @@ TEST_CASE("a restored engine keeps room for its contacts, not the capacity it wa
         resize(s, s.n_owned);
         return s;
     }();
-    const std::vector<HistoryEntry> expected = hist;
+    const std::vector<HistoryEntry> expected = all;
     hist.reserve(50 * hist.size() + 1000);
     eng.restore(owned, std::move(hist), eng.time(), eng.step_count(), eng.rebuilds(), nullptr,
                 nullptr);

@@ -1,6 +1,7 @@
 #pragma once
 /// \file
 /// Half Verlet pair lists with a skin, under the pair rule of docs/parallel.md.
+#include "millwear/core/pod_array.hpp"
 #include "millwear/core/types.hpp"
 #include "millwear/neighbor/cell_list.hpp"
 #include "millwear/particles/store.hpp"
@@ -16,7 +17,8 @@ namespace mw::neighbor {
 /// |x_a - x_b| < r_a + r_b + skin. Ghost-ghost pairs never appear. The order is cell-major (z-major
 /// cells, then index within a cell): deterministic for a given store order.
 struct PairList {
-    std::vector<LocalIndex> a, b;
+    PodArray<LocalIndex> a, b; ///< the largest arrays of a run: grown without a copy
+
     std::size_t size() const noexcept { return a.size(); }
     void clear() noexcept {
         a.clear();

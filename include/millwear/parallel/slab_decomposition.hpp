@@ -50,8 +50,7 @@ public:
     /// as the engine) holds the entries that stayed in their order, then the arrivals in rank
     /// order. A history entry whose owner is not an owned particle here stays here.
     /// Collective. Throws RunFailure for a non-finite position.
-    MigrationStats migrate(ParticleStore& store, std::vector<HistoryEntry>& history,
-                           bool sort_history = true);
+    MigrationStats migrate(ParticleStore& store, HistoryList& history, bool sort_history = true);
 
     /// Drops existing ghosts, then appends as ghosts copies of every owned particle within
     /// `cutoff` [m] (distance in z to the slab, <= cutoff) of another rank's slab (every such rank,

@@ -2,6 +2,7 @@
 /// \file
 /// Structure-of-arrays particle storage. Owned particles occupy [0, n_owned), ghosts follow.
 /// The store knows nothing about MPI; `parallel` moves fields according to their Sync policy.
+#include "millwear/core/pod_array.hpp"
 #include "millwear/core/types.hpp"
 
 #include <cstddef>
@@ -115,5 +116,9 @@ struct HistoryEntry {
     GlobalId partner = 0;
     ContactState state;
 };
+
+/// The contact history as it moves through a rebuild, a restore and the engine's live contacts:
+/// a PodArray, so that it grows without a copy while a charge lands (docs/performance.md §5).
+using HistoryList = PodArray<HistoryEntry>;
 
 } // namespace mw

@@ -141,8 +141,8 @@ public:
     /// checkpoint read straight into the engine's arrays). `rebuild_positions` is swapped with the
     /// store's positions for the build (no copy): its content is unspecified afterwards.
     /// Collective.
-    void restore(ParticleStore owned, std::vector<HistoryEntry> history, Real time,
-                 std::int64_t step, std::int64_t rebuilds, const std::vector<Real>* bounds,
+    void restore(ParticleStore owned, HistoryList history, Real time, std::int64_t step,
+                 std::int64_t rebuilds, const std::vector<Real>* bounds,
                  std::vector<Real>* rebuild_positions);
 
     /// A flag (set from a signal handler) that stops the run: step() folds it into the rebuild
@@ -161,8 +161,7 @@ private:
     /// `reorganise`: rebalance and spatially sort when due (off when restoring a checkpoint).
     /// `own_reference`: the Verlet list copies its reference positions (false: restore() hands
     /// them over afterwards, and finds the wall candidates then).
-    void rebuild_with(std::vector<HistoryEntry> hist, bool reorganise = true,
-                      bool own_reference = true);
+    void rebuild_with(HistoryList hist, bool reorganise = true, bool own_reference = true);
     /// Zeroes force and torque of the local particles [zero_from, size) (those below must be 0
     /// already: step() zeroes the owned ones as it reads them), then computes them.
     void compute_forces(std::size_t zero_from = 0);
@@ -184,12 +183,12 @@ private:
     neighbor::PairList pairs_;
     /// Aligned with pairs_: the index in contacts_ of the pair's live contact, -1 while the two
     /// balls do not touch (about half of the listed pairs), which then cost no state at all.
-    std::vector<std::int32_t> pair_slot_;
+    PodArray<std::int32_t> pair_slot_;
     /// Live ball-ball contacts in rank-independent form (owner = smaller id): this is the history
     /// that migrate() moves at a rebuild, so a rebuild copies no contact state. A contact that
     /// ends leaves its entry to free_slots_ for the next one; a rebuild compacts the array into
     /// pair order.
-    std::vector<HistoryEntry> contacts_;
+    HistoryList contacts_;
     std::vector<std::int32_t> free_slots_;
 
     /// Ball classes: distinct (radius, mass, material); a charge has a few (its size classes),
