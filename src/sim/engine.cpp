@@ -264,7 +264,7 @@ void Engine::pair_loop(const Law& law, const Table& table) {
                 t[3 * a + q] += bt.ta[q][i];
                 t[3 * b + q] += bt.tb[q][i];
             }
-            contacts_[static_cast<std::size_t>(lane_slot[i])].state = bt.state(i);
+            contacts_[static_cast<std::size_t>(lane_slot[i])] = bt.state(i);
             d_imp += bt.d_impact[i];
             d_abr += bt.d_abrasion[i];
             d_spr += bt.d_spring[i];
@@ -282,11 +282,9 @@ void Engine::pair_loop(const Law& law, const Table& table) {
 
     // A collision event starts or ends (the rare case): book it and give or take the slot.
     const auto event = [&](std::size_t k) {
-        const auto a = static_cast<std::size_t>(pa[k]);
-        const auto b = static_cast<std::size_t>(pb[k]);
         if (slot[k] >= 0) { // ended
             const auto s = static_cast<std::size_t>(slot[k]);
-            ContactState& st = contacts_[s].state;
+            ContactState& st = contacts_[s];
             if (spectra) {
                 ledger_.spectrum_ball_ball.add(st.impact);
                 ++ledger_.events_ball_ball;
@@ -296,16 +294,14 @@ void Engine::pair_loop(const Law& law, const Table& table) {
             slot[k] = -1;
             return;
         }
-        // a new contact: (owner, partner) = (id a, id b), id[a] < id[b]
+        // a new contact (its ids are the pair's: id[a] < id[b])
         std::int32_t s;
         if (free_slots_.empty()) {
             s = static_cast<std::int32_t>(contacts_.size());
-            contacts_.push_back({p.id[a], p.id[b], ContactState{}});
+            contacts_.push_back(ContactState{});
         } else {
             s = free_slots_.back();
             free_slots_.pop_back();
-            contacts_[static_cast<std::size_t>(s)].owner = p.id[a];
-            contacts_[static_cast<std::size_t>(s)].partner = p.id[b];
         }
         slot[k] = s;
     };
@@ -338,7 +334,7 @@ void Engine::pair_loop(const Law& law, const Table& table) {
                 bt.wb[q][i] = w[3 * b + q];
             }
             const std::int32_t s = slot[kk];
-            bt.set_state(i, contacts_[static_cast<std::size_t>(s)].state);
+            bt.set_state(i, contacts_[static_cast<std::size_t>(s)]);
             lane_a[i] = pa[kk];
             lane_b[i] = pb[kk];
             lane_slot[i] = s;
@@ -676,10 +672,27 @@ void Engine::check_health() {
 
 void Engine::rebuild() {
     check_health();
-    // The live contacts leave contacts_ without a copy: freed entries dropped, wall records
-    // appended in the same form.
-    HistoryList hist = std::move(contacts_);
-    contacts_ = {};
+    // The live contacts leave contacts_ without a copy: its entries are widened in place into
+    // history entries with their pair's ids (a mapped array grows without a copy), the freed
+    // ones (steps == 0, no pair) dropped, the wall records appended in the same form.
+    HistoryList hist;
+    {
+        PodArray<std::int32_t> pair_of; // the pair of each entry (-1: a freed entry)
+        pair_of.resize(contacts_.size(), -1);
+        for (std::size_t k = 0; k < pairs_.size(); ++k)
+            if (pair_slot_[k] >= 0)
+                pair_of[static_cast<std::size_t>(pair_slot_[k])] = static_cast<std::int32_t>(k);
+        const std::vector<GlobalId>& id = store_.id;
+        hist = std::move(contacts_).widen_into<HistoryEntry>(
+            [&](std::size_t e, const ContactState& st) {
+                const std::int32_t k = pair_of[e];
+                if (k < 0) return HistoryEntry{}; // steps == 0: dropped below
+                const auto uk = static_cast<std::size_t>(k);
+                return HistoryEntry{id[static_cast<std::size_t>(pairs_.a[uk])],
+                                    id[static_cast<std::size_t>(pairs_.b[uk])], st};
+            });
+        contacts_ = {};
+    }
     hist.erase(std::remove_if(hist.begin(), hist.end(),
                               [](const HistoryEntry& h) { return h.state.steps == 0; }),
                hist.end());
@@ -809,8 +822,9 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
     // go back to the system here.
     hist.reserve(static_cast<std::size_t>(live) + static_cast<std::size_t>(live) / 8 +
                  2 * wall_prev_.size());
-    hist.release_tail();
-    contacts_ = std::move(hist);
+    contacts_ = std::move(hist).narrow_into<ContactState>(
+        [](std::size_t, const HistoryEntry& h) { return h.state; });
+    contacts_.release_tail();
     if (own_reference) find_wall_candidates();
 }
 

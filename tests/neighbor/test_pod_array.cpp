@@ -8,6 +8,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cstdint>
 #include <fstream>
 #include <string>
@@ -90,6 +91,50 @@ TEST_CASE("PodArray keeps its values through every growth", "[pod_array]") {
     const PodArray<int> r(v.begin(), v.end());
     CHECK(r == PodArray<int>({4, 5, 6}));
     CHECK(PodArray<int>(7).size() == 7);
+}
+
+TEST_CASE("PodArray converts its values in place, wider and narrower", "[pod_array]") {
+    // the engine's contacts: 56-byte states widened into 72-byte history entries at a rebuild
+    // and narrowed back (small and mapped blocks)
+    for (const std::size_t n : {std::size_t{5}, std::size_t{100'000}}) {
+        PodArray<ContactState> st;
+        for (std::size_t i = 0; i < n; ++i) {
+            ContactState c;
+            c.spring[0] = static_cast<Real>(i);
+            c.spring[2] = -static_cast<Real>(i);
+            c.peak_force = 0.5 * static_cast<Real>(i);
+            c.steps = static_cast<std::int64_t>(i) + 1;
+            st.push_back(c);
+        }
+        HistoryList h =
+            std::move(st).widen_into<HistoryEntry>([](std::size_t i, const ContactState& c) {
+                return HistoryEntry{static_cast<GlobalId>(i), static_cast<GlobalId>(2 * i), c};
+            });
+        CHECK(st.empty());
+        REQUIRE(h.size() == n);
+        bool same = true;
+        for (std::size_t i = 0; i < n; ++i)
+            same = same && h[i].owner == static_cast<GlobalId>(i) &&
+                   h[i].partner == static_cast<GlobalId>(2 * i) &&
+                   h[i].state.spring[0] == static_cast<Real>(i) &&
+                   h[i].state.spring[2] == -static_cast<Real>(i) &&
+                   h[i].state.peak_force == 0.5 * static_cast<Real>(i) &&
+                   h[i].state.steps == static_cast<std::int64_t>(i) + 1;
+        CHECK(same);
+        // reorder, then narrow back: the states follow
+        std::reverse(h.begin(), h.end());
+        PodArray<ContactState> back = std::move(h).narrow_into<ContactState>(
+            [](std::size_t, const HistoryEntry& e) { return e.state; });
+        REQUIRE(back.size() == n);
+        CHECK(back.capacity() >= n);
+        for (std::size_t i = 0; i < n; ++i)
+            same = same && back[i].steps == static_cast<std::int64_t>(n - i) &&
+                   back[i].spring[2] == -static_cast<Real>(n - 1 - i);
+        CHECK(same);
+        back.release_tail();
+        back.push_back(ContactState{});
+        CHECK(back.size() == n + 1);
+    }
 }
 
 TEST_CASE("a mapped PodArray grows without a second copy and gives its tail back", "[pod_array]") {

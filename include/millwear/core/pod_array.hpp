@@ -52,6 +52,7 @@ public:
         : data_(std::exchange(o.data_, nullptr))
         , size_(std::exchange(o.size_, 0))
         , cap_(std::exchange(o.cap_, 0))
+        , block_(std::exchange(o.block_, 0))
         , mapped_(std::exchange(o.mapped_, false)) {}
     PodArray& operator=(const PodArray& o) {
         if (this != &o) assign(o.begin(), o.end());
@@ -63,6 +64,7 @@ public:
             data_ = std::exchange(o.data_, nullptr);
             size_ = std::exchange(o.size_, 0);
             cap_ = std::exchange(o.cap_, 0);
+            block_ = std::exchange(o.block_, 0);
             mapped_ = std::exchange(o.mapped_, false);
         }
         return *this;
@@ -133,14 +135,43 @@ public:
     void release_tail() noexcept {
         if (!mapped_) return;
         const std::size_t used = detail::page_ceil(size_ * sizeof(T));
-        const std::size_t all = detail::page_ceil(cap_ * sizeof(T));
-        if (all > used) ::madvise(reinterpret_cast<char*>(data_) + used, all - used, MADV_DONTNEED);
+        if (block_ > used)
+            ::madvise(reinterpret_cast<char*>(data_) + used, block_ - used, MADV_DONTNEED);
     }
     /// The bytes it holds: a mapped block's whole pages up to size() (its room is address space
     /// until values are written there, and release_tail() returns the pages of values dropped);
     /// a small block's capacity.
     std::size_t bytes() const noexcept {
-        return mapped_ ? detail::page_ceil(size_ * sizeof(T)) : cap_ * sizeof(T);
+        return mapped_ ? detail::page_ceil(size_ * sizeof(T)) : block_;
+    }
+
+    /// The values converted in place into a PodArray<U> of the same length, front to back:
+    /// value i becomes f(i, value i). For a smaller U: the block is reused, and with
+    /// release_tail() the pages the values no longer fill go back.
+    template <class U, class F> PodArray<U> narrow_into(F&& f) && {
+        static_assert(sizeof(U) <= sizeof(T) && alignof(U) <= alignof(T));
+        static_assert(std::is_trivially_copyable_v<U> && std::is_trivially_destructible_v<U>);
+        auto* out = reinterpret_cast<std::byte*>(data_);
+        for (std::size_t i = 0; i < size_; ++i) {
+            const U u = f(i, data_[i]); // read before the write: the two may overlap
+            std::memcpy(out + i * sizeof(U), &u, sizeof(U));
+        }
+        return hand_over<U>(size_);
+    }
+    /// The values converted in place into a PodArray<U> of the same length, back to front (the
+    /// block grows first: a mapped one without a copy): value i becomes f(i, value i).
+    template <class U, class F> PodArray<U> widen_into(F&& f) && {
+        static_assert(sizeof(U) >= sizeof(T) && alignof(U) >= alignof(T));
+        static_assert(std::is_trivially_copyable_v<U> && std::is_trivially_destructible_v<U>);
+        grow_bytes(size_ * sizeof(U));
+        auto* out = reinterpret_cast<std::byte*>(data_);
+        for (std::size_t i = size_; i-- > 0;) {
+            T t;
+            std::memcpy(&t, out + i * sizeof(T), sizeof(T));
+            const U u = f(i, t);
+            std::memcpy(out + i * sizeof(U), &u, sizeof(U));
+        }
+        return hand_over<U>(size_);
     }
 
     friend bool operator==(const PodArray& x, const PodArray& y) {
@@ -148,41 +179,58 @@ public:
     }
 
 private:
+    template <class> friend class PodArray;
     T* data_ = nullptr;
     std::size_t size_ = 0, cap_ = 0;
+    std::size_t block_ = 0; ///< bytes of the block (a mapping's length: whole pages)
     bool mapped_ = false;
 
-    void grow_to(std::size_t n) {
-        const std::size_t want = n * sizeof(T);
+    void grow_to(std::size_t n) { grow_bytes(n * sizeof(T)); }
+    /// A block of at least `want` bytes holding the first size_ values (and, when mapped, every
+    /// byte of the old block).
+    void grow_bytes(std::size_t want) {
+        if (want <= block_) return;
         if (want >= detail::pod_array_map_bytes) {
             const std::size_t len = detail::page_ceil(want);
             void* p;
             if (mapped_) {
-                p = ::mremap(data_, detail::page_ceil(cap_ * sizeof(T)), len, MREMAP_MAYMOVE);
+                p = ::mremap(data_, block_, len, MREMAP_MAYMOVE);
             } else {
                 p = ::mmap(nullptr, len, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1,
                            0);
-                if (p != MAP_FAILED && size_ > 0) std::memcpy(p, data_, size_ * sizeof(T));
+                if (p != MAP_FAILED && block_ > 0) std::memcpy(p, data_, block_);
                 if (p != MAP_FAILED) std::free(data_);
             }
             if (p == MAP_FAILED) throw std::bad_alloc();
             data_ = static_cast<T*>(p);
-            cap_ = len / sizeof(T);
+            block_ = len;
             mapped_ = true;
-            return;
+        } else {
+            void* p = std::realloc(static_cast<void*>(data_), want);
+            if (p == nullptr) throw std::bad_alloc();
+            data_ = static_cast<T*>(p);
+            block_ = want;
         }
-        void* p = std::realloc(static_cast<void*>(data_), want);
-        if (p == nullptr) throw std::bad_alloc();
-        data_ = static_cast<T*>(p);
-        cap_ = n;
+        cap_ = block_ / sizeof(T);
+    }
+    /// The block, taken over by a PodArray<U> of n values (no bytes move).
+    template <class U> PodArray<U> hand_over(std::size_t n) noexcept {
+        PodArray<U> u;
+        u.data_ = reinterpret_cast<U*>(std::exchange(data_, nullptr));
+        u.block_ = std::exchange(block_, 0);
+        u.cap_ = u.block_ / sizeof(U);
+        u.size_ = n;
+        u.mapped_ = std::exchange(mapped_, false);
+        size_ = cap_ = 0;
+        return u;
     }
     void free_block() noexcept {
         if (mapped_)
-            ::munmap(data_, detail::page_ceil(cap_ * sizeof(T)));
+            ::munmap(data_, block_);
         else
             std::free(data_);
         data_ = nullptr;
-        size_ = cap_ = 0;
+        size_ = cap_ = block_ = 0;
         mapped_ = false;
     }
 };

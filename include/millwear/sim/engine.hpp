@@ -119,8 +119,13 @@ public:
     /// Calls `f(owner, partner, state)` for each entry of history(), in the same order, without
     /// a copy of the history (a checkpoint writes it column by column).
     template <class F> void for_each_history(F&& f) const {
-        for (const auto& c : contacts_)
-            if (c.state.steps != 0) f(c.owner, c.partner, c.state); // freed entries: steps == 0
+        // the ball-ball contacts in pair order: (owner, partner) = the pair's ids (the smaller
+        // id first, as the pair list orders them)
+        for (std::size_t k = 0; k < pairs_.size(); ++k)
+            if (const std::int32_t s = pair_slot_[k]; s >= 0)
+                f(store_.id[static_cast<std::size_t>(pairs_.a[k])],
+                  store_.id[static_cast<std::size_t>(pairs_.b[k])],
+                  contacts_[static_cast<std::size_t>(s)]);
         for (const auto& w : wall_prev_) {
             const HistoryEntry h = wall_entry(w);
             f(h.owner, h.partner, h.state);
@@ -184,11 +189,12 @@ private:
     /// Aligned with pairs_: the index in contacts_ of the pair's live contact, -1 while the two
     /// balls do not touch (about half of the listed pairs), which then cost no state at all.
     PodArray<std::int32_t> pair_slot_;
-    /// Live ball-ball contacts in rank-independent form (owner = smaller id): this is the history
-    /// that migrate() moves at a rebuild, so a rebuild copies no contact state. A contact that
-    /// ends leaves its entry to free_slots_ for the next one; a rebuild compacts the array into
-    /// pair order.
-    HistoryList contacts_;
+    /// The state of the live ball-ball contacts, in no particular order: pair_slot_ holds each
+    /// pair's entry, and the pair's ids are the contact's (so the entries carry none: 56 B, not
+    /// the 72 B of a HistoryEntry). A contact that ends leaves its entry to free_slots_ for the
+    /// next one. A rebuild widens the array in place into the history that migrate() moves
+    /// (rebuild()) and narrows it back in pair order (rebuild_with()): no second copy.
+    PodArray<ContactState> contacts_;
     std::vector<std::int32_t> free_slots_;
 
     /// Ball classes: distinct (radius, mass, material); a charge has a few (its size classes),
