@@ -12,10 +12,14 @@
 # insertion on 1 rank with --stop-after, whose stop checkpoint is then resumed. That takes long
 # (about 15 minutes at the 11-13 steps/s of docs/performance.md §6; not timed); it is made
 # once and kept in $WORK/settled/.
+# FROM_INSERTION=1: the same case from its insertion instead (no checkpoint read; STEPS default
+# 2200: the charge lands on the shell between steps 300 and 1,800 and its contacts grow from about
+# 1.5 to 2.7 per ball, the peak of a run's first revolution), rows with checkpoint "insertion".
 # usage: bench/scripts/memory_resumed.sh [RANKS...]   (default 1 2; STEPS=100)
 # writes bench/results/memory_resumed.csv and bench/results/memory_resumed.txt
 source "$(dirname "$0")/common.sh"
-STEPS=${STEPS:-100}
+FROM_INSERTION=${FROM_INSERTION:-0}
+if [ "$FROM_INSERTION" = 1 ]; then STEPS=${STEPS:-2200}; else STEPS=${STEPS:-100}; fi
 SETTLE_STEPS=${SETTLE_STEPS:-10185}
 CASE="$REPO/cases/lethabo/full3d.toml"
 CKPT="${MW_RESUMED_CKPT:-/tmp/perf-settle/full3d_settled_step10185.ckpt.h5}"
@@ -24,7 +28,9 @@ ranks_list=("$@")
 [ ${#ranks_list[@]} -eq 0 ] && ranks_list=(1 2)
 bench_build
 
-if [ ! -s "$CKPT" ]; then
+if [ "$FROM_INSERTION" = 1 ]; then
+    :
+elif [ ! -s "$CKPT" ]; then
     mkdir -p "$WORK/settled"
     CKPT="$WORK/settled/full3d_settled.ckpt.h5"
     if [ ! -s "$CKPT" ]; then
@@ -34,7 +40,15 @@ if [ ! -s "$CKPT" ]; then
         [ -s "$CKPT" ] || { echo "memory_resumed: settling wrote no $CKPT (see $WORK/settled/settle.log)" >&2; exit 1; }
     fi
 fi
-settled_step=$("$PY" -c "import h5py,sys; print(h5py.File(sys.argv[1],'r')['/meta'].attrs['step'])" "$CKPT")
+if [ "$FROM_INSERTION" = 1 ]; then
+    settled_step=0
+    resume=()
+    ckpt_name=insertion
+else
+    settled_step=$("$PY" -c "import h5py,sys; print(h5py.File(sys.argv[1],'r')['/meta'].attrs['step'])" "$CKPT")
+    resume=(--resume "$CKPT")
+    ckpt_name=$(basename "$CKPT")
+fi
 
 csv_init "$CSV" "case,checkpoint,checkpoint_step,ranks,balls,steps,wall_s,user_s_sum,peak_rss_kb_max_rank,own_balls_max_rank,peak_rss_bytes_per_own_ball_max,target_600_met"
 for r in "${ranks_list[@]}"; do
@@ -44,7 +58,7 @@ for r in "${ranks_list[@]}"; do
     t0=$(date +%s.%N)
     # each rank's own /usr/bin/time: the peak RSS of every process
     "${MPIRUN[@]}" -np "$r" sh -c 'exec /usr/bin/time -v -o "$0.${OMPI_COMM_WORLD_RANK:-0}.txt" "$@"' \
-        "$WORK/time_np$r" "$MILLWEAR" run "$CASE" --resume "$CKPT" --stop-after "$STEPS" \
+        "$WORK/time_np$r" "$MILLWEAR" run "$CASE" "${resume[@]}" --stop-after "$STEPS" \
         --set output.checkpoint_every=0 -o "$out" >"$WORK/resumed_np$r.log" 2>&1
     t1=$(date +%s.%N)
     row=$("$PY" - "$WORK/time_np$r" "$r" "${out%.h5}.ckpt.h5" <<'PYEOF'
@@ -66,19 +80,19 @@ PYEOF
 )
     IFS=, read -r balls user rss own bpb met <<<"$row"
     wall=$("$PY" -c "print('%.2f' % ($t1 - $t0))")
-    echo "$(row_prefix "$l0"),lethabo_full3d,$(basename "$CKPT"),$settled_step,$r,$balls,$STEPS,$wall,$user,$rss,$own,$bpb,$met" >>"$CSV"
+    echo "$(row_prefix "$l0"),lethabo_full3d,$ckpt_name,$settled_step,$r,$balls,$STEPS,$wall,$user,$rss,$own,$bpb,$met" >>"$CSV"
     echo "ranks $r: largest rank peak RSS $rss kB for $own own balls = $bpb B/ball (user $user s)"
 done
 "$PY" - "$CSV" >"$RESULTS/memory_resumed.txt" <<'PYEOF'
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
-print("Memory per ball of a resumed settled run (latest rows of memory_resumed.csv); target: peak RSS / own balls <= 600 B on every rank")
-print("%5s %8s %6s %14s %10s %12s %8s %7s  %s" % ("ranks", "balls", "steps", "max RSS kB", "own balls", "B/own ball", "user s", "target", "load, commit, date"))
+print("Memory per ball of the Lethabo full-length run, resumed settled or from its insertion (latest rows of memory_resumed.csv); target: peak RSS / own balls <= 600 B on every rank")
+print("%-9s %5s %8s %6s %14s %10s %12s %8s %7s  %s" % ("start", "ranks", "balls", "steps", "max RSS kB", "own balls", "B/own ball", "user s", "target", "load, commit, date"))
 last = {}
 for r in rows:
-    last[int(r["ranks"])] = r
-for n, r in sorted(last.items()):
-    print("%5d %8s %6s %14s %10s %12s %8s %7s  %s/%s, %s, %s" % (n, r["balls"], r["steps"], r["peak_rss_kb_max_rank"], r["own_balls_max_rank"],
+    last[("insertion" if r["checkpoint"] == "insertion" else "resumed", int(r["ranks"]))] = r
+for (start, n), r in sorted(last.items(), key=lambda kv: (kv[0][0] != "resumed", kv[0][1])):
+    print("%-9s %5d %8s %6s %14s %10s %12s %8s %7s  %s/%s, %s, %s" % (start, n, r["balls"], r["steps"], r["peak_rss_kb_max_rank"], r["own_balls_max_rank"],
           r["peak_rss_bytes_per_own_ball_max"], r["user_s_sum"], "met" if r["target_600_met"] == "yes" else "NOT met",
           r["loadavg_1m_before"], r["loadavg_1m_after"], r["commit"], r["date_utc"]))
 PYEOF
