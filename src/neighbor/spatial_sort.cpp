@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -41,11 +42,32 @@ std::vector<std::size_t> spatial_sort(const ParticleStore& s, Real cell_size) {
         std::sort(perm.begin(), perm.end(),
                   [&key](std::size_t a, std::size_t b) { return key[a] < key[b]; });
     };
-    // The cells packed into one 64-bit code when they fit in 21 bits per axis (the cell of the
-    // largest coordinate is the largest: 16 bytes a particle instead of 32, the largest
-    // temporary of a sort with the permutation itself), else three numbers: the same order.
+    // One 64-bit key when the three cells and the id fit in 64 bits (each axis and the id in
+    // the bits its largest value needs: a charge of 1e5-1e6 balls needs 30-40): 16 bytes a
+    // particle with the permutation itself, the largest temporary of a sort. Else the cells
+    // packed into one code when they fit in 21 bits per axis (the cell of the largest coordinate
+    // is the largest) beside the id (24 bytes), else three numbers and the id. The same order.
+    const std::uint64_t c_max[3] = {static_cast<std::uint64_t>(cell(hi[0], 0)),
+                                    static_cast<std::uint64_t>(cell(hi[1], 1)),
+                                    static_cast<std::uint64_t>(cell(hi[2], 2))};
+    GlobalId id_min = s.id[0], id_max = s.id[0];
+    for (std::size_t i = 0; i < n; ++i) {
+        id_min = std::min(id_min, s.id[i]);
+        id_max = std::max(id_max, s.id[i]);
+    }
+    const int bx = std::bit_width(c_max[0]), by = std::bit_width(c_max[1]),
+              bz = std::bit_width(c_max[2]);
+    const int bid = id_min >= 0 ? std::bit_width(static_cast<std::uint64_t>(id_max)) : 64;
     constexpr std::int64_t kBits = 21, kLimit = std::int64_t{1} << kBits;
-    if (cell(hi[0], 0) < kLimit && cell(hi[1], 1) < kLimit && cell(hi[2], 2) < kLimit) {
+    if (bx + by + bz + bid <= 64) {
+        sort_by([&](std::size_t i) {
+            const auto x = s.position[i];
+            const auto cz = static_cast<std::uint64_t>(cell(x.z(), 2)),
+                       cy = static_cast<std::uint64_t>(cell(x.y(), 1)),
+                       cx = static_cast<std::uint64_t>(cell(x.x(), 0));
+            return (((((cz << by) | cy) << bx) | cx) << bid) | static_cast<std::uint64_t>(s.id[i]);
+        });
+    } else if (cell(hi[0], 0) < kLimit && cell(hi[1], 1) < kLimit && cell(hi[2], 2) < kLimit) {
         sort_by([&](std::size_t i) {
             const auto x = s.position[i];
             return std::pair{(static_cast<std::uint64_t>(cell(x.z(), 2)) << (2 * kBits)) |

@@ -824,7 +824,7 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
                  2 * wall_prev_.size());
     contacts_ = std::move(hist).narrow_into<ContactState>(
         [](std::size_t, const HistoryEntry& h) { return h.state; });
-    contacts_.release_tail();
+    // (its pages past the narrowed states stay: the next rebuild widens into them again)
     if (own_reference) find_wall_candidates();
 }
 

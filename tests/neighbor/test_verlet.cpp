@@ -10,6 +10,7 @@
 #include <iostream>
 #include <numeric>
 #include <random>
+#include <tuple>
 #include <utility>
 
 using namespace mw;
@@ -157,6 +158,39 @@ TEST_CASE("exceeded_half_skin triggers exactly past skin/2", "[neighbor][verlet]
     s.position[2] = Vec3(2, 0.25, 0.5);
     s.n_owned = 2; // the owned set changed: rebuild
     CHECK(vl.exceeded_half_skin(s));
+}
+
+TEST_CASE("spatial sort: every key form gives the order of (z, y, x cell, id)",
+          "[neighbor][sort]") {
+    // one 64-bit key (small ids and cells), the cells' code beside the id (ids near 2^60), three
+    // cells and the id (a particle a million metres away and ids near 2^60), and one key with a
+    // large cell range (the far particle, small ids): each against a plain sort of the tuples
+    const Real h = 0.025;
+    for (int form = 0; form < 4; ++form) {
+        ParticleStore s = random_store(2000, 0, 0.3, 0.005, 0.01, 11 + form);
+        std::mt19937_64 rng(3 + static_cast<unsigned>(form));
+        std::vector<std::size_t> order(s.n_owned);
+        std::iota(order.begin(), order.end(), std::size_t{0});
+        std::shuffle(order.begin(), order.end(), rng);
+        for (std::size_t i = 0; i < s.n_owned; ++i) // ids unique, not in store order
+            s.id[i] = static_cast<GlobalId>(order[i]) +
+                      (form == 1 || form == 2 ? (GlobalId{1} << 60) : 0);
+        if (form >= 2) s.position[7] = Vec3(0.1, 0.2, 1.0e6);
+        Real lo[3];
+        for (int c = 0; c < 3; ++c) lo[c] = s.position[0][c];
+        for (std::size_t i = 0; i < s.n_owned; ++i)
+            for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], s.position[i][c]);
+        const auto cell = [&](std::size_t i, int c) {
+            return static_cast<std::int64_t>(std::floor((s.position[i][c] - lo[c]) / h));
+        };
+        std::vector<std::size_t> ref(s.n_owned);
+        std::iota(ref.begin(), ref.end(), std::size_t{0});
+        std::sort(ref.begin(), ref.end(), [&](std::size_t a, std::size_t b) {
+            return std::tuple{cell(a, 2), cell(a, 1), cell(a, 0), s.id[a]} <
+                   std::tuple{cell(b, 2), cell(b, 1), cell(b, 0), s.id[b]};
+        });
+        CHECK(neighbor::spatial_sort(s, h) == ref);
+    }
 }
 
 TEST_CASE("spatial sort is a permutation that keeps all fields together", "[neighbor][sort]") {
