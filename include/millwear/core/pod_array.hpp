@@ -46,7 +46,7 @@ public:
     PodArray() noexcept = default;
     explicit PodArray(std::size_t n) { resize(n); }
     PodArray(std::initializer_list<T> v) { assign(v.begin(), v.end()); }
-    template <class It> PodArray(It first, It last) { assign(first, last); }
+    template <std::input_iterator It> PodArray(It first, It last) { assign(first, last); }
     PodArray(const PodArray& o) { assign(o.begin(), o.end()); }
     PodArray(PodArray&& o) noexcept
         : data_(std::exchange(o.data_, nullptr))
@@ -71,7 +71,7 @@ public:
     }
     ~PodArray() { free_block(); }
 
-    template <class It> void assign(It first, It last) {
+    template <std::input_iterator It> void assign(It first, It last) {
         const auto n = static_cast<std::size_t>(std::distance(first, last));
         size_ = 0;
         reserve(n);
