@@ -690,8 +690,7 @@ void Engine::rebuild() {
                 const auto uk = static_cast<std::size_t>(k);
                 return HistoryEntry{id[static_cast<std::size_t>(pairs_.a[uk])],
                                     id[static_cast<std::size_t>(pairs_.b[uk])], st};
-            });
-        contacts_ = {};
+            }); // contacts_ is empty now: its block is hist's
     }
     hist.erase(std::remove_if(hist.begin(), hist.end(),
                               [](const HistoryEntry& h) { return h.state.steps == 0; }),
@@ -817,14 +816,13 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
     hist.resize(static_cast<std::size_t>(live));
     // Room for the contacts that begin before the next rebuild (1/8 of the live ones) and for
     // the wall records rebuild() appends. The array is a PodArray: room is address space until a
-    // contact is written there, it grows without a copy, and the pages past the live contacts
-    // (those of a restored history's wall entries, of a landing charge's contacts that ended)
-    // go back to the system here.
+    // contact is written there, and it grows without a copy. Its pages past the narrowed states
+    // stay mapped: the next rebuild widens into them again (given back, every rebuild faulted
+    // them in anew: 5 % of a Lethabo step, docs/performance.md §5).
     hist.reserve(static_cast<std::size_t>(live) + static_cast<std::size_t>(live) / 8 +
                  2 * wall_prev_.size());
     contacts_ = std::move(hist).narrow_into<ContactState>(
         [](std::size_t, const HistoryEntry& h) { return h.state; });
-    // (its pages past the narrowed states stay: the next rebuild widens into them again)
     if (own_reference) find_wall_candidates();
 }
 
