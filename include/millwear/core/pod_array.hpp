@@ -115,11 +115,12 @@ public:
         size_ = n;
     }
     void resize(std::size_t n, const T& v) {
+        const T copy = v; // v may live in this array
         reserve(n);
-        for (std::size_t i = size_; i < n; ++i) new (data_ + i) T(v);
+        for (std::size_t i = size_; i < n; ++i) new (data_ + i) T(copy);
         size_ = n;
     }
-    /// Drops [first, end()).
+    /// Drops [first, last); the values after it keep their order.
     void erase(T* first, T* last) noexcept {
         if (last == end()) {
             size_ = static_cast<std::size_t>(first - data_);
