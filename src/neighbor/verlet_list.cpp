@@ -112,21 +112,10 @@ void VerletList::build(const ParticleStore& s, Real skin, PairList& out, bool re
                 }
         }
     };
-    // The pair arrays are the largest of a run: the first build counts before it allocates
-    // (exact size), later builds reuse the capacity and grow by 1/4 (PodArrays: in place, no
-    // copy), and the pages past a shorter list go back to the system.
-    if (out.a.capacity() == 0) {
-        std::size_t count = 0;
-        sweep([&](LocalIndex, LocalIndex) { ++count; });
-        out.a.reserve(count + count / 16);
-        out.b.reserve(count + count / 16);
-    }
+    // The pair arrays are the largest of a run. They are PodArrays: they grow in place without a
+    // copy, their room is address space until written (so no count pass before the first build
+    // and no growth policy here), and the pages past a shorter list go back to the system.
     sweep([&](LocalIndex lo, LocalIndex hi) {
-        if (out.a.size() == out.a.capacity()) {
-            const std::size_t cap = out.a.size() + out.a.size() / 4 + 1024;
-            out.a.reserve(cap);
-            out.b.reserve(cap);
-        }
         out.a.push_back(lo);
         out.b.push_back(hi);
     });

@@ -27,14 +27,6 @@ Real max_radius(const std::vector<ParticleInit>& init) {
     return r;
 }
 
-/// Resize v to n; when it must grow, to 1/8 more than n (a vector's own growth doubles: up to
-/// 2x the memory of the largest per-pair arrays).
-template <class V> void grow(V& v, std::size_t n) {
-    if (n > v.capacity()) v.reserve(n + n / 8);
-    v.resize(n);
-    if constexpr (requires { v.release_tail(); }) v.release_tail();
-}
-
 } // namespace
 
 Engine::Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<ParticleInit>& init,
@@ -787,7 +779,8 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
             entry[static_cast<std::size_t>(row[static_cast<std::size_t>(o) + 1]++)] =
                 static_cast<std::int32_t>(e);
     // each pair takes its entry; target[e] = the entry's place in pair order
-    grow(pair_slot_, pairs_.size());
+    pair_slot_.resize(pairs_.size()); // a PodArray: grows without a copy
+    pair_slot_.release_tail();
     std::fill(pair_slot_.begin(), pair_slot_.end(), -1);
     std::vector<std::int32_t> target(n_hist, -1);
     std::int32_t live = 0;

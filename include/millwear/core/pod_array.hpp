@@ -89,7 +89,6 @@ public:
     const T* end() const noexcept { return data_ + size_; }
     T& operator[](std::size_t i) noexcept { return data_[i]; }
     const T& operator[](std::size_t i) const noexcept { return data_[i]; }
-    T& front() noexcept { return data_[0]; }
     T& back() noexcept { return data_[size_ - 1]; }
     const T& back() const noexcept { return data_[size_ - 1]; }
 
@@ -102,7 +101,6 @@ public:
         }
         new (data_ + size_++) T(v);
     }
-    void pop_back() noexcept { --size_; }
     void clear() noexcept { size_ = 0; }
     /// Room for n values; a mapped block grows without copying its values.
     void reserve(std::size_t n) {
