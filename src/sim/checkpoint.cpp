@@ -19,7 +19,26 @@
 namespace mw::sim {
 namespace {
 
-constexpr std::int64_t format_version = 1;
+/// 2: /history/state holds 4 values per contact (xi, the event's impact energy); 1 (before
+/// 2026-12-20) held 6, the event's abrasion energy and largest normal force after them: a
+/// version-1 file still resumes (those two columns are not read: nothing uses them).
+constexpr std::int64_t format_version = 2;
+constexpr std::int64_t oldest_format_version = 1;
+constexpr const char* format_versions = "format version 1 or 2";
+
+/// The checkpoint's format version, or an error naming the file when it is not a checkpoint.
+std::int64_t checked_format_version(const output::H5File& f, const std::string& file) {
+    const std::int64_t v =
+        f.has_attr("/meta", "format_version") ? f.attr_int64("/meta", "format_version") : 0;
+    if (v < oldest_format_version || v > format_version)
+        throw InputError(file, "--resume",
+                         fmt::format("not a millwear checkpoint ({})", format_versions));
+    return v;
+}
+/// Values per contact in /history/state of a checkpoint of format version v.
+constexpr hsize_t history_state_width(std::int64_t v) {
+    return v == 1 ? 6 : 4;
+}
 
 int comm_size(MPI_Comm c) {
     int s = 1;
@@ -73,10 +92,7 @@ std::filesystem::path failure_dump_path(const std::filesystem::path& result) {
 
 CheckpointFrames checkpoint_trajectory(MPI_Comm comm, const std::filesystem::path& checkpoint) {
     const auto f = output::H5File::open_read(comm, checkpoint);
-    if (!f.has_attr("/meta", "format_version") ||
-        f.attr_int64("/meta", "format_version") != format_version)
-        throw InputError(checkpoint.string(), "--resume",
-                         "not a millwear checkpoint (format version 1)");
+    checked_format_version(f, checkpoint.string());
     CheckpointFrames out;
     if (f.has_attr("/meta", "trajectory_frames"))
         out.frames = f.attr_int64("/meta", "trajectory_frames");
@@ -124,17 +140,17 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
                                                r[2] = st.steps;
                                            });
                           });
+    constexpr int width = static_cast<int>(history_state_width(format_version));
     f.write_concat_blocks(
-        "/history/state", n_hist, 6, history_block,
+        "/history/state", n_hist, width, history_block,
         [&](std::size_t first, std::span<Real> out) {
-            history_rows(first, out, 6, [](GlobalId, GlobalId, const ContactState& st, Real* r) {
-                r[0] = st.spring[0];
-                r[1] = st.spring[1];
-                r[2] = st.spring[2];
-                r[3] = st.impact;
-                r[4] = st.abrasion;
-                r[5] = st.peak_force;
-            });
+            history_rows(first, out, width,
+                         [](GlobalId, GlobalId, const ContactState& st, Real* r) {
+                             r[0] = st.spring[0];
+                             r[1] = st.spring[1];
+                             r[2] = st.spring[2];
+                             r[3] = st.impact;
+                         });
         },
         "");
 
@@ -197,9 +213,7 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
     const int size = comm_size(comm), rank = comm_rank(comm);
     const std::string file = path.string();
     const auto f = output::H5File::open_read(comm, path);
-    if (!f.has_attr("/meta", "format_version") ||
-        f.attr_int64("/meta", "format_version") != format_version)
-        throw InputError(file, "--resume", "not a millwear checkpoint (format version 1)");
+    const hsize_t width = history_state_width(checked_format_version(f, file));
     const std::int64_t n_total = f.attr_int64("/meta", "n_particles");
     if (n_total != eng.global_count())
         throw InputError(file, "--resume",
@@ -269,18 +283,16 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
         for (hsize_t b = 0; b < n_rows; b += blk) {
             const hsize_t rows = std::min(blk, n_rows - b);
             f.read_row_range("/history/ids", b, rows, 3, hid);
-            f.read_row_range("/history/state", b, rows, 6, hstate);
+            f.read_row_range("/history/state", b, rows, width, hstate);
             for (std::size_t k = 0; k < rows; ++k) {
                 if (!mine(hid[3 * k])) continue;
                 HistoryEntry h;
                 h.owner = hid[3 * k];
                 h.partner = hid[3 * k + 1];
                 h.state.steps = hid[3 * k + 2];
-                for (int c = 0; c < 3; ++c)
-                    h.state.spring[c] = hstate[6 * k + static_cast<std::size_t>(c)];
-                h.state.impact = hstate[6 * k + 3];
-                h.state.abrasion = hstate[6 * k + 4];
-                h.state.peak_force = hstate[6 * k + 5];
+                const Real* r = hstate.data() + width * k;
+                for (int c = 0; c < 3; ++c) h.state.spring[c] = r[c];
+                h.state.impact = r[3];
                 hist.push_back(h);
             }
         }

@@ -45,8 +45,6 @@ Lane random_lane(std::mt19937_64& rng, const BallPairCoef<LinearLaw>& c, int coe
     l.st.spring[1] = xi.y();
     l.st.spring[2] = xi.z();
     l.st.impact = 1e-3 * std::abs(u(rng));
-    l.st.abrasion = 1e-3 * std::abs(u(rng));
-    l.st.peak_force = 10 * std::abs(u(rng));
     l.st.steps = static_cast<std::int64_t>(rng() % 50);
     l.coef = coef;
     return l;
@@ -109,8 +107,6 @@ void check_batches(const Law& law, const std::vector<BallPairCoef<Law>>& coefs,
                     b.st.xi[q][i] = l.st.spring[q];
                 }
                 b.st.impact[i] = l.st.impact;
-                b.st.abrasion[i] = l.st.abrasion;
-                b.st.peak[i] = l.st.peak_force;
                 b.st.steps[i] = l.st.steps;
                 b.coef[i] = l.coef;
             }
@@ -126,8 +122,6 @@ void check_batches(const Law& law, const std::vector<BallPairCoef<Law>>& coefs,
                     REQUIRE(b.st.xi[q][i] == r.st.spring[q]);
                 }
                 REQUIRE(b.st.impact[i] == r.st.impact);
-                REQUIRE(b.st.abrasion[i] == r.st.abrasion);
-                REQUIRE(b.st.peak[i] == r.st.peak_force);
                 REQUIRE(b.st.steps[i] == l.st.steps + 1);
                 REQUIRE(b.d_impact[i] == r.d_impact);
                 REQUIRE(b.d_abrasion[i] == r.d_abrasion);
@@ -256,8 +250,6 @@ template <class Law> void check_wall_batches(const Law& law, const AnyLaw& any, 
                 REQUIRE(b.st.xi[q][i] == st.spring[q]);
             }
             REQUIRE(b.st.impact[i] == st.impact);
-            REQUIRE(b.st.abrasion[i] == st.abrasion);
-            REQUIRE(b.st.peak[i] == st.peak_force);
             REQUIRE(b.st.steps[i] == l.st.steps + 1);
             REQUIRE(b.d_impact[i] == r.d_impact);
             REQUIRE(b.d_abrasion[i] == r.d_abrasion);

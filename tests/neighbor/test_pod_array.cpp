@@ -94,7 +94,7 @@ TEST_CASE("PodArray keeps its values through every growth", "[pod_array]") {
 }
 
 TEST_CASE("PodArray converts its values in place, wider and narrower", "[pod_array]") {
-    // the engine's contacts: 56-byte states widened into 72-byte history entries at a rebuild
+    // the engine's contacts: 40-byte states widened into 56-byte history entries at a rebuild
     // and narrowed back (small and mapped blocks)
     for (const std::size_t n : {std::size_t{5}, std::size_t{100'000}}) {
         PodArray<ContactState> st;
@@ -102,7 +102,7 @@ TEST_CASE("PodArray converts its values in place, wider and narrower", "[pod_arr
             ContactState c;
             c.spring[0] = static_cast<Real>(i);
             c.spring[2] = -static_cast<Real>(i);
-            c.peak_force = 0.5 * static_cast<Real>(i);
+            c.impact = 0.5 * static_cast<Real>(i);
             c.steps = static_cast<std::int64_t>(i) + 1;
             st.push_back(c);
         }
@@ -118,7 +118,7 @@ TEST_CASE("PodArray converts its values in place, wider and narrower", "[pod_arr
                    h[i].partner == static_cast<GlobalId>(2 * i) &&
                    h[i].state.spring[0] == static_cast<Real>(i) &&
                    h[i].state.spring[2] == -static_cast<Real>(i) &&
-                   h[i].state.peak_force == 0.5 * static_cast<Real>(i) &&
+                   h[i].state.impact == 0.5 * static_cast<Real>(i) &&
                    h[i].state.steps == static_cast<std::int64_t>(i) + 1;
         CHECK(same);
         // reorder, then narrow back: the states follow

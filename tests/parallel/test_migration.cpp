@@ -27,8 +27,6 @@ HistoryList history_of(GlobalId id) {
         e.state.spring[1] = -t;
         e.state.spring[2] = 0.5 * t;
         e.state.impact = 2 * t;
-        e.state.abrasion = 3 * t;
-        e.state.peak_force = 4 * t;
         e.state.steps = id * 7 + partner;
         return e;
     };

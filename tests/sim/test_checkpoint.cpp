@@ -7,10 +7,13 @@
 #include "millwear/sim/run.hpp"
 
 #include <catch2/catch.hpp>
+#include <hdf5.h>
 #include <mpi.h>
 
+#include <cmath>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 using namespace mw;
 namespace fs = std::filesystem;
@@ -206,4 +209,107 @@ TEST_CASE("the contact history is written and read in blocks of rows", "[checkpo
         CHECK(differ == 0);
     }
     CHECK_THROWS_AS(sim::set_checkpoint_block_rows(0), std::invalid_argument);
+}
+
+TEST_CASE("a checkpoint of format version 1 (six history columns) still resumes, bit for bit",
+          "[checkpoint]") {
+    // Version 2 keeps 4 values per contact in /history/state; version 1 also held the event's
+    // abrasion energy and largest normal force (read by nothing). A version-1 file made from a
+    // version-2 one (those two columns filled with junk) resumes to the same end.
+    int rank = 0, size = 1;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    const io::CaseSpec c = tiny_moys(0);
+    sim::RunOptions opt;
+    opt.progress = false;
+    opt.output = name("ckpt_v2", size);
+    opt.stop_after = 1500;
+    sim::run_case(MPI_COMM_WORLD, c, opt);
+    const fs::path v2 = sim::checkpoint_path(opt.output);
+    const fs::path v1 = fs::path(name("ckpt_v1", size)).replace_extension(".ckpt.h5");
+    std::size_t n_rows = 0;
+    {
+        const auto f = output::H5File::open_read(MPI_COMM_WORLD, v2);
+        CHECK(f.attr_int64("/meta", "format_version") == 2);
+        const auto d = f.dims("/history/state");
+        REQUIRE(d.size() == 2);
+        CHECK(d[1] == 4);
+        n_rows = static_cast<std::size_t>(d[0]);
+        REQUIRE(n_rows > 0);
+    }
+    // the old layout, with the plain HDF5 API on rank 0 (no REQUIRE there: the other ranks
+    // wait at the barrier; the outcome is shared after it)
+    const auto set_version = [](hid_t file, std::int64_t v) {
+        const hid_t g = H5Gopen2(file, "/meta", H5P_DEFAULT);
+        const hid_t a = H5Aopen(g, "format_version", H5P_DEFAULT);
+        const herr_t rc = H5Awrite(a, H5T_NATIVE_INT64, &v);
+        H5Aclose(a);
+        H5Gclose(g);
+        return rc >= 0;
+    };
+    int made = 1;
+    if (rank == 0) {
+        fs::copy_file(v2, v1, fs::copy_options::overwrite_existing);
+        const hid_t file = H5Fopen(v1.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+        std::vector<double> four(4 * n_rows), six(6 * n_rows);
+        const hid_t old = H5Dopen2(file, "/history/state", H5P_DEFAULT);
+        made &= H5Dread(old, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, four.data()) >= 0;
+        H5Dclose(old);
+        for (std::size_t k = 0; k < n_rows; ++k) {
+            for (std::size_t q = 0; q < 4; ++q) six[6 * k + q] = four[4 * k + q];
+            six[6 * k + 4] = -1e30; // junk: must not be read
+            six[6 * k + 5] = std::nan("");
+        }
+        made &= H5Ldelete(file, "/history/state", H5P_DEFAULT) >= 0;
+        const hsize_t dims[2] = {n_rows, 6};
+        const hid_t space = H5Screate_simple(2, dims, nullptr);
+        const hid_t d = H5Dcreate2(file, "/history/state", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT,
+                                   H5P_DEFAULT, H5P_DEFAULT);
+        made &= H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, six.data()) >= 0;
+        H5Dclose(d);
+        H5Sclose(space);
+        made &= set_version(file, 1) ? 1 : 0;
+        made &= H5Fclose(file) >= 0;
+    }
+    MPI_Bcast(&made, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    REQUIRE(made == 1);
+    MPI_Barrier(MPI_COMM_WORLD);
+    opt.stop_after = 0;
+    opt.resume = v2;
+    opt.output = name("ckpt_v2_end", size);
+    sim::run_case(MPI_COMM_WORLD, c, opt);
+    opt.resume = v1;
+    opt.output = name("ckpt_v1_end", size);
+    sim::run_case(MPI_COMM_WORLD, c, opt);
+    const auto x = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_v2_end", size));
+    const auto y = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_v1_end", size));
+    for (const char* path : compared) {
+        INFO(path);
+        const auto u = x.read_double(path), v = y.read_double(path);
+        REQUIRE(u.size() == v.size());
+        std::size_t differ = 0;
+        for (std::size_t k = 0; k < u.size(); ++k)
+            if (!(u[k] == v[k] || (std::isnan(u[k]) && std::isnan(v[k])))) ++differ;
+        CHECK(differ == 0);
+    }
+
+    // a version this build does not know is refused, naming the file
+    made = 1;
+    if (rank == 0) {
+        const hid_t file = H5Fopen(v1.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+        made = set_version(file, 3) ? 1 : 0;
+        made &= H5Fclose(file) >= 0;
+    }
+    MPI_Bcast(&made, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    REQUIRE(made == 1);
+    opt.resume = v1;
+    opt.output = name("ckpt_v3_end", size);
+    try {
+        sim::run_case(MPI_COMM_WORLD, c, opt);
+        FAIL("a format version 3 checkpoint was accepted");
+    } catch (const InputError& e) {
+        const std::string what = e.what();
+        CHECK(what.find(v1.string()) != std::string::npos);
+        CHECK(what.find("format version 1 or 2") != std::string::npos);
+    }
 }

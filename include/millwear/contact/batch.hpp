@@ -43,7 +43,7 @@ inline constexpr int batch_size = 64;
 
 /// The contact states of a batch's lanes (ContactState, one array per field).
 struct StateLanes {
-    Real xi[3][batch_size], impact[batch_size], abrasion[batch_size], peak[batch_size];
+    Real xi[3][batch_size], impact[batch_size];
     std::int64_t steps[batch_size];
 
     /// The contact state of lane i, in and out.
@@ -53,8 +53,6 @@ struct StateLanes {
         st.spring[1] = xi[1][i];
         st.spring[2] = xi[2][i];
         st.impact = impact[i];
-        st.abrasion = abrasion[i];
-        st.peak_force = peak[i];
         st.steps = steps[i];
         return st;
     }
@@ -63,8 +61,6 @@ struct StateLanes {
         xi[1][i] = st.spring[1];
         xi[2][i] = st.spring[2];
         impact[i] = st.impact;
-        abrasion[i] = st.abrasion;
-        peak[i] = st.peak_force;
         steps[i] = st.steps;
     }
 };

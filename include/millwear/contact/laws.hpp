@@ -135,8 +135,6 @@ struct TangentialPart {
 [[gnu::always_inline]] inline ContactResult
 finish(const Vec3& n, const NormalPart& np, const TangentialPart& tp, ContactState& s) noexcept {
     s.impact += np.d_impact;
-    s.abrasion += tp.d_abrasion;
-    s.peak_force = std::max(s.peak_force, np.f_n);
     ++s.steps;
     return ContactResult{.force = -(np.f_n * n + tp.f_t_on_j),
                          .f_n = np.f_n,

@@ -87,14 +87,17 @@ inline std::size_t push_particle(ParticleStore& s, GlobalId id, TypeId mat, Real
 
 // ---- contact history ---------------------------------------------------------------------
 
-/// State a contact carries from step to step (trivially copyable: travels with MPI and HDF5).
+/// State a contact carries from step to step (trivially copyable: travels with MPI and HDF5):
+/// 40 bytes. Only what the model and the outputs read: the spring, and the event's impact energy
+/// for the spectra (PHYSICS §4). The abrasion energy goes to the maps step by step (each step's
+/// d_abrasion), so an event's sum of it is not kept, nor its largest normal force (both were
+/// kept until 2026-12-20 and read by nothing: 16 B of every contact, docs/performance.md §5).
 struct ContactState {
     Real spring[3] = {0, 0, 0}; ///< tangential spring displacement xi [m]
     Real impact = 0;            ///< impact energy of this collision event so far [J]
-    Real abrasion = 0;          ///< abrasion energy of this collision event so far [J]
-    Real peak_force = 0;        ///< largest normal force of this event [N]
-    std::int64_t steps = 0;     ///< steps in contact so far
+    std::int64_t steps = 0;     ///< steps in contact so far (0: not a live contact)
 };
+static_assert(sizeof(ContactState) == 40);
 
 /// Partner key of a wall contact: walls are numbered 0.. (one per connected surface patch), and
 /// their key is negative so it never collides with a particle id.
