@@ -213,7 +213,7 @@ MigrationStats SlabDecomposition::migrate(ParticleStore& s, HistoryList& history
             q += recv_bytes[r];
         }
     }
-    resize(s, kept + arrived);
+    resize_with_room(s, kept + arrived);
     s.n_owned = kept + arrived;
     {
         const std::byte* q = recv.data();
@@ -282,7 +282,7 @@ HaloPlan SlabDecomposition::build_halo(ParticleStore& s, Real cutoff) {
         if (sync == Sync::every_step) fwd_bytes += detail::elem_bytes_of(f);
     });
     HaloPlan plan(comm_, send_to, s.n_owned, fwd_bytes);
-    resize(s, s.n_owned + plan.n_ghost());
+    resize_with_room(s, s.n_owned + plan.n_ghost());
     plan.forward_all(s);
     return plan;
 }

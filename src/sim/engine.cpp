@@ -696,7 +696,6 @@ void Engine::rebuild() {
 }
 
 void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference) {
-    const std::size_t ghosts_before = store_.size() - store_.n_owned;
     resize(store_, store_.n_owned); // drop ghosts
     wall_prev_.clear();
     contacts_.clear();
@@ -723,16 +722,8 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
     if (reorganise && cfg_.sort_every > 0 && rebuilds_ % cfg_.sort_every == 0)
         neighbor::apply_permutation(store_, neighbor::spatial_sort(store_, cutoff_));
 
-    // The ghosts are appended to the store: room for as many as the last build had, and at
-    // least 1/8 of the owned, so that appending them does not double every field of the store
-    // (reallocated one field at a time when it grows). Grown only when short, and then by 1/16
-    // more: a slab that gains a few balls at each rebuild reallocated every field at every
-    // rebuild, and the freed fields grew its heap by 12 MB in 100 steps (docs/performance.md §5).
-    if (decomp_.size() > 1) {
-        const std::size_t want =
-            store_.n_owned + std::max(ghosts_before + ghosts_before / 8, store_.n_owned / 8);
-        if (want > store_.id.capacity()) reserve(store_, want + want / 16);
-    }
+    // The ghosts are appended to the store by build_halo(), which grows it only when short, and
+    // then by 1/16 more than it needs (resize_with_room).
     halo_.emplace(decomp_.build_halo(store_, cutoff_));
     verlet_.build(store_, cfg_.skin, pairs_, own_reference);
     ++rebuilds_;

@@ -69,6 +69,15 @@ inline void reserve(ParticleStore& s, std::size_t n) {
     });
 }
 
+/// resize() to n, first reserving n + n/16 in every field when n is more than the capacity: an
+/// append past the capacity (ghosts, arrivals) would otherwise double each field one at a time,
+/// and a slab that gains a few balls at each rebuild would reallocate every field at each one
+/// (their freed blocks grew a rank's heap by 12 MB in 100 steps, docs/performance.md §5).
+inline void resize_with_room(ParticleStore& s, std::size_t n) {
+    if (n > s.id.capacity()) reserve(s, n + n / 16);
+    resize(s, n);
+}
+
 /// Append one particle (owned or ghost: the caller keeps n_owned right). Returns its index.
 inline std::size_t push_particle(ParticleStore& s, GlobalId id, TypeId mat, Real radius, Real mass,
                                  const Vec3& x, const Vec3& v, const Vec3& w) {
