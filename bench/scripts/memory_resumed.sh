@@ -15,10 +15,21 @@
 # FROM_INSERTION=1: the same case from its insertion instead (no checkpoint read; STEPS default
 # 2200: the charge lands on the shell between steps 300 and 1,800 and its contacts grow from about
 # 1.5 to 2.7 per ball, the peak of a run's first revolution), rows with checkpoint "insertion".
+# LENGTH=<m> (FROM_INSERTION=1 only): the mill that long instead of 5.79 m (--set mill.length; the
+# charge fills the same fraction, so LENGTH=11.58 holds about twice the balls), case column
+# lethabo_full3d_L<m>: the same landing with more balls per rank.
 # usage: bench/scripts/memory_resumed.sh [RANKS...]   (default 1 2; STEPS=100)
 # writes bench/results/memory_resumed.csv and bench/results/memory_resumed.txt
 source "$(dirname "$0")/common.sh"
 FROM_INSERTION=${FROM_INSERTION:-0}
+LENGTH=${LENGTH:-}
+label=lethabo_full3d
+sets=()
+if [ -n "$LENGTH" ]; then
+    [ "$FROM_INSERTION" = 1 ] || { echo "memory_resumed: LENGTH needs FROM_INSERTION=1 (the settled checkpoint is of the 5.79 m mill)" >&2; exit 2; }
+    label="lethabo_full3d_L$LENGTH"
+    sets=(--set mill.length="$LENGTH")
+fi
 if [ "$FROM_INSERTION" = 1 ]; then STEPS=${STEPS:-2200}; else STEPS=${STEPS:-100}; fi
 SETTLE_STEPS=${SETTLE_STEPS:-10185}
 CASE="$REPO/cases/lethabo/full3d.toml"
@@ -58,7 +69,7 @@ for r in "${ranks_list[@]}"; do
     t0=$(date +%s.%N)
     # each rank's own /usr/bin/time: the peak RSS of every process
     "${MPIRUN[@]}" -np "$r" sh -c 'exec /usr/bin/time -v -o "$0.${OMPI_COMM_WORLD_RANK:-0}.txt" "$@"' \
-        "$WORK/time_np$r" "$MILLWEAR" run "$CASE" "${resume[@]}" --stop-after "$STEPS" \
+        "$WORK/time_np$r" "$MILLWEAR" run "$CASE" "${resume[@]}" "${sets[@]}" --stop-after "$STEPS" \
         --set output.checkpoint_every=0 -o "$out" >"$WORK/resumed_np$r.log" 2>&1
     t1=$(date +%s.%N)
     row=$("$PY" - "$WORK/time_np$r" "$r" "${out%.h5}.ckpt.h5" <<'PYEOF'
@@ -80,19 +91,21 @@ PYEOF
 )
     IFS=, read -r balls user rss own bpb met <<<"$row"
     wall=$("$PY" -c "print('%.2f' % ($t1 - $t0))")
-    echo "$(row_prefix "$l0"),lethabo_full3d,$ckpt_name,$settled_step,$r,$balls,$STEPS,$wall,$user,$rss,$own,$bpb,$met" >>"$CSV"
+    echo "$(row_prefix "$l0"),$label,$ckpt_name,$settled_step,$r,$balls,$STEPS,$wall,$user,$rss,$own,$bpb,$met" >>"$CSV"
     echo "ranks $r: largest rank peak RSS $rss kB for $own own balls = $bpb B/ball (user $user s)"
 done
 "$PY" - "$CSV" >"$RESULTS/memory_resumed.txt" <<'PYEOF'
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 print("Memory per ball of the Lethabo full-length run, resumed settled or from its insertion (latest rows of memory_resumed.csv); target: peak RSS / own balls <= 600 B on every rank")
-print("%-9s %5s %8s %6s %14s %10s %12s %8s %7s  %s" % ("start", "ranks", "balls", "steps", "max RSS kB", "own balls", "B/own ball", "user s", "target", "load, commit, date"))
+print("%-17s %5s %8s %6s %14s %10s %12s %8s %7s  %s" % ("start", "ranks", "balls", "steps", "max RSS kB", "own balls", "B/own ball", "user s", "target", "load, commit, date"))
 last = {}
 for r in rows:
-    last[("insertion" if r["checkpoint"] == "insertion" else "resumed", int(r["ranks"]))] = r
-for (start, n), r in sorted(last.items(), key=lambda kv: (kv[0][0] != "resumed", kv[0][1])):
-    print("%-9s %5d %8s %6s %14s %10s %12s %8s %7s  %s/%s, %s, %s" % (start, n, r["balls"], r["steps"], r["peak_rss_kb_max_rank"], r["own_balls_max_rank"],
+    start = "insertion" if r["checkpoint"] == "insertion" else "resumed"
+    if r["case"] != "lethabo_full3d": start += r["case"][len("lethabo_full3d"):].replace("_L", " L=")
+    last[(start, int(r["ranks"]))] = r
+for (start, n), r in sorted(last.items(), key=lambda kv: (kv[0][0] != "resumed", kv[0][0], kv[0][1])):
+    print("%-17s %5d %8s %6s %14s %10s %12s %8s %7s  %s/%s, %s, %s" % (start, n, r["balls"], r["steps"], r["peak_rss_kb_max_rank"], r["own_balls_max_rank"],
           r["peak_rss_bytes_per_own_ball_max"], r["user_s_sum"], "met" if r["target_600_met"] == "yes" else "NOT met",
           r["loadavg_1m_before"], r["loadavg_1m_after"], r["commit"], r["date_utc"]))
 PYEOF
