@@ -61,6 +61,20 @@ const char* compared[] = {"/particles/final/position",
                           "/particles/trajectory/angular_velocity",
                           "/particles/trajectory/time"};
 
+/// Every dataset of `compared` is in both files with the same values, bit for bit (NaN = NaN).
+void check_same_results(const output::H5File& a, const output::H5File& b) {
+    for (const char* path : compared) {
+        INFO(path);
+        REQUIRE(a.exists(path));
+        const auto x = a.read_double(path), y = b.read_double(path);
+        REQUIRE(x.size() == y.size());
+        std::size_t differ = 0;
+        for (std::size_t k = 0; k < x.size(); ++k)
+            if (!(x[k] == y[k] || (std::isnan(x[k]) && std::isnan(y[k])))) ++differ;
+        CHECK(differ == 0);
+    }
+}
+
 } // namespace
 
 TEST_CASE("a run stopped and resumed on the same ranks ends bit for bit where it would have",
@@ -89,16 +103,7 @@ TEST_CASE("a run stopped and resumed on the same ranks ends bit for bit where it
 
     const auto a = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_whole", size));
     const auto b = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_parts", size));
-    for (const char* path : compared) {
-        INFO(path);
-        REQUIRE(a.exists(path));
-        const auto x = a.read_double(path), y = b.read_double(path);
-        REQUIRE(x.size() == y.size());
-        std::size_t differ = 0;
-        for (std::size_t k = 0; k < x.size(); ++k)
-            if (!(x[k] == y[k] || (std::isnan(x[k]) && std::isnan(y[k])))) ++differ;
-        CHECK(differ == 0);
-    }
+    check_same_results(a, b);
     for (const char* attr : {"power_W", "torque_Nm", "energy_balance_error", "toe_deg"}) {
         INFO(attr);
         const Real x = a.attr_double("/summary", attr), y = b.attr_double("/summary", attr);
@@ -199,15 +204,7 @@ TEST_CASE("the contact history is written and read in blocks of rows", "[checkpo
 
     const auto x = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_one_block_end", size));
     const auto y = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_blocks_end", size));
-    for (const char* path : compared) {
-        INFO(path);
-        const auto u = x.read_double(path), v = y.read_double(path);
-        REQUIRE(u.size() == v.size());
-        std::size_t differ = 0;
-        for (std::size_t k = 0; k < u.size(); ++k)
-            if (!(u[k] == v[k] || (std::isnan(u[k]) && std::isnan(v[k])))) ++differ;
-        CHECK(differ == 0);
-    }
+    check_same_results(x, y);
     CHECK_THROWS_AS(sim::set_checkpoint_block_rows(0), std::invalid_argument);
 }
 
@@ -283,15 +280,7 @@ TEST_CASE("a checkpoint of format version 1 (six history columns) still resumes,
     sim::run_case(MPI_COMM_WORLD, c, opt);
     const auto x = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_v2_end", size));
     const auto y = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_v1_end", size));
-    for (const char* path : compared) {
-        INFO(path);
-        const auto u = x.read_double(path), v = y.read_double(path);
-        REQUIRE(u.size() == v.size());
-        std::size_t differ = 0;
-        for (std::size_t k = 0; k < u.size(); ++k)
-            if (!(u[k] == v[k] || (std::isnan(u[k]) && std::isnan(v[k])))) ++differ;
-        CHECK(differ == 0);
-    }
+    check_same_results(x, y);
 
     // a version this build does not know is refused, naming the file
     made = 1;
