@@ -39,9 +39,7 @@ ranks_list=("$@")
 [ ${#ranks_list[@]} -eq 0 ] && ranks_list=(1 2)
 bench_build
 
-if [ "$FROM_INSERTION" = 1 ]; then
-    :
-elif [ ! -s "$CKPT" ]; then
+if [ "$FROM_INSERTION" != 1 ] && [ ! -s "$CKPT" ]; then
     mkdir -p "$WORK/settled"
     CKPT="$WORK/settled/full3d_settled.ckpt.h5"
     if [ ! -s "$CKPT" ]; then

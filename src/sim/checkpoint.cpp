@@ -24,7 +24,6 @@ namespace {
 /// version-1 file still resumes (those two columns are not read: nothing uses them).
 constexpr std::int64_t format_version = 2;
 constexpr std::int64_t oldest_format_version = 1;
-constexpr const char* format_versions = "format version 1 or 2";
 
 /// The checkpoint's format version, or an error naming the file when it is not a checkpoint.
 std::int64_t checked_format_version(const output::H5File& f, const std::string& file) {
@@ -32,7 +31,8 @@ std::int64_t checked_format_version(const output::H5File& f, const std::string& 
         f.has_attr("/meta", "format_version") ? f.attr_int64("/meta", "format_version") : 0;
     if (v < oldest_format_version || v > format_version)
         throw InputError(file, "--resume",
-                         fmt::format("not a millwear checkpoint ({})", format_versions));
+                         fmt::format("not a millwear checkpoint (format version {} or {})",
+                                     oldest_format_version, format_version));
     return v;
 }
 /// Values per contact in /history/state of a checkpoint of format version v.

@@ -9,6 +9,7 @@
 #include <hdf5.h>
 #include <mpi.h>
 
+#include "mpi_world.hpp"
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -22,19 +23,11 @@ using mw::output::H5File;
 
 namespace {
 
-int rank_of() {
-    int r = 0;
-    MPI_Comm_rank(MPI_COMM_WORLD, &r);
-    return r;
-}
-int size_of() {
-    int s = 0;
-    MPI_Comm_size(MPI_COMM_WORLD, &s);
-    return s;
-}
+using mw::test::world_rank;
+using mw::test::world_size;
 /// A file name unique per test and rank count (ctest may run np1/np2/np4 at once).
 fs::path name(const std::string& stem) {
-    return fs::path(stem + "-np" + std::to_string(size_of()) + ".h5");
+    return fs::path(stem + "-np" + std::to_string(world_size()) + ".h5");
 }
 
 /// Value of component c of the row of particle `id` (not exactly representable on purpose).
@@ -46,7 +39,7 @@ double value(GlobalId id, int c) {
 std::vector<GlobalId> my_ids(std::int64_t n) {
     std::vector<GlobalId> ids;
     for (GlobalId k = n - 1; k >= 0; --k)
-        if ((k * 7919 + 13) % size_of() == rank_of()) ids.push_back(k);
+        if ((k * 7919 + 13) % world_size() == world_rank()) ids.push_back(k);
     return ids;
 }
 
@@ -106,14 +99,14 @@ TEST_CASE("write_by_id gives the same file content on any number of ranks", "[ou
         }
         CHECK(traj.frames() == 3);
         f.attr("/summary", "power_W", 12.5, "W");
-        f.attr("/summary", "ranks", std::int64_t{size_of()});
+        f.attr("/summary", "ranks", std::int64_t{world_size()});
         f.attr("/summary", "case", std::string("lab mill"));
         f.commit();
     }
     REQUIRE(fs::exists(file));
     CHECK_FALSE(fs::exists(fs::path(file.string() + ".tmp")));
 
-    if (rank_of() == 0) {
+    if (world_rank() == 0) {
         std::vector<double> expect_pos, expect_rad, expect_traj;
         for (GlobalId id = 0; id < n; ++id) {
             for (int c = 0; c < 3; ++c) expect_pos.push_back(value(id, c));
@@ -142,7 +135,7 @@ TEST_CASE("write_by_id gives the same file content on any number of ranks", "[ou
     CHECK(r.units("/particles/final/tag").empty());
     CHECK(r.attr_double("/summary", "power_W") == 12.5);
     CHECK(r.attr_string("/summary", "power_W_units") == "W");
-    CHECK(r.attr_int64("/summary", "ranks") == size_of());
+    CHECK(r.attr_int64("/summary", "ranks") == world_size());
     CHECK(r.attr_string("/summary", "case") == "lab mill");
     CHECK(r.exists("/particles/final/radius"));
     CHECK_FALSE(r.exists("/nothing/here"));
@@ -153,7 +146,7 @@ TEST_CASE("write_by_id gives the same file content on any number of ranks", "[ou
 
     // read_by_id: each rank asks for another scattered set (with a repeat).
     std::vector<GlobalId> want;
-    for (GlobalId k = rank_of(); k < n; k += 5) want.push_back(n - 1 - k);
+    for (GlobalId k = world_rank(); k < n; k += 5) want.push_back(n - 1 - k);
     want.push_back(0);
     const auto got = r.read_by_id("/particles/final/position", want);
     REQUIRE(got.size() == want.size() * 3);
@@ -184,7 +177,7 @@ TEST_CASE("a file that is not committed leaves the previous result untouched", "
         H5File f = H5File::create_atomic(MPI_COMM_WORLD, file);
         f.write("/x", two, {1}, "m");
         // while it is being written, the final path still holds the old content
-        if (rank_of() == 0) {
+        if (world_rank() == 0) {
             std::vector<hsize_t> d;
             CHECK(serial_read(file, "/x", d) == one);
             CHECK(fs::exists(fs::path(file.string() + ".tmp")));
@@ -206,7 +199,7 @@ TEST_CASE("open_read names the file when it is missing or not HDF5", "[output][m
         CHECK(std::string(e.what()).find("not found") != std::string::npos);
     }
     const fs::path text = name("not-hdf5");
-    if (rank_of() == 0) std::ofstream(text) << "this is not HDF5\n";
+    if (world_rank() == 0) std::ofstream(text) << "this is not HDF5\n";
     MPI_Barrier(MPI_COMM_WORLD);
     try {
         H5File::open_read(MPI_COMM_WORLD, text);
@@ -220,27 +213,29 @@ TEST_CASE("open_read names the file when it is missing or not HDF5", "[output][m
 
 TEST_CASE("write_by_id refuses ids that are not a permutation", "[output][mpi]") {
     H5File f = H5File::create_atomic(MPI_COMM_WORLD, name("bad_ids"));
-    const std::int64_t n = 2 * size_of();
+    const std::int64_t n = 2 * world_size();
     // every rank gives ids 0 and 1: duplicates (and ids >= 2 missing) as soon as size > 1
     const std::vector<GlobalId> dup{0, 1};
     const std::vector<double> rows{1.0, 2.0};
-    if (size_of() > 1)
+    if (world_size() > 1)
         CHECK_THROWS_AS(f.write_by_id("/a", dup, rows, 1, n, ""), std::invalid_argument);
     else // one rank writes in blocks through its own id map: a duplicate there too
         CHECK_THROWS_AS(f.write_by_id("/a", std::vector<GlobalId>{1, 1}, rows, 1, n, ""),
                         std::invalid_argument);
     // an id out of range
-    std::vector<GlobalId> ids{2 * rank_of(), 2 * rank_of() + 1};
-    if (rank_of() == 0) ids[1] = n;
+    std::vector<GlobalId> ids{2 * world_rank(), 2 * world_rank() + 1};
+    if (world_rank() == 0) ids[1] = n;
     CHECK_THROWS_AS(f.write_by_id("/b", ids, rows, 1, n, ""), std::invalid_argument);
     // row count not matching ncomp
-    CHECK_THROWS_AS(f.write_by_id("/c", std::vector<GlobalId>{2 * rank_of(), 2 * rank_of() + 1},
+    CHECK_THROWS_AS(f.write_by_id("/c",
+                                  std::vector<GlobalId>{2 * world_rank(), 2 * world_rank() + 1},
                                   rows, 2, n, ""),
                     std::invalid_argument);
     // shape of a replicated write
     CHECK_THROWS_AS(f.write("/d", rows, {3}, "m"), std::invalid_argument);
     // the right call works after the failures
-    f.write_by_id("/e", std::vector<GlobalId>{2 * rank_of(), 2 * rank_of() + 1}, rows, 1, n, "");
+    f.write_by_id("/e", std::vector<GlobalId>{2 * world_rank(), 2 * world_rank() + 1}, rows, 1, n,
+                  "");
     f.commit();
     H5File r = H5File::open_read(MPI_COMM_WORLD, name("bad_ids"));
     const auto e = r.read_double("/e");
@@ -258,7 +253,7 @@ TEST_CASE("fewer rows than ranks, and empty datasets", "[output][mpi]") {
         std::vector<GlobalId> ids;
         std::vector<double> rows;
         for (GlobalId k = 0; k < 3; ++k)
-            if (k % size_of() == (rank_of() + 1) % size_of()) {
+            if (k % world_size() == (world_rank() + 1) % world_size()) {
                 ids.push_back(k);
                 rows.insert(rows.end(), {value(k, 0), value(k, 1)});
             }
@@ -291,16 +286,16 @@ TEST_CASE("fewer rows than ranks, and empty datasets", "[output][mpi]") {
     CHECK(r.read_double("/empty_replicated").empty());
     // a rank asking for nothing while the others ask
     std::vector<GlobalId> want;
-    if (rank_of() == 0) want = {2, 0};
+    if (world_rank() == 0) want = {2, 0};
     const auto got = r.read_by_id("/small", want);
     CHECK(got.size() == want.size() * 2);
-    if (rank_of() == 0) CHECK(got[0] == value(2, 0));
+    if (world_rank() == 0) CHECK(got[0] == value(2, 0));
 }
 
 TEST_CASE("write_final_state from a particle store skips the ghosts", "[output][mpi]") {
     const std::int64_t n = 40;
     mw::ParticleStore s;
-    for (GlobalId k = rank_of(); k < n; k += size_of())
+    for (GlobalId k = world_rank(); k < n; k += world_size())
         mw::push_particle(s, k, 0, 0.01 + 1e-4 * static_cast<double>(k), 1.0,
                           mw::Vec3(value(k, 0), value(k, 1), value(k, 2)), mw::Vec3(1, 2, 3),
                           mw::Vec3(-1, -2, -3));
@@ -338,11 +333,11 @@ TEST_CASE("write_concat joins the rows of the ranks in rank order", "[output][mp
     const fs::path file = name("concat");
     // rank r holds r + 1 rows of (r, k) pairs, rank 1 none when there are several ranks
     std::vector<std::int64_t> rows;
-    const int mine = (size_of() > 1 && rank_of() == 1) ? 0 : rank_of() + 1;
-    for (int k = 0; k < mine; ++k) rows.insert(rows.end(), {rank_of(), k});
-    std::vector<double> one(static_cast<std::size_t>(mine), 0.5 * rank_of());
+    const int mine = (world_size() > 1 && world_rank() == 1) ? 0 : world_rank() + 1;
+    for (int k = 0; k < mine; ++k) rows.insert(rows.end(), {world_rank(), k});
+    std::vector<double> one(static_cast<std::size_t>(mine), 0.5 * world_rank());
     std::int64_t expect_total = 0;
-    for (int r = 0; r < size_of(); ++r) expect_total += (size_of() > 1 && r == 1) ? 0 : r + 1;
+    for (int r = 0; r < world_size(); ++r) expect_total += (world_size() > 1 && r == 1) ? 0 : r + 1;
     {
         H5File f = H5File::create_atomic(MPI_COMM_WORLD, file);
         CHECK(f.write_concat("/history/pairs", rows, 2) == expect_total);
@@ -355,8 +350,8 @@ TEST_CASE("write_concat joins the rows of the ranks in rank order", "[output][mp
     CHECK(r.dims("/history/pairs") == std::vector<hsize_t>{static_cast<hsize_t>(expect_total), 2});
     const auto all = r.read_int64("/history/pairs");
     std::vector<std::int64_t> expect;
-    for (int q = 0; q < size_of(); ++q) {
-        const int n = (size_of() > 1 && q == 1) ? 0 : q + 1;
+    for (int q = 0; q < world_size(); ++q) {
+        const int n = (world_size() > 1 && q == 1) ? 0 : q + 1;
         for (int k = 0; k < n; ++k) expect.insert(expect.end(), {q, k});
     }
     CHECK(all == expect);

@@ -10,12 +10,15 @@
 #include <hdf5.h>
 #include <mpi.h>
 
+#include "mpi_world.hpp"
 #include <cmath>
 #include <filesystem>
 #include <string>
 #include <vector>
 
 using namespace mw;
+using mw::test::world_rank;
+using mw::test::world_size;
 namespace fs = std::filesystem;
 
 namespace {
@@ -61,6 +64,13 @@ const char* compared[] = {"/particles/final/position",
                           "/particles/trajectory/angular_velocity",
                           "/particles/trajectory/time"};
 
+/// Run options without progress lines (the tests set output, resume and stop_after).
+sim::RunOptions quiet_run() {
+    sim::RunOptions o;
+    o.progress = false;
+    return o;
+}
+
 /// Every dataset of `compared` is in both files with the same values, bit for bit (NaN = NaN).
 void check_same_results(const output::H5File& a, const output::H5File& b) {
     for (const char* path : compared) {
@@ -79,12 +89,9 @@ void check_same_results(const output::H5File& a, const output::H5File& b) {
 
 TEST_CASE("a run stopped and resumed on the same ranks ends bit for bit where it would have",
           "[checkpoint]") {
-    int rank = 0, size = 1;
-    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    const int rank = world_rank(), size = world_size();
     const io::CaseSpec c = tiny_moys(700);
-    sim::RunOptions opt;
-    opt.progress = false;
+    sim::RunOptions opt = quiet_run();
 
     opt.output = name("ckpt_whole", size);
     sim::run_case(MPI_COMM_WORLD, c, opt);
@@ -113,12 +120,9 @@ TEST_CASE("a run stopped and resumed on the same ranks ends bit for bit where it
 }
 
 TEST_CASE("a checkpoint resumes on another number of ranks", "[checkpoint][mpi]") {
-    int rank = 0, size = 1;
-    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    const int rank = world_rank(), size = world_size();
     const io::CaseSpec c = tiny_moys(0);
-    sim::RunOptions opt;
-    opt.progress = false;
+    sim::RunOptions opt = quiet_run();
     opt.output = name("ckpt_other", size);
     opt.stop_after = 800;
     sim::run_case(MPI_COMM_WORLD, c, opt);
@@ -147,11 +151,9 @@ TEST_CASE("a checkpoint resumes on another number of ranks", "[checkpoint][mpi]"
 }
 
 TEST_CASE("a checkpoint of another case is refused with a clear error", "[checkpoint][input]") {
-    int size = 1;
-    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    const int size = world_size();
     const io::CaseSpec c = tiny_moys(0);
-    sim::RunOptions opt;
-    opt.progress = false;
+    sim::RunOptions opt = quiet_run();
     opt.output = name("ckpt_mismatch", size);
     opt.stop_after = 100;
     sim::run_case(MPI_COMM_WORLD, c, opt);
@@ -170,12 +172,9 @@ TEST_CASE("the contact history is written and read in blocks of rows", "[checkpo
     // a checkpoint written and read two rows at a time (several blocks per rank; on 2 ranks
     // with a different number of blocks each) holds the same history and resumes to the same
     // end, bit for bit, as one written and read in one block
-    int rank = 0, size = 1;
-    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    const int size = world_size();
     const io::CaseSpec c = tiny_moys(0);
-    sim::RunOptions opt;
-    opt.progress = false;
+    sim::RunOptions opt = quiet_run();
     const auto run_in_blocks = [&](const char* what, std::size_t rows) {
         const std::size_t before = sim::set_checkpoint_block_rows(rows);
         opt.output = name(what, size);
@@ -213,12 +212,9 @@ TEST_CASE("a checkpoint of format version 1 (six history columns) still resumes,
     // Version 2 keeps 4 values per contact in /history/state; version 1 also held the event's
     // abrasion energy and largest normal force (read by nothing). A version-1 file made from a
     // version-2 one (those two columns filled with junk) resumes to the same end.
-    int rank = 0, size = 1;
-    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    const int rank = world_rank(), size = world_size();
     const io::CaseSpec c = tiny_moys(0);
-    sim::RunOptions opt;
-    opt.progress = false;
+    sim::RunOptions opt = quiet_run();
     opt.output = name("ckpt_v2", size);
     opt.stop_after = 1500;
     sim::run_case(MPI_COMM_WORLD, c, opt);

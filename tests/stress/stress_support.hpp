@@ -11,6 +11,7 @@
 
 #include <mpi.h>
 
+#include "mpi_world.hpp"
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -30,16 +31,8 @@ inline io::CaseSpec moys(const std::vector<std::string>& overrides) {
     return io::load_case(fs::path(MW_SOURCE_DIR) / "cases/moys2001/mill60.toml", o);
 }
 
-inline int world_size() {
-    int s = 1;
-    MPI_Comm_size(MPI_COMM_WORLD, &s);
-    return s;
-}
-inline int world_rank() {
-    int r = 0;
-    MPI_Comm_rank(MPI_COMM_WORLD, &r);
-    return r;
-}
+using test::world_rank;
+using test::world_size;
 
 /// A result path in the test's working folder, per rank count; stale files of an earlier run
 /// (result, checkpoint, dump) are removed first.

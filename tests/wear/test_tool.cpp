@@ -9,6 +9,7 @@
 
 #include "../optimise/petsc_listener.hpp"
 #include "../optimise/profiles.hpp"
+#include "mpi_world.hpp"
 #include <fstream>
 #include <sstream>
 
@@ -16,15 +17,11 @@ using namespace mw;
 
 namespace {
 
-int rank() {
-    int r = 0;
-    MPI_Comm_rank(MPI_COMM_WORLD, &r);
-    return r;
-}
+using mw::test::world_rank;
 
 /// Rank 0 writes `text` to `file`; everyone waits.
 void write_file(const std::string& file, const std::string& text) {
-    if (rank() == 0) std::ofstream(file) << text;
+    if (world_rank() == 0) std::ofstream(file) << text;
     MPI_Barrier(MPI_COMM_WORLD);
 }
 
@@ -45,7 +42,7 @@ std::vector<std::vector<Real>> read_rows(const std::string& file, std::string& h
 
 void write_h5(const std::string& file, const std::vector<Real>& s, const std::vector<Real>& z,
               const std::vector<Real>& ei, const std::vector<Real>& ea) {
-    if (rank() == 0) {
+    if (world_rank() == 0) {
         const hid_t f = H5Fcreate(file.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
         const hid_t g = H5Gcreate2(f, "/cells", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
         auto put = [&](const char* name, const std::vector<Real>& v, std::vector<hsize_t> dims) {
@@ -88,7 +85,7 @@ TEST_CASE("wear tool, 2D: thesis cm table and energy CSV in, new heights out", "
     std::ostringstream report;
     CHECK(wear::wear_tool(a, report) == 0);
     MPI_Barrier(MPI_COMM_WORLD);
-    if (rank() != 0) return;
+    if (world_rank() != 0) return;
     INFO(report.str());
     CHECK(report.str().find("S^2 =") != std::string::npos);
     CHECK(report.str().find("sum V = ") != std::string::npos);
@@ -137,7 +134,7 @@ TEST_CASE("wear tool, 3D: HDF5 energy map, calibrated rate, distributed enforced
     std::ostringstream report;
     CHECK(wear::wear_tool(a, report) == 0);
     MPI_Barrier(MPI_COMM_WORLD);
-    if (rank() != 0) return;
+    if (world_rank() != 0) return;
     INFO(report.str());
     CHECK(report.str().find("calibrated rate") != std::string::npos);
     std::string header;
