@@ -18,7 +18,7 @@ struct Arrays {
     Real* f;
     Real* t;
     const Real* m;
-    const Real* ii;
+    const Real* r;
     std::size_t n;
     explicit Arrays(ParticleStore& p)
         : x(p.position.storage().data())
@@ -27,14 +27,14 @@ struct Arrays {
         , f(p.force.storage().data())
         , t(p.torque.storage().data())
         , m(p.mass.data())
-        , ii(p.inv_inertia.data())
+        , r(p.radius.data())
         , n(p.n_owned) {}
 };
 
 /// Ball i: v += h/m F + h g; omega += (h I^-1) T, in this order of operations (the reference
-/// arithmetic: every path below gives bitwise these values).
+/// arithmetic: every path below gives bitwise these values; I^-1 as inverse_inertia()).
 inline void kick_one(const Arrays& a, std::size_t i, Real h, Real hgx, Real hgy, Real hgz) {
-    const Real hm = h / a.m[i], hi = h * a.ii[i];
+    const Real hm = h / a.m[i], hi = h * inverse_inertia(a.m[i], a.r[i]);
     a.v[3 * i + 0] += hm * a.f[3 * i + 0] + hgx;
     a.v[3 * i + 1] += hm * a.f[3 * i + 1] + hgy;
     a.v[3 * i + 2] += hm * a.f[3 * i + 2] + hgz;
@@ -47,15 +47,19 @@ inline void kick_one(const Arrays& a, std::size_t i, Real h, Real hgx, Real hgy,
 /// kick_one() for balls i and i + 1 with SSE2 (their 6 interleaved components are three
 /// 2-lane vectors; IEEE-754 lane arithmetic, the same operations: bitwise kick_one()).
 struct Kick2 {
-    __m128d h, g01, g23, g45;
+    __m128d h, g01, g23, g45, one, c04;
     Kick2(Real hh, Real hgx, Real hgy, Real hgz)
         : h(_mm_set1_pd(hh))
         , g01(_mm_set_pd(hgy, hgx))
         , g23(_mm_set_pd(hgx, hgz))
-        , g45(_mm_set_pd(hgz, hgy)) {}
+        , g45(_mm_set_pd(hgz, hgy))
+        , one(_mm_set1_pd(1.0))
+        , c04(_mm_set1_pd(0.4)) {}
     inline void operator()(const Arrays& a, std::size_t i) const {
-        const __m128d hm = _mm_div_pd(h, _mm_loadu_pd(a.m + i));
-        const __m128d hi = _mm_mul_pd(h, _mm_loadu_pd(a.ii + i));
+        const __m128d m = _mm_loadu_pd(a.m + i), r = _mm_loadu_pd(a.r + i);
+        const __m128d hm = _mm_div_pd(h, m);
+        const __m128d ii = _mm_div_pd(one, _mm_mul_pd(_mm_mul_pd(_mm_mul_pd(c04, m), r), r));
+        const __m128d hi = _mm_mul_pd(h, ii);
         const __m128d m0 = _mm_unpacklo_pd(hm, hm), m2 = _mm_unpackhi_pd(hm, hm);
         const __m128d i0 = _mm_unpacklo_pd(hi, hi), i2 = _mm_unpackhi_pd(hi, hi);
         Real* v = a.v + 3 * i;
@@ -144,7 +148,8 @@ bool first_half_step(ParticleStore& p, Real dt, const Vec3& gravity, std::span<c
 Real kinetic_energy(const ParticleStore& p) {
     Real e = 0;
     for (std::size_t i = 0; i < p.n_owned; ++i)
-        e += p.mass[i] * p.velocity[i].squaredNorm() + p.omega[i].squaredNorm() / p.inv_inertia[i];
+        e += p.mass[i] * p.velocity[i].squaredNorm() +
+             p.omega[i].squaredNorm() / inverse_inertia(p.mass[i], p.radius[i]);
     return e / 2;
 }
 

@@ -1,16 +1,14 @@
 #include "millwear/sim/checkpoint.hpp"
 
 #include "millwear/core/error.hpp"
+#include "millwear/core/free_heap.hpp"
 #include "millwear/output/h5file.hpp"
 
 #include <fmt/format.h>
 
-#if defined(__GLIBC__)
-#include <malloc.h>
-#endif
-
 #include <algorithm>
 #include <array>
+#include <limits>
 #include <numeric>
 #include <stdexcept>
 #include <type_traits>
@@ -19,10 +17,12 @@
 namespace mw::sim {
 namespace {
 
+/// 3: no /particles/inv_inertia (computed from the mass and radius: inverse_inertia()).
 /// 2: /history/state holds 4 values per contact (xi, the event's impact energy); 1 (before
 /// 2026-12-20) held 6, the event's abrasion energy and largest normal force after them: a
-/// version-1 file still resumes (those two columns are not read: nothing uses them).
-constexpr std::int64_t format_version = 2;
+/// version-1 file still resumes (those two columns are not read: nothing uses them), and so do
+/// files of versions 1 and 2 (their /particles/inv_inertia, the same values, is not read).
+constexpr std::int64_t format_version = 3;
 constexpr std::int64_t oldest_format_version = 1;
 
 /// The checkpoint's format version, or an error naming the file when it is not a checkpoint.
@@ -31,7 +31,7 @@ std::int64_t checked_format_version(const output::H5File& f, const std::string& 
         f.has_attr("/meta", "format_version") ? f.attr_int64("/meta", "format_version") : 0;
     if (v < oldest_format_version || v > format_version)
         throw InputError(file, "--resume",
-                         fmt::format("not a millwear checkpoint (format version {} or {})",
+                         fmt::format("not a millwear checkpoint (format versions {} to {})",
                                      oldest_format_version, format_version));
     return v;
 }
@@ -49,16 +49,6 @@ int comm_rank(MPI_Comm c) {
     int r = 0;
     MPI_Comm_rank(c, &r);
     return r;
-}
-
-/// Gives the heap's free pages back to the system (malloc_trim). The MPI library turns off
-/// glibc's mmap of large blocks and its heap trimming, so the buffers of a checkpoint read or
-/// write would otherwise stay resident for the rest of the run and later transients stack on
-/// top of them (peak memory, docs/performance.md §5).
-void release_free_memory() {
-#if defined(__GLIBC__)
-    malloc_trim(0);
-#endif
 }
 
 /// Rows of the contact history read or written at a time (set_checkpoint_block_rows()).
@@ -205,7 +195,7 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
     f.write("/meta/initial_energy", e0, {5}, "J");
     f.write("/meta/driver_state", meta.extra, {meta.extra.size()}, "");
     f.commit();
-    release_free_memory();
+    release_free_heap();
 }
 
 CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, RunRecorder& rec) {
@@ -286,9 +276,15 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
             f.read_row_range("/history/state", b, rows, width, hstate);
             for (std::size_t k = 0; k < rows; ++k) {
                 if (!mine(hid[3 * k])) continue;
+                if (hid[3 * k + 1] >= n_total ||
+                    hid[3 * k + 1] < std::numeric_limits<HistoryId>::min())
+                    throw InputError(file, "/history/ids",
+                                     fmt::format("partner {} of particle {} is not a particle "
+                                                 "id (0 to {}) or a wall key",
+                                                 hid[3 * k + 1], hid[3 * k], n_total - 1));
                 HistoryEntry h;
-                h.owner = hid[3 * k];
-                h.partner = hid[3 * k + 1];
+                h.owner = static_cast<HistoryId>(hid[3 * k]);
+                h.partner = static_cast<HistoryId>(hid[3 * k + 1]);
                 h.state.steps = hid[3 * k + 2];
                 const Real* r = hstate.data() + width * k;
                 for (int c = 0; c < 3; ++c) h.state.spring[c] = r[c];
@@ -370,7 +366,7 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
         f.has_attr("/meta", "trajectory_frames") ? f.attr_int64("/meta", "trajectory_frames") : 0;
     if (f.has_attr("/meta", "trajectory_file"))
         meta.trajectory_file = f.attr_string("/meta", "trajectory_file");
-    release_free_memory();
+    release_free_heap();
     return meta;
 }
 

@@ -1,6 +1,7 @@
 #include "millwear/sim/engine.hpp"
 
 #include "millwear/core/error.hpp"
+#include "millwear/core/free_heap.hpp"
 #include "millwear/integrate/verlet.hpp"
 #include "millwear/neighbor/spatial_sort.hpp"
 
@@ -38,6 +39,11 @@ Engine::Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<P
     , decomp_(comm, cfg_.z_min, cfg_.z_max) {
     if (!(cfg_.dt > 0)) throw InputError("<engine>", "scene.dt", "must be > 0");
     if (init.empty()) throw InputError("<engine>", "particles", "the scene has no particles");
+    // ids are the particles' places in the list, and history entries hold them in 32 bits
+    if (init.size() > static_cast<std::size_t>(std::numeric_limits<HistoryId>::max()))
+        throw InputError("<engine>", "particles",
+                         fmt::format("{} particles; at most {} in one run", init.size(),
+                                     std::numeric_limits<HistoryId>::max()));
     // Every rank reduces the same list: r_min/r_max are global without communication.
     const Real r_min = min_radius(init), r_max = max_radius(init);
     if (!(r_min > 0)) throw InputError("<engine>", "particles.radius", "must be > 0");
@@ -621,7 +627,7 @@ std::vector<HistoryEntry> Engine::history() const {
     std::vector<HistoryEntry> h;
     h.reserve(contacts_.size() - free_slots_.size() + wall_prev_.size());
     for_each_history([&](GlobalId owner, GlobalId partner, const ContactState& st) {
-        h.push_back({owner, partner, st});
+        h.push_back({static_cast<HistoryId>(owner), static_cast<HistoryId>(partner), st});
     });
     return h;
 }
@@ -664,29 +670,29 @@ void Engine::check_health() {
 
 void Engine::rebuild() {
     check_health();
+    // The last rebuild's temporaries (the spatial sort's keys, the lookup's rows, the halo's and
+    // a migration's buffers) are free heap now, which would stay resident beside the widened
+    // contacts below: given back, they are faulted in again only when this rebuild needs them.
+    release_free_heap();
     // The live contacts leave contacts_ without a copy: its entries are widened in place into
-    // history entries with their pair's ids (a mapped array grows without a copy), the freed
-    // ones (steps == 0, no pair) dropped, the wall records appended in the same form.
-    HistoryList hist;
-    {
-        PodArray<std::int32_t> pair_of; // the pair of each entry (-1: a freed entry)
-        pair_of.resize(contacts_.size(), -1);
-        for (std::size_t k = 0; k < pairs_.size(); ++k)
-            if (pair_slot_[k] >= 0)
-                pair_of[static_cast<std::size_t>(pair_slot_[k])] = static_cast<std::int32_t>(k);
-        const std::vector<GlobalId>& id = store_.id;
-        hist = std::move(contacts_).widen_into<HistoryEntry>(
-            [&](std::size_t e, const ContactState& st) {
-                const std::int32_t k = pair_of[e];
-                if (k < 0) return HistoryEntry{}; // steps == 0: dropped below
-                const auto uk = static_cast<std::size_t>(k);
-                return HistoryEntry{id[static_cast<std::size_t>(pairs_.a[uk])],
-                                    id[static_cast<std::size_t>(pairs_.b[uk])], st};
-            }); // contacts_ is empty now: its block is hist's
-    }
-    hist.erase(std::remove_if(hist.begin(), hist.end(),
-                              [](const HistoryEntry& h) { return h.state.steps == 0; }),
-               hist.end());
+    // history entries (a mapped array grows without a copy), then each listed pair writes its
+    // ids into its contact's entry (no map from entry to pair beside them: 4 B per contact at
+    // the peak of a landing charge, docs/performance.md §5). A freed entry (steps == 0) has no
+    // pair; it keeps owner -1 and is dropped, with the wall records appended in the same form.
+    HistoryList hist =
+        std::move(contacts_).widen_into<HistoryEntry>([](std::size_t, const ContactState& st) {
+            return HistoryEntry{-1, -1, st};
+        });
+    for (std::size_t k = 0; k < pairs_.size(); ++k)
+        if (const std::int32_t s = pair_slot_[k]; s >= 0) {
+            HistoryEntry& h = hist[static_cast<std::size_t>(s)];
+            h.owner = static_cast<HistoryId>(store_.id[static_cast<std::size_t>(pairs_.a[k])]);
+            h.partner = static_cast<HistoryId>(store_.id[static_cast<std::size_t>(pairs_.b[k])]);
+        }
+    hist.erase(
+        std::remove_if(hist.begin(), hist.end(),
+                       [](const HistoryEntry& h) { return h.state.steps == 0 || h.owner < 0; }),
+        hist.end());
     // rebuild_with() leaves room for the wall records; more room only when it is short (an
     // exact reserve would copy the whole array again at the next rebuild)
     const std::size_t need = hist.size() + wall_prev_.size();
@@ -719,8 +725,10 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
         decomp_.rebalance(z, cost, floor);
     }
     decomp_.migrate(store_, hist, /*sort_history=*/false); // entries are looked up by id below
-    if (reorganise && cfg_.sort_every > 0 && rebuilds_ % cfg_.sort_every == 0)
+    if (reorganise && cfg_.sort_every > 0 && rebuilds_ % cfg_.sort_every == 0) {
         neighbor::apply_permutation(store_, neighbor::spatial_sort(store_, cutoff_));
+        release_free_heap(); // the sort's keys and permutation (17 B a ball), before the lookup
+    }
 
     // The ghosts are appended to the store by build_halo(), which grows it only when short, and
     // then by 1/16 more than it needs (resize_with_room).
@@ -769,19 +777,21 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
         if (const std::int32_t o = local_of(hist[e].owner); o >= 0)
             entry[static_cast<std::size_t>(row[static_cast<std::size_t>(o) + 1]++)] =
                 static_cast<std::int32_t>(e);
-    // each pair takes its entry; target[e] = the entry's place in pair order
+    // Each pair takes its entry. An entry's owner has done its work once the rows are built: a
+    // taken entry's owner becomes -2 - (its place in pair order), which also keeps a second pair
+    // from taking it (every owner is >= 0 until then), and the entries are permuted by it (no
+    // array of targets beside them: 4 B per contact at a rebuild, docs/performance.md §5).
     pair_slot_.resize(pairs_.size()); // a PodArray: grows without a copy
     pair_slot_.release_tail();
     std::fill(pair_slot_.begin(), pair_slot_.end(), -1);
-    std::vector<std::int32_t> target(n_hist, -1);
     std::int32_t live = 0;
     for (std::size_t k = 0; k < pairs_.size(); ++k) {
         const auto a = static_cast<std::size_t>(pairs_.a[k]);
         const GlobalId partner = store_.id[static_cast<std::size_t>(pairs_.b[k])];
         for (std::int32_t q = row[a]; q < row[a + 1]; ++q) {
-            const auto e = static_cast<std::size_t>(entry[static_cast<std::size_t>(q)]);
-            if (hist[e].partner == partner && target[e] < 0) {
-                target[e] = live;
+            HistoryEntry& h = hist[static_cast<std::size_t>(entry[static_cast<std::size_t>(q)])];
+            if (h.partner == partner && h.owner >= 0) {
+                h.owner = -2 - live;
                 pair_slot_[k] = live++;
                 break;
             }
@@ -789,8 +799,13 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
     }
     // entries of no listed pair (none in a run: a touching pair is always listed) go last
     std::int32_t next = live;
-    for (auto& t : target)
-        if (t < 0) t = next++;
+    for (auto& h : hist)
+        if (h.owner >= 0) h.owner = -2 - next++;
+    // The rows have done their work: `entry` now holds each entry's place, a compact array, so
+    // that each step of a cycle knows the next before the entry it moves arrives (read from the
+    // entries, the steps wait on each other: rebuild_with took 1.7 times as long).
+    std::vector<std::int32_t>& target = entry;
+    for (std::size_t e = 0; e < n_hist; ++e) target[e] = -2 - hist[e].owner;
     for (std::size_t e = 0; e < n_hist; ++e) // apply the permutation in place, cycle by cycle
         while (target[e] != static_cast<std::int32_t>(e)) {
             const auto to = static_cast<std::size_t>(target[e]);

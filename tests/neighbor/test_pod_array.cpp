@@ -76,7 +76,7 @@ TEST_CASE("PodArray keeps its values through every growth", "[pod_array]") {
     h.resize(3);
     CHECK(h[2].state.steps == 0);
     CHECK(h[2].owner == 0);
-    for (std::size_t k = 0; k < h.size(); ++k) h[k].owner = static_cast<GlobalId>(k);
+    for (std::size_t k = 0; k < h.size(); ++k) h[k].owner = static_cast<HistoryId>(k);
     h.resize(5, HistoryEntry{9, 9, {}});
     h.erase(h.begin() + 1, h.begin() + 3);
     REQUIRE(h.size() == 3);
@@ -108,14 +108,14 @@ TEST_CASE("PodArray converts its values in place, wider and narrower", "[pod_arr
         }
         HistoryList h =
             std::move(st).widen_into<HistoryEntry>([](std::size_t i, const ContactState& c) {
-                return HistoryEntry{static_cast<GlobalId>(i), static_cast<GlobalId>(2 * i), c};
+                return HistoryEntry{static_cast<HistoryId>(i), static_cast<HistoryId>(2 * i), c};
             });
         CHECK(st.empty());
         REQUIRE(h.size() == n);
         bool same = true;
         for (std::size_t i = 0; i < n; ++i)
-            same = same && h[i].owner == static_cast<GlobalId>(i) &&
-                   h[i].partner == static_cast<GlobalId>(2 * i) &&
+            same = same && h[i].owner == static_cast<HistoryId>(i) &&
+                   h[i].partner == static_cast<HistoryId>(2 * i) &&
                    h[i].state.spring[0] == static_cast<Real>(i) &&
                    h[i].state.spring[2] == -static_cast<Real>(i) &&
                    h[i].state.impact == 0.5 * static_cast<Real>(i) &&

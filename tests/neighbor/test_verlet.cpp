@@ -211,10 +211,10 @@ TEST_CASE("spatial sort is a permutation that keeps all fields together", "[neig
         const std::size_t o = perm[k];
         if (s.id[k] != before.id[o] || s.material[k] != before.material[o] ||
             s.radius[k] != before.radius[o] || s.mass[k] != before.mass[o] ||
-            s.inv_inertia[k] != before.inv_inertia[o] || s.position[k] != before.position[o] ||
-            s.velocity[k] != before.velocity[o] || s.omega[k] != before.omega[o] ||
-            s.force[k] != before.force[o] || s.torque[k] != before.torque[o] ||
-            s.e_impact[k] != before.e_impact[o] || s.e_abrasion[k] != before.e_abrasion[o])
+            s.position[k] != before.position[o] || s.velocity[k] != before.velocity[o] ||
+            s.omega[k] != before.omega[o] || s.force[k] != before.force[o] ||
+            s.torque[k] != before.torque[o] || s.e_impact[k] != before.e_impact[o] ||
+            s.e_abrasion[k] != before.e_abrasion[o])
             ++bad;
     }
     CHECK(bad == 0);

@@ -20,8 +20,8 @@ HistoryList history_of(GlobalId id) {
     HistoryList h;
     const auto make = [id](GlobalId partner) {
         HistoryEntry e;
-        e.owner = id;
-        e.partner = partner;
+        e.owner = static_cast<HistoryId>(id);
+        e.partner = static_cast<HistoryId>(partner);
         const Real t = static_cast<Real>(id) + 0.125 * static_cast<Real>(partner);
         e.state.spring[0] = t;
         e.state.spring[1] = -t;

@@ -207,30 +207,33 @@ TEST_CASE("the contact history is written and read in blocks of rows", "[checkpo
     CHECK_THROWS_AS(sim::set_checkpoint_block_rows(0), std::invalid_argument);
 }
 
-TEST_CASE("a checkpoint of format version 1 (six history columns) still resumes, bit for bit",
-          "[checkpoint]") {
-    // Version 2 keeps 4 values per contact in /history/state; version 1 also held the event's
-    // abrasion energy and largest normal force (read by nothing). A version-1 file made from a
-    // version-2 one (those two columns filled with junk) resumes to the same end.
+TEST_CASE("checkpoints of format versions 1 and 2 still resume, bit for bit", "[checkpoint]") {
+    // Version 3 stores no inverse inertia (computed from the mass and radius); versions 1 and 2
+    // held it as /particles/inv_inertia. Version 2 keeps 4 values per contact in /history/state;
+    // version 1 also held the event's abrasion energy and largest normal force. None of these
+    // is read: files of versions 2 and 1 made from a version-3 one (those datasets and columns
+    // filled with junk) resume to the same end.
     const int rank = world_rank(), size = world_size();
     const io::CaseSpec c = tiny_moys(0);
     sim::RunOptions opt = quiet_run();
-    opt.output = name("ckpt_v2", size);
+    opt.output = name("ckpt_v3", size);
     opt.stop_after = 1500;
     sim::run_case(MPI_COMM_WORLD, c, opt);
-    const fs::path v2 = sim::checkpoint_path(opt.output);
+    const fs::path v3 = sim::checkpoint_path(opt.output);
+    const fs::path v2 = fs::path(name("ckpt_v2", size)).replace_extension(".ckpt.h5");
     const fs::path v1 = fs::path(name("ckpt_v1", size)).replace_extension(".ckpt.h5");
     std::size_t n_rows = 0;
     {
-        const auto f = output::H5File::open_read(MPI_COMM_WORLD, v2);
-        CHECK(f.attr_int64("/meta", "format_version") == 2);
+        const auto f = output::H5File::open_read(MPI_COMM_WORLD, v3);
+        CHECK(f.attr_int64("/meta", "format_version") == 3);
+        CHECK_FALSE(f.exists("/particles/inv_inertia"));
         const auto d = f.dims("/history/state");
         REQUIRE(d.size() == 2);
         CHECK(d[1] == 4);
         n_rows = static_cast<std::size_t>(d[0]);
         REQUIRE(n_rows > 0);
     }
-    // the old layout, with the plain HDF5 API on rank 0 (no REQUIRE there: the other ranks
+    // the old layouts, with the plain HDF5 API on rank 0 (no REQUIRE there: the other ranks
     // wait at the barrier; the outcome is shared after it)
     const auto set_version = [](hid_t file, std::int64_t v) {
         const hid_t g = H5Gopen2(file, "/meta", H5P_DEFAULT);
@@ -240,10 +243,38 @@ TEST_CASE("a checkpoint of format version 1 (six history columns) still resumes,
         H5Gclose(g);
         return rc >= 0;
     };
+    // a dataset of doubles made anew in `file` (the old one of that name deleted)
+    const auto put = [](hid_t file, const char* path, int rank_, const hsize_t* dims,
+                        const std::vector<double>& values, bool replace) {
+        int ok = 1;
+        if (replace) ok &= H5Ldelete(file, path, H5P_DEFAULT) >= 0;
+        const hid_t space = H5Screate_simple(rank_, dims, nullptr);
+        const hid_t d =
+            H5Dcreate2(file, path, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+        ok &= H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) >= 0;
+        H5Dclose(d);
+        H5Sclose(space);
+        return ok;
+    };
     int made = 1;
     if (rank == 0) {
+        // version 2: a /particles/inv_inertia shaped as /particles/mass, of junk
+        fs::copy_file(v3, v2, fs::copy_options::overwrite_existing);
+        hid_t file = H5Fopen(v2.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+        const hid_t mass = H5Dopen2(file, "/particles/mass", H5P_DEFAULT);
+        const hid_t ms = H5Dget_space(mass);
+        hsize_t mdims[2] = {0, 0};
+        const int mrank = H5Sget_simple_extent_dims(ms, mdims, nullptr);
+        H5Sclose(ms);
+        H5Dclose(mass);
+        made &= mrank >= 1 ? 1 : 0;
+        const std::vector<double> junk(mrank >= 1 ? mdims[0] : 0, std::nan(""));
+        made &= put(file, "/particles/inv_inertia", 1, mdims, junk, false);
+        made &= set_version(file, 2) ? 1 : 0;
+        made &= H5Fclose(file) >= 0;
+        // version 1: six history columns, the last two of junk
         fs::copy_file(v2, v1, fs::copy_options::overwrite_existing);
-        const hid_t file = H5Fopen(v1.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+        file = H5Fopen(v1.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
         std::vector<double> four(4 * n_rows), six(6 * n_rows);
         const hid_t old = H5Dopen2(file, "/history/state", H5P_DEFAULT);
         made &= H5Dread(old, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, four.data()) >= 0;
@@ -253,14 +284,8 @@ TEST_CASE("a checkpoint of format version 1 (six history columns) still resumes,
             six[6 * k + 4] = -1e30; // junk: must not be read
             six[6 * k + 5] = std::nan("");
         }
-        made &= H5Ldelete(file, "/history/state", H5P_DEFAULT) >= 0;
         const hsize_t dims[2] = {n_rows, 6};
-        const hid_t space = H5Screate_simple(2, dims, nullptr);
-        const hid_t d = H5Dcreate2(file, "/history/state", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT,
-                                   H5P_DEFAULT, H5P_DEFAULT);
-        made &= H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, six.data()) >= 0;
-        H5Dclose(d);
-        H5Sclose(space);
+        made &= put(file, "/history/state", 2, dims, six, true);
         made &= set_version(file, 1) ? 1 : 0;
         made &= H5Fclose(file) >= 0;
     }
@@ -268,33 +293,35 @@ TEST_CASE("a checkpoint of format version 1 (six history columns) still resumes,
     REQUIRE(made == 1);
     MPI_Barrier(MPI_COMM_WORLD);
     opt.stop_after = 0;
-    opt.resume = v2;
-    opt.output = name("ckpt_v2_end", size);
+    opt.resume = v3;
+    opt.output = name("ckpt_v3_end", size);
     sim::run_case(MPI_COMM_WORLD, c, opt);
-    opt.resume = v1;
-    opt.output = name("ckpt_v1_end", size);
-    sim::run_case(MPI_COMM_WORLD, c, opt);
-    const auto x = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_v2_end", size));
-    const auto y = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_v1_end", size));
-    check_same_results(x, y);
+    for (const auto& [old, end] : {std::pair{v2, "ckpt_v2_end"}, std::pair{v1, "ckpt_v1_end"}}) {
+        opt.resume = old;
+        opt.output = name(end, size);
+        sim::run_case(MPI_COMM_WORLD, c, opt);
+        const auto x = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_v3_end", size));
+        const auto y = output::H5File::open_read(MPI_COMM_WORLD, name(end, size));
+        check_same_results(x, y);
+    }
 
     // a version this build does not know is refused, naming the file
     made = 1;
     if (rank == 0) {
         const hid_t file = H5Fopen(v1.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-        made = set_version(file, 3) ? 1 : 0;
+        made = set_version(file, 4) ? 1 : 0;
         made &= H5Fclose(file) >= 0;
     }
     MPI_Bcast(&made, 1, MPI_INT, 0, MPI_COMM_WORLD);
     REQUIRE(made == 1);
     opt.resume = v1;
-    opt.output = name("ckpt_v3_end", size);
+    opt.output = name("ckpt_v4_end", size);
     try {
         sim::run_case(MPI_COMM_WORLD, c, opt);
-        FAIL("a format version 3 checkpoint was accepted");
+        FAIL("a format version 4 checkpoint was accepted");
     } catch (const InputError& e) {
         const std::string what = e.what();
         CHECK(what.find(v1.string()) != std::string::npos);
-        CHECK(what.find("format version 1 or 2") != std::string::npos);
+        CHECK(what.find("format versions 1 to 3") != std::string::npos);
     }
 }

@@ -19,18 +19,17 @@ enum class Sync {
 };
 
 struct ParticleStore {
-    std::vector<GlobalId> id;      ///< global id, dense 0..N-1 at creation
-    std::vector<TypeId> material;  ///< index into the material table
-    std::vector<Real> radius;      ///< [m]
-    std::vector<Real> mass;        ///< [kg]
-    std::vector<Real> inv_inertia; ///< 1 / (2/5 m r^2) [1/(kg m^2)]
-    Field3 position;               ///< [m]
-    Field3 velocity;               ///< [m/s]
-    Field3 omega;                  ///< angular velocity [rad/s]
-    Field3 force;                  ///< [N]
-    Field3 torque;                 ///< [N m]
-    std::vector<Real> e_impact;    ///< impact energy booked on this ball over the record window [J]
-    std::vector<Real> e_abrasion;  ///< abrasion (frictional) energy booked on this ball [J]
+    std::vector<GlobalId> id;     ///< global id, dense 0..N-1 at creation
+    std::vector<TypeId> material; ///< index into the material table
+    std::vector<Real> radius;     ///< [m]
+    std::vector<Real> mass;       ///< [kg]; the inverse inertia is inverse_inertia(mass, radius)
+    Field3 position;              ///< [m]
+    Field3 velocity;              ///< [m/s]
+    Field3 omega;                 ///< angular velocity [rad/s]
+    Field3 force;                 ///< [N]
+    Field3 torque;                ///< [N m]
+    std::vector<Real> e_impact;   ///< impact energy booked on this ball over the record window [J]
+    std::vector<Real> e_abrasion; ///< abrasion (frictional) energy booked on this ball [J]
 
     std::size_t n_owned = 0;
     std::size_t size() const noexcept { return id.size(); }
@@ -44,7 +43,6 @@ template <class Store, class F> void for_each_field(Store& s, F&& f) {
     f("material", s.material, Sync::on_ghost_create);
     f("radius", s.radius, Sync::on_ghost_create);
     f("mass", s.mass, Sync::on_ghost_create);
-    f("inv_inertia", s.inv_inertia, Sync::on_ghost_create);
     f("position", s.position, Sync::every_step);
     f("velocity", s.velocity, Sync::every_step);
     f("omega", s.omega, Sync::every_step);
@@ -52,6 +50,12 @@ template <class Store, class F> void for_each_field(Store& s, F&& f) {
     f("torque", s.torque, Sync::reverse_sum);
     f("e_impact", s.e_impact, Sync::reverse_sum);
     f("e_abrasion", s.e_abrasion, Sync::reverse_sum);
+}
+
+/// 1 / I of a solid sphere, I = 2/5 m r^2 [1/(kg m^2)]: computed where it is used, not stored
+/// (8 B a ball; until 2026-12-20 a field of the store, which held these same values).
+inline Real inverse_inertia(Real mass, Real radius) noexcept {
+    return 1.0 / (0.4 * mass * radius * radius);
 }
 
 inline void resize(ParticleStore& s, std::size_t n) {
@@ -87,7 +91,6 @@ inline std::size_t push_particle(ParticleStore& s, GlobalId id, TypeId mat, Real
     s.material[k] = mat;
     s.radius[k] = radius;
     s.mass[k] = mass;
-    s.inv_inertia[k] = 1.0 / (0.4 * mass * radius * radius);
     s.position[k] = x;
     s.velocity[k] = v;
     s.omega[k] = w;
@@ -120,14 +123,21 @@ constexpr int wall_of_partner(GlobalId p) noexcept {
     return static_cast<int>(-1 - p);
 }
 
+/// A particle id or wall key as a history entry holds it: 32 bits. Ids are dense 0..N-1 and a
+/// run holds fewer than 2^31 balls (the engine checks it when it is built), so the entries that
+/// every live contact widens into at a rebuild take 48 bytes, not 56 (the peak of a landing
+/// charge, docs/performance.md §5). Checkpoints still write ids as 64-bit integers.
+using HistoryId = std::int32_t;
+
 /// One live contact in the rank-independent form used at rebuilds, migration and checkpoints.
 /// `owner` is the particle whose rank computes the contact: for a ball-ball pair the smaller id,
 /// for a wall contact the ball itself.
 struct HistoryEntry {
-    GlobalId owner = 0;
-    GlobalId partner = 0;
+    HistoryId owner = 0;
+    HistoryId partner = 0;
     ContactState state;
 };
+static_assert(sizeof(HistoryEntry) == 48);
 
 /// The contact history as it moves through a rebuild, a restore and the engine's live contacts:
 /// a PodArray, so that it grows without a copy while a charge lands (docs/performance.md §5).

@@ -232,7 +232,8 @@ private:
     std::vector<WallRecord> wall_prev_, wall_next_; ///< sorted by ball
     /// A wall record in rank-independent form (the ball's id, the wall's partner code).
     HistoryEntry wall_entry(const WallRecord& w) const {
-        return {store_.id[static_cast<std::size_t>(w.ball)], wall_partner(w.slot), w.state};
+        return {static_cast<HistoryId>(store_.id[static_cast<std::size_t>(w.ball)]),
+                static_cast<HistoryId>(wall_partner(w.slot)), w.state};
     }
     /// The owned balls that can touch a wall before the next rebuild (ascending), in a mill
     /// without static meshes: those whose position at the last rebuild is within half a skin
