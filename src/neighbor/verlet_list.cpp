@@ -128,6 +128,13 @@ void VerletList::build(const ParticleStore& s, Real skin, PairList& out, bool re
         return;
     }
     n_ref_ = n_owned;
+    // Room for a sixteenth more when it must grow, the old block freed first: a slab that gains
+    // balls would otherwise move it at every rebuild, the old and new block both resident
+    // (24 B a ball each, docs/performance.md §5).
+    if (3 * n_owned > ref_.capacity()) {
+        std::vector<Real>().swap(ref_);
+        ref_.reserve(3 * (n_owned + n_owned / 16));
+    }
     ref_.assign(x, x + 3 * n_owned);
 }
 

@@ -599,18 +599,24 @@ void H5File::write_rows(const std::string& path, std::span<const GlobalId> ids,
     Hid space(H5Screate_simple(rank_n, dims.data(), nullptr), H5Sclose);
     Hid d = create_dataset(file_.get(), path, H5Traits<T>::file(), space.get(), H5P_DEFAULT, units,
                            final_.string());
-    // In rounds of ids, each rank writing at most 32,768 rows a round: the redistribution's
+    // In rounds of ids, each rank writing at most 8,192 rows a round: the redistribution's
     // send, receive and output buffers hold a round, not the whole dataset (the stop checkpoint
-    // of Lethabo held 7.1 MB of them on each of 2 ranks; docs/performance.md §5)
+    // of Lethabo held 7.1 MB of them on each of 2 ranks; with rounds of 32,768 rows, 5 MB more
+    // than the run before it, the peak of a 2-rank run of 367,368 balls; docs/performance.md §5).
+    // A round's rows are counted first, so that its arrays are made once, not grown.
     const auto nc = static_cast<std::size_t>(ncomp);
-    const std::int64_t round = std::int64_t{32768} * size_;
+    const std::int64_t round = std::int64_t{8192} * size_;
     std::vector<GlobalId> sub_ids;
     std::vector<T> sub_rows;
     Hid xfer = collective_xfer();
     for (std::int64_t g0 = 0; g0 < n_total; g0 += round) {
         const std::int64_t len = std::min(round, n_total - g0);
+        const auto in_round = static_cast<std::size_t>(std::count_if(
+            ids.begin(), ids.end(), [&](GlobalId id) { return id >= g0 && id < g0 + len; }));
         sub_ids.clear();
         sub_rows.clear();
+        sub_ids.reserve(in_round);
+        sub_rows.reserve(in_round * nc);
         for (std::size_t i = 0; i < ids.size(); ++i) {
             if (ids[i] < g0 || ids[i] >= g0 + len) continue;
             sub_ids.push_back(ids[i] - g0);

@@ -166,8 +166,17 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
     const auto& bounds = eng.decomposition().bounds();
     f.write("/meta/bounds", bounds, {bounds.size()}, "m");
     // positions at the last rebuild, in store order: the resumed run rebuilds the same lists
-    f.write_concat("/meta/rebuild_positions", std::span<const Real>(eng.rebuild_positions()), 3,
-                   "m");
+    // in blocks of rows, as the history: one collective write of the whole array had the MPI-IO
+    // layer buffer it (4 MB more on each of 2 ranks at the stop of a 367,368-ball run, its peak;
+    // docs/performance.md §5)
+    const std::span<const Real> ref(eng.rebuild_positions());
+    f.write_concat_blocks(
+        "/meta/rebuild_positions", ref.size() / 3, 3, history_block,
+        [&](std::size_t first, std::span<Real> out) {
+            std::copy_n(ref.begin() + static_cast<std::ptrdiff_t>(3 * first), out.size(),
+                        out.begin());
+        },
+        "m");
 
     // booked records and samplers
     const std::vector<Real> led = eng.ledger().pack();

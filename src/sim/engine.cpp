@@ -725,15 +725,16 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
         decomp_.rebalance(z, cost, floor);
     }
     decomp_.migrate(store_, hist, /*sort_history=*/false); // entries are looked up by id below
-    if (reorganise && cfg_.sort_every > 0 && rebuilds_ % cfg_.sort_every == 0) {
+    if (reorganise && cfg_.sort_every > 0 && rebuilds_ % cfg_.sort_every == 0)
         neighbor::apply_permutation(store_, neighbor::spatial_sort(store_, cutoff_));
-        release_free_heap(); // the sort's keys and permutation (17 B a ball), before the lookup
-    }
+
+    release_free_heap(); // the migration's buffers and the sort's keys (17 B a ball)
 
     // The ghosts are appended to the store by build_halo(), which grows it only when short, and
     // then by 1/16 more than it needs (resize_with_room).
     halo_.emplace(decomp_.build_halo(store_, cutoff_));
     verlet_.build(store_, cfg_.skin, pairs_, own_reference);
+    release_free_heap(); // the halo's and the list build's, before the lookup: the peak
     ++rebuilds_;
     classify();
 
