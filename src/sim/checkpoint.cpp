@@ -284,13 +284,14 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
             f.read_row_range("/history/ids", b, rows, 3, hid);
             f.read_row_range("/history/state", b, rows, width, hstate);
             for (std::size_t k = 0; k < rows; ++k) {
-                if (!mine(hid[3 * k])) continue;
+                // every rank reads every row: a bad one is refused on all ranks alike
                 if (hid[3 * k + 1] >= n_total ||
                     hid[3 * k + 1] < std::numeric_limits<HistoryId>::min())
                     throw InputError(file, "/history/ids",
                                      fmt::format("partner {} of particle {} is not a particle "
                                                  "id (0 to {}) or a wall key",
                                                  hid[3 * k + 1], hid[3 * k], n_total - 1));
+                if (!mine(hid[3 * k])) continue;
                 HistoryEntry h;
                 h.owner = static_cast<HistoryId>(hid[3 * k]);
                 h.partner = static_cast<HistoryId>(hid[3 * k + 1]);

@@ -324,4 +324,32 @@ TEST_CASE("checkpoints of format versions 1 and 2 still resume, bit for bit", "[
         CHECK(what.find(v1.string()) != std::string::npos);
         CHECK(what.find("format versions 1 to 3") != std::string::npos);
     }
+
+    // a contact partner that is no particle id (the entries hold ids in 32 bits) is refused on
+    // every rank (no hang), naming the file and the dataset
+    const fs::path bad = fs::path(name("ckpt_bad_partner", size)).replace_extension(".ckpt.h5");
+    made = 1;
+    if (rank == 0) {
+        fs::copy_file(v3, bad, fs::copy_options::overwrite_existing);
+        const hid_t file = H5Fopen(bad.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+        const hid_t d = H5Dopen2(file, "/history/ids", H5P_DEFAULT);
+        std::vector<std::int64_t> ids(3 * n_rows);
+        made &= H5Dread(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, ids.data()) >= 0;
+        ids[1] = std::int64_t{1} << 33; // one row: the ranks that do not own it refuse it too
+        made &= H5Dwrite(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, ids.data()) >= 0;
+        H5Dclose(d);
+        made &= H5Fclose(file) >= 0;
+    }
+    MPI_Bcast(&made, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    REQUIRE(made == 1);
+    opt.resume = bad;
+    opt.output = name("ckpt_bad_partner_end", size);
+    try {
+        sim::run_case(MPI_COMM_WORLD, c, opt);
+        FAIL("a checkpoint with a partner id out of range was accepted");
+    } catch (const InputError& e) {
+        const std::string what = e.what();
+        CHECK(what.find(bad.string()) != std::string::npos);
+        CHECK(what.find("/history/ids") != std::string::npos);
+    }
 }
