@@ -780,8 +780,8 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
                 static_cast<std::int32_t>(e);
     // Each pair takes its entry. An entry's owner has done its work once the rows are built: a
     // taken entry's owner becomes -2 - (its place in pair order), which also keeps a second pair
-    // from taking it (every owner is >= 0 until then), and the entries are permuted by it (no
-    // array of targets beside them: 4 B per contact at a rebuild, docs/performance.md §5).
+    // from taking it (every owner is >= 0 until then), and gives the permutation below its
+    // targets (no array of targets beside the entries: 4 B per contact, docs/performance.md §5).
     pair_slot_.resize(pairs_.size()); // a PodArray: grows without a copy
     pair_slot_.release_tail();
     std::fill(pair_slot_.begin(), pair_slot_.end(), -1);
