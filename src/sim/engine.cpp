@@ -670,10 +670,11 @@ void Engine::check_health() {
 
 void Engine::rebuild() {
     check_health();
-    // The last rebuild's temporaries (the spatial sort's keys, the lookup's rows, the halo's and
-    // a migration's buffers) are free heap now, which would stay resident beside the widened
-    // contacts below: given back, they are faulted in again only when this rebuild needs them.
-    release_free_heap();
+    // The last rebuild's temporaries (the spatial sort's keys, the lookup's rows) are free heap
+    // now, which would stay resident beside the widened contacts below: given back, they are
+    // faulted in again only when this rebuild needs them. On one rank only: on two, the same
+    // trims made the resumed Lethabo run 2-6 % slower (docs/performance.md §5, "Ninth session").
+    if (decomp_.size() == 1) release_free_heap();
     // The live contacts leave contacts_ without a copy: its entries are widened in place into
     // history entries (a mapped array grows without a copy), then each listed pair writes its
     // ids into its contact's entry (no map from entry to pair beside them: 4 B per contact at
@@ -725,16 +726,15 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
         decomp_.rebalance(z, cost, floor);
     }
     decomp_.migrate(store_, hist, /*sort_history=*/false); // entries are looked up by id below
-    if (reorganise && cfg_.sort_every > 0 && rebuilds_ % cfg_.sort_every == 0)
+    if (reorganise && cfg_.sort_every > 0 && rebuilds_ % cfg_.sort_every == 0) {
         neighbor::apply_permutation(store_, neighbor::spatial_sort(store_, cutoff_));
-
-    release_free_heap(); // the migration's buffers and the sort's keys (17 B a ball)
+        if (decomp_.size() == 1) release_free_heap(); // the sort's keys (17 B a ball)
+    }
 
     // The ghosts are appended to the store by build_halo(), which grows it only when short, and
     // then by 1/16 more than it needs (resize_with_room).
     halo_.emplace(decomp_.build_halo(store_, cutoff_));
     verlet_.build(store_, cfg_.skin, pairs_, own_reference);
-    release_free_heap(); // the halo's and the list build's, before the lookup: the peak
     ++rebuilds_;
     classify();
 
