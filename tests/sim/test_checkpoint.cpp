@@ -314,16 +314,20 @@ TEST_CASE("checkpoints of format versions 1 and 2 still resume, bit for bit", "[
     }
     MPI_Bcast(&made, 1, MPI_INT, 0, MPI_COMM_WORLD);
     REQUIRE(made == 1);
-    opt.resume = v1;
-    opt.output = name("ckpt_v4_end", size);
-    try {
-        sim::run_case(MPI_COMM_WORLD, c, opt);
-        FAIL("a format version 4 checkpoint was accepted");
-    } catch (const InputError& e) {
-        const std::string what = e.what();
-        CHECK(what.find(v1.string()) != std::string::npos);
-        CHECK(what.find("format versions 1 to 3") != std::string::npos);
-    }
+    // resuming from `file` throws an InputError that names it and says `phrase`
+    const auto refused = [&](const fs::path& file, const char* out, const char* phrase) {
+        opt.resume = file;
+        opt.output = name(out, size);
+        try {
+            sim::run_case(MPI_COMM_WORLD, c, opt);
+            FAIL(file.string() + " was accepted");
+        } catch (const InputError& e) {
+            const std::string what = e.what();
+            CHECK(what.find(file.string()) != std::string::npos);
+            CHECK(what.find(phrase) != std::string::npos);
+        }
+    };
+    refused(v1, "ckpt_v4_end", "format versions 1 to 3");
 
     // a contact partner that is no particle id (the entries hold ids in 32 bits) is refused on
     // every rank (no hang), naming the file and the dataset
@@ -342,14 +346,5 @@ TEST_CASE("checkpoints of format versions 1 and 2 still resume, bit for bit", "[
     }
     MPI_Bcast(&made, 1, MPI_INT, 0, MPI_COMM_WORLD);
     REQUIRE(made == 1);
-    opt.resume = bad;
-    opt.output = name("ckpt_bad_partner_end", size);
-    try {
-        sim::run_case(MPI_COMM_WORLD, c, opt);
-        FAIL("a checkpoint with a partner id out of range was accepted");
-    } catch (const InputError& e) {
-        const std::string what = e.what();
-        CHECK(what.find(bad.string()) != std::string::npos);
-        CHECK(what.find("/history/ids") != std::string::npos);
-    }
+    refused(bad, "ckpt_bad_partner_end", "/history/ids");
 }
