@@ -668,13 +668,17 @@ void Engine::check_health() {
                                      escaped_, step_, time_));
 }
 
-void Engine::rebuild() {
-    check_health();
-    // The last rebuild's temporaries (the spatial sort's keys, the lookup's rows) are free heap
-    // now, which would stay resident beside the widened contacts below: given back, they are
-    // faulted in again only when this rebuild needs them. On one rank only: on two, the same
+void Engine::release_rebuild_temporaries() const {
+    // A rebuild's freed temporaries (the spatial sort's keys, the lookup's rows) stay resident
+    // as free heap otherwise, and the next peak (the widened contacts) stacks on them; given
+    // back, they are faulted in again only when needed. On one rank only: on two, the same
     // trims made the resumed Lethabo run 2-6 % slower (docs/performance.md §5, "Ninth session").
     if (decomp_.size() == 1) release_free_heap();
+}
+
+void Engine::rebuild() {
+    check_health();
+    release_rebuild_temporaries(); // the last rebuild's: not resident beside the widening below
     // The live contacts leave contacts_ without a copy: its entries are widened in place into
     // history entries (a mapped array grows without a copy), then each listed pair writes its
     // ids into its contact's entry (no map from entry to pair beside them: 4 B per contact at
@@ -728,7 +732,7 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
     decomp_.migrate(store_, hist, /*sort_history=*/false); // entries are looked up by id below
     if (reorganise && cfg_.sort_every > 0 && rebuilds_ % cfg_.sort_every == 0) {
         neighbor::apply_permutation(store_, neighbor::spatial_sort(store_, cutoff_));
-        if (decomp_.size() == 1) release_free_heap(); // the sort's keys (17 B a ball)
+        release_rebuild_temporaries(); // the sort's keys (17 B a ball), before the lookup
     }
 
     // The ghosts are appended to the store by build_halo(), which grows it only when short, and
