@@ -17,6 +17,7 @@
 // ranks); engine_bytes is Engine::memory_bytes(); peak_rss is getrusage(RUSAGE_SELF).ru_maxrss
 // summed over ranks [kB]; power_W = omega x mean drive torque over the timed steps.
 #include "millwear/core/error.hpp"
+#include "millwear/core/free_heap.hpp"
 #include "millwear/io/case.hpp"
 #include "millwear/sim/engine.hpp"
 #include "millwear/sim/scene.hpp"
@@ -54,6 +55,7 @@ long long to_count(const char* s, const char* what) {
 } // namespace
 
 int main(int argc, char** argv) {
+    mw::configure_heap(); // before any large block (docs/performance.md §5)
     MPI_Init(&argc, &argv);
     int rank = 0, size = 1;
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);

@@ -1,6 +1,7 @@
 // Full-step throughput of the engine: particle-steps/s of a dense box of N balls (default
 // 20,000) with gravity, linear law, all records on. Run under mpirun for several rank counts;
 // prints one CSV line: ranks,n,steps,seconds,particle_steps_per_s,rebuilds,halo_bytes_per_step.
+#include "millwear/core/free_heap.hpp"
 #include "millwear/sim/engine.hpp"
 
 #include <fmt/format.h>
@@ -15,6 +16,7 @@
 using namespace mw;
 
 int main(int argc, char** argv) {
+    mw::configure_heap(); // before any large block (docs/performance.md §5)
     MPI_Init(&argc, &argv);
     int rank = 0, size = 1;
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);

@@ -1,6 +1,7 @@
 // The `millwear` command: a thin main over sim/, io/ and wear/ (DESIGN.md §2, "apps hold no
 // logic"). Exit status (INTERFACE.md): 0 success, 2 bad input, 1 any other failure.
 #include "millwear/core/error.hpp"
+#include "millwear/core/free_heap.hpp"
 #include "millwear/io/case.hpp"
 #include "millwear/optimise/solve.hpp"
 #include "millwear/sim/run.hpp"
@@ -62,6 +63,7 @@ std::string shell_quote(const std::string& s) {
 } // namespace
 
 int main(int argc, char** argv) {
+    mw::configure_heap(); // before any large block (docs/performance.md §5)
     MPI_Init(&argc, &argv);
     const bool root = rank_of_world() == 0;
     int rc = 0;

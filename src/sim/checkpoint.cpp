@@ -295,7 +295,9 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
                 HistoryEntry h;
                 h.owner = static_cast<HistoryId>(hid[3 * k]);
                 h.partner = static_cast<HistoryId>(hid[3 * k + 1]);
-                h.state.steps = hid[3 * k + 2];
+                // a count past 2^31 - 1 (a 64-bit count of an older file) is held there
+                h.state.steps = static_cast<std::int32_t>(
+                    std::clamp<std::int64_t>(hid[3 * k + 2], 0, ContactState::max_steps));
                 const Real* r = hstate.data() + width * k;
                 for (int c = 0; c < 3; ++c) h.state.spring[c] = r[c];
                 h.state.impact = r[3];

@@ -739,6 +739,7 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
     // then by 1/16 more than it needs (resize_with_room).
     halo_.emplace(decomp_.build_halo(store_, cutoff_));
     verlet_.build(store_, cfg_.skin, pairs_, own_reference);
+    verlet_.release_cells(); // not resident under the lookup below, nor until the next build
     ++rebuilds_;
     classify();
 

@@ -3,6 +3,7 @@
 // mapped array by push_back never holds two copies (the peak RSS of the growth stays near the
 // array's size, where a vector's reallocation holds old and new); release_tail() returns the
 // pages past the end.
+#include "millwear/core/free_heap.hpp"
 #include "millwear/core/pod_array.hpp"
 #include "millwear/particles/store.hpp"
 
@@ -10,6 +11,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstdlib>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -168,4 +170,31 @@ TEST_CASE("a mapped PodArray grows without a second copy and gives its tail back
     }
     // freed: the mapping is gone
     CHECK(rss_now().rss - before.rss < 4096);
+}
+
+TEST_CASE("with configure_heap, a freed large block goes back even after a larger one",
+          "[pod_array][heap]") {
+    // Left dynamic, glibc raises its mmap threshold to a freed block's size and its trim
+    // threshold to twice that: the 16 MiB block below would then come from the heap, and its
+    // pages would stay resident after free() (the rebuild temporaries of docs/performance.md §5).
+    configure_heap();
+    // (the first block under 32 MiB, the most glibc raises the threshold to)
+    constexpr std::size_t big = std::size_t{24} << 20, block = std::size_t{16} << 20;
+    const auto touch = [](volatile char* p, std::size_t n) {
+        for (std::size_t i = 0; i < n; i += 4096) p[i] = 1;
+    };
+    char* first = static_cast<char*>(std::malloc(big));
+    REQUIRE(first != nullptr);
+    touch(first, big);
+    std::free(first);
+    const Rss before = rss_now();
+    char* p = static_cast<char*>(std::malloc(block));
+    REQUIRE(p != nullptr);
+    touch(p, block);
+    const Rss held = rss_now();
+    std::free(p);
+    const Rss after = rss_now();
+    const long mib16 = static_cast<long>(block >> 10); // [kB]
+    CHECK(held.rss - before.rss > mib16 * 9 / 10);
+    CHECK(held.rss - after.rss > mib16 * 9 / 10);
 }

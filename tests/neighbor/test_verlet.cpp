@@ -102,6 +102,17 @@ TEST_CASE("Verlet list equals the brute-force pair rule", "[neighbor][verlet]") 
         const Real r_max = *std::max_element(s.radius.begin(), s.radius.end());
         CHECK(vl.cells().cell_size() >= 2 * r_max + c.skin);
         CHECK_FALSE(vl.exceeded_half_skin(s));
+        // the bins freed between builds (4 B a particle at least); the next build makes them
+        // again and lists the same pairs in the same order
+        const std::size_t held = vl.memory_bytes();
+        vl.release_cells();
+        CHECK(held - vl.memory_bytes() >= 4 * s.size());
+        CHECK(vl.cells().entries().empty());
+        PairList again;
+        vl.build(s, c.skin, again);
+        CHECK(vl.memory_bytes() == held);
+        CHECK(std::equal(again.a.begin(), again.a.end(), pl.a.begin(), pl.a.end()));
+        CHECK(std::equal(again.b.begin(), again.b.end(), pl.b.begin(), pl.b.end()));
     }
 }
 

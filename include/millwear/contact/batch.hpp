@@ -44,7 +44,7 @@ inline constexpr int batch_size = 64;
 /// The contact states of a batch's lanes (ContactState, one array per field).
 struct StateLanes {
     Real xi[3][batch_size], impact[batch_size];
-    std::int64_t steps[batch_size];
+    std::int32_t steps[batch_size];
 
     /// The contact state of lane i, in and out.
     [[gnu::always_inline]] ContactState get(int i) const noexcept {

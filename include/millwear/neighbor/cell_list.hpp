@@ -30,6 +30,12 @@ public:
     /// Particles of cell c are entries()[begin(c) .. begin(c+1)), ascending index.
     std::size_t begin(std::int64_t c) const noexcept { return start_[static_cast<std::size_t>(c)]; }
     const std::vector<LocalIndex>& entries() const noexcept { return entries_; }
+    /// Frees the bins (start_, entries_); the grid's size and dims stay. The next build() makes
+    /// them again.
+    void release() noexcept {
+        std::vector<std::uint32_t>().swap(start_);
+        std::vector<LocalIndex>().swap(entries_);
+    }
     /// Heap bytes held (capacities).
     std::size_t memory_bytes() const noexcept {
         return start_.capacity() * sizeof(std::uint32_t) + entries_.capacity() * sizeof(LocalIndex);

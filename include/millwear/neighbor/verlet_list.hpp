@@ -49,7 +49,12 @@ public:
     Real half_skin_limit2() const noexcept { return 0.25 * skin_ * skin_; }
     /// Positions of the owned particles when the list was built (interleaved), for checkpoints.
     const std::vector<Real>& reference_positions() const noexcept { return ref_; }
+    /// The cell list of the last build (its bins freed by release_cells()).
     const CellList& cells() const noexcept { return cells_; }
+    /// Frees the cell list's bins, which only a build reads: 4 B a particle and 4 B a cell that
+    /// are otherwise resident between rebuilds, under the next rebuild's peak (the engine calls
+    /// it after each build; docs/performance.md §5).
+    void release_cells() noexcept { cells_.release(); }
     /// Heap bytes of the reference positions, the packed copy and the cell list (capacities).
     std::size_t memory_bytes() const noexcept {
         return ref_.capacity() * sizeof(Real) + packed_.capacity() * sizeof(Packed) +

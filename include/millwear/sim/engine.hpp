@@ -190,8 +190,8 @@ private:
     /// balls do not touch (about half of the listed pairs), which then cost no state at all.
     PodArray<std::int32_t> pair_slot_;
     /// The state of the live ball-ball contacts, in no particular order: pair_slot_ holds each
-    /// pair's entry, and the pair's ids are the contact's (so the entries carry none: 40 B, not
-    /// the 56 B of a HistoryEntry). A contact that ends leaves its entry to free_slots_ for the
+    /// pair's entry, and the pair's ids are the contact's (so the entries carry none: 36 B, not
+    /// the 44 B of a HistoryEntry). A contact that ends leaves its entry to free_slots_ for the
     /// next one. A rebuild widens the array in place into the history that migrate() moves
     /// (rebuild()) and narrows it back in pair order (rebuild_with()): no second copy.
     PodArray<ContactState> contacts_;
