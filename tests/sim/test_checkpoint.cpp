@@ -3,6 +3,7 @@
 // lifter forces, spectra, samplers); resuming on another rank count works.
 #include "millwear/io/case.hpp"
 #include "millwear/output/h5file.hpp"
+#include "millwear/particles/store.hpp"
 #include "millwear/sim/checkpoint.hpp"
 #include "millwear/sim/run.hpp"
 
@@ -347,4 +348,58 @@ TEST_CASE("checkpoints of format versions 1 and 2 still resume, bit for bit", "[
     MPI_Bcast(&made, 1, MPI_INT, 0, MPI_COMM_WORLD);
     REQUIRE(made == 1);
     refused(bad, "ckpt_bad_partner_end", "/history/ids");
+}
+
+TEST_CASE("a contact's step count past 2^31 - 1 in a checkpoint is held there, not wrapped",
+          "[checkpoint]") {
+    // The engine counts a contact's steps in 32 bits (ContactState::max_steps); a checkpoint
+    // writes 64-bit counts, and an older file may hold more. Wrapped, 2^40 would read as 0: a
+    // free entry, its history lost.
+    const int rank = world_rank(), size = world_size();
+    const io::CaseSpec c = tiny_moys(0);
+    sim::RunOptions opt = quiet_run();
+    opt.output = name("ckpt_steps", size);
+    opt.stop_after = 1500;
+    sim::run_case(MPI_COMM_WORLD, c, opt);
+    const fs::path ckpt = sim::checkpoint_path(opt.output);
+    // the longest contact (it lasts through the next step), its count set to 2^40 on rank 0
+    std::int64_t pick[3] = {0, 0, 0};
+    int made = 1;
+    if (rank == 0) {
+        const hid_t file = H5Fopen(ckpt.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+        const hid_t d = H5Dopen2(file, "/history/ids", H5P_DEFAULT);
+        const hid_t sp = H5Dget_space(d);
+        hsize_t dims[2] = {0, 0};
+        made &= H5Sget_simple_extent_dims(sp, dims, nullptr) == 2 ? 1 : 0;
+        H5Sclose(sp);
+        std::vector<std::int64_t> ids(3 * dims[0]);
+        made &= dims[0] > 0 ? 1 : 0;
+        made &= H5Dread(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, ids.data()) >= 0;
+        std::size_t best = 0;
+        for (std::size_t k = 0; k < dims[0]; ++k)
+            if (ids[3 * k + 2] > ids[3 * best + 2]) best = k;
+        if (!ids.empty()) {
+            pick[0] = ids[3 * best];
+            pick[1] = ids[3 * best + 1];
+            pick[2] = ids[3 * best + 2];
+            ids[3 * best + 2] = std::int64_t{1} << 40;
+        }
+        made &= H5Dwrite(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, ids.data()) >= 0;
+        H5Dclose(d);
+        made &= H5Fclose(file) >= 0;
+    }
+    MPI_Bcast(&made, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    MPI_Bcast(pick, 3, MPI_INT64_T, 0, MPI_COMM_WORLD);
+    REQUIRE(made == 1);
+    REQUIRE(pick[2] > 10); // a lasting contact, not one that may end in the next step
+    opt.resume = ckpt;
+    opt.output = name("ckpt_steps_end", size);
+    opt.stop_after = 1;
+    sim::run_case(MPI_COMM_WORLD, c, opt);
+    const auto f = output::H5File::open_read(MPI_COMM_WORLD, sim::checkpoint_path(opt.output));
+    const auto ids = f.read_int64("/history/ids");
+    std::int64_t found = -1;
+    for (std::size_t k = 0; 3 * k + 2 < ids.size(); ++k)
+        if (ids[3 * k] == pick[0] && ids[3 * k + 1] == pick[1]) found = ids[3 * k + 2];
+    CHECK(found == ContactState::max_steps);
 }
