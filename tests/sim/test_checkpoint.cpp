@@ -86,6 +86,29 @@ void check_same_results(const output::H5File& a, const output::H5File& b) {
     }
 }
 
+/// Rewrites /history/ids of checkpoint `file` (3 columns: owner, partner, steps) on rank 0
+/// with the plain HDF5 API: `edit` changes the rows in place. True on every rank if it
+/// succeeded (no REQUIRE on rank 0 alone: the other ranks wait in the broadcast).
+template <class F> bool edit_history_ids(const fs::path& file, F&& edit) {
+    int made = 1;
+    if (world_rank() == 0) {
+        const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+        const hid_t d = H5Dopen2(f, "/history/ids", H5P_DEFAULT);
+        const hid_t sp = H5Dget_space(d);
+        hsize_t dims[2] = {0, 0};
+        made &= H5Sget_simple_extent_dims(sp, dims, nullptr) == 2 && dims[0] > 0 ? 1 : 0;
+        H5Sclose(sp);
+        std::vector<std::int64_t> ids(3 * dims[0]);
+        made &= H5Dread(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, ids.data()) >= 0;
+        if (made == 1) edit(ids);
+        made &= H5Dwrite(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, ids.data()) >= 0;
+        H5Dclose(d);
+        made &= H5Fclose(f) >= 0;
+    }
+    MPI_Bcast(&made, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    return made == 1;
+}
+
 } // namespace
 
 TEST_CASE("a run stopped and resumed on the same ranks ends bit for bit where it would have",
@@ -333,20 +356,10 @@ TEST_CASE("checkpoints of format versions 1 and 2 still resume, bit for bit", "[
     // a contact partner that is no particle id (the entries hold ids in 32 bits) is refused on
     // every rank (no hang), naming the file and the dataset
     const fs::path bad = fs::path(name("ckpt_bad_partner", size)).replace_extension(".ckpt.h5");
-    made = 1;
-    if (rank == 0) {
-        fs::copy_file(v3, bad, fs::copy_options::overwrite_existing);
-        const hid_t file = H5Fopen(bad.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-        const hid_t d = H5Dopen2(file, "/history/ids", H5P_DEFAULT);
-        std::vector<std::int64_t> ids(3 * n_rows);
-        made &= H5Dread(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, ids.data()) >= 0;
-        ids[1] = std::int64_t{1} << 33; // one row: the ranks that do not own it refuse it too
-        made &= H5Dwrite(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, ids.data()) >= 0;
-        H5Dclose(d);
-        made &= H5Fclose(file) >= 0;
-    }
-    MPI_Bcast(&made, 1, MPI_INT, 0, MPI_COMM_WORLD);
-    REQUIRE(made == 1);
+    if (rank == 0) fs::copy_file(v3, bad, fs::copy_options::overwrite_existing);
+    // one row: the ranks that do not own it refuse it too
+    REQUIRE(edit_history_ids(
+        bad, [](std::vector<std::int64_t>& ids) { ids[1] = std::int64_t{1} << 33; }));
     refused(bad, "ckpt_bad_partner_end", "/history/ids");
 }
 
@@ -355,7 +368,7 @@ TEST_CASE("a contact's step count past 2^31 - 1 in a checkpoint is held there, n
     // The engine counts a contact's steps in 32 bits (ContactState::max_steps); a checkpoint
     // writes 64-bit counts, and an older file may hold more. Wrapped, 2^40 would read as 0: a
     // free entry, its history lost.
-    const int rank = world_rank(), size = world_size();
+    const int size = world_size();
     const io::CaseSpec c = tiny_moys(0);
     sim::RunOptions opt = quiet_run();
     opt.output = name("ckpt_steps", size);
@@ -364,33 +377,14 @@ TEST_CASE("a contact's step count past 2^31 - 1 in a checkpoint is held there, n
     const fs::path ckpt = sim::checkpoint_path(opt.output);
     // the longest contact (it lasts through the next step), its count set to 2^40 on rank 0
     std::int64_t pick[3] = {0, 0, 0};
-    int made = 1;
-    if (rank == 0) {
-        const hid_t file = H5Fopen(ckpt.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-        const hid_t d = H5Dopen2(file, "/history/ids", H5P_DEFAULT);
-        const hid_t sp = H5Dget_space(d);
-        hsize_t dims[2] = {0, 0};
-        made &= H5Sget_simple_extent_dims(sp, dims, nullptr) == 2 ? 1 : 0;
-        H5Sclose(sp);
-        std::vector<std::int64_t> ids(3 * dims[0]);
-        made &= dims[0] > 0 ? 1 : 0;
-        made &= H5Dread(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, ids.data()) >= 0;
+    REQUIRE(edit_history_ids(ckpt, [&](std::vector<std::int64_t>& ids) {
         std::size_t best = 0;
-        for (std::size_t k = 0; k < dims[0]; ++k)
+        for (std::size_t k = 0; 3 * k < ids.size(); ++k)
             if (ids[3 * k + 2] > ids[3 * best + 2]) best = k;
-        if (!ids.empty()) {
-            pick[0] = ids[3 * best];
-            pick[1] = ids[3 * best + 1];
-            pick[2] = ids[3 * best + 2];
-            ids[3 * best + 2] = std::int64_t{1} << 40;
-        }
-        made &= H5Dwrite(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, ids.data()) >= 0;
-        H5Dclose(d);
-        made &= H5Fclose(file) >= 0;
-    }
-    MPI_Bcast(&made, 1, MPI_INT, 0, MPI_COMM_WORLD);
+        for (int q = 0; q < 3; ++q) pick[q] = ids[3 * best + static_cast<std::size_t>(q)];
+        ids[3 * best + 2] = std::int64_t{1} << 40;
+    }));
     MPI_Bcast(pick, 3, MPI_INT64_T, 0, MPI_COMM_WORLD);
-    REQUIRE(made == 1);
     REQUIRE(pick[2] > 10); // a lasting contact, not one that may end in the next step
     opt.resume = ckpt;
     opt.output = name("ckpt_steps_end", size);
