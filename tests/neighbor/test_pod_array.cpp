@@ -2,7 +2,8 @@
 // history. Values survive every growth (small, across the mapping threshold, mapped); growing a
 // mapped array by push_back never holds two copies (the peak RSS of the growth stays near the
 // array's size, where a vector's reallocation holds old and new); release_tail() returns the
-// pages past the end.
+// pages past the end. And configure_heap() (include/millwear/core/free_heap.hpp): a freed large
+// block goes back to the system even after a larger one was freed.
 #include "millwear/core/free_heap.hpp"
 #include "millwear/core/pod_array.hpp"
 #include "millwear/particles/store.hpp"

@@ -6,6 +6,7 @@
 #include "millwear/core/types.hpp"
 
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 namespace mw {
@@ -113,7 +114,7 @@ struct ContactState {
     /// Steps in contact so far (0: not a live contact), held at max_steps once it gets there
     /// (a contact of 2^31 - 1 steps, 6 hours at dt = 1e-5 s, is still live).
     std::int32_t steps = 0;
-    static constexpr std::int32_t max_steps = 2147483647;
+    static constexpr std::int32_t max_steps = std::numeric_limits<std::int32_t>::max();
 };
 #pragma pack(pop)
 static_assert(sizeof(ContactState) == 36 && alignof(ContactState) == 4);
