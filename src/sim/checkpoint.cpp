@@ -10,6 +10,7 @@
 #include <array>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 #include <type_traits>
 #include <utility>
@@ -323,42 +324,47 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
     eng.set_recording(f.attr_int64("/meta", "recording") != 0);
     std::vector<Real>().swap(ref); // the restore's rebuild is done (4.4 MB at 183,684 balls)
 
-    // records: this rank's row, or (another rank count) the sum on rank 0
-    const auto led_rows = f.read_double("/ledger/rows");
+    // records: this rank's row, or (another rank count) the sum on rank 0. One row of the file
+    // at a time, summed in place: the rows of every old rank at once, and copies of the ledger
+    // to sum and zero them, were 5.7 MB above the restore's peak on each of 2 ranks resuming a
+    // 1-rank Lethabo checkpoint (its ledger is 1.2 MB; docs/performance.md §5, "Eleventh session").
     Ledger& L = eng.ledger();
     const std::size_t len = L.packed_size();
-    if (led_rows.size() != len * static_cast<std::size_t>(old_ranks))
+    const auto old_rows = static_cast<hsize_t>(old_ranks);
+    if (f.dims("/ledger/rows") != std::vector<hsize_t>{old_rows, static_cast<hsize_t>(len)})
         throw InputError(file, "--resume", "the booked records do not match this case's outputs");
-    auto row = [&](int r) {
-        return std::span<const Real>(led_rows).subspan(static_cast<std::size_t>(r) * len, len);
-    };
-    const auto local_rows = f.read_double("/recorder/local");
+    const std::vector<hsize_t> local_dims = f.dims("/recorder/local");
+    if (local_dims.size() != 2 || local_dims[0] != old_rows)
+        throw InputError(file, "/recorder/local", "not one row per rank of the checkpoint");
+    const auto llen = static_cast<std::size_t>(local_dims[1]);
     RunRecorder::State st;
     st.series = f.read_double("/recorder/series");
-    const std::size_t llen = local_rows.size() / static_cast<std::size_t>(old_ranks);
-    st.local.assign(llen, 0.0);
+    std::vector<Real> led_row, local_row; // collective reads: every rank reads each row it needs
+    const auto read_row = [&](int r) {
+        f.read_row_range("/ledger/rows", static_cast<hsize_t>(r), 1, len, led_row);
+        if (llen > 0)
+            f.read_row_range("/recorder/local", static_cast<hsize_t>(r), 1, llen, local_row);
+    };
     if (same) {
-        L.unpack(row(rank));
-        std::copy_n(local_rows.begin() + static_cast<std::ptrdiff_t>(rank * llen), llen,
-                    st.local.begin());
+        read_row(rank);
+        L.unpack(led_row);
+        st.local = std::move(local_row);
     } else {
-        L.unpack(row(0)); // identical records (window length, bin samples) come from any row
-        Ledger sum = L, part = L;
-        for (int r = 1; r < old_ranks; ++r) {
-            part.unpack(row(r));
-            sum.add_additive(part);
+        read_row(0); // identical records (window length, bin samples) come from any row
+        L.unpack(led_row);
+        st.local = local_row;
+        if (rank != 0) { // the sums are rank 0's: the other ranks keep only the identical records
+            L.clear_additive();
+            std::fill(st.local.begin(), st.local.end(), 0.0);
         }
-        if (rank == 0) {
-            L = sum;
-            for (std::size_t k = 0; k < local_rows.size(); ++k) st.local[k % llen] += local_rows[k];
-        } else {
-            Ledger zero = L;
-            zero.unpack(std::vector<Real>(len, 0.0));
-            Ledger keep = L; // keep the identical records, zero the additive ones
-            L = zero;
-            L.rec_time = keep.rec_time;
-            L.rec_steps = keep.rec_steps;
-            L.lifter_samples = keep.lifter_samples;
+        std::optional<Ledger> part;
+        for (int r = 1; r < old_ranks; ++r) {
+            read_row(r);
+            if (rank != 0) continue;
+            if (!part) part.emplace(L);
+            part->unpack(led_row);
+            L.add_additive(*part);
+            for (std::size_t k = 0; k < llen; ++k) st.local[k] += local_row[k];
         }
     }
     if (rank == 0)

@@ -7,4 +7,4 @@ mw_module(NAME wear
 mw_module(NAME wear_tool
   SOURCES tool.cpp
   PUBLIC mw::wear mw::optimise
-  PRIVATE fmt::fmt HDF5::HDF5)
+  PRIVATE fmt::fmt mw::hdf5)

@@ -169,4 +169,34 @@ list(APPEND MW_CASE_TESTS cases.plugin.run_without_wear_loads_no_petsc
      cases.plugin.run_without_wear_loads_no_petsc.np2 cases.plugin.check_loads_no_petsc
      cases.plugin.wear_run_loads_it cases.plugin.missing cases.plugin.broken)
 
+# ---- HDF5 without the S3 driver's network stack (cmake/MillwearHDF5.cmake) ------------------
+# Linked static, a run (1 and 2 ranks) maps neither a shared HDF5 nor libcurl and its TLS and
+# Kerberos libraries (about 5 MB of each rank's resident pages, docs/performance.md §5), and the
+# program exports no HDF5 symbol: the shared HDF5 that PETSc's plug-in brings to a wear run
+# (cases.plugin.wear_run_loads_it) binds to its own copy, not to the program's. Linked shared,
+# the run maps the shared HDF5 the configuration says it uses.
+if(MW_HDF5_LINKAGE STREQUAL "static")
+  set(MW_H5_NET "libhdf5|libcurl|libgnutls|libssl|libcrypto|libkrb5|libssh2|libldap")
+  add_test(NAME cases.hdf5.static_run_loads_no_network_libs
+           COMMAND ${LOADS} no "${MW_H5_NET}" "wrote" -- $<TARGET_FILE:millwear> run
+                   ${CASES}/moys2001/mill60.toml -o ${CMAKE_CURRENT_BINARY_DIR}/moys60_h5static.h5
+                   ${TINY_MOYS})
+  add_test(NAME cases.hdf5.static_run_loads_no_network_libs.np2
+           COMMAND ${LOADS} no "${MW_H5_NET}" "wrote" -- ${MPI2} $<TARGET_FILE:millwear> run
+                   ${CASES}/moys2001/mill60.toml -o
+                   ${CMAKE_CURRENT_BINARY_DIR}/moys60_h5static_np2.h5 ${TINY_MOYS})
+  add_test(NAME cases.hdf5.static_exports_no_hdf5_symbol
+           COMMAND sh -c "nm -D --defined-only \"$0\" > nm.txt && [ -s nm.txt ] || { echo 'nm read no symbols'; exit 1; }; if grep -E ' H5[A-Za-z0-9_]*$' nm.txt; then echo 'exports HDF5 symbols'; exit 1; fi"
+                   $<TARGET_FILE:millwear>)
+  set_tests_properties(cases.hdf5.static_run_loads_no_network_libs.np2 PROPERTIES PROCESSORS 2)
+  list(APPEND MW_CASE_TESTS cases.hdf5.static_run_loads_no_network_libs
+       cases.hdf5.static_run_loads_no_network_libs.np2 cases.hdf5.static_exports_no_hdf5_symbol)
+else()
+  add_test(NAME cases.hdf5.shared_run_loads_libhdf5
+           COMMAND ${LOADS} yes "libhdf5" "wrote" -- $<TARGET_FILE:millwear> run
+                   ${CASES}/moys2001/mill60.toml -o ${CMAKE_CURRENT_BINARY_DIR}/moys60_h5shared.h5
+                   ${TINY_MOYS})
+  list(APPEND MW_CASE_TESTS cases.hdf5.shared_run_loads_libhdf5)
+endif()
+
 set_tests_properties(${MW_CASE_TESTS} PROPERTIES LABELS "cases;cli" TIMEOUT 120)

@@ -5,13 +5,18 @@
 #include "millwear/output/h5file.hpp"
 #include "millwear/particles/store.hpp"
 #include "millwear/sim/checkpoint.hpp"
+#include "millwear/sim/engine.hpp"
+#include "millwear/sim/ledger.hpp"
+#include "millwear/sim/results.hpp"
 #include "millwear/sim/run.hpp"
+#include "millwear/sim/scene.hpp"
 
 #include <catch2/catch.hpp>
 #include <hdf5.h>
 #include <mpi.h>
 
 #include "mpi_world.hpp"
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -396,4 +401,155 @@ TEST_CASE("a contact's step count past 2^31 - 1 in a checkpoint is held there, n
     for (std::size_t k = 0; 3 * k + 2 < ids.size(); ++k)
         if (ids[3 * k] == pick[0] && ids[3 * k + 1] == pick[1]) found = ids[3 * k + 2];
     CHECK(found == ContactState::max_steps);
+}
+
+namespace {
+
+/// The records of a checkpoint read into an engine and recorder of case `c` on `comm` (the
+/// set-up of sim::run_case, then sim::read_checkpoint).
+struct Restored {
+    sim::Ledger ledger;
+    std::vector<Real> local;
+};
+Restored restore_records(MPI_Comm comm, const io::CaseSpec& c, const fs::path& ckpt,
+                         const std::string& scratch) {
+    sim::Scene scene = sim::build_scene(c);
+    sim::Engine eng(comm, scene.engine, std::move(scene.walls), std::move(scene.particles));
+    output::H5File file = output::H5File::create_atomic(comm, scratch);
+    sim::RunRecorder rec(c, scene, eng, file);
+    (void)sim::read_checkpoint(ckpt, eng, rec);
+    return {eng.ledger(), rec.state().local};
+}
+
+/// Row `r` of a checkpoint's /ledger/rows unpacked into a ledger shaped like `shape`.
+sim::Ledger ledger_row(const output::H5File& f, const sim::Ledger& shape, int r) {
+    sim::Ledger L = shape;
+    std::vector<Real> row;
+    f.read_row_range("/ledger/rows", static_cast<hsize_t>(r), 1, shape.packed_size(), row);
+    REQUIRE(L.unpack(row));
+    return L;
+}
+
+} // namespace
+
+TEST_CASE("a checkpoint resumed on another number of ranks carries its booked records",
+          "[checkpoint][mpi]") {
+    // On another rank count rank 0 takes the sum of the old ranks' additive records (energies,
+    // facet energies, lifter forces, spectra, position density) and every rank keeps the ones
+    // all ranks hold alike (window length, steps, lifter bin samples); the other ranks' additive
+    // records are zero. The rows are read one at a time (the peak of a 2-rank resume of a 1-rank
+    // Lethabo checkpoint, docs/performance.md §5, "Eleventh session").
+    const int rank = world_rank(), size = world_size();
+    const io::CaseSpec c = tiny_moys(0);
+    sim::RunOptions opt = quiet_run();
+    opt.stop_after = 2500; // inside the recording window (it begins near step 1,600)
+    MPI_Comm self = MPI_COMM_NULL;
+    MPI_Comm_split(MPI_COMM_WORLD, rank == 0 ? 0 : MPI_UNDEFINED, 0, &self);
+
+    // the sums expected of a checkpoint written on `old_ranks` ranks, from its rows one by one
+    const auto check_sums = [&](const fs::path& ckpt, int old_ranks, const Restored& got,
+                                MPI_Comm comm) {
+        const auto f = output::H5File::open_read(comm, ckpt);
+        REQUIRE(f.attr_int64("/meta", "ranks") == old_ranks);
+        const sim::Ledger first = ledger_row(f, got.ledger, 0);
+        REQUIRE(first.rec_time > 0); // the window had begun: the records are not all zero
+        std::vector<Real> local(got.local.size(), 0.0), row;
+        sim::Ledger sum = first;
+        for (int r = 0; r < old_ranks; ++r) {
+            f.read_row_range("/recorder/local", static_cast<hsize_t>(r), 1, local.size(), row);
+            for (std::size_t k = 0; k < local.size(); ++k) local[k] += row[k];
+            if (r == 0) continue;
+            const sim::Ledger L = ledger_row(f, got.ledger, r);
+            for (std::size_t k = 0; k < sum.facet_impact.size(); ++k) {
+                sum.facet_impact[k] += L.facet_impact[k];
+                sum.facet_abrasion[k] += L.facet_abrasion[k];
+            }
+            for (std::size_t k = 0; k < sum.lifter_fn_sum.size(); ++k) {
+                sum.lifter_fn_sum[k] += L.lifter_fn_sum[k];
+                sum.lifter_contacts[k] += L.lifter_contacts[k];
+            }
+            for (int q = 0; q < sim::n_contact_kinds; ++q) {
+                sum.impact[static_cast<std::size_t>(q)] += L.impact[static_cast<std::size_t>(q)];
+                sum.rec_abrasion[static_cast<std::size_t>(q)] +=
+                    L.rec_abrasion[static_cast<std::size_t>(q)];
+            }
+            sum.drive_work += L.drive_work;
+            sum.events_ball_ball += L.events_ball_ball;
+            for (std::size_t k = 0; k < sum.spectrum_ball_wall.counts.size(); ++k)
+                sum.spectrum_ball_wall.counts[k] += L.spectrum_ball_wall.counts[k];
+        }
+        return std::pair{sum, local};
+    };
+    const auto near = [](Real a, Real b) { return std::abs(a - b) <= 1e-12 * std::abs(b); };
+
+    if (size == 2) { // 2 -> 1: rank 0 alone takes the sums of both rows
+        opt.output = name("ckpt_records_2to1", size);
+        sim::run_case(MPI_COMM_WORLD, c, opt);
+        if (rank == 0) {
+            const fs::path ckpt = sim::checkpoint_path(opt.output);
+            const Restored got =
+                restore_records(self, c, ckpt, name("ckpt_records_scratch1", size));
+            const auto [sum, local] = check_sums(ckpt, 2, got, self);
+            const sim::Ledger& L = got.ledger;
+            CHECK(L.rec_time == sum.rec_time);
+            CHECK(L.rec_steps == sum.rec_steps);
+            CHECK(L.lifter_samples == sum.lifter_samples);
+            CHECK(L.events_ball_ball == sum.events_ball_ball);
+            CHECK(L.lifter_contacts == sum.lifter_contacts);
+            CHECK(L.spectrum_ball_wall.counts == sum.spectrum_ball_wall.counts);
+            CHECK(near(L.drive_work, sum.drive_work));
+            for (int q = 0; q < sim::n_contact_kinds; ++q) {
+                CHECK(near(L.impact[static_cast<std::size_t>(q)],
+                           sum.impact[static_cast<std::size_t>(q)]));
+                CHECK(near(L.rec_abrasion[static_cast<std::size_t>(q)],
+                           sum.rec_abrasion[static_cast<std::size_t>(q)]));
+            }
+            std::size_t differ = 0;
+            for (std::size_t k = 0; k < L.facet_impact.size(); ++k)
+                differ += near(L.facet_impact[k], sum.facet_impact[k]) &&
+                                  near(L.facet_abrasion[k], sum.facet_abrasion[k])
+                              ? 0
+                              : 1;
+            for (std::size_t k = 0; k < L.lifter_fn_sum.size(); ++k)
+                differ += near(L.lifter_fn_sum[k], sum.lifter_fn_sum[k]) ? 0 : 1;
+            for (std::size_t k = 0; k < local.size(); ++k)
+                differ += near(got.local[k], local[k]) ? 0 : 1;
+            CHECK(differ == 0);
+        }
+        MPI_Barrier(MPI_COMM_WORLD);
+    }
+
+    // 1 -> size: written on rank 0 alone; rank 0 takes its records, the others keep only the
+    // records every rank holds alike
+    opt.output = name("ckpt_records_1to", size);
+    if (rank == 0) sim::run_case(self, c, opt);
+    MPI_Barrier(MPI_COMM_WORLD);
+    const fs::path ckpt = sim::checkpoint_path(name("ckpt_records_1to", size));
+    const Restored got =
+        restore_records(MPI_COMM_WORLD, c, ckpt, name("ckpt_records_scratch2", size));
+    const auto [row0, local0] = check_sums(ckpt, 1, got, MPI_COMM_WORLD);
+    const sim::Ledger& L = got.ledger;
+    CHECK(L.rec_time == row0.rec_time);
+    CHECK(L.rec_steps == row0.rec_steps);
+    CHECK(L.lifter_samples == row0.lifter_samples);
+    if (rank == 0) {
+        CHECK(L.pack() == row0.pack());
+        CHECK(got.local == local0);
+    } else {
+        const auto zero = [](const auto& v) {
+            return std::all_of(v.begin(), v.end(), [](auto x) { return x == 0; });
+        };
+        CHECK(zero(L.impact));
+        CHECK(zero(L.rec_abrasion));
+        CHECK(L.drive_work == 0);
+        CHECK(L.events_ball_ball == 0);
+        CHECK(zero(L.facet_impact));
+        CHECK(zero(L.lifter_fn_sum));
+        CHECK(zero(L.lifter_contacts));
+        CHECK(zero(L.spectrum_ball_wall.counts));
+        CHECK(zero(got.local));
+        CHECK(std::any_of(row0.facet_impact.begin(), row0.facet_impact.end(),
+                          [](Real x) { return x > 0; })); // there was something to zero
+    }
+    if (self != MPI_COMM_NULL) MPI_Comm_free(&self);
 }

@@ -9,11 +9,13 @@
 
 #include <mpi.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
 #include <span>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 namespace mw::sim {
@@ -191,36 +193,51 @@ struct Ledger {
         return true;
     }
 
-    /// Add the rank-additive records of `o` (energies, forces, counts); the records every rank
-    /// holds identically (window length, steps, lifter bin samples) are left as they are.
+    /// Calls f(mine, theirs) for each rank-additive record (energies, forces, counts: arrays,
+    /// vectors and scalars) of this ledger and of `o`; the records every rank holds identically
+    /// (window length, steps, lifter bin samples) are not visited.
+    template <class F> void zip_additive(const Ledger& o, F&& f) {
+        f(impact, o.impact);
+        f(abrasion, o.abrasion);
+        f(drive_work, o.drive_work);
+        f(spring_work, o.spring_work);
+        f(torque_now, o.torque_now);
+        f(rec_impact, o.rec_impact);
+        f(rec_abrasion, o.rec_abrasion);
+        f(rec_drive_work, o.rec_drive_work);
+        f(rec_torque_time, o.rec_torque_time);
+        f(facet_impact, o.facet_impact);
+        f(facet_abrasion, o.facet_abrasion);
+        f(lifter_fn_sum, o.lifter_fn_sum);
+        f(lifter_ft_sum, o.lifter_ft_sum);
+        f(lifter_contacts, o.lifter_contacts);
+        for (auto [a, b] : {std::pair{&spectrum_ball_ball, &o.spectrum_ball_ball},
+                            std::pair{&spectrum_ball_wall, &o.spectrum_ball_wall}}) {
+            f(a->counts, b->counts);
+            f(a->energy, b->energy);
+            f(a->underflow, b->underflow);
+            f(a->overflow, b->overflow);
+        }
+        f(events_ball_ball, o.events_ball_ball);
+        f(events_ball_wall, o.events_ball_wall);
+    }
+    /// Add the rank-additive records of `o`; the identical ones are left as they are.
     void add_additive(const Ledger& o) {
-        auto add = [](auto& a, const auto& b) {
-            for (std::size_t k = 0; k < a.size(); ++k) a[k] += b[k];
-        };
-        add(impact, o.impact);
-        add(abrasion, o.abrasion);
-        drive_work += o.drive_work;
-        spring_work += o.spring_work;
-        torque_now += o.torque_now;
-        add(rec_impact, o.rec_impact);
-        add(rec_abrasion, o.rec_abrasion);
-        rec_drive_work += o.rec_drive_work;
-        rec_torque_time += o.rec_torque_time;
-        add(facet_impact, o.facet_impact);
-        add(facet_abrasion, o.facet_abrasion);
-        add(lifter_fn_sum, o.lifter_fn_sum);
-        add(lifter_ft_sum, o.lifter_ft_sum);
-        add(lifter_contacts, o.lifter_contacts);
-        add(spectrum_ball_ball.counts, o.spectrum_ball_ball.counts);
-        add(spectrum_ball_ball.energy, o.spectrum_ball_ball.energy);
-        add(spectrum_ball_wall.counts, o.spectrum_ball_wall.counts);
-        add(spectrum_ball_wall.energy, o.spectrum_ball_wall.energy);
-        spectrum_ball_ball.underflow += o.spectrum_ball_ball.underflow;
-        spectrum_ball_ball.overflow += o.spectrum_ball_ball.overflow;
-        spectrum_ball_wall.underflow += o.spectrum_ball_wall.underflow;
-        spectrum_ball_wall.overflow += o.spectrum_ball_wall.overflow;
-        events_ball_ball += o.events_ball_ball;
-        events_ball_wall += o.events_ball_wall;
+        zip_additive(o, [](auto& a, const auto& b) {
+            if constexpr (std::is_arithmetic_v<std::remove_reference_t<decltype(a)>>)
+                a += b;
+            else
+                for (std::size_t k = 0; k < a.size(); ++k) a[k] += b[k];
+        });
+    }
+    /// Zero the rank-additive records (in place, sizes kept); the identical ones are kept.
+    void clear_additive() {
+        zip_additive(*this, [](auto& a, const auto&) {
+            if constexpr (std::is_arithmetic_v<std::remove_reference_t<decltype(a)>>)
+                a = 0;
+            else
+                std::fill(a.begin(), a.end(), 0);
+        });
     }
 
     void init(const Bookkeeping& b, int n_facets, int lifters) {
