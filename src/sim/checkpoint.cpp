@@ -179,14 +179,20 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
         },
         "m");
 
-    // booked records and samplers
-    const std::vector<Real> led = eng.ledger().pack();
-    f.write_concat("/ledger/rows", std::span<const Real>(led), static_cast<int>(led.size()), "");
-    const RunRecorder::State st = rec.state();
-    f.write("/recorder/series", st.series, {st.series.size()}, "");
-    f.write_concat("/recorder/local", std::span<const Real>(st.local),
-                   static_cast<int>(st.local.size()), "");
-    f.write_concat("/recorder/trace", std::span<const Real>(st.trace), 5, "");
+    // booked records and samplers, each copy freed once written (the packed ledger is 1.2 MB
+    // at Lethabo's 52,800 facets: held to the commit, it was the peak of a 2-rank run's stop)
+    {
+        const std::vector<Real> led = eng.ledger().pack();
+        f.write_concat("/ledger/rows", std::span<const Real>(led), static_cast<int>(led.size()),
+                       "");
+    }
+    {
+        const RunRecorder::State st = rec.state();
+        f.write("/recorder/series", st.series, {st.series.size()}, "");
+        f.write_concat("/recorder/local", std::span<const Real>(st.local),
+                       static_cast<int>(st.local.size()), "");
+        f.write_concat("/recorder/trace", std::span<const Real>(st.trace), 5, "");
+    }
 
     f.attr("/meta", "format_version", format_version);
     f.attr("/meta", "step", eng.step_count());
