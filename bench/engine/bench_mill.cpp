@@ -91,7 +91,7 @@ int main(int argc, char** argv) {
     int rc = 0;
     try {
         const io::CaseSpec c = io::load_case(case_file, sets);
-        sim::Scene scene = sim::build_scene(c);
+        sim::Scene scene = sim::build_scene(c, sim::scene_part(MPI_COMM_WORLD));
         if (skin > 0) scene.engine.skin = skin; // else the case's scene.skin
         if (book != "case") {
             sim::Bookkeeping& b = scene.engine.book;
@@ -114,8 +114,7 @@ int main(int argc, char** argv) {
             }
         }
         // the engine frees the particle list once the balls are in its store
-        sim::Engine eng(MPI_COMM_WORLD, scene.engine, std::move(scene.walls),
-                        std::move(scene.particles));
+        sim::Engine eng = sim::make_engine(MPI_COMM_WORLD, scene);
         eng.run(settle);
         eng.set_recording(record);
         const Real torque_time0 = eng.ledger().rec_torque_time, time0 = eng.ledger().rec_time;

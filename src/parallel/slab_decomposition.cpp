@@ -101,17 +101,21 @@ SlabDecomposition::SlabDecomposition(MPI_Comm comm, Real z_min, Real z_max)
     if (!std::isfinite(z_min) || !std::isfinite(z_max) || !(z_min < z_max))
         throw InputError(api, "z_min, z_max",
                          fmt::format("need finite z_min < z_max, got [{}, {}]", z_min, z_max));
-    const int p = comm_->size();
-    bounds_.resize(static_cast<std::size_t>(p) + 1);
-    for (int r = 0; r <= p; ++r)
-        bounds_[static_cast<std::size_t>(r)] = z_min + (z_max - z_min) * r / p;
-    bounds_.back() = z_max;
+    bounds_ = equal_bounds(z_min, z_max, comm_->size());
 }
 
-int SlabDecomposition::owner_of(Real z) const noexcept {
+std::vector<Real> SlabDecomposition::equal_bounds(Real z_min, Real z_max, int p) {
+    if (p < 1) throw std::invalid_argument("SlabDecomposition::equal_bounds: p < 1");
+    std::vector<Real> b(static_cast<std::size_t>(p) + 1);
+    for (int r = 0; r <= p; ++r) b[static_cast<std::size_t>(r)] = z_min + (z_max - z_min) * r / p;
+    b.back() = z_max;
+    return b;
+}
+
+int SlabDecomposition::owner_in(const std::vector<Real>& bounds, Real z) noexcept {
     // interior boundaries b_1 .. b_{p-1}: the number of them <= z is the owner.
-    const auto first = bounds_.begin() + 1, last = bounds_.end() - 1;
-    if (std::isnan(z)) return size() - 1;
+    const auto first = bounds.begin() + 1, last = bounds.end() - 1;
+    if (std::isnan(z)) return static_cast<int>(bounds.size()) - 2;
     return static_cast<int>(std::upper_bound(first, last, z) - first);
 }
 

@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <utility>
 
 namespace mw::sim {
@@ -31,43 +32,68 @@ Real max_radius(const std::vector<ParticleInit>& init) {
 } // namespace
 
 Engine::Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<ParticleInit>& init,
-               std::vector<ParticleInit>* consume)
+               std::vector<ParticleInit>* consume, std::vector<GlobalId>* ids)
     : comm_(comm)
     , cfg_(std::move(cfg))
     , law_(contact::make_law(cfg_.law))
     , walls_(std::move(walls))
     , decomp_(comm, cfg_.z_min, cfg_.z_max) {
     if (!(cfg_.dt > 0)) throw InputError("<engine>", "scene.dt", "must be > 0");
-    if (init.empty()) throw InputError("<engine>", "particles", "the scene has no particles");
+    // a part (ids given): this rank's particles of a list that the ranks hold between them
+    if (ids != nullptr && ids->size() != init.size())
+        throw std::invalid_argument("Engine: one id per particle of the part");
+    const parallel::Comm& cm = decomp_.comm();
+    const auto n_init = static_cast<std::int64_t>(init.size());
+    const std::int64_t n_total = ids != nullptr ? cm.sum(n_init) : n_init;
+    if (n_total == 0) throw InputError("<engine>", "particles", "the scene has no particles");
     // ids are the particles' places in the list, and history entries hold them in 32 bits
-    if (init.size() > static_cast<std::size_t>(std::numeric_limits<HistoryId>::max()))
+    if (n_total > std::int64_t{std::numeric_limits<HistoryId>::max()})
         throw InputError("<engine>", "particles",
-                         fmt::format("{} particles; at most {} in one run", init.size(),
+                         fmt::format("{} particles; at most {} in one run", n_total,
                                      std::numeric_limits<HistoryId>::max()));
-    // Every rank reduces the same list: r_min/r_max are global without communication.
-    const Real r_min = min_radius(init), r_max = max_radius(init);
+    // Every rank reduces the same list (r_min/r_max global without communication), or a part
+    // of it (reduced over the ranks).
+    Real r_min = min_radius(init), r_max = max_radius(init);
+    if (ids != nullptr) {
+        r_min = cm.min(r_min);
+        r_max = cm.max(r_max);
+    }
     if (!(r_min > 0)) throw InputError("<engine>", "particles.radius", "must be > 0");
     if (cfg_.skin <= 0) cfg_.skin = 0.8 * r_min; // the case default (scene.skin)
     cutoff_ = 2 * r_max + cfg_.skin;
     timed_ = cfg_.balance_by_time && decomp_.size() > 1 && cfg_.rebalance_every > 0;
 
     const std::size_t n_mat = cfg_.law.materials.size();
+    const auto id_of = [&](std::size_t k) {
+        return ids != nullptr ? (*ids)[k] : static_cast<GlobalId>(k);
+    };
+    // the first particle of an unknown material, on every rank (a part's may be on one only)
+    GlobalId bad = std::numeric_limits<GlobalId>::max();
+    for (std::size_t k = 0; k < init.size() && bad == std::numeric_limits<GlobalId>::max(); ++k)
+        if (init[k].material >= n_mat) bad = id_of(k);
+    if (ids != nullptr) bad = cm.min(bad);
+    if (bad != std::numeric_limits<GlobalId>::max())
+        throw InputError("<engine>", fmt::format("particles.{}.material", bad),
+                         "unknown material index");
+    // a part is this rank's already (the same slabs; a particle in another rank's slab would
+    // move there at the first rebuild's migration)
+    const auto mine_here = [&](const ParticleInit& p) {
+        return ids != nullptr || decomp_.owner_of(p.position.z()) == decomp_.rank();
+    };
     std::size_t mine = 0;
-    for (const auto& p : init) mine += decomp_.owner_of(p.position.z()) == decomp_.rank() ? 1 : 0;
+    for (const auto& p : init) mine += mine_here(p) ? 1 : 0;
     reserve(store_, mine);
     for (std::size_t k = 0; k < init.size(); ++k) {
         const auto& p = init[k];
-        if (p.material >= n_mat)
-            throw InputError("<engine>", fmt::format("particles.{}.material", k),
-                             "unknown material index");
-        if (decomp_.owner_of(p.position.z()) != decomp_.rank()) continue;
+        if (!mine_here(p)) continue;
         const Real rho = cfg_.law.materials[p.material].density;
         const Real mass = rho * 4.0 / 3.0 * pi * p.radius * p.radius * p.radius;
-        push_particle(store_, static_cast<GlobalId>(k), p.material, p.radius, mass, p.position,
-                      p.velocity, p.omega);
+        push_particle(store_, id_of(k), p.material, p.radius, mass, p.position, p.velocity,
+                      p.omega);
     }
     store_.n_owned = store_.size();
     if (consume != nullptr) std::vector<ParticleInit>().swap(*consume); // frees `init`
+    if (ids != nullptr) std::vector<GlobalId>().swap(*ids);
     ledger_.init(cfg_.book, walls_.n_facets(), walls_.n_lifters());
     rebuild();
     compute_forces(); // forces at t = 0 for the first half step

@@ -384,7 +384,7 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
     int rank = 0;
     MPI_Comm_rank(comm, &rank);
     const auto setup_start = Clock::now();
-    Scene scene = build_scene(c);
+    Scene scene = build_scene(c, scene_part(comm)); // this rank's part of a mill's charge
     if (opt.force_dt_fraction > 0) {
         // the case's own dt passed the input checks; this one is taken as given (stress tests)
         const Real dt = opt.force_dt_fraction * scene.dt_scale;
@@ -412,7 +412,7 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
 
     // the engine takes the particle list and frees it once its store is built (memory:
     // docs/performance.md)
-    Engine eng(comm, scene.engine, std::move(scene.walls), std::move(scene.particles));
+    Engine eng = make_engine(comm, scene);
     const std::int64_t n_total = eng.global_count();
     {
         int ranks = 1;

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace mw::sim {
 
@@ -137,8 +138,27 @@ Scene build_generic_scene(const io::CaseSpec& c) {
     return s;
 }
 
-Scene build_scene(const io::CaseSpec& c) {
-    return c.is_mill() ? build_mill_scene(c) : build_generic_scene(c);
+ScenePart scene_part(MPI_Comm comm) {
+    ScenePart p;
+    MPI_Comm_rank(comm, &p.rank);
+    MPI_Comm_size(comm, &p.size);
+    return p;
+}
+
+Engine make_engine(MPI_Comm comm, Scene& s) {
+    if (s.partial)
+        return Engine(comm, s.engine, std::move(s.walls), std::move(s.particles),
+                      std::move(s.particle_ids));
+    return Engine(comm, s.engine, std::move(s.walls), std::move(s.particles));
+}
+
+Scene build_scene(const io::CaseSpec& c, ScenePart part) {
+    if (part.size < 1 || part.rank < 0 || part.rank >= part.size)
+        throw std::invalid_argument(
+            fmt::format("build_scene: rank {} of {} ranks", part.rank, part.size));
+    Scene s = c.is_mill() ? build_mill_scene(c, part) : build_generic_scene(c);
+    if (!s.partial) s.n_particles = static_cast<std::int64_t>(s.particles.size());
+    return s;
 }
 
 } // namespace mw::sim

@@ -18,6 +18,6 @@ Bookkeeping bookkeeping(const io::CaseSpec& c);
 /// material names, gravity, the records (bookkeeping) and the slab balance (scene.balance).
 void engine_settings(const io::CaseSpec& c, Scene& s);
 Scene build_generic_scene(const io::CaseSpec& c);
-Scene build_mill_scene(const io::CaseSpec& c);
+Scene build_mill_scene(const io::CaseSpec& c, ScenePart part);
 
 } // namespace mw::sim

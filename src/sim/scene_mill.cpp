@@ -5,6 +5,7 @@
 #include "millwear/geometry/mesh_io.hpp"
 #include "millwear/liner/lifter_grid.hpp"
 #include "millwear/liner/mill.hpp"
+#include "millwear/parallel/slab_decomposition.hpp"
 
 #include <fmt/format.h>
 
@@ -76,7 +77,7 @@ Real mill_rpm(const io::CaseSpec& c, Real* critical_rpm) {
     return m.speed.rpm ? *m.speed.rpm : *m.speed.fraction_critical * n_c;
 }
 
-Scene build_mill_scene(const io::CaseSpec& c) {
+Scene build_mill_scene(const io::CaseSpec& c, ScenePart part) {
     Scene s;
     s.mill = true;
     const std::string file = c.source.string();
@@ -129,7 +130,7 @@ Scene build_mill_scene(const io::CaseSpec& c) {
     req.count = ch.count.value_or(0);
     req.seed = ch.seed;
     const charge::MillSpace space{R, L, liner.wall_free_radius()};
-    const std::vector<charge::Ball> balls = charge::place(req, space);
+    std::vector<charge::Ball> balls = charge::place(req, space);
     if (liner.static_walls().n_meshes() > 0) {
         // the charge is placed in the mill's free space; a static mesh cutting into that bed
         // would start the run with deep overlaps
@@ -153,18 +154,37 @@ Scene build_mill_scene(const io::CaseSpec& c) {
     s.balls_per_class.assign(ch.sizes.size(), 0);
     s.m_min = std::numeric_limits<Real>::infinity();
     Real r_min = std::numeric_limits<Real>::infinity();
+    // Only this rank's part (ScenePart): the whole list was 88 B a ball on every rank, the
+    // largest allocation of a run's set-up (docs/performance.md §5, "Eleventh session"). The
+    // slabs are the engine's first ones (the same z_min, z_max below).
+    s.engine.z_min = 0;
+    s.engine.z_max = L;
+    s.partial = part.size > 1;
+    const std::vector<Real> slabs =
+        parallel::SlabDecomposition::equal_bounds(s.engine.z_min, s.engine.z_max, part.size);
+    const auto keep = [&](const charge::Ball& b) {
+        return !s.partial ||
+               parallel::SlabDecomposition::owner_in(slabs, b.position.z()) == part.rank;
+    };
     // reserved: grown by doubling, the list held up to 2x its balls, and 3x while it was copied
-    // (the largest allocation of a run's set-up, on every rank: docs/performance.md §5)
-    s.particles.reserve(balls.size());
-    for (const auto& b : balls) {
-        s.particles.push_back({b.position, Vec3::Zero(), Vec3::Zero(), b.radius, mat});
+    const auto n_keep = static_cast<std::size_t>(std::count_if(balls.begin(), balls.end(), keep));
+    s.particles.reserve(n_keep);
+    if (s.partial) s.particle_ids.reserve(n_keep);
+    for (std::size_t k = 0; k < balls.size(); ++k) {
+        const charge::Ball& b = balls[k];
+        if (keep(b)) {
+            s.particles.push_back({b.position, Vec3::Zero(), Vec3::Zero(), b.radius, mat});
+            if (s.partial) s.particle_ids.push_back(static_cast<GlobalId>(k));
+        }
         ++s.balls_per_class[static_cast<std::size_t>(b.size_class)];
         const Real m = rho * 4.0 / 3.0 * pi * b.radius * b.radius * b.radius;
         s.charge_mass += m;
         s.m_min = std::min(s.m_min, m);
         r_min = std::min(r_min, b.radius);
     }
-    if (s.particles.empty()) throw InputError(file, "charge", "the charge has no balls");
+    if (balls.empty()) throw InputError(file, "charge", "the charge has no balls");
+    s.n_particles = static_cast<std::int64_t>(balls.size());
+    std::vector<charge::Ball>().swap(balls); // 40 B a ball, not held through the rest
 
     // ---- time --------------------------------------------------------------------------
     // Hertz: the contact time at the shell's tip speed (at least 1 m/s) sets the scale.
@@ -177,8 +197,6 @@ Scene build_mill_scene(const io::CaseSpec& c) {
     s.record_steps =
         static_cast<std::int64_t>(std::llround(run.record_revolutions * s.revolution_time / dt));
 
-    s.engine.z_min = 0;
-    s.engine.z_max = L;
     s.walls = Walls(MillWalls{std::move(liner), s.omega, 0.0});
     return s;
 }

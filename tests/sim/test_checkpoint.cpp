@@ -413,8 +413,8 @@ struct Restored {
 };
 Restored restore_records(MPI_Comm comm, const io::CaseSpec& c, const fs::path& ckpt,
                          const std::string& scratch) {
-    sim::Scene scene = sim::build_scene(c);
-    sim::Engine eng(comm, scene.engine, std::move(scene.walls), std::move(scene.particles));
+    sim::Scene scene = sim::build_scene(c, sim::scene_part(comm));
+    sim::Engine eng = sim::make_engine(comm, scene);
     output::H5File file = output::H5File::create_atomic(comm, scratch);
     sim::RunRecorder rec(c, scene, eng, file);
     (void)sim::read_checkpoint(ckpt, eng, rec);

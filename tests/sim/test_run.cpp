@@ -2,14 +2,19 @@
 // all ranks and on one; the two files hold the same particles in id order.
 #include "millwear/io/case.hpp"
 #include "millwear/output/h5file.hpp"
+#include "millwear/parallel/slab_decomposition.hpp"
+#include "millwear/sim/engine.hpp"
 #include "millwear/sim/run.hpp"
+#include "millwear/sim/scene.hpp"
 
 #include <catch2/catch.hpp>
 #include <mpi.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 using namespace mw;
 namespace fs = std::filesystem;
@@ -108,4 +113,75 @@ TEST_CASE("a short mill run writes the same energies and forces on 1 and N ranks
         MPI_Comm_free(&self);
     }
     MPI_Barrier(MPI_COMM_WORLD);
+}
+
+TEST_CASE("each rank builds only its part of a mill's charge, and the engine is the same",
+          "[run][scene][mpi]") {
+    // build_scene with a ScenePart keeps the balls of the rank's first slab with their global
+    // ids (the whole list was 88 B a ball on every rank, docs/performance.md §5); the engine
+    // built from the parts holds the same store, bit for bit, as the one built from the whole
+    // list, and steps to the same state
+    int rank = 0, size = 1;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    const std::vector<io::Override> sets{io::parse_override("charge.count=600")};
+    const io::CaseSpec c =
+        io::load_case(fs::path(MW_SOURCE_DIR) / "cases/moys2001/mill60.toml", sets);
+    sim::Scene whole = sim::build_scene(c);
+    sim::Scene part = sim::build_scene(c, sim::scene_part(MPI_COMM_WORLD));
+    REQUIRE(whole.particles.size() == 600);
+    CHECK_FALSE(whole.partial);
+    CHECK(whole.particle_ids.empty());
+    CHECK(whole.n_particles == 600);
+    CHECK(part.n_particles == 600);
+    CHECK(part.partial == (size > 1));
+    if (size > 1) {
+        REQUIRE(part.particle_ids.size() == part.particles.size());
+        const auto mine = static_cast<long long>(part.particles.size());
+        long long total = 0;
+        MPI_Allreduce(&mine, &total, 1, MPI_LONG_LONG, MPI_SUM, MPI_COMM_WORLD);
+        CHECK(total == 600);
+        CHECK(mine < 600); // a part, not the whole list
+        const std::vector<Real> slabs =
+            parallel::SlabDecomposition::equal_bounds(part.engine.z_min, part.engine.z_max, size);
+        std::size_t wrong = 0;
+        for (std::size_t k = 0; k < part.particles.size(); ++k) {
+            const auto id = static_cast<std::size_t>(part.particle_ids[k]);
+            const sim::ParticleInit& p = part.particles[k];
+            const sim::ParticleInit& w = whole.particles.at(id);
+            wrong += p.position == w.position && p.radius == w.radius && p.material == w.material &&
+                             parallel::SlabDecomposition::owner_in(slabs, p.position.z()) == rank &&
+                             (k == 0 || part.particle_ids[k] > part.particle_ids[k - 1])
+                         ? 0
+                         : 1;
+        }
+        CHECK(wrong == 0);
+    } else {
+        CHECK(part.particles.size() == 600);
+    }
+    // the scenes agree on everything else
+    CHECK(part.engine.dt == whole.engine.dt);
+    CHECK(part.charge_mass == whole.charge_mass);
+    CHECK(part.m_min == whole.m_min);
+    CHECK(part.balls_per_class == whole.balls_per_class);
+
+    sim::Engine a(MPI_COMM_WORLD, whole.engine, std::move(whole.walls), std::move(whole.particles));
+    sim::Engine b = sim::make_engine(MPI_COMM_WORLD, part);
+    CHECK(part.particles.empty()); // freed into the engine
+    CHECK(part.particle_ids.empty());
+    CHECK(a.global_count() == 600);
+    CHECK(b.global_count() == 600);
+    CHECK(a.cutoff() == b.cutoff());
+    const auto same_store = [&]() {
+        const ParticleStore &x = a.particles(), &y = b.particles();
+        return x.n_owned == y.n_owned && x.id == y.id &&
+               std::equal(x.position.raw().begin(), x.position.raw().begin() + 3 * x.n_owned,
+                          y.position.raw().begin()) &&
+               std::equal(x.velocity.raw().begin(), x.velocity.raw().begin() + 3 * x.n_owned,
+                          y.velocity.raw().begin());
+    };
+    CHECK(same_store());
+    a.run(300);
+    b.run(300);
+    CHECK(same_store());
 }

@@ -40,7 +40,14 @@ public:
 
     /// The rank owning axial position z [m]; z outside [z_min, z_max] (and NaN) goes to the
     /// first/last rank.
-    int owner_of(Real z) const noexcept;
+    int owner_of(Real z) const noexcept { return owner_in(bounds_, z); }
+
+    /// The boundaries of `p` equal slabs over [z_min, z_max]: those a decomposition starts
+    /// with. Without a communicator: a scene keeps the balls of one rank's first slab with it
+    /// (sim::ScenePart), before the engine exists.
+    static std::vector<Real> equal_bounds(Real z_min, Real z_max, int p);
+    /// owner_of() for slab boundaries `bounds` (size()+1 of them).
+    static int owner_in(const std::vector<Real>& bounds, Real z) noexcept;
 
     /// Precondition: no ghosts (store.size() == store.n_owned). Sends every owned particle whose z
     /// is outside this slab to its owner with all its fields (for_each_field) and the history

@@ -72,11 +72,19 @@ enum class PairConstants { one_class, class_table, per_contact };
 class Engine {
 public:
     Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<ParticleInit>& init)
-        : Engine(comm, std::move(cfg), std::move(walls), init, nullptr) {}
+        : Engine(comm, std::move(cfg), std::move(walls), init, nullptr, nullptr) {}
     /// The same, and frees `init` once its particles are in the store, before the first pair
     /// list is built (the peak memory of a run is then no longer that list plus the store).
     Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, std::vector<ParticleInit>&& init)
-        : Engine(comm, std::move(cfg), std::move(walls), init, &init) {}
+        : Engine(comm, std::move(cfg), std::move(walls), init, &init, nullptr) {}
+    /// One rank's part of the particles (sim::build_scene with a sim::ScenePart): `init` holds
+    /// the particles of this rank's first slab (equal slabs over [z_min, z_max],
+    /// parallel::SlabDecomposition::equal_bounds) and `ids` their global ids, a particle's place
+    /// in the whole list. The radii and the count are reduced over the ranks; any rank may hold
+    /// none. Frees `init` and `ids` as the constructor above frees `init`. Collective.
+    Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, std::vector<ParticleInit>&& init,
+           std::vector<GlobalId>&& ids)
+        : Engine(comm, std::move(cfg), std::move(walls), init, &init, &ids) {}
 
     /// One velocity-Verlet step of every stage (DESIGN.md §1).
     void step();
@@ -161,7 +169,7 @@ public:
 
 private:
     Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<ParticleInit>& init,
-           std::vector<ParticleInit>* consume);
+           std::vector<ParticleInit>* consume, std::vector<GlobalId>* ids);
     void rebuild();
     /// `reorganise`: rebalance and spatially sort when due (off when restoring a checkpoint).
     /// `own_reference`: the Verlet list copies its reference positions (false: restore() hands

@@ -11,10 +11,24 @@
 
 namespace mw::sim {
 
+/// Which balls of a mill's charge a rank keeps: those of rank `rank`'s slab of `size` equal
+/// slabs over the mill length (the engine's first decomposition). The default is the whole
+/// charge. Every rank still places the whole charge (40 B a ball, freed at the end of
+/// build_scene), but keeps 88 B only for each ball of its own (docs/performance.md §5).
+struct ScenePart {
+    int rank = 0;
+    int size = 1;
+};
+
 struct Scene {
     EngineConfig engine;
     Walls walls;
+    /// The initial particles: all of them, or (`partial`) this rank's part, whose global ids
+    /// are `particle_ids` (sim::Engine's constructor for a part takes both).
     std::vector<ParticleInit> particles;
+    std::vector<GlobalId> particle_ids;
+    bool partial = false;
+    std::int64_t n_particles = 0; ///< in the whole scene (on every rank)
     std::vector<std::string> material_names;
 
     Real dt_scale = 0; ///< 2 sqrt(m_min/k_n) (linear) or the Hertz contact time [s]
@@ -35,10 +49,19 @@ struct Scene {
     Real charge_mass = 0; ///< [kg]
 };
 
-/// Builds the scene. All ranks call it with the same case and get the same scene.
+/// Builds the scene. All ranks call it with the same case and get the same scene, or with
+/// their own ScenePart the same scene with their own part of a mill's charge (a generic
+/// scene's particles are always whole: `partial` stays false).
 /// Throws InputError (exit 2) for anything the case loader could not check alone: the time step
 /// above the stability limit (names `scene.dt`), lifters that do not fit, balls that do not fit.
-Scene build_scene(const io::CaseSpec& c);
+Scene build_scene(const io::CaseSpec& c, ScenePart part = {});
+
+/// This rank's part on `comm` (its rank and size).
+ScenePart scene_part(MPI_Comm comm);
+
+/// The engine of `s` on `comm`: the scene's walls and particles (all, or its part) move into
+/// it, and the particle list is freed once the balls are in the engine's store. Collective.
+Engine make_engine(MPI_Comm comm, Scene& s);
 
 /// Effective mill rotation speed [rev/min] of a case (rpm or fraction of critical).
 Real mill_rpm(const io::CaseSpec& c, Real* critical_rpm = nullptr);
