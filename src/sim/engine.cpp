@@ -32,7 +32,7 @@ Real max_radius(const std::vector<ParticleInit>& init) {
 } // namespace
 
 Engine::Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<ParticleInit>& init,
-               std::vector<ParticleInit>* consume, std::vector<GlobalId>* ids)
+               std::vector<ParticleInit>* consume, PodArray<GlobalId>* ids)
     : comm_(comm)
     , cfg_(std::move(cfg))
     , law_(contact::make_law(cfg_.law))
@@ -93,7 +93,7 @@ Engine::Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<P
     }
     store_.n_owned = store_.size();
     if (consume != nullptr) std::vector<ParticleInit>().swap(*consume); // frees `init`
-    if (ids != nullptr) std::vector<GlobalId>().swap(*ids);
+    if (ids != nullptr) *ids = PodArray<GlobalId>();                    // freed, as `init`
     ledger_.init(cfg_.book, walls_.n_facets(), walls_.n_lifters());
     rebuild();
     compute_forces(); // forces at t = 0 for the first half step

@@ -6,6 +6,7 @@
 /// communication in `parallel` — this file only orders the stages and books the results.
 #include "millwear/contact/batch.hpp"
 #include "millwear/contact/table.hpp"
+#include "millwear/core/pod_array.hpp"
 #include "millwear/core/types.hpp"
 #include "millwear/neighbor/verlet_list.hpp"
 #include "millwear/parallel/slab_decomposition.hpp"
@@ -83,7 +84,7 @@ public:
     /// in the whole list. The radii and the count are reduced over the ranks; any rank may hold
     /// none. Frees `init` and `ids` as the constructor above frees `init`. Collective.
     Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, std::vector<ParticleInit>&& init,
-           std::vector<GlobalId>&& ids)
+           PodArray<GlobalId>&& ids)
         : Engine(comm, std::move(cfg), std::move(walls), init, &init, &ids) {}
 
     /// One velocity-Verlet step of every stage (DESIGN.md §1).
@@ -169,7 +170,7 @@ public:
 
 private:
     Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<ParticleInit>& init,
-           std::vector<ParticleInit>* consume, std::vector<GlobalId>* ids);
+           std::vector<ParticleInit>* consume, PodArray<GlobalId>* ids);
     void rebuild();
     /// `reorganise`: rebalance and spatially sort when due (off when restoring a checkpoint).
     /// `own_reference`: the Verlet list copies its reference positions (false: restore() hands

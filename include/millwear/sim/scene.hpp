@@ -26,7 +26,7 @@ struct Scene {
     /// The initial particles: all of them, or (`partial`) this rank's part, whose global ids
     /// are `particle_ids` (sim::Engine's constructor for a part takes both).
     std::vector<ParticleInit> particles;
-    std::vector<GlobalId> particle_ids;
+    PodArray<GlobalId> particle_ids; ///< a mapping of its own from 256 KiB: no hole in the heap
     bool partial = false;
     std::int64_t n_particles = 0; ///< in the whole scene (on every rank)
     std::vector<std::string> material_names;
