@@ -135,6 +135,7 @@ Scene build_generic_scene(const io::CaseSpec& c) {
         s.steps = *c.scene.steps;
     else if (c.scene.duration)
         s.steps = static_cast<std::int64_t>(std::ceil(*c.scene.duration / s.engine.dt - 1e-9));
+    s.n_particles = static_cast<std::int64_t>(s.particles.size());
     return s;
 }
 
@@ -156,9 +157,7 @@ Scene build_scene(const io::CaseSpec& c, ScenePart part) {
     if (part.size < 1 || part.rank < 0 || part.rank >= part.size)
         throw std::invalid_argument(
             fmt::format("build_scene: rank {} of {} ranks", part.rank, part.size));
-    Scene s = c.is_mill() ? build_mill_scene(c, part) : build_generic_scene(c);
-    if (!s.partial) s.n_particles = static_cast<std::int64_t>(s.particles.size());
-    return s;
+    return c.is_mill() ? build_mill_scene(c, part) : build_generic_scene(c);
 }
 
 } // namespace mw::sim

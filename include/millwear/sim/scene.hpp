@@ -13,8 +13,8 @@ namespace mw::sim {
 
 /// Which balls of a mill's charge a rank keeps: those of rank `rank`'s slab of `size` equal
 /// slabs over the mill length (the engine's first decomposition). The default is the whole
-/// charge. Every rank still places the whole charge (40 B a ball, freed at the end of
-/// build_scene), but keeps 88 B only for each ball of its own (docs/performance.md §5).
+/// charge. Every rank still places the whole charge (40 B a ball, freed once its part is made),
+/// but keeps 88 B only for each ball of its own (docs/performance.md §5).
 struct ScenePart {
     int rank = 0;
     int size = 1;
