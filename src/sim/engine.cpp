@@ -122,7 +122,7 @@ std::size_t Engine::memory_bytes() const noexcept {
         else
             b += v.capacity() * sizeof(typename V::value_type);
     });
-    b += pairs_.a.bytes() + pairs_.b.bytes() + pair_slot_.bytes();
+    b += pairs_.a.bytes() + pairs_.b.bytes() + pair_slots_.bytes();
     b += contacts_.bytes() + free_slots_.capacity() * sizeof(std::int32_t);
     b += class_of_.capacity() + local_of_id_.capacity() * sizeof(std::int32_t);
     b += verlet_.memory_bytes();
@@ -206,7 +206,7 @@ namespace {
 template <PairConstants Mode, class Coef>
 [[gnu::always_inline]] inline std::size_t
 scan_pairs(std::size_t k, std::size_t np, const LocalIndex* pa, const LocalIndex* pb, const Real* x,
-           const Real* radius, const std::int32_t* slot, const std::uint8_t* cls,
+           const Real* radius, const std::uint64_t* live, const std::uint8_t* cls,
            std::int32_t n_cls, const Coef* coefs, contact::PairBatch& bt, std::size_t* lane_pair,
            int& m, std::size_t* ev, int& ne) noexcept {
     constexpr int B = contact::batch_size;
@@ -228,7 +228,7 @@ scan_pairs(std::size_t k, std::size_t np, const LocalIndex* pa, const LocalIndex
         }
         const bool touching = dist2 < rsum2;
         ev[ne] = k;
-        ne += touching != (slot[k] >= 0) ? 1 : 0;
+        ne += touching != (((live[k >> 6] >> (k & 63)) & 1u) != 0) ? 1 : 0;
         bt.coef[m] = ci;
         bt.dx[m] = dx;
         bt.dy[m] = dy;
@@ -268,7 +268,7 @@ void Engine::pair_loop(const Law& law, const Table& table) {
     Real* t = p.torque.raw().data();
     const LocalIndex* pa = pairs_.a.data();
     const LocalIndex* pb = pairs_.b.data();
-    std::int32_t* slot = pair_slot_.data();
+    neighbor::PairSlots& slots = pair_slots_;
     const std::size_t np = pairs_.size();
 
     contact::PairBatch bt;           // the lanes (about 19 KB, in L1)
@@ -306,19 +306,21 @@ void Engine::pair_loop(const Law& law, const Table& table) {
 
     // A collision event starts or ends (the rare case): book it and give or take the slot.
     const auto event = [&](std::size_t k) {
-        if (slot[k] >= 0) { // ended
-            const auto s = static_cast<std::size_t>(slot[k]);
-            ContactState& st = contacts_[s];
+        if (slots.live(k)) { // ended
+            bool reusable = false;
+            const std::int32_t s = slots.end(k, reusable);
+            ContactState& st = contacts_[static_cast<std::size_t>(s)];
             if (spectra) {
                 ledger_.spectrum_ball_ball.add(st.impact);
                 ++ledger_.events_ball_ball;
             }
             st = ContactState{};
-            free_slots_.push_back(slot[k]);
-            slot[k] = -1;
+            if (reusable) free_slots_.push_back(s); // a numbered slot stays the pair's
             return;
         }
-        // a new contact (its ids are the pair's: id[a] < id[b])
+        // a new contact (its ids are the pair's: id[a] < id[b]): the pair's own slot when the
+        // last rebuild numbered it, else a free one
+        if (slots.begin(k) >= 0) return;
         std::int32_t s;
         if (free_slots_.empty()) {
             s = static_cast<std::int32_t>(contacts_.size());
@@ -327,16 +329,17 @@ void Engine::pair_loop(const Law& law, const Table& table) {
             s = free_slots_.back();
             free_slots_.pop_back();
         }
-        slot[k] = s;
+        slots.take(k, s);
     };
 
     std::size_t lane_pair[B]; // pass 1 -> pass 2: the listed pair of each touching lane
     std::size_t ev[B];        // pass 1: the pairs whose collision event starts or ends
     m = 0;
+    slots.sweep_begin(); // the pairs once each, in list order (events, then lanes, by batch)
     for (std::size_t k = 0; k < np;) {
         int ne = 0;
-        k = scan_pairs<Mode>(k, np, pa, pb, x, p.radius.data(), slot, cls, n_cls, class_coefs, bt,
-                             lane_pair, m, ev, ne);
+        k = scan_pairs<Mode>(k, np, pa, pb, x, p.radius.data(), slots.live_words(), cls, n_cls,
+                             class_coefs, bt, lane_pair, m, ev, ne);
         for (int e = 0; e < ne; ++e) event(ev[e]); // in list order, as the slots are reused
         if (m < B && k < np) continue;             // the batch is not full yet
         if (m == 0) continue;
@@ -357,7 +360,7 @@ void Engine::pair_loop(const Law& law, const Table& table) {
                 bt.vb[q][i] = v[3 * b + q];
                 bt.wb[q][i] = w[3 * b + q];
             }
-            const std::int32_t s = slot[kk];
+            const std::int32_t s = slots.lane_slot(kk);
             bt.set_state(i, contacts_[static_cast<std::size_t>(s)]);
             lane_a[i] = pa[kk];
             lane_b[i] = pb[kk];
@@ -370,6 +373,7 @@ void Engine::pair_loop(const Law& law, const Table& table) {
         }
         flush();
     }
+    slots.sweep_end();
     ledger_.impact[kind_ball_ball] += d_imp;
     ledger_.abrasion[kind_ball_ball] += d_abr;
     ledger_.spring_work += d_spr;
@@ -714,12 +718,11 @@ void Engine::rebuild() {
         std::move(contacts_).widen_into<HistoryEntry>([](std::size_t, const ContactState& st) {
             return HistoryEntry{-1, -1, st};
         });
-    for (std::size_t k = 0; k < pairs_.size(); ++k)
-        if (const std::int32_t s = pair_slot_[k]; s >= 0) {
-            HistoryEntry& h = hist[static_cast<std::size_t>(s)];
-            h.owner = static_cast<HistoryId>(store_.id[static_cast<std::size_t>(pairs_.a[k])]);
-            h.partner = static_cast<HistoryId>(store_.id[static_cast<std::size_t>(pairs_.b[k])]);
-        }
+    pair_slots_.for_each_live([&](std::size_t k, std::int32_t s) {
+        HistoryEntry& h = hist[static_cast<std::size_t>(s)];
+        h.owner = static_cast<HistoryId>(store_.id[static_cast<std::size_t>(pairs_.a[k])]);
+        h.partner = static_cast<HistoryId>(store_.id[static_cast<std::size_t>(pairs_.b[k])]);
+    });
     hist.erase(
         std::remove_if(hist.begin(), hist.end(),
                        [](const HistoryEntry& h) { return h.state.steps == 0 || h.owner < 0; }),
@@ -813,9 +816,7 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
     // taken entry's owner becomes -2 - (its place in pair order), which also keeps a second pair
     // from taking it (every owner is >= 0 until then), and gives the permutation below its
     // targets (no array of targets beside the entries: 4 B per contact, docs/performance.md §5).
-    pair_slot_.resize(pairs_.size()); // a PodArray: grows without a copy
-    pair_slot_.release_tail();
-    std::fill(pair_slot_.begin(), pair_slot_.end(), -1);
+    pair_slots_.reset(pairs_.size());
     std::int32_t live = 0;
     for (std::size_t k = 0; k < pairs_.size(); ++k) {
         const auto a = static_cast<std::size_t>(pairs_.a[k]);
@@ -823,12 +824,13 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
         for (std::int32_t q = row[a]; q < row[a + 1]; ++q) {
             HistoryEntry& h = hist[static_cast<std::size_t>(entry[static_cast<std::size_t>(q)])];
             if (h.partner == partner && h.owner >= 0) {
-                h.owner = -2 - live;
-                pair_slot_[k] = live++;
+                h.owner = -2 - live++;
+                pair_slots_.number(k); // ascending k: its slot is the entry's new place
                 break;
             }
         }
     }
+    pair_slots_.finish_numbering();
     // entries of no listed pair (none in a run: a touching pair is always listed) go last
     std::int32_t next = live;
     for (auto& h : hist)
@@ -934,7 +936,7 @@ EnergyState Engine::energy() const {
             const auto& table = lt.second;
             const ParticleStore& p = store_;
             for (std::size_t k = 0; k < pairs_.size(); ++k) {
-                if (pair_slot_[k] < 0) continue;
+                if (!pair_slots_.live(k)) continue;
                 const auto a = static_cast<std::size_t>(pairs_.a[k]);
                 const auto b = static_cast<std::size_t>(pairs_.b[k]);
                 const Vec3 d = p.position[b] - p.position[a];

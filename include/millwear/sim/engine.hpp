@@ -8,6 +8,7 @@
 #include "millwear/contact/table.hpp"
 #include "millwear/core/pod_array.hpp"
 #include "millwear/core/types.hpp"
+#include "millwear/neighbor/pair_slots.hpp"
 #include "millwear/neighbor/verlet_list.hpp"
 #include "millwear/parallel/slab_decomposition.hpp"
 #include "millwear/particles/store.hpp"
@@ -130,11 +131,11 @@ public:
     template <class F> void for_each_history(F&& f) const {
         // the ball-ball contacts in pair order: (owner, partner) = the pair's ids (the smaller
         // id first, as the pair list orders them)
-        for (std::size_t k = 0; k < pairs_.size(); ++k)
-            if (const std::int32_t s = pair_slot_[k]; s >= 0)
-                f(store_.id[static_cast<std::size_t>(pairs_.a[k])],
-                  store_.id[static_cast<std::size_t>(pairs_.b[k])],
-                  contacts_[static_cast<std::size_t>(s)]);
+        pair_slots_.for_each_live([&](std::size_t k, std::int32_t s) {
+            f(store_.id[static_cast<std::size_t>(pairs_.a[k])],
+              store_.id[static_cast<std::size_t>(pairs_.b[k])],
+              contacts_[static_cast<std::size_t>(s)]);
+        });
         for (const auto& w : wall_prev_) {
             const HistoryEntry h = wall_entry(w);
             f(h.owner, h.partner, h.state);
@@ -195,14 +196,17 @@ private:
     ParticleStore store_;
     neighbor::VerletList verlet_;
     neighbor::PairList pairs_;
-    /// Aligned with pairs_: the index in contacts_ of the pair's live contact, -1 while the two
-    /// balls do not touch (about half of the listed pairs), which then cost no state at all.
-    PodArray<std::int32_t> pair_slot_;
-    /// The state of the live ball-ball contacts, in no particular order: pair_slot_ holds each
+    /// Aligned with pairs_: whether the pair touches, and the index in contacts_ of its live
+    /// contact (neighbor::PairSlots: about 0.3 B a pair, was a 4-byte index a pair). The pairs
+    /// that do not touch (three quarters of the listed ones) cost no state at all.
+    neighbor::PairSlots pair_slots_;
+    /// The state of the live ball-ball contacts, in no particular order: pair_slots_ holds each
     /// pair's entry, and the pair's ids are the contact's (so the entries carry none: 36 B, not
-    /// the 44 B of a HistoryEntry). A contact that ends leaves its entry to free_slots_ for the
-    /// next one. A rebuild widens the array in place into the history that migrate() moves
-    /// (rebuild()) and narrows it back in pair order (rebuild_with()): no second copy.
+    /// the 44 B of a HistoryEntry). A rebuild numbers the live contacts in pair order, and each
+    /// keeps its entry until the next rebuild; a contact that begins at another pair takes an
+    /// entry from free_slots_ (or a new one) and leaves it there when it ends. A rebuild widens
+    /// the array in place into the history that migrate() moves (rebuild()) and narrows it back
+    /// in pair order (rebuild_with()): no second copy.
     PodArray<ContactState> contacts_;
     std::vector<std::int32_t> free_slots_;
 
