@@ -17,7 +17,8 @@ struct Arrays {
     Real* w;
     Real* f;
     Real* t;
-    const Real* m;
+    const TypeId* mat;
+    const Real* c; ///< mass per r^3 of each material: m = c r r r (mass_of())
     const Real* r;
     std::size_t n;
     explicit Arrays(ParticleStore& p)
@@ -26,7 +27,8 @@ struct Arrays {
         , w(p.omega.storage().data())
         , f(p.force.storage().data())
         , t(p.torque.storage().data())
-        , m(p.mass.data())
+        , mat(p.material.data())
+        , c(p.mass_per_r3.data())
         , r(p.radius.data())
         , n(p.n_owned) {}
 };
@@ -34,7 +36,8 @@ struct Arrays {
 /// Ball i: v += h/m F + h g; omega += (h I^-1) T, in this order of operations (the reference
 /// arithmetic: every path below gives bitwise these values; I^-1 as inverse_inertia()).
 inline void kick_one(const Arrays& a, std::size_t i, Real h, Real hgx, Real hgy, Real hgz) {
-    const Real hm = h / a.m[i], hi = h * inverse_inertia(a.m[i], a.r[i]);
+    const Real m = a.c[a.mat[i]] * a.r[i] * a.r[i] * a.r[i];
+    const Real hm = h / m, hi = h * inverse_inertia(m, a.r[i]);
     a.v[3 * i + 0] += hm * a.f[3 * i + 0] + hgx;
     a.v[3 * i + 1] += hm * a.f[3 * i + 1] + hgy;
     a.v[3 * i + 2] += hm * a.f[3 * i + 2] + hgz;
@@ -56,7 +59,9 @@ struct Kick2 {
         , one(_mm_set1_pd(1.0))
         , c04(_mm_set1_pd(0.4)) {}
     inline void operator()(const Arrays& a, std::size_t i) const {
-        const __m128d m = _mm_loadu_pd(a.m + i), r = _mm_loadu_pd(a.r + i);
+        const __m128d r = _mm_loadu_pd(a.r + i);
+        const __m128d m = _mm_mul_pd(
+            _mm_mul_pd(_mm_mul_pd(_mm_set_pd(a.c[a.mat[i + 1]], a.c[a.mat[i]]), r), r), r);
         const __m128d hm = _mm_div_pd(h, m);
         const __m128d ii = _mm_div_pd(one, _mm_mul_pd(_mm_mul_pd(_mm_mul_pd(c04, m), r), r));
         const __m128d hi = _mm_mul_pd(h, ii);
@@ -148,14 +153,14 @@ bool first_half_step(ParticleStore& p, Real dt, const Vec3& gravity, std::span<c
 Real kinetic_energy(const ParticleStore& p) {
     Real e = 0;
     for (std::size_t i = 0; i < p.n_owned; ++i)
-        e += p.mass[i] * p.velocity[i].squaredNorm() +
-             p.omega[i].squaredNorm() / inverse_inertia(p.mass[i], p.radius[i]);
+        e += mass_of(p, i) * p.velocity[i].squaredNorm() +
+             p.omega[i].squaredNorm() / inverse_inertia(mass_of(p, i), p.radius[i]);
     return e / 2;
 }
 
 Real potential_energy(const ParticleStore& p, const Vec3& gravity) {
     Real e = 0;
-    for (std::size_t i = 0; i < p.n_owned; ++i) e -= p.mass[i] * gravity.dot(p.position[i]);
+    for (std::size_t i = 0; i < p.n_owned; ++i) e -= mass_of(p, i) * gravity.dot(p.position[i]);
     return e;
 }
 

@@ -18,12 +18,14 @@
 namespace mw::sim {
 namespace {
 
+/// 4: no /particles/mass (computed from the material's density and the radius: mass_of()).
 /// 3: no /particles/inv_inertia (computed from the mass and radius: inverse_inertia()).
 /// 2: /history/state holds 4 values per contact (xi, the event's impact energy); 1 (before
 /// 2026-12-20) held 6, the event's abrasion energy and largest normal force after them: a
 /// version-1 file still resumes (those two columns are not read: nothing uses them), and so do
-/// files of versions 1 and 2 (their /particles/inv_inertia, the same values, is not read).
-constexpr std::int64_t format_version = 3;
+/// files of versions 1 to 3 (their /particles/inv_inertia and /particles/mass, the same values
+/// as computed, are not read).
+constexpr std::int64_t format_version = 4;
 constexpr std::int64_t oldest_format_version = 1;
 
 /// The checkpoint's format version, or an error naming the file when it is not a checkpoint.

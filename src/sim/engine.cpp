@@ -83,13 +83,13 @@ Engine::Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<P
     std::size_t mine = 0;
     for (const auto& p : init) mine += mine_here(p) ? 1 : 0;
     reserve(store_, mine);
+    store_.mass_per_r3.clear();
+    for (const auto& m : cfg_.law.materials)
+        store_.mass_per_r3.push_back(mass_per_r3_of(m.density));
     for (std::size_t k = 0; k < init.size(); ++k) {
         const auto& p = init[k];
         if (!mine_here(p)) continue;
-        const Real rho = cfg_.law.materials[p.material].density;
-        const Real mass = rho * 4.0 / 3.0 * pi * p.radius * p.radius * p.radius;
-        push_particle(store_, id_of(k), p.material, p.radius, mass, p.position, p.velocity,
-                      p.omega);
+        push_particle(store_, id_of(k), p.material, p.radius, p.position, p.velocity, p.omega);
     }
     store_.n_owned = store_.size();
     if (consume != nullptr) std::vector<ParticleInit>().swap(*consume); // frees `init`
@@ -351,7 +351,7 @@ void Engine::pair_loop(const Law& law, const Table& table) {
             if constexpr (!ByClass) {
                 lane_coef[i] =
                     contact::ball_pair_coef(law, table(p.material[a], p.material[b]), p.radius[a],
-                                            p.radius[b], p.mass[a], p.mass[b], dt);
+                                            p.radius[b], mass_of(p, a), mass_of(p, b), dt);
                 bt.coef[i] = i;
             }
             for (int q = 0; q < 3; ++q) {
@@ -391,7 +391,7 @@ void Engine::classify() {
     class_table_ = true;
     std::size_t last = 0; // neighbours in store order mostly share a class
     for (std::size_t i = 0; i < n && class_table_; ++i) {
-        const Real r = store_.radius[i], m = store_.mass[i];
+        const Real r = store_.radius[i], m = mass_of(store_, i);
         const TypeId mat = store_.material[i];
         const auto same = [&](const BallClass& c) {
             return c.radius == r && c.mass == m && c.material == mat;
@@ -577,7 +577,7 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
                 wb.coef[m] = static_cast<std::int32_t>(std::size_t{cls[i]} * n_mat + c.material);
             } else {
                 lane_coef[static_cast<std::size_t>(m)] =
-                    law.coef(table(p.material[i], c.material), radius, p.mass[i], dt);
+                    law.coef(table(p.material[i], c.material), radius, mass_of(p, i), dt);
                 wb.coef[m] = m;
             }
             for (int q = 0; q < 3; ++q) {
@@ -945,7 +945,7 @@ EnergyState Engine::energy() const {
                 if (dist >= rsum) continue;
                 const contact::ContactFrame f{
                     d / dist, rsum - dist, p.radius[a] * p.radius[b] / rsum,
-                    p.mass[a] * p.mass[b] / (p.mass[a] + p.mass[b]), Vec3::Zero()};
+                    mass_of(p, a) * mass_of(p, b) / (mass_of(p, a) + mass_of(p, b)), Vec3::Zero()};
                 stored += law.normal_energy(table(p.material[a], p.material[b]), f);
             }
             for (const auto& w : wall_prev_) {
@@ -953,8 +953,8 @@ EnergyState Engine::energy() const {
                 walls_.for_each_contact(
                     p.position[i], p.radius[i], time_, [&](const geometry::WallContact& c) {
                         if (c.slot != w.slot) return;
-                        const contact::ContactFrame f{c.normal, c.overlap, p.radius[i], p.mass[i],
-                                                      Vec3::Zero()};
+                        const contact::ContactFrame f{c.normal, c.overlap, p.radius[i],
+                                                      mass_of(p, i), Vec3::Zero()};
                         stored += law.normal_energy(table(p.material[i], c.material), f);
                     });
             }

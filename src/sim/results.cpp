@@ -132,9 +132,10 @@ void RunRecorder::sample(Engine& eng, bool initial) {
             const auto iy = static_cast<int>((x.y() + pdp_half_) / w * pdp_ny_);
             if (ix >= 0 && ix < pdp_nx_ && iy >= 0 && iy < pdp_ny_)
                 pdp_counts_[static_cast<std::size_t>(ix * pdp_ny_ + iy)] += 1.0;
-            com_x_ += p.mass[i] * x.x();
-            com_y_ += p.mass[i] * x.y();
-            com_w_ += p.mass[i];
+            const Real m = mass_of(p, i);
+            com_x_ += m * x.x();
+            com_y_ += m * x.y();
+            com_w_ += m;
             // tangential velocity (along the rotation) against radius in the sector
             const Real th = liner::mill_angle(x.x(), x.y());
             if (th >= kin_lo_ && th < kin_hi_) {

@@ -247,7 +247,7 @@ public:
                      -std::numeric_limits<Real>::infinity()};
         Real r_max = 0;
         for (std::size_t i = 0; i < p.n_owned; ++i) {
-            v[0] += p.mass[i];
+            v[0] += mass_of(p, i);
             r_max = std::max(r_max, p.radius[i]);
             for (int d = 0; d < 3; ++d) {
                 v[1 + d] = std::min(v[1 + d], p.position[i][d]);

@@ -50,7 +50,7 @@ template <class Law> struct MiniDem {
             if (c.overlap <= 0) return false;
             c.normal = -plane_normal; // ball centre toward the wall
             c.r_eff = p.radius[0];
-            c.m_eff = p.mass[0];
+            c.m_eff = mass_of(p, 0);
             const Vec3 vc = p.velocity[0] + p.omega[0].cross(p.radius[0] * c.normal);
             c.v_rel = -vc; // static wall
             return true;
@@ -61,7 +61,7 @@ template <class Law> struct MiniDem {
         if (c.overlap <= 0) return false;
         c.normal = d / dist;
         c.r_eff = p.radius[0] * p.radius[1] / (p.radius[0] + p.radius[1]);
-        c.m_eff = p.mass[0] * p.mass[1] / (p.mass[0] + p.mass[1]);
+        c.m_eff = mass_of(p, 0) * mass_of(p, 1) / (mass_of(p, 0) + mass_of(p, 1));
         const Vec3 vi = p.velocity[0] + p.omega[0].cross(p.radius[0] * c.normal);
         const Vec3 vj = p.velocity[1] + p.omega[1].cross(-p.radius[1] * c.normal);
         c.v_rel = vj - vi;
@@ -129,7 +129,10 @@ template <class Law> MiniDem<Law> make_dem(const contact::LawConfig& cfg) {
 
 inline void add_ball(ParticleStore& p, Real r, Real density, const Vec3& x, const Vec3& v,
                      const Vec3& w = Vec3::Zero()) {
-    push_particle(p, static_cast<GlobalId>(p.size()), 0, r, sphere_mass(density, r), x, v, w);
+    // a material of its own for each ball: the balls of a test may differ in density
+    const auto mat = static_cast<TypeId>(p.mass_per_r3.size());
+    p.mass_per_r3.push_back(mass_per_r3_of(density));
+    push_particle(p, static_cast<GlobalId>(p.size()), mat, r, x, v, w);
     p.n_owned = p.size();
 }
 

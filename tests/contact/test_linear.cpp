@@ -206,7 +206,7 @@ TEST_CASE("energy split with sticking and sliding: booked + stored = kinetic ene
         if (mu < 0.1) CHECK(stick == 0);
         CHECK(d.booked_abrasion > 0);
         // linear momentum is conserved by the pair forces
-        const Vec3 p = d.p.mass[0] * d.p.velocity[0] + d.p.mass[1] * d.p.velocity[1];
+        const Vec3 p = mass_of(d.p, 0) * d.p.velocity[0] + mass_of(d.p, 1) * d.p.velocity[1];
         CHECK((p - m * Vec3(0.5, 0.5, 0.1)).norm() < 1e-12);
     }
 }

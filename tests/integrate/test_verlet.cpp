@@ -10,9 +10,17 @@ using namespace mw;
 
 namespace {
 
+/// Appends a ball of mass m (to rounding: a material of its own, of mass m / r^3 per r^3).
+std::size_t push_ball(ParticleStore& p, GlobalId id, Real r, Real m, const Vec3& x, const Vec3& v,
+                      const Vec3& w) {
+    const auto mat = static_cast<TypeId>(p.mass_per_r3.size());
+    p.mass_per_r3.push_back(m / (r * r * r));
+    return push_particle(p, id, mat, r, x, v, w);
+}
+
 ParticleStore one_ball(const Vec3& x, const Vec3& v, const Vec3& w, Real m = 2.0, Real r = 0.1) {
     ParticleStore p;
-    push_particle(p, 0, 0, r, m, x, v, w);
+    push_ball(p, 0, r, m, x, v, w);
     p.n_owned = 1;
     return p;
 }
@@ -76,8 +84,8 @@ TEST_CASE("harmonic oscillator: second order, bounded energy error", "[integrate
 
 TEST_CASE("only owned particles move; energies count owned only", "[integrate]") {
     ParticleStore p;
-    push_particle(p, 0, 0, 0.1, 2.0, Vec3(0, 1, 0), Vec3(1, 0, 0), Vec3(0, 0, 10));
-    push_particle(p, 1, 0, 0.1, 3.0, Vec3(5, 5, 5), Vec3(7, 7, 7), Vec3(1, 1, 1));
+    push_ball(p, 0, 0.1, 2.0, Vec3(0, 1, 0), Vec3(1, 0, 0), Vec3(0, 0, 10));
+    push_ball(p, 1, 0.1, 3.0, Vec3(5, 5, 5), Vec3(7, 7, 7), Vec3(1, 1, 1));
     p.n_owned = 1; // particle 1 is a ghost
     p.force[1] = Vec3(100, 100, 100);
     const Vec3 g(0, -9.81, 0);
@@ -98,9 +106,9 @@ TEST_CASE("first_half_step: bitwise first_half, owned force/torque zeroed, half-
     // three owned balls with forces and torques, one ghost
     ParticleStore a;
     for (int k = 0; k < 3; ++k)
-        push_particle(a, k, 0, 0.01 + 0.002 * k, 0.3 + 0.1 * k, Vec3(0.1 * k, -0.2, 0.05 * k),
-                      Vec3(0.7, -1.3 + k, 0.2), Vec3(3.0, -k, 11.0));
-    push_particle(a, 3, 0, 0.01, 0.4, Vec3(1, 1, 1), Vec3(2, 2, 2), Vec3(4, 4, 4));
+        push_ball(a, k, 0.01 + 0.002 * k, 0.3 + 0.1 * k, Vec3(0.1 * k, -0.2, 0.05 * k),
+                  Vec3(0.7, -1.3 + k, 0.2), Vec3(3.0, -k, 11.0));
+    push_ball(a, 3, 0.01, 0.4, Vec3(1, 1, 1), Vec3(2, 2, 2), Vec3(4, 4, 4));
     a.n_owned = 3;
     for (std::size_t k = 0; k < 4; ++k) {
         a.force[k] = Vec3(0.3 * k - 1.1, 2.7, -0.01 * k);

@@ -30,10 +30,11 @@ ParticleStore random_store(std::size_t n, std::size_t n_ghost, Real box, Real r_
     std::iota(ids.begin(), ids.end(), GlobalId{0});
     std::shuffle(ids.begin(), ids.end(), g);
     ParticleStore s;
+    s.mass_per_r3 = {mass_per_r3_of(7800), mass_per_r3_of(2500)};
     for (std::size_t i = 0; i < n; ++i) {
         const Real r = r_lo + (r_hi - r_lo) * u(g);
         const Vec3 x(box * u(g), box * u(g), 2 * box * u(g));
-        const std::size_t k = push_particle(s, ids[i], static_cast<TypeId>(i % 2), r, 1.0, x,
+        const std::size_t k = push_particle(s, ids[i], static_cast<TypeId>(i % 2), r, x,
                                             Vec3(u(g), u(g), u(g)), Vec3(u(g), 0, 0));
         s.force[k] = Vec3(static_cast<Real>(ids[i]), 0, 0);
         s.e_impact[k] = static_cast<Real>(ids[i]) * 0.5;
@@ -146,9 +147,10 @@ TEST_CASE("Verlet list with a far-away ball and with touching balls", "[neighbor
 
 TEST_CASE("exceeded_half_skin triggers exactly past skin/2", "[neighbor][verlet]") {
     ParticleStore s;
+    s.mass_per_r3 = {mass_per_r3_of(7800)};
     // exactly representable numbers, so the displacement is exact
     for (int i = 0; i < 4; ++i)
-        push_particle(s, i, 0, 0.125, 1.0, Vec3(i, 0.25, 0.5), Vec3::Zero(), Vec3::Zero());
+        push_particle(s, i, 0, 0.125, Vec3(i, 0.25, 0.5), Vec3::Zero(), Vec3::Zero());
     s.n_owned = 3; // the fourth is a ghost: its motion never triggers a rebuild
     VerletList vl;
     PairList pl;
@@ -221,11 +223,10 @@ TEST_CASE("spatial sort is a permutation that keeps all fields together", "[neig
     for (std::size_t k = 0; k < s.n_owned; ++k) {
         const std::size_t o = perm[k];
         if (s.id[k] != before.id[o] || s.material[k] != before.material[o] ||
-            s.radius[k] != before.radius[o] || s.mass[k] != before.mass[o] ||
-            s.position[k] != before.position[o] || s.velocity[k] != before.velocity[o] ||
-            s.omega[k] != before.omega[o] || s.force[k] != before.force[o] ||
-            s.torque[k] != before.torque[o] || s.e_impact[k] != before.e_impact[o] ||
-            s.e_abrasion[k] != before.e_abrasion[o])
+            s.radius[k] != before.radius[o] || s.position[k] != before.position[o] ||
+            s.velocity[k] != before.velocity[o] || s.omega[k] != before.omega[o] ||
+            s.force[k] != before.force[o] || s.torque[k] != before.torque[o] ||
+            s.e_impact[k] != before.e_impact[o] || s.e_abrasion[k] != before.e_abrasion[o])
             ++bad;
     }
     CHECK(bad == 0);

@@ -296,11 +296,11 @@ TEST_CASE("write_final_state from a particle store skips the ghosts", "[output][
     const std::int64_t n = 40;
     mw::ParticleStore s;
     for (GlobalId k = world_rank(); k < n; k += world_size())
-        mw::push_particle(s, k, 0, 0.01 + 1e-4 * static_cast<double>(k), 1.0,
+        mw::push_particle(s, k, 0, 0.01 + 1e-4 * static_cast<double>(k),
                           mw::Vec3(value(k, 0), value(k, 1), value(k, 2)), mw::Vec3(1, 2, 3),
                           mw::Vec3(-1, -2, -3));
     s.n_owned = s.size();
-    mw::push_particle(s, 0, 0, 9.0, 1.0, mw::Vec3(9, 9, 9), mw::Vec3(9, 9, 9),
+    mw::push_particle(s, 0, 0, 9.0, mw::Vec3(9, 9, 9), mw::Vec3(9, 9, 9),
                       mw::Vec3(9, 9, 9)); // a ghost copy of particle 0
     const fs::path file = name("final_state");
     {

@@ -38,8 +38,8 @@ inline void push_random(ParticleStore& s, GlobalId id, const Box& b, unsigned se
                  b.z_lo - b.spill + (b.z_hi - b.z_lo + 2 * b.spill) * u(g));
     const Vec3 v(b.v_max * (2 * u(g) - 1), b.v_max * (2 * u(g) - 1), b.v_max * (2 * u(g) - 1));
     const Vec3 w(2 * u(g) - 1, 2 * u(g) - 1, 2 * u(g) - 1);
-    const std::size_t k = push_particle(s, id, static_cast<TypeId>(id % 3), r,
-                                        7800 * 4.0 / 3 * pi * r * r * r, x, v, w);
+    if (s.mass_per_r3.empty()) s.mass_per_r3.assign(3, mass_per_r3_of(7800));
+    const std::size_t k = push_particle(s, id, static_cast<TypeId>(id % 3), r, x, v, w);
     s.force[k] = Vec3(u(g), u(g), u(g));
     s.torque[k] = Vec3(u(g), u(g), u(g));
     s.e_impact[k] = u(g);
@@ -98,6 +98,7 @@ inline ParticleStore gather_owned(const parallel::Comm& c, ParticleStore& s) {
     });
     const std::size_t total = blobs[0].size() / sizeof(GlobalId);
     ParticleStore all;
+    all.mass_per_r3 = s.mass_per_r3;
     resize(all, total);
     all.n_owned = total;
     std::size_t field = 0;
@@ -112,6 +113,7 @@ inline ParticleStore gather_owned(const parallel::Comm& c, ParticleStore& s) {
     std::sort(perm.begin(), perm.end(),
               [&](std::size_t a, std::size_t b) { return all.id[a] < all.id[b]; });
     ParticleStore sorted;
+    sorted.mass_per_r3 = s.mass_per_r3;
     resize(sorted, total);
     sorted.n_owned = total;
     std::size_t fi = 0;

@@ -118,8 +118,8 @@ TEST_CASE("migrate preserves every particle, field and history entry", "[paralle
         CHECK(std::is_sorted(hist.begin(), hist.end(), entry_less));
         // total momentum: local sums reduced (rounding differs with the rank count)
         Vec3 p = Vec3::Zero(), p_ref = Vec3::Zero();
-        for (std::size_t i = 0; i < s.n_owned; ++i) p += s.mass[i] * s.velocity[i];
-        for (std::size_t i = 0; i < n; ++i) p_ref += ref.mass[i] * ref.velocity[i];
+        for (std::size_t i = 0; i < s.n_owned; ++i) p += mass_of(s, i) * s.velocity[i];
+        for (std::size_t i = 0; i < n; ++i) p_ref += mass_of(ref, i) * ref.velocity[i];
         for (int c = 0; c < 3; ++c) CHECK(comm.sum(p[c]) == Approx(p_ref[c]).margin(1e-12));
     }
     if (comm.size() > 1) CHECK(comm.sum(moved) > static_cast<std::int64_t>(n));
@@ -137,8 +137,8 @@ TEST_CASE("migrate preserves every particle, field and history entry", "[paralle
         CHECK(bad == 0);
         Vec3 p = Vec3::Zero(), p_ref = Vec3::Zero();
         for (std::size_t i = 0; i < n; ++i) {
-            p += all.mass[i] * all.velocity[i];
-            p_ref += ref.mass[i] * ref.velocity[i];
+            p += mass_of(all, i) * all.velocity[i];
+            p_ref += mass_of(ref, i) * ref.velocity[i];
         }
         CHECK(p == p_ref);
         auto h = all_hist;
@@ -160,8 +160,8 @@ TEST_CASE("a particle jumps over several slabs in one migrate", "[parallel][migr
     // and one more that leaves the domain: below z_min -> rank 0, above z_max -> last rank.
     const Real mid_target = 0.5 * (dec.bounds()[static_cast<std::size_t>(p - 1 - comm.rank())] +
                                    dec.bounds()[static_cast<std::size_t>(p - comm.rank())]);
-    push_particle(s, comm.rank(), 0, 0.01, 1.0, Vec3(0, 0, mid_target), Vec3::Zero(), Vec3::Zero());
-    push_particle(s, 100 + comm.rank(), 0, 0.01, 1.0, Vec3(0, 0, comm.rank() % 2 == 0 ? -5.0 : 7.0),
+    push_particle(s, comm.rank(), 0, 0.01, Vec3(0, 0, mid_target), Vec3::Zero(), Vec3::Zero());
+    push_particle(s, 100 + comm.rank(), 0, 0.01, Vec3(0, 0, comm.rank() % 2 == 0 ? -5.0 : 7.0),
                   Vec3::Zero(), Vec3::Zero());
     s.n_owned = 2;
     HistoryList hist(1);
@@ -189,7 +189,7 @@ TEST_CASE("a particle jumps over several slabs in one migrate", "[parallel][migr
 TEST_CASE("migrate refuses ghosts and non-finite positions", "[parallel][migrate]") {
     SlabDecomposition dec(MPI_COMM_WORLD, 0.0, 1.0);
     ParticleStore s;
-    push_particle(s, 0, 0, 0.01, 1.0, Vec3(0, 0, 0.5), Vec3::Zero(), Vec3::Zero());
+    push_particle(s, 0, 0, 0.01, Vec3(0, 0, 0.5), Vec3::Zero(), Vec3::Zero());
     HistoryList hist;
     s.n_owned = 0; // one "ghost"
     CHECK_THROWS_AS(dec.migrate(s, hist), std::logic_error);

@@ -20,8 +20,8 @@ ParticleStore skewed(const Comm& comm, std::size_t n, Real length) {
         if (static_cast<int>(i % static_cast<std::size_t>(comm.size())) != comm.rank()) continue;
         std::mt19937_64 g(977 + i);
         const Real u = std::uniform_real_distribution<Real>(0, 1)(g);
-        push_particle(s, static_cast<GlobalId>(i), 0, 0.01, 1.0,
-                      Vec3(0, 0, length * std::pow(u, 4)), Vec3::Zero(), Vec3::Zero());
+        push_particle(s, static_cast<GlobalId>(i), 0, 0.01, Vec3(0, 0, length * std::pow(u, 4)),
+                      Vec3::Zero(), Vec3::Zero());
     }
     s.n_owned = s.size();
     return s;

@@ -236,26 +236,29 @@ TEST_CASE("the contact history is written and read in blocks of rows", "[checkpo
     CHECK_THROWS_AS(sim::set_checkpoint_block_rows(0), std::invalid_argument);
 }
 
-TEST_CASE("checkpoints of format versions 1 and 2 still resume, bit for bit", "[checkpoint]") {
-    // Version 3 stores no inverse inertia (computed from the mass and radius); versions 1 and 2
-    // held it as /particles/inv_inertia. Version 2 keeps 4 values per contact in /history/state;
-    // version 1 also held the event's abrasion energy and largest normal force. None of these
-    // is read: files of versions 2 and 1 made from a version-3 one (those datasets and columns
-    // filled with junk) resume to the same end.
+TEST_CASE("checkpoints of format versions 1 to 3 still resume, bit for bit", "[checkpoint]") {
+    // Version 4 stores no mass (computed from the material's density and the radius); versions
+    // 1 to 3 held it as /particles/mass. Version 3 stores no inverse inertia (computed from the
+    // mass and radius); versions 1 and 2 held it as /particles/inv_inertia. Version 2 keeps 4
+    // values per contact in /history/state; version 1 also held the event's abrasion energy and
+    // largest normal force. None of these is read: files of versions 3, 2 and 1 made from a
+    // version-4 one (those datasets and columns filled with junk) resume to the same end.
     const int rank = world_rank(), size = world_size();
     const io::CaseSpec c = tiny_moys(0);
     sim::RunOptions opt = quiet_run();
-    opt.output = name("ckpt_v3", size);
+    opt.output = name("ckpt_v4", size);
     opt.stop_after = 1500;
     sim::run_case(MPI_COMM_WORLD, c, opt);
-    const fs::path v3 = sim::checkpoint_path(opt.output);
+    const fs::path v4 = sim::checkpoint_path(opt.output);
+    const fs::path v3 = fs::path(name("ckpt_v3", size)).replace_extension(".ckpt.h5");
     const fs::path v2 = fs::path(name("ckpt_v2", size)).replace_extension(".ckpt.h5");
     const fs::path v1 = fs::path(name("ckpt_v1", size)).replace_extension(".ckpt.h5");
     std::size_t n_rows = 0;
     {
-        const auto f = output::H5File::open_read(MPI_COMM_WORLD, v3);
-        CHECK(f.attr_int64("/meta", "format_version") == 3);
+        const auto f = output::H5File::open_read(MPI_COMM_WORLD, v4);
+        CHECK(f.attr_int64("/meta", "format_version") == 4);
         CHECK_FALSE(f.exists("/particles/inv_inertia"));
+        CHECK_FALSE(f.exists("/particles/mass"));
         const auto d = f.dims("/history/state");
         REQUIRE(d.size() == 2);
         CHECK(d[1] == 4);
@@ -287,17 +290,23 @@ TEST_CASE("checkpoints of format versions 1 and 2 still resume, bit for bit", "[
     };
     int made = 1;
     if (rank == 0) {
-        // version 2: a /particles/inv_inertia shaped as /particles/mass, of junk
-        fs::copy_file(v3, v2, fs::copy_options::overwrite_existing);
-        hid_t file = H5Fopen(v2.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-        const hid_t mass = H5Dopen2(file, "/particles/mass", H5P_DEFAULT);
-        const hid_t ms = H5Dget_space(mass);
+        // version 3: a /particles/mass shaped as /particles/radius, of junk
+        fs::copy_file(v4, v3, fs::copy_options::overwrite_existing);
+        hid_t file = H5Fopen(v3.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+        const hid_t radius = H5Dopen2(file, "/particles/radius", H5P_DEFAULT);
+        const hid_t rs = H5Dget_space(radius);
         hsize_t mdims[2] = {0, 0};
-        const int mrank = H5Sget_simple_extent_dims(ms, mdims, nullptr);
-        H5Sclose(ms);
-        H5Dclose(mass);
+        const int mrank = H5Sget_simple_extent_dims(rs, mdims, nullptr);
+        H5Sclose(rs);
+        H5Dclose(radius);
         made &= mrank >= 1 ? 1 : 0;
         const std::vector<double> junk(mrank >= 1 ? mdims[0] : 0, std::nan(""));
+        made &= put(file, "/particles/mass", 1, mdims, junk, false);
+        made &= set_version(file, 3) ? 1 : 0;
+        made &= H5Fclose(file) >= 0;
+        // version 2: a /particles/inv_inertia shaped as /particles/mass, of junk
+        fs::copy_file(v3, v2, fs::copy_options::overwrite_existing);
+        file = H5Fopen(v2.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
         made &= put(file, "/particles/inv_inertia", 1, mdims, junk, false);
         made &= set_version(file, 2) ? 1 : 0;
         made &= H5Fclose(file) >= 0;
@@ -322,14 +331,15 @@ TEST_CASE("checkpoints of format versions 1 and 2 still resume, bit for bit", "[
     REQUIRE(made == 1);
     MPI_Barrier(MPI_COMM_WORLD);
     opt.stop_after = 0;
-    opt.resume = v3;
-    opt.output = name("ckpt_v3_end", size);
+    opt.resume = v4;
+    opt.output = name("ckpt_v4_end", size);
     sim::run_case(MPI_COMM_WORLD, c, opt);
-    for (const auto& [old, end] : {std::pair{v2, "ckpt_v2_end"}, std::pair{v1, "ckpt_v1_end"}}) {
+    for (const auto& [old, end] : {std::pair{v3, "ckpt_v3_end"}, std::pair{v2, "ckpt_v2_end"},
+                                   std::pair{v1, "ckpt_v1_end"}}) {
         opt.resume = old;
         opt.output = name(end, size);
         sim::run_case(MPI_COMM_WORLD, c, opt);
-        const auto x = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_v3_end", size));
+        const auto x = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_v4_end", size));
         const auto y = output::H5File::open_read(MPI_COMM_WORLD, name(end, size));
         check_same_results(x, y);
     }
@@ -338,7 +348,7 @@ TEST_CASE("checkpoints of format versions 1 and 2 still resume, bit for bit", "[
     made = 1;
     if (rank == 0) {
         const hid_t file = H5Fopen(v1.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-        made = set_version(file, 4) ? 1 : 0;
+        made = set_version(file, 5) ? 1 : 0;
         made &= H5Fclose(file) >= 0;
     }
     MPI_Bcast(&made, 1, MPI_INT, 0, MPI_COMM_WORLD);
@@ -356,12 +366,12 @@ TEST_CASE("checkpoints of format versions 1 and 2 still resume, bit for bit", "[
             CHECK(what.find(phrase) != std::string::npos);
         }
     };
-    refused(v1, "ckpt_v4_end", "format versions 1 to 3");
+    refused(v1, "ckpt_v5_end", "format versions 1 to 4");
 
     // a contact partner that is no particle id (the entries hold ids in 32 bits) is refused on
     // every rank (no hang), naming the file and the dataset
     const fs::path bad = fs::path(name("ckpt_bad_partner", size)).replace_extension(".ckpt.h5");
-    if (rank == 0) fs::copy_file(v3, bad, fs::copy_options::overwrite_existing);
+    if (rank == 0) fs::copy_file(v4, bad, fs::copy_options::overwrite_existing);
     // one row: the ranks that do not own it refuse it too
     REQUIRE(edit_history_ids(
         bad, [](std::vector<std::int64_t>& ids) { ids[1] = std::int64_t{1} << 33; }));

@@ -174,8 +174,8 @@ TEST_CASE("particle count and momentum are conserved through migration over 1e5 
         std::vector<Real> v(4, 0.0);
         for (std::size_t i = 0; i < p.n_owned; ++i) {
             for (int c = 0; c < 3; ++c)
-                v[static_cast<std::size_t>(c)] += p.mass[i] * p.velocity[i][c];
-            v[3] += p.mass[i] * p.velocity[i].norm();
+                v[static_cast<std::size_t>(c)] += mass_of(p, i) * p.velocity[i][c];
+            v[3] += mass_of(p, i) * p.velocity[i].norm();
         }
         MPI_Allreduce(MPI_IN_PLACE, v.data(), 4, MPI_DOUBLE, MPI_SUM, eng.comm());
         return v;

@@ -169,8 +169,8 @@ TEST_CASE("at 180 % of critical speed the charge centrifuges", "[mill][speed]") 
         const Real rr = std::hypot(x.x(), x.y());
         if (rr > R - 0.01 - 0.75 * d) acc[0] += 1;
         acc[1] += 1;
-        acc[2] += p.mass[i] * (x.x() * p.velocity[i].y() - x.y() * p.velocity[i].x());
-        acc[3] += p.mass[i] * rr * rr;
+        acc[2] += mass_of(p, i) * (x.x() * p.velocity[i].y() - x.y() * p.velocity[i].x());
+        acc[3] += mass_of(p, i) * rr * rr;
     }
     MPI_Allreduce(MPI_IN_PLACE, acc, 4, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
     INFO(acc[0] << " of " << acc[1] << " balls in the outer ring; charge turns at "

@@ -23,7 +23,6 @@ struct ParticleStore {
     std::vector<GlobalId> id;     ///< global id, dense 0..N-1 at creation
     std::vector<TypeId> material; ///< index into the material table
     std::vector<Real> radius;     ///< [m]
-    std::vector<Real> mass;       ///< [kg]; the inverse inertia is inverse_inertia(mass, radius)
     Field3 position;              ///< [m]
     Field3 velocity;              ///< [m/s]
     Field3 omega;                 ///< angular velocity [rad/s]
@@ -31,6 +30,11 @@ struct ParticleStore {
     Field3 torque;                ///< [N m]
     std::vector<Real> e_impact;   ///< impact energy booked on this ball over the record window [J]
     std::vector<Real> e_abrasion; ///< abrasion (frictional) energy booked on this ball [J]
+
+    /// Mass per cubed radius of each material, rho 4/3 pi [kg/m^3] (mass_per_r3_of()), indexed
+    /// by material: a ball's mass is mass_of(). Not a field: every rank holds the same table.
+    /// (Until 2026-12-21 the mass was a field of the store, 8 B a ball, holding these values.)
+    std::vector<Real> mass_per_r3;
 
     std::size_t n_owned = 0;
     std::size_t size() const noexcept { return id.size(); }
@@ -43,7 +47,6 @@ template <class Store, class F> void for_each_field(Store& s, F&& f) {
     f("id", s.id, Sync::on_ghost_create);
     f("material", s.material, Sync::on_ghost_create);
     f("radius", s.radius, Sync::on_ghost_create);
-    f("mass", s.mass, Sync::on_ghost_create);
     f("position", s.position, Sync::every_step);
     f("velocity", s.velocity, Sync::every_step);
     f("omega", s.omega, Sync::every_step);
@@ -51,6 +54,17 @@ template <class Store, class F> void for_each_field(Store& s, F&& f) {
     f("torque", s.torque, Sync::reverse_sum);
     f("e_impact", s.e_impact, Sync::reverse_sum);
     f("e_abrasion", s.e_abrasion, Sync::reverse_sum);
+}
+
+/// rho 4/3 pi of a material of density rho [kg/m^3]: the first factors of a ball's mass, in the
+/// order of rho * 4.0 / 3.0 * pi * r * r * r (so that mass_of() is bitwise that product).
+inline Real mass_per_r3_of(Real density) noexcept {
+    return density * 4.0 / 3.0 * pi;
+}
+/// Mass of particle i [kg]: mass_per_r3[material] r^3, bitwise rho * 4.0 / 3.0 * pi * r * r * r.
+inline Real mass_of(const ParticleStore& s, std::size_t i) noexcept {
+    const Real r = s.radius[i];
+    return s.mass_per_r3[s.material[i]] * r * r * r;
 }
 
 /// 1 / I of a solid sphere, I = 2/5 m r^2 [1/(kg m^2)]: computed where it is used, not stored
@@ -83,15 +97,15 @@ inline void resize_with_room(ParticleStore& s, std::size_t n) {
     resize(s, n);
 }
 
-/// Append one particle (owned or ghost: the caller keeps n_owned right). Returns its index.
-inline std::size_t push_particle(ParticleStore& s, GlobalId id, TypeId mat, Real radius, Real mass,
+/// Append one particle (owned or ghost: the caller keeps n_owned right). Returns its index. Its
+/// mass is mass_of(): the material's entry of mass_per_r3 (which the caller sets) times r^3.
+inline std::size_t push_particle(ParticleStore& s, GlobalId id, TypeId mat, Real radius,
                                  const Vec3& x, const Vec3& v, const Vec3& w) {
     const std::size_t k = s.size();
     resize(s, k + 1);
     s.id[k] = id;
     s.material[k] = mat;
     s.radius[k] = radius;
-    s.mass[k] = mass;
     s.position[k] = x;
     s.velocity[k] = v;
     s.omega[k] = w;
