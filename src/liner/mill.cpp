@@ -252,17 +252,7 @@ std::string MillLiner::build() {
 
     // Accept: facet table, bins, radii.
     reference_ = std::move(mesh);
-    facets_.clear();
-    for (int k = 0; k < cfg_.n_lifters; ++k) {
-        for (FacetInfo fi : info) {
-            fi.lifter = k;
-            facets_.push_back(fi);
-        }
-    }
-    for (int q = 0; q < statics_.n_meshes(); ++q) {
-        const auto& sm = statics_.mesh(q);
-        for (int t = 0; t < sm.n_triangles(); ++t) facets_.push_back({-1, -1, -1, sm.area(t)});
-    }
+    ref_facets_ = std::move(info); // every lifter's (lifter 0's numbers: facet() sets the lifter)
     h_max_ = *std::max_element(grid_.h.begin(), grid_.h.end());
     wall_free_radius_ = R_;
     for (int t = 0; t < reference_.n_triangles(); ++t) {
@@ -314,7 +304,8 @@ std::string MillLiner::build() {
 
 void MillLiner::add_static_mesh(geometry::SurfaceMesh mesh, TypeId material) {
     revision_ = next_revision();
-    for (int t = 0; t < mesh.n_triangles(); ++t) facets_.push_back({-1, -1, -1, mesh.area(t)});
+    for (int t = 0; t < mesh.n_triangles(); ++t)
+        static_facets_.push_back({-1, -1, -1, mesh.area(t)});
     statics_.add_mesh(std::move(mesh), material);
 }
 

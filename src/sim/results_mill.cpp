@@ -93,7 +93,7 @@ void RunRecorder::write_mill(Engine& eng) {
         std::vector<std::int64_t> lifter(static_cast<std::size_t>(nf)), cell(2 * lifter.size());
         std::vector<Real> area(static_cast<std::size_t>(nf));
         for (int f = 0; f < nf; ++f) {
-            const auto& info = liner.facet(f);
+            const auto info = liner.facet(f);
             lifter[static_cast<std::size_t>(f)] = info.lifter;
             cell[2 * static_cast<std::size_t>(f)] = info.i;
             cell[2 * static_cast<std::size_t>(f) + 1] = info.j;

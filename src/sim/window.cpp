@@ -128,7 +128,7 @@ WindowSummary summarise_window(Engine& eng, Real threshold) {
     w.cell_abrasion_by_lifter.assign(w.cell_impact_by_lifter.size(), 0.0);
     w.cell_area.assign(nm, 0.0);
     for (int f = 0; f < nf; ++f) {
-        const auto& info = liner.facet(f);
+        const auto info = liner.facet(f);
         if (info.lifter < 0) continue;
         const auto uf = static_cast<std::size_t>(f);
         if (info.i < 0 || info.i >= w.n) {

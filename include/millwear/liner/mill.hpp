@@ -157,12 +157,19 @@ public:
     int n_facets() const noexcept { return static_facet_base() + statics_.n_facets(); }
     int n_lifters() const noexcept { return cfg_.n_lifters; }
     int facets_per_lifter() const noexcept { return reference_.n_triangles(); }
-    const FacetInfo& facet(int global) const { return facets_[static_cast<std::size_t>(global)]; }
+    FacetInfo facet(int global) const {
+        const int base = static_facet_base();
+        if (global >= base) return static_facets_[static_cast<std::size_t>(global - base)];
+        const int fpl = facets_per_lifter();
+        FacetInfo fi = ref_facets_[static_cast<std::size_t>(global % fpl)];
+        fi.lifter = global / fpl;
+        return fi;
+    }
     /// Surface area of wear cell (i, j) of one lifter: its two top facets [m^2].
     Real cell_area(int i, int j) const {
         const int f = 2 * (i * grid_.m() + j);
-        return facets_[static_cast<std::size_t>(f)].area +
-               facets_[static_cast<std::size_t>(f) + 1].area;
+        return ref_facets_[static_cast<std::size_t>(f)].area +
+               ref_facets_[static_cast<std::size_t>(f) + 1].area;
     }
     /// Largest node height of the lifters [m] (0 without lifters).
     Real h_max() const noexcept { return h_max_; }
@@ -220,7 +227,10 @@ private:
     Real R_ = 0, L_ = 0, theta0_ = 0;
     bool leading_flank_ = false, trailing_flank_ = false;
     geometry::SurfaceMesh reference_;
-    std::vector<FacetInfo> facets_;
+    /// The facets of one lifter (the lifters are copies of the reference lifter: the same cells
+    /// and areas), then those of the static meshes. Was one entry per facet of every lifter:
+    /// 1.3 MB on every rank of the 30-lifter Lethabo mill (docs/performance.md §5).
+    std::vector<FacetInfo> ref_facets_, static_facets_;
     geometry::StaticWalls statics_;
     Real h_max_ = 0, wall_free_radius_ = 0;
     // (s, z) bins of the reference lifter's facets.
