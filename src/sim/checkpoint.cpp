@@ -248,7 +248,7 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
     // read straight into the engine's own arrays: the particles it was built with (the case's
     // insertion) are overwritten, so that two stores never coexist (peak memory on resume)
     ParticleStore& s = eng.particles();
-    resize(s, ids.size());
+    renew(s, ids.size()); // the insertion's arrays freed, not kept at their capacity
     for_each_field(s, [&](const char* name, auto& v, Sync) {
         using V = std::decay_t<decltype(v)>;
         const std::string key = std::string("/particles/") + name;

@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <limits>
+#include <type_traits>
 #include <vector>
 
 namespace mw {
@@ -86,6 +87,22 @@ inline void reserve(ParticleStore& s, std::size_t n) {
         else
             v.reserve(n);
     });
+}
+
+/// n particles in every field, in arrays made anew with room for n/16 more (the old arrays freed
+/// first, their values not kept): for a store all of whose particles are replaced. A resume
+/// reads its checkpoint into the store the case's insertion was built in, which may have held
+/// more balls on this rank (its capacity, held for the whole run, was 8 % above the resumed
+/// slab's own and ghost balls on one rank of a 2-rank Lethabo run: docs/performance.md §5).
+inline void renew(ParticleStore& s, std::size_t n) {
+    for_each_field(s, [](auto, auto& v, Sync) {
+        if constexpr (requires { v.storage(); })
+            std::vector<Real>().swap(v.storage());
+        else
+            std::decay_t<decltype(v)>().swap(v);
+    });
+    reserve(s, n + n / 16);
+    resize(s, n);
 }
 
 /// resize() to n, first reserving n + n/16 in every field when n is more than the capacity: an
