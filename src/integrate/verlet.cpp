@@ -21,7 +21,8 @@ struct Arrays {
     const Real* c; ///< mass per r^3 of each material: m = c r r r (mass_of())
     const Real* r;
     std::size_t n;
-    explicit Arrays(ParticleStore& p)
+    KickTable tab;
+    explicit Arrays(ParticleStore& p, const KickTable& t = {})
         : x(p.position.storage().data())
         , v(p.velocity.storage().data())
         , w(p.omega.storage().data())
@@ -30,14 +31,24 @@ struct Arrays {
         , mat(p.material.data())
         , c(p.mass_per_r3.data())
         , r(p.radius.data())
-        , n(p.n_owned) {}
+        , n(p.n_owned)
+        , tab(t) {}
 };
 
 /// Ball i: v += h/m F + h g; omega += (h I^-1) T, in this order of operations (the reference
 /// arithmetic: every path below gives bitwise these values; I^-1 as inverse_inertia()).
+/// Table: the factors from a.tab (the same values).
+template <bool Table>
 inline void kick_one(const Arrays& a, std::size_t i, Real h, Real hgx, Real hgy, Real hgz) {
-    const Real m = a.c[a.mat[i]] * a.r[i] * a.r[i] * a.r[i];
-    const Real hm = h / m, hi = h * inverse_inertia(m, a.r[i]);
+    Real hm, hi;
+    if constexpr (Table) {
+        hm = a.tab.hm[a.tab.cls[i]];
+        hi = a.tab.hi[a.tab.cls[i]];
+    } else {
+        const Real m = a.c[a.mat[i]] * a.r[i] * a.r[i] * a.r[i];
+        hm = h / m;
+        hi = h * inverse_inertia(m, a.r[i]);
+    }
     a.v[3 * i + 0] += hm * a.f[3 * i + 0] + hgx;
     a.v[3 * i + 1] += hm * a.f[3 * i + 1] + hgy;
     a.v[3 * i + 2] += hm * a.f[3 * i + 2] + hgz;
@@ -49,7 +60,7 @@ inline void kick_one(const Arrays& a, std::size_t i, Real h, Real hgx, Real hgy,
 #if defined(__SSE2__)
 /// kick_one() for balls i and i + 1 with SSE2 (their 6 interleaved components are three
 /// 2-lane vectors; IEEE-754 lane arithmetic, the same operations: bitwise kick_one()).
-struct Kick2 {
+template <bool Table> struct Kick2 {
     __m128d h, g01, g23, g45, one, c04;
     Kick2(Real hh, Real hgx, Real hgy, Real hgz)
         : h(_mm_set1_pd(hh))
@@ -59,12 +70,19 @@ struct Kick2 {
         , one(_mm_set1_pd(1.0))
         , c04(_mm_set1_pd(0.4)) {}
     inline void operator()(const Arrays& a, std::size_t i) const {
-        const __m128d r = _mm_loadu_pd(a.r + i);
-        const __m128d m = _mm_mul_pd(
-            _mm_mul_pd(_mm_mul_pd(_mm_set_pd(a.c[a.mat[i + 1]], a.c[a.mat[i]]), r), r), r);
-        const __m128d hm = _mm_div_pd(h, m);
-        const __m128d ii = _mm_div_pd(one, _mm_mul_pd(_mm_mul_pd(_mm_mul_pd(c04, m), r), r));
-        const __m128d hi = _mm_mul_pd(h, ii);
+        __m128d hm, hi;
+        if constexpr (Table) {
+            const std::uint8_t c0 = a.tab.cls[i], c1 = a.tab.cls[i + 1];
+            hm = _mm_set_pd(a.tab.hm[c1], a.tab.hm[c0]);
+            hi = _mm_set_pd(a.tab.hi[c1], a.tab.hi[c0]);
+        } else {
+            const __m128d r = _mm_loadu_pd(a.r + i);
+            const __m128d m = _mm_mul_pd(
+                _mm_mul_pd(_mm_mul_pd(_mm_set_pd(a.c[a.mat[i + 1]], a.c[a.mat[i]]), r), r), r);
+            hm = _mm_div_pd(h, m);
+            const __m128d ii = _mm_div_pd(one, _mm_mul_pd(_mm_mul_pd(_mm_mul_pd(c04, m), r), r));
+            hi = _mm_mul_pd(h, ii);
+        }
         const __m128d m0 = _mm_unpacklo_pd(hm, hm), m2 = _mm_unpackhi_pd(hm, hm);
         const __m128d i0 = _mm_unpacklo_pd(hi, hi), i2 = _mm_unpackhi_pd(hi, hi);
         Real* v = a.v + 3 * i;
@@ -88,33 +106,28 @@ struct Kick2 {
 #endif
 
 /// v += h (F/m + g); omega += h T/I on the owned particles (one pass).
-void kick(ParticleStore& p, Real h, const Vec3& g) {
-    const Arrays a(p);
+template <bool Table> void kick(const Arrays& a, Real h, const Vec3& g) {
     const Real hgx = h * g.x(), hgy = h * g.y(), hgz = h * g.z();
     std::size_t i = 0;
 #if defined(__SSE2__)
-    const Kick2 kick2(h, hgx, hgy, hgz);
+    const Kick2<Table> kick2(h, hgx, hgy, hgz);
     for (; i + 2 <= a.n; i += 2) kick2(a, i);
 #endif
-    for (; i < a.n; ++i) kick_one(a, i, h, hgx, hgy, hgz);
+    for (; i < a.n; ++i) kick_one<Table>(a, i, h, hgx, hgy, hgz);
 }
 
-} // namespace
-
-void first_half(ParticleStore& p, Real dt, const Vec3& gravity) {
-    kick(p, dt / 2, gravity);
-    Real* x = p.position.storage().data();
-    const Real* v = p.velocity.storage().data();
-    for (std::size_t k = 0; k < 3 * p.n_owned; ++k) x[k] += dt * v[k];
+void kick(ParticleStore& p, Real h, const Vec3& g, const KickTable& t) {
+    const Arrays a(p, t);
+    if (t.cls != nullptr)
+        kick<true>(a, h, g);
+    else
+        kick<false>(a, h, g);
 }
 
-void second_half(ParticleStore& p, Real dt, const Vec3& gravity) {
-    kick(p, dt / 2, gravity);
-}
-
-bool first_half_step(ParticleStore& p, Real dt, const Vec3& gravity, std::span<const Real> ref,
+/// first_half_step() with or without a kick table.
+template <bool Table>
+bool first_half_step(const Arrays& a, Real dt, const Vec3& gravity, std::span<const Real> ref,
                      Real limit2) {
-    const Arrays a(p);
     const Real h = dt / 2;
     const Real hgx = h * gravity.x(), hgy = h * gravity.y(), hgz = h * gravity.z();
     const bool test = ref.size() == 3 * a.n;
@@ -136,7 +149,7 @@ bool first_half_step(ParticleStore& p, Real dt, const Vec3& gravity, std::span<c
     };
     std::size_t i = 0;
 #if defined(__SSE2__)
-    const Kick2 kick2(h, hgx, hgy, hgz);
+    const Kick2<Table> kick2(h, hgx, hgy, hgz);
     for (; i + 2 <= a.n; i += 2) {
         kick2(a, i);
         rest(i);
@@ -144,10 +157,30 @@ bool first_half_step(ParticleStore& p, Real dt, const Vec3& gravity, std::span<c
     }
 #endif
     for (; i < a.n; ++i) {
-        kick_one(a, i, h, hgx, hgy, hgz);
+        kick_one<Table>(a, i, h, hgx, hgy, hgz);
         rest(i);
     }
     return moved != 0;
+}
+
+} // namespace
+
+void first_half(ParticleStore& p, Real dt, const Vec3& gravity) {
+    kick(p, dt / 2, gravity, {});
+    Real* x = p.position.storage().data();
+    const Real* v = p.velocity.storage().data();
+    for (std::size_t k = 0; k < 3 * p.n_owned; ++k) x[k] += dt * v[k];
+}
+
+void second_half(ParticleStore& p, Real dt, const Vec3& gravity, const KickTable& table) {
+    kick(p, dt / 2, gravity, table);
+}
+
+bool first_half_step(ParticleStore& p, Real dt, const Vec3& gravity, std::span<const Real> ref,
+                     Real limit2, const KickTable& table) {
+    const Arrays a(p, table);
+    return table.cls != nullptr ? first_half_step<true>(a, dt, gravity, ref, limit2)
+                                : first_half_step<false>(a, dt, gravity, ref, limit2);
 }
 
 Real kinetic_energy(const ParticleStore& p) {

@@ -138,7 +138,7 @@ void Engine::step() {
     work_begin();
     const int moved =
         integrate::first_half_step(store_, cfg_.dt, cfg_.gravity, verlet_.reference_positions(),
-                                   verlet_.half_skin_limit2())
+                                   verlet_.half_skin_limit2(), kick_table())
             ? 1
             : 0;
     work_end();
@@ -157,7 +157,7 @@ void Engine::step() {
     }
 
     work_begin();
-    integrate::second_half(store_, cfg_.dt, cfg_.gravity); // v(n+1)
+    integrate::second_half(store_, cfg_.dt, cfg_.gravity, kick_table()); // v(n+1)
     work_end();
     if (recording_) {
         ledger_.rec_time += cfg_.dt;
@@ -414,6 +414,14 @@ void Engine::classify() {
     }
     if (!class_table_ || classes_.size() == before) return;
     const std::size_t nc = classes_.size();
+    // the kicks' factors per class, with the integrator's operations (h = dt / 2)
+    kick_hm_.resize(nc);
+    kick_hi_.resize(nc);
+    for (std::size_t c = 0; c < nc; ++c) {
+        const Real h = cfg_.dt / 2;
+        kick_hm_[c] = h / classes_[c].mass;
+        kick_hi_[c] = h * inverse_inertia(classes_[c].mass, classes_[c].radius);
+    }
     std::visit(
         [&](const auto& lt) {
             using Law = std::decay_t<decltype(lt.first)>;

@@ -5,6 +5,8 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 using namespace mw;
 
@@ -164,4 +166,54 @@ TEST_CASE("first_half_step: bitwise first_half, owned force/torque zeroed, half-
     CHECK(integrate::first_half_step(c, dt, g, std::span<const Real>(ref.data(), 6), 1.0));
     ParticleStore empty;
     CHECK_FALSE(integrate::first_half_step(empty, dt, g, {}, 1.0));
+}
+
+TEST_CASE("a kick table gives bitwise the kicks of the per-ball masses", "[integrate]") {
+    // two classes of two materials and radii, interleaved, an odd count (the SSE2 pairs and the
+    // scalar tail), one ghost
+    ParticleStore a;
+    a.mass_per_r3 = {mass_per_r3_of(7800), mass_per_r3_of(2500)};
+    const Real radius[2] = {0.025, 0.0125};
+    std::vector<std::uint8_t> cls;
+    for (int k = 0; k < 7; ++k) {
+        const int c = (k * 5 + 1) % 3 == 0 ? 1 : 0;
+        push_particle(a, k, static_cast<TypeId>(c), radius[c], Vec3(0.1 * k, -0.2, 0.05 * k),
+                      Vec3(0.7, -1.3 + k, 0.2), Vec3(3.0, -k, 11.0));
+        cls.push_back(static_cast<std::uint8_t>(c));
+    }
+    a.n_owned = 6;
+    for (std::size_t k = 0; k < a.size(); ++k) {
+        a.force[k] = Vec3(0.3 * static_cast<Real>(k) - 1.1, 2.7, -0.01);
+        a.torque[k] = Vec3(1e-4, -3e-5 * static_cast<Real>(k), 7e-6);
+    }
+    const Real dt = 1.3e-4;
+    std::vector<Real> hm(2), hi(2);
+    for (int c = 0; c < 2; ++c) {
+        const Real m =
+            a.mass_per_r3[static_cast<std::size_t>(c)] * radius[c] * radius[c] * radius[c];
+        hm[static_cast<std::size_t>(c)] = (dt / 2) / m;
+        hi[static_cast<std::size_t>(c)] = (dt / 2) * inverse_inertia(m, radius[c]);
+    }
+    const integrate::KickTable table{cls.data(), hm.data(), hi.data()};
+    ParticleStore b = a;
+    const Vec3 g(0, -9.81, 0);
+    const std::vector<Real> ref(3 * a.n_owned, 0.0);
+    const bool ma = integrate::first_half_step(a, dt, g, ref, 1e-12);
+    const bool mb = integrate::first_half_step(b, dt, g, ref, 1e-12, table);
+    CHECK(ma == mb);
+    for (std::size_t k = 0; k < a.size(); ++k) {
+        a.force[k] = b.force[k] = Vec3(-0.2, 0.1 * static_cast<Real>(k), 0.4);
+        a.torque[k] = b.torque[k] = Vec3(2e-5, 1e-5, -3e-5 * static_cast<Real>(k));
+    }
+    integrate::second_half(a, dt, g);
+    integrate::second_half(b, dt, g, table);
+    CHECK(a.position.storage() == b.position.storage());
+    CHECK(a.velocity.storage() == b.velocity.storage());
+    CHECK(a.omega.storage() == b.omega.storage());
+    // the table is what the kick reads: another table gives other velocities
+    std::vector<Real> hm2 = hm;
+    hm2[1] *= 2;
+    integrate::second_half(b, dt, g, {cls.data(), hm2.data(), hi.data()});
+    integrate::second_half(a, dt, g, table);
+    CHECK(a.velocity.storage() != b.velocity.storage());
 }

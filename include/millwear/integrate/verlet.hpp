@@ -9,9 +9,21 @@
 #include "millwear/core/types.hpp"
 #include "millwear/particles/store.hpp"
 
+#include <cstdint>
 #include <span>
 
 namespace mw::integrate {
+
+/// The kick factors of a store whose balls fall into a few classes (a charge's size classes): for
+/// class c, hm[c] = h / m_c and hi[c] = h I_c^-1 with h = dt / 2, which the kicks otherwise
+/// compute per ball from its mass (mass_of()) and radius, with the same operations: the same
+/// values. cls[i] is ball i's class. With a table a kick reads two numbers of a small array
+/// instead of computing a mass and two divisions per ball.
+struct KickTable {
+    const std::uint8_t* cls = nullptr;
+    const Real* hm = nullptr;
+    const Real* hi = nullptr;
+};
 
 /// v += dt/2 (F/m + g); omega += dt/2 T/I; x += dt v   (uses the force and torque of the last step)
 void first_half(ParticleStore& p, Real dt, const Vec3& gravity);
@@ -24,11 +36,13 @@ void first_half(ParticleStore& p, Real dt, const Vec3& gravity);
 /// |x - ref_i|^2 > limit2 (ref: interleaved reference positions [m], limit2 [m^2]), i.e.
 /// neighbor::VerletList::exceeded_half_skin() with ref = reference_positions() and limit2 =
 /// half_skin_limit2().
+/// With a KickTable (table.cls not null) the kick takes each ball's factors from it.
 bool first_half_step(ParticleStore& p, Real dt, const Vec3& gravity, std::span<const Real> ref,
-                     Real limit2);
+                     Real limit2, const KickTable& table = {});
 
-/// v += dt/2 (F/m + g); omega += dt/2 T/I   (with the force and torque of the new positions)
-void second_half(ParticleStore& p, Real dt, const Vec3& gravity);
+/// v += dt/2 (F/m + g); omega += dt/2 T/I   (with the force and torque of the new positions);
+/// with a KickTable as first_half_step().
+void second_half(ParticleStore& p, Real dt, const Vec3& gravity, const KickTable& table = {});
 
 /// sum over owned of m |v|^2 / 2 + I |omega|^2 / 2 [J]
 Real kinetic_energy(const ParticleStore& p);

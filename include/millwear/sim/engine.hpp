@@ -8,6 +8,7 @@
 #include "millwear/contact/table.hpp"
 #include "millwear/core/pod_array.hpp"
 #include "millwear/core/types.hpp"
+#include "millwear/integrate/verlet.hpp"
 #include "millwear/neighbor/pair_slots.hpp"
 #include "millwear/neighbor/verlet_list.hpp"
 #include "millwear/parallel/slab_decomposition.hpp"
@@ -221,6 +222,12 @@ private:
     std::vector<BallClass> classes_;
     std::vector<std::uint8_t> class_of_; ///< per local particle (owned and ghosts), at rebuild
     bool class_table_ = false;           ///< every local particle has a class
+    /// Per class: dt/2 / m and dt/2 I^-1, the kicks' factors (integrate::KickTable).
+    std::vector<Real> kick_hm_, kick_hi_;
+    integrate::KickTable kick_table() const noexcept {
+        if (!class_table_) return {};
+        return {class_of_.data(), kick_hm_.data(), kick_hi_.data()};
+    }
     /// Per pair of classes (row-major): the law's Coef and the pair geometry.
     template <class Law> using PairCoef = contact::BallPairCoef<Law>;
     std::variant<std::vector<PairCoef<contact::LinearLaw>>,
