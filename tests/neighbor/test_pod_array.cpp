@@ -199,3 +199,23 @@ TEST_CASE("with configure_heap, a freed large block goes back even after a large
     CHECK(held.rss - before.rss > mib16 * 9 / 10);
     CHECK(held.rss - after.rss > mib16 * 9 / 10);
 }
+
+TEST_CASE("renew makes a store's arrays anew for n particles and 1/16 more", "[store]") {
+    ParticleStore s;
+    reserve(s, 5000);
+    resize(s, 4000);
+    s.n_owned = 4000;
+    renew(s, 160);
+    CHECK(s.size() == 160);
+    // every field holds 160 values in an array of 170, not the old array of 5000
+    for_each_field(s, [](const char* name, auto& v, Sync) {
+        INFO(name);
+        if constexpr (requires { v.storage(); }) {
+            CHECK(v.storage().size() == 3 * 160);
+            CHECK(v.storage().capacity() == 3 * 170);
+        } else {
+            CHECK(v.size() == 160);
+            CHECK(v.capacity() == 170);
+        }
+    });
+}
