@@ -22,7 +22,7 @@ struct Arrays {
     const Real* r;
     std::size_t n;
     KickTable tab;
-    explicit Arrays(ParticleStore& p, const KickTable& t = {})
+    explicit Arrays(ParticleStore& p, const KickTable& table = {})
         : x(p.position.storage().data())
         , v(p.velocity.storage().data())
         , w(p.omega.storage().data())
@@ -32,7 +32,7 @@ struct Arrays {
         , c(p.mass_per_r3.data())
         , r(p.radius.data())
         , n(p.n_owned)
-        , tab(t) {}
+        , tab(table) {}
 };
 
 /// Ball i: v += h/m F + h g; omega += (h I^-1) T, in this order of operations (the reference
@@ -45,9 +45,9 @@ inline void kick_one(const Arrays& a, std::size_t i, Real h, Real hgx, Real hgy,
         hm = a.tab.hm[a.tab.cls[i]];
         hi = a.tab.hi[a.tab.cls[i]];
     } else {
-        const Real m = a.c[a.mat[i]] * a.r[i] * a.r[i] * a.r[i];
-        hm = h / m;
-        hi = h * inverse_inertia(m, a.r[i]);
+        const KickFactors k = kick_factors(h, ball_mass(a.c[a.mat[i]], a.r[i]), a.r[i]);
+        hm = k.hm;
+        hi = k.hi;
     }
     a.v[3 * i + 0] += hm * a.f[3 * i + 0] + hgx;
     a.v[3 * i + 1] += hm * a.f[3 * i + 1] + hgy;
@@ -185,9 +185,11 @@ bool first_half_step(ParticleStore& p, Real dt, const Vec3& gravity, std::span<c
 
 Real kinetic_energy(const ParticleStore& p) {
     Real e = 0;
-    for (std::size_t i = 0; i < p.n_owned; ++i)
-        e += mass_of(p, i) * p.velocity[i].squaredNorm() +
-             p.omega[i].squaredNorm() / inverse_inertia(mass_of(p, i), p.radius[i]);
+    for (std::size_t i = 0; i < p.n_owned; ++i) {
+        const Real m = mass_of(p, i);
+        e += m * p.velocity[i].squaredNorm() +
+             p.omega[i].squaredNorm() / inverse_inertia(m, p.radius[i]);
+    }
     return e / 2;
 }
 

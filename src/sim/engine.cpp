@@ -418,9 +418,10 @@ void Engine::classify() {
     kick_hm_.resize(nc);
     kick_hi_.resize(nc);
     for (std::size_t c = 0; c < nc; ++c) {
-        const Real h = cfg_.dt / 2;
-        kick_hm_[c] = h / classes_[c].mass;
-        kick_hi_[c] = h * inverse_inertia(classes_[c].mass, classes_[c].radius);
+        const integrate::KickFactors k =
+            integrate::kick_factors(cfg_.dt / 2, classes_[c].mass, classes_[c].radius);
+        kick_hm_[c] = k.hm;
+        kick_hi_[c] = k.hi;
     }
     std::visit(
         [&](const auto& lt) {
@@ -536,7 +537,7 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
                 if (lifter_forces && ln.kind == geometry::WallKind::lifter) {
                     // the force of the balls on lifter k, summed in the lab frame (x, y); it is
                     // projected onto the lifter's frame once per step below
-                    const auto k = static_cast<std::size_t>(ws.liner.facet(ln.facet).lifter);
+                    const auto k = static_cast<std::size_t>(ws.liner.lifter_of(ln.facet));
                     ledger_.lifter_fn_now[k] -= force.x();
                     ledger_.lifter_ft_now[k] -= force.y();
                     ++ledger_.lifter_contacts_now[k];

@@ -25,6 +25,15 @@ struct KickTable {
     const Real* hi = nullptr;
 };
 
+/// A kick's factors for a ball of mass m and radius r and a half step h: h / m and h I^-1 (the
+/// arithmetic every kick path gives bitwise; a KickTable holds these values per class).
+struct KickFactors {
+    Real hm, hi;
+};
+inline KickFactors kick_factors(Real h, Real m, Real r) noexcept {
+    return {h / m, h * inverse_inertia(m, r)};
+}
+
 /// v += dt/2 (F/m + g); omega += dt/2 T/I; x += dt v   (uses the force and torque of the last step)
 void first_half(ParticleStore& p, Real dt, const Vec3& gravity);
 

@@ -160,10 +160,13 @@ public:
     FacetInfo facet(int global) const {
         const int base = static_facet_base();
         if (global >= base) return static_facets_[static_cast<std::size_t>(global - base)];
-        const int fpl = facets_per_lifter();
-        FacetInfo fi = ref_facets_[static_cast<std::size_t>(global % fpl)];
-        fi.lifter = global / fpl;
+        FacetInfo fi = ref_facets_[static_cast<std::size_t>(global % facets_per_lifter())];
+        fi.lifter = lifter_of(global);
         return fi;
+    }
+    /// facet(global).lifter without the rest: the lifter of a lifter facet, -1 for a static one.
+    int lifter_of(int global) const noexcept {
+        return global >= static_facet_base() ? -1 : global / facets_per_lifter();
     }
     /// Surface area of wear cell (i, j) of one lifter: its two top facets [m^2].
     Real cell_area(int i, int j) const {

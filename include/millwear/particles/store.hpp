@@ -62,10 +62,14 @@ template <class Store, class F> void for_each_field(Store& s, F&& f) {
 inline Real mass_per_r3_of(Real density) noexcept {
     return density * 4.0 / 3.0 * pi;
 }
-/// Mass of particle i [kg]: mass_per_r3[material] r^3, bitwise rho * 4.0 / 3.0 * pi * r * r * r.
+/// Mass of a ball of radius r [kg] from its material's mass_per_r3 entry: per_r3 r^3, bitwise
+/// rho * 4.0 / 3.0 * pi * r * r * r.
+inline Real ball_mass(Real per_r3, Real r) noexcept {
+    return per_r3 * r * r * r;
+}
+/// Mass of particle i [kg] (ball_mass() of its material and radius).
 inline Real mass_of(const ParticleStore& s, std::size_t i) noexcept {
-    const Real r = s.radius[i];
-    return s.mass_per_r3[s.material[i]] * r * r * r;
+    return ball_mass(s.mass_per_r3[s.material[i]], s.radius[i]);
 }
 
 /// 1 / I of a solid sphere, I = 2/5 m r^2 [1/(kg m^2)]: computed where it is used, not stored
