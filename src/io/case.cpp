@@ -63,6 +63,7 @@ constexpr std::string_view schema[] = {
     "output.xdmf",
     "output.progress_interval",
     "output.force_threshold",
+    "output.ball_energies",
     "output.spectra.enabled",
     "output.spectra.bins",
     "output.spectra.e_min",
@@ -974,6 +975,7 @@ OutputSpec read_output(const Tab& root, const Ctx& ctx) {
     o.checkpoint_every = t->int_or("checkpoint_every", o.checkpoint_every, 0, big);
     o.timeseries_every = t->int_or("timeseries_every", o.timeseries_every, 0, big);
     o.xdmf = t->bool_or("xdmf", o.xdmf);
+    o.ball_energies = t->bool_or("ball_energies", o.ball_energies);
     o.progress_interval = t->real_or("progress_interval", o.progress_interval, positive);
     o.force_threshold = t->real_or("force_threshold", o.force_threshold, non_negative);
     if (const auto s = t->sub("spectra")) {

@@ -599,13 +599,14 @@ void H5File::write_rows(const std::string& path, std::span<const GlobalId> ids,
     Hid space(H5Screate_simple(rank_n, dims.data(), nullptr), H5Sclose);
     Hid d = create_dataset(file_.get(), path, H5Traits<T>::file(), space.get(), H5P_DEFAULT, units,
                            final_.string());
-    // In rounds of ids, each rank writing at most 8,192 rows a round: the redistribution's
+    // In rounds of ids, each rank writing at most 2,048 rows a round: the redistribution's
     // send, receive and output buffers hold a round, not the whole dataset (the stop checkpoint
     // of Lethabo held 7.1 MB of them on each of 2 ranks; with rounds of 32,768 rows, 5 MB more
-    // than the run before it, the peak of a 2-rank run of 367,368 balls; docs/performance.md §5).
+    // than the run before it, the peak of a 2-rank run of 367,368 balls; with 8,192 rows, 1 MB
+    // above the resumed 2-rank Lethabo run's steps; docs/performance.md §5).
     // A round's rows are counted first, so that its arrays are made once, not grown.
     const auto nc = static_cast<std::size_t>(ncomp);
-    const std::int64_t round = std::int64_t{8192} * size_;
+    const std::int64_t round = std::int64_t{2048} * size_;
     std::vector<GlobalId> sub_ids;
     std::vector<T> sub_rows;
     Hid xfer = collective_xfer();
@@ -741,6 +742,42 @@ void H5File::write_concat_blocks(
     const std::function<void(std::size_t, std::span<std::int64_t>)>& fill,
     const std::string& units) {
     write_cat_blocks<std::int64_t>(path, rows, ncomp, block_rows, fill, units);
+}
+
+void H5File::write_rank_row_blocks(const std::string& path, std::size_t len, std::size_t block,
+                                   const std::function<void(std::size_t, std::span<double>)>& fill,
+                                   const std::string& units) {
+    require_writable("write_rank_row_blocks");
+    const auto mine = static_cast<std::int64_t>(len);
+    std::int64_t lo = mine, hi = mine;
+    MPI_Allreduce(&mine, &lo, 1, MPI_INT64_T, MPI_MIN, comm_);
+    MPI_Allreduce(&mine, &hi, 1, MPI_INT64_T, MPI_MAX, comm_);
+    if (lo != hi || block < 1)
+        throw std::invalid_argument(fmt::format(
+            "H5File::write_rank_row_blocks '{}': rows of {} to {} values over the ranks (they "
+            "must be equal) or block {} < 1",
+            path, lo, hi, block));
+    const std::array<hsize_t, 2> dims{static_cast<hsize_t>(size_), static_cast<hsize_t>(len)};
+    Hid space(H5Screate_simple(2, dims.data(), nullptr), H5Sclose);
+    Hid d = create_dataset(file_.get(), path, H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, units,
+                           final_.string());
+    Hid xfer = collective_xfer();
+    bool ok = true;
+    std::vector<double> buf;
+    for (std::size_t first = 0; first < len; first += block) { // the same blocks on every rank
+        const std::size_t n = std::min(block, len - first);
+        buf.resize(n);
+        fill(first, std::span<double>(buf));
+        const std::array<hsize_t, 2> start{static_cast<hsize_t>(rank_), first}, count{1, n};
+        Hid fs(H5Dget_space(d.get()), H5Sclose);
+        H5Sselect_hyperslab(fs.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
+        const hsize_t mn = n;
+        Hid ms(H5Screate_simple(1, &mn, nullptr), H5Sclose);
+        ok =
+            H5Dwrite(d.get(), H5T_NATIVE_DOUBLE, ms.get(), fs.get(), xfer.get(), buf.data()) >= 0 &&
+            ok;
+    }
+    if (!all_ok(comm_, ok)) fail("writing '" + path + "' failed");
 }
 
 std::int64_t H5File::write_concat(const std::string& path, std::span<const double> rows, int ncomp,

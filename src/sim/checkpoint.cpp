@@ -18,6 +18,10 @@
 namespace mw::sim {
 namespace {
 
+/// 5: the ball wear per size class in the ledger's rows (Ledger::ball_impact, ball_abrasion, at
+/// the end of each row), and /particles/e_impact, e_abrasion only when the run books energy per
+/// ball (output.ball_energies). A file of versions 1 to 4 (per-ball energies always, rows
+/// without the class sums) resumes with the class sums made from its balls' energies.
 /// 4: no /particles/mass (computed from the material's density and the radius: mass_of()).
 /// 3: no /particles/inv_inertia (computed from the mass and radius: inverse_inertia()).
 /// 2: /history/state holds 4 values per contact (xi, the event's impact energy); 1 (before
@@ -25,7 +29,7 @@ namespace {
 /// version-1 file still resumes (those two columns are not read: nothing uses them), and so do
 /// files of versions 1 to 3 (their /particles/inv_inertia and /particles/mass, the same values
 /// as computed, are not read).
-constexpr std::int64_t format_version = 4;
+constexpr std::int64_t format_version = 5;
 constexpr std::int64_t oldest_format_version = 1;
 
 /// The checkpoint's format version, or an error naming the file when it is not a checkpoint.
@@ -181,12 +185,13 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
         },
         "m");
 
-    // booked records and samplers, each copy freed once written (the packed ledger is 1.2 MB
-    // at Lethabo's 52,800 facets: held to the commit, it was the peak of a 2-rank run's stop)
+    // booked records and samplers: the ledger in blocks of its packed row (whole, it was 1.2 MB
+    // at Lethabo's 52,800 facets, the peak of a 2-rank run's stop; docs/performance.md §5)
     {
-        const std::vector<Real> led = eng.ledger().pack();
-        f.write_concat("/ledger/rows", std::span<const Real>(led), static_cast<int>(led.size()),
-                       "");
+        const Ledger& L = eng.ledger();
+        f.write_rank_row_blocks(
+            "/ledger/rows", L.packed_size(), history_block,
+            [&L](std::size_t first, std::span<Real> out) { L.pack_range(first, out); }, "");
     }
     {
         const RunRecorder::State st = rec.state();
@@ -221,7 +226,8 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
     const int size = comm_size(comm), rank = comm_rank(comm);
     const std::string file = path.string();
     const auto f = output::H5File::open_read(comm, path);
-    const hsize_t width = history_state_width(checked_format_version(f, file));
+    const std::int64_t version = checked_format_version(f, file);
+    const hsize_t width = history_state_width(version);
     const std::int64_t n_total = f.attr_int64("/meta", "n_particles");
     if (n_total != eng.global_count())
         throw InputError(file, "--resume",
@@ -248,6 +254,11 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
     // read straight into the engine's own arrays: the particles it was built with (the case's
     // insertion) are overwritten, so that two stores never coexist (peak memory on resume)
     ParticleStore& s = eng.particles();
+    if (s.ball_energies && !f.exists("/particles/e_impact"))
+        throw InputError(file, "output.ball_energies",
+                         "the checkpoint holds no energy per ball (its run had "
+                         "output.ball_energies = false), so this run cannot continue them: "
+                         "resume with output.ball_energies = false");
     renew(s, ids.size()); // the insertion's arrays freed, not kept at their capacity
     for_each_field(s, [&](const char* name, auto& v, Sync) {
         using V = std::decay_t<decltype(v)>;
@@ -265,6 +276,24 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
         }
     });
     s.n_owned = ids.size();
+    // A file of versions 1 to 4 has no ball wear per size class in its ledger rows: the sums of
+    // this rank's balls' energies instead (added to the ledger once its rows are read).
+    const std::vector<Real>& classes = eng.config().book.ball_classes;
+    std::vector<Real> old_class_sums(2 * classes.size(), 0.0);
+    if (version < 5 && !classes.empty()) {
+        const auto add = [&](std::size_t half, std::span<const Real> e) {
+            for (std::size_t k = 0; k < e.size(); ++k)
+                old_class_sums[half * classes.size() + nearest_ball_class(classes, s.radius[k])] +=
+                    e[k];
+        };
+        if (s.ball_energies) {
+            add(0, std::span<const Real>(s.e_impact.data(), ids.size()));
+            add(1, std::span<const Real>(s.e_abrasion.data(), ids.size()));
+        } else {
+            add(0, f.read_by_id("/particles/e_impact", ids));
+            add(1, f.read_by_id("/particles/e_abrasion", ids));
+        }
+    }
 
     // history entries of the particles this rank owns, read in blocks of rows (every rank reads
     // the whole history; no copy of the file's rows is held beside the entries)
@@ -337,7 +366,8 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
     // to sum and zero them, were 5.7 MB above the restore's peak on each of 2 ranks resuming a
     // 1-rank Lethabo checkpoint (its ledger is 1.2 MB; docs/performance.md §5, "Eleventh session").
     Ledger& L = eng.ledger();
-    const std::size_t len = L.packed_size();
+    const bool ball_sums = version >= 5; // older rows end before the ball class sums
+    const std::size_t len = L.packed_size(ball_sums);
     const auto old_rows = static_cast<hsize_t>(old_ranks);
     if (f.dims("/ledger/rows") != std::vector<hsize_t>{old_rows, static_cast<hsize_t>(len)})
         throw InputError(file, "--resume", "the booked records do not match this case's outputs");
@@ -355,11 +385,11 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
     };
     if (same) {
         read_row(rank);
-        L.unpack(led_row);
+        L.unpack(led_row, ball_sums);
         st.local = std::move(local_row);
     } else {
         read_row(0); // identical records (window length, bin samples) come from any row
-        L.unpack(led_row);
+        L.unpack(led_row, ball_sums);
         st.local = local_row;
         if (rank != 0) { // the sums are rank 0's: the other ranks keep only the identical records
             L.clear_additive();
@@ -370,11 +400,16 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
             read_row(r);
             if (rank != 0) continue;
             if (!part) part.emplace(L);
-            part->unpack(led_row);
+            part->unpack(led_row, ball_sums);
             L.add_additive(*part);
             for (std::size_t k = 0; k < llen; ++k) st.local[k] += local_row[k];
         }
     }
+    if (!ball_sums) // each rank's balls' part (older files; zero otherwise)
+        for (std::size_t k = 0; k < classes.size(); ++k) {
+            L.ball_impact[k] += old_class_sums[k];
+            L.ball_abrasion[k] += old_class_sums[classes.size() + k];
+        }
     if (rank == 0)
         st.trace = f.read_double("/recorder/trace"); // sorted at the end anyway
     else

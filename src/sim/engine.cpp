@@ -82,6 +82,7 @@ Engine::Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<P
     };
     std::size_t mine = 0;
     for (const auto& p : init) mine += mine_here(p) ? 1 : 0;
+    store_.ball_energies = cfg_.book.ball_energies; // fields of the store only when asked for
     reserve(store_, mine);
     store_.mass_per_r3.clear();
     for (const auto& m : cfg_.law.materials)
@@ -255,6 +256,10 @@ void Engine::pair_loop(const Law& law, const Table& table) {
     const Real dt = cfg_.dt;
     const bool rec = recording_;
     const bool book_balls = rec && cfg_.book.ball_energies;
+    const bool book_sizes = rec && !ledger_.ball_impact.empty(); // per size class
+    Real* size_imp = ledger_.ball_impact.data();
+    Real* size_abr = ledger_.ball_abrasion.data();
+    const std::int32_t* size_of_cls = size_class_of_.data();
     const bool spectra = rec && cfg_.book.spectra;
     Real d_imp = 0, d_abr = 0, d_spr = 0, max_ratio = max_overlap_ratio_;
     const Coef* class_coefs = nullptr;
@@ -297,6 +302,20 @@ void Engine::pair_loop(const Law& law, const Table& table) {
                 p.e_impact[b] += 0.5 * bt.d_impact[i];
                 p.e_abrasion[a] += 0.5 * bt.d_abrasion[i];
                 p.e_abrasion[b] += 0.5 * bt.d_abrasion[i];
+            }
+            if (book_sizes) { // half on each ball's size class (a ghost's half here, too)
+                std::size_t sa, sb;
+                if constexpr (ByClass) {
+                    sa = static_cast<std::size_t>(size_of_cls[cls[a]]);
+                    sb = static_cast<std::size_t>(size_of_cls[cls[b]]);
+                } else {
+                    sa = nearest_ball_class(cfg_.book.ball_classes, p.radius[a]);
+                    sb = nearest_ball_class(cfg_.book.ball_classes, p.radius[b]);
+                }
+                size_imp[sa] += 0.5 * bt.d_impact[i];
+                size_imp[sb] += 0.5 * bt.d_impact[i];
+                size_abr[sa] += 0.5 * bt.d_abrasion[i];
+                size_abr[sb] += 0.5 * bt.d_abrasion[i];
             }
             max_ratio = std::max(max_ratio, bt.ratio[i]);
         }
@@ -423,6 +442,11 @@ void Engine::classify() {
         kick_hm_[c] = k.hm;
         kick_hi_[c] = k.hi;
     }
+    // the size class of each ball class (ball wear, Bookkeeping::ball_classes)
+    size_class_of_.resize(nc);
+    for (std::size_t c = 0; c < nc && !cfg_.book.ball_classes.empty(); ++c)
+        size_class_of_[c] = static_cast<std::int32_t>(
+            nearest_ball_class(cfg_.book.ball_classes, classes_[c].radius));
     std::visit(
         [&](const auto& lt) {
             using Law = std::decay_t<decltype(lt.first)>;
@@ -456,6 +480,7 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
     const Real dt = cfg_.dt;
     const bool rec = recording_;
     const bool book_balls = rec && cfg_.book.ball_energies;
+    const bool book_sizes = rec && !ledger_.ball_impact.empty(); // per size class
     const bool book_facets = rec && cfg_.book.facet_energies;
     const bool spectra = rec && cfg_.book.spectra;
     const bool lifter_forces = rec && ledger_.n_lifters > 0;
@@ -524,6 +549,13 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
             if (book_balls) {
                 p.e_impact[i] += wb.d_impact[q];
                 p.e_abrasion[i] += wb.d_abrasion[q];
+            }
+            if (book_sizes) {
+                const std::size_t sz =
+                    wall_coefs != nullptr ? static_cast<std::size_t>(size_class_of_[cls[i]])
+                                          : nearest_ball_class(cfg_.book.ball_classes, p.radius[i]);
+                ledger_.ball_impact[sz] += wb.d_impact[q];
+                ledger_.ball_abrasion[sz] += wb.d_abrasion[q];
             }
             if (book_facets && ln.facet >= 0) {
                 ledger_.facet_impact[static_cast<std::size_t>(ln.facet)] += wb.d_impact[q];

@@ -254,19 +254,16 @@ void RunRecorder::write_mill(Engine& eng) {
     }
 
     // ---- ball wear per size class (App. L) -----------------------------------------------
-    if (eng.config().book.ball_energies && !scene_.class_diameters.empty()) {
+    // the energies the engine booked per size class, over the balls each class now holds
+    if (!L.ball_impact.empty() && L.ball_impact.size() == scene_.class_diameters.size()) {
         const ParticleStore& p = eng.particles();
         const std::size_t nc = scene_.class_diameters.size();
         std::vector<Real> acc(3 * nc, 0.0);
-        for (std::size_t i = 0; i < p.n_owned; ++i) {
-            std::size_t best = 0;
-            for (std::size_t k = 1; k < nc; ++k)
-                if (std::abs(scene_.class_diameters[k] - 2 * p.radius[i]) <
-                    std::abs(scene_.class_diameters[best] - 2 * p.radius[i]))
-                    best = k;
-            acc[3 * best] += 1;
-            acc[3 * best + 1] += p.e_impact[i];
-            acc[3 * best + 2] += p.e_abrasion[i];
+        for (std::size_t i = 0; i < p.n_owned; ++i)
+            acc[3 * nearest_ball_class(scene_.class_diameters, p.radius[i])] += 1;
+        for (std::size_t k = 0; k < nc; ++k) {
+            acc[3 * k + 1] = L.ball_impact[k];
+            acc[3 * k + 2] = L.ball_abrasion[k];
         }
         sum_all(comm, acc);
         std::vector<Real> count(nc), imp(nc), abr(nc);

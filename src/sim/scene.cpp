@@ -52,6 +52,7 @@ Bookkeeping bookkeeping(const io::CaseSpec& c) {
     b.spectra_bins = static_cast<int>(c.output.spectra_bins);
     b.spectra_e_min = c.output.spectra_e_min;
     b.spectra_e_max = c.output.spectra_e_max;
+    b.ball_energies = c.output.ball_energies;
     return b;
 }
 

@@ -151,6 +151,7 @@ Scene build_mill_scene(const io::CaseSpec& c, ScenePart part) {
     const Real rho = s.engine.law.materials[mat].density;
     s.class_diameters.clear();
     for (const auto& sc : ch.sizes) s.class_diameters.push_back(sc.diameter);
+    s.engine.book.ball_classes = s.class_diameters; // ball wear per size class (App. L)
     s.balls_per_class.assign(ch.sizes.size(), 0);
     s.m_min = std::numeric_limits<Real>::infinity();
     Real r_min = std::numeric_limits<Real>::infinity();

@@ -14,6 +14,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -356,6 +357,51 @@ TEST_CASE("write_concat joins the rows of the ranks in rank order", "[output][mp
     }
     CHECK(all == expect);
     CHECK(r.units("/history/value") == "J");
+}
+
+TEST_CASE("write_rank_row_blocks writes one row per rank, a block of values at a time",
+          "[output][mpi]") {
+    // 11 values a rank in blocks of 4 (the last one short); row r holds rank r's values
+    const fs::path file = name("rank_rows");
+    const std::size_t len = 11;
+    const auto v = [](int r, std::size_t k) { return value(r, static_cast<int>(k)); };
+    std::vector<std::size_t> firsts;
+    {
+        H5File f = H5File::create_atomic(MPI_COMM_WORLD, file);
+        f.write_rank_row_blocks(
+            "/ledger/rows", len, 4,
+            [&](std::size_t first, std::span<double> out) {
+                firsts.push_back(first);
+                for (std::size_t k = 0; k < out.size(); ++k) out[k] = v(world_rank(), first + k);
+            },
+            "J");
+        // rows of unequal length are refused on every rank
+        if (world_size() > 1)
+            CHECK_THROWS_AS(f.write_rank_row_blocks(
+                                "/bad", len + static_cast<std::size_t>(world_rank() == 0 ? 1 : 0),
+                                4, [](std::size_t, std::span<double>) {}, ""),
+                            std::invalid_argument);
+        CHECK_THROWS_AS(f.write_rank_row_blocks(
+                            "/bad", len, 0, [](std::size_t, std::span<double>) {}, ""),
+                        std::invalid_argument);
+        f.commit();
+    }
+    CHECK(firsts == std::vector<std::size_t>{0, 4, 8});
+    if (world_rank() == 0) {
+        std::vector<hsize_t> dims;
+        const auto all = serial_read(file, "/ledger/rows", dims);
+        CHECK(dims == std::vector<hsize_t>{static_cast<hsize_t>(world_size()), len});
+        std::vector<double> expect;
+        for (int r = 0; r < world_size(); ++r)
+            for (std::size_t k = 0; k < len; ++k) expect.push_back(v(r, k));
+        CHECK(bitwise_equal(all, expect));
+    }
+    H5File r = H5File::open_read(MPI_COMM_WORLD, file);
+    std::vector<double> row;
+    r.read_row_range("/ledger/rows", static_cast<hsize_t>(world_rank()), 1, len, row);
+    REQUIRE(row.size() == len);
+    for (std::size_t k = 0; k < len; ++k) CHECK(row[k] == v(world_rank(), k));
+    CHECK(r.units("/ledger/rows") == "J");
 }
 
 TEST_CASE("a copied unfinished file seeds a new one that continues and trims its series",

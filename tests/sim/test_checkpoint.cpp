@@ -29,8 +29,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-io::CaseSpec tiny_moys(std::int64_t checkpoint_every) {
-    const std::vector<io::Override> o{
+/// 300 balls of the Moys mill, with the energy of every ball (output.ball_energies) unless
+/// `ball_energies` is false.
+io::CaseSpec tiny_moys(std::int64_t checkpoint_every, bool ball_energies = true) {
+    std::vector<io::Override> o{
         io::parse_override("charge.count=300"),
         io::parse_override("run.settle_revolutions=0.01"),
         io::parse_override("run.record_revolutions=0.015"),
@@ -40,6 +42,7 @@ io::CaseSpec tiny_moys(std::int64_t checkpoint_every) {
         io::parse_override("output.trace.every=50"),
         io::parse_override("output.trajectory_every=400"), // frames on both sides of a stop
     };
+    if (ball_energies) o.push_back(io::parse_override("output.ball_energies=true"));
     return io::load_case(fs::path(MW_SOURCE_DIR) / "cases/moys2001/mill60.toml", o);
 }
 
@@ -54,6 +57,9 @@ const char* compared[] = {"/particles/final/position",
                           "/particles/final/angular_velocity",
                           "/particles/final/impact_energy",
                           "/particles/final/abrasion_energy",
+                          "/balls/count",
+                          "/balls/impact_energy_per_ball",
+                          "/balls/abrasion_energy_per_ball",
                           "/timeseries/torque",
                           "/timeseries/kinetic_energy",
                           "/lifters/force_normal",
@@ -77,16 +83,22 @@ sim::RunOptions quiet_run() {
     return o;
 }
 
-/// Every dataset of `compared` is in both files with the same values, bit for bit (NaN = NaN).
-void check_same_results(const output::H5File& a, const output::H5File& b) {
+/// Every dataset of `compared` is in both files with the same values, bit for bit (NaN = NaN);
+/// with `balls_close`, the ball wear per size class (/balls) to 1e-12 of its values (their
+/// sums made in another order: an older checkpoint's class sums are made from its balls').
+void check_same_results(const output::H5File& a, const output::H5File& b,
+                        bool balls_close = false) {
     for (const char* path : compared) {
         INFO(path);
         REQUIRE(a.exists(path));
         const auto x = a.read_double(path), y = b.read_double(path);
         REQUIRE(x.size() == y.size());
+        const bool close = balls_close && std::string(path).rfind("/balls/", 0) == 0;
         std::size_t differ = 0;
         for (std::size_t k = 0; k < x.size(); ++k)
-            if (!(x[k] == y[k] || (std::isnan(x[k]) && std::isnan(y[k])))) ++differ;
+            if (!(x[k] == y[k] || (std::isnan(x[k]) && std::isnan(y[k])) ||
+                  (close && std::abs(x[k] - y[k]) <= 1e-12 * std::abs(x[k]))))
+                ++differ;
         CHECK(differ == 0);
     }
 }
@@ -236,34 +248,44 @@ TEST_CASE("the contact history is written and read in blocks of rows", "[checkpo
     CHECK_THROWS_AS(sim::set_checkpoint_block_rows(0), std::invalid_argument);
 }
 
-TEST_CASE("checkpoints of format versions 1 to 3 still resume, bit for bit", "[checkpoint]") {
-    // Version 4 stores no mass (computed from the material's density and the radius); versions
+TEST_CASE("checkpoints of format versions 1 to 4 still resume, bit for bit", "[checkpoint]") {
+    // Version 5 keeps the ball wear per size class at the end of each ledger row; versions 1 to
+    // 4 did not (their balls' energies, always written, are summed per class instead). Version 4
+    // stores no mass (computed from the material's density and the radius); versions
     // 1 to 3 held it as /particles/mass. Version 3 stores no inverse inertia (computed from the
     // mass and radius); versions 1 and 2 held it as /particles/inv_inertia. Version 2 keeps 4
     // values per contact in /history/state; version 1 also held the event's abrasion energy and
-    // largest normal force. None of these is read: files of versions 3, 2 and 1 made from a
-    // version-4 one (those datasets and columns filled with junk) resume to the same end.
+    // largest normal force. None of these is read: files of versions 4 to 1 made from a
+    // version-5 one (those datasets and columns filled with junk) resume to the same end.
     const int rank = world_rank(), size = world_size();
     const io::CaseSpec c = tiny_moys(0);
     sim::RunOptions opt = quiet_run();
-    opt.output = name("ckpt_v4", size);
+    opt.output = name("ckpt_v5", size);
     opt.stop_after = 1500;
     sim::run_case(MPI_COMM_WORLD, c, opt);
-    const fs::path v4 = sim::checkpoint_path(opt.output);
+    const fs::path v5 = sim::checkpoint_path(opt.output);
+    const fs::path v4 = fs::path(name("ckpt_v4", size)).replace_extension(".ckpt.h5");
     const fs::path v3 = fs::path(name("ckpt_v3", size)).replace_extension(".ckpt.h5");
     const fs::path v2 = fs::path(name("ckpt_v2", size)).replace_extension(".ckpt.h5");
     const fs::path v1 = fs::path(name("ckpt_v1", size)).replace_extension(".ckpt.h5");
     std::size_t n_rows = 0;
+    hsize_t ledger_dims[2] = {0, 0};
     {
-        const auto f = output::H5File::open_read(MPI_COMM_WORLD, v4);
-        CHECK(f.attr_int64("/meta", "format_version") == 4);
+        const auto f = output::H5File::open_read(MPI_COMM_WORLD, v5);
+        CHECK(f.attr_int64("/meta", "format_version") == 5);
         CHECK_FALSE(f.exists("/particles/inv_inertia"));
         CHECK_FALSE(f.exists("/particles/mass"));
+        CHECK(f.exists("/particles/e_impact")); // this case books every ball's energy
         const auto d = f.dims("/history/state");
         REQUIRE(d.size() == 2);
         CHECK(d[1] == 4);
         n_rows = static_cast<std::size_t>(d[0]);
         REQUIRE(n_rows > 0);
+        const auto l = f.dims("/ledger/rows");
+        REQUIRE(l.size() == 2);
+        REQUIRE(l[1] > 2);
+        ledger_dims[0] = l[0];
+        ledger_dims[1] = l[1];
     }
     // the old layouts, with the plain HDF5 API on rank 0 (no REQUIRE there: the other ranks
     // wait at the barrier; the outcome is shared after it)
@@ -290,9 +312,27 @@ TEST_CASE("checkpoints of format versions 1 to 3 still resume, bit for bit", "[c
     };
     int made = 1;
     if (rank == 0) {
+        // version 4: ledger rows without the two class sums of the case's one size class
+        fs::copy_file(v5, v4, fs::copy_options::overwrite_existing);
+        hid_t file = H5Fopen(v4.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+        {
+            std::vector<double> rows(ledger_dims[0] * ledger_dims[1]);
+            const hid_t d = H5Dopen2(file, "/ledger/rows", H5P_DEFAULT);
+            made &= H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, rows.data()) >= 0;
+            H5Dclose(d);
+            const hsize_t short_dims[2] = {ledger_dims[0], ledger_dims[1] - 2};
+            std::vector<double> cut;
+            for (hsize_t r = 0; r < ledger_dims[0]; ++r)
+                cut.insert(
+                    cut.end(), rows.begin() + static_cast<std::ptrdiff_t>(r * ledger_dims[1]),
+                    rows.begin() + static_cast<std::ptrdiff_t>(r * ledger_dims[1] + short_dims[1]));
+            made &= put(file, "/ledger/rows", 2, short_dims, cut, true);
+        }
+        made &= set_version(file, 4) ? 1 : 0;
+        made &= H5Fclose(file) >= 0;
         // version 3: a /particles/mass shaped as /particles/radius, of junk
         fs::copy_file(v4, v3, fs::copy_options::overwrite_existing);
-        hid_t file = H5Fopen(v3.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+        file = H5Fopen(v3.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
         const hid_t radius = H5Dopen2(file, "/particles/radius", H5P_DEFAULT);
         const hid_t rs = H5Dget_space(radius);
         hsize_t mdims[2] = {0, 0};
@@ -331,24 +371,46 @@ TEST_CASE("checkpoints of format versions 1 to 3 still resume, bit for bit", "[c
     REQUIRE(made == 1);
     MPI_Barrier(MPI_COMM_WORLD);
     opt.stop_after = 0;
-    opt.resume = v4;
-    opt.output = name("ckpt_v4_end", size);
+    opt.resume = v5;
+    opt.output = name("ckpt_v5_end", size);
     sim::run_case(MPI_COMM_WORLD, c, opt);
-    for (const auto& [old, end] : {std::pair{v3, "ckpt_v3_end"}, std::pair{v2, "ckpt_v2_end"},
-                                   std::pair{v1, "ckpt_v1_end"}}) {
+    for (const auto& [old, end] : {std::pair{v4, "ckpt_v4_end"}, std::pair{v3, "ckpt_v3_end"},
+                                   std::pair{v2, "ckpt_v2_end"}, std::pair{v1, "ckpt_v1_end"}}) {
         opt.resume = old;
         opt.output = name(end, size);
         sim::run_case(MPI_COMM_WORLD, c, opt);
-        const auto x = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_v4_end", size));
+        const auto x = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_v5_end", size));
         const auto y = output::H5File::open_read(MPI_COMM_WORLD, name(end, size));
-        check_same_results(x, y);
+        check_same_results(x, y, /*balls_close=*/true);
+    }
+    // a version-4 file resumed without the energy per ball: its balls' energies (read and not
+    // kept) are the class sums
+    {
+        sim::RunOptions r = opt;
+        r.resume = v4;
+        r.output = name("ckpt_v4_noballs_end", size);
+        sim::run_case(MPI_COMM_WORLD, tiny_moys(0, false), r);
+        const auto x = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_v5_end", size));
+        const auto y = output::H5File::open_read(MPI_COMM_WORLD, r.output);
+        CHECK_FALSE(y.exists("/particles/final/impact_energy"));
+        CHECK(x.read_double("/particles/final/position") ==
+              y.read_double("/particles/final/position"));
+        for (const char* path :
+             {"/balls/impact_energy_per_ball", "/balls/abrasion_energy_per_ball"}) {
+            INFO(path);
+            const auto a = x.read_double(path), b = y.read_double(path);
+            REQUIRE(a.size() == 1);
+            REQUIRE(b.size() == 1);
+            CHECK(a[0] > 0);
+            CHECK(std::abs(a[0] - b[0]) <= 1e-12 * a[0]);
+        }
     }
 
     // a version this build does not know is refused, naming the file
     made = 1;
     if (rank == 0) {
         const hid_t file = H5Fopen(v1.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-        made = set_version(file, 5) ? 1 : 0;
+        made = set_version(file, 6) ? 1 : 0;
         made &= H5Fclose(file) >= 0;
     }
     MPI_Bcast(&made, 1, MPI_INT, 0, MPI_COMM_WORLD);
@@ -366,16 +428,59 @@ TEST_CASE("checkpoints of format versions 1 to 3 still resume, bit for bit", "[c
             CHECK(what.find(phrase) != std::string::npos);
         }
     };
-    refused(v1, "ckpt_v5_end", "format versions 1 to 4");
+    refused(v1, "ckpt_v6_end", "format versions 1 to 5");
 
     // a contact partner that is no particle id (the entries hold ids in 32 bits) is refused on
     // every rank (no hang), naming the file and the dataset
     const fs::path bad = fs::path(name("ckpt_bad_partner", size)).replace_extension(".ckpt.h5");
-    if (rank == 0) fs::copy_file(v4, bad, fs::copy_options::overwrite_existing);
+    if (rank == 0) fs::copy_file(v5, bad, fs::copy_options::overwrite_existing);
     // one row: the ranks that do not own it refuse it too
     REQUIRE(edit_history_ids(
         bad, [](std::vector<std::int64_t>& ids) { ids[1] = std::int64_t{1} << 33; }));
     refused(bad, "ckpt_bad_partner_end", "/history/ids");
+}
+
+TEST_CASE("a checkpoint without the energy per ball is refused by a run that books it",
+          "[checkpoint][input]") {
+    // output.ball_energies off: the checkpoint holds no /particles/e_impact (and the ledger's
+    // class sums still resume bit for bit); a run that asks for every ball's energy cannot
+    // continue them, and says which key to change, naming the file
+    const int size = world_size();
+    const io::CaseSpec off = tiny_moys(0, false);
+    sim::RunOptions opt = quiet_run();
+    opt.output = name("ckpt_noballs", size);
+    opt.stop_after = 1500;
+    sim::run_case(MPI_COMM_WORLD, off, opt);
+    const fs::path ck = sim::checkpoint_path(opt.output);
+    {
+        const auto f = output::H5File::open_read(MPI_COMM_WORLD, ck);
+        CHECK_FALSE(f.exists("/particles/e_impact"));
+        CHECK_FALSE(f.exists("/particles/e_abrasion"));
+    }
+    opt.stop_after = 0;
+    opt.resume = ck;
+    opt.output = name("ckpt_noballs_on_end", size);
+    try {
+        sim::run_case(MPI_COMM_WORLD, tiny_moys(0, true), opt);
+        FAIL("a checkpoint without energies per ball was resumed with output.ball_energies");
+    } catch (const InputError& e) {
+        const std::string what = e.what();
+        CHECK(what.find(ck.string()) != std::string::npos);
+        CHECK(what.find("output.ball_energies") != std::string::npos);
+    }
+    // resumed as it was written: the same end as the run in one go
+    opt.output = name("ckpt_noballs_end", size);
+    sim::run_case(MPI_COMM_WORLD, off, opt);
+    sim::RunOptions whole = quiet_run();
+    whole.output = name("ckpt_noballs_whole", size);
+    sim::run_case(MPI_COMM_WORLD, off, whole);
+    const auto x = output::H5File::open_read(MPI_COMM_WORLD, opt.output);
+    const auto y = output::H5File::open_read(MPI_COMM_WORLD, whole.output);
+    for (const char* path : {"/particles/final/position", "/balls/impact_energy_per_ball",
+                             "/balls/abrasion_energy_per_ball", "/cells/impact_energy"}) {
+        INFO(path);
+        CHECK(x.read_double(path) == y.read_double(path));
+    }
 }
 
 TEST_CASE("a contact's step count past 2^31 - 1 in a checkpoint is held there, not wrapped",
@@ -542,8 +647,22 @@ TEST_CASE("a checkpoint resumed on another number of ranks carries its booked re
     CHECK(L.rec_time == row0.rec_time);
     CHECK(L.rec_steps == row0.rec_steps);
     CHECK(L.lifter_samples == row0.lifter_samples);
+    // the packed row in blocks (a checkpoint writes it so) is the whole packed row
+    {
+        const std::vector<Real> whole = L.pack();
+        REQUIRE(whole.size() == L.packed_size());
+        std::vector<Real> parts(whole.size(), -1.0);
+        for (std::size_t first = 0; first < parts.size(); first += 7)
+            L.pack_range(first, std::span<Real>(parts).subspan(
+                                    first, std::min<std::size_t>(7, parts.size() - first)));
+        CHECK(parts == whole);
+        CHECK(L.ball_impact.size() == 1); // the case's one size class, at the row's end
+        CHECK(whole[whole.size() - 2] == L.ball_impact[0]);
+        CHECK(whole.back() == L.ball_abrasion[0]);
+    }
     if (rank == 0) {
         CHECK(L.pack() == row0.pack());
+        CHECK(L.ball_impact[0] > 0);
         CHECK(got.local == local0);
     } else {
         const auto zero = [](const auto& v) {

@@ -72,10 +72,14 @@ TEST_CASE("a short mill run writes the same energies and forces on 1 and N ranks
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
     MPI_Comm_size(MPI_COMM_WORLD, &size);
     // A short, non-chaotic window: 300 balls falling onto the shell and the lifters.
-    const std::vector<io::Override> o{io::parse_override("charge.count=300"),
-                                      io::parse_override("run.settle_revolutions=0.002"),
-                                      io::parse_override("run.record_revolutions=0.004")};
-    const io::CaseSpec c = io::load_case(fs::path(MW_SOURCE_DIR) / "cases/moys2001/mill60.toml", o);
+    // with the energy of every ball (output.ball_energies), and on rank 0 once more without it
+    std::vector<io::Override> o{io::parse_override("charge.count=300"),
+                                io::parse_override("run.settle_revolutions=0.002"),
+                                io::parse_override("run.record_revolutions=0.004")};
+    const fs::path mill = fs::path(MW_SOURCE_DIR) / "cases/moys2001/mill60.toml";
+    const io::CaseSpec no_balls = io::load_case(mill, o);
+    o.push_back(io::parse_override("output.ball_energies=true"));
+    const io::CaseSpec c = io::load_case(mill, o);
     sim::RunOptions opt;
     opt.progress = false;
     opt.output = fs::current_path() / ("mill_world_np" + std::to_string(size) + ".h5");
@@ -91,7 +95,9 @@ TEST_CASE("a short mill run writes the same energies and forces on 1 and N ranks
         for (const char* path :
              {"/facets/impact_energy", "/facets/abrasion_energy", "/cells/impact_energy",
               "/cells/abrasion_energy", "/lifters/force_normal", "/lifters/force_tangential",
-              "/particles/final/position", "/particles/final/impact_energy"}) {
+              "/particles/final/position", "/particles/final/impact_energy",
+              "/particles/final/abrasion_energy", "/balls/impact_energy_per_ball",
+              "/balls/abrasion_energy_per_ball"}) {
             INFO(path);
             const auto x = a.read_double(path), y = b.read_double(path);
             REQUIRE(x.size() == y.size());
@@ -106,6 +112,34 @@ TEST_CASE("a short mill run writes the same energies and forces on 1 and N ranks
             CHECK(scale > 0);
             CHECK(worst <= 1e-9 * scale);
         }
+        // the ball wear of the one size class is the mean of the balls' energies: the engine
+        // books it per class (a ghost's half of a contact on the rank that computes it)
+        for (const auto& [per_ball, per_class] :
+             {std::pair{"/particles/final/impact_energy", "/balls/impact_energy_per_ball"},
+              std::pair{"/particles/final/abrasion_energy", "/balls/abrasion_energy_per_ball"}}) {
+            INFO(per_class);
+            const auto e = a.read_double(per_ball);
+            const auto m = a.read_double(per_class);
+            REQUIRE(m.size() == 1);
+            REQUIRE(e.size() == 300);
+            double sum = 0;
+            for (double v : e) sum += v;
+            CHECK(m[0] > 0);
+            CHECK(std::abs(m[0] - sum / 300) <= 1e-9 * m[0]);
+        }
+        // without the energy per ball: the same ball wear, and no per-ball datasets
+        sim::RunOptions off = one;
+        off.output = fs::current_path() / ("mill_self_off_np" + std::to_string(size) + ".h5");
+        sim::run_case(self, no_balls, off);
+        const auto z = output::H5File::open_read(self, off.output);
+        CHECK_FALSE(z.exists("/particles/final/impact_energy"));
+        CHECK_FALSE(z.exists("/particles/final/abrasion_energy"));
+        CHECK(z.read_double("/particles/final/position") ==
+              b.read_double("/particles/final/position"));
+        for (const char* path :
+             {"/balls/impact_energy_per_ball", "/balls/abrasion_energy_per_ball"})
+            CHECK(z.read_double(path) == b.read_double(path));
+
         // the spectra count every collision event that ended in the window
         const auto e = a.attr_int64("/spectra/ball_wall", "events");
         CHECK(e > 0);

@@ -174,6 +174,14 @@ public:
                              const std::function<void(std::size_t, std::span<std::int64_t>)>& fill,
                              const std::string& units = "");
 
+    /// One row per rank, [ranks, len] (row r is rank r's; every rank gives the same len, else
+    /// std::invalid_argument on every rank), without an array of the whole row: this rank's
+    /// values are produced `block` at a time by `fill(first, out)` (values [first, first +
+    /// out.size()) into `out`). Read a row back with read_row_range(path, r, 1, len, out).
+    void write_rank_row_blocks(const std::string& path, std::size_t len, std::size_t block,
+                               const std::function<void(std::size_t, std::span<double>)>& fill,
+                               const std::string& units);
+
     /// Appendable frames [T, n_total, ncomp] ([T, n_total] for ncomp == 1), chunked one frame
     /// deep, rows written by id as in write_by_id, with a [T] dataset "time" (units "s") in the
     /// same group shared by every series of that group.

@@ -29,8 +29,15 @@ struct ParticleStore {
     Field3 omega;                 ///< angular velocity [rad/s]
     Field3 force;                 ///< [N]
     Field3 torque;                ///< [N m]
-    std::vector<Real> e_impact;   ///< impact energy booked on this ball over the record window [J]
-    std::vector<Real> e_abrasion; ///< abrasion (frictional) energy booked on this ball [J]
+    /// Impact and abrasion (frictional) energy booked on each ball over the run's record
+    /// windows [J]: fields only while `ball_energies` is true (output.ball_energies). The ball
+    /// wear per size class needs only sums per class, which the engine's ledger keeps.
+    std::vector<Real> e_impact;
+    std::vector<Real> e_abrasion; ///< [J], as e_impact
+    /// Whether e_impact and e_abrasion are fields (for_each_field() visits them): when false they
+    /// stay empty and travel nowhere (16 B a ball less, in the store and in every ghost, reverse
+    /// and migration message). Set before the store holds particles.
+    bool ball_energies = true;
 
     /// Mass per cubed radius of each material, rho 4/3 pi [kg/m^3] (mass_per_r3_of()), indexed
     /// by material: a ball's mass is mass_of(). Not a field: every rank holds the same table.
@@ -53,8 +60,10 @@ template <class Store, class F> void for_each_field(Store& s, F&& f) {
     f("omega", s.omega, Sync::every_step);
     f("force", s.force, Sync::reverse_sum);
     f("torque", s.torque, Sync::reverse_sum);
-    f("e_impact", s.e_impact, Sync::reverse_sum);
-    f("e_abrasion", s.e_abrasion, Sync::reverse_sum);
+    if (s.ball_energies) {
+        f("e_impact", s.e_impact, Sync::reverse_sum);
+        f("e_abrasion", s.e_abrasion, Sync::reverse_sum);
+    }
 }
 
 /// rho 4/3 pi of a material of density rho [kg/m^3]: the first factors of a ball's mass, in the

@@ -224,6 +224,8 @@ private:
     bool class_table_ = false;           ///< every local particle has a class
     /// Per class: dt/2 / m and dt/2 I^-1, the kicks' factors (integrate::KickTable).
     std::vector<Real> kick_hm_, kick_hi_;
+    /// Per class: its ball size class (nearest_ball_class() of Bookkeeping::ball_classes).
+    std::vector<std::int32_t> size_class_of_;
     integrate::KickTable kick_table() const noexcept {
         if (!class_table_) return {};
         return {class_of_.data(), kick_hm_.data(), kick_hi_.data()};

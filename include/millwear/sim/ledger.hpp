@@ -23,13 +23,27 @@ namespace mw::sim {
 /// Which optional records a run keeps.
 struct Bookkeeping {
     bool facet_energies = true; ///< impact / abrasion energy per facet (and so per cell)
-    bool ball_energies = true;  ///< impact / abrasion energy per ball (ball wear, App. L)
-    bool lifter_forces = true;  ///< force on each lifter per 1 degree of its angle
-    bool spectra = true;        ///< collision-event impact energy spectra
-    int spectra_bins = 60;      ///< log bins between spectra_e_min and spectra_e_max
-    Real spectra_e_min = 1e-9;  ///< [J]
-    Real spectra_e_max = 10.0;  ///< [J]
+    /// Impact / abrasion energy per ball, fields of the store (output.ball_energies): only for
+    /// /particles/final; the ball wear per size class is booked per class (ball_classes).
+    bool ball_energies = false;
+    /// Ball size classes [m] (the charge's diameters): impact / abrasion energy summed per class
+    /// (ball wear, App. L), each ball booked on the class of the nearest diameter. Empty: none.
+    std::vector<Real> ball_classes;
+    bool lifter_forces = true; ///< force on each lifter per 1 degree of its angle
+    bool spectra = true;       ///< collision-event impact energy spectra
+    int spectra_bins = 60;     ///< log bins between spectra_e_min and spectra_e_max
+    Real spectra_e_min = 1e-9; ///< [J]
+    Real spectra_e_max = 10.0; ///< [J]
 };
+
+/// The size class of a ball of radius r [m]: the index of the diameter nearest 2 r (the first
+/// of equally near ones). `diameters` is not empty.
+inline std::size_t nearest_ball_class(std::span<const Real> diameters, Real r) noexcept {
+    std::size_t best = 0;
+    for (std::size_t k = 1; k < diameters.size(); ++k)
+        if (std::abs(diameters[k] - 2 * r) < std::abs(diameters[best] - 2 * r)) best = k;
+    return best;
+}
 
 /// Contact kinds for the energy totals: ball-ball, then one per geometry::WallKind.
 inline constexpr int n_contact_kinds = 7;
@@ -112,55 +126,76 @@ struct Ledger {
     // collision-event spectra (events that ended inside the window)
     Spectrum spectrum_ball_ball, spectrum_ball_wall;
     std::int64_t events_ball_ball = 0, events_ball_wall = 0;
+    /// [ball classes] impact / abrasion energy of the balls of each size class (Bookkeeping::
+    /// ball_classes), summed over all the run's record windows (reset_window() keeps them) [J]
+    std::vector<Real> ball_impact, ball_abrasion;
 
-    /// Length of pack(), without building it.
-    std::size_t packed_size() const {
+    /// Length of pack(), without building it; `ball_sums` false: without ball_impact and
+    /// ball_abrasion (the layout of checkpoint format versions 1 to 4).
+    std::size_t packed_size(bool ball_sums = true) const {
         std::size_t n = impact.size() + abrasion.size() + 3 + rec_impact.size() +
                         rec_abrasion.size() + 4 + facet_impact.size() + facet_abrasion.size() +
                         lifter_fn_sum.size() + lifter_ft_sum.size() + lifter_samples.size() +
                         lifter_contacts.size() + 2;
         for (const Spectrum* sp : {&spectrum_ball_ball, &spectrum_ball_wall})
             n += sp->counts.size() + sp->energy.size() + 2;
+        if (ball_sums) n += ball_impact.size() + ball_abrasion.size();
         return n;
     }
-    /// Everything in one flat array (checkpoints): counts travel as doubles (exact below 2^53).
+    /// Calls put(x) for each value of pack(), in its order (counts as doubles, exact below 2^53).
+    template <class Put> void for_each_packed(Put&& put) const {
+        const auto all = [&put](const auto& c) {
+            for (const auto& x : c) put(static_cast<Real>(x));
+        };
+        all(impact);
+        all(abrasion);
+        put(drive_work);
+        put(spring_work);
+        put(torque_now);
+        all(rec_impact);
+        all(rec_abrasion);
+        put(rec_drive_work);
+        put(rec_torque_time);
+        put(rec_time);
+        put(static_cast<Real>(rec_steps));
+        all(facet_impact);
+        all(facet_abrasion);
+        all(lifter_fn_sum);
+        all(lifter_ft_sum);
+        all(lifter_samples);
+        all(lifter_contacts);
+        for (const Spectrum* sp : {&spectrum_ball_ball, &spectrum_ball_wall}) {
+            all(sp->counts);
+            all(sp->energy);
+            put(static_cast<Real>(sp->underflow));
+            put(static_cast<Real>(sp->overflow));
+        }
+        put(static_cast<Real>(events_ball_ball));
+        put(static_cast<Real>(events_ball_wall));
+        all(ball_impact);
+        all(ball_abrasion);
+    }
+    /// Everything in one flat array (checkpoints).
     std::vector<Real> pack() const {
         std::vector<Real> v;
         v.reserve(packed_size()); // one allocation (growing by doubling held up to 3x its size)
-        auto put = [&v](const auto& c) {
-            for (const auto& x : c) v.push_back(static_cast<Real>(x));
-        };
-        put(impact);
-        put(abrasion);
-        v.push_back(drive_work);
-        v.push_back(spring_work);
-        v.push_back(torque_now);
-        put(rec_impact);
-        put(rec_abrasion);
-        v.push_back(rec_drive_work);
-        v.push_back(rec_torque_time);
-        v.push_back(rec_time);
-        v.push_back(static_cast<Real>(rec_steps));
-        put(facet_impact);
-        put(facet_abrasion);
-        put(lifter_fn_sum);
-        put(lifter_ft_sum);
-        put(lifter_samples);
-        put(lifter_contacts);
-        for (const Spectrum* sp : {&spectrum_ball_ball, &spectrum_ball_wall}) {
-            put(sp->counts);
-            put(sp->energy);
-            v.push_back(static_cast<Real>(sp->underflow));
-            v.push_back(static_cast<Real>(sp->overflow));
-        }
-        v.push_back(static_cast<Real>(events_ball_ball));
-        v.push_back(static_cast<Real>(events_ball_wall));
+        for_each_packed([&v](Real x) { v.push_back(x); });
         return v;
     }
-    /// Inverse of pack() for a ledger initialised with the same Bookkeeping and sizes.
+    /// Values [first, first + out.size()) of pack() into `out`, without the whole array (a
+    /// checkpoint writes the 1.2 MB of Lethabo's ledger in blocks: docs/performance.md §5).
+    void pack_range(std::size_t first, std::span<Real> out) const {
+        std::size_t k = 0;
+        for_each_packed([&](Real x) {
+            if (k >= first && k - first < out.size()) out[k - first] = x;
+            ++k;
+        });
+    }
+    /// Inverse of pack() for a ledger initialised with the same Bookkeeping and sizes; with
+    /// `ball_sums` false, of a row without the ball class sums (which are then zeroed).
     /// Returns false if the sizes do not match.
-    bool unpack(std::span<const Real> v) {
-        if (v.size() != packed_size()) return false;
+    bool unpack(std::span<const Real> v, bool ball_sums = true) {
+        if (v.size() != packed_size(ball_sums)) return false;
         std::size_t k = 0;
         auto get = [&v, &k](auto& c) {
             for (auto& x : c) x = static_cast<std::remove_reference_t<decltype(x)>>(v[k++]);
@@ -190,6 +225,13 @@ struct Ledger {
         }
         events_ball_ball = static_cast<std::int64_t>(v[k++]);
         events_ball_wall = static_cast<std::int64_t>(v[k++]);
+        if (ball_sums) {
+            get(ball_impact);
+            get(ball_abrasion);
+        } else {
+            std::fill(ball_impact.begin(), ball_impact.end(), 0.0);
+            std::fill(ball_abrasion.begin(), ball_abrasion.end(), 0.0);
+        }
         return true;
     }
 
@@ -220,6 +262,8 @@ struct Ledger {
         }
         f(events_ball_ball, o.events_ball_ball);
         f(events_ball_wall, o.events_ball_wall);
+        f(ball_impact, o.ball_impact);
+        f(ball_abrasion, o.ball_abrasion);
     }
     /// Add the rank-additive records of `o`; the identical ones are left as they are.
     void add_additive(const Ledger& o) {
@@ -258,6 +302,8 @@ struct Ledger {
             spectrum_ball_ball.init(b.spectra_bins, b.spectra_e_min, b.spectra_e_max);
             spectrum_ball_wall.init(b.spectra_bins, b.spectra_e_min, b.spectra_e_max);
         }
+        ball_impact.assign(b.ball_classes.size(), 0.0);
+        ball_abrasion.assign(b.ball_classes.size(), 0.0);
     }
 };
 
