@@ -247,6 +247,28 @@ scan_pairs(std::size_t k, std::size_t np, const LocalIndex* pa, const LocalIndex
 /// are tested in list order; touching ones are gathered into the lanes of a PairBatch, which is
 /// evaluated by the vectorised law and then scattered back in list order. Every force, torque and
 /// energy is summed in the same order as a one-pair-at-a-time loop, so the result is the same.
+void Engine::book_size_classes(const contact::PairBatch& bt, const LocalIndex* lane_a,
+                               const LocalIndex* lane_b, int m, bool by_class) {
+    // half of each contact on each ball's size class (a ghost's half here, too), into two sets
+    // of sums by the lane's parity (one set made each add wait for the one before it)
+    const std::size_t n_sizes = ledger_.ball_impact.size();
+    const std::vector<Real>& classes = cfg_.book.ball_classes;
+    for (int i = 0; i < m; ++i) {
+        const auto a = static_cast<std::size_t>(lane_a[i]);
+        const auto b = static_cast<std::size_t>(lane_b[i]);
+        const std::size_t sa = by_class ? static_cast<std::size_t>(size_class_of_[class_of_[a]])
+                                        : nearest_ball_class(classes, store_.radius[a]);
+        const std::size_t sb = by_class ? static_cast<std::size_t>(size_class_of_[class_of_[b]])
+                                        : nearest_ball_class(classes, store_.radius[b]);
+        Real* imp = size_sums_.data() + static_cast<std::size_t>(i & 1) * 2 * n_sizes;
+        Real* abr = imp + n_sizes;
+        imp[sa] += 0.5 * bt.d_impact[i];
+        imp[sb] += 0.5 * bt.d_impact[i];
+        abr[sa] += 0.5 * bt.d_abrasion[i];
+        abr[sb] += 0.5 * bt.d_abrasion[i];
+    }
+}
+
 template <PairConstants Mode, class Law, class Table>
 void Engine::pair_loop(const Law& law, const Table& table) {
     constexpr bool ByClass = Mode != PairConstants::per_contact;
@@ -256,10 +278,12 @@ void Engine::pair_loop(const Law& law, const Table& table) {
     const Real dt = cfg_.dt;
     const bool rec = recording_;
     const bool book_balls = rec && cfg_.book.ball_energies;
-    const bool book_sizes = rec && !ledger_.ball_impact.empty(); // per size class
-    Real* size_imp = ledger_.ball_impact.data();
-    Real* size_abr = ledger_.ball_abrasion.data();
-    const std::int32_t* size_of_cls = size_class_of_.data();
+    // Ball wear per size class: with one class, the loop's totals (no work per contact); with
+    // several, per contact into two sets of sums by the lane's parity (one set made each add
+    // wait for the one before it on the same sum: 1.5-2.5 % of a recorded Lethabo step)
+    const std::size_t n_sizes = ledger_.ball_impact.size();
+    const bool book_sizes = rec && n_sizes > 1;
+    if (book_sizes) size_sums_.assign(4 * n_sizes, 0.0);
     const bool spectra = rec && cfg_.book.spectra;
     Real d_imp = 0, d_abr = 0, d_spr = 0, max_ratio = max_overlap_ratio_;
     const Coef* class_coefs = nullptr;
@@ -303,22 +327,10 @@ void Engine::pair_loop(const Law& law, const Table& table) {
                 p.e_abrasion[a] += 0.5 * bt.d_abrasion[i];
                 p.e_abrasion[b] += 0.5 * bt.d_abrasion[i];
             }
-            if (book_sizes) { // half on each ball's size class (a ghost's half here, too)
-                std::size_t sa, sb;
-                if constexpr (ByClass) {
-                    sa = static_cast<std::size_t>(size_of_cls[cls[a]]);
-                    sb = static_cast<std::size_t>(size_of_cls[cls[b]]);
-                } else {
-                    sa = nearest_ball_class(cfg_.book.ball_classes, p.radius[a]);
-                    sb = nearest_ball_class(cfg_.book.ball_classes, p.radius[b]);
-                }
-                size_imp[sa] += 0.5 * bt.d_impact[i];
-                size_imp[sb] += 0.5 * bt.d_impact[i];
-                size_abr[sa] += 0.5 * bt.d_abrasion[i];
-                size_abr[sb] += 0.5 * bt.d_abrasion[i];
-            }
             max_ratio = std::max(max_ratio, bt.ratio[i]);
         }
+        if (book_sizes) [[unlikely]]
+            book_size_classes(bt, lane_a, lane_b, m, ByClass);
         m = 0;
         uniform = true;
     };
@@ -393,6 +405,16 @@ void Engine::pair_loop(const Law& law, const Table& table) {
         flush();
     }
     slots.sweep_end();
+    if (rec && n_sizes == 1) {
+        ledger_.ball_impact[0] += d_imp;
+        ledger_.ball_abrasion[0] += d_abr;
+    } else if (book_sizes) {
+        const Real* sum = size_sums_.data();
+        for (std::size_t k = 0; k < n_sizes; ++k) {
+            ledger_.ball_impact[k] += sum[k] + sum[2 * n_sizes + k];
+            ledger_.ball_abrasion[k] += sum[n_sizes + k] + sum[3 * n_sizes + k];
+        }
+    }
     ledger_.impact[kind_ball_ball] += d_imp;
     ledger_.abrasion[kind_ball_ball] += d_abr;
     ledger_.spring_work += d_spr;
@@ -480,7 +502,10 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
     const Real dt = cfg_.dt;
     const bool rec = recording_;
     const bool book_balls = rec && cfg_.book.ball_energies;
-    const bool book_sizes = rec && !ledger_.ball_impact.empty(); // per size class
+    // per size class; with one class the loop's sums (w_imp, w_abr), booked at its end
+    const bool book_sizes = rec && ledger_.ball_impact.size() > 1;
+    const bool book_one_size = rec && ledger_.ball_impact.size() == 1;
+    Real w_imp = 0, w_abr = 0;
     const bool book_facets = rec && cfg_.book.facet_energies;
     const bool spectra = rec && cfg_.book.spectra;
     const bool lifter_forces = rec && ledger_.n_lifters > 0;
@@ -550,7 +575,10 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
                 p.e_impact[i] += wb.d_impact[q];
                 p.e_abrasion[i] += wb.d_abrasion[q];
             }
-            if (book_sizes) {
+            if (book_one_size) {
+                w_imp += wb.d_impact[q];
+                w_abr += wb.d_abrasion[q];
+            } else if (book_sizes) {
                 const std::size_t sz =
                     wall_coefs != nullptr ? static_cast<std::size_t>(size_class_of_[cls[i]])
                                           : nearest_ball_class(cfg_.book.ball_classes, p.radius[i]);
@@ -665,6 +693,10 @@ void Engine::wall_forces(const Law& law, const Table& table, const WallSet& ws) 
         b0 = b1;
     }
     wall_prev_.swap(wall_next_);
+    if (book_one_size) {
+        ledger_.ball_impact[0] += w_imp;
+        ledger_.ball_abrasion[0] += w_abr;
+    }
     ledger_.torque_now += torque;
     max_overlap_ratio_ = max_ratio;
     if constexpr (is_mill) {

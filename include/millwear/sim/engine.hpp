@@ -184,6 +184,11 @@ private:
     template <class Law, class Table> void pair_forces(const Law& law, const Table& table);
     template <PairConstants Mode, class Law, class Table>
     void pair_loop(const Law& law, const Table& table);
+    /// The ball wear of a flushed batch of m lanes per size class, into size_sums_ (several
+    /// size classes; `by_class`: the balls' classes hold their size class). Out of the pair
+    /// loop, which books one size class from its totals.
+    [[gnu::noinline]] void book_size_classes(const contact::PairBatch& bt, const LocalIndex* lane_a,
+                                             const LocalIndex* lane_b, int m, bool by_class);
     template <class Law, class Table, class WallSet>
     void wall_forces(const Law& law, const Table& table, const WallSet& walls);
     void check_health();
@@ -226,6 +231,7 @@ private:
     std::vector<Real> kick_hm_, kick_hi_;
     /// Per class: its ball size class (nearest_ball_class() of Bookkeeping::ball_classes).
     std::vector<std::int32_t> size_class_of_;
+    std::vector<Real> size_sums_; ///< the pair loop's sums per size class (pair_loop())
     integrate::KickTable kick_table() const noexcept {
         if (!class_table_) return {};
         return {class_of_.data(), kick_hm_.data(), kick_hi_.data()};
