@@ -599,14 +599,16 @@ void H5File::write_rows(const std::string& path, std::span<const GlobalId> ids,
     Hid space(H5Screate_simple(rank_n, dims.data(), nullptr), H5Sclose);
     Hid d = create_dataset(file_.get(), path, H5Traits<T>::file(), space.get(), H5P_DEFAULT, units,
                            final_.string());
-    // In rounds of ids, each rank writing at most 2,048 rows a round: the redistribution's
-    // send, receive and output buffers hold a round, not the whole dataset (the stop checkpoint
-    // of Lethabo held 7.1 MB of them on each of 2 ranks; with rounds of 32,768 rows, 5 MB more
-    // than the run before it, the peak of a 2-rank run of 367,368 balls; with 8,192 rows, 1 MB
-    // above the resumed 2-rank Lethabo run's steps; docs/performance.md §5).
-    // A round's rows are counted first, so that its arrays are made once, not grown.
+    // In rounds of ids, each rank writing at most 48 KiB of rows a round (2,048 rows of 3
+    // values): the redistribution's send, receive and output buffers hold a round, not the
+    // whole dataset (the stop checkpoint of Lethabo held 7.1 MB of them on each of 2 ranks; with
+    // rounds of 32,768 rows, 5 MB more than the run before it, the peak of a 2-rank run of
+    // 367,368 balls; with 8,192 rows, 1 MB above the resumed 2-rank Lethabo run's steps;
+    // docs/performance.md §5). A round's rows are counted first, so that its arrays are made
+    // once, not grown.
     const auto nc = static_cast<std::size_t>(ncomp);
-    const std::int64_t round = std::int64_t{2048} * size_;
+    const std::int64_t round =
+        std::max<std::int64_t>(256, 6144 / static_cast<std::int64_t>(nc)) * size_;
     std::vector<GlobalId> sub_ids;
     std::vector<T> sub_rows;
     Hid xfer = collective_xfer();
