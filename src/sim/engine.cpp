@@ -243,10 +243,6 @@ scan_pairs(std::size_t k, std::size_t np, const LocalIndex* pa, const LocalIndex
 
 } // namespace
 
-/// The ball-ball contacts of the pair list, a batch at a time (contact/batch.hpp): listed pairs
-/// are tested in list order; touching ones are gathered into the lanes of a PairBatch, which is
-/// evaluated by the vectorised law and then scattered back in list order. Every force, torque and
-/// energy is summed in the same order as a one-pair-at-a-time loop, so the result is the same.
 void Engine::book_size_classes(const contact::PairBatch& bt, const LocalIndex* lane_a,
                                const LocalIndex* lane_b, int m, bool by_class) {
     // half of each contact on each ball's size class (a ghost's half here, too), into two sets
@@ -269,6 +265,10 @@ void Engine::book_size_classes(const contact::PairBatch& bt, const LocalIndex* l
     }
 }
 
+/// The ball-ball contacts of the pair list, a batch at a time (contact/batch.hpp): listed pairs
+/// are tested in list order; touching ones are gathered into the lanes of a PairBatch, which is
+/// evaluated by the vectorised law and then scattered back in list order. Every force, torque and
+/// energy is summed in the same order as a one-pair-at-a-time loop, so the result is the same.
 template <PairConstants Mode, class Law, class Table>
 void Engine::pair_loop(const Law& law, const Table& table) {
     constexpr bool ByClass = Mode != PairConstants::per_contact;

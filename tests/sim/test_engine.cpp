@@ -297,3 +297,66 @@ TEST_CASE("balance by time gives a slower rank fewer balls; balance by count giv
         CHECK(std::abs(last - want) <= 0.2 * want);
     }
 }
+
+TEST_CASE("the ball wear per size class equals the sums of the balls' own energies",
+          "[engine][energy][mpi]") {
+    // A box of two ball sizes (the engine's class table: one size class per ball class) and one
+    // of a spread of sizes (more ball classes than the table holds: each ball's size class is
+    // found per contact), both booking every ball's energy too (Bookkeeping::ball_energies).
+    // The ledger's class sums, over the ranks, are the balls' energies summed by their class
+    // (a ghost's half of a contact is booked on the rank that computes it; the per-ball values
+    // reach their owners through the reverse halo), ball-ball and ball-wall alike.
+    const Real r = 0.005;
+    for (const Real spread : {0.0, 0.3}) {
+        INFO("spread " << spread);
+        sim::EngineConfig cfg;
+        cfg.law = steel_law(0.5, 0.3);
+        cfg.dt = 0.02 * linear_scale(0.7 * r);
+        cfg.gravity = Vec3(0, -9.81, 0);
+        auto init = lattice(8, 8, 8, r, 1.05, 0.5, 5, spread);
+        if (spread == 0)
+            for (std::size_t k = 0; k < init.size(); k += 2) init[k].radius = 0.7 * r;
+        const std::vector<Real> classes{1.4 * r, 2 * r, 1.7 * r}; // diameters, one unused...
+        cfg.book.ball_energies = true;
+        cfg.book.ball_classes = classes;
+        const Real a = 8 * 2 * r * 1.05;
+        cfg.z_min = 0;
+        cfg.z_max = a;
+        sim::Engine eng(MPI_COMM_WORLD, cfg, sim::Walls(box_walls(a, a, a)), init);
+        eng.set_recording(true);
+        eng.run(3000);
+        const ParticleStore& p = eng.particles();
+        const sim::Ledger& L = eng.ledger();
+        REQUIRE(L.ball_impact.size() == classes.size());
+        std::vector<Real> mine(4 * classes.size(), 0.0); // per-ball sums, then the ledger's
+        for (std::size_t i = 0; i < p.n_owned; ++i) {
+            const std::size_t k = sim::nearest_ball_class(classes, p.radius[i]);
+            mine[k] += p.e_impact[i];
+            mine[classes.size() + k] += p.e_abrasion[i];
+        }
+        for (std::size_t k = 0; k < classes.size(); ++k) {
+            mine[2 * classes.size() + k] = L.ball_impact[k];
+            mine[3 * classes.size() + k] = L.ball_abrasion[k];
+        }
+        MPI_Allreduce(MPI_IN_PLACE, mine.data(), static_cast<int>(mine.size()), MPI_DOUBLE, MPI_SUM,
+                      eng.comm());
+        const std::size_t n = classes.size();
+        Real total = 0;
+        for (std::size_t k = 0; k < 2 * n; ++k) {
+            INFO("sum " << k << ": balls " << mine[k] << ", ledger " << mine[2 * n + k]);
+            CHECK(std::abs(mine[k] - mine[2 * n + k]) <= 1e-12 * std::abs(mine[k]) + 1e-300);
+            total += mine[k];
+        }
+        CHECK(mine[0] > 0);                   // the small balls collided (impact)
+        CHECK(mine[1] > 0);                   // and the big ones
+        CHECK(mine[n + 1] > 0);               // and rubbed (abrasion)
+        if (spread == 0) CHECK(mine[2] == 0); // no ball is nearest the unused 1.7 r class
+        // the recorded energies are the ledger's recorded ball-ball and ball-wall energies
+        std::vector<Real> rec{0.0};
+        for (int q = 0; q < sim::n_contact_kinds; ++q)
+            rec[0] += L.rec_impact[static_cast<std::size_t>(q)] +
+                      L.rec_abrasion[static_cast<std::size_t>(q)];
+        MPI_Allreduce(MPI_IN_PLACE, rec.data(), 1, MPI_DOUBLE, MPI_SUM, eng.comm());
+        CHECK(std::abs(total - rec[0]) <= 1e-9 * rec[0]);
+    }
+}
