@@ -50,7 +50,7 @@ std::vector<std::size_t> spatial_sort(const ParticleStore& s, Real cell_size) {
     const std::uint64_t c_max[3] = {static_cast<std::uint64_t>(cell(hi[0], 0)),
                                     static_cast<std::uint64_t>(cell(hi[1], 1)),
                                     static_cast<std::uint64_t>(cell(hi[2], 2))};
-    GlobalId id_min = s.id[0], id_max = s.id[0];
+    StoreId id_min = s.id[0], id_max = s.id[0];
     for (std::size_t i = 0; i < n; ++i) {
         id_min = std::min(id_min, s.id[i]);
         id_max = std::max(id_max, s.id[i]);

@@ -51,7 +51,7 @@ void VerletList::build(const ParticleStore& s, Real skin, PairList& out, bool re
     // listed as (smaller id, larger id) if the smaller-id particle is owned (the pair rule), which
     // also drops ghost-ghost pairs.
     // sweep(hit) calls hit(lo, hi) for every listed pair in list order.
-    const GlobalId* const id = s.id.data();
+    const StoreId* const id = s.id.data();
     const auto sweep = [&](auto&& hit) {
         // Two passes per chunk of candidates: the distance tests write every candidate to `near`
         // and advance by the outcome (no branch on it: about half the tests hit, a branch would
@@ -71,7 +71,7 @@ void VerletList::build(const ParticleStore& s, Real skin, PairList& out, bool re
                     n_near += dx * dx + dy * dy + dz * dz < cut * cut ? 1 : 0;
                 }
                 const auto ii = static_cast<std::size_t>(pi.index);
-                const GlobalId id_i = id[ii];
+                const StoreId id_i = id[ii];
                 for (std::size_t q = 0; q < n_near; ++q) {
                     const LocalIndex j = packed[near[q]].index;
                     const auto jj = static_cast<std::size_t>(j);

@@ -125,7 +125,7 @@ namespace {
 /// buffer of `scratch`, valid until the next call) and sets `ok` to whether every id of the block
 /// arrived exactly once (the caller checks it collectively).
 template <class T>
-const std::vector<T>& redistribute(MPI_Comm comm, int size, int rank, std::span<const GlobalId> ids,
+const std::vector<T>& redistribute(MPI_Comm comm, int size, int rank, IdView ids,
                                    std::span<const T> rows, int ncomp, std::int64_t n_total,
                                    RowScratch& scratch, bool& ok) {
     const std::size_t nc = static_cast<std::size_t>(ncomp);
@@ -220,13 +220,13 @@ Hid select_rows(hid_t space, const std::vector<hsize_t>& start, const std::vecto
 }
 
 /// Checks the arguments of a by-id operation on this rank: sizes consistent, ids in range.
-bool rows_valid(std::span<const GlobalId> ids, std::size_t n_values, int ncomp,
-                std::int64_t n_total) {
+bool rows_valid(IdView ids, std::size_t n_values, int ncomp, std::int64_t n_total) {
     if (ncomp < 1 || n_total < 0) return false;
     if (n_values != ids.size() * static_cast<std::size_t>(ncomp)) return false;
     if (!fits_int(static_cast<std::int64_t>(n_values))) return false;
-    return std::all_of(ids.begin(), ids.end(),
-                       [&](GlobalId id) { return id >= 0 && id < n_total; });
+    for (std::size_t i = 0; i < ids.size(); ++i)
+        if (!(ids[i] >= 0 && ids[i] < n_total)) return false;
+    return true;
 }
 
 std::vector<hsize_t> row_dims(std::int64_t n_total, int ncomp) {
@@ -581,9 +581,8 @@ void H5File::write(const std::string& path, std::span<const std::int64_t> data,
 }
 
 template <class T>
-void H5File::write_rows(const std::string& path, std::span<const GlobalId> ids,
-                        std::span<const T> rows, int ncomp, std::int64_t n_total,
-                        const std::string& units) {
+void H5File::write_rows(const std::string& path, IdView ids, std::span<const T> rows, int ncomp,
+                        std::int64_t n_total, const std::string& units) {
     require_writable("write_by_id");
     bool ok = rows_valid(ids, rows.size(), ncomp, n_total);
     std::int64_t local = static_cast<std::int64_t>(ids.size());
@@ -614,8 +613,9 @@ void H5File::write_rows(const std::string& path, std::span<const GlobalId> ids,
     Hid xfer = collective_xfer();
     for (std::int64_t g0 = 0; g0 < n_total; g0 += round) {
         const std::int64_t len = std::min(round, n_total - g0);
-        const auto in_round = static_cast<std::size_t>(std::count_if(
-            ids.begin(), ids.end(), [&](GlobalId id) { return id >= g0 && id < g0 + len; }));
+        std::size_t in_round = 0;
+        for (std::size_t i = 0; i < ids.size(); ++i)
+            in_round += ids[i] >= g0 && ids[i] < g0 + len ? 1 : 0;
         sub_ids.clear();
         sub_rows.clear();
         sub_ids.reserve(in_round);
@@ -649,14 +649,12 @@ void H5File::write_rows(const std::string& path, std::span<const GlobalId> ids,
     *scratch_ = RowScratch{};
 }
 
-void H5File::write_by_id(const std::string& path, std::span<const GlobalId> ids,
-                         std::span<const double> rows, int ncomp, std::int64_t n_total,
-                         const std::string& units) {
+void H5File::write_by_id(const std::string& path, IdView ids, std::span<const double> rows,
+                         int ncomp, std::int64_t n_total, const std::string& units) {
     write_rows<double>(path, ids, rows, ncomp, n_total, units);
 }
-void H5File::write_by_id(const std::string& path, std::span<const GlobalId> ids,
-                         std::span<const std::int64_t> rows, int ncomp, std::int64_t n_total,
-                         const std::string& units) {
+void H5File::write_by_id(const std::string& path, IdView ids, std::span<const std::int64_t> rows,
+                         int ncomp, std::int64_t n_total, const std::string& units) {
     write_rows<std::int64_t>(path, ids, rows, ncomp, n_total, units);
 }
 
@@ -710,8 +708,9 @@ void H5File::write_cat_blocks(const std::string& path, std::size_t rows, int nco
     MPI_Allreduce(&my_blocks, &blocks, 1, MPI_INT64_T, MPI_MAX, comm_);
 
     const auto nc = static_cast<hsize_t>(ncomp);
-    const std::array<hsize_t, 2> dims{static_cast<hsize_t>(total), nc};
-    Hid space(H5Screate_simple(2, dims.data(), nullptr), H5Sclose);
+    const std::vector<hsize_t> dims = row_dims(total, ncomp); // [total] for one value a row
+    const int nd = static_cast<int>(dims.size());
+    Hid space(H5Screate_simple(nd, dims.data(), nullptr), H5Sclose);
     Hid d = create_dataset(file_.get(), path, H5Traits<T>::file(), space.get(), H5P_DEFAULT, units,
                            final_.string());
     Hid xfer = collective_xfer();
@@ -724,7 +723,7 @@ void H5File::write_cat_blocks(const std::string& path, std::size_t rows, int nco
         if (n > 0) fill(first, std::span<T>(buf));
         const std::array<hsize_t, 2> count{n, nc};
         Hid fs(H5Dget_space(d.get()), H5Sclose);
-        Hid ms(H5Screate_simple(2, count.data(), nullptr), H5Sclose);
+        Hid ms(H5Screate_simple(nd, count.data(), nullptr), H5Sclose);
         select_rows(fs.get(), ms.get(), static_cast<hsize_t>(before) + first, n, nc);
         ok = H5Dwrite(d.get(), H5Traits<T>::mem(), ms.get(), fs.get(), xfer.get(), buf.data()) >=
                  0 &&
@@ -865,8 +864,7 @@ void H5File::Series::truncate(hsize_t frames) {
     frames_ = frames;
 }
 
-void H5File::Series::append(std::span<const GlobalId> ids, std::span<const double> rows,
-                            double time) {
+void H5File::Series::append(IdView ids, std::span<const double> rows, double time) {
     H5File& f = *file_;
     f.require_writable("Series::append");
     bool ok = rows_valid(ids, rows.size(), ncomp_, n_total_);

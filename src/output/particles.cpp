@@ -6,7 +6,7 @@ namespace mw::output {
 
 ParticleRows owned_rows(const ParticleStore& s, std::int64_t n_total) {
     const std::size_t n = s.n_owned;
-    return ParticleRows{std::span<const GlobalId>(s.id).first(n),
+    return ParticleRows{std::span<const StoreId>(s.id).first(n),
                         s.position.raw().first(3 * n),
                         s.velocity.raw().first(3 * n),
                         s.omega.raw().first(3 * n),
@@ -20,7 +20,8 @@ void write_final_state(H5File& f, const ParticleRows& p, double time) {
     f.write_by_id("/particles/final/velocity", p.ids, p.velocity, 3, n, "m/s");
     f.write_by_id("/particles/final/angular_velocity", p.ids, p.angular_velocity, 3, n, "rad/s");
     f.write_by_id("/particles/final/radius", p.ids, p.radius, 1, n, "m");
-    const std::vector<std::int64_t> id_values(p.ids.begin(), p.ids.end());
+    std::vector<std::int64_t> id_values(p.ids.size());
+    for (std::size_t i = 0; i < id_values.size(); ++i) id_values[i] = p.ids[i];
     f.write_by_id("/particles/final/id", p.ids, std::span<const std::int64_t>(id_values), 1, n);
     f.attr("/particles/final", "time", time, "s");
 }

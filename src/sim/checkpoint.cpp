@@ -111,7 +111,7 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
     const ParticleStore& p = eng.particles();
     const std::size_t n = p.n_owned;
     const std::int64_t n_total = eng.global_count();
-    const std::span<const GlobalId> ids(p.id.data(), n);
+    const std::span<const StoreId> ids(p.id.data(), n);
 
     // contact history first (the by-id writes below keep row buffers while the file is open),
     // straight from the engine's contacts in blocks of rows: no copy of the history
@@ -164,7 +164,10 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
         }
     });
     // per-rank order and slab bounds: a resume on the same rank count continues bit for bit
-    f.write_concat("/meta/order", std::span<const std::int64_t>(p.id.data(), n), 1);
+    f.write_concat_blocks(
+        "/meta/order", n, 1, history_block, [&p](std::size_t first, std::span<std::int64_t> out) {
+            std::copy_n(p.id.begin() + static_cast<std::ptrdiff_t>(first), out.size(), out.begin());
+        });
     std::vector<std::int64_t> counts(static_cast<std::size_t>(size));
     const auto mine = static_cast<std::int64_t>(n);
     MPI_Allgather(&mine, 1, MPI_INT64_T, counts.data(), 1, MPI_INT64_T, comm);

@@ -850,7 +850,8 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
     // list that each new pair (owner a, partner b) scans.
     const std::size_t n_owned = store_.n_owned;
     GlobalId id_end = 0;
-    for (std::size_t i = 0; i < n_owned; ++i) id_end = std::max(id_end, store_.id[i] + 1);
+    for (std::size_t i = 0; i < n_owned; ++i)
+        id_end = std::max(id_end, static_cast<GlobalId>(store_.id[i]) + 1);
     local_of_id_.assign(static_cast<std::size_t>(id_end), -1);
     for (std::size_t i = 0; i < n_owned; ++i)
         local_of_id_[static_cast<std::size_t>(store_.id[i])] = static_cast<std::int32_t>(i);

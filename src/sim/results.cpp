@@ -110,7 +110,7 @@ void RunRecorder::sample(Engine& eng, bool initial) {
         ts_kinetic_.push_back(v[1]);
     }
     if (traj_x_ && step % case_.output.trajectory_every == 0) {
-        const std::span<const GlobalId> ids(p.id.data(), p.n_owned);
+        const std::span<const StoreId> ids(p.id.data(), p.n_owned);
         traj_x_->append(ids, p.position.raw().first(3 * p.n_owned), eng.time());
         traj_v_->append(ids, p.velocity.raw().first(3 * p.n_owned), eng.time());
         traj_w_->append(ids, p.omega.raw().first(3 * p.n_owned), eng.time());
@@ -215,7 +215,7 @@ void RunRecorder::keep_trajectory_frames(std::int64_t frames, const std::string&
 void RunRecorder::write_particles(Engine& eng) {
     const ParticleStore& p = eng.particles();
     const std::size_t n = p.n_owned;
-    const std::span<const GlobalId> ids(p.id.data(), n);
+    const std::span<const StoreId> ids(p.id.data(), n);
     file_.write_by_id("/particles/final/position", ids, p.position.raw().first(3 * n), 3, n_total_,
                       "m");
     file_.write_by_id("/particles/final/velocity", ids, p.velocity.raw().first(3 * n), 3, n_total_,

@@ -359,7 +359,7 @@ void write_failure_dump(const std::filesystem::path& path, Engine& eng, const Fa
     const ParticleStore& p = eng.particles();
     const std::size_t n = p.n_owned;
     const std::int64_t n_total = eng.global_count();
-    const std::span<const GlobalId> ids(p.id.data(), n);
+    const std::span<const StoreId> ids(p.id.data(), n);
     d.write_by_id("/particles/position", ids, p.position.raw().first(3 * n), 3, n_total, "m");
     d.write_by_id("/particles/velocity", ids, p.velocity.raw().first(3 * n), 3, n_total, "m/s");
     d.write_by_id("/particles/angular_velocity", ids, p.omega.raw().first(3 * n), 3, n_total,

@@ -10,6 +10,7 @@
 #include <mpi.h>
 
 #include "mpi_world.hpp"
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -89,6 +90,9 @@ TEST_CASE("write_by_id gives the same file content on any number of ranks", "[ou
         f.write_by_id("/particles/final/position", ids, pos, 3, n, "m");
         f.write_by_id("/particles/final/radius", ids, rad, 1, n, "m");
         f.write_by_id("/particles/final/tag", ids, id_rows, 1, n);
+        // the same rows by 32-bit ids (a particle store's, mw::StoreId)
+        const std::vector<mw::StoreId> narrow(ids.begin(), ids.end());
+        f.write_by_id("/particles/final/position_by_narrow_ids", narrow, pos, 3, n, "m");
         const std::vector<double> edges{0.5, 1.5, 2.5};
         f.write("/spectra/edges", edges, {3}, "J");
         auto traj = f.series("/particles/trajectory/position", 3, n, "m");
@@ -118,6 +122,9 @@ TEST_CASE("write_by_id gives the same file content on any number of ranks", "[ou
                 for (int c = 0; c < 3; ++c) expect_traj.push_back(value(id, c) + t);
         std::vector<hsize_t> dims;
         CHECK(bitwise_equal(serial_read(file, "/particles/final/position", dims), expect_pos));
+        CHECK(dims == std::vector<hsize_t>{70003, 3});
+        CHECK(bitwise_equal(serial_read(file, "/particles/final/position_by_narrow_ids", dims),
+                            expect_pos));
         CHECK(dims == std::vector<hsize_t>{70003, 3});
         CHECK(bitwise_equal(serial_read(file, "/particles/final/radius", dims), expect_rad));
         CHECK(dims == std::vector<hsize_t>{70003});
@@ -343,6 +350,14 @@ TEST_CASE("write_concat joins the rows of the ranks in rank order", "[output][mp
         H5File f = H5File::create_atomic(MPI_COMM_WORLD, file);
         CHECK(f.write_concat("/history/pairs", rows, 2) == expect_total);
         CHECK(f.write_concat("/history/value", one, 1, "J") == expect_total);
+        // the same one-value rows a block of 2 at a time: the same 1-D dataset
+        f.write_concat_blocks(
+            "/history/value_blocks", one.size(), 1, 2,
+            [&](std::size_t first, std::span<double> out) {
+                std::copy_n(one.begin() + static_cast<std::ptrdiff_t>(first), out.size(),
+                            out.begin());
+            },
+            "J");
         CHECK_THROWS_AS(f.write_concat("/bad", std::vector<double>{1.0}, 2, ""),
                         std::invalid_argument);
         f.commit();
@@ -357,6 +372,9 @@ TEST_CASE("write_concat joins the rows of the ranks in rank order", "[output][mp
     }
     CHECK(all == expect);
     CHECK(r.units("/history/value") == "J");
+    CHECK(r.dims("/history/value_blocks") ==
+          std::vector<hsize_t>{static_cast<hsize_t>(expect_total)});
+    CHECK(r.read_double("/history/value_blocks") == r.read_double("/history/value"));
 }
 
 TEST_CASE("write_rank_row_blocks writes one row per rank, a block of values at a time",

@@ -96,7 +96,7 @@ inline ParticleStore gather_owned(const parallel::Comm& c, ParticleStore& s) {
         const auto fb = parallel::detail::field_bytes(f);
         blobs.push_back(gather_bytes(c, fb.data, s.n_owned, fb.elem_bytes));
     });
-    const std::size_t total = blobs[0].size() / sizeof(GlobalId);
+    const std::size_t total = blobs[0].size() / sizeof(decltype(s.id)::value_type);
     ParticleStore all;
     all.mass_per_r3 = s.mass_per_r3;
     resize(all, total);

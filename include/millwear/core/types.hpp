@@ -14,8 +14,11 @@ namespace mw {
 using Real = double;
 using Vec3 = Eigen::Matrix<Real, 3, 1>; ///< for arithmetic on the stack, never for stored arrays
 using GlobalId = std::int64_t;          ///< particle id, unique across ranks and restarts
-using LocalIndex = std::int32_t;        ///< index into one rank's owned + ghost arrays
-using TypeId = std::uint16_t;           ///< material index
+using StoreId =
+    std::int32_t; ///< a particle id as the store holds it: ids are dense 0..N-1 and a run holds
+                  ///< fewer than 2^31 balls (the engine checks it when it is built)
+using LocalIndex = std::int32_t; ///< index into one rank's owned + ghost arrays
+using TypeId = std::uint16_t;    ///< material index
 
 inline constexpr Real pi = 3.14159265358979323846;
 

@@ -81,6 +81,32 @@ int id_owner(std::int64_t id, std::int64_t n_total, int size) noexcept;
 
 struct RowScratch; ///< reusable buffers of the by-id redistribution (h5file.cpp)
 
+/// The ids of a rank's rows as its caller holds them: 64-bit (GlobalId) or 32-bit (StoreId, a
+/// particle store's, so that the writers need no 64-bit copy of them). A view: the ids must
+/// outlive it.
+class IdView {
+public:
+    IdView(std::span<const GlobalId> ids) noexcept
+        : wide_(ids.data())
+        , n_(ids.size()) {}
+    IdView(std::span<const StoreId> ids) noexcept
+        : narrow_(ids.data())
+        , n_(ids.size()) {}
+    IdView(const std::vector<GlobalId>& ids) noexcept
+        : IdView(std::span<const GlobalId>(ids)) {}
+    IdView(const std::vector<StoreId>& ids) noexcept
+        : IdView(std::span<const StoreId>(ids)) {}
+    GlobalId operator[](std::size_t i) const noexcept {
+        return wide_ != nullptr ? wide_[i] : static_cast<GlobalId>(narrow_[i]);
+    }
+    std::size_t size() const noexcept { return n_; }
+
+private:
+    const GlobalId* wide_ = nullptr;
+    const StoreId* narrow_ = nullptr;
+    std::size_t n_ = 0;
+};
+
 class H5File {
 public:
     /// Collective. Creates `final_path` + ".tmp" (truncating); nothing at final_path changes until
@@ -146,12 +172,10 @@ public:
     /// on every rank otherwise). Shape [n_total] for ncomp == 1, else [n_total, ncomp].
     /// Redistributes rows to contiguous id blocks (MPI_Alltoallv), then one collective hyperslab
     /// write.
-    void write_by_id(const std::string& path, std::span<const GlobalId> ids,
-                     std::span<const double> rows, int ncomp, std::int64_t n_total,
-                     const std::string& units);
-    void write_by_id(const std::string& path, std::span<const GlobalId> ids,
-                     std::span<const std::int64_t> rows, int ncomp, std::int64_t n_total,
-                     const std::string& units = "");
+    void write_by_id(const std::string& path, IdView ids, std::span<const double> rows, int ncomp,
+                     std::int64_t n_total, const std::string& units);
+    void write_by_id(const std::string& path, IdView ids, std::span<const std::int64_t> rows,
+                     int ncomp, std::int64_t n_total, const std::string& units = "");
 
     /// Rows in no id order, e.g. contact history entries for a checkpoint: the rows of rank 0,
     /// then rank 1, ... concatenated into [sum of rows] (ncomp == 1) or [sum, ncomp], with one
@@ -163,7 +187,8 @@ public:
                               int ncomp, const std::string& units = "");
     /// write_concat without an array of all rows: this rank's `rows` rows are produced
     /// `block_rows` at a time by `fill(first, out)` (rows [first, first + out.size() / ncomp)
-    /// into `out`); shape [sum of rows, ncomp]. Every rank makes the same number of collective
+    /// into `out`); shape [sum of rows, ncomp] ([sum of rows] for ncomp == 1, as write_concat).
+    /// Every rank makes the same number of collective
     /// writes (empty ones when it has no more rows).
     void write_concat_blocks(const std::string& path, std::size_t rows, int ncomp,
                              std::size_t block_rows,
@@ -188,7 +213,7 @@ public:
     class Series {
     public:
         /// Collective: appends one frame at simulated time `time` (s).
-        void append(std::span<const GlobalId> ids, std::span<const double> rows, double time);
+        void append(IdView ids, std::span<const double> rows, double time);
         /// Frames written so far.
         hsize_t frames() const noexcept { return frames_; }
         /// Collective: drops the frames from `frames` on (this dataset and the group's time axis
@@ -263,8 +288,8 @@ private:
     void write_replicated(const std::string& path, std::span<const T> data,
                           std::vector<hsize_t> dims, const std::string& units);
     template <class T>
-    void write_rows(const std::string& path, std::span<const GlobalId> ids, std::span<const T> rows,
-                    int ncomp, std::int64_t n_total, const std::string& units);
+    void write_rows(const std::string& path, IdView ids, std::span<const T> rows, int ncomp,
+                    std::int64_t n_total, const std::string& units);
     template <class T>
     std::int64_t write_cat(const std::string& path, std::span<const T> rows, int ncomp,
                            const std::string& units);

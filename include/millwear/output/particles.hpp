@@ -11,10 +11,10 @@
 
 namespace mw::output {
 
-/// The owned particles of one rank: `ids` (GlobalId, a permutation of 0..n_total-1 over the
-/// ranks) and per particle 3-vectors interleaved (x0 y0 z0 x1 ...) and radii.
+/// The owned particles of one rank: `ids` (a permutation of 0..n_total-1 over the ranks) and
+/// per particle 3-vectors interleaved (x0 y0 z0 x1 ...) and radii.
 struct ParticleRows {
-    std::span<const GlobalId> ids;
+    IdView ids;
     std::span<const double> position;         ///< m, 3 per particle
     std::span<const double> velocity;         ///< m/s, 3 per particle
     std::span<const double> angular_velocity; ///< rad/s, 3 per particle

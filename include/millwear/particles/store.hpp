@@ -21,7 +21,7 @@ enum class Sync {
 };
 
 struct ParticleStore {
-    std::vector<GlobalId> id;     ///< global id, dense 0..N-1 at creation
+    std::vector<StoreId> id;      ///< global id, dense 0..N-1 at creation (32 bits: StoreId)
     std::vector<TypeId> material; ///< index into the material table
     std::vector<Real> radius;     ///< [m]
     Field3 position;              ///< [m]
