@@ -255,7 +255,7 @@ void RunRecorder::write_mill(Engine& eng) {
 
     // ---- ball wear per size class (App. L) -----------------------------------------------
     // the energies the engine booked per size class, over the balls each class now holds
-    if (!L.ball_impact.empty() && L.ball_impact.size() == scene_.class_diameters.size()) {
+    if (!L.ball_impact.empty()) { // one sum per scene_.class_diameters (Bookkeeping)
         const ParticleStore& p = eng.particles();
         const std::size_t nc = scene_.class_diameters.size();
         std::vector<Real> acc(3 * nc, 0.0);

@@ -130,64 +130,63 @@ struct Ledger {
     /// ball_classes), summed over all the run's record windows (reset_window() keeps them) [J]
     std::vector<Real> ball_impact, ball_abrasion;
 
-    /// Length of pack(), without building it; `ball_sums` false: without ball_impact and
-    /// ball_abrasion (the layout of checkpoint format versions 1 to 4).
-    std::size_t packed_size(bool ball_sums = true) const {
-        std::size_t n = impact.size() + abrasion.size() + 3 + rec_impact.size() +
-                        rec_abrasion.size() + 4 + facet_impact.size() + facet_abrasion.size() +
-                        lifter_fn_sum.size() + lifter_ft_sum.size() + lifter_samples.size() +
-                        lifter_contacts.size() + 2;
-        for (const Spectrum* sp : {&spectrum_ball_ball, &spectrum_ball_wall})
-            n += sp->counts.size() + sp->energy.size() + 2;
-        if (ball_sums) n += ball_impact.size() + ball_abrasion.size();
-        return n;
-    }
-    /// Calls put(x) for each value of pack(), in its order (counts as doubles, exact below 2^53).
-    template <class Put> void for_each_packed(Put&& put) const {
-        const auto all = [&put](const auto& c) {
-            for (const auto& x : c) put(static_cast<Real>(x));
+    /// Calls f(x) with a reference to each value of the packed layout, in its order (arrays,
+    /// vectors and scalars, counts included); `ball_sums` false: without ball_impact and
+    /// ball_abrasion (the layout of checkpoint format versions 1 to 4). One order for
+    /// packed_size(), pack(), pack_range() and unpack(). `Self` is Ledger or const Ledger.
+    template <class Self, class F> static void visit_packed(Self& L, bool ball_sums, F&& f) {
+        const auto all = [&f](auto& c) {
+            for (auto& x : c) f(x);
         };
-        all(impact);
-        all(abrasion);
-        put(drive_work);
-        put(spring_work);
-        put(torque_now);
-        all(rec_impact);
-        all(rec_abrasion);
-        put(rec_drive_work);
-        put(rec_torque_time);
-        put(rec_time);
-        put(static_cast<Real>(rec_steps));
-        all(facet_impact);
-        all(facet_abrasion);
-        all(lifter_fn_sum);
-        all(lifter_ft_sum);
-        all(lifter_samples);
-        all(lifter_contacts);
-        for (const Spectrum* sp : {&spectrum_ball_ball, &spectrum_ball_wall}) {
+        all(L.impact);
+        all(L.abrasion);
+        f(L.drive_work);
+        f(L.spring_work);
+        f(L.torque_now);
+        all(L.rec_impact);
+        all(L.rec_abrasion);
+        f(L.rec_drive_work);
+        f(L.rec_torque_time);
+        f(L.rec_time);
+        f(L.rec_steps);
+        all(L.facet_impact);
+        all(L.facet_abrasion);
+        all(L.lifter_fn_sum);
+        all(L.lifter_ft_sum);
+        all(L.lifter_samples);
+        all(L.lifter_contacts);
+        for (auto* sp : {&L.spectrum_ball_ball, &L.spectrum_ball_wall}) {
             all(sp->counts);
             all(sp->energy);
-            put(static_cast<Real>(sp->underflow));
-            put(static_cast<Real>(sp->overflow));
+            f(sp->underflow);
+            f(sp->overflow);
         }
-        put(static_cast<Real>(events_ball_ball));
-        put(static_cast<Real>(events_ball_wall));
-        all(ball_impact);
-        all(ball_abrasion);
+        f(L.events_ball_ball);
+        f(L.events_ball_wall);
+        if (ball_sums) {
+            all(L.ball_impact);
+            all(L.ball_abrasion);
+        }
     }
-    /// Everything in one flat array (checkpoints).
+    /// Length of pack(), without building it (`ball_sums`: as visit_packed()).
+    std::size_t packed_size(bool ball_sums = true) const {
+        std::size_t n = 0;
+        visit_packed(*this, ball_sums, [&n](const auto&) { ++n; });
+        return n;
+    }
+    /// Everything in one flat array (checkpoints): counts travel as doubles (exact below 2^53).
     std::vector<Real> pack() const {
         std::vector<Real> v;
         v.reserve(packed_size()); // one allocation (growing by doubling held up to 3x its size)
-        for_each_packed([&v](Real x) { v.push_back(x); });
+        visit_packed(*this, true, [&v](const auto& x) { v.push_back(static_cast<Real>(x)); });
         return v;
     }
     /// Values [first, first + out.size()) of pack() into `out`, without the whole array (a
     /// checkpoint writes the 1.2 MB of Lethabo's ledger in blocks: docs/performance.md §5).
     void pack_range(std::size_t first, std::span<Real> out) const {
         std::size_t k = 0;
-        for_each_packed([&](Real x) {
-            if (k >= first && k - first < out.size()) out[k - first] = x;
+        visit_packed(*this, true, [&](const auto& x) {
+            if (k >= first && k - first < out.size()) out[k - first] = static_cast<Real>(x);
             ++k;
         });
     }
@@ -197,38 +196,9 @@ struct Ledger {
     bool unpack(std::span<const Real> v, bool ball_sums = true) {
         if (v.size() != packed_size(ball_sums)) return false;
         std::size_t k = 0;
-        auto get = [&v, &k](auto& c) {
-            for (auto& x : c) x = static_cast<std::remove_reference_t<decltype(x)>>(v[k++]);
-        };
-        get(impact);
-        get(abrasion);
-        drive_work = v[k++];
-        spring_work = v[k++];
-        torque_now = v[k++];
-        get(rec_impact);
-        get(rec_abrasion);
-        rec_drive_work = v[k++];
-        rec_torque_time = v[k++];
-        rec_time = v[k++];
-        rec_steps = static_cast<std::int64_t>(v[k++]);
-        get(facet_impact);
-        get(facet_abrasion);
-        get(lifter_fn_sum);
-        get(lifter_ft_sum);
-        get(lifter_samples);
-        get(lifter_contacts);
-        for (Spectrum* sp : {&spectrum_ball_ball, &spectrum_ball_wall}) {
-            get(sp->counts);
-            get(sp->energy);
-            sp->underflow = static_cast<std::int64_t>(v[k++]);
-            sp->overflow = static_cast<std::int64_t>(v[k++]);
-        }
-        events_ball_ball = static_cast<std::int64_t>(v[k++]);
-        events_ball_wall = static_cast<std::int64_t>(v[k++]);
-        if (ball_sums) {
-            get(ball_impact);
-            get(ball_abrasion);
-        } else {
+        visit_packed(*this, ball_sums,
+                     [&v, &k](auto& x) { x = static_cast<std::decay_t<decltype(x)>>(v[k++]); });
+        if (!ball_sums) {
             std::fill(ball_impact.begin(), ball_impact.end(), 0.0);
             std::fill(ball_abrasion.begin(), ball_abrasion.end(), 0.0);
         }
