@@ -580,8 +580,8 @@ void H5File::write(const std::string& path, std::span<const std::int64_t> data,
     write_replicated<std::int64_t>(path, data, std::move(dims), units);
 }
 
-template <class T>
-void H5File::write_rows(const std::string& path, IdView ids, std::span<const T> rows, int ncomp,
+template <class T, class S>
+void H5File::write_rows(const std::string& path, IdView ids, std::span<const S> rows, int ncomp,
                         std::int64_t n_total, const std::string& units) {
     require_writable("write_by_id");
     bool ok = rows_valid(ids, rows.size(), ncomp, n_total);
@@ -623,8 +623,8 @@ void H5File::write_rows(const std::string& path, IdView ids, std::span<const T> 
         for (std::size_t i = 0; i < ids.size(); ++i) {
             if (ids[i] < g0 || ids[i] >= g0 + len) continue;
             sub_ids.push_back(ids[i] - g0);
-            sub_rows.insert(sub_rows.end(), rows.begin() + static_cast<std::ptrdiff_t>(i * nc),
-                            rows.begin() + static_cast<std::ptrdiff_t>((i + 1) * nc));
+            for (std::size_t q = 0; q < nc; ++q)
+                sub_rows.push_back(static_cast<T>(rows[i * nc + q]));
         }
         const std::vector<T>& block = redistribute<T>(
             comm_, size_, rank_, sub_ids, std::span<const T>(sub_rows), ncomp, len, *scratch_, ok);
@@ -651,11 +651,19 @@ void H5File::write_rows(const std::string& path, IdView ids, std::span<const T> 
 
 void H5File::write_by_id(const std::string& path, IdView ids, std::span<const double> rows,
                          int ncomp, std::int64_t n_total, const std::string& units) {
-    write_rows<double>(path, ids, rows, ncomp, n_total, units);
+    write_rows<double, double>(path, ids, rows, ncomp, n_total, units);
 }
 void H5File::write_by_id(const std::string& path, IdView ids, std::span<const std::int64_t> rows,
                          int ncomp, std::int64_t n_total, const std::string& units) {
-    write_rows<std::int64_t>(path, ids, rows, ncomp, n_total, units);
+    write_rows<std::int64_t, std::int64_t>(path, ids, rows, ncomp, n_total, units);
+}
+void H5File::write_by_id(const std::string& path, IdView ids, std::span<const std::int32_t> rows,
+                         int ncomp, std::int64_t n_total, const std::string& units) {
+    write_rows<std::int64_t, std::int32_t>(path, ids, rows, ncomp, n_total, units);
+}
+void H5File::write_by_id(const std::string& path, IdView ids, std::span<const std::uint16_t> rows,
+                         int ncomp, std::int64_t n_total, const std::string& units) {
+    write_rows<std::int64_t, std::uint16_t>(path, ids, rows, ncomp, n_total, units);
 }
 
 template <class T>

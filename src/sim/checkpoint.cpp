@@ -18,6 +18,8 @@
 namespace mw::sim {
 namespace {
 
+/// 6: /history/ids holds 2 values per contact (owner, partner); 5 and before held the contact's
+/// count of steps in contact after them, which nothing read (not read from those files either).
 /// 5: the ball wear per size class in the ledger's rows (Ledger::ball_impact, ball_abrasion, at
 /// the end of each row), and /particles/e_impact, e_abrasion only when the run books energy per
 /// ball (output.ball_energies). A file of versions 1 to 4 (per-ball energies always, rows
@@ -29,7 +31,7 @@ namespace {
 /// version-1 file still resumes (those two columns are not read: nothing uses them), and so do
 /// files of versions 1 to 3 (their /particles/inv_inertia and /particles/mass, the same values
 /// as computed, are not read).
-constexpr std::int64_t format_version = 5;
+constexpr std::int64_t format_version = 6;
 constexpr std::int64_t oldest_format_version = 1;
 
 /// The checkpoint's format version, or an error naming the file when it is not a checkpoint.
@@ -46,6 +48,10 @@ std::int64_t checked_format_version(const output::H5File& f, const std::string& 
 constexpr hsize_t history_state_width(std::int64_t v) {
     return v == 1 ? 6 : 4;
 }
+/// Values per contact in /history/ids of a checkpoint of format version v.
+constexpr hsize_t history_ids_width(std::int64_t v) {
+    return v >= 6 ? 2 : 3;
+}
 
 int comm_size(MPI_Comm c) {
     int s = 1;
@@ -58,8 +64,11 @@ int comm_rank(MPI_Comm c) {
     return r;
 }
 
-/// Rows of the contact history read or written at a time (set_checkpoint_block_rows()).
-std::size_t history_block = 16384;
+/// Rows of the contact history (and of the other blocked datasets) read or written at a time
+/// (set_checkpoint_block_rows()): 64 KiB of /history/state. With 16,384 rows the blocks' buffers
+/// (512 KiB of /history/state, 384 KiB of rebuild positions) put the stop checkpoint of a
+/// landing charge 1 MB above its steps on each of 2 ranks (docs/performance.md §5).
+std::size_t history_block = 2048;
 
 } // namespace
 
@@ -127,14 +136,14 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
             ++k;
         });
     };
-    f.write_concat_blocks("/history/ids", n_hist, 3, history_block,
+    constexpr int id_width = static_cast<int>(history_ids_width(format_version));
+    f.write_concat_blocks("/history/ids", n_hist, id_width, history_block,
                           [&](std::size_t first, std::span<std::int64_t> out) {
-                              history_rows(first, out, 3,
-                                           [](GlobalId owner, GlobalId partner,
-                                              const ContactState& st, std::int64_t* r) {
+                              history_rows(first, out, id_width,
+                                           [](GlobalId owner, GlobalId partner, const ContactState&,
+                                              std::int64_t* r) {
                                                r[0] = owner;
                                                r[1] = partner;
-                                               r[2] = st.steps;
                                            });
                           });
     constexpr int width = static_cast<int>(history_state_width(format_version));
@@ -150,7 +159,6 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
                          });
         },
         "");
-
     for_each_field(const_cast<ParticleStore&>(p), [&](const char* name, const auto& v, Sync) {
         using V = std::decay_t<decltype(v)>;
         const std::string key = std::string("/particles/") + name;
@@ -158,9 +166,9 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
             f.write_by_id(key, ids, v.raw().first(3 * n), 3, n_total, "");
         } else if constexpr (std::is_same_v<typename V::value_type, Real>) {
             f.write_by_id(key, ids, std::span<const Real>(v.data(), n), 1, n_total, "");
-        } else {
-            std::vector<std::int64_t> w(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n));
-            f.write_by_id(key, ids, std::span<const std::int64_t>(w), 1, n_total);
+        } else { // integers (ids, material indices): written as 64-bit, widened a round at a time
+            f.write_by_id(key, ids, std::span<const typename V::value_type>(v.data(), n), 1,
+                          n_total);
         }
     });
     // per-rank order and slab bounds: a resume on the same rank count continues bit for bit
@@ -231,6 +239,7 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
     const auto f = output::H5File::open_read(comm, path);
     const std::int64_t version = checked_format_version(f, file);
     const hsize_t width = history_state_width(version);
+    const hsize_t id_width = history_ids_width(version);
     const std::int64_t n_total = f.attr_int64("/meta", "n_particles");
     if (n_total != eng.global_count())
         throw InputError(file, "--resume",
@@ -315,30 +324,29 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
         std::size_t count = 0;
         const auto blk = static_cast<hsize_t>(history_block);
         for (hsize_t b = 0; b < n_rows; b += blk) {
-            f.read_row_range("/history/ids", b, std::min(blk, n_rows - b), 3, hid);
-            for (std::size_t k = 0; k < hid.size() / 3; ++k) count += mine(hid[3 * k]) ? 1 : 0;
+            f.read_row_range("/history/ids", b, std::min(blk, n_rows - b), id_width, hid);
+            for (std::size_t k = 0; k < hid.size() / id_width; ++k)
+                count += mine(hid[id_width * k]) ? 1 : 0;
         }
         // room for the contacts that begin before the first rebuild (Engine::rebuild_with)
         hist.reserve(count + count / 8);
         for (hsize_t b = 0; b < n_rows; b += blk) {
             const hsize_t rows = std::min(blk, n_rows - b);
-            f.read_row_range("/history/ids", b, rows, 3, hid);
+            f.read_row_range("/history/ids", b, rows, id_width, hid);
             f.read_row_range("/history/state", b, rows, width, hstate);
             for (std::size_t k = 0; k < rows; ++k) {
                 // every rank reads every row: a bad one is refused on all ranks alike
-                if (hid[3 * k + 1] >= n_total ||
-                    hid[3 * k + 1] < std::numeric_limits<HistoryId>::min())
+                if (hid[id_width * k + 1] >= n_total ||
+                    hid[id_width * k + 1] < std::numeric_limits<HistoryId>::min())
                     throw InputError(file, "/history/ids",
                                      fmt::format("partner {} of particle {} is not a particle "
                                                  "id (0 to {}) or a wall key",
-                                                 hid[3 * k + 1], hid[3 * k], n_total - 1));
-                if (!mine(hid[3 * k])) continue;
+                                                 hid[id_width * k + 1], hid[id_width * k],
+                                                 n_total - 1));
+                if (!mine(hid[id_width * k])) continue;
                 HistoryEntry h;
-                h.owner = static_cast<HistoryId>(hid[3 * k]);
-                h.partner = static_cast<HistoryId>(hid[3 * k + 1]);
-                // a count past 2^31 - 1 (a 64-bit count of an older file) is held there
-                h.state.steps = static_cast<std::int32_t>(
-                    std::clamp<std::int64_t>(hid[3 * k + 2], 0, ContactState::max_steps));
+                h.owner = static_cast<HistoryId>(hid[id_width * k]);
+                h.partner = static_cast<HistoryId>(hid[id_width * k + 1]);
                 const Real* r = hstate.data() + width * k;
                 for (int c = 0; c < 3; ++c) h.state.spring[c] = r[c];
                 h.state.impact = r[3];

@@ -125,7 +125,7 @@ std::size_t Engine::memory_bytes() const noexcept {
     });
     b += pairs_.a.bytes() + pairs_.b.bytes() + pair_slots_.bytes();
     b += contacts_.bytes() + free_slots_.capacity() * sizeof(std::int32_t);
-    b += class_of_.capacity() + local_of_id_.capacity() * sizeof(std::int32_t);
+    b += class_of_.capacity();
     b += verlet_.memory_bytes();
     b += (wall_prev_.capacity() + wall_next_.capacity()) * sizeof(WallRecord);
     return b;
@@ -785,8 +785,8 @@ void Engine::rebuild() {
     // The live contacts leave contacts_ without a copy: its entries are widened in place into
     // history entries (a mapped array grows without a copy), then each listed pair writes its
     // ids into its contact's entry (no map from entry to pair beside them: 4 B per contact at
-    // the peak of a landing charge, docs/performance.md §5). A freed entry (steps == 0) has no
-    // pair; it keeps owner -1 and is dropped, with the wall records appended in the same form.
+    // the peak of a landing charge, docs/performance.md §5). A freed entry has no live pair; it
+    // keeps owner -1 and is dropped, with the wall records appended in the same form.
     HistoryList hist =
         std::move(contacts_).widen_into<HistoryEntry>([](std::size_t, const ContactState& st) {
             return HistoryEntry{-1, -1, st};
@@ -797,8 +797,7 @@ void Engine::rebuild() {
         h.partner = static_cast<HistoryId>(store_.id[static_cast<std::size_t>(pairs_.b[k])]);
     });
     hist.erase(
-        std::remove_if(hist.begin(), hist.end(),
-                       [](const HistoryEntry& h) { return h.state.steps == 0 || h.owner < 0; }),
+        std::remove_if(hist.begin(), hist.end(), [](const HistoryEntry& h) { return h.owner < 0; }),
         hist.end());
     // rebuild_with() leaves room for the wall records; more room only when it is short (an
     // exact reserve would copy the whole array again at the next rebuild)
@@ -845,28 +844,36 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
     ++rebuilds_;
     classify();
 
-    // History back in, by global id, in O(entries): owners through a dense id -> local index
-    // map of the owned particles (ids are dense 0..N-1), ball-ball partners through a per-owner
-    // list that each new pair (owner a, partner b) scans.
+    // History back in, by global id, in O(entries): each entry's owner id becomes its owner's
+    // local index (-1: not owned here, which cannot be), through a dense map of the owned ids
+    // over their range (on many ranks a slab's ids are a part of 0..N-1). The map is mapped for
+    // this pass only and given back before the rows below are made: not resident beside them at
+    // the rebuild's peak (docs/performance.md §5). Ball-ball partners are then found through a
+    // per-owner list that each new pair (owner a, partner b) scans.
     const std::size_t n_owned = store_.n_owned;
-    GlobalId id_end = 0;
-    for (std::size_t i = 0; i < n_owned; ++i)
-        id_end = std::max(id_end, static_cast<GlobalId>(store_.id[i]) + 1);
-    local_of_id_.assign(static_cast<std::size_t>(id_end), -1);
-    for (std::size_t i = 0; i < n_owned; ++i)
-        local_of_id_[static_cast<std::size_t>(store_.id[i])] = static_cast<std::int32_t>(i);
-    const auto local_of = [&](GlobalId id) -> std::int32_t {
-        return id >= 0 && id < id_end ? local_of_id_[static_cast<std::size_t>(id)] : -1;
-    };
+    {
+        StoreId id_lo = std::numeric_limits<StoreId>::max(), id_hi = -1;
+        for (std::size_t i = 0; i < n_owned; ++i) {
+            id_lo = std::min(id_lo, store_.id[i]);
+            id_hi = std::max(id_hi, store_.id[i]);
+        }
+        PodArray<std::int32_t> local_of_id;
+        if (n_owned > 0) local_of_id.resize(static_cast<std::size_t>(id_hi - id_lo) + 1, -1);
+        for (std::size_t i = 0; i < n_owned; ++i)
+            local_of_id[static_cast<std::size_t>(store_.id[i] - id_lo)] =
+                static_cast<std::int32_t>(i);
+        for (HistoryEntry& h : hist)
+            h.owner = h.owner >= id_lo && h.owner <= id_hi
+                          ? local_of_id[static_cast<std::size_t>(h.owner - id_lo)]
+                          : -1;
+    }
     // wall entries to the end, then into wall_prev_ (sorted by ball, then slot)
     const auto wall_begin = std::partition(hist.begin(), hist.end(), [](const HistoryEntry& h) {
         return !is_wall_partner(h.partner);
     });
-    for (auto it = wall_begin; it != hist.end(); ++it) {
-        const std::int32_t i = local_of(it->owner);
-        if (i < 0) continue; // not owned here: cannot be
-        wall_prev_.push_back({i, wall_of_partner(it->partner), it->state});
-    }
+    for (auto it = wall_begin; it != hist.end(); ++it)
+        if (it->owner >= 0)
+            wall_prev_.push_back({it->owner, wall_of_partner(it->partner), it->state});
     std::sort(wall_prev_.begin(), wall_prev_.end(), [](const auto& x, const auto& y) {
         return x.ball != y.ball ? x.ball < y.ball : x.slot < y.slot;
     });
@@ -879,11 +886,10 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
     const std::size_t n_hist = hist.size();
     std::vector<std::int32_t> row(n_owned + 2, 0), entry(n_hist);
     for (std::size_t e = 0; e < n_hist; ++e)
-        if (const std::int32_t o = local_of(hist[e].owner); o >= 0)
-            ++row[static_cast<std::size_t>(o) + 2];
+        if (const std::int32_t o = hist[e].owner; o >= 0) ++row[static_cast<std::size_t>(o) + 2];
     for (std::size_t i = 0; i + 1 < row.size(); ++i) row[i + 1] += row[i];
     for (std::size_t e = 0; e < n_hist; ++e)
-        if (const std::int32_t o = local_of(hist[e].owner); o >= 0)
+        if (const std::int32_t o = hist[e].owner; o >= 0)
             entry[static_cast<std::size_t>(row[static_cast<std::size_t>(o) + 1]++)] =
                 static_cast<std::int32_t>(e);
     // Each pair takes its entry. An entry's owner has done its work once the rows are built: a
@@ -905,10 +911,11 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
         }
     }
     pair_slots_.finish_numbering();
-    // entries of no listed pair (none in a run: a touching pair is always listed) go last
+    // entries of no listed pair (none in a run: a touching pair is always listed) go last,
+    // those of an owner that is not here (-1) with them
     std::int32_t next = live;
     for (auto& h : hist)
-        if (h.owner >= 0) h.owner = -2 - next++;
+        if (h.owner >= -1) h.owner = -2 - next++;
     // The rows have done their work: `entry` now holds each entry's place, a compact array, so
     // that each step of a cycle knows the next before the entry it moves arrives (read from the
     // entries, the steps wait on each other: rebuild_with took 1.7 times as long).

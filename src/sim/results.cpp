@@ -224,12 +224,9 @@ void RunRecorder::write_particles(Engine& eng) {
                       n_total_, "rad/s");
     file_.write_by_id("/particles/final/radius", ids, std::span<const Real>(p.radius.data(), n), 1,
                       n_total_, "m");
-    std::vector<std::int64_t> idv(p.id.begin(), p.id.begin() + static_cast<std::ptrdiff_t>(n));
-    file_.write_by_id("/particles/final/id", ids, std::span<const std::int64_t>(idv), 1, n_total_);
-    std::vector<std::int64_t> mat(n);
-    for (std::size_t i = 0; i < n; ++i) mat[i] = p.material[i];
-    file_.write_by_id("/particles/final/material", ids, std::span<const std::int64_t>(mat), 1,
-                      n_total_);
+    file_.write_by_id("/particles/final/id", ids, ids, 1, n_total_);
+    file_.write_by_id("/particles/final/material", ids,
+                      std::span<const TypeId>(p.material.data(), n), 1, n_total_);
     if (eng.config().book.ball_energies) {
         file_.write_by_id("/particles/final/impact_energy", ids,
                           std::span<const Real>(p.e_impact.data(), n), 1, n_total_, "J");

@@ -31,6 +31,7 @@ template <class Law> struct MiniDem {
     typename Law::Params params;
     ParticleStore p;
     ContactState state;
+    bool touching = false; ///< in contact at the last step
     Vec3 gravity = Vec3::Zero();
     Real dt = 0;
     bool plane = false;
@@ -75,7 +76,8 @@ template <class Law> struct MiniDem {
         p.torque.matrix().setZero();
         contact::ContactFrame c{};
         if (frame(c)) {
-            if (state.steps == 0) ++contacts_started;
+            if (!touching) ++contacts_started;
+            touching = true;
             info.in_contact = true;
             info.overlap = c.overlap;
             info.result = law.evaluate(params, c, state, dt);
@@ -91,8 +93,9 @@ template <class Law> struct MiniDem {
             booked_spring += info.result.d_spring;
             info.stored = law.stored_energy(params, c, state);
             info.stored_normal = law.normal_energy(params, c);
-        } else if (state.steps > 0) {
+        } else if (touching) {
             ++contacts_ended;
+            touching = false;
             state = ContactState{};
         }
         integrate::second_half(p, dt, gravity);

@@ -45,16 +45,8 @@ Lane random_lane(std::mt19937_64& rng, const BallPairCoef<LinearLaw>& c, int coe
     l.st.spring[1] = xi.y();
     l.st.spring[2] = xi.z();
     l.st.impact = 1e-3 * std::abs(u(rng));
-    // a few at or next to the held count (ContactState::max_steps), which stays where it is
-    l.st.steps = rng() % 8 == 0 ? ContactState::max_steps - static_cast<std::int32_t>(rng() % 2)
-                                : static_cast<std::int32_t>(rng() % 50);
     l.coef = coef;
     return l;
-}
-
-/// The step count after one more step: one more, held at ContactState::max_steps.
-std::int32_t next_steps(std::int32_t s) {
-    return s == ContactState::max_steps ? s : s + 1;
 }
 
 template <class Law> struct Reference {
@@ -114,7 +106,6 @@ void check_batches(const Law& law, const std::vector<BallPairCoef<Law>>& coefs,
                     b.st.xi[q][i] = l.st.spring[q];
                 }
                 b.st.impact[i] = l.st.impact;
-                b.st.steps[i] = l.st.steps;
                 b.coef[i] = l.coef;
             }
             evaluate_batch(law, coefs.data(), b, m, uniform, dt);
@@ -129,7 +120,6 @@ void check_batches(const Law& law, const std::vector<BallPairCoef<Law>>& coefs,
                     REQUIRE(b.st.xi[q][i] == r.st.spring[q]);
                 }
                 REQUIRE(b.st.impact[i] == r.st.impact);
-                REQUIRE(b.st.steps[i] == next_steps(l.st.steps));
                 REQUIRE(b.d_impact[i] == r.d_impact);
                 REQUIRE(b.d_abrasion[i] == r.d_abrasion);
                 REQUIRE(b.d_spring[i] == r.d_spring);
@@ -257,7 +247,6 @@ template <class Law> void check_wall_batches(const Law& law, const AnyLaw& any, 
                 REQUIRE(b.st.xi[q][i] == st.spring[q]);
             }
             REQUIRE(b.st.impact[i] == st.impact);
-            REQUIRE(b.st.steps[i] == next_steps(l.st.steps));
             REQUIRE(b.d_impact[i] == r.d_impact);
             REQUIRE(b.d_abrasion[i] == r.d_abrasion);
             REQUIRE(b.d_spring[i] == r.d_spring);

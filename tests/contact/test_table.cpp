@@ -168,7 +168,6 @@ TEST_CASE("evaluate: forces, signs, symmetry and history", "[contact][table]") {
     CHECK_FALSE(r.sliding);
     CHECK(r.f_t.y() == Approx(3.0e5 * 1e-7 + 0.75 * c_n * 0.1));
     CHECK(s.spring[1] == Approx(1e-7));
-    CHECK(s.steps == 1);
     // energies: U_n = k delta^2/2, stored = U_n + k_t |xi|^2/2
     CHECK(law.normal_energy(p, c) == Approx(0.5 * 4.0e5 * 1e-8));
     CHECK(law.stored_energy(p, c, s) == Approx(0.5 * 4.0e5 * 1e-8 + 0.5 * 3.0e5 * 1e-14));

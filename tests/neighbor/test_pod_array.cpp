@@ -77,7 +77,7 @@ TEST_CASE("PodArray keeps its values through every growth", "[pod_array]") {
     // resize value-initialises, erase removes a range and keeps the order
     PodArray<HistoryEntry> h;
     h.resize(3);
-    CHECK(h[2].state.steps == 0);
+    CHECK(h[2].state.impact == 0);
     CHECK(h[2].owner == 0);
     for (std::size_t k = 0; k < h.size(); ++k) h[k].owner = static_cast<HistoryId>(k);
     h.resize(5, HistoryEntry{9, 9, {}});
@@ -97,7 +97,7 @@ TEST_CASE("PodArray keeps its values through every growth", "[pod_array]") {
 }
 
 TEST_CASE("PodArray converts its values in place, wider and narrower", "[pod_array]") {
-    // the engine's contacts: 40-byte states widened into 56-byte history entries at a rebuild
+    // the engine's contacts: 32-byte states widened into 40-byte history entries at a rebuild
     // and narrowed back (small and mapped blocks)
     for (const std::size_t n : {std::size_t{5}, std::size_t{100'000}}) {
         PodArray<ContactState> st;
@@ -106,7 +106,7 @@ TEST_CASE("PodArray converts its values in place, wider and narrower", "[pod_arr
             c.spring[0] = static_cast<Real>(i);
             c.spring[2] = -static_cast<Real>(i);
             c.impact = 0.5 * static_cast<Real>(i);
-            c.steps = static_cast<std::int64_t>(i) + 1;
+            c.spring[1] = static_cast<Real>(i) + 1;
             st.push_back(c);
         }
         HistoryList h =
@@ -122,7 +122,7 @@ TEST_CASE("PodArray converts its values in place, wider and narrower", "[pod_arr
                    h[i].state.spring[0] == static_cast<Real>(i) &&
                    h[i].state.spring[2] == -static_cast<Real>(i) &&
                    h[i].state.impact == 0.5 * static_cast<Real>(i) &&
-                   h[i].state.steps == static_cast<std::int64_t>(i) + 1;
+                   h[i].state.spring[1] == static_cast<Real>(i) + 1;
         CHECK(same);
         // reorder, then narrow back: the states follow
         std::reverse(h.begin(), h.end());
@@ -131,7 +131,7 @@ TEST_CASE("PodArray converts its values in place, wider and narrower", "[pod_arr
         REQUIRE(back.size() == n);
         CHECK(back.capacity() >= n);
         for (std::size_t i = 0; i < n; ++i)
-            same = same && back[i].steps == static_cast<std::int64_t>(n - i) &&
+            same = same && back[i].spring[1] == static_cast<Real>(n - i) &&
                    back[i].spring[2] == -static_cast<Real>(n - 1 - i);
         CHECK(same);
         back.release_tail();

@@ -26,8 +26,7 @@ HistoryList history_of(GlobalId id) {
         e.state.spring[0] = t;
         e.state.spring[1] = -t;
         e.state.spring[2] = 0.5 * t;
-        e.state.impact = 2 * t;
-        e.state.steps = id * 7 + partner;
+        e.state.impact = 2 * t + static_cast<Real>(id * 7 + partner);
         return e;
     };
     h.push_back(make(id + 1));
@@ -167,7 +166,7 @@ TEST_CASE("a particle jumps over several slabs in one migrate", "[parallel][migr
     HistoryList hist(1);
     hist[0].owner = comm.rank();
     hist[0].partner = wall_partner(comm.rank());
-    hist[0].state.steps = 42 + comm.rank();
+    hist[0].state.impact = 42 + comm.rank();
     dec.migrate(s, hist);
 
     // expected: the particle of rank p-1-me, plus the out-of-domain ones that belong here
@@ -183,7 +182,7 @@ TEST_CASE("a particle jumps over several slabs in one migrate", "[parallel][migr
     REQUIRE(hist.size() == 1);
     CHECK(hist[0].owner == p - 1 - comm.rank());
     CHECK(hist[0].partner == wall_partner(p - 1 - comm.rank()));
-    CHECK(hist[0].state.steps == 42 + p - 1 - comm.rank());
+    CHECK(hist[0].state.impact == 42 + p - 1 - comm.rank());
 }
 
 TEST_CASE("migrate refuses ghosts and non-finite positions", "[parallel][migrate]") {

@@ -103,8 +103,8 @@ void check_same_results(const output::H5File& a, const output::H5File& b,
     }
 }
 
-/// Rewrites /history/ids of checkpoint `file` (3 columns: owner, partner, steps) on rank 0
-/// with the plain HDF5 API: `edit` changes the rows in place. True on every rank if it
+/// Rewrites /history/ids of checkpoint `file` (2 columns: owner, partner) on rank 0 with the
+/// plain HDF5 API: `edit` changes the rows in place. True on every rank if it
 /// succeeded (no REQUIRE on rank 0 alone: the other ranks wait in the broadcast).
 template <class F> bool edit_history_ids(const fs::path& file, F&& edit) {
     int made = 1;
@@ -115,7 +115,7 @@ template <class F> bool edit_history_ids(const fs::path& file, F&& edit) {
         hsize_t dims[2] = {0, 0};
         made &= H5Sget_simple_extent_dims(sp, dims, nullptr) == 2 && dims[0] > 0 ? 1 : 0;
         H5Sclose(sp);
-        std::vector<std::int64_t> ids(3 * dims[0]);
+        std::vector<std::int64_t> ids(dims[1] * dims[0]);
         made &= H5Dread(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, ids.data()) >= 0;
         if (made == 1) edit(ids);
         made &= H5Dwrite(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, ids.data()) >= 0;
@@ -236,7 +236,7 @@ TEST_CASE("the contact history is written and read in blocks of rows", "[checkpo
     const auto b =
         output::H5File::open_read(MPI_COMM_WORLD, sim::checkpoint_path(name("ckpt_blocks", size)));
     const auto ids = a.read_int64("/history/ids");
-    REQUIRE(ids.size() >= 3 * 5); // three blocks or more
+    REQUIRE(ids.size() >= 2 * 5); // three blocks or more
     CHECK(ids == b.read_int64("/history/ids"));
     CHECK(a.read_double("/history/state") == b.read_double("/history/state"));
     CHECK(a.units("/history/state") == b.units("/history/state"));
@@ -248,22 +248,25 @@ TEST_CASE("the contact history is written and read in blocks of rows", "[checkpo
     CHECK_THROWS_AS(sim::set_checkpoint_block_rows(0), std::invalid_argument);
 }
 
-TEST_CASE("checkpoints of format versions 1 to 4 still resume, bit for bit", "[checkpoint]") {
-    // Version 5 keeps the ball wear per size class at the end of each ledger row; versions 1 to
-    // 4 did not (their balls' energies, always written, are summed per class instead). Version 4
-    // stores no mass (computed from the material's density and the radius); versions
-    // 1 to 3 held it as /particles/mass. Version 3 stores no inverse inertia (computed from the
-    // mass and radius); versions 1 and 2 held it as /particles/inv_inertia. Version 2 keeps 4
-    // values per contact in /history/state; version 1 also held the event's abrasion energy and
-    // largest normal force. None of these is read: files of versions 4 to 1 made from a
-    // version-5 one (those datasets and columns filled with junk) resume to the same end.
+TEST_CASE("checkpoints of format versions 1 to 5 still resume, bit for bit", "[checkpoint]") {
+    // Version 6 keeps 2 values per contact in /history/ids; versions 1 to 5 also held the
+    // contact's count of steps in contact. Version 5 keeps the ball wear per size class at the end
+    // of each ledger row; versions 1 to 4 did not (their balls' energies, always written, are
+    // summed per class instead). Version 4 stores no mass (computed from the material's density and
+    // the radius); versions 1 to 3 held it as /particles/mass. Version 3 stores no inverse inertia
+    // (computed from the mass and radius); versions 1 and 2 held it as /particles/inv_inertia.
+    // Version 2 keeps 4 values per contact in /history/state; version 1 also held the event's
+    // abrasion energy and largest normal force. None of these is read: files of versions 5 to 1
+    // made from a version-6 one (those datasets and columns filled with junk) resume to the same
+    // end.
     const int rank = world_rank(), size = world_size();
     const io::CaseSpec c = tiny_moys(0);
     sim::RunOptions opt = quiet_run();
-    opt.output = name("ckpt_v5", size);
+    opt.output = name("ckpt_v6", size);
     opt.stop_after = 1500;
     sim::run_case(MPI_COMM_WORLD, c, opt);
-    const fs::path v5 = sim::checkpoint_path(opt.output);
+    const fs::path v6 = sim::checkpoint_path(opt.output);
+    const fs::path v5 = fs::path(name("ckpt_v5", size)).replace_extension(".ckpt.h5");
     const fs::path v4 = fs::path(name("ckpt_v4", size)).replace_extension(".ckpt.h5");
     const fs::path v3 = fs::path(name("ckpt_v3", size)).replace_extension(".ckpt.h5");
     const fs::path v2 = fs::path(name("ckpt_v2", size)).replace_extension(".ckpt.h5");
@@ -271,8 +274,9 @@ TEST_CASE("checkpoints of format versions 1 to 4 still resume, bit for bit", "[c
     std::size_t n_rows = 0;
     hsize_t ledger_dims[2] = {0, 0};
     {
-        const auto f = output::H5File::open_read(MPI_COMM_WORLD, v5);
-        CHECK(f.attr_int64("/meta", "format_version") == 5);
+        const auto f = output::H5File::open_read(MPI_COMM_WORLD, v6);
+        CHECK(f.attr_int64("/meta", "format_version") == 6);
+        CHECK(f.dims("/history/ids") == std::vector<hsize_t>{f.dims("/history/state").at(0), 2});
         CHECK_FALSE(f.exists("/particles/inv_inertia"));
         CHECK_FALSE(f.exists("/particles/mass"));
         CHECK(f.exists("/particles/e_impact")); // this case books every ball's energy
@@ -312,9 +316,33 @@ TEST_CASE("checkpoints of format versions 1 to 4 still resume, bit for bit", "[c
     };
     int made = 1;
     if (rank == 0) {
+        // version 5: a third column in /history/ids, of junk (a count of steps: not read)
+        fs::copy_file(v6, v5, fs::copy_options::overwrite_existing);
+        hid_t file = H5Fopen(v5.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+        {
+            std::vector<std::int64_t> two(2 * n_rows), three(3 * n_rows);
+            const hid_t d = H5Dopen2(file, "/history/ids", H5P_DEFAULT);
+            made &= H5Dread(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, two.data()) >= 0;
+            H5Dclose(d);
+            for (std::size_t k = 0; k < n_rows; ++k) {
+                three[3 * k] = two[2 * k];
+                three[3 * k + 1] = two[2 * k + 1];
+                three[3 * k + 2] = k % 2 == 0 ? -1 : std::int64_t{1} << 40;
+            }
+            made &= H5Ldelete(file, "/history/ids", H5P_DEFAULT) >= 0;
+            const hsize_t dims[2] = {n_rows, 3};
+            const hid_t space = H5Screate_simple(2, dims, nullptr);
+            const hid_t e = H5Dcreate2(file, "/history/ids", H5T_NATIVE_INT64, space, H5P_DEFAULT,
+                                       H5P_DEFAULT, H5P_DEFAULT);
+            made &= H5Dwrite(e, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, three.data()) >= 0;
+            H5Dclose(e);
+            H5Sclose(space);
+        }
+        made &= set_version(file, 5) ? 1 : 0;
+        made &= H5Fclose(file) >= 0;
         // version 4: ledger rows without the two class sums of the case's one size class
         fs::copy_file(v5, v4, fs::copy_options::overwrite_existing);
-        hid_t file = H5Fopen(v4.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+        file = H5Fopen(v4.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
         {
             std::vector<double> rows(ledger_dims[0] * ledger_dims[1]);
             const hid_t d = H5Dopen2(file, "/ledger/rows", H5P_DEFAULT);
@@ -371,15 +399,16 @@ TEST_CASE("checkpoints of format versions 1 to 4 still resume, bit for bit", "[c
     REQUIRE(made == 1);
     MPI_Barrier(MPI_COMM_WORLD);
     opt.stop_after = 0;
-    opt.resume = v5;
-    opt.output = name("ckpt_v5_end", size);
+    opt.resume = v6;
+    opt.output = name("ckpt_v6_end", size);
     sim::run_case(MPI_COMM_WORLD, c, opt);
-    for (const auto& [old, end] : {std::pair{v4, "ckpt_v4_end"}, std::pair{v3, "ckpt_v3_end"},
-                                   std::pair{v2, "ckpt_v2_end"}, std::pair{v1, "ckpt_v1_end"}}) {
+    for (const auto& [old, end] :
+         {std::pair{v5, "ckpt_v5_end"}, std::pair{v4, "ckpt_v4_end"}, std::pair{v3, "ckpt_v3_end"},
+          std::pair{v2, "ckpt_v2_end"}, std::pair{v1, "ckpt_v1_end"}}) {
         opt.resume = old;
         opt.output = name(end, size);
         sim::run_case(MPI_COMM_WORLD, c, opt);
-        const auto x = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_v5_end", size));
+        const auto x = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_v6_end", size));
         const auto y = output::H5File::open_read(MPI_COMM_WORLD, name(end, size));
         check_same_results(x, y, /*balls_close=*/true);
     }
@@ -390,7 +419,7 @@ TEST_CASE("checkpoints of format versions 1 to 4 still resume, bit for bit", "[c
         r.resume = v4;
         r.output = name("ckpt_v4_noballs_end", size);
         sim::run_case(MPI_COMM_WORLD, tiny_moys(0, false), r);
-        const auto x = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_v5_end", size));
+        const auto x = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_v6_end", size));
         const auto y = output::H5File::open_read(MPI_COMM_WORLD, r.output);
         CHECK_FALSE(y.exists("/particles/final/impact_energy"));
         CHECK(x.read_double("/particles/final/position") ==
@@ -410,7 +439,7 @@ TEST_CASE("checkpoints of format versions 1 to 4 still resume, bit for bit", "[c
     made = 1;
     if (rank == 0) {
         const hid_t file = H5Fopen(v1.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-        made = set_version(file, 6) ? 1 : 0;
+        made = set_version(file, 7) ? 1 : 0;
         made &= H5Fclose(file) >= 0;
     }
     MPI_Bcast(&made, 1, MPI_INT, 0, MPI_COMM_WORLD);
@@ -428,12 +457,12 @@ TEST_CASE("checkpoints of format versions 1 to 4 still resume, bit for bit", "[c
             CHECK(what.find(phrase) != std::string::npos);
         }
     };
-    refused(v1, "ckpt_v6_end", "format versions 1 to 5");
+    refused(v1, "ckpt_v7_end", "format versions 1 to 6");
 
     // a contact partner that is no particle id (the entries hold ids in 32 bits) is refused on
     // every rank (no hang), naming the file and the dataset
     const fs::path bad = fs::path(name("ckpt_bad_partner", size)).replace_extension(".ckpt.h5");
-    if (rank == 0) fs::copy_file(v5, bad, fs::copy_options::overwrite_existing);
+    if (rank == 0) fs::copy_file(v6, bad, fs::copy_options::overwrite_existing);
     // one row: the ranks that do not own it refuse it too
     REQUIRE(edit_history_ids(
         bad, [](std::vector<std::int64_t>& ids) { ids[1] = std::int64_t{1} << 33; }));
@@ -481,41 +510,6 @@ TEST_CASE("a checkpoint without the energy per ball is refused by a run that boo
         INFO(path);
         CHECK(x.read_double(path) == y.read_double(path));
     }
-}
-
-TEST_CASE("a contact's step count past 2^31 - 1 in a checkpoint is held there, not wrapped",
-          "[checkpoint]") {
-    // The engine counts a contact's steps in 32 bits (ContactState::max_steps); a checkpoint
-    // writes 64-bit counts, and an older file may hold more. Wrapped, 2^40 would read as 0: a
-    // free entry, its history lost.
-    const int size = world_size();
-    const io::CaseSpec c = tiny_moys(0);
-    sim::RunOptions opt = quiet_run();
-    opt.output = name("ckpt_steps", size);
-    opt.stop_after = 1500;
-    sim::run_case(MPI_COMM_WORLD, c, opt);
-    const fs::path ckpt = sim::checkpoint_path(opt.output);
-    // the longest contact (it lasts through the next step), its count set to 2^40 on rank 0
-    std::int64_t pick[3] = {0, 0, 0};
-    REQUIRE(edit_history_ids(ckpt, [&](std::vector<std::int64_t>& ids) {
-        std::size_t best = 0;
-        for (std::size_t k = 0; 3 * k < ids.size(); ++k)
-            if (ids[3 * k + 2] > ids[3 * best + 2]) best = k;
-        for (int q = 0; q < 3; ++q) pick[q] = ids[3 * best + static_cast<std::size_t>(q)];
-        ids[3 * best + 2] = std::int64_t{1} << 40;
-    }));
-    MPI_Bcast(pick, 3, MPI_INT64_T, 0, MPI_COMM_WORLD);
-    REQUIRE(pick[2] > 10); // a lasting contact, not one that may end in the next step
-    opt.resume = ckpt;
-    opt.output = name("ckpt_steps_end", size);
-    opt.stop_after = 1;
-    sim::run_case(MPI_COMM_WORLD, c, opt);
-    const auto f = output::H5File::open_read(MPI_COMM_WORLD, sim::checkpoint_path(opt.output));
-    const auto ids = f.read_int64("/history/ids");
-    std::int64_t found = -1;
-    for (std::size_t k = 0; 3 * k + 2 < ids.size(); ++k)
-        if (ids[3 * k] == pick[0] && ids[3 * k + 1] == pick[1]) found = ids[3 * k + 2];
-    CHECK(found == ContactState::max_steps);
 }
 
 namespace {

@@ -232,7 +232,7 @@ TEST_CASE("a restored engine keeps room for its contacts, not the capacity it wa
     std::size_t same = 0; // the same contacts (the order follows the rebuilt lists)
     for (const auto& h : expected)
         for (const auto& g : now)
-            if (g.owner == h.owner && g.partner == h.partner && g.state.steps == h.state.steps &&
+            if (g.owner == h.owner && g.partner == h.partner && g.state.impact == h.state.impact &&
                 g.state.spring[0] == h.state.spring[0]) {
                 ++same;
                 break;

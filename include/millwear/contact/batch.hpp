@@ -44,7 +44,6 @@ inline constexpr int batch_size = 64;
 /// The contact states of a batch's lanes (ContactState, one array per field).
 struct StateLanes {
     Real xi[3][batch_size], impact[batch_size];
-    std::int32_t steps[batch_size];
 
     /// The contact state of lane i, in and out.
     [[gnu::always_inline]] ContactState get(int i) const noexcept {
@@ -53,7 +52,6 @@ struct StateLanes {
         st.spring[1] = xi[1][i];
         st.spring[2] = xi[2][i];
         st.impact = impact[i];
-        st.steps = steps[i];
         return st;
     }
     [[gnu::always_inline]] void set(int i, const ContactState& st) noexcept {
@@ -61,7 +59,6 @@ struct StateLanes {
         xi[1][i] = st.spring[1];
         xi[2][i] = st.spring[2];
         impact[i] = st.impact;
-        steps[i] = st.steps;
     }
 };
 

@@ -135,7 +135,6 @@ struct TangentialPart {
 [[gnu::always_inline]] inline ContactResult
 finish(const Vec3& n, const NormalPart& np, const TangentialPart& tp, ContactState& s) noexcept {
     s.impact += np.d_impact;
-    s.steps += s.steps < ContactState::max_steps ? 1 : 0;
     return ContactResult{.force = -(np.f_n * n + tp.f_t_on_j),
                          .f_n = np.f_n,
                          .f_t = -tp.f_t_on_j,

@@ -176,6 +176,13 @@ public:
                      std::int64_t n_total, const std::string& units);
     void write_by_id(const std::string& path, IdView ids, std::span<const std::int64_t> rows,
                      int ncomp, std::int64_t n_total, const std::string& units = "");
+    /// Narrower integers (a store's 32-bit ids, 16-bit material indices), written as 64-bit
+    /// integers like the overload above: widened a round at a time, with no 64-bit copy of the
+    /// whole field (8 B a ball at the peak of a stop checkpoint, docs/performance.md §5).
+    void write_by_id(const std::string& path, IdView ids, std::span<const std::int32_t> rows,
+                     int ncomp, std::int64_t n_total, const std::string& units = "");
+    void write_by_id(const std::string& path, IdView ids, std::span<const std::uint16_t> rows,
+                     int ncomp, std::int64_t n_total, const std::string& units = "");
 
     /// Rows in no id order, e.g. contact history entries for a checkpoint: the rows of rank 0,
     /// then rank 1, ... concatenated into [sum of rows] (ncomp == 1) or [sum, ncomp], with one
@@ -287,8 +294,9 @@ private:
     template <class T>
     void write_replicated(const std::string& path, std::span<const T> data,
                           std::vector<hsize_t> dims, const std::string& units);
-    template <class T>
-    void write_rows(const std::string& path, IdView ids, std::span<const T> rows, int ncomp,
+    /// write_by_id(): rows of S written as T (the file's and the redistribution's type)
+    template <class T, class S>
+    void write_rows(const std::string& path, IdView ids, std::span<const S> rows, int ncomp,
                     std::int64_t n_total, const std::string& units);
     template <class T>
     std::int64_t write_cat(const std::string& path, std::span<const T> rows, int ncomp,

@@ -145,23 +145,18 @@ inline std::size_t push_particle(ParticleStore& s, GlobalId id, TypeId mat, Real
 // ---- contact history ---------------------------------------------------------------------
 
 /// State a contact carries from step to step (trivially copyable: travels with MPI and HDF5):
-/// 36 bytes. Only what the model and the outputs read: the spring, and the event's impact energy
+/// 32 bytes. Only what the model and the outputs read: the spring, and the event's impact energy
 /// for the spectra (PHYSICS §4). The abrasion energy goes to the maps step by step (each step's
 /// d_abrasion), so an event's sum of it is not kept, nor its largest normal force (both were
-/// kept until 2026-12-20 and read by nothing: 16 B of every contact, docs/performance.md §5).
-/// Packed to 4-byte alignment with a 32-bit step count (was 64-bit: 40 B): 4 B
-/// less for every live contact and for every entry a rebuild widens them into.
-#pragma pack(push, 4)
+/// kept until 2026-12-20 and read by nothing: 16 B of every contact), nor its count of steps in
+/// contact (kept until 2026-12-21, read by nothing: 4 B of every contact and of every entry a
+/// rebuild widens them into, docs/performance.md §5). Whether a pair touches is the pair
+/// slots' bit (PairSlots), and a wall record exists only while its contact lasts.
 struct ContactState {
     Real spring[3] = {0, 0, 0}; ///< tangential spring displacement xi [m]
     Real impact = 0;            ///< impact energy of this collision event so far [J]
-    /// Steps in contact so far (0: not a live contact), held at max_steps once it gets there
-    /// (a contact of 2^31 - 1 steps, 6 hours at dt = 1e-5 s, is still live).
-    std::int32_t steps = 0;
-    static constexpr std::int32_t max_steps = std::numeric_limits<std::int32_t>::max();
 };
-#pragma pack(pop)
-static_assert(sizeof(ContactState) == 36 && alignof(ContactState) == 4);
+static_assert(sizeof(ContactState) == 32);
 
 /// Partner key of a wall contact: walls are numbered 0.. (one per connected surface patch), and
 /// their key is negative so it never collides with a particle id.
@@ -177,7 +172,7 @@ constexpr int wall_of_partner(GlobalId p) noexcept {
 
 /// A particle id or wall key as a history entry holds it: 32 bits. Ids are dense 0..N-1 and a
 /// run holds fewer than 2^31 balls (the engine checks it when it is built), so the entries that
-/// every live contact widens into at a rebuild take 44 bytes, not 52 (the peak of a landing
+/// every live contact widens into at a rebuild take 40 bytes, not 48 (the peak of a landing
 /// charge, docs/performance.md §5). Checkpoints still write ids as 64-bit integers.
 using HistoryId = std::int32_t;
 
@@ -189,7 +184,7 @@ struct HistoryEntry {
     HistoryId partner = 0;
     ContactState state;
 };
-static_assert(sizeof(HistoryEntry) == 44);
+static_assert(sizeof(HistoryEntry) == 40);
 
 /// The contact history as it moves through a rebuild, a restore and the engine's live contacts:
 /// a PodArray, so that it grows without a copy while a charge lands (docs/performance.md §5).

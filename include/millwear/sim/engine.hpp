@@ -249,8 +249,6 @@ private:
     /// Classify the local particles (after a rebuild) and refresh pair_coef_ and wall_coef_ for
     /// new classes.
     void classify();
-    /// Local index of each global id present on this rank (-1 absent), rebuilt at a rebuild.
-    std::vector<std::int32_t> local_of_id_;
 
     struct WallRecord {
         LocalIndex ball;
