@@ -93,6 +93,15 @@ TEST_CASE("write_by_id gives the same file content on any number of ranks", "[ou
         // the same rows by 32-bit ids (a particle store's, mw::StoreId)
         const std::vector<mw::StoreId> narrow(ids.begin(), ids.end());
         f.write_by_id("/particles/final/position_by_narrow_ids", narrow, pos, 3, n, "m");
+        // 32- and 16-bit integer rows (a store's ids and material indices), written as 64-bit
+        std::vector<std::int32_t> tag32;
+        std::vector<std::uint16_t> tag16;
+        for (GlobalId id : ids) {
+            tag32.push_back(static_cast<std::int32_t>(id * 3 + 1));
+            tag16.push_back(static_cast<std::uint16_t>(id % 65536));
+        }
+        f.write_by_id("/particles/final/tag32", narrow, tag32, 1, n);
+        f.write_by_id("/particles/final/tag16", ids, tag16, 1, n);
         const std::vector<double> edges{0.5, 1.5, 2.5};
         f.write("/spectra/edges", edges, {3}, "J");
         auto traj = f.series("/particles/trajectory/position", 3, n, "m");
@@ -151,6 +160,14 @@ TEST_CASE("write_by_id gives the same file content on any number of ranks", "[ou
     const auto tags = r.read_int64("/particles/final/tag");
     REQUIRE(tags.size() == 70003);
     for (std::int64_t k = 0; k < n; ++k) REQUIRE(tags[static_cast<std::size_t>(k)] == 3 * k + 1);
+    CHECK(r.read_int64("/particles/final/tag32") == tags);
+    const auto tags16 = r.read_int64("/particles/final/tag16");
+    REQUIRE(tags16.size() == 70003);
+    bool same16 = true;
+    for (std::int64_t k = 0; k < n; ++k)
+        same16 = same16 && tags16[static_cast<std::size_t>(k)] == k % 65536;
+    CHECK(same16);
+    CHECK(r.dims("/particles/final/tag32") == std::vector<hsize_t>{70003});
 
     // read_by_id: each rank asks for another scattered set (with a repeat).
     std::vector<GlobalId> want;
