@@ -846,10 +846,11 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
 
     // History back in, by global id, in O(entries): each entry's owner id becomes its owner's
     // local index (-1: not owned here, which cannot be), through a dense map of the owned ids
-    // over their range (on many ranks a slab's ids are a part of 0..N-1). The map is mapped for
-    // this pass only and given back before the rows below are made: not resident beside them at
-    // the rebuild's peak (docs/performance.md §5). Ball-ball partners are then found through a
-    // per-owner list that each new pair (owner a, partner b) scans.
+    // over their range (on many ranks a slab's ids are a part of 0..N-1). The map (its own
+    // mapping when large: a PodArray) lives for this pass only and is given back before the rows
+    // below are made: not resident beside them at the rebuild's peak (docs/performance.md §5).
+    // Ball-ball partners are then found through a per-owner list that each new pair (owner a,
+    // partner b) scans.
     const std::size_t n_owned = store_.n_owned;
     {
         StoreId id_lo = std::numeric_limits<StoreId>::max(), id_hi = -1;
