@@ -20,6 +20,7 @@
 #include <cmath>
 #include <filesystem>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 using namespace mw;
@@ -301,15 +302,17 @@ TEST_CASE("checkpoints of format versions 1 to 5 still resume, bit for bit", "[c
         H5Gclose(g);
         return rc >= 0;
     };
-    // a dataset of doubles made anew in `file` (the old one of that name deleted)
-    const auto put = [](hid_t file, const char* path, int rank_, const hsize_t* dims,
-                        const std::vector<double>& values, bool replace) {
+    // a dataset of doubles or 64-bit integers made anew in `file` (the old one of that name
+    // deleted)
+    const auto put = []<class T>(hid_t file, const char* path, int rank_, const hsize_t* dims,
+                                 const std::vector<T>& values, bool replace) {
+        static_assert(std::is_same_v<T, double> || std::is_same_v<T, std::int64_t>);
+        const hid_t type = std::is_same_v<T, double> ? H5T_NATIVE_DOUBLE : H5T_NATIVE_INT64;
         int ok = 1;
         if (replace) ok &= H5Ldelete(file, path, H5P_DEFAULT) >= 0;
         const hid_t space = H5Screate_simple(rank_, dims, nullptr);
-        const hid_t d =
-            H5Dcreate2(file, path, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-        ok &= H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) >= 0;
+        const hid_t d = H5Dcreate2(file, path, type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+        ok &= H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) >= 0;
         H5Dclose(d);
         H5Sclose(space);
         return ok;
@@ -329,14 +332,8 @@ TEST_CASE("checkpoints of format versions 1 to 5 still resume, bit for bit", "[c
                 three[3 * k + 1] = two[2 * k + 1];
                 three[3 * k + 2] = k % 2 == 0 ? -1 : std::int64_t{1} << 40;
             }
-            made &= H5Ldelete(file, "/history/ids", H5P_DEFAULT) >= 0;
             const hsize_t dims[2] = {n_rows, 3};
-            const hid_t space = H5Screate_simple(2, dims, nullptr);
-            const hid_t e = H5Dcreate2(file, "/history/ids", H5T_NATIVE_INT64, space, H5P_DEFAULT,
-                                       H5P_DEFAULT, H5P_DEFAULT);
-            made &= H5Dwrite(e, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, three.data()) >= 0;
-            H5Dclose(e);
-            H5Sclose(space);
+            made &= put(file, "/history/ids", 2, dims, three, true);
         }
         made &= set_version(file, 5) ? 1 : 0;
         made &= H5Fclose(file) >= 0;
