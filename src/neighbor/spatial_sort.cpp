@@ -7,7 +7,9 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <numeric>
+#include <span>
 #include <stdexcept>
 #include <tuple>
 #include <type_traits>
@@ -15,14 +17,20 @@
 
 namespace mw::neighbor {
 
-std::vector<std::size_t> spatial_sort(const ParticleStore& s, Real cell_size) {
+namespace {
+
+template <class I>
+void sort_into(const ParticleStore& s, Real cell_size, std::span<I> perm, Scratch& scratch) {
     if (!(cell_size > 0) || !std::isfinite(cell_size))
         throw std::invalid_argument(
             fmt::format("spatial_sort: cell size must be > 0, got {}", cell_size));
     const std::size_t n = s.n_owned;
-    std::vector<std::size_t> perm(n);
-    std::iota(perm.begin(), perm.end(), std::size_t{0});
-    if (n == 0) return perm;
+    if (perm.size() != n)
+        throw std::invalid_argument(
+            fmt::format("spatial_sort: the permutation has room for {} entries, the store owns {}",
+                        perm.size(), n));
+    std::iota(perm.begin(), perm.end(), I{0});
+    if (n == 0) return;
     Real lo[3], hi[3];
     for (int c = 0; c < 3; ++c) lo[c] = hi[c] = s.position[0][c];
     for (std::size_t i = 0; i < n; ++i)
@@ -37,10 +45,17 @@ std::vector<std::size_t> spatial_sort(const ParticleStore& s, Real cell_size) {
     };
     // Sort by the key of each particle (z, y, x cell, then id).
     const auto sort_by = [&](auto key_of) {
-        std::vector<decltype(key_of(std::size_t{0}))> key(n);
+        using K = decltype(key_of(std::size_t{0}));
+        std::vector<K> own;
+        std::span<K> key;
+        if constexpr (std::is_trivially_copyable_v<K>) {
+            key = scratch.take<K>(n);
+        } else {
+            own.resize(n);
+            key = own;
+        }
         for (std::size_t i = 0; i < n; ++i) key[i] = key_of(i);
-        std::sort(perm.begin(), perm.end(),
-                  [&key](std::size_t a, std::size_t b) { return key[a] < key[b]; });
+        std::sort(perm.begin(), perm.end(), [key](I a, I b) { return key[a] < key[b]; });
     };
     // One 64-bit key when the three cells and the id fit in 64 bits (each axis and the id in
     // the bits its largest value needs: a charge of 1e5-1e6 balls needs 30-40): 16 bytes a
@@ -81,24 +96,27 @@ std::vector<std::size_t> spatial_sort(const ParticleStore& s, Real cell_size) {
             return std::tuple{cell(x.z(), 2), cell(x.y(), 1), cell(x.x(), 0), s.id[i]};
         });
     }
-    return perm;
 }
 
-void apply_permutation(ParticleStore& s, const std::vector<std::size_t>& perm) {
+template <class I>
+void permute(ParticleStore& s, std::span<const I> perm, Scratch& scratch, bool skip_forces) {
     const std::size_t n = s.n_owned;
     if (perm.size() != n)
         throw std::invalid_argument(fmt::format(
             "apply_permutation: permutation has {} entries, the store owns {}", perm.size(), n));
-    std::vector<char> seen(n, 0);
-    for (std::size_t k : perm) {
-        if (k >= n || seen[k])
+    const std::span<char> seen = scratch.take<char>(n);
+    std::fill(seen.begin(), seen.end(), 0);
+    for (const I k : perm) {
+        if (static_cast<std::size_t>(k) >= n || seen[static_cast<std::size_t>(k)])
             throw std::invalid_argument("apply_permutation: not a permutation of 0..n_owned-1");
-        seen[k] = 1;
+        seen[static_cast<std::size_t>(k)] = 1;
     }
     // In place, cycle by cycle (new[k] = old[perm[k]]): no copy of a field beside the store
     // (a Field3 is 24 bytes a particle; docs/performance.md §5).
     for_each_field(s, [&](const char*, auto& f, Sync) {
         using F = std::remove_reference_t<decltype(f)>;
+        if constexpr (std::is_same_v<F, Field3>)
+            if (skip_forces && (&f == &s.force || &f == &s.torque)) return;
         std::size_t eb = 0;
         std::byte* data = nullptr;
         if constexpr (std::is_same_v<F, Field3>) {
@@ -116,7 +134,7 @@ void apply_permutation(ParticleStore& s, const std::vector<std::size_t>& perm) {
             std::memcpy(held, data + start * eb, eb);
             for (std::size_t j = start;;) {
                 seen[j] = 1;
-                const std::size_t k = perm[j];
+                const auto k = static_cast<std::size_t>(perm[j]);
                 if (k == start) {
                     std::memcpy(data + j * eb, held, eb);
                     break;
@@ -126,6 +144,32 @@ void apply_permutation(ParticleStore& s, const std::vector<std::size_t>& perm) {
             }
         }
     });
+}
+
+} // namespace
+
+std::vector<std::size_t> spatial_sort(const ParticleStore& s, Real cell_size) {
+    std::vector<std::size_t> perm(s.n_owned);
+    Scratch none;
+    sort_into(s, cell_size, std::span<std::size_t>(perm), none);
+    return perm;
+}
+
+void spatial_sort(const ParticleStore& s, Real cell_size, std::span<std::uint32_t> perm,
+                  Scratch& scratch) {
+    if (s.n_owned > std::numeric_limits<std::uint32_t>::max())
+        throw std::invalid_argument("spatial_sort: more than 2^32 - 1 particles for 32 bits");
+    sort_into(s, cell_size, perm, scratch);
+}
+
+void apply_permutation(ParticleStore& s, const std::vector<std::size_t>& perm) {
+    Scratch none;
+    permute(s, std::span<const std::size_t>(perm), none, false);
+}
+
+void apply_permutation(ParticleStore& s, std::span<const std::uint32_t> perm, Scratch& scratch,
+                       bool skip_forces) {
+    permute(s, perm, scratch, skip_forces);
 }
 
 } // namespace mw::neighbor

@@ -127,8 +127,8 @@ MigrationStats SlabDecomposition::migrate(ParticleStore& s, HistoryList& history
     const int me = rank();
     const auto p = static_cast<std::size_t>(size());
 
-    // Destination of every owned particle.
-    std::vector<int> dest(n);
+    // Whether each owned particle stays (1 B a ball, the leaving ones listed by destination).
+    std::vector<std::uint8_t> stays(n);
     std::vector<std::vector<std::size_t>> leaving(p);
     std::vector<std::pair<GlobalId, int>> leaving_ids; // (id, dest), sorted by id below
     // A lost ball fails the run on every rank together (no rank left waiting in a collective).
@@ -145,10 +145,11 @@ MigrationStats SlabDecomposition::migrate(ParticleStore& s, HistoryList& history
                      : std::string("particles with a non-finite position on another rank"));
     for (std::size_t i = 0; i < n; ++i) {
         const Vec3 x = s.position[i];
-        dest[i] = owner_of(x.z());
-        if (dest[i] != me) {
-            leaving[static_cast<std::size_t>(dest[i])].push_back(i);
-            leaving_ids.emplace_back(s.id[i], dest[i]);
+        const int dest = owner_of(x.z());
+        stays[i] = dest == me ? 1 : 0;
+        if (dest != me) {
+            leaving[static_cast<std::size_t>(dest)].push_back(i);
+            leaving_ids.emplace_back(s.id[i], dest);
         }
     }
     std::sort(leaving_ids.begin(), leaving_ids.end());
@@ -198,7 +199,7 @@ MigrationStats SlabDecomposition::migrate(ParticleStore& s, HistoryList& history
         const detail::FieldBytes b = detail::field_bytes(f);
         std::size_t w = 0;
         for (std::size_t i = 0; i < n; ++i) {
-            if (dest[i] != me) continue;
+            if (stays[i] == 0) continue;
             if (w != i)
                 std::memmove(b.data + w * b.elem_bytes, b.data + i * b.elem_bytes, b.elem_bytes);
             ++w;

@@ -2,6 +2,7 @@
 
 #include "millwear/core/error.hpp"
 #include "millwear/core/free_heap.hpp"
+#include "millwear/core/scratch.hpp"
 #include "millwear/integrate/verlet.hpp"
 #include "millwear/neighbor/spatial_sort.hpp"
 
@@ -804,10 +805,10 @@ void Engine::rebuild() {
     const std::size_t need = hist.size() + wall_prev_.size();
     if (need > hist.capacity()) hist.reserve(need + need / 8);
     for (const auto& w : wall_prev_) hist.push_back(wall_entry(w));
-    rebuild_with(std::move(hist));
+    rebuild_with(std::move(hist), true, true, /*forces_dead=*/true);
 }
 
-void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference) {
+void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference, bool forces_dead) {
     resize(store_, store_.n_owned); // drop ghosts
     wall_prev_.clear();
     contacts_.clear();
@@ -832,8 +833,14 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
     }
     decomp_.migrate(store_, hist, /*sort_history=*/false); // entries are looked up by id below
     if (reorganise && cfg_.sort_every > 0 && rebuilds_ % cfg_.sort_every == 0) {
-        neighbor::apply_permutation(store_, neighbor::spatial_sort(store_, cutoff_));
-        release_rebuild_temporaries(); // the sort's keys (17 B a ball), before the lookup
+        // the permutation and its check's marks in the torque array, the keys in the force
+        // array, when those are dead (then the permutation leaves them as they are)
+        Scratch in_torque = forces_dead ? Scratch(scratch_bytes(store_.torque.raw())) : Scratch();
+        Scratch in_force = forces_dead ? Scratch(scratch_bytes(store_.force.raw())) : Scratch();
+        const std::span<std::uint32_t> perm = in_torque.take<std::uint32_t>(store_.n_owned);
+        neighbor::spatial_sort(store_, cutoff_, perm, in_force);
+        neighbor::apply_permutation(store_, perm, in_torque, /*skip_forces=*/forces_dead);
+        release_rebuild_temporaries(); // the sort's keys when they had their own storage
     }
 
     // The ghosts are appended to the store by build_halo(), which grows it only when short, and
@@ -844,13 +851,18 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
     ++rebuilds_;
     classify();
 
+    // The lookup's temporaries below (the id map, the rows, the entries' places: about 2 MB on a
+    // rank of a landing Lethabo charge) go into the force and torque arrays when those are dead
+    // (a rebuild in a step: compute_forces() zeroes them next), one scratch each; else, and
+    // when they do not fit, into storage of their own. On the heap they left free blocks that
+    // stayed resident under the next rebuild's peak (docs/performance.md §5).
+    Scratch in_torque = forces_dead ? Scratch(scratch_bytes(store_.torque.raw())) : Scratch();
+    Scratch in_force = forces_dead ? Scratch(scratch_bytes(store_.force.raw())) : Scratch();
+
     // History back in, by global id, in O(entries): each entry's owner id becomes its owner's
     // local index (-1: not owned here, which cannot be), through a dense map of the owned ids
-    // over their range (on many ranks a slab's ids are a part of 0..N-1). The map (its own
-    // mapping when large: a PodArray) lives for this pass only and is given back before the rows
-    // below are made: not resident beside them at the rebuild's peak (docs/performance.md §5).
-    // Ball-ball partners are then found through a per-owner list that each new pair (owner a,
-    // partner b) scans.
+    // over their range (on many ranks a slab's ids are a part of 0..N-1). Ball-ball partners
+    // are then found through a per-owner list that each new pair (owner a, partner b) scans.
     const std::size_t n_owned = store_.n_owned;
     {
         StoreId id_lo = std::numeric_limits<StoreId>::max(), id_hi = -1;
@@ -858,8 +870,9 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
             id_lo = std::min(id_lo, store_.id[i]);
             id_hi = std::max(id_hi, store_.id[i]);
         }
-        PodArray<std::int32_t> local_of_id;
-        if (n_owned > 0) local_of_id.resize(static_cast<std::size_t>(id_hi - id_lo) + 1, -1);
+        const std::span<std::int32_t> local_of_id = in_torque.take<std::int32_t>(
+            n_owned > 0 ? static_cast<std::size_t>(id_hi - id_lo) + 1 : 0);
+        std::fill(local_of_id.begin(), local_of_id.end(), -1);
         for (std::size_t i = 0; i < n_owned; ++i)
             local_of_id[static_cast<std::size_t>(store_.id[i] - id_lo)] =
                 static_cast<std::int32_t>(i);
@@ -885,7 +898,9 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
     // advances it to o's end: row[o] is then o's start (no cursor or owner array beside it; the
     // peak of a restore, docs/performance.md §5).
     const std::size_t n_hist = hist.size();
-    std::vector<std::int32_t> row(n_owned + 2, 0), entry(n_hist);
+    const std::span<std::int32_t> row = in_force.take<std::int32_t>(n_owned + 2);
+    const std::span<std::int32_t> entry = in_force.take<std::int32_t>(n_hist);
+    std::fill(row.begin(), row.end(), 0);
     for (std::size_t e = 0; e < n_hist; ++e)
         if (const std::int32_t o = hist[e].owner; o >= 0) ++row[static_cast<std::size_t>(o) + 2];
     for (std::size_t i = 0; i + 1 < row.size(); ++i) row[i + 1] += row[i];
@@ -920,7 +935,7 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference)
     // The rows have done their work: `entry` now holds each entry's place, a compact array, so
     // that each step of a cycle knows the next before the entry it moves arrives (read from the
     // entries, the steps wait on each other: rebuild_with took 1.7 times as long).
-    std::vector<std::int32_t>& target = entry;
+    const std::span<std::int32_t> target = entry;
     for (std::size_t e = 0; e < n_hist; ++e) target[e] = -2 - hist[e].owner;
     for (std::size_t e = 0; e < n_hist; ++e) // apply the permutation in place, cycle by cycle
         while (target[e] != static_cast<std::int32_t>(e)) {

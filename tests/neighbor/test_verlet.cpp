@@ -277,6 +277,55 @@ TEST_CASE("spatial sort is a permutation that keeps all fields together", "[neig
     CHECK_THROWS_AS(neighbor::spatial_sort(s, 0.0), std::invalid_argument);
 }
 
+TEST_CASE("the 32-bit sort in lent storage is the same permutation; forces may be skipped",
+          "[neighbor][sort]") {
+    ParticleStore s = random_store(3000, 200, 0.3, 0.005, 0.01, 10);
+    const Real h = 0.025;
+    const auto ref = neighbor::spatial_sort(s, h);
+    // a rebuild lends its force and torque arrays: keys in one, permutation and marks in the other
+    std::vector<Real> lend_keys(3 * s.n_owned), lend_perm(3 * s.n_owned);
+    Scratch keys(scratch_bytes(std::span<Real>(lend_keys)));
+    Scratch marks(scratch_bytes(std::span<Real>(lend_perm)));
+    const auto perm = marks.take<std::uint32_t>(s.n_owned);
+    neighbor::spatial_sort(s, h, perm, keys);
+    CHECK(keys.placed() == 1);
+    CHECK(std::equal(perm.begin(), perm.end(), ref.begin(), ref.end()));
+
+    const ParticleStore before = s;
+    neighbor::apply_permutation(s, std::span<const std::uint32_t>(perm), marks, true);
+    CHECK(marks.placed() == 2);
+    std::size_t bad = 0, forces_moved = 0;
+    for (std::size_t k = 0; k < s.n_owned; ++k) {
+        const std::size_t o = ref[k];
+        if (s.id[k] != before.id[o] || s.radius[k] != before.radius[o] ||
+            s.position[k] != before.position[o] || s.velocity[k] != before.velocity[o] ||
+            s.omega[k] != before.omega[o] || s.e_impact[k] != before.e_impact[o])
+            ++bad;
+        if (s.force[k] != before.force[k] || s.torque[k] != before.torque[k]) ++forces_moved;
+    }
+    CHECK(bad == 0);
+    CHECK(forces_moved == 0); // skipped: left as they were
+    // without the skip they move with the rest, as the 64-bit overload moves them
+    ParticleStore all = before, all64 = before;
+    Scratch none;
+    neighbor::apply_permutation(all, std::span<const std::uint32_t>(perm), none, false);
+    neighbor::apply_permutation(all64, ref);
+    for (std::size_t k = 0; k < all.n_owned; ++k)
+        if (all.force[k] != all64.force[k] || all.torque[k] != all64.torque[k] ||
+            all.id[k] != all64.id[k])
+            ++bad;
+    CHECK(bad == 0);
+
+    std::vector<std::uint32_t> short_perm(s.n_owned - 1);
+    CHECK_THROWS_AS(neighbor::spatial_sort(s, h, std::span<std::uint32_t>(short_perm), none),
+                    std::invalid_argument);
+    std::vector<std::uint32_t> not_perm(perm.begin(), perm.end());
+    not_perm[0] = not_perm[1];
+    CHECK_THROWS_AS(
+        neighbor::apply_permutation(s, std::span<const std::uint32_t>(not_perm), none, true),
+        std::invalid_argument);
+}
+
 TEST_CASE("Verlet build of 20,000 balls is O(N) and fast", "[neighbor][speed]") {
     // A settled-charge density: 20,000 balls of 10-20 mm radius at ~55 % solids.
     const std::size_t n = 20000;

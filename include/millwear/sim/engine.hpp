@@ -176,8 +176,12 @@ private:
     void rebuild();
     /// `reorganise`: rebalance and spatially sort when due (off when restoring a checkpoint).
     /// `own_reference`: the Verlet list copies its reference positions (false: restore() hands
-    /// them over afterwards, and finds the wall candidates then).
-    void rebuild_with(HistoryList hist, bool reorganise = true, bool own_reference = true);
+    /// them over afterwards, and finds the wall candidates then). `forces_dead`: the force and
+    /// torque arrays hold nothing the caller reads before compute_forces() zeroes them (a
+    /// rebuild in a step: not a restore, whose forces are the checkpoint's), so the lookup's
+    /// temporaries are placed in them (Scratch) instead of the heap.
+    void rebuild_with(HistoryList hist, bool reorganise = true, bool own_reference = true,
+                      bool forces_dead = false);
     /// Zeroes force and torque of the local particles [zero_from, size) (those below must be 0
     /// already: step() zeroes the owned ones as it reads them), then computes them.
     void compute_forces(std::size_t zero_from = 0);
