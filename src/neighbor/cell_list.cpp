@@ -11,7 +11,7 @@
 
 namespace mw::neighbor {
 
-void CellList::build(const Field3& position, std::size_t n, Real cell_size) {
+void CellList::build(const Field3& position, std::size_t n, Real cell_size, Scratch* scratch) {
     if (!(cell_size > 0) || !std::isfinite(cell_size))
         throw std::invalid_argument(
             fmt::format("CellList: cell size must be > 0, got {}", cell_size));
@@ -47,12 +47,21 @@ void CellList::build(const Field3& position, std::size_t n, Real cell_size) {
     // growing by a layer as the charge moves does not reallocate them at every rebuild (each
     // reallocation left a hole in the heap), and a particle's cell is computed again in the
     // fill pass instead of being kept in an array of n cells (the same cells: same arithmetic).
-    if (start_.capacity() < nc + 1) {
-        std::vector<std::uint32_t>().swap(start_);
-        start_.reserve(nc + 1 + (nc + 1) / 8);
+    if (scratch != nullptr) {
+        release();
+        start_ = scratch->take<std::uint32_t>(nc + 1);
+        entries_ = scratch->take<LocalIndex>(n);
+    } else {
+        if (start_own_.capacity() < nc + 1) {
+            std::vector<std::uint32_t>().swap(start_own_);
+            start_own_.reserve(nc + 1 + (nc + 1) / 8);
+        }
+        start_own_.resize(nc + 1);
+        entries_own_.resize(n);
+        start_ = start_own_;
+        entries_ = entries_own_;
     }
-    start_.assign(nc + 1, 0);
-    entries_.resize(n);
+    std::fill(start_.begin(), start_.end(), 0);
     const auto cell_index = [&](std::size_t i) {
         const auto c = cell_of(x + 3 * i);
         return static_cast<std::size_t>(linear(c[0], c[1], c[2]));

@@ -10,7 +10,8 @@
 
 namespace mw::neighbor {
 
-void VerletList::build(const ParticleStore& s, Real skin, PairList& out, bool record_reference) {
+void VerletList::build(const ParticleStore& s, Real skin, PairList& out, bool record_reference,
+                       Scratch* scratch) {
     if (!(skin >= 0) || !std::isfinite(skin))
         throw std::invalid_argument(fmt::format("VerletList: skin must be >= 0, got {}", skin));
     out.clear();
@@ -19,11 +20,11 @@ void VerletList::build(const ParticleStore& s, Real skin, PairList& out, bool re
     Real r_max = 0;
     for (std::size_t i = 0; i < n; ++i) r_max = std::max(r_max, s.radius[i]);
     const Real h = 2 * r_max + skin;
-    cells_.build(s.position, n, h > 0 ? h : Real(1));
+    cells_.build(s.position, n, h > 0 ? h : Real(1), scratch);
 
     // Copies in cell order, so the inner loop reads contiguous memory. The half stencil of a
     // cell reaches its own z layer and the next one only, so the copy holds two layers of cells
-    // at a time (entries [base, base + packed_.size()) in cell order), refilled per layer: a
+    // at a time (entries [base, base + window) in cell order), refilled per layer: a
     // few layers' particles instead of all n (7.3 MB for the 183,684 balls of the full Lethabo
     // mill, the largest temporary of a rebuild; the pairs and their order are the same).
     const Real* x = s.position.raw().data();
@@ -35,15 +36,21 @@ void VerletList::build(const ParticleStore& s, Real skin, PairList& out, bool re
     std::size_t window = 0;
     for (std::int64_t cz = 0; cz < dims[2]; ++cz)
         window = std::max(window, layer_begin(cz + 2) - layer_begin(cz));
-    packed_.resize(window);
+    std::span<Packed> packed_span;
+    if (scratch != nullptr) {
+        packed_span = scratch->take<Packed>(window);
+    } else {
+        packed_.resize(window);
+        packed_span = packed_;
+    }
     std::size_t base = 0; // cell-order index of packed_[0]
     const auto pack_layers = [&](std::int64_t cz) {
         base = layer_begin(cz);
         const std::size_t end = layer_begin(cz + 2);
         for (std::size_t e = base; e < end; ++e) {
             const auto i = static_cast<std::size_t>(entries[e]);
-            packed_[e - base] = {x[3 * i], x[3 * i + 1], x[3 * i + 2], s.radius[i],
-                                 static_cast<LocalIndex>(i)};
+            packed_span[e - base] = {x[3 * i], x[3 * i + 1], x[3 * i + 2], s.radius[i],
+                                     static_cast<LocalIndex>(i)};
         }
     };
     // Half stencil: every unordered pair is tested once, from the cell that comes first in
@@ -58,7 +65,7 @@ void VerletList::build(const ParticleStore& s, Real skin, PairList& out, bool re
         // mispredict), then the hits go through the pair rule in the same order.
         constexpr std::size_t chunk = 64;
         std::array<std::uint32_t, chunk> near;
-        const Packed* const packed = packed_.data();
+        const Packed* const packed = packed_span.data();
         const auto test_range = [&](const Packed& pi, std::size_t f0, std::size_t f1) {
             for (std::size_t c0 = f0; c0 < f1; c0 += chunk) {
                 const std::size_t c1 = std::min(f1, c0 + chunk);
@@ -121,7 +128,8 @@ void VerletList::build(const ParticleStore& s, Real skin, PairList& out, bool re
     });
     out.a.release_tail();
     out.b.release_tail();
-    std::vector<Packed>().swap(packed_); // not needed between builds
+    std::vector<Packed>().swap(packed_);      // not needed between builds
+    if (scratch != nullptr) cells_.release(); // the bins lie in the caller's scratch
     if (!record_reference) {
         n_ref_ = 0;
         std::vector<Real>().swap(ref_);

@@ -325,7 +325,7 @@ std::vector<Real> SlabDecomposition::cost_per_slab(std::span<const Real> z,
 }
 
 bool SlabDecomposition::rebalance(std::span<const Real> z, std::span<const Real> cost,
-                                  Real min_thickness, Real tolerance) {
+                                  Real min_thickness, Real tolerance, Scratch* scratch) {
     const int p = size();
     const Real z_min = bounds_.front(), z_max = bounds_.back();
     if (z.size() != cost.size())
@@ -362,11 +362,15 @@ bool SlabDecomposition::rebalance(std::span<const Real> z, std::span<const Real>
     if (worst <= tolerance) return false;
 
     // Local particles sorted by z with prefix sums of cost: cost below c is one binary search.
-    std::vector<std::size_t> order(z.size());
-    std::iota(order.begin(), order.end(), std::size_t{0});
+    // (32-bit order: a rank holds fewer than 2^31 particles, the engine checks it)
+    Scratch own;
+    Scratch& sc = scratch != nullptr ? *scratch : own;
+    const std::span<std::uint32_t> order = sc.take<std::uint32_t>(z.size());
+    std::iota(order.begin(), order.end(), std::uint32_t{0});
     std::sort(order.begin(), order.end(),
-              [&](std::size_t a, std::size_t b) { return z[a] < z[b]; });
-    std::vector<Real> zs(z.size()), prefix(z.size() + 1, 0.0);
+              [&](std::uint32_t a, std::uint32_t b) { return z[a] < z[b]; });
+    const std::span<Real> zs = sc.take<Real>(z.size()), prefix = sc.take<Real>(z.size() + 1);
+    prefix[0] = 0;
     for (std::size_t k = 0; k < order.size(); ++k) {
         zs[k] = z[order[k]];
         prefix[k + 1] = prefix[k] + cost[order[k]];

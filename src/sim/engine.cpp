@@ -773,11 +773,13 @@ void Engine::check_health() {
 }
 
 void Engine::release_rebuild_temporaries() const {
-    // A rebuild's freed temporaries (the spatial sort's keys, the lookup's rows) stay resident
-    // as free heap otherwise, and the next peak (the widened contacts) stacks on them; given
-    // back, they are faulted in again only when needed. On one rank only: on two, the same
-    // trims made the resumed Lethabo run 2-6 % slower (docs/performance.md §5, "Ninth session").
-    if (decomp_.size() == 1) release_free_heap();
+    // Free heap stays resident otherwise, and the next peak (the widened contacts) stacks on
+    // it; given back, it is faulted in again only when needed. On any number of ranks: the
+    // rebuild's large temporaries lie in the dead force and torque arrays (Scratch) and the halo
+    // plan's buffers take the blocks of the last plan's, so little is faulted in again. (While
+    // they came from the heap, these trims made the step of a 2-rank run 2.5 % slower, and
+    // were made on 1 rank only: docs/performance.md §5, "Ninth" and "Fifteenth session".)
+    release_free_heap();
 }
 
 void Engine::rebuild() {
@@ -824,12 +826,19 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference,
                                   ? work_seconds_ / static_cast<Real>(store_.n_owned)
                                   : Real(1);
         work_seconds_ = 0;
-        std::vector<Real> z(store_.n_owned), cost(store_.n_owned, per_ball);
+        // positions and costs in the force array, the rebalance's own in the torque's, when
+        // those are dead (5 arrays of 8 B a ball on the heap: 3.7 MB on a rank of Lethabo)
+        Scratch in_force = forces_dead ? Scratch(scratch_bytes(store_.force.raw())) : Scratch();
+        Scratch in_torque = forces_dead ? Scratch(scratch_bytes(store_.torque.raw())) : Scratch();
+        const std::span<Real> z = in_force.take<Real>(store_.n_owned);
+        const std::span<Real> cost = in_force.take<Real>(store_.n_owned);
+        std::fill(cost.begin(), cost.end(), per_ball);
         for (std::size_t i = 0; i < store_.n_owned; ++i) z[i] = store_.position[i].z();
         // Slabs thinner than the cutoff still work (ghosts then come from two slabs away), so
         // the floor only stops a slab from vanishing when the charge is short.
         const Real floor = std::min(cutoff_, 0.5 * (cfg_.z_max - cfg_.z_min) / decomp_.size());
-        decomp_.rebalance(z, cost, floor);
+        decomp_.rebalance(z, cost, floor, parallel::SlabDecomposition::rebalance_tolerance,
+                          &in_torque);
     }
     decomp_.migrate(store_, hist, /*sort_history=*/false); // entries are looked up by id below
     if (reorganise && cfg_.sort_every > 0 && rebuilds_ % cfg_.sort_every == 0) {
@@ -844,9 +853,17 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference,
     }
 
     // The ghosts are appended to the store by build_halo(), which grows it only when short, and
-    // then by 1/16 more than it needs (resize_with_room).
+    // then by 1/16 more than it needs (resize_with_room). The old plan goes first: its message
+    // buffers (about 190 KB each on a rank of Lethabo) are freed before the new plan's are made,
+    // which then take the same blocks (made beside them, they left two holes at each rebuild).
+    halo_.reset();
     halo_.emplace(decomp_.build_halo(store_, cutoff_));
-    verlet_.build(store_, cfg_.skin, pairs_, own_reference);
+    if (forces_dead) { // the cell list's bins and the packed copy in the force array
+        Scratch in_force(scratch_bytes(store_.force.raw()));
+        verlet_.build(store_, cfg_.skin, pairs_, own_reference, &in_force);
+    } else {
+        verlet_.build(store_, cfg_.skin, pairs_, own_reference);
+    }
     verlet_.release_cells(); // not resident under the lookup below, nor until the next build
     ++rebuilds_;
     classify();

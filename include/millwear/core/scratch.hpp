@@ -34,7 +34,6 @@ public:
         static_assert(std::is_trivially_copyable_v<T> && std::is_trivially_destructible_v<T> &&
                           alignof(T) <= __STDCPP_DEFAULT_NEW_ALIGNMENT__,
                       "scratch arrays hold plain values");
-        if (n == 0) return {};
         void* p = rest_.data();
         std::size_t space = rest_.size();
         if (n <= space / sizeof(T) && std::align(alignof(T), n * sizeof(T), p, space) != nullptr) {

@@ -32,7 +32,10 @@ public:
     /// (half stencil: each pair's distance is computed once) and records the reference positions of
     /// the owned particles (unless `record_reference` is false: the caller then hands them over
     /// with set_reference()). skin >= 0 [m], else std::invalid_argument.
-    void build(const ParticleStore& s, Real skin, PairList& out, bool record_reference = true);
+    /// With a `scratch`, the build's temporaries (the cell list's bins and the packed copy) are
+    /// placed in it and the bins are released at the end (cells() then has none).
+    void build(const ParticleStore& s, Real skin, PairList& out, bool record_reference = true,
+               Scratch* scratch = nullptr);
     /// Takes `ref` (interleaved positions of the owned particles, 3 per particle) as the
     /// reference positions of the list last built: a restore that built the list from saved
     /// positions passes them in without a copy.
@@ -72,7 +75,7 @@ private:
         Real x, y, z, r;
         LocalIndex index;
     };
-    std::vector<Packed> packed_; ///< during a build only: two z layers of cells at a time
+    std::vector<Packed> packed_; ///< during a build only (no scratch): two z layers of cells
 };
 
 } // namespace mw::neighbor

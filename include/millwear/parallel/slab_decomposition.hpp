@@ -3,6 +3,7 @@
 /// Slab decomposition of the mill along its axis z: rank r owns the particles with
 /// bounds()[r] <= z < bounds()[r+1]; particles below z_min belong to rank 0, those at or above
 /// z_max to the last rank (a mill has end walls, nothing is periodic). See docs/parallel.md.
+#include "millwear/core/scratch.hpp"
 #include "millwear/core/types.hpp"
 #include "millwear/parallel/comm.hpp"
 #include "millwear/parallel/halo_plan.hpp"
@@ -71,9 +72,13 @@ public:
     /// Does nothing (returns false) when the current max |cost_r / mean - 1| <= tolerance.
     /// Returns true if the bounds changed. Collective; the caller migrates afterwards.
     /// Throws InputError unless 0 < min_thickness <= (z_max - z_min) / size(), 0 <= tolerance < 1,
-    /// costs are finite and >= 0, and the spans have equal length.
+    /// costs are finite and >= 0, and the spans have equal length. Its temporaries (20 B an
+    /// owned particle) are placed in `scratch` when one is given.
     bool rebalance(std::span<const Real> z_of_owned, std::span<const Real> cost_of_owned,
-                   Real min_thickness, Real tolerance = 0.05);
+                   Real min_thickness, Real tolerance = rebalance_tolerance,
+                   Scratch* scratch = nullptr);
+    /// The default tolerance of rebalance().
+    static constexpr Real rebalance_tolerance = 0.05;
 
     /// Restores bounds saved with bounds() (checkpoint restart with the same rank count, so that a
     /// resumed run decomposes exactly as the uninterrupted one). Collective: every rank must pass

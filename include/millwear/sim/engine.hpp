@@ -284,7 +284,7 @@ private:
     std::uint64_t wall_cand_revision_ = 0;               ///< the liner's, when wall_cand_ was made
     Real wall_cand_rotation_ = 0, wall_cand_window_ = 0; ///< [rad]
     void find_wall_candidates();
-    /// release_free_heap() on one rank (a rebuild's freed temporaries; see engine.cpp).
+    /// release_free_heap() at a rebuild (the free heap under its peak; see engine.cpp).
     void release_rebuild_temporaries() const;
 
     /// balance_by_time: compute seconds of this rank since the last rebalance, counted between
