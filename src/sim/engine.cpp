@@ -772,6 +772,14 @@ void Engine::check_health() {
                                      escaped_, step_, time_));
 }
 
+namespace {
+/// A scratch in field f's storage when its values are dead (Engine::rebuild_with's
+/// `forces_dead`), else one whose arrays have storage of their own.
+Scratch scratch_in(Field3& f, bool dead) {
+    return dead ? Scratch(scratch_bytes(f.raw())) : Scratch();
+}
+} // namespace
+
 void Engine::release_rebuild_temporaries() const {
     // Free heap stays resident otherwise, and the next peak (the widened contacts) stacks on
     // it; given back, it is faulted in again only when needed. On any number of ranks: the
@@ -828,8 +836,8 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference,
         work_seconds_ = 0;
         // positions and costs in the force array, the rebalance's own in the torque's, when
         // those are dead (5 arrays of 8 B a ball on the heap: 3.7 MB on a rank of Lethabo)
-        Scratch in_force = forces_dead ? Scratch(scratch_bytes(store_.force.raw())) : Scratch();
-        Scratch in_torque = forces_dead ? Scratch(scratch_bytes(store_.torque.raw())) : Scratch();
+        Scratch in_force = scratch_in(store_.force, forces_dead);
+        Scratch in_torque = scratch_in(store_.torque, forces_dead);
         const std::span<Real> z = in_force.take<Real>(store_.n_owned);
         const std::span<Real> cost = in_force.take<Real>(store_.n_owned);
         std::fill(cost.begin(), cost.end(), per_ball);
@@ -844,8 +852,8 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference,
     if (reorganise && cfg_.sort_every > 0 && rebuilds_ % cfg_.sort_every == 0) {
         // the permutation and its check's marks in the torque array, the keys in the force
         // array, when those are dead (then the permutation leaves them as they are)
-        Scratch in_torque = forces_dead ? Scratch(scratch_bytes(store_.torque.raw())) : Scratch();
-        Scratch in_force = forces_dead ? Scratch(scratch_bytes(store_.force.raw())) : Scratch();
+        Scratch in_torque = scratch_in(store_.torque, forces_dead);
+        Scratch in_force = scratch_in(store_.force, forces_dead);
         const std::span<std::uint32_t> perm = in_torque.take<std::uint32_t>(store_.n_owned);
         neighbor::spatial_sort(store_, cutoff_, perm, in_force);
         neighbor::apply_permutation(store_, perm, in_torque, /*skip_forces=*/forces_dead);
@@ -858,13 +866,11 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference,
     // which then take the same blocks (made beside them, they left two holes at each rebuild).
     halo_.reset();
     halo_.emplace(decomp_.build_halo(store_, cutoff_));
-    if (forces_dead) { // the cell list's bins and the packed copy in the force array
-        Scratch in_force(scratch_bytes(store_.force.raw()));
+    { // the cell list's bins and the packed copy (in the force array when it is dead), given
+      // back at the build's end: not resident under the lookup below, nor until the next build
+        Scratch in_force = scratch_in(store_.force, forces_dead);
         verlet_.build(store_, cfg_.skin, pairs_, own_reference, &in_force);
-    } else {
-        verlet_.build(store_, cfg_.skin, pairs_, own_reference);
     }
-    verlet_.release_cells(); // not resident under the lookup below, nor until the next build
     ++rebuilds_;
     classify();
 
@@ -873,8 +879,8 @@ void Engine::rebuild_with(HistoryList hist, bool reorganise, bool own_reference,
     // (a rebuild in a step: compute_forces() zeroes them next), one scratch each; else, and
     // when they do not fit, into storage of their own. On the heap they left free blocks that
     // stayed resident under the next rebuild's peak (docs/performance.md §5).
-    Scratch in_torque = forces_dead ? Scratch(scratch_bytes(store_.torque.raw())) : Scratch();
-    Scratch in_force = forces_dead ? Scratch(scratch_bytes(store_.force.raw())) : Scratch();
+    Scratch in_torque = scratch_in(store_.torque, forces_dead);
+    Scratch in_force = scratch_in(store_.force, forces_dead);
 
     // History back in, by global id, in O(entries): each entry's owner id becomes its owner's
     // local index (-1: not owned here, which cannot be), through a dense map of the owned ids

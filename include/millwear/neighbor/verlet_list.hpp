@@ -55,8 +55,8 @@ public:
     /// The cell list of the last build (its bins freed by release_cells()).
     const CellList& cells() const noexcept { return cells_; }
     /// Frees the cell list's bins, which only a build reads: 4 B a particle and 4 B a cell that
-    /// are otherwise resident between rebuilds, under the next rebuild's peak (the engine calls
-    /// it after each build; docs/performance.md §5).
+    /// are otherwise resident between rebuilds, under the next rebuild's peak (a build with a
+    /// scratch, as the engine's, releases them itself; docs/performance.md §5).
     void release_cells() noexcept { cells_.release(); }
     /// Heap bytes of the reference positions, the packed copy and the cell list (capacities).
     std::size_t memory_bytes() const noexcept {
