@@ -15,6 +15,14 @@ namespace mw::neighbor {
 
 class CellList {
 public:
+    CellList() = default;
+    // Moved, the bins stay where they are (a vector's move keeps its block); not copyable:
+    // its views of the bins would still see the original's.
+    CellList(CellList&&) noexcept = default;
+    CellList& operator=(CellList&&) noexcept = default;
+    CellList(const CellList&) = delete;
+    CellList& operator=(const CellList&) = delete;
+
     /// Bins particles [0, n) of `position` into cubic cells of edge >= `cell_size` [m]. If the
     /// bounding box would need more than max(8 n, 4096) cells (e.g. one ball far away), the edge
     /// grows until it does not. Throws RunFailure for a non-finite position, std::invalid_argument
