@@ -36,13 +36,9 @@ void VerletList::build(const ParticleStore& s, Real skin, PairList& out, bool re
     std::size_t window = 0;
     for (std::int64_t cz = 0; cz < dims[2]; ++cz)
         window = std::max(window, layer_begin(cz + 2) - layer_begin(cz));
-    std::span<Packed> packed_span;
-    if (scratch != nullptr) {
-        packed_span = scratch->take<Packed>(window);
-    } else {
-        packed_.resize(window);
-        packed_span = packed_;
-    }
+    Scratch own; // the packed copy's storage without a caller's scratch: freed at the end
+    const std::span<Packed> packed_span =
+        (scratch != nullptr ? *scratch : own).take<Packed>(window);
     std::size_t base = 0; // cell-order index of packed_[0]
     const auto pack_layers = [&](std::int64_t cz) {
         base = layer_begin(cz);
@@ -128,7 +124,6 @@ void VerletList::build(const ParticleStore& s, Real skin, PairList& out, bool re
     });
     out.a.release_tail();
     out.b.release_tail();
-    std::vector<Packed>().swap(packed_);      // not needed between builds
     if (scratch != nullptr) cells_.release(); // the bins lie in the caller's scratch
     if (!record_reference) {
         n_ref_ = 0;

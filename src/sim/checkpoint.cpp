@@ -116,10 +116,6 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
                       const CheckpointMeta& meta) {
     const MPI_Comm comm = eng.comm();
     const int size = comm_size(comm);
-    // the free heap given back first, or the checkpoint's buffers (and the MPI-IO layer's)
-    // stack on it: 1.6 MB of it at the stop checkpoint of a rank of a 2-rank landing charge
-    // (docs/performance.md §5, "Fifteenth session")
-    release_free_heap();
     auto f = output::H5File::create_atomic(comm, path);
     const ParticleStore& p = eng.particles();
     const std::size_t n = p.n_owned;

@@ -58,10 +58,10 @@ public:
     /// are otherwise resident between rebuilds, under the next rebuild's peak (a build with a
     /// scratch, as the engine's, releases them itself; docs/performance.md §5).
     void release_cells() noexcept { cells_.release(); }
-    /// Heap bytes of the reference positions, the packed copy and the cell list (capacities).
+    /// Heap bytes of the reference positions and the cell list (capacities; the packed copy
+    /// lives during a build only).
     std::size_t memory_bytes() const noexcept {
-        return ref_.capacity() * sizeof(Real) + packed_.capacity() * sizeof(Packed) +
-               cells_.memory_bytes();
+        return ref_.capacity() * sizeof(Real) + cells_.memory_bytes();
     }
 
 private:
@@ -75,7 +75,6 @@ private:
         Real x, y, z, r;
         LocalIndex index;
     };
-    std::vector<Packed> packed_; ///< during a build only (no scratch): two z layers of cells
 };
 
 } // namespace mw::neighbor
