@@ -102,13 +102,13 @@ bool fits_int(std::int64_t v) {
 
 } // namespace
 
-/// Buffers of the row redistribution, kept between calls: a trajectory frame of N rows reuses
-/// them instead of allocating (and page-faulting) ~5 buffers of N rows per frame.
+/// Buffers of the row redistribution: four buffers of a round's rows (the ids and rows sent, and
+/// the ids and rows received, the rows then put in id order where they lie; docs/performance.md
+/// §5, "Sixteenth session"). Trajectory frames keep them from round to round and frame to frame;
+/// a one-off write lets them go at its end.
 struct RowScratch {
-    template <class T> struct Rows { std::vector<T> send, recv, out; };
-    std::vector<int> owner;
+    template <class T> struct Rows { std::vector<T> send, recv; };
     std::vector<GlobalId> send_ids, recv_ids;
-    std::vector<char> seen;
     Rows<double> d;
     Rows<std::int64_t> i;
     template <class T> Rows<T>& rows() {
@@ -121,57 +121,77 @@ struct RowScratch {
 
 namespace {
 
-/// Rows sent to their id-block owners. Returns the rows of this rank's block in id order (a
-/// buffer of `scratch`, valid until the next call) and sets `ok` to whether every id of the block
-/// arrived exactly once (the caller checks it collectively).
+/// Puts the `rows` (ncomp values each) in the order of their `ids` (0..n-1 when they are a
+/// permutation) where they lie, following the permutation's cycles: every swap puts one row in
+/// its place. Returns false (the order then undefined) when an id is out of range or repeated.
 template <class T>
+bool place_in_id_order(std::span<GlobalId> ids, std::span<T> rows, std::size_t nc) {
+    const auto n = static_cast<GlobalId>(ids.size());
+    for (const GlobalId k : ids)
+        if (k < 0 || k >= n) return false;
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+        while (ids[i] != static_cast<GlobalId>(i)) {
+            const auto k = static_cast<std::size_t>(ids[i]);
+            if (ids[k] == ids[i]) return false; // its place is taken by the same id
+            std::swap_ranges(rows.begin() + static_cast<std::ptrdiff_t>(i * nc),
+                             rows.begin() + static_cast<std::ptrdiff_t>((i + 1) * nc),
+                             rows.begin() + static_cast<std::ptrdiff_t>(k * nc));
+            std::swap(ids[i], ids[k]);
+        }
+    }
+    return true;
+}
+
+/// The rows whose ids lie in the round [g0, g0 + len) sent to the owners of their id blocks
+/// (id_block(len, size, .) of the round), converted to T on the way. Returns this rank's block
+/// of the round in id order (a buffer of `scratch`, valid until the next call) and sets `ok` to
+/// whether every id of the block arrived exactly once (the caller checks it collectively).
+/// Packs straight from the caller's rows: no copy of the round's rows before the send.
+template <class T, class S>
 const std::vector<T>& redistribute(MPI_Comm comm, int size, int rank, IdView ids,
-                                   std::span<const T> rows, int ncomp, std::int64_t n_total,
-                                   RowScratch& scratch, bool& ok) {
+                                   std::span<const S> rows, int ncomp, std::int64_t g0,
+                                   std::int64_t len, RowScratch& scratch, bool& ok) {
     const std::size_t nc = static_cast<std::size_t>(ncomp);
     auto& buf = scratch.rows<T>();
-    if (size == 1) { // one rank: each row straight to its place (no send and receive copies)
-        const auto len = static_cast<std::size_t>(n_total);
-        buf.out.resize(len * nc);
-        scratch.seen.assign(len, 0);
-        ok = ids.size() == len;
-        for (std::size_t i = 0; i < ids.size() && ok; ++i) {
-            const std::int64_t k = ids[i];
-            if (k < 0 || k >= n_total || scratch.seen[static_cast<std::size_t>(k)]) {
-                ok = false;
-                break;
-            }
-            scratch.seen[static_cast<std::size_t>(k)] = 1;
-            std::copy_n(rows.begin() + static_cast<std::ptrdiff_t>(i * nc), nc,
-                        buf.out.begin() +
-                            static_cast<std::ptrdiff_t>(static_cast<std::size_t>(k) * nc));
-        }
-        return buf.out;
+    const auto in_round = [&](std::size_t i) { return ids[i] >= g0 && ids[i] < g0 + len; };
+    // pack row i at place p of ids `to_ids` and rows `to_rows`
+    const auto pack = [&](std::size_t i, std::size_t p, std::vector<GlobalId>& to_ids,
+                          std::vector<T>& to_rows) {
+        to_ids[p] = ids[i] - g0;
+        for (std::size_t q = 0; q < nc; ++q) to_rows[p * nc + q] = static_cast<T>(rows[i * nc + q]);
+    };
+    if (size == 1) { // one rank: packed straight into the received rows
+        std::size_t n = 0;
+        for (std::size_t i = 0; i < ids.size(); ++i) n += in_round(i) ? 1 : 0;
+        scratch.recv_ids.resize(n);
+        buf.recv.resize(n * nc);
+        std::size_t p = 0;
+        for (std::size_t i = 0; i < ids.size(); ++i)
+            if (in_round(i)) pack(i, p++, scratch.recv_ids, buf.recv);
+        ok = static_cast<std::int64_t>(n) == len &&
+             place_in_id_order<T>(scratch.recv_ids, buf.recv, nc);
+        return buf.recv;
     }
     std::vector<int> send_n(static_cast<std::size_t>(size), 0);
-    std::vector<int>& owner = scratch.owner;
-    owner.resize(ids.size());
-    for (std::size_t i = 0; i < ids.size(); ++i) {
-        owner[i] = id_owner(ids[i], n_total, size);
-        ++send_n[static_cast<std::size_t>(owner[i])];
-    }
+    for (std::size_t i = 0; i < ids.size(); ++i)
+        if (in_round(i)) ++send_n[static_cast<std::size_t>(id_owner(ids[i] - g0, len, size))];
     std::vector<int> recv_n(static_cast<std::size_t>(size), 0);
     MPI_Alltoall(send_n.data(), 1, MPI_INT, recv_n.data(), 1, MPI_INT, comm);
     std::vector<int> send_off(static_cast<std::size_t>(size), 0);
     std::vector<int> recv_off(static_cast<std::size_t>(size), 0);
     std::exclusive_scan(send_n.begin(), send_n.end(), send_off.begin(), 0);
     std::exclusive_scan(recv_n.begin(), recv_n.end(), recv_off.begin(), 0);
+    const std::int64_t n_send = std::accumulate(send_n.begin(), send_n.end(), std::int64_t{0});
     const std::int64_t n_recv = std::accumulate(recv_n.begin(), recv_n.end(), std::int64_t{0});
 
-    scratch.send_ids.resize(ids.size());
-    buf.send.resize(ids.size() * nc);
+    scratch.send_ids.resize(static_cast<std::size_t>(n_send));
+    buf.send.resize(static_cast<std::size_t>(n_send) * nc);
     {
         std::vector<int> pos = send_off;
         for (std::size_t i = 0; i < ids.size(); ++i) {
-            const auto p = static_cast<std::size_t>(pos[static_cast<std::size_t>(owner[i])]++);
-            scratch.send_ids[p] = ids[i];
-            std::copy_n(rows.begin() + static_cast<std::ptrdiff_t>(i * nc), nc,
-                        buf.send.begin() + static_cast<std::ptrdiff_t>(p * nc));
+            if (!in_round(i)) continue;
+            const auto o = static_cast<std::size_t>(id_owner(ids[i] - g0, len, size));
+            pack(i, static_cast<std::size_t>(pos[o]++), scratch.send_ids, buf.send);
         }
     }
     scratch.recv_ids.resize(static_cast<std::size_t>(n_recv));
@@ -184,24 +204,16 @@ const std::vector<T>& redistribute(MPI_Comm comm, int size, int rank, IdView ids
     MPI_Alltoallv(buf.send.data(), send_nc.data(), send_offc.data(), H5Traits<T>::mpi(),
                   buf.recv.data(), recv_nc.data(), recv_offc.data(), H5Traits<T>::mpi(), comm);
 
-    const IdBlock blk = id_block(n_total, size, rank);
-    const auto len = static_cast<std::size_t>(blk.end - blk.begin);
-    buf.out.resize(len * nc);
-    scratch.seen.assign(len, 0);
-    ok = static_cast<std::size_t>(n_recv) == len;
-    for (std::size_t i = 0; i < scratch.recv_ids.size() && ok; ++i) {
-        const std::int64_t k = scratch.recv_ids[i] - blk.begin;
-        if (k < 0 || k >= static_cast<std::int64_t>(len) ||
-            scratch.seen[static_cast<std::size_t>(k)]) {
-            ok = false;
-            break;
-        }
-        scratch.seen[static_cast<std::size_t>(k)] = 1;
-        std::copy_n(buf.recv.begin() + static_cast<std::ptrdiff_t>(i * nc), nc,
-                    buf.out.begin() +
-                        static_cast<std::ptrdiff_t>(static_cast<std::size_t>(k) * nc));
-    }
-    return buf.out;
+    const IdBlock blk = id_block(len, size, rank);
+    for (GlobalId& k : scratch.recv_ids) k -= blk.begin;
+    ok = n_recv == blk.end - blk.begin && place_in_id_order<T>(scratch.recv_ids, buf.recv, nc);
+    return buf.recv;
+}
+
+/// Rows of a by-id write round over all ranks: each rank writes at most 48 KiB of rows a
+/// round (6,144 values; 256 rows at least).
+std::int64_t write_round(int ncomp, int size) {
+    return std::max<std::int64_t>(256, 6144 / static_cast<std::int64_t>(ncomp)) * size;
 }
 
 /// Selects the block [start, start + count) of the file space `space` and returns a memory space
@@ -259,6 +271,7 @@ H5File::H5File(H5File&& o) noexcept
     , file_(std::move(o.file_))
     , writable_(o.writable_)
     , committed_(o.committed_)
+    , released_(o.released_)
     , moved_from_(o.moved_from_)
     , scratch_(std::move(o.scratch_)) {
     o.moved_from_ = true;
@@ -402,14 +415,42 @@ void H5File::copy_atomic(MPI_Comm comm, const fs::path& src, const fs::path& dst
 
 void H5File::flush() {
     require_writable("flush");
+    if (released_) return; // closed: everything written is on disk already
     const bool ok = H5Fflush(file_.get(), H5F_SCOPE_GLOBAL) >= 0;
     if (!all_ok(comm_, ok)) fail("flushing the file failed");
 }
 
+void H5File::release() {
+    require_writable("release");
+    if (released_) return;
+    const bool ok = file_.reset() >= 0;
+    released_ = true;
+    if (!all_ok(comm_, ok)) fail("closing the file failed");
+}
+
+hid_t H5File::fid() const {
+    if (!released_) return file_.get();
+    Hid fapl = plist(H5P_FILE_ACCESS);
+    H5Pset_fapl_mpio(fapl.get(), comm_, MPI_INFO_NULL);
+    Hid f(H5Fopen(open_path_.c_str(), writable_ ? H5F_ACC_RDWR : H5F_ACC_RDONLY, fapl.get()),
+          H5Fclose);
+    if (!all_ok(comm_, static_cast<bool>(f)))
+        fail(fmt::format("opening '{}' again failed (removed or changed while the run was "
+                         "going on?)",
+                         open_path_.string()));
+    file_ = std::move(f);
+    released_ = false;
+    return file_.get();
+}
+
 void H5File::commit() {
     require_writable("commit");
-    bool ok = H5Fflush(file_.get(), H5F_SCOPE_GLOBAL) >= 0;
-    ok = (file_.reset() >= 0) && ok;
+    bool ok = true; // a released file was closed (and checked) by release()
+    if (!released_) {
+        ok = H5Fflush(file_.get(), H5F_SCOPE_GLOBAL) >= 0;
+        ok = (file_.reset() >= 0) && ok;
+    }
+    released_ = false;
     ok = all_ok(comm_, ok);
     int status = ok ? 0 : 1;
     std::string err;
@@ -443,7 +484,7 @@ void H5File::commit() {
 
 H5File::~H5File() {
     if (moved_from_) return;
-    const bool had_file = static_cast<bool>(file_);
+    const bool had_file = static_cast<bool>(file_) || released_;
     file_.reset();
     if (writable_ && !committed_ && had_file) {
         MPI_Barrier(comm_); // every rank has closed before the tmp goes
@@ -456,7 +497,7 @@ H5File::~H5File() {
 }
 
 void H5File::require_writable(const char* what) const {
-    if (moved_from_ || !file_)
+    if (moved_from_ || (!file_ && !released_))
         throw std::logic_error(fmt::format("H5File::{}: file is closed", what));
     if (!writable_)
         throw std::logic_error(
@@ -471,22 +512,22 @@ void H5File::fail(const std::string& what) const {
 // groups and attributes
 
 Hid H5File::open_or_create_group(const std::string& group) {
-    if (group.empty() || group == "/") return Hid(H5Oopen(file_.get(), "/", H5P_DEFAULT), H5Oclose);
+    if (group.empty() || group == "/") return Hid(H5Oopen(fid(), "/", H5P_DEFAULT), H5Oclose);
     if (exists(group)) {
-        Hid o(H5Oopen(file_.get(), group.c_str(), H5P_DEFAULT), H5Oclose);
+        Hid o(H5Oopen(fid(), group.c_str(), H5P_DEFAULT), H5Oclose);
         if (!o) fail("cannot open '" + group + "'");
         return o;
     }
     Hid lcpl = plist(H5P_LINK_CREATE);
     H5Pset_create_intermediate_group(lcpl.get(), 1);
-    Hid g(H5Gcreate2(file_.get(), group.c_str(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+    Hid g(H5Gcreate2(fid(), group.c_str(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
     if (!g) fail("cannot create group '" + group + "'");
     return g;
 }
 
 Hid H5File::open_object(const std::string& path) const {
     if (!exists(path)) throw InputError(final_.string(), path, "missing in the file");
-    Hid o(H5Oopen(file_.get(), path.c_str(), H5P_DEFAULT), H5Oclose);
+    Hid o(H5Oopen(fid(), path.c_str(), H5P_DEFAULT), H5Oclose);
     if (!o) fail("cannot open '" + path + "'");
     return o;
 }
@@ -557,7 +598,7 @@ void H5File::write_replicated(const std::string& path, std::span<const T> data,
         throw std::invalid_argument(
             fmt::format("H5File::write '{}': {} values for shape of {}", path, data.size(), n));
     Hid space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
-    Hid d = create_dataset(file_.get(), path, H5Traits<T>::file(), space.get(), H5P_DEFAULT, units,
+    Hid d = create_dataset(fid(), path, H5Traits<T>::file(), space.get(), H5P_DEFAULT, units,
                            final_.string());
     if (n == 0) return;
     Hid mem(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
@@ -596,41 +637,24 @@ void H5File::write_rows(const std::string& path, IdView ids, std::span<const S> 
     const std::vector<hsize_t> dims = row_dims(n_total, ncomp);
     const int rank_n = static_cast<int>(dims.size());
     Hid space(H5Screate_simple(rank_n, dims.data(), nullptr), H5Sclose);
-    Hid d = create_dataset(file_.get(), path, H5Traits<T>::file(), space.get(), H5P_DEFAULT, units,
+    Hid d = create_dataset(fid(), path, H5Traits<T>::file(), space.get(), H5P_DEFAULT, units,
                            final_.string());
     // In rounds of ids, each rank writing at most 48 KiB of rows a round (2,048 rows of 3
-    // values): the redistribution's send, receive and output buffers hold a round, not the
-    // whole dataset (the stop checkpoint of Lethabo held 7.1 MB of them on each of 2 ranks; with
-    // rounds of 32,768 rows, 5 MB more than the run before it, the peak of a 2-rank run of
-    // 367,368 balls; with 8,192 rows, 1 MB above the resumed 2-rank Lethabo run's steps;
+    // values): the redistribution's four buffers (ids and rows sent and received) hold a round,
+    // not the whole dataset (the stop checkpoint of Lethabo held 7.1 MB of them on each of 2
+    // ranks; with rounds of 32,768 rows, 5 MB more than the run before it, the peak of a 2-rank
+    // run of 367,368 balls; with 8,192 rows, 1 MB above the resumed 2-rank Lethabo run's steps;
     // docs/performance.md §5). A round's rows are counted first, so that its arrays are made
     // once, not grown.
-    const auto nc = static_cast<std::size_t>(ncomp);
-    const std::int64_t round =
-        std::max<std::int64_t>(256, 6144 / static_cast<std::int64_t>(nc)) * size_;
-    std::vector<GlobalId> sub_ids;
-    std::vector<T> sub_rows;
+    const std::int64_t round = write_round(ncomp, size_);
     Hid xfer = collective_xfer();
     for (std::int64_t g0 = 0; g0 < n_total; g0 += round) {
         const std::int64_t len = std::min(round, n_total - g0);
-        std::size_t in_round = 0;
-        for (std::size_t i = 0; i < ids.size(); ++i)
-            in_round += ids[i] >= g0 && ids[i] < g0 + len ? 1 : 0;
-        sub_ids.clear();
-        sub_rows.clear();
-        sub_ids.reserve(in_round);
-        sub_rows.reserve(in_round * nc);
-        for (std::size_t i = 0; i < ids.size(); ++i) {
-            if (ids[i] < g0 || ids[i] >= g0 + len) continue;
-            sub_ids.push_back(ids[i] - g0);
-            for (std::size_t q = 0; q < nc; ++q)
-                sub_rows.push_back(static_cast<T>(rows[i * nc + q]));
-        }
-        const std::vector<T>& block = redistribute<T>(
-            comm_, size_, rank_, sub_ids, std::span<const T>(sub_rows), ncomp, len, *scratch_, ok);
+        const std::vector<T>& block =
+            redistribute<T>(comm_, size_, rank_, ids, rows, ncomp, g0, len, *scratch_, ok);
         if (!all_ok(comm_, ok)) { // nothing of a refused write stays in the file
             d = Hid();
-            H5Ldelete(file_.get(), path.c_str(), H5P_DEFAULT);
+            H5Ldelete(fid(), path.c_str(), H5P_DEFAULT);
             *scratch_ = RowScratch{};
             throw std::invalid_argument(
                 fmt::format("H5File::write_by_id '{}': duplicate ids over the ranks", path));
@@ -684,7 +708,7 @@ std::int64_t H5File::write_cat(const std::string& path, std::span<const T> rows,
     const std::vector<hsize_t> dims = row_dims(total, ncomp);
     const int nd = static_cast<int>(dims.size());
     Hid space(H5Screate_simple(nd, dims.data(), nullptr), H5Sclose);
-    Hid d = create_dataset(file_.get(), path, H5Traits<T>::file(), space.get(), H5P_DEFAULT, units,
+    Hid d = create_dataset(fid(), path, H5Traits<T>::file(), space.get(), H5P_DEFAULT, units,
                            final_.string());
     if (total == 0) return 0;
     const std::array<hsize_t, 2> count{static_cast<hsize_t>(mine), static_cast<hsize_t>(ncomp)};
@@ -719,7 +743,7 @@ void H5File::write_cat_blocks(const std::string& path, std::size_t rows, int nco
     const std::vector<hsize_t> dims = row_dims(total, ncomp); // [total] for one value a row
     const int nd = static_cast<int>(dims.size());
     Hid space(H5Screate_simple(nd, dims.data(), nullptr), H5Sclose);
-    Hid d = create_dataset(file_.get(), path, H5Traits<T>::file(), space.get(), H5P_DEFAULT, units,
+    Hid d = create_dataset(fid(), path, H5Traits<T>::file(), space.get(), H5P_DEFAULT, units,
                            final_.string());
     Hid xfer = collective_xfer();
     bool ok = true;
@@ -768,7 +792,7 @@ void H5File::write_rank_row_blocks(const std::string& path, std::size_t len, std
             path, lo, hi, block));
     const std::array<hsize_t, 2> dims{static_cast<hsize_t>(size_), static_cast<hsize_t>(len)};
     Hid space(H5Screate_simple(2, dims.data(), nullptr), H5Sclose);
-    Hid d = create_dataset(file_.get(), path, H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, units,
+    Hid d = create_dataset(fid(), path, H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, units,
                            final_.string());
     Hid xfer = collective_xfer();
     bool ok = true;
@@ -834,15 +858,14 @@ H5File::Series H5File::series(const std::string& path, int ncomp, std::int64_t n
     H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data());
     H5Pset_fill_time(dcpl.get(), H5D_FILL_TIME_NEVER);
     Hid space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), maxd.data()), H5Sclose);
-    create_dataset(file_.get(), path, H5T_IEEE_F64LE, space.get(), dcpl.get(), units,
-                   final_.string());
+    create_dataset(fid(), path, H5T_IEEE_F64LE, space.get(), dcpl.get(), units, final_.string());
 
     if (!exists(time_path)) {
         hsize_t t0 = 0, tmax = H5S_UNLIMITED, tchunk = 1024;
         Hid tcpl = plist(H5P_DATASET_CREATE);
         H5Pset_chunk(tcpl.get(), 1, &tchunk);
         Hid tspace(H5Screate_simple(1, &t0, &tmax), H5Sclose);
-        create_dataset(file_.get(), time_path, H5T_IEEE_F64LE, tspace.get(), tcpl.get(), "s",
+        create_dataset(fid(), time_path, H5T_IEEE_F64LE, tspace.get(), tcpl.get(), "s",
                        final_.string());
     }
     return Series(this, path, time_path, ncomp, n_total);
@@ -855,12 +878,12 @@ void H5File::Series::truncate(hsize_t frames) {
         throw std::invalid_argument(fmt::format("Series::truncate '{}': it holds {} frames, not {}",
                                                 path_, frames_, frames));
     if (frames == frames_) return;
-    Hid d(H5Dopen2(f.file_.get(), path_.c_str(), H5P_DEFAULT), H5Dclose);
+    Hid d(H5Dopen2(f.fid(), path_.c_str(), H5P_DEFAULT), H5Dclose);
     if (!d) f.fail("cannot open series '" + path_ + "'");
     std::vector<hsize_t> dims{frames, static_cast<hsize_t>(n_total_)};
     if (ncomp_ > 1) dims.push_back(static_cast<hsize_t>(ncomp_));
     if (H5Dset_extent(d.get(), dims.data()) < 0) f.fail("cannot shrink '" + path_ + "'");
-    Hid t(H5Dopen2(f.file_.get(), time_path_.c_str(), H5P_DEFAULT), H5Dclose);
+    Hid t(H5Dopen2(f.fid(), time_path_.c_str(), H5P_DEFAULT), H5Dclose);
     if (!t) f.fail("cannot open '" + time_path_ + "'");
     hsize_t tn = 0;
     {
@@ -882,33 +905,38 @@ void H5File::Series::append(IdView ids, std::span<const double> rows, double tim
         throw std::invalid_argument(fmt::format(
             "Series::append '{}': ids must be a permutation of 0..{} with {} values each", path_,
             n_total_ - 1, ncomp_));
-    const std::vector<double>& block = redistribute<double>(f.comm_, f.size_, f.rank_, ids, rows,
-                                                            ncomp_, n_total_, *f.scratch_, ok);
-    if (!all_ok(f.comm_, ok))
-        throw std::invalid_argument(
-            fmt::format("Series::append '{}': duplicate ids over the ranks", path_));
-
-    Hid d(H5Dopen2(f.file_.get(), path_.c_str(), H5P_DEFAULT), H5Dclose);
+    Hid d(H5Dopen2(f.fid(), path_.c_str(), H5P_DEFAULT), H5Dclose);
     if (!d) f.fail("cannot open series '" + path_ + "'");
     std::vector<hsize_t> dims{frames_ + 1, static_cast<hsize_t>(n_total_)};
     if (ncomp_ > 1) dims.push_back(static_cast<hsize_t>(ncomp_));
     if (H5Dset_extent(d.get(), dims.data()) < 0) f.fail("cannot extend '" + path_ + "'");
     Hid space(H5Dget_space(d.get()), H5Sclose);
-    const IdBlock blk = id_block(n_total_, f.size_, f.rank_);
-    std::vector<hsize_t> start(dims.size(), 0), count = dims;
-    start[0] = frames_;
-    count[0] = 1;
-    start[1] = static_cast<hsize_t>(blk.begin);
-    count[1] = static_cast<hsize_t>(blk.end - blk.begin);
-    const Hid mem = select_rows(space.get(), start, count, 1);
     Hid xfer = collective_xfer();
-    herr_t rc = 0;
-    if (n_total_ > 0)
-        rc = H5Dwrite(d.get(), H5T_NATIVE_DOUBLE, mem.get(), space.get(), xfer.get(), block.data());
-    if (!all_ok(f.comm_, rc >= 0)) f.fail("writing a frame of '" + path_ + "' failed");
-
+    // in rounds of ids like write_by_id: the redistribution holds a round's rows, not a frame's
+    const std::int64_t round = write_round(ncomp_, f.size_);
+    for (std::int64_t g0 = 0; g0 < n_total_; g0 += round) {
+        const std::int64_t len = std::min(round, n_total_ - g0);
+        const std::vector<double>& block = redistribute<double>(
+            f.comm_, f.size_, f.rank_, ids, rows, ncomp_, g0, len, *f.scratch_, ok);
+        if (!all_ok(f.comm_, ok)) { // the frame is taken back: the series stays as it was
+            dims[0] = frames_;
+            H5Dset_extent(d.get(), dims.data());
+            throw std::invalid_argument(
+                fmt::format("Series::append '{}': duplicate ids over the ranks", path_));
+        }
+        const IdBlock blk = id_block(len, f.size_, f.rank_);
+        std::vector<hsize_t> start(dims.size(), 0), count = dims;
+        start[0] = frames_;
+        count[0] = 1;
+        start[1] = static_cast<hsize_t>(g0 + blk.begin);
+        count[1] = static_cast<hsize_t>(blk.end - blk.begin);
+        const Hid mem = select_rows(space.get(), start, count, 1);
+        const herr_t rc =
+            H5Dwrite(d.get(), H5T_NATIVE_DOUBLE, mem.get(), space.get(), xfer.get(), block.data());
+        if (!all_ok(f.comm_, rc >= 0)) f.fail("writing a frame of '" + path_ + "' failed");
+    }
     // The group's time axis: extended by the first series of the group to reach this frame.
-    Hid t(H5Dopen2(f.file_.get(), time_path_.c_str(), H5P_DEFAULT), H5Dclose);
+    Hid t(H5Dopen2(f.fid(), time_path_.c_str(), H5P_DEFAULT), H5Dclose);
     if (!t) f.fail("cannot open '" + time_path_ + "'");
     hsize_t tn = 0;
     {
@@ -928,7 +956,7 @@ void H5File::Series::append(IdView ids, std::span<const double> rows, double tim
         H5Sselect_none(ts.get());
         H5Sselect_none(tmem.get());
     }
-    rc = H5Dwrite(t.get(), H5T_NATIVE_DOUBLE, tmem.get(), ts.get(), xfer.get(), &time);
+    const herr_t rc = H5Dwrite(t.get(), H5T_NATIVE_DOUBLE, tmem.get(), ts.get(), xfer.get(), &time);
     if (!all_ok(f.comm_, rc >= 0)) f.fail("writing '" + time_path_ + "' failed");
     ++frames_;
 }
@@ -943,8 +971,7 @@ bool H5File::exists(const std::string& path) const {
     while (true) {
         pos = path.find('/', pos + 1);
         const std::string prefix = path.substr(0, pos);
-        if (!prefix.empty() && prefix != "/" &&
-            H5Lexists(file_.get(), prefix.c_str(), H5P_DEFAULT) <= 0)
+        if (!prefix.empty() && prefix != "/" && H5Lexists(fid(), prefix.c_str(), H5P_DEFAULT) <= 0)
             return false;
         if (pos == std::string::npos) return true;
     }
@@ -958,7 +985,7 @@ bool H5File::has_attr(const std::string& object, const std::string& name) const 
 
 std::vector<hsize_t> H5File::dims(const std::string& path) const {
     Hid o = open_object(path);
-    Hid d(H5Dopen2(file_.get(), path.c_str(), H5P_DEFAULT), H5Dclose);
+    Hid d(H5Dopen2(fid(), path.c_str(), H5P_DEFAULT), H5Dclose);
     if (!d) throw InputError(final_.string(), path, "is not a dataset");
     Hid s(H5Dget_space(d.get()), H5Sclose);
     const int nd = H5Sget_simple_extent_ndims(s.get());
@@ -977,7 +1004,7 @@ template <class T> std::vector<T> H5File::read_all(const std::string& path) cons
     const hsize_t n = std::accumulate(dd.begin(), dd.end(), hsize_t{1}, std::multiplies<>());
     std::vector<T> out(n);
     if (n == 0) return out;
-    Hid d(H5Dopen2(file_.get(), path.c_str(), H5P_DEFAULT), H5Dclose);
+    Hid d(H5Dopen2(fid(), path.c_str(), H5P_DEFAULT), H5Dclose);
     Hid xfer = collective_xfer();
     const herr_t rc =
         H5Dread(d.get(), H5Traits<T>::mem(), H5S_ALL, H5S_ALL, xfer.get(), out.data());
@@ -993,7 +1020,7 @@ void H5File::read_range(const std::string& path, hsize_t begin, hsize_t rows, hs
         throw InputError(final_.string(), path,
                          fmt::format("expected [N, {}] with N >= {}", ncomp, begin + rows));
     out.resize(static_cast<std::size_t>(rows * ncomp));
-    Hid d(H5Dopen2(file_.get(), path.c_str(), H5P_DEFAULT), H5Dclose);
+    Hid d(H5Dopen2(fid(), path.c_str(), H5P_DEFAULT), H5Dclose);
     Hid space(H5Dget_space(d.get()), H5Sclose);
     const std::array<hsize_t, 2> count{rows, ncomp};
     Hid mem(H5Screate_simple(2, count.data(), nullptr), H5Sclose);
@@ -1046,7 +1073,7 @@ void H5File::read_rows(const std::string& path, std::span<const GlobalId> ids,
                                        static_cast<hsize_t>(ncomp)};
     std::vector<T> block(count[0] * nc);
     {
-        Hid d(H5Dopen2(file_.get(), path.c_str(), H5P_DEFAULT), H5Dclose);
+        Hid d(H5Dopen2(fid(), path.c_str(), H5P_DEFAULT), H5Dclose);
         Hid space(H5Dget_space(d.get()), H5Sclose);
         Hid mem(H5Screate_simple(static_cast<int>(dd.size()), count.data(), nullptr), H5Sclose);
         if (count[0] == 0) {

@@ -467,6 +467,10 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
         meta.e0 = eng.energy();
     }
     const EnergyState e0 = meta.e0;
+    // The result file is open only while it is written (trajectory frames, the results at the
+    // end): through the steps and at each checkpoint it holds no metadata cache or MPI-IO state
+    // (H5File::release, docs/performance.md §5 "Sixteenth session").
+    file.release();
     const double setup_seconds = seconds_since(setup_start);
     StopSignals signals;
     eng.set_interrupt_flag(&g_signal);

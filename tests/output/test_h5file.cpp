@@ -487,3 +487,113 @@ TEST_CASE("a copied unfinished file seeds a new one that continues and trims its
         H5File::create_atomic_from(MPI_COMM_WORLD, name("seed-third"), name("no-such-seed")),
         mw::InputError);
 }
+
+TEST_CASE("a released file opens again at its next use and loses nothing", "[output][mpi]") {
+    const std::int64_t n = 9001; // several write rounds on every rank count
+    const auto ids = my_ids(n);
+    std::vector<double> pos;
+    for (GlobalId id : ids)
+        for (int c = 0; c < 3; ++c) pos.push_back(value(id, c));
+    const fs::path file = name("released");
+    {
+        H5File f = H5File::create_atomic(MPI_COMM_WORLD, file);
+        auto traj = f.series("/traj/x", 3, n, "m");
+        f.release();
+        CHECK(f.released());
+        f.release(); // a second release is nothing
+        f.flush();   // nothing to flush: closed files are on disk
+        // a copy of a released file is a complete HDF5 file
+        const fs::path copy = name("released-copy");
+        H5File::copy_atomic(MPI_COMM_WORLD, f.open_path(), copy);
+        {
+            H5File c = H5File::open_read(MPI_COMM_WORLD, copy);
+            CHECK(c.exists("/traj/x"));
+        }
+        traj.append(ids, pos, 0.0); // opens the file again
+        CHECK_FALSE(f.released());
+        f.release();
+        f.write_by_id("/final/position", ids, pos, 3, n, "m");
+        f.release();
+        traj.append(ids, pos, 1.0);
+        f.attr("/summary", "frames", std::int64_t{2});
+        f.release();
+        f.commit(); // a released file commits as it is
+    }
+    std::vector<hsize_t> dims;
+    const auto x = serial_read(file, "/final/position", dims);
+    REQUIRE(dims == std::vector<hsize_t>{static_cast<hsize_t>(n), 3});
+    const auto t = serial_read(file, "/traj/x", dims);
+    REQUIRE(dims == std::vector<hsize_t>{2, static_cast<hsize_t>(n), 3});
+    for (GlobalId id = 0; id < n; ++id)
+        for (int c = 0; c < 3; ++c) {
+            const auto k = static_cast<std::size_t>(id * 3 + c);
+            CHECK(x[k] == value(id, c));
+            CHECK(t[3 * static_cast<std::size_t>(n) + k] == value(id, c));
+        }
+    H5File r = H5File::open_read(MPI_COMM_WORLD, file);
+    CHECK(r.attr_int64("/summary", "frames") == 2);
+    // a released file that is never committed is removed like an open one
+    const fs::path gone = name("released-gone");
+    {
+        H5File f = H5File::create_atomic(MPI_COMM_WORLD, gone);
+        f.write_by_id("/a", ids, pos, 3, n, "m");
+        f.release();
+    }
+    MPI_Barrier(MPI_COMM_WORLD);
+    CHECK_FALSE(fs::exists(fs::path(gone.string() + ".tmp")));
+    CHECK_FALSE(fs::exists(gone));
+}
+
+TEST_CASE("write_by_id refuses an id repeated on one rank in any round", "[output][mpi]") {
+    const std::int64_t n = 30011; // several rounds; the repeat is in a late one
+    auto ids = my_ids(n);
+    std::vector<double> rows(ids.size(), 1.0);
+    // the rank holding id n - 7 gives it twice, and no id n - 5
+    const auto a = std::find(ids.begin(), ids.end(), GlobalId{n - 7});
+    const auto b = std::find(ids.begin(), ids.end(), GlobalId{n - 5});
+    H5File f = H5File::create_atomic(MPI_COMM_WORLD, name("repeat_id"));
+    if (world_size() == 1 || (a != ids.end() && b != ids.end())) {
+        *b = n - 7;
+    } else if (a != ids.end()) { // n - 5 is another rank's: give that one's id up there
+        ids.push_back(n - 7);
+        rows.push_back(1.0);
+    } else if (b != ids.end()) {
+        ids.erase(b);
+        rows.pop_back();
+    }
+    CHECK_THROWS_AS(f.write_by_id("/a", ids, rows, 1, n, ""), std::invalid_argument);
+    CHECK_FALSE(f.exists("/a"));
+}
+
+TEST_CASE("a trajectory frame with a repeated id is refused and leaves the series as it was",
+          "[output][mpi]") {
+    const std::int64_t n = 20011; // several rounds of 3-value rows on every rank count
+    const auto ids = my_ids(n);
+    std::vector<double> rows;
+    for (GlobalId id : ids)
+        for (int c = 0; c < 3; ++c) rows.push_back(value(id, c));
+    const fs::path file = name("series_repeat");
+    {
+        H5File f = H5File::create_atomic(MPI_COMM_WORLD, file);
+        auto s = f.series("/traj/x", 3, n, "m");
+        s.append(ids, rows, 0.0);
+        // id n - 1 given twice (by one rank or by two) in place of n - 2: in the last round
+        auto bad = ids;
+        const auto prev = std::find(bad.begin(), bad.end(), GlobalId{n - 2});
+        if (prev != bad.end()) *prev = n - 1;
+        CHECK_THROWS_AS(s.append(bad, rows, 1.0), std::invalid_argument);
+        CHECK(s.frames() == 1);
+        s.append(ids, rows, 2.0);
+        CHECK(s.frames() == 2);
+        f.commit();
+    }
+    std::vector<hsize_t> dims;
+    const auto x = serial_read(file, "/traj/x", dims);
+    REQUIRE(dims == std::vector<hsize_t>{2, static_cast<hsize_t>(n), 3});
+    const auto t = serial_read(file, "/traj/time", dims);
+    CHECK(t == std::vector<double>{0.0, 2.0});
+    for (GlobalId id = 0; id < n; ++id)
+        for (int c = 0; c < 3; ++c)
+            CHECK(x[3 * static_cast<std::size_t>(n) + static_cast<std::size_t>(id * 3 + c)] ==
+                  value(id, c));
+}

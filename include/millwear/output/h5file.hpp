@@ -143,6 +143,15 @@ public:
     /// that a byte copy of open_path() is a consistent HDF5 file.
     void flush();
 
+    /// Collective: closes the file until the next call that uses it, which opens it again
+    /// (read-write, the same driver). A run releases its result file between writes, so that
+    /// the HDF5 metadata cache and the MPI-IO state of a file it is not writing are not held
+    /// through the steps, and a checkpoint opens one file, not two (docs/performance.md §5,
+    /// "Sixteenth session"). Nothing written is lost: closing writes it all out.
+    void release();
+    /// Whether the file is closed by release() (and opened again by its next use).
+    bool released() const noexcept { return released_; }
+
     /// The final path (where the committed file lives).
     const std::filesystem::path& path() const noexcept { return final_; }
     /// The file actually open: the tmp path while writing, the final path when reading.
@@ -286,7 +295,7 @@ public:
     std::string attr_string(const std::string& object, const std::string& name) const;
 
     /// The raw file handle, for what this class does not cover (collective rules apply).
-    hid_t handle() const noexcept { return file_.get(); }
+    hid_t handle() const { return fid(); }
 
 private:
     H5File(MPI_Comm comm, std::filesystem::path final_path, std::filesystem::path open_path,
@@ -318,15 +327,18 @@ private:
     Hid open_object(const std::string& path) const;
     void require_writable(const char* what) const;
     [[noreturn]] void fail(const std::string& what) const;
+    /// The open file's id; a released file is opened again first (collective).
+    hid_t fid() const;
 
     MPI_Comm comm_ = MPI_COMM_NULL;
     int rank_ = 0;
     int size_ = 1;
     std::filesystem::path final_;
     std::filesystem::path open_path_; ///< the tmp path while writing, the final path when reading
-    Hid file_;
+    mutable Hid file_;
     bool writable_ = false;
     bool committed_ = false;
+    mutable bool released_ = false; ///< closed by release() until the next use
     bool moved_from_ = false;
     std::unique_ptr<RowScratch> scratch_;
 };
