@@ -114,7 +114,6 @@ void RunRecorder::sample(Engine& eng, bool initial) {
         traj_x_->append(ids, p.position.raw().first(3 * p.n_owned), eng.time());
         traj_v_->append(ids, p.velocity.raw().first(3 * p.n_owned), eng.time());
         traj_w_->append(ids, p.omega.raw().first(3 * p.n_owned), eng.time());
-        file_.release(); // open only while it is written (H5File::release)
     }
     if (!trace_ids_.empty() && step % case_.output.trace_every == 0) {
         for (std::size_t i = 0; i < p.n_owned; ++i)

@@ -467,9 +467,11 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
         meta.e0 = eng.energy();
     }
     const EnergyState e0 = meta.e0;
-    // The result file is open only while it is written (trajectory frames, the results at the
-    // end): through the steps and at each checkpoint it holds no metadata cache or MPI-IO state
-    // (H5File::release, docs/performance.md §5 "Sixteenth session").
+    // The result file is closed until it is written (trajectory frames, the results at the
+    // end) and again before each checkpoint: the steps of a run without frames hold no metadata
+    // cache or MPI-IO state of it, and a checkpoint opens one HDF5 file, not two
+    // (H5File::release, docs/performance.md §5 "Sixteenth session"). A run with frames keeps it
+    // open from frame to frame: opening it for each frame would cost more than the frame.
     file.release();
     const double setup_seconds = seconds_since(setup_start);
     StopSignals signals;
@@ -566,6 +568,7 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
             output::H5File::copy_atomic(comm, file.open_path(), frames);
             meta.trajectory_file = frames.filename().string();
         }
+        file.release(); // one HDF5 file open at a time (the frames reopen it)
         write_checkpoint(ckpt, eng, rec, meta);
         if (rank == 0 && !old_frames.empty() && old_frames != frames) {
             std::error_code ec;
