@@ -1040,6 +1040,33 @@ void H5File::read_row_range(const std::string& path, hsize_t begin, hsize_t rows
     read_range<std::int64_t>(path, begin, rows, ncomp, out);
 }
 
+void H5File::read_row_blocks(
+    const std::string& path, hsize_t row, std::size_t block,
+    const std::function<void(std::size_t, std::span<const double>)>& use) const {
+    const std::vector<hsize_t> dd = dims(path);
+    if (!all_ok(comm_, dd.size() == 2 && row < dd[0] && block >= 1))
+        throw InputError(final_.string(), path,
+                         fmt::format("expected [N, len] with N > {} (block {})", row, block));
+    const auto len = static_cast<std::size_t>(dd[1]);
+    Hid d(H5Dopen2(fid(), path.c_str(), H5P_DEFAULT), H5Dclose);
+    Hid xfer = collective_xfer();
+    std::vector<double> buf;
+    bool ok = static_cast<bool>(d);
+    for (std::size_t first = 0; first < len; first += block) { // the same blocks on every rank
+        const std::size_t n = std::min(block, len - first);
+        buf.resize(n);
+        Hid fs(H5Dget_space(d.get()), H5Sclose);
+        const std::array<hsize_t, 2> start{row, first}, count{1, n};
+        H5Sselect_hyperslab(fs.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
+        const hsize_t mn = n;
+        Hid ms(H5Screate_simple(1, &mn, nullptr), H5Sclose);
+        ok = H5Dread(d.get(), H5T_NATIVE_DOUBLE, ms.get(), fs.get(), xfer.get(), buf.data()) >= 0 &&
+             ok;
+        if (!all_ok(comm_, ok)) throw InputError(final_.string(), path, "cannot be read");
+        use(first, std::span<const double>(buf));
+    }
+}
+
 std::vector<double> H5File::read_double(const std::string& path) const {
     return read_all<double>(path);
 }

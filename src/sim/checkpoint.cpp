@@ -257,11 +257,18 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
         const auto begin = std::accumulate(counts.begin(), counts.begin() + rank, std::int64_t{0});
         ids.assign(order.begin() + begin,
                    order.begin() + begin + counts[static_cast<std::size_t>(rank)]);
-    } else {
-        const auto pos = f.read_double("/particles/position");
-        for (std::int64_t k = 0; k < n_total; ++k)
-            if (eng.decomposition().owner_of(pos[3 * static_cast<std::size_t>(k) + 2]) == rank)
-                ids.push_back(k);
+    } else { // another rank count: the owners by position, a block of rows at a time (the
+             // whole column was 4.4 MB at 183,684 balls on every rank, above the restore's peak)
+        std::vector<Real> pos;
+        const auto blk = static_cast<std::int64_t>(history_block);
+        for (std::int64_t b = 0; b < n_total; b += blk) {
+            const std::int64_t rows = std::min(blk, n_total - b);
+            f.read_row_range("/particles/position", static_cast<hsize_t>(b),
+                             static_cast<hsize_t>(rows), 3, pos);
+            for (std::int64_t k = 0; k < rows; ++k)
+                if (eng.decomposition().owner_of(pos[3 * static_cast<std::size_t>(k) + 2]) == rank)
+                    ids.push_back(b + k);
+        }
     }
     // read straight into the engine's own arrays: the particles it was built with (the case's
     // insertion) are overwritten, so that two stores never coexist (peak memory on resume)
@@ -388,19 +395,25 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
     const auto llen = static_cast<std::size_t>(local_dims[1]);
     RunRecorder::State st;
     st.series = f.read_double("/recorder/series");
-    std::vector<Real> led_row, local_row; // collective reads: every rank reads each row it needs
-    const auto read_row = [&](int r) {
-        f.read_row_range("/ledger/rows", static_cast<hsize_t>(r), 1, len, led_row);
+    // Collective reads: every rank reads each row it needs. The ledger row goes into `into` (or
+    // nowhere: a rank that only takes part in the read) a block of values at a time; read whole,
+    // the 1.2 MB row of Lethabo's 52,800 facets and the read's buffers were 1.2 MB above the
+    // restore on each of 2 ranks resuming a 1-rank checkpoint (docs/performance.md §5,
+    // "Sixteenth session").
+    std::vector<Real> local_row;
+    const auto read_row = [&](int r, Ledger* into) {
+        f.read_row_blocks("/ledger/rows", static_cast<hsize_t>(r), history_block,
+                          [&](std::size_t first, std::span<const Real> v) {
+                              if (into) into->unpack_range(first, v, ball_sums);
+                          });
         if (llen > 0)
             f.read_row_range("/recorder/local", static_cast<hsize_t>(r), 1, llen, local_row);
     };
     if (same) {
-        read_row(rank);
-        L.unpack(led_row, ball_sums);
+        read_row(rank, &L);
         st.local = std::move(local_row);
     } else {
-        read_row(0); // identical records (window length, bin samples) come from any row
-        L.unpack(led_row, ball_sums);
+        read_row(0, &L); // identical records (window length, bin samples) come from any row
         st.local = local_row;
         if (rank != 0) { // the sums are rank 0's: the other ranks keep only the identical records
             L.clear_additive();
@@ -408,10 +421,9 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
         }
         std::optional<Ledger> part;
         for (int r = 1; r < old_ranks; ++r) {
-            read_row(r);
+            if (rank == 0 && !part) part.emplace(L);
+            read_row(r, rank == 0 ? &*part : nullptr);
             if (rank != 0) continue;
-            if (!part) part.emplace(L);
-            part->unpack(led_row, ball_sums);
             L.add_additive(*part);
             for (std::size_t k = 0; k < llen; ++k) st.local[k] += local_row[k];
         }

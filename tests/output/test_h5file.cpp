@@ -437,6 +437,26 @@ TEST_CASE("write_rank_row_blocks writes one row per rank, a block of values at a
     REQUIRE(row.size() == len);
     for (std::size_t k = 0; k < len; ++k) CHECK(row[k] == v(world_rank(), k));
     CHECK(r.units("/ledger/rows") == "J");
+    // read back in blocks of 3, each rank another rank's row (the last rank reads row 0)
+    const int other = (world_rank() + 1) % world_size();
+    std::vector<std::size_t> got_firsts;
+    std::vector<double> got;
+    r.read_row_blocks("/ledger/rows", static_cast<hsize_t>(other), 3,
+                      [&](std::size_t first, std::span<const double> vals) {
+                          got_firsts.push_back(first);
+                          CHECK(vals.size() == std::min<std::size_t>(3, len - first));
+                          got.insert(got.end(), vals.begin(), vals.end());
+                      });
+    CHECK(got_firsts == std::vector<std::size_t>{0, 3, 6, 9});
+    REQUIRE(got.size() == len);
+    for (std::size_t k = 0; k < len; ++k) CHECK(got[k] == v(other, k));
+    // a row past the end, and a block of 0, are refused naming the dataset
+    CHECK_THROWS_AS(r.read_row_blocks("/ledger/rows", static_cast<hsize_t>(world_size()), 3,
+                                      [](std::size_t, std::span<const double>) {}),
+                    mw::InputError);
+    CHECK_THROWS_AS(
+        r.read_row_blocks("/ledger/rows", 0, 0, [](std::size_t, std::span<const double>) {}),
+        mw::InputError);
 }
 
 TEST_CASE("a copied unfinished file seeds a new one that continues and trims its series",

@@ -647,6 +647,15 @@ TEST_CASE("a checkpoint resumed on another number of ranks carries its booked re
             L.pack_range(first, std::span<Real>(parts).subspan(
                                     first, std::min<std::size_t>(7, parts.size() - first)));
         CHECK(parts == whole);
+        // and unpacked in blocks (a resume reads it so) into a zeroed copy, it is the ledger
+        sim::Ledger back = L;
+        back.clear_additive();
+        for (std::size_t first = 0; first < whole.size(); first += 5)
+            CHECK(back.unpack_range(first,
+                                    std::span<const Real>(whole).subspan(
+                                        first, std::min<std::size_t>(5, whole.size() - first))));
+        CHECK(back.pack() == whole);
+        CHECK_FALSE(back.unpack_range(whole.size() - 1, std::span<const Real>(whole).first(2)));
         CHECK(L.ball_impact.size() == 1); // the case's one size class, at the row's end
         CHECK(whole[whole.size() - 2] == L.ball_impact[0]);
         CHECK(whole.back() == L.ball_abrasion[0]);

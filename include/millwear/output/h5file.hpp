@@ -276,6 +276,13 @@ public:
                         std::vector<double>& out) const;
     void read_row_range(const std::string& path, hsize_t begin, hsize_t rows, hsize_t ncomp,
                         std::vector<std::int64_t>& out) const;
+    /// Row `row` of the [N, len] double dataset `path` (the row may differ between ranks, len
+    /// must not), `block` values at a time: `use(first, values)` gets values [first, first +
+    /// values.size()). No array of the whole row (write_rank_row_blocks' reader). Throws
+    /// mw::InputError naming the file and dataset if the shape does not hold the row.
+    void
+    read_row_blocks(const std::string& path, hsize_t row, std::size_t block,
+                    const std::function<void(std::size_t, std::span<const double>)>& use) const;
     /// Rows of a [N] or [N, ncomp] dataset for the ids this rank asks for, in the order asked
     /// (ids.size() * ncomp values). Each rank reads its contiguous id block with one collective
     /// hyperslab read and the rows travel to the ranks that asked (MPI_Alltoallv).

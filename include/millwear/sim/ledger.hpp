@@ -205,6 +205,24 @@ struct Ledger {
         return true;
     }
 
+    /// Values [first, first + v.size()) of the packed layout from `v` (a checkpoint's row read in
+    /// blocks: the inverse of pack_range()). With `ball_sums` false (a row without the ball class
+    /// sums), the call with first == 0 zeroes them. Returns false if the values run past
+    /// packed_size(ball_sums).
+    bool unpack_range(std::size_t first, std::span<const Real> v, bool ball_sums = true) {
+        std::size_t k = 0;
+        visit_packed(*this, ball_sums, [&](auto& x) {
+            if (k >= first && k - first < v.size())
+                x = static_cast<std::decay_t<decltype(x)>>(v[k - first]);
+            ++k;
+        });
+        if (!ball_sums && first == 0) {
+            std::fill(ball_impact.begin(), ball_impact.end(), 0.0);
+            std::fill(ball_abrasion.begin(), ball_abrasion.end(), 0.0);
+        }
+        return first + v.size() <= k;
+    }
+
     /// Calls f(mine, theirs) for each rank-additive record (energies, forces, counts: arrays,
     /// vectors and scalars) of this ledger and of `o`; the records every rank holds identically
     /// (window length, steps, lifter bin samples) are not visited.
