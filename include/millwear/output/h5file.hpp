@@ -144,10 +144,11 @@ public:
     void flush();
 
     /// Collective: closes the file until the next call that uses it, which opens it again
-    /// (read-write, the same driver). A run releases its result file between writes, so that
-    /// the HDF5 metadata cache and the MPI-IO state of a file it is not writing are not held
-    /// through the steps, and a checkpoint opens one file, not two (docs/performance.md §5,
-    /// "Sixteenth session"). Nothing written is lost: closing writes it all out.
+    /// (read-write, the same driver). A run releases its result file once its datasets are made
+    /// and before each checkpoint, so that the HDF5 metadata cache and the MPI-IO state of a file
+    /// it is not writing are not held through the steps, and a checkpoint opens one file, not
+    /// two (docs/performance.md §5, "Sixteenth session"). Nothing written is lost: closing
+    /// writes it all out. A no-op on a released file.
     void release();
     /// Whether the file is closed by release() (and opened again by its next use).
     bool released() const noexcept { return released_; }
