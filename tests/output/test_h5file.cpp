@@ -45,6 +45,14 @@ std::vector<GlobalId> my_ids(std::int64_t n) {
     return ids;
 }
 
+/// The rows of `ids`, value(id, c) for c < 3, in the order of the ids.
+std::vector<double> rows_of(const std::vector<GlobalId>& ids) {
+    std::vector<double> rows;
+    for (GlobalId id : ids)
+        for (int c = 0; c < 3; ++c) rows.push_back(value(id, c));
+    return rows;
+}
+
 /// Reads a whole double dataset with the serial HDF5 API (no mpio, none of H5File's code).
 std::vector<double> serial_read(const fs::path& file, const char* path,
                                 std::vector<hsize_t>& dims) {
@@ -511,9 +519,7 @@ TEST_CASE("a copied unfinished file seeds a new one that continues and trims its
 TEST_CASE("a released file opens again at its next use and loses nothing", "[output][mpi]") {
     const std::int64_t n = 9001; // several write rounds on every rank count
     const auto ids = my_ids(n);
-    std::vector<double> pos;
-    for (GlobalId id : ids)
-        for (int c = 0; c < 3; ++c) pos.push_back(value(id, c));
+    const std::vector<double> pos = rows_of(ids);
     const fs::path file = name("released");
     {
         H5File f = H5File::create_atomic(MPI_COMM_WORLD, file);
@@ -589,9 +595,7 @@ TEST_CASE("a trajectory frame with a repeated id is refused and leaves the serie
           "[output][mpi]") {
     const std::int64_t n = 20011; // several rounds of 3-value rows on every rank count
     const auto ids = my_ids(n);
-    std::vector<double> rows;
-    for (GlobalId id : ids)
-        for (int c = 0; c < 3; ++c) rows.push_back(value(id, c));
+    const std::vector<double> rows = rows_of(ids);
     const fs::path file = name("series_repeat");
     {
         H5File f = H5File::create_atomic(MPI_COMM_WORLD, file);
