@@ -14,6 +14,7 @@
 #include <numeric>
 #include <stdexcept>
 #include <type_traits>
+#include <utility>
 #include <unistd.h>
 
 namespace mw::output {
@@ -208,6 +209,16 @@ const std::vector<T>& redistribute(MPI_Comm comm, int size, int rank, IdView ids
     for (GlobalId& k : scratch.recv_ids) k -= blk.begin;
     ok = n_recv == blk.end - blk.begin && place_in_id_order<T>(scratch.recv_ids, buf.recv, nc);
     return buf.recv;
+}
+
+/// Values [first, first + n) of row `row` of the 2-D dataset `d`: its file space with them
+/// selected, and a memory space of n values.
+std::pair<Hid, Hid> row_part(hid_t d, hsize_t row, hsize_t first, hsize_t n) {
+    Hid fs(H5Dget_space(d), H5Sclose);
+    const std::array<hsize_t, 2> start{row, first}, count{1, n};
+    H5Sselect_hyperslab(fs.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
+    Hid ms(H5Screate_simple(1, &n, nullptr), H5Sclose);
+    return {std::move(fs), std::move(ms)};
 }
 
 /// Rows of a by-id write round over all ranks: each rank writes at most 48 KiB of rows a
@@ -622,6 +633,34 @@ void H5File::write(const std::string& path, std::span<const std::int64_t> data,
 }
 
 template <class T, class S>
+bool H5File::write_rounds(hid_t d, hid_t space, const std::vector<hsize_t>& dims,
+                          std::size_t row_axis, hsize_t frame, IdView ids, std::span<const S> rows,
+                          int ncomp, std::int64_t n_total, const std::string& failure) {
+    const std::int64_t round = write_round(ncomp, size_);
+    Hid xfer = collective_xfer();
+    bool ok = true;
+    for (std::int64_t g0 = 0; g0 < n_total; g0 += round) {
+        const std::int64_t len = std::min(round, n_total - g0);
+        const std::vector<T>& block =
+            redistribute<T>(comm_, size_, rank_, ids, rows, ncomp, g0, len, *scratch_, ok);
+        if (!all_ok(comm_, ok)) return false;
+        const IdBlock blk = id_block(len, size_, rank_);
+        std::vector<hsize_t> start(dims.size(), 0), count = dims;
+        if (row_axis == 1) { // one frame of a series
+            start[0] = frame;
+            count[0] = 1;
+        }
+        start[row_axis] = static_cast<hsize_t>(g0 + blk.begin);
+        count[row_axis] = static_cast<hsize_t>(blk.end - blk.begin);
+        const Hid mem = select_rows(space, start, count, row_axis);
+        const herr_t rc =
+            H5Dwrite(d, H5Traits<T>::mem(), mem.get(), space, xfer.get(), block.data());
+        if (!all_ok(comm_, rc >= 0)) fail(failure);
+    }
+    return true;
+}
+
+template <class T, class S>
 void H5File::write_rows(const std::string& path, IdView ids, std::span<const S> rows, int ncomp,
                         std::int64_t n_total, const std::string& units) {
     require_writable("write_by_id");
@@ -646,27 +685,13 @@ void H5File::write_rows(const std::string& path, IdView ids, std::span<const S> 
     // run of 367,368 balls; with 8,192 rows, 1 MB above the resumed 2-rank Lethabo run's steps;
     // docs/performance.md §5). A round's rows are counted first, so that its arrays are made
     // once, not grown.
-    const std::int64_t round = write_round(ncomp, size_);
-    Hid xfer = collective_xfer();
-    for (std::int64_t g0 = 0; g0 < n_total; g0 += round) {
-        const std::int64_t len = std::min(round, n_total - g0);
-        const std::vector<T>& block =
-            redistribute<T>(comm_, size_, rank_, ids, rows, ncomp, g0, len, *scratch_, ok);
-        if (!all_ok(comm_, ok)) { // nothing of a refused write stays in the file
-            d = Hid();
-            H5Ldelete(fid(), path.c_str(), H5P_DEFAULT);
-            *scratch_ = RowScratch{};
-            throw std::invalid_argument(
-                fmt::format("H5File::write_by_id '{}': duplicate ids over the ranks", path));
-        }
-        const IdBlock blk = id_block(len, size_, rank_);
-        std::vector<hsize_t> start(dims.size(), 0), count = dims;
-        start[0] = static_cast<hsize_t>(g0 + blk.begin);
-        count[0] = static_cast<hsize_t>(blk.end - blk.begin);
-        const Hid mem = select_rows(space.get(), start, count, 0);
-        const herr_t rc =
-            H5Dwrite(d.get(), H5Traits<T>::mem(), mem.get(), space.get(), xfer.get(), block.data());
-        if (!all_ok(comm_, rc >= 0)) fail("writing '" + path + "' failed");
+    if (!write_rounds<T>(d.get(), space.get(), dims, 0, 0, ids, rows, ncomp, n_total,
+                         "writing '" + path + "' failed")) { // nothing of it stays in the file
+        d = Hid();
+        H5Ldelete(fid(), path.c_str(), H5P_DEFAULT);
+        *scratch_ = RowScratch{};
+        throw std::invalid_argument(
+            fmt::format("H5File::write_by_id '{}': duplicate ids over the ranks", path));
     }
     // a one-off write (a checkpoint's or a result's per-ball fields) keeps no row buffers: only
     // trajectory frames (Series::append) reuse them
@@ -801,11 +826,7 @@ void H5File::write_rank_row_blocks(const std::string& path, std::size_t len, std
         const std::size_t n = std::min(block, len - first);
         buf.resize(n);
         fill(first, std::span<double>(buf));
-        const std::array<hsize_t, 2> start{static_cast<hsize_t>(rank_), first}, count{1, n};
-        Hid fs(H5Dget_space(d.get()), H5Sclose);
-        H5Sselect_hyperslab(fs.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
-        const hsize_t mn = n;
-        Hid ms(H5Screate_simple(1, &mn, nullptr), H5Sclose);
+        const auto [fs, ms] = row_part(d.get(), static_cast<hsize_t>(rank_), first, n);
         ok =
             H5Dwrite(d.get(), H5T_NATIVE_DOUBLE, ms.get(), fs.get(), xfer.get(), buf.data()) >= 0 &&
             ok;
@@ -911,30 +932,15 @@ void H5File::Series::append(IdView ids, std::span<const double> rows, double tim
     if (ncomp_ > 1) dims.push_back(static_cast<hsize_t>(ncomp_));
     if (H5Dset_extent(d.get(), dims.data()) < 0) f.fail("cannot extend '" + path_ + "'");
     Hid space(H5Dget_space(d.get()), H5Sclose);
-    Hid xfer = collective_xfer();
     // in rounds of ids like write_by_id: the redistribution holds a round's rows, not a frame's
-    const std::int64_t round = write_round(ncomp_, f.size_);
-    for (std::int64_t g0 = 0; g0 < n_total_; g0 += round) {
-        const std::int64_t len = std::min(round, n_total_ - g0);
-        const std::vector<double>& block = redistribute<double>(
-            f.comm_, f.size_, f.rank_, ids, rows, ncomp_, g0, len, *f.scratch_, ok);
-        if (!all_ok(f.comm_, ok)) { // the frame is taken back: the series stays as it was
-            dims[0] = frames_;
-            H5Dset_extent(d.get(), dims.data());
-            throw std::invalid_argument(
-                fmt::format("Series::append '{}': duplicate ids over the ranks", path_));
-        }
-        const IdBlock blk = id_block(len, f.size_, f.rank_);
-        std::vector<hsize_t> start(dims.size(), 0), count = dims;
-        start[0] = frames_;
-        count[0] = 1;
-        start[1] = static_cast<hsize_t>(g0 + blk.begin);
-        count[1] = static_cast<hsize_t>(blk.end - blk.begin);
-        const Hid mem = select_rows(space.get(), start, count, 1);
-        const herr_t rc =
-            H5Dwrite(d.get(), H5T_NATIVE_DOUBLE, mem.get(), space.get(), xfer.get(), block.data());
-        if (!all_ok(f.comm_, rc >= 0)) f.fail("writing a frame of '" + path_ + "' failed");
+    if (!f.write_rounds<double>(d.get(), space.get(), dims, 1, frames_, ids, rows, ncomp_, n_total_,
+                                "writing a frame of '" + path_ + "' failed")) {
+        dims[0] = frames_; // the frame is taken back: the series stays as it was
+        H5Dset_extent(d.get(), dims.data());
+        throw std::invalid_argument(
+            fmt::format("Series::append '{}': duplicate ids over the ranks", path_));
     }
+    Hid xfer = collective_xfer();
     // The group's time axis: extended by the first series of the group to reach this frame.
     Hid t(H5Dopen2(f.fid(), time_path_.c_str(), H5P_DEFAULT), H5Dclose);
     if (!t) f.fail("cannot open '" + time_path_ + "'");
@@ -1055,11 +1061,7 @@ void H5File::read_row_blocks(
     for (std::size_t first = 0; first < len; first += block) { // the same blocks on every rank
         const std::size_t n = std::min(block, len - first);
         buf.resize(n);
-        Hid fs(H5Dget_space(d.get()), H5Sclose);
-        const std::array<hsize_t, 2> start{row, first}, count{1, n};
-        H5Sselect_hyperslab(fs.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
-        const hsize_t mn = n;
-        Hid ms(H5Screate_simple(1, &mn, nullptr), H5Sclose);
+        const auto [fs, ms] = row_part(d.get(), row, first, n);
         ok = H5Dread(d.get(), H5T_NATIVE_DOUBLE, ms.get(), fs.get(), xfer.get(), buf.data()) >= 0 &&
              ok;
         if (!all_ok(comm_, ok)) throw InputError(final_.string(), path, "cannot be read");

@@ -315,6 +315,14 @@ private:
     template <class T, class S>
     void write_rows(const std::string& path, IdView ids, std::span<const S> rows, int ncomp,
                     std::int64_t n_total, const std::string& units);
+    /// The rows by id into dataset `d` (file space `space` of shape `dims`) in rounds of ids
+    /// (write_round): the id axis is `row_axis`, 0 for a dataset of rows, 1 for frame `frame` of
+    /// a series. Returns false, the round not written, when the ranks' ids repeat; fail(failure)
+    /// when a write fails.
+    template <class T, class S>
+    bool write_rounds(hid_t d, hid_t space, const std::vector<hsize_t>& dims, std::size_t row_axis,
+                      hsize_t frame, IdView ids, std::span<const S> rows, int ncomp,
+                      std::int64_t n_total, const std::string& failure);
     template <class T>
     std::int64_t write_cat(const std::string& path, std::span<const T> rows, int ncomp,
                            const std::string& units);
