@@ -19,6 +19,7 @@
 #include "millwear/core/error.hpp"
 #include "millwear/core/free_heap.hpp"
 #include "millwear/io/case.hpp"
+#include "millwear/output/mpi_io.hpp"
 #include "millwear/sim/engine.hpp"
 #include "millwear/sim/scene.hpp"
 
@@ -55,7 +56,8 @@ long long to_count(const char* s, const char* what) {
 } // namespace
 
 int main(int argc, char** argv) {
-    mw::configure_heap(); // before any large block (docs/performance.md §5)
+    mw::configure_heap();       // before any large block (docs/performance.md §5)
+    mw::output::prefer_romio(); // as millwear itself
     MPI_Init(&argc, &argv);
     int rank = 0, size = 1;
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);

@@ -4,6 +4,7 @@
 #include "millwear/core/free_heap.hpp"
 #include "millwear/io/case.hpp"
 #include "millwear/optimise/solve.hpp"
+#include "millwear/output/mpi_io.hpp"
 #include "millwear/sim/run.hpp"
 #include "millwear/wear/tool.hpp"
 
@@ -63,7 +64,8 @@ std::string shell_quote(const std::string& s) {
 } // namespace
 
 int main(int argc, char** argv) {
-    mw::configure_heap(); // before any large block (docs/performance.md §5)
+    mw::configure_heap();       // before any large block (docs/performance.md §5)
+    mw::output::prefer_romio(); // before MPI_Init (docs/output.md, "MPI-IO")
     MPI_Init(&argc, &argv);
     const bool root = rank_of_world() == 0;
     int rc = 0;

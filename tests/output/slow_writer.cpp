@@ -4,6 +4,7 @@
 // writes /x = [VALUE] and FRAMES trajectory frames, sleeping DELAY_MS after each; MARKER is
 // created after the second frame (the test waits for it before killing); then commits.
 #include "millwear/output/h5file.hpp"
+#include "millwear/output/mpi_io.hpp"
 
 #include <mpi.h>
 
@@ -19,6 +20,7 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "usage: %s FILE VALUE FRAMES DELAY_MS MARKER\n", argv[0]);
         return 2;
     }
+    mw::output::prefer_romio(); // as millwear itself
     MPI_Init(&argc, &argv);
     int rc = 0;
     try {
