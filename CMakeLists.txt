@@ -49,6 +49,7 @@ if(MW_BUILD_TESTS)
 endif()
 
 include(MillwearTargets)
+include(MillwearVersion)
 
 # ---- Modules (their dependency graph: docs/architecture.md) ----
 add_subdirectory(src/core)

@@ -1,8 +1,9 @@
 # mw_add_test(NAME <name> SOURCES <files...> [RANKS 1 2 4] [LABELS <labels...>] [LIBS <targets...>]
 #             [TIMEOUT <s>])
 # One executable per test group, linked with the shared MPI-aware Catch2 main. With RANKS, one
-# ctest entry per rank count (<name>.np<N>) runs the same binary through mpiexec, which proves the
-# code gives the same answers on 1, 2 and 4 ranks.
+# ctest entry per rank count (<name>.np<N>) runs the same binary through mpiexec: each test's
+# checks must hold on every rank count listed (bitwise only where a test compares bitwise; the
+# physics on another rank count agrees statistically, docs/parallel.md §7).
 function(mw_add_test)
   cmake_parse_arguments(T "" "NAME;TIMEOUT" "SOURCES;RANKS;LABELS;LIBS" ${ARGN})
   if(NOT T_RANKS)

@@ -1,6 +1,15 @@
 #!/usr/bin/env bash
 # Installs everything millwear needs on Debian 12 (run as root). Idempotent.
+#   --no-paraview  leave out ParaView (the viewer of the XDMF files; its pvpython runs the
+#                  ctest output_xdmf_paraview, which opens them headless)
 set -euo pipefail
+PARAVIEW=1
+for a in "$@"; do
+  case "$a" in
+    --no-paraview) PARAVIEW=0 ;;
+    *) echo "install-deps.sh: unknown option $a (known: --no-paraview)" >&2; exit 2 ;;
+  esac
+done
 export DEBIAN_FRONTEND=noninteractive
 PKGS=(
   build-essential cmake pkg-config git
@@ -15,6 +24,7 @@ PKGS=(
   clang-format clang libclang-rt-14-dev   # format check; libFuzzer target (-DMW_BUILD_FUZZ=ON)
   python3-numpy python3-h5py python3-matplotlib python3-scipy
 )
+((PARAVIEW)) && PKGS+=(paraview python3-paraview)
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")

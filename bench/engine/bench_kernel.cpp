@@ -11,7 +11,7 @@ using namespace mw;
 
 namespace {
 
-template <class Pick> void run_law(benchmark::State& state, contact::Model model) {
+template <class Pick> void run_law(benchmark::State& state, ContactModel model) {
     contact::LawConfig cfg;
     cfg.model = model;
     cfg.k_n = 4e5;
@@ -44,12 +44,12 @@ template <class Pick> void run_law(benchmark::State& state, contact::Model model
 
 void BM_linear(benchmark::State& s) {
     run_law<std::pair<contact::LinearLaw, contact::PairTable<contact::LinearLaw::Params>>>(
-        s, contact::Model::linear);
+        s, ContactModel::linear);
 }
 void BM_hertz(benchmark::State& s) {
     run_law<
         std::pair<contact::HertzMindlinLaw, contact::PairTable<contact::HertzMindlinLaw::Params>>>(
-        s, contact::Model::hertz);
+        s, ContactModel::hertz);
 }
 
 } // namespace

@@ -27,12 +27,12 @@ int main(int argc, char** argv) {
     const Real r = 0.005, gap = 1.001;
 
     sim::EngineConfig cfg;
-    cfg.law.model = contact::Model::linear;
+    cfg.law.model = ContactModel::linear;
     cfg.law.k_n = 4e5;
     cfg.law.k_t = 3e5;
     cfg.law.materials = {{"steel", 7800, 2e11, 0.3}};
     cfg.law.pairs = {{0.3, 0.5}};
-    const Real m = 7800 * 4.0 / 3.0 * pi * r * r * r;
+    const Real m = ball_mass(7800, r);
     cfg.dt = 0.1 * 2 * std::sqrt(m / 4e5);
     const Real h = 2 * r * gap, a = nx * h, c = nz * h;
     cfg.z_min = 0;

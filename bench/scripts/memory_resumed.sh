@@ -10,8 +10,7 @@
 # the charge of docs/performance.md §6: 10,185 steps, 0.6 revolution, landed and tumbling). When
 # it is missing the script makes its own: SETTLE_STEPS (default 10185) steps of the case from its
 # insertion on 1 rank with --stop-after, whose stop checkpoint is then resumed. That takes long
-# (about 15 minutes at the 11-13 steps/s of docs/performance.md §6; not timed); it is made
-# once and kept in $WORK/settled/.
+# (about 15 minutes; not timed); it is made once and kept in $WORK/settled/.
 # FROM_INSERTION=1: the same case from its insertion instead (no checkpoint read; STEPS default
 # 2200: the charge lands on the shell between steps 300 and 1,800 and its contacts grow from about
 # 1.5 to 2.7 per ball, the peak of a run's first revolution), rows with checkpoint "insertion".

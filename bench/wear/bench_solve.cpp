@@ -21,7 +21,7 @@ struct Case {
 };
 
 Case lethabo_grid() {
-    // The Lethabo double wave (validation/lethabo_unworn.csv, s = 0, 1, ..., 41, 42.2 cm), 5.79 m
+    // The Lethabo double wave (mesh/lethabo/unworn.csv, s = 0, 1, ..., 41, 42.2 cm), 5.79 m
     // long.
     const double h_cm[] = {1,    1.3,  1.45, 1.7, 2.25, 3.2,  3.9, 4.5,  4.8,  5.05, 5.15,
                            5.05, 4.8,  4.5,  3.9, 3.2,  2.25, 1.4, 0.75, 0.35, 0.1,  0,

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The semi-empirical wear model against the DEM on the Lethabo slice (issue 28 item 1;
 # docs/models.md §1, cases/lethabo/README.md "Surrogate model"):
-#   1. the DEM wear life, cases/lethabo/slice.toml on RANKS ranks (8 steps), timed;
+#   1. the DEM wear life, cases/lethabo/slice.toml on RANKS ranks, timed, in the thesis' bookkeeping
+#      (8 steps of one fixed W per joule of the window: BOOKKEEPING below, not the case's law);
 #   2. millwear surrogate fit on its 8 steps -> cases/lethabo/surrogate.toml (coefficients, R^2),
 #      timed;
 #   3. the same case with wear.energies = "surrogate" (no DEM; same rate, weights, update), timed;
@@ -14,6 +15,8 @@
 # cases/lethabo/surrogate_vs_dem.png) the profiles. Writes bench/results/surrogate_lethabo.csv
 # (one row) and surrogate_lethabo.txt (the report).
 set -euo pipefail
+# the DEM life and the surrogate life run the same 8 steps of W = 8.885e-7 m^3/J per window joule
+BOOKKEEPING=(--set wear.rate=8.885e-7 --set wear.steps=8)
 export MW_BENCH_BUILD="${MW_BENCH_BUILD:-$(cd "$(dirname "$0")/../.." && pwd)/build}"
 source "$(dirname "$0")/../scripts/common.sh"
 RANKS="${1:-2}"
@@ -34,7 +37,7 @@ if [ -n "${DEM_H5:-}" ]; then
 else
     DEM="$WORK/lethabo_dem.h5"
     t0=$(now)
-    "${MPIRUN[@]}" -np "$RANKS" "$MILLWEAR" run "$CASE" -o "$DEM" -q
+    "${MPIRUN[@]}" -np "$RANKS" "$MILLWEAR" run "$CASE" -o "$DEM" -q "${BOOKKEEPING[@]}"
     dem_elapsed=$(echo "$(now) - $t0" | bc)
 fi
 
@@ -43,7 +46,7 @@ t0=$(now)
 fit_elapsed=$(echo "$(now) - $t0" | bc)
 
 t0=$(now)
-"$MILLWEAR" run "$CASE" -o "$SUR_H5" -q --set wear.energies=surrogate \
+"$MILLWEAR" run "$CASE" -o "$SUR_H5" -q "${BOOKKEEPING[@]}" --set wear.energies=surrogate \
     --set "wear.surrogate=$SUR_TOML"
 sur_elapsed=$(echo "$(now) - $t0" | bc)
 

@@ -13,19 +13,20 @@
 namespace mw::apps {
 namespace {
 
-optimise::Weights weights_of(const io::ObjectiveSpec& o) {
+optimise::Weights weights_of(const io::ObjectiveSpec& o, io::FixedNodes fixed) {
     optimise::Weights w;
     w.lambda = o.lambda;
     w.alpha = o.alpha;
     w.beta = o.beta;
     w.delta = o.delta;
     w.gamma = o.gamma;
-    w.coplanarity = o.coplanarity == io::Coplanarity::enforce   ? optimise::Coplanarity::enforce
-                    : o.coplanarity == io::Coplanarity::penalty ? optimise::Coplanarity::penalty
-                                                                : optimise::Coplanarity::off;
+    w.coplanarity = o.coplanarity;
     w.coplanarity_weight = o.coplanarity_weight;
     w.negative_wear = o.negative_wear == io::NegativeWear::penalty ? optimise::NegativeWear::penalty
                                                                    : optimise::NegativeWear::bound;
+    w.conserve_volume = o.conserve_volume;
+    w.fixed_nodes = fixed == io::FixedNodes::thesis ? optimise::FixedNodes::thesis
+                                                    : optimise::FixedNodes::isolated;
     return w;
 }
 
@@ -39,7 +40,7 @@ std::string tao_options_of(const io::ObjectiveSpec& o) {
 
 sim::WearOutcome solve_profile(const sim::WearProblem& p) {
     const liner::LifterGrid& g = *p.grid;
-    const optimise::Weights w = weights_of(*p.objective);
+    const optimise::Weights w = weights_of(*p.objective, p.fixed_nodes);
     const std::string tao = tao_options_of(*p.objective);
     const int n = g.n(), m = g.m();
     // End nodes stay on or above the shell (they carry the flanks); interior nodes down to y_min.
@@ -53,8 +54,8 @@ sim::WearOutcome solve_profile(const sim::WearProblem& p) {
             prof.y_floor.push_back(floor[g.index(i, 0)]);
         }
         prof.length_L = p.length;
-        if (g.discretisation == liner::Discretisation::radial) {
-            prof.disc = optimise::Discretisation::radial;
+        prof.disc = g.discretisation;
+        if (g.discretisation == Discretisation::radial) {
             prof.pivot_s = g.pivot_s;
             prof.pivot_h = g.pivot_h;
         }
@@ -72,8 +73,8 @@ sim::WearOutcome solve_profile(const sim::WearProblem& p) {
         grid.z_nodes = g.z_nodes;
         grid.y = g.h;
         grid.y_floor = floor;
-        if (g.discretisation == liner::Discretisation::radial) {
-            grid.disc = optimise::Discretisation::radial;
+        grid.disc = g.discretisation;
+        if (g.discretisation == Discretisation::radial) {
             grid.pivot_s = g.pivot_s;
             grid.pivot_h = g.pivot_h;
             grid.s = g.s; // current node positions: each moves on its line to the pivot
@@ -119,6 +120,9 @@ sim::WearOutcome solve_profile(const sim::WearProblem& p) {
     o.sum_V_removed = r.sum_V_removed;
     o.max_coplanarity_residual = r.max_coplanarity_residual;
     o.converged_reason = r.converged_reason;
+    o.converged = r.converged;
+    o.multiplier_rounds = r.multiplier_rounds;
+    o.fixed_nodes = r.fixed_nodes;
     o.nodes_at_y_min = r.nodes_at_y_min;
     return o;
 }

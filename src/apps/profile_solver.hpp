@@ -10,7 +10,7 @@ namespace mw::apps {
 /// as "-key value".
 std::string tao_options_of(const io::ObjectiveSpec& o);
 
-/// 2D (one axial cell) or 3D S^2 minimisation of PHYSICS.md §7. Needs a live PetscSession.
+/// 2D (one axial cell) or 3D S^2 minimisation of docs/physics.md §7. Needs a live PetscSession.
 sim::WearOutcome solve_profile(const sim::WearProblem& p);
 
 } // namespace mw::apps

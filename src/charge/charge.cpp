@@ -52,13 +52,16 @@ void validate(const ChargeRequest& q, const MillSpace& m) {
                 fmt::format("a ball of {} m does not fit the mill (at most the length "
                             "{} m and below the clearance radius {} m)",
                             d, m.length, m.clearance_radius));
+        const char* basis = q.basis == FractionBasis::mass ? "mass" : "number";
         if (!(f > 0) || f > 1)
             bad(size_key(k, "fraction"),
-                fmt::format("number fraction must be in (0, 1], got {}", f));
+                fmt::format("{} fraction must be in (0, 1], got {}", basis, f));
         sum += f;
     }
-    if (std::abs(sum - 1) > 1e-6)
-        bad("charge.sizes", fmt::format("number fractions must sum to 1, got {}", sum));
+    if (!fractions_sum_to_one(sum))
+        bad("charge.sizes", fmt::format("{} fractions must sum to 1 (within {}), got {}",
+                                        q.basis == FractionBasis::mass ? "mass" : "number",
+                                        fraction_sum_tolerance, sum));
     if (q.count < 0) bad("charge.count", fmt::format("must be >= 0, got {}", q.count));
     if (q.count == 0 && (!(q.filling > 0) || q.filling >= 1))
         bad("charge.filling",
@@ -66,6 +69,19 @@ void validate(const ChargeRequest& q, const MillSpace& m) {
     if (!(q.porosity >= 0) || q.porosity >= 1)
         bad("charge.porosity", fmt::format("must be in [0, 1), got {}", q.porosity));
 }
+
+} // namespace
+
+Real shell_filling_for_free_volume(Real j_free, const MillSpace& m, Real lifter_volume) {
+    const Real shell = pi * m.radius * m.radius * m.length;
+    if (!(lifter_volume >= 0) || !(lifter_volume < shell))
+        bad("charge.hold_filling",
+            fmt::format("the lifters' volume {} m^3 must be in [0, pi R^2 L = {} m^3)",
+                        lifter_volume, shell));
+    return j_free * (shell - lifter_volume) / shell;
+}
+
+namespace {
 
 /// splitmix64 (Steele, Lea, Flood 2014): a stateless mix for deterministic per-site jitter.
 std::uint64_t mix(std::uint64_t x) {
@@ -106,19 +122,32 @@ private:
 
 } // namespace
 
-std::vector<std::int64_t> balls_for_filling(const ChargeRequest& q, const MillSpace& m) {
+std::vector<Real> number_fractions(const ChargeRequest& q, const MillSpace& m) {
     validate(q, m);
+    std::vector<Real> f;
+    Real sum = 0;
+    for (const auto& s : q.sizes) {
+        // a mass (= solid volume) share over one ball's volume is a share of the ball count
+        f.push_back(q.basis == FractionBasis::mass ? s.fraction / ball_volume(s.diameter)
+                                                   : s.fraction);
+        sum += f.back();
+    }
+    for (Real& x : f) x /= sum;
+    return f;
+}
+
+std::vector<std::int64_t> balls_for_filling(const ChargeRequest& q, const MillSpace& m) {
+    const std::vector<Real> f = number_fractions(q, m);
     const std::size_t nc = q.sizes.size();
     std::vector<std::int64_t> n(nc, 0);
     std::vector<Real> exact(nc, 0);
     if (q.count > 0) {
-        for (std::size_t c = 0; c < nc; ++c)
-            exact[c] = static_cast<Real>(q.count) * q.sizes[c].fraction;
+        for (std::size_t c = 0; c < nc; ++c) exact[c] = static_cast<Real>(q.count) * f[c];
     } else {
         const Real target = q.filling * pi * m.radius * m.radius * m.length * (1 - q.porosity);
         Real mean = 0;
-        for (const auto& s : q.sizes) mean += s.fraction * ball_volume(s.diameter);
-        for (std::size_t c = 0; c < nc; ++c) exact[c] = q.sizes[c].fraction * target / mean;
+        for (std::size_t c = 0; c < nc; ++c) mean += f[c] * ball_volume(q.sizes[c].diameter);
+        for (std::size_t c = 0; c < nc; ++c) exact[c] = f[c] * target / mean;
     }
     for (std::size_t c = 0; c < nc; ++c) n[c] = static_cast<std::int64_t>(std::floor(exact[c]));
     std::vector<std::size_t> order(nc);

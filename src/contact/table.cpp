@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace mw::contact {
 namespace {
@@ -35,7 +36,7 @@ void validate(const LawConfig& cfg) {
         const std::string k = fmt::format("materials.{}", i);
         require(std::isfinite(m.density) && m.density > 0, k + ".density",
                 fmt::format("must be > 0 kg/m^3, got {}", m.density));
-        if (cfg.model == Model::hertz) {
+        if (cfg.model == ContactModel::hertz) {
             require(std::isfinite(m.youngs_modulus) && m.youngs_modulus > 0, k + ".youngs_modulus",
                     fmt::format("must be > 0 Pa, got {}", m.youngs_modulus));
             require(m.poisson_ratio > -1 && m.poisson_ratio < 0.5, k + ".poisson_ratio",
@@ -55,7 +56,7 @@ void validate(const LawConfig& cfg) {
                     fmt::format("the table must be symmetric: ({0},{1}) differs from ({1},{0})",
                                 cfg.materials[a].name, cfg.materials[b].name));
         }
-    if (cfg.model == Model::linear) {
+    if (cfg.model == ContactModel::linear) {
         require(std::isfinite(cfg.k_n) && cfg.k_n > 0, "contact.linear.k_n",
                 fmt::format("must be > 0 N/m, got {}", cfg.k_n));
         require(std::isfinite(cfg.k_t) && cfg.k_t > 0, "contact.linear.k_t",
@@ -94,7 +95,7 @@ Real effective_shear(const MaterialProps& a, const MaterialProps& b) noexcept {
 AnyLaw make_law(const LawConfig& cfg) {
     validate(cfg);
     const std::size_t n = cfg.materials.size();
-    if (cfg.model == Model::linear) {
+    if (cfg.model == ContactModel::linear) {
         PairTable<LinearLaw::Params> t{n, std::vector<LinearLaw::Params>(n * n)};
         const Real sqrt_k = std::sqrt(cfg.k_n);
         for (std::size_t k = 0; k < n * n; ++k) {
@@ -123,21 +124,46 @@ AnyLaw make_law(const LawConfig& cfg) {
     return std::pair{HertzMindlinLaw{.tensile = cfg.tensile}, std::move(t)};
 }
 
-Real critical_time_scale(const LawConfig& cfg, Real m_min, Real r_min, Real v_ref) {
+Real hertz_contact_time(Real e_star, Real m_eff, Real r_eff, Real v) noexcept {
+    const Real d_max = std::pow(15 * m_eff * v * v / (16 * e_star * std::sqrt(r_eff)), Real(0.4));
+    return 2.9432 * d_max / v;
+}
+
+Real critical_time_scale(const LawConfig& cfg, std::span<const BallSize> balls,
+                         std::span<const TypeId> wall_materials, Real v_ref) {
     validate(cfg);
-    require(std::isfinite(m_min) && m_min > 0, "m_min",
-            fmt::format("must be > 0 kg, got {}", m_min));
-    if (cfg.model == Model::linear) return 2 * std::sqrt(m_min / cfg.k_n);
-    require(std::isfinite(r_min) && r_min > 0, "r_min",
-            fmt::format("must be > 0 m, got {}", r_min));
+    require(!balls.empty(), "balls", "the scene has no balls");
+    const std::size_t n = cfg.materials.size();
+    Real m_min = std::numeric_limits<Real>::infinity();
+    for (const BallSize& b : balls) {
+        require(b.material < n, "balls.material",
+                fmt::format("material index {} of {} materials", b.material, n));
+        require(std::isfinite(b.mass) && b.mass > 0, "m_min",
+                fmt::format("must be > 0 kg, got {}", b.mass));
+        require(std::isfinite(b.radius) && b.radius > 0, "r_min",
+                fmt::format("must be > 0 m, got {}", b.radius));
+        m_min = std::min(m_min, b.mass);
+    }
+    for (const TypeId w : wall_materials)
+        require(w < n, "walls.material", fmt::format("material index {} of {} materials", w, n));
+    if (cfg.model == ContactModel::linear) return 2 * std::sqrt(m_min / cfg.k_n);
     require(std::isfinite(v_ref) && v_ref > 0, "v_ref",
             fmt::format("must be > 0 m/s, got {}", v_ref));
-    Real e_star = 0;
-    for (const auto& a : cfg.materials)
-        for (const auto& b : cfg.materials) e_star = std::max(e_star, effective_youngs(a, b));
-    const Real m = m_min / 2, r = r_min / 2;
-    const Real d_max = std::pow(15 * m * v_ref * v_ref / (16 * e_star * std::sqrt(r)), Real(0.4));
-    return 2.9432 * d_max / v_ref;
+    Real t = std::numeric_limits<Real>::infinity();
+    for (std::size_t i = 0; i < balls.size(); ++i) {
+        const BallSize& a = balls[i];
+        const MaterialProps& ma = cfg.materials[a.material];
+        for (std::size_t j = i; j < balls.size(); ++j) { // ball-ball, each pair of materials once
+            const BallSize& b = balls[j];
+            const Real e_star = effective_youngs(ma, cfg.materials[b.material]);
+            t = std::min(t, hertz_contact_time(e_star, a.mass * b.mass / (a.mass + b.mass),
+                                               a.radius * b.radius / (a.radius + b.radius), v_ref));
+        }
+        for (const TypeId w : wall_materials) // ball-wall: the wall is rigid and flat
+            t = std::min(t, hertz_contact_time(effective_youngs(ma, cfg.materials[w]), a.mass,
+                                               a.radius, v_ref));
+    }
+    return t;
 }
 
 } // namespace mw::contact

@@ -33,9 +33,15 @@ int find_root(std::vector<int>& parent, int a) {
 
 } // namespace
 
-SurfaceMesh::SurfaceMesh(std::vector<Real> vertices, std::vector<Triangle> triangles)
+SurfaceMesh::SurfaceMesh(std::vector<Real> vertices, std::vector<Triangle> triangles,
+                         Real smooth_fold)
     : vertices_(std::move(vertices))
-    , triangles_(std::move(triangles)) {
+    , triangles_(std::move(triangles))
+    , smooth_fold_(smooth_fold) {
+    if (!(smooth_fold >= 0 && smooth_fold < pi / 2)) {
+        throw std::invalid_argument("SurfaceMesh: smooth fold " + std::to_string(smooth_fold) +
+                                    " rad outside [0, pi/2)");
+    }
     if (vertices_.size() % 3 != 0) {
         throw std::invalid_argument("SurfaceMesh: vertex array length is not a multiple of 3");
     }
@@ -108,6 +114,37 @@ SurfaceMesh::SurfaceMesh(std::vector<Real> vertices, std::vector<Triangle> trian
         patch_boxes_[patch_[t]].add(boxes_[t].hi);
         const Vec3 n = normal(t);
         planes_[t] = {n, n.dot(vertex(triangles_[t][0]))};
+    }
+
+    // Smooth edges: two triangles whose normals, oriented alike (the edge run in opposite
+    // directions by the two), differ by at most the smooth fold (1e-12 of slack in the cosine:
+    // coplanar triangles are smooth at a fold of 0 whatever the rounding of their normals).
+    // Smooth surfaces: union-find over them, each named by its lowest triangle id.
+    const Real cos_fold = std::cos(smooth_fold_) - Real(1e-12);
+    smooth_edge_.assign(static_cast<std::size_t>(n_edges()), 0);
+    std::iota(parent.begin(), parent.end(), 0);
+    const auto runs_forward = [&](int t, int e) {
+        for (int k = 0; k < 3; ++k) {
+            if (triangle_edges_[t][k] == e) return triangles_[t][k] == edge_vertices_[e][0];
+        }
+        return false;
+    };
+    for (int e = 0; e < n_edges(); ++e) {
+        const auto tris = edge_triangles(e);
+        if (tris.size() != 2) continue;
+        const Vec3& n0 = planes_[tris[0]].normal;
+        const Vec3& n1 = planes_[tris[1]].normal;
+        const Real same = runs_forward(tris[0], e) == runs_forward(tris[1], e) ? -1 : 1;
+        if (n0.squaredNorm() == 0 || n1.squaredNorm() == 0 || !(same * n0.dot(n1) >= cos_fold))
+            continue;
+        smooth_edge_[static_cast<std::size_t>(e)] = 1;
+        const int ra = find_root(parent, tris[0]), rb = find_root(parent, tris[1]);
+        if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
+    }
+    surface_.assign(static_cast<std::size_t>(nt), -1);
+    for (int t = 0; t < nt; ++t) {
+        surface_[t] = find_root(parent, t); // the root is the lowest id of its set
+        n_surfaces_ += surface_[t] == t ? 1 : 0;
     }
 }
 
@@ -182,13 +219,17 @@ int surface_contacts(const SurfaceMesh& mesh, std::span<const int> candidates, c
         }
         ++n_hits;
     }
-    auto d2_of = [&](int t) {
+    if (n_hits == 0) return 0;
+    auto hit_of = [&](int t) -> std::ptrdiff_t {
         for (std::size_t q = 0; q < n_hits; ++q) {
-            if (hit_at(q).triangle == t) return hit_at(q).d2;
+            if (hit_at(q).triangle == t) return static_cast<std::ptrdiff_t>(q);
         }
-        return Real(-1);
+        return -1;
     };
-    // Local-minimum test: drop an edge/vertex point if a triangle holding it is strictly closer.
+    // Local-minimum test: drop an edge/vertex point if a triangle holding it is strictly closer
+    // at another point. A holder whose closest point is the same point (within 1e-9 radius)
+    // sees the same minimum: their distances differ by round-off only and do not decide.
+    const Real merge2 = Real(1e-18) * r2;
     for (std::size_t q = 0; q < n_hits; ++q) {
         Hit& h = hit_at(q);
         if (h.feature == Feature::face) continue;
@@ -198,8 +239,10 @@ int surface_contacts(const SurfaceMesh& mesh, std::span<const int> candidates, c
                                            : mesh.vertex_triangles(mesh.triangle(h.triangle)[k]);
         for (const int t : holders) {
             if (t == h.triangle) continue;
-            const Real d2 = d2_of(t);
-            if (d2 >= 0 && d2 < h.d2) {
+            const std::ptrdiff_t u = hit_of(t);
+            if (u < 0) continue;
+            const Hit& o = hit_at(static_cast<std::size_t>(u));
+            if (o.d2 < h.d2 && (o.point - h.point).squaredNorm() > merge2) {
                 h.keep = false;
                 break;
             }
@@ -207,12 +250,12 @@ int surface_contacts(const SurfaceMesh& mesh, std::span<const int> candidates, c
     }
     // Merge coincident contacts: keep the best ranked (face, edge, vertex; then lower id; the
     // distances of coincident points differ by round-off only, so they do not decide).
-    const Real merge2 = Real(1e-18) * r2;
     auto better = [](const Hit& a, const Hit& b) {
         const int ra = feature_rank(a.feature), rb = feature_rank(b.feature);
         if (ra != rb) return ra < rb;
         return a.triangle < b.triangle;
     };
+    std::size_t n_kept = 0;
     for (std::size_t q = 0; q < n_hits; ++q) {
         Hit& a = hit_at(q);
         if (!a.keep) continue;
@@ -225,6 +268,7 @@ int surface_contacts(const SurfaceMesh& mesh, std::span<const int> candidates, c
             }
             b.keep = false;
         }
+        n_kept += a.keep ? 1 : 0;
     }
     // Canonical triangle of an edge or vertex contact: the lowest id among the triangles holding
     // the feature that report the same point (which of them survived the strict test above is
@@ -239,13 +283,11 @@ int surface_contacts(const SurfaceMesh& mesh, std::span<const int> candidates, c
         std::size_t pick = q;
         for (const int t : holders) {
             if (t >= hit_at(pick).triangle) continue;
-            for (std::size_t u = 0; u < n_hits; ++u) {
-                const Hit& o = hit_at(u);
-                if (o.triangle == t && o.feature != Feature::face &&
-                    (o.point - h.point).squaredNorm() <= merge2) {
-                    pick = u;
-                }
-            }
+            const std::ptrdiff_t u = hit_of(t);
+            if (u < 0) continue;
+            const Hit& o = hit_at(static_cast<std::size_t>(u));
+            if (o.feature != Feature::face && (o.point - h.point).squaredNorm() <= merge2)
+                pick = static_cast<std::size_t>(u);
         }
         if (pick != q) {
             const Hit chosen = hit_at(pick);
@@ -253,20 +295,48 @@ int surface_contacts(const SurfaceMesh& mesh, std::span<const int> candidates, c
             h.keep = true;
         }
     }
-    // The deepest max_contacts_per_patch survivors, ordered by triangle id.
+    // One contact per smooth surface and direction: the local minima of one smooth surface
+    // whose contact normals differ by at most its smooth fold (the two faces of a shallow fold)
+    // are one contact, the nearest; those farther apart (both rims of a groove narrower than the
+    // ball) stay separate. The deepest first (then the lower triangle id); at most
+    // max_contacts_per_patch, the deepest.
     std::array<const Hit*, max_contacts_per_patch> best{};
     int n_best = 0;
-    for (std::size_t q = 0; q < n_hits; ++q) {
-        const Hit& h = hit_at(q);
-        if (!h.keep) continue;
+    if (n_kept == 1) {
+        for (std::size_t q = 0; q < n_hits && n_best == 0; ++q)
+            if (hit_at(q).keep) best[n_best++] = &hit_at(q);
+    } else {
+        const Real cos_fold = std::cos(mesh.smooth_fold()) - Real(1e-12);
         auto deeper = [](const Hit* a, const Hit* b) {
             return a->d2 != b->d2 ? a->d2 < b->d2 : a->triangle < b->triangle;
         };
-        if (n_best < max_contacts_per_patch) {
-            best[n_best++] = &h;
-        } else {
-            auto worst = std::max_element(best.begin(), best.end(), deeper);
-            if (deeper(&h, *worst)) *worst = &h;
+        // the kept hits by depth (few: an insertion sort of pointers)
+        constexpr std::size_t inline_order = 16;
+        std::array<const Hit*, inline_order> inline_sorted;
+        std::vector<const Hit*> heap_sorted;
+        if (n_kept > inline_order) heap_sorted.resize(n_kept);
+        const Hit** sorted = n_kept > inline_order ? heap_sorted.data() : inline_sorted.data();
+        std::size_t n_sorted = 0;
+        for (std::size_t q = 0; q < n_hits; ++q) {
+            const Hit* h = &hit_at(q);
+            if (!h->keep) continue;
+            std::size_t w = n_sorted++;
+            for (; w > 0 && deeper(h, sorted[w - 1]); --w) sorted[w] = sorted[w - 1];
+            sorted[w] = h;
+        }
+        for (std::size_t q = 0; q < n_sorted && n_best < max_contacts_per_patch; ++q) {
+            const Hit* h = sorted[q];
+            const Vec3 dir = h->point - centre;
+            bool merged = false;
+            for (int u = 0; u < n_best && !merged; ++u) {
+                if (mesh.surface(best[u]->triangle) != mesh.surface(h->triangle)) continue;
+                const Vec3 other = best[u]->point - centre;
+                // cos of the angle between the two directions, without a square root when both
+                // lengths are far from zero
+                const Real dn = dir.squaredNorm() * other.squaredNorm();
+                merged = dn > 0 ? dir.dot(other) >= cos_fold * std::sqrt(dn) : true;
+            }
+            if (!merged) best[n_best++] = h;
         }
     }
     for (int q = 1; q < n_best; ++q) { // insertion sort by triangle id (at most 4 entries)
@@ -283,7 +353,12 @@ int surface_contacts(const SurfaceMesh& mesh, std::span<const int> candidates, c
         } else {
             n = -mesh.normal(h.triangle); // centre on the surface: push out along the face normal
         }
-        out[q] = SurfaceContact{h.triangle, h.feature, h.point, n, radius - d};
+        // the key: the smooth surface, and the contact's place among those of that surface
+        const int surface = mesh.surface(h.triangle);
+        int place = 0;
+        for (int u = 0; u < q; ++u) place += mesh.surface(best[u]->triangle) == surface ? 1 : 0;
+        out[q] = SurfaceContact{h.triangle, h.feature,  h.point,
+                                n,          radius - d, max_contacts_per_patch * surface + place};
     }
     return n_best;
 }

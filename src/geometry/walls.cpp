@@ -21,7 +21,7 @@ void StaticWalls::add_plane(const Vec3& point, const Vec3& normal, TypeId materi
 }
 
 void StaticWalls::add_mesh(SurfaceMesh mesh, TypeId material) {
-    const int slots = max_contacts_per_patch * mesh.n_patches();
+    const int slots = max_contacts_per_patch * mesh.n_triangles(); // SurfaceContact::key
     const int facets = mesh.n_triangles();
     MeshEntry me{std::move(mesh), material, n_slots_,  n_facets_, Box{},
                  Vec3::Zero(),    1,        {1, 1, 1}, {},        {}};
@@ -130,9 +130,8 @@ void StaticWalls::mesh_contacts(const MeshEntry& me, const Vec3& centre, Real ra
             radius, found);
         for (int q = 0; q < nc; ++q) {
             const SurfaceContact& c = found[q];
-            out(ctx, WallContact{me.slot_base + max_contacts_per_patch * p + q,
-                                 me.facet_base + c.triangle, me.material, WallKind::mesh, c.point,
-                                 c.normal, c.overlap, Vec3::Zero()});
+            out(ctx, WallContact{me.slot_base + c.key, me.facet_base + c.triangle, me.material,
+                                 WallKind::mesh, c.point, c.normal, c.overlap, Vec3::Zero()});
         }
         first = last;
     }

@@ -45,7 +45,7 @@ inline void kick_one(const Arrays& a, std::size_t i, Real h, Real hgx, Real hgy,
         hm = a.tab.hm[a.tab.cls[i]];
         hi = a.tab.hi[a.tab.cls[i]];
     } else {
-        const KickFactors k = kick_factors(h, ball_mass(a.c[a.mat[i]], a.r[i]), a.r[i]);
+        const KickFactors k = kick_factors(h, ball_mass_per_r3(a.c[a.mat[i]], a.r[i]), a.r[i]);
         hm = k.hm;
         hi = k.hi;
     }

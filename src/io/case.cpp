@@ -3,6 +3,9 @@
 /// range checks, then cross-check the case as a whole. See docs/case-reference.md.
 #include "millwear/io/case.hpp"
 
+#include "millwear/charge/charge.hpp"
+#include "millwear/core/ball.hpp"
+
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
@@ -37,6 +40,7 @@ constexpr std::string_view schema[] = {
     "contact.linear.k_n",
     "contact.linear.k_t",
     "contact.linear.tangential_damping_ratio",
+    "contact.smooth_fold_deg",
     "materials.*.name",
     "materials.*.density",
     "materials.*.youngs_modulus",
@@ -84,12 +88,16 @@ constexpr std::string_view schema[] = {
     "lifters.count",
     "lifters.profile",
     "lifters.height_grid",
+    "lifters.from",
+    "lifters.operators.*.type",
+    "lifters.operators.*.height",
     "lifters.shape.type",
     "lifters.shape.width",
     "lifters.shape.height",
     "lifters.shape.front_angle_deg",
     "lifters.shape.back_angle_deg",
     "lifters.segments",
+    "lifters.cell_spacing",
     "lifters.axial_segments",
     "lifters.discretisation",
     "lifters.pivot",
@@ -99,9 +107,11 @@ constexpr std::string_view schema[] = {
     "charge.porosity",
     "charge.count",
     "charge.material",
+    "charge.fraction_by",
     "charge.sizes.*.diameter",
     "charge.sizes.*.fraction",
     "charge.seed",
+    "charge.hold_filling",
     "run.settle_revolutions",
     "run.record_revolutions",
     "wear.steps",
@@ -112,9 +122,33 @@ constexpr std::string_view schema[] = {
     "wear.real_time",
     "wear.target_area_fraction",
     "wear.target_volume_fraction",
+    "wear.law",
+    "wear.law.material",
+    "wear.law.W",
+    "wear.law.W_unit",
+    "wear.law.a_impact",
+    "wear.law.a_abrasion",
+    "wear.law.calibration.case",
+    "wear.law.calibration.measured",
+    "wear.law.calibration.value",
+    "wear.law.calibration.life_hours",
+    "wear.law.calibration.date",
+    "wear.law.calibration.commit",
+    "wear.law.calibration.trial_W",
+    "wear.law.calibration.trial_hours",
+    "wear.hours_per_step",
+    "wear.max_depth_per_step",
+    "wear.life.max_height",
+    "wear.life.min_thickness",
+    "wear.life.power_drop",
+    "wear.life.shoulder_drop",
+    "wear.life.area_fraction",
+    "wear.life.volume_fraction",
     "wear.y_min",
     "wear.energies",
     "wear.surrogate",
+    "wear.fixed_nodes",
+    "wear.require_convergence",
     "wear.objective.lambda",
     "wear.objective.alpha",
     "wear.objective.beta",
@@ -123,6 +157,7 @@ constexpr std::string_view schema[] = {
     "wear.objective.coplanarity",
     "wear.objective.coplanarity_weight",
     "wear.objective.negative_wear",
+    "wear.objective.conserve_volume",
     "wear.objective.tao_options",
     "wear.objective.tao.*",
 };
@@ -712,17 +747,32 @@ std::vector<std::string_view> excluded_by(std::string_view key) {
         {"scene.duration", "scene.steps"},
         {"charge.filling", "charge.count"},
         {"mill.speed.fraction_critical", "mill.speed.rpm"},
-        {"lifters.profile", "lifters.shape", "lifters.height_grid"},
-        {"wear.rate", "wear.rate_real", "wear.target_area_fraction", "wear.target_volume_fraction"},
+        {"lifters.profile", "lifters.shape", "lifters.height_grid", "lifters.from"},
+        {"wear.rate", "wear.rate_real", "wear.target_area_fraction", "wear.target_volume_fraction",
+         "wear.law"},
+        {"wear.hours_per_step", "wear.max_depth_per_step"},
     };
     std::vector<std::string_view> out;
     for (const auto& g : groups)
         if (std::find(g.begin(), g.end(), key) != g.end())
             for (auto k : g)
                 if (k != key) out.push_back(k);
-    if (key == "charge.count") out.push_back("charge.porosity"); // only used with filling
+    if (key == "charge.count") { // only used with filling
+        out.push_back("charge.porosity");
+        out.push_back("charge.hold_filling");
+    }
+    if (key == "lifters.from") { // the stored wear step defines the wear cells
+        out.push_back("lifters.segments");
+        out.push_back("lifters.axial_segments");
+        out.push_back("lifters.cell_spacing");
+    }
     if (key == "wear.rate_real")
-        out = {"wear.rate", "wear.target_area_fraction", "wear.target_volume_fraction"};
+        out = {"wear.rate", "wear.target_area_fraction", "wear.target_volume_fraction", "wear.law"};
+    if (key == "wear.law") { // the law gives the weights, and real time replaces real_time
+        out.push_back("wear.a_impact");
+        out.push_back("wear.a_abrasion");
+        out.push_back("wear.real_time");
+    }
     return out;
 }
 
@@ -752,9 +802,13 @@ void apply_override(toml::table& root, const Override& o, Ctx& ctx) {
             } else if (toml::node* child = t->get(part)) {
                 node = child;
             } else {
-                t->insert(part, toml::table{});
+                // an index next (`lifters.operators.0.type`) makes an array of tables
+                if (is_index(parts[i + 1]))
+                    t->insert(part, toml::array{});
+                else
+                    t->insert(part, toml::table{});
                 node = t->get(part);
-                ctx.overridden.push_back(here); // a table created by --set
+                ctx.overridden.push_back(here); // a table or array created by --set
             }
         } else if (auto* a = node->as_array()) {
             if (!is_index(part))
@@ -783,6 +837,12 @@ void apply_override(toml::table& root, const Override& o, Ctx& ctx) {
         }
         path = here;
     }
+    // an inline law's key replaces the other W settings of [wear] as wear.law would
+    if (key.rfind("wear.law.", 0) == 0)
+        if (auto* w = root["wear"].as_table())
+            for (std::string_view other : excluded_by("wear.law"))
+                if (other.substr(0, other.rfind('.')) == "wear")
+                    w->erase(other.substr(other.rfind('.') + 1));
     ctx.overridden.push_back(key);
 }
 
@@ -826,6 +886,8 @@ ContactSpec read_contact(const Tab& root) {
                        {{"linear", ContactModel::linear}, {"hertz", ContactModel::hertz}});
     c.tensile = t.choice("tensile", TensileMode::clamp,
                          {{"clamp", TensileMode::clamp}, {"allow", TensileMode::allow}});
+    c.smooth_fold_deg =
+        t.real_or("smooth_fold_deg", c.smooth_fold_deg, Range{0.0, 90.0, true, false});
     if (const auto l = t.sub("linear")) {
         LinearContactSpec lin;
         lin.k_n = l->real("k_n", positive);
@@ -1038,18 +1100,88 @@ MillSpec read_mill(const Tab& t, const CaseSpec& c) {
     return m;
 }
 
+/// lifters.from = "RESULT.h5:STEP" (STEP: a wear step number or "last").
+std::optional<LiftersFromSpec> read_lifters_from(const Tab& t) {
+    const auto v = t.opt_str("from");
+    if (!v) return std::nullopt;
+    const auto bad = [&](std::string why) {
+        t.fail("from", fmt::format("must be \"RESULT.h5:STEP\" with STEP a wear step number "
+                                   "(0 = the profile before the first step) or \"last\" (the "
+                                   "profile after the last step); {}, got \"{}\"",
+                                   why, *v));
+    };
+    const auto colon = v->rfind(':');
+    if (colon == std::string::npos || colon == 0) bad("no \"FILE:\" before the step");
+    LiftersFromSpec f;
+    f.text = *v;
+    const std::string step = v->substr(colon + 1);
+    if (step != "last") {
+        if (step.empty() || step.size() > 6 ||
+            !std::all_of(step.begin(), step.end(), [](char ch) { return ch >= '0' && ch <= '9'; }))
+            bad("the step after the last ':' is not a number");
+        f.step = std::stoll(step);
+    }
+    fs::path p(v->substr(0, colon));
+    if (p.is_relative()) p = t.ctx().base / p;
+    std::error_code ec;
+    if (!fs::is_regular_file(p, ec))
+        t.fail("from", fmt::format("file \"{}\" does not exist (relative paths are relative to "
+                                   "the case file's folder)",
+                                   p.string()));
+    f.file = p;
+    return f;
+}
+
+/// [[lifters.operators]]: type and height, in order.
+std::vector<ProfileOpSpec> read_operators(const Tab& t) {
+    std::vector<ProfileOpSpec> out;
+    for (const Tab& o : t.tables("operators")) {
+        ProfileOpSpec op;
+        const auto height = o.opt_real("height", Range{-inf, inf, false, false});
+        if (!o.has("type")) o.missing("type", "\"shim\", \"raise\" or \"reverse\"");
+        op.type = o.choice("type", ProfileOpType::raise,
+                           {{"shim", ProfileOpType::shim},
+                            {"raise", ProfileOpType::raise},
+                            {"reverse", ProfileOpType::reverse}});
+        op.line = o.line();
+        switch (op.type) {
+        case ProfileOpType::shim:
+            // the bar must also be lower than the lifter's base is wide (checked on the profile)
+            if (!height) o.missing("height", "the bar's height [m], > 0");
+            if (!(*height > 0)) o.fail("height", fmt::format("must be > 0, got {}", num(*height)));
+            op.height = *height;
+            break;
+        case ProfileOpType::raise:
+            if (!height) o.missing("height", "the uniform change of height [m], finite, not 0");
+            if (*height == 0.0) o.fail("height", "must not be 0 (a raise by 0 does nothing)");
+            op.height = *height;
+            break;
+        case ProfileOpType::reverse:
+            o.forbid("height", "type = \"reverse\" has no parameter");
+            break;
+        }
+        out.push_back(op);
+    }
+    return out;
+}
+
 LifterSpec read_lifters(const Tab& t, const CaseSpec& c) {
     LifterSpec l;
     const MillSpec& mill = *c.mill;
     l.count = t.integer("count", 1, 1000);
-    const int sources = int(t.has("profile")) + int(t.has("shape")) + int(t.has("height_grid"));
+    const int sources = int(t.has("profile")) + int(t.has("shape")) + int(t.has("height_grid")) +
+                        int(t.has("from"));
     if (sources == 0)
-        t.missing("profile", "one of lifters.profile, [lifters.shape] or lifters.height_grid");
+        t.missing("profile", "one of lifters.profile, [lifters.shape], lifters.height_grid or "
+                             "lifters.from");
     if (sources > 1)
-        t.fail(t.conflict({"profile", "shape", "height_grid"}),
-               "give only one of lifters.profile, [lifters.shape] and lifters.height_grid");
+        t.fail(t.conflict({"profile", "shape", "height_grid", "from"}),
+               "give only one of lifters.profile, [lifters.shape], lifters.height_grid and "
+               "lifters.from");
     l.profile = t.opt_file("profile");
     l.height_grid = t.opt_file("height_grid");
+    l.from = read_lifters_from(t);
+    l.operators = read_operators(t);
     if (const auto s = t.sub("shape")) {
         LifterShapeSpec sh;
         if (!s->has("type")) s->missing("type", "\"rectangle\" or \"trapezoid\"");
@@ -1093,8 +1225,17 @@ LifterSpec read_lifters(const Tab& t, const CaseSpec& c) {
         t.forbid("segments", "the height grid file defines the wear cells");
         t.forbid("axial_segments", "the height grid file defines the wear cells");
     }
+    if (l.from) {
+        t.forbid("segments", "the stored wear step of lifters.from defines the wear cells");
+        t.forbid("axial_segments", "the stored wear step of lifters.from defines the wear cells");
+    }
+    if (!t.has("segments") && !l.shape)
+        t.forbid("cell_spacing", "only with lifters.segments (without it the profile's own nodes "
+                                 "are the wear cells)");
     l.segments = t.opt_int("segments", 1, 10000);
     if (l.shape && !l.segments) l.segments = 20;
+    l.cell_spacing = t.choice("cell_spacing", CellSpacing::graded,
+                              {{"graded", CellSpacing::graded}, {"uniform", CellSpacing::uniform}});
     l.axial_segments = t.int_or("axial_segments", l.axial_segments, 1, 10000);
     l.discretisation =
         t.choice("discretisation", Discretisation::vertical,
@@ -1119,9 +1260,15 @@ ChargeSpec read_charge(const Tab& t, const CaseSpec& c) {
     if (!ch.filling && !ch.count)
         t.missing("filling", "charge.filling (J in (0, 0.6]) or charge.count (>= 1)");
     if (ch.count) t.forbid("porosity", "charge.porosity is only used with charge.filling");
+    if (ch.count)
+        t.forbid("hold_filling", "charge.hold_filling holds a filling J: give charge.filling");
+    ch.hold_filling = t.bool_or("hold_filling", ch.hold_filling);
     ch.porosity = t.real_or("porosity", ch.porosity, open_unit);
     ch.material = material_ref(t, "material", c);
     require_density(t, "material", c, ch.material);
+    ch.fraction_by = t.choice("fraction_by", FractionBasis::mass,
+                              {{"mass", FractionBasis::mass}, {"number", FractionBasis::number}});
+    const char* basis = ch.fraction_by == FractionBasis::mass ? "mass" : "number";
     const auto sizes = t.tables("sizes");
     if (sizes.empty()) t.missing("sizes", "at least one [[charge.sizes]] with diameter, fraction");
     Real sum = 0.0;
@@ -1135,10 +1282,12 @@ ChargeSpec read_charge(const Tab& t, const CaseSpec& c) {
         sum += z.fraction;
         ch.sizes.push_back(z);
     }
-    if (std::abs(sum - 1.0) > 1e-9)
+    if (!charge::fractions_sum_to_one(sum))
         sizes.front().ctx().fail(
             t.key("sizes"), nullptr,
-            fmt::format("the number fractions must sum to 1 (within 1e-9), got {}", num(sum)),
+            fmt::format("the {} fractions (charge.fraction_by = \"{}\") must sum to 1 within {}, "
+                        "got {}",
+                        basis, basis, num(charge::fraction_sum_tolerance), numg(sum)),
             sizes.front().line());
     ch.seed = static_cast<std::uint64_t>(
         t.int_or("seed", 1, 0, std::numeric_limits<std::int64_t>::max()));
@@ -1152,8 +1301,60 @@ RunSpec read_run(const Tab& t) {
     return r;
 }
 
+/// The keys of a wear law, inline ([wear.law]) or in a law file (its top level): every key is
+/// type-checked before a missing one is reported.
+WearLaw read_law_table(const Tab& t) {
+    WearLaw law;
+    const auto material = t.opt_str("material");
+    const auto W = t.opt_real("W", positive);
+    const auto unit = t.opt_str("W_unit");
+    law.a_impact = t.real_or("a_impact", law.a_impact, non_negative);
+    law.a_abrasion = t.real_or("a_abrasion", law.a_abrasion, non_negative);
+    if (const auto cal = t.sub("calibration")) {
+        law.cal_case = cal->opt_str("case").value_or("");
+        law.cal_measured = cal->opt_str("measured").value_or("");
+        law.cal_value = cal->real_or("value", 0.0, non_negative);
+        law.cal_life_hours = cal->real_or("life_hours", 0.0, non_negative);
+        law.cal_date = cal->opt_str("date").value_or("");
+        law.cal_commit = cal->opt_str("commit").value_or("");
+        law.cal_trial_W = cal->real_or("trial_W", 0.0, non_negative);
+        law.cal_trial_hours = cal->real_or("trial_hours", 0.0, non_negative);
+        if (!law.cal_measured.empty() && law.cal_measured != "area_fraction" &&
+            law.cal_measured != "volume_fraction" && law.cal_measured != "max_height")
+            cal->fail("measured", fmt::format("must be \"area_fraction\", \"volume_fraction\" or "
+                                              "\"max_height\", got \"{}\"",
+                                              law.cal_measured));
+    }
+    if (!material) t.missing("material", "the liner material's name (a string)");
+    law.material = *material;
+    if (!W) t.missing("W", "the wear rate W > 0 in m^3 per J of weighted energy (real time)");
+    if (!unit) t.missing("W_unit", "the unit of W: \"m^3/J\" or \"mm^3/J\"");
+    if (*unit == "m^3/J")
+        law.W = *W;
+    else if (*unit == "mm^3/J")
+        law.W = *W * 1e-9;
+    else
+        t.fail("W_unit", fmt::format("must be \"m^3/J\" or \"mm^3/J\", got \"{}\"", *unit));
+    if (law.a_impact == 0.0 && law.a_abrasion == 0.0)
+        t.fail(t.has("a_abrasion") ? "a_abrasion" : "a_impact",
+               "a_impact and a_abrasion cannot both be 0 (nothing would wear)");
+    return law;
+}
+
 WearSpec read_wear(const Tab& t) {
     WearSpec w;
+    // the law first: its keys' types are checked before the keys that exclude each other
+    if (const toml::node* ln = t.node("law")) {
+        if (ln->is_string()) {
+            w.law = read_wear_law(*t.opt_file("law"));
+        } else if (const auto lt = t.sub("law")) {
+            w.law = read_law_table(*lt);
+        } else {
+            t.fail("law", fmt::format("must be a law file name (a string, relative to the case "
+                                      "file) or a table of the law's keys, got {}",
+                                      describe(*ln)));
+        }
+    }
     w.steps = t.integer("steps", 1, 1000);
     w.a_impact = t.real_or("a_impact", w.a_impact, non_negative);
     w.a_abrasion = t.real_or("a_abrasion", w.a_abrasion, non_negative);
@@ -1162,17 +1363,58 @@ WearSpec read_wear(const Tab& t) {
                "a_impact and a_abrasion cannot both be 0 (nothing would wear)");
     const bool real_time = t.has("rate_real") || t.has("real_time");
     const int n = int(t.has("rate")) + int(real_time) + int(t.has("target_area_fraction")) +
-                  int(t.has("target_volume_fraction"));
+                  int(t.has("target_volume_fraction")) + int(t.has("law"));
     if (n == 0)
-        t.missing("rate", "one of wear.rate, wear.rate_real with wear.real_time, "
-                          "wear.target_area_fraction, wear.target_volume_fraction");
+        t.missing("law", "one of wear.law (a wear law in real time), wear.rate, wear.rate_real "
+                         "with wear.real_time, wear.target_area_fraction, "
+                         "wear.target_volume_fraction");
     if (n > 1) {
-        const std::string_view second = t.conflict(
-            {"rate", "rate_real", "real_time", "target_area_fraction", "target_volume_fraction"});
-        t.fail(second, "give only one of wear.rate, wear.rate_real + wear.real_time, "
+        const std::string_view second =
+            t.conflict({"law", "rate", "rate_real", "real_time", "target_area_fraction",
+                        "target_volume_fraction"});
+        t.fail(second, "give only one of wear.law, wear.rate, wear.rate_real + wear.real_time, "
                        "wear.target_area_fraction, wear.target_volume_fraction");
     }
-    if (t.has("rate")) {
+    // real time per step: fixed hours or adaptive (the default), with a law only
+    const auto hours = t.opt_real("hours_per_step", positive);
+    const auto depth = t.opt_real("max_depth_per_step", positive);
+    if (hours && depth)
+        t.fail(t.conflict({"hours_per_step", "max_depth_per_step"}),
+               "give only one of wear.hours_per_step (fixed) and wear.max_depth_per_step "
+               "(adaptive)");
+    if (!w.law) {
+        t.forbid("hours_per_step", "only with wear.law (the hours of a step need a wear law in "
+                                   "real time; wear.real_time gives them in seconds)");
+        t.forbid("max_depth_per_step", "only with wear.law");
+    }
+    if (hours) {
+        w.time = WearTime::fixed;
+        w.hours_per_step = *hours;
+    }
+    if (depth) w.max_depth_per_step = *depth;
+    if (const auto lt = t.sub("life")) {
+        LifeSpec& l = w.life;
+        l.max_height =
+            lt->opt_real("max_height", Range{-inf, inf, false, false}).value_or(l.max_height);
+        l.min_thickness = lt->opt_real("min_thickness", non_negative).value_or(l.min_thickness);
+        l.power_drop = lt->opt_real("power_drop", open_unit).value_or(l.power_drop);
+        l.shoulder_drop = lt->opt_real("shoulder_drop", Range{0.0, 360.0, false, false})
+                              .value_or(l.shoulder_drop);
+        l.area_fraction = lt->opt_real("area_fraction", open_unit).value_or(l.area_fraction);
+        l.volume_fraction = lt->opt_real("volume_fraction", open_unit).value_or(l.volume_fraction);
+        if (!w.law && !real_time)
+            t.fail("life", "a lifter life in hours needs real time: wear.law (or wear.rate_real "
+                           "with wear.real_time)");
+    }
+    if (w.law) {
+        w.scaling = WearScaling::law;
+        for (auto k : {"a_impact", "a_abrasion"})
+            t.forbid(k, fmt::format("the wear law gives the weights ({})",
+                                    w.law->file.empty() ? std::string("[wear.law]")
+                                                        : w.law->file.string()));
+        w.a_impact = w.law->a_impact;
+        w.a_abrasion = w.law->a_abrasion;
+    } else if (t.has("rate")) {
         w.scaling = WearScaling::rate;
         w.rate = t.real("rate", positive);
     } else if (real_time) {
@@ -1187,7 +1429,7 @@ WearSpec read_wear(const Tab& t) {
         w.target_fraction = t.real("target_volume_fraction", open_unit);
     }
     // Heights are measured from a reference line, not always the shell: Lethabo's valley is
-    // h = 0 with a thick plate beneath, so y_min may be negative (validation/README.md §3).
+    // h = 0 with a thick plate beneath, so y_min may be negative (docs/validation.md §3).
     w.y_min = t.real_or("y_min", w.y_min, Range{-inf, inf, false, false});
     w.energies = t.choice("energies", WearEnergies::dem,
                           {{"dem", WearEnergies::dem}, {"surrogate", WearEnergies::surrogate}});
@@ -1198,6 +1440,9 @@ WearSpec read_wear(const Tab& t) {
     } else {
         t.forbid("surrogate", "only with wear.energies = \"surrogate\"");
     }
+    w.fixed_nodes = t.choice("fixed_nodes", w.fixed_nodes,
+                             {{"thesis", FixedNodes::thesis}, {"isolated", FixedNodes::isolated}});
+    w.require_convergence = t.bool_or("require_convergence", w.require_convergence);
     if (const auto o = t.sub("objective")) {
         ObjectiveSpec& s = w.objective;
         s.lambda = o->real_or("lambda", s.lambda, non_negative);
@@ -1215,6 +1460,7 @@ WearSpec read_wear(const Tab& t) {
         s.negative_wear =
             o->choice("negative_wear", NegativeWear::bound,
                       {{"bound", NegativeWear::bound}, {"penalty", NegativeWear::penalty}});
+        s.conserve_volume = o->bool_or("conserve_volume", s.conserve_volume);
         if (auto opts = o->opt_str("tao_options")) s.tao_options = *opts;
         if (const auto tao = o->sub("tao")) {
             const toml::table& tt = *o->node("tao")->as_table();
@@ -1236,13 +1482,8 @@ WearSpec read_wear(const Tab& t) {
     }
     return w;
 }
-
 // ---------------------------------------------------------------------------------------------
 // Whole-case checks
-
-Real ball_mass(Real density, Real radius) {
-    return density * 4.0 / 3.0 * pi * radius * radius * radius;
-}
 
 void check_interactions(const CaseSpec& c, const Ctx& ctx) {
     std::vector<std::string> balls, walls;
@@ -1314,7 +1555,7 @@ void check_case(CaseSpec& c, const Tab& root) {
                                          num(c.lifters->shape->height), num(c.wear->y_min)));
     }
 
-    // Time step (PHYSICS.md §2): dt above half the critical step is refused.
+    // Time step (docs/physics.md §2): dt above half the critical step is refused.
     if (c.scene.dt && c.contact.linear) {
         const Real crit = critical_time_step(c);
         if (crit > 0.0 && *c.scene.dt > 0.5 * crit) {
@@ -1346,6 +1587,24 @@ const InteractionSpec* CaseSpec::interaction(std::string_view a,
 
 std::span<const std::string_view> known_keys() noexcept {
     return schema;
+}
+
+std::string closest_name(std::string_view word, std::span<const std::string> names) {
+    std::string best;
+    std::size_t best_d = std::numeric_limits<std::size_t>::max();
+    for (const std::string& n : names) {
+        const std::size_t d = edit_distance(word, n);
+        if (d < best_d) best_d = d, best = n;
+    }
+    if (!best.empty() && best_d <= std::max<std::size_t>(2, word.size() / 3)) return best;
+    std::string prefix_of;
+    int prefixes = 0;
+    for (const std::string& n : names)
+        if (!word.empty() && n.size() > word.size() && n.compare(0, word.size(), word) == 0) {
+            prefix_of = n;
+            ++prefixes;
+        }
+    return prefixes == 1 ? prefix_of : std::string();
 }
 
 Real critical_time_step(const CaseSpec& c) noexcept {
@@ -1440,6 +1699,75 @@ CaseSpec parse_case_string(std::string_view text, const fs::path& name_for_messa
     c.output = read_output(r, ctx);
     check_case(c, r);
     return c;
+}
+
+WearLaw read_wear_law(const fs::path& file) {
+    std::ifstream in(file, std::ios::binary);
+    if (!in) throw InputError(file.string(), "(file)", "cannot open the wear law file");
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    const std::string text = ss.str();
+    Ctx ctx;
+    ctx.file = file.string();
+    ctx.base = file.parent_path();
+    if (const std::int64_t ln = stray_non_ascii_line(text))
+        throw InputError(ctx.file, "(TOML syntax)",
+                         "a non-ASCII character outside a string or comment", ln);
+    toml::table root;
+    try {
+        root = toml::parse(text, ctx.file);
+    } catch (const toml::parse_error& e) {
+        throw InputError(ctx.file, "(TOML syntax)", std::string(e.description()),
+                         static_cast<std::int64_t>(e.source().begin.line));
+    }
+    // the law file's keys are those of [wear.law] at its top level
+    for (const auto& [k, v] : root) {
+        const std::string name(k.str());
+        const std::string q = join("wear.law", name);
+        if (const auto* sub = v.as_table()) {
+            if (!schema_has_table(q))
+                ctx.fail(name, &v,
+                         fmt::format("unknown key of a wear law; the keys are: material, "
+                                     "W, W_unit, a_impact, a_abrasion, [calibration]"));
+            for (const auto& [k2, v2] : *sub)
+                if (!schema_has(join(q, k2.str())))
+                    ctx.fail(join(name, k2.str()), &v2,
+                             "unknown key of [calibration]; the keys are: case, measured, value, "
+                             "life_hours, date, commit, trial_W, trial_hours");
+        } else if (!schema_has(q)) {
+            ctx.fail(name, &v,
+                     "unknown key of a wear law; the keys are: material, W, W_unit, a_impact, "
+                     "a_abrasion, [calibration]");
+        }
+    }
+    WearLaw law = read_law_table(Tab(ctx, root, ""));
+    law.file = file;
+    return law;
+}
+
+std::string wear_law_toml(const WearLaw& l) {
+    auto q = [](const std::string& s) {
+        std::string o = "\"";
+        for (char ch : s) {
+            if (ch == '"' || ch == '\\') o += '\\';
+            o += ch;
+        }
+        return o + "\"";
+    };
+    std::string t = fmt::format(
+        "# Wear law of a liner material (millwear, docs/wear.md §6): V = W (a_impact E_impact +\n"
+        "# a_abrasion E_abrasion), the energies of real operating time. Cases use it with\n"
+        "# wear.law = \"PATH\" (relative to the case file).\n"
+        "material = {}\nW = {:.6e}\nW_unit = \"m^3/J\"\na_impact = {}\na_abrasion = {}\n",
+        q(l.material), l.W, num(l.a_impact), num(l.a_abrasion));
+    if (!l.cal_measured.empty()) {
+        t += "\n[calibration]\n";
+        t += fmt::format("case = {}\nmeasured = {}\nvalue = {}\nlife_hours = {}\n", q(l.cal_case),
+                         q(l.cal_measured), num(l.cal_value), num(l.cal_life_hours));
+        t += fmt::format("date = {}\ncommit = {}\ntrial_W = {:.6e}\ntrial_hours = {:.6g}\n",
+                         q(l.cal_date), q(l.cal_commit), l.cal_trial_W, l.cal_trial_hours);
+    }
+    return t;
 }
 
 CaseSpec load_case(const fs::path& file, std::span<const Override> overrides) {

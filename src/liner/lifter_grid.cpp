@@ -10,6 +10,7 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 namespace mw::liner {
 
@@ -69,16 +70,6 @@ Real parse_real(const std::string& path, const std::string& column, std::int64_t
         throw InputError(path, column, "'" + cell + "' is not a finite number", line);
     }
     return x;
-}
-
-/// Linear interpolation of (xs, ys) at x (xs strictly increasing, x clamped to the range).
-Real interpolate(const std::vector<Real>& xs, const std::vector<Real>& ys, Real x) {
-    if (x <= xs.front()) return ys.front();
-    if (x >= xs.back()) return ys.back();
-    const auto it = std::upper_bound(xs.begin(), xs.end(), x);
-    const auto i = static_cast<std::size_t>(it - xs.begin()) - 1;
-    const Real t = (x - xs[i]) / (xs[i + 1] - xs[i]);
-    return ys[i] + t * (ys[i + 1] - ys[i]);
 }
 
 void check_profile(const Profile& p) {
@@ -144,7 +135,9 @@ std::vector<Real> s_nodes_of(const Profile& p, const GridOptions& opt) {
     for (int q = 0; q < pieces; ++q) {
         const Real s0 = p.s[corners[q]], s1 = p.s[corners[q + 1]];
         for (int k = 1; k <= cells[q]; ++k) {
-            const Real t = 0.5 * (1.0 - std::cos(pi * k / cells[q]));
+            const Real t = opt.spacing == Spacing::uniform
+                               ? static_cast<Real>(k) / cells[q]
+                               : 0.5 * (1.0 - std::cos(pi * k / cells[q]));
             nodes.push_back(k == cells[q] ? s1 : s0 + (s1 - s0) * t);
         }
     }
@@ -196,6 +189,15 @@ LifterGrid finish_grid(std::vector<Real> s_nodes, std::vector<Real> z_nodes, std
 }
 
 } // namespace
+
+Real interpolate(std::span<const Real> xs, std::span<const Real> ys, Real x) {
+    if (x <= xs.front()) return ys.front();
+    if (x >= xs.back()) return ys.back();
+    const auto it = std::upper_bound(xs.begin(), xs.end(), x);
+    const auto i = static_cast<std::size_t>(it - xs.begin()) - 1;
+    const Real t = (x - xs[i]) / (xs[i + 1] - xs[i]);
+    return ys[i] + t * (ys[i + 1] - ys[i]);
+}
 
 std::vector<int> profile_corners(const Profile& p) {
     std::vector<int> out;
@@ -265,34 +267,129 @@ Profile trapezoid_profile(Real base_width, Real height, Real front_angle_deg, Re
     return p;
 }
 
+namespace {
+
+/// What a column of a height file holds, from its header name.
+enum class Col { s, z, h, h_old, other };
+
+/// The meaning and unit factor of a header name: s, z and h with a unit suffix (_m, _mm, _cm),
+/// and the names `millwear wear` reads and writes, in metres: s, z, y (heights in), y_new (new
+/// heights) and y_old (the heights before, not a profile).
+std::pair<Col, Real> column_of(const std::string& name) {
+    if (name == "s") return {Col::s, 1.0};
+    if (name == "z") return {Col::z, 1.0};
+    if (name == "y" || name == "y_new") return {Col::h, 1.0};
+    if (name == "y_old") return {Col::h_old, 1.0};
+    for (const auto& [prefix, col] :
+         {std::pair{"s", Col::s}, std::pair{"z", Col::z}, std::pair{"h", Col::h}})
+        if (const Real f = unit_factor(name, prefix); f != 0) return {col, f};
+    return {Col::other, 0.0};
+}
+
+constexpr const char* profile_headers =
+    "s_m,h_m | s_mm,h_mm | s_cm,h_cm (units may differ), or the `millwear wear` files s,y and "
+    "s,y_old,y_new (metres; y_new is taken)";
+constexpr const char* long_table_headers =
+    "s_<unit>,z_<unit>,h_<unit> (unit m, mm or cm), or the `millwear wear` files s,z,y and "
+    "s,z,y_old,y_new (metres; y_new is taken)";
+
+/// Columns of a named-column height file: one s, at most one z, one height; a y_old column only
+/// beside y_new. Returns the indices and unit factors; -1 for an absent z.
+struct Columns {
+    int s = -1, z = -1, h = -1;
+    Real fs = 0, fz = 0, fh = 0;
+};
+
+Columns named_columns(const std::string& path, const CsvLine& head, const char* allowed) {
+    Columns c;
+    bool has_new = false, has_old = false;
+    for (std::size_t k = 0; k < head.cells.size(); ++k) {
+        const std::string& name = head.cells[k];
+        const auto [col, f] = column_of(name);
+        int* slot = col == Col::s ? &c.s : col == Col::z ? &c.z : col == Col::h ? &c.h : nullptr;
+        Real* unit = col == Col::s ? &c.fs : col == Col::z ? &c.fz : &c.fh;
+        if (col == Col::other)
+            throw InputError(path, name.empty() ? fmt::format("column {}", k + 1) : name,
+                             fmt::format("unknown column; the header must be {}", allowed),
+                             head.line);
+        if (col == Col::h_old) {
+            has_old = true;
+            continue;
+        }
+        if (name == "y_new") has_new = true;
+        if (*slot >= 0)
+            throw InputError(path, name,
+                             fmt::format("a second {} column (the first is \"{}\"); the header "
+                                         "must be {}",
+                                         col == Col::s   ? "s"
+                                         : col == Col::z ? "z"
+                                                         : "height",
+                                         head.cells[static_cast<std::size_t>(*slot)], allowed),
+                             head.line);
+        *slot = static_cast<int>(k);
+        *unit = f;
+    }
+    if (has_old != has_new)
+        throw InputError(path, has_old ? "y_old" : "y_new",
+                         "y_old and y_new come together (the `millwear wear` output)", head.line);
+    if (c.s < 0)
+        throw InputError(path, "header",
+                         fmt::format("no s column; the header must be "
+                                     "{}",
+                                     allowed),
+                         head.line);
+    if (c.h < 0)
+        throw InputError(path, "header",
+                         fmt::format("no height column; the header must be {}", allowed),
+                         head.line);
+    return c;
+}
+
+Real cell_value(const std::string& path, const CsvLine& head, const CsvLine& row, int k,
+                Real factor) {
+    const auto kk = static_cast<std::size_t>(k);
+    return factor * parse_real(path, head.cells[kk], row.line, row.cells[kk]);
+}
+
+void check_row_width(const std::string& path, const CsvLine& head, const CsvLine& row) {
+    if (row.cells.size() != head.cells.size()) {
+        throw InputError(path, "row",
+                         fmt::format("need {} values (the header's columns), got {}",
+                                     head.cells.size(), row.cells.size()),
+                         row.line);
+    }
+}
+
+bool numeric_cell(const std::string& cell) {
+    std::size_t used = 0;
+    try {
+        (void)std::stod(cell, &used);
+    } catch (const std::exception&) {
+        return false;
+    }
+    return used == cell.size();
+}
+
+} // namespace
+
 Profile read_profile_csv(const std::string& path) {
     const auto rows = read_csv(path);
     if (rows.empty()) throw InputError(path, "header", "empty profile table");
     const auto& head = rows.front();
-    if (head.cells.size() != 2) {
-        throw InputError(path, "header",
-                         "need exactly two columns: s_m,h_m | s_mm,h_mm | s_cm,h_cm", head.line);
-    }
-    const Real fs = unit_factor(head.cells[0], "s"), fh = unit_factor(head.cells[1], "h");
-    if (fs == 0) {
-        throw InputError(path, head.cells[0],
-                         "unknown column: the first column must be s_m, s_mm or s_cm", head.line);
-    }
-    if (fh == 0) {
-        throw InputError(path, head.cells[1],
-                         "unknown column: the second column must be h_m, h_mm or h_cm", head.line);
-    }
+    const Columns c = named_columns(path, head, profile_headers);
+    if (c.z >= 0)
+        throw InputError(path, head.cells[static_cast<std::size_t>(c.z)],
+                         "a z column: this is a 3D height table (one height per s and z); give "
+                         "it as lifters.height_grid, not lifters.profile",
+                         head.line);
     Profile p{{}, {}, path};
     for (std::size_t r = 1; r < rows.size(); ++r) {
         const auto& row = rows[r];
-        if (row.cells.size() != 2) {
-            throw InputError(path, "row", fmt::format("need 2 values, got {}", row.cells.size()),
-                             row.line);
-        }
-        const Real s = fs * parse_real(path, head.cells[0], row.line, row.cells[0]);
-        const Real h = fh * parse_real(path, head.cells[1], row.line, row.cells[1]);
+        check_row_width(path, head, row);
+        const Real s = cell_value(path, head, row, c.s, c.fs);
+        const Real h = cell_value(path, head, row, c.h, c.fh);
         if (!p.s.empty() && !(s > p.s.back())) {
-            throw InputError(path, head.cells[0],
+            throw InputError(path, head.cells[static_cast<std::size_t>(c.s)],
                              fmt::format("s must increase strictly down the table: {} m after {} m",
                                          s, p.s.back()),
                              row.line);
@@ -304,16 +401,96 @@ Profile read_profile_csv(const std::string& path) {
     return p;
 }
 
+namespace {
+
+/// A height table written one node per row (s, z, h columns, rows in any order, a full grid).
+HeightTable read_long_table(const std::string& path, const std::vector<CsvLine>& rows) {
+    const auto& head = rows.front();
+    const Columns c = named_columns(path, head, long_table_headers);
+    if (c.z < 0)
+        throw InputError(path, "header",
+                         fmt::format("no z column: a 2D profile (s, h) is given as "
+                                     "lifters.profile; a height table's header is {}, or s_<unit> "
+                                     "followed by the z values",
+                                     long_table_headers),
+                         head.line);
+    struct Node {
+        Real s, z, h;
+        std::int64_t line;
+    };
+    std::vector<Node> nodes;
+    for (std::size_t r = 1; r < rows.size(); ++r) {
+        const auto& row = rows[r];
+        check_row_width(path, head, row);
+        nodes.push_back({cell_value(path, head, row, c.s, c.fs),
+                         cell_value(path, head, row, c.z, c.fz),
+                         cell_value(path, head, row, c.h, c.fh), row.line});
+    }
+    HeightTable t;
+    t.source = path;
+    for (const Node& n : nodes) {
+        t.s.push_back(n.s);
+        t.z.push_back(n.z);
+    }
+    for (auto* v : {&t.s, &t.z}) {
+        std::sort(v->begin(), v->end());
+        v->erase(std::unique(v->begin(), v->end()), v->end());
+    }
+    if (t.s.size() < 2 || t.z.size() < 2)
+        throw InputError(path, "rows",
+                         fmt::format("need at least 2 distinct s and 2 distinct z values, got {} "
+                                     "and {}",
+                                     t.s.size(), t.z.size()));
+    const std::size_t nz = t.z.size();
+    if (nodes.size() != t.s.size() * nz)
+        throw InputError(path, "rows",
+                         fmt::format("need one row per node of the {} x {} (s, z) grid, i.e. {} "
+                                     "rows, got {}",
+                                     t.s.size(), nz, t.s.size() * nz, nodes.size()));
+    t.h.assign(t.s.size() * nz, std::numeric_limits<Real>::quiet_NaN());
+    for (const Node& n : nodes) {
+        const auto i =
+            static_cast<std::size_t>(std::lower_bound(t.s.begin(), t.s.end(), n.s) - t.s.begin());
+        const auto j =
+            static_cast<std::size_t>(std::lower_bound(t.z.begin(), t.z.end(), n.z) - t.z.begin());
+        if (!std::isnan(t.h[i * nz + j]))
+            throw InputError(path, head.cells[static_cast<std::size_t>(c.s)],
+                             fmt::format("the node s = {} m, z = {} m is given twice", n.s, n.z),
+                             n.line);
+        t.h[i * nz + j] = n.h;
+    }
+    return t;
+}
+
+} // namespace
+
+bool is_height_table_csv(const std::string& path) {
+    const auto rows = read_csv(path);
+    if (rows.empty()) return false;
+    const auto& head = rows.front().cells;
+    if (std::any_of(head.begin(), head.end(),
+                    [](const std::string& c) { return column_of(c).first == Col::z; }))
+        return true;
+    return head.size() >= 3 && std::all_of(head.begin() + 1, head.end(), numeric_cell);
+}
+
 HeightTable read_height_table_csv(const std::string& path) {
     const auto rows = read_csv(path);
-    if (rows.size() < 3) throw InputError(path, "rows", "need a header row and >= 2 s rows");
+    if (rows.empty()) throw InputError(path, "header", "empty height table");
     const auto& head = rows.front();
-    if (head.cells.size() < 3) {
-        throw InputError(path, "header", "need s_<unit> and at least two z values", head.line);
-    }
+    // One node per row when the header names its columns; a matrix when the cells after the
+    // first are the z values.
+    const bool matrix = head.cells.size() >= 3 &&
+                        std::all_of(head.cells.begin() + 1, head.cells.end(), numeric_cell);
+    if (!matrix) return read_long_table(path, rows);
+    if (rows.size() < 3) throw InputError(path, "rows", "need a header row and >= 2 s rows");
     const Real f = unit_factor(head.cells[0], "s");
     if (f == 0) {
-        throw InputError(path, head.cells[0], "unknown column: must be s_m, s_mm or s_cm",
+        throw InputError(path, head.cells[0],
+                         fmt::format("unknown column: a matrix table starts with s_m, s_mm or "
+                                     "s_cm, then the z values; a table of one node per row "
+                                     "has the header {}",
+                                     long_table_headers),
                          head.line);
     }
     HeightTable t;

@@ -2,6 +2,7 @@
 
 #include "millwear/core/error.hpp"
 #include "millwear/geometry/mesh_check.hpp"
+#include "millwear/liner/cell_triangles.hpp"
 
 #include <fmt/format.h>
 
@@ -94,6 +95,10 @@ MillLiner::MillLiner(const MillConfig& cfg, LifterGrid grid)
                          fmt::format("must be in [0, R = {}) m, got {}", R_, cfg_.clearance));
     }
     if (!std::isfinite(theta0_)) throw InputError(src, "lifters.theta0", "must be finite");
+    if (!(cfg_.smooth_fold_deg >= 0 && cfg_.smooth_fold_deg < 90)) {
+        throw InputError(src, "contact.smooth_fold_deg",
+                         fmt::format("must be in [0, 90), got {}", cfg_.smooth_fold_deg));
+    }
     wall_free_radius_ = R_;
     if (cfg_.n_lifters == 0) return;
     if (grid_.n() < 1 || grid_.m() < 1 || grid_.h.size() != grid_.index(grid_.n(), grid_.m()) + 1 ||
@@ -194,29 +199,53 @@ std::string MillLiner::build() {
     std::vector<FacetInfo> info;
     for (int i = 0; i < n; ++i) {
         for (int j = 0; j < m; ++j) {
-            tris.push_back({P(i, j), P(i + 1, j), P(i, j + 1)});
-            tris.push_back({P(i + 1, j), P(i + 1, j + 1), P(i, j + 1)});
-            info.push_back({0, i, j, 0});
-            info.push_back({0, i, j, 0});
+            for (const auto& t : cell_triangles) { // the cell's two triangles, as V' cuts it
+                geometry::Triangle tri{};
+                for (int k = 0; k < 3; ++k) {
+                    const auto& d = cell_corner_offset[static_cast<std::size_t>(t[k])];
+                    tri[k] = P(i + d[0], j + d[1]);
+                }
+                tris.push_back(tri);
+                info.push_back({0, i, j, 0});
+            }
         }
     }
+    // A flank whose end node has worn down to the shell at z node j has no height there. Its
+    // shell vertex at j and the end node are then one point: the facets of the flank that
+    // contain both have no area and drop out, and the others use the end node in place of the
+    // shell vertex. Two vertices at one point would make the facets around it touch without
+    // sharing a vertex, which the mesh check reports as self-intersecting facet pairs.
+    const Real gone = 1e-12 * R_;
+    std::vector<char> vanished(tris.size(), 0);
+    auto add_flank = [&](geometry::Triangle tri, int end_i, int first, int cell_i, int j) {
+        char no_area = 0;
+        for (int& q : tri) {
+            if (q < first || q > first + m) continue; // not one of this flank's shell vertices
+            const int jq = q - first;
+            if (grid_.h[grid_.index(end_i, jq)] > gone) continue;
+            const int node = P(end_i, jq);
+            if (std::find(tri.begin(), tri.end(), node) != tri.end())
+                no_area = 1;
+            else
+                q = node;
+        }
+        tris.push_back(tri);
+        vanished.push_back(no_area);
+        info.push_back({0, cell_i, j, 0});
+    };
     if (leading_flank_) {
         for (int j = 0; j < m; ++j) {
-            tris.push_back({lead_base + j, P(0, j), lead_base + j + 1});
-            tris.push_back({P(0, j), P(0, j + 1), lead_base + j + 1});
-            info.push_back({0, -1, j, 0});
-            info.push_back({0, -1, j, 0});
+            add_flank({lead_base + j, P(0, j), lead_base + j + 1}, 0, lead_base, -1, j);
+            add_flank({P(0, j), P(0, j + 1), lead_base + j + 1}, 0, lead_base, -1, j);
         }
     }
     if (trailing_flank_) {
         for (int j = 0; j < m; ++j) {
-            tris.push_back({trail_base + j, trail_base + j + 1, P(n, j)});
-            tris.push_back({P(n, j), trail_base + j + 1, P(n, j + 1)});
-            info.push_back({0, n, j, 0});
-            info.push_back({0, n, j, 0});
+            add_flank({trail_base + j, trail_base + j + 1, P(n, j)}, n, trail_base, n, j);
+            add_flank({P(n, j), trail_base + j + 1, P(n, j + 1)}, n, trail_base, n, j);
         }
     }
-    geometry::SurfaceMesh mesh(std::move(v), std::move(tris));
+    geometry::SurfaceMesh mesh(std::move(v), std::move(tris), cfg_.smooth_fold_deg * pi / 180);
     // Orientation: top facets face the axis, the leading flank faces the rotation (+e_theta),
     // the trailing flank faces against it. Zero-area flank facets (a flank worn to the shell)
     // are kept in the numbering but left out of the checks and the lookup.
@@ -231,7 +260,7 @@ std::string MillLiner::build() {
         const Vec3 e_rho(c.x() / rho, c.y() / rho, 0), e_theta(-c.y() / rho, c.x() / rho, 0);
         info[t].area = mesh.area(t);
         const bool flank = info[t].i < 0 || info[t].i >= n;
-        if (flank && info[t].area <= tiny_area) {
+        if (flank && (info[t].area <= tiny_area || vanished[static_cast<std::size_t>(t)])) {
             active[t] = 0;
             continue;
         }
@@ -480,11 +509,11 @@ void MillLiner::emit_lifter_contacts(int k, const Vec3& c, Real radius, Real ome
     for (int q = 0; q < nc; ++q) {
         const geometry::SurfaceContact& sc = found[q];
         const Vec3 p = rotate_cs(sc.point, cs[2], cs[3]);
-        out(ctx,
-            geometry::WallContact{3 + geometry::max_contacts_per_patch * k + q,
-                                  k * facets_per_lifter() + sc.triangle, cfg_.lifter_material,
-                                  geometry::WallKind::lifter, p, rotate_cs(sc.normal, cs[2], cs[3]),
-                                  sc.overlap, Vec3(-omega * p.y(), omega * p.x(), 0)});
+        out(ctx, geometry::WallContact{
+                     3 + geometry::max_contacts_per_patch * k * facets_per_lifter() + sc.key,
+                     k * facets_per_lifter() + sc.triangle, cfg_.lifter_material,
+                     geometry::WallKind::lifter, p, rotate_cs(sc.normal, cs[2], cs[3]), sc.overlap,
+                     Vec3(-omega * p.y(), omega * p.x(), 0)});
     }
 }
 
@@ -551,7 +580,7 @@ geometry::SurfaceMesh MillLiner::lifter_mesh(int k, Real rotation) const {
         v[3 * q + 1] = p.y();
         v[3 * q + 2] = p.z();
     }
-    return geometry::SurfaceMesh(std::move(v), reference_.triangles());
+    return geometry::SurfaceMesh(std::move(v), reference_.triangles(), reference_.smooth_fold());
 }
 
 geometry::SurfaceMesh MillLiner::lifters_mesh(Real rotation) const {
@@ -566,7 +595,7 @@ geometry::SurfaceMesh MillLiner::lifters_mesh(Real rotation) const {
             t.push_back(tri);
         }
     }
-    return geometry::SurfaceMesh(std::move(v), std::move(t));
+    return geometry::SurfaceMesh(std::move(v), std::move(t), reference_.smooth_fold());
 }
 
 } // namespace mw::liner

@@ -45,7 +45,7 @@ void CellList::build(const Field3& position, std::size_t n, Real cell_size, Scra
     const auto nc = static_cast<std::size_t>(dims_[0] * dims_[1] * dims_[2]);
     // Memory (docs/performance.md §5): the cell starts keep 1/8 headroom, so that the grid
     // growing by a layer as the charge moves does not reallocate them at every rebuild (each
-    // reallocation left a hole in the heap), and a particle's cell is computed again in the
+    // reallocation would leave a hole in the heap), and a particle's cell is computed again in the
     // fill pass instead of being kept in an array of n cells (the same cells: same arithmetic).
     if (scratch != nullptr) {
         release();

@@ -18,6 +18,14 @@ struct Problem2D {
     Real L = 0, xo = 0, yo = 0, sigma = 1;
     bool radial = false;
     Weights w;
+    /// Radial only: the nodes keep their order, X_i+1 - X_i >= gap_min_i (one per cell), by an
+    /// augmented Lagrangian: when rho > 0 the term (max(0, mu + rho g)^2 - mu^2) / (2 rho) with
+    /// g = gap_min - (X_i+1 - X_i) and mu = order_mult_i is added.
+    std::vector<Real> gap_min, order_mult;
+    Real rho = 0;
+    /// Volume conservation: the term vol_mult * sum_i V'_i (thesis units) is added; minimising
+    /// S^2 with it is minimising with every target V_i lowered by vol_mult / 2.
+    Real vol_mult = 0;
     Real X(int i, Real yn) const { return radial ? xo + (yn - yo) * k[i] : s[i]; }
 };
 Problem2D make_problem(const Profile2D& p, std::span<const Real> V, const Weights& w);
@@ -25,6 +33,13 @@ Problem2D make_problem(const Profile2D& p, std::span<const Real> V, const Weight
 Real eval_2d(const Problem2D& P, const Real* x, Real* g, Terms* t);
 /// Removed area per cell (thesis units^2).
 Real removed_area_2d(const Problem2D& P, int i, const Real* x);
+
+/// The smallest gap a radial update leaves between consecutive nodes, as a fraction of their
+/// current gap: a cell may narrow to a tenth of its width in one update, never fold over.
+inline constexpr Real kGapFraction = 0.1;
+/// The ordering constraint's residual max over pairs of |max(g, -mu / rho)| (thesis units) and
+/// the multiplier update mu <- max(0, mu + rho g); 0 without the constraint.
+Real update_order_2d(Problem2D& P, const Real* x);
 
 /// 3D problem in thesis units. Node values are column-major: x[j * (n + 1) + i].
 struct Problem3D {
@@ -37,6 +52,10 @@ struct Problem3D {
     /// sum_cells (mult c + rho/2 c^2) is added (c in thesis units, mult index i * m + j).
     std::vector<Real> mult;
     Real rho = 0;
+    /// Radial only: node (i, j) and (i+1, j) keep their order in s, X(i+1, j) - X(i, j) >=
+    /// gap_min, by the augmented Lagrangian term of Problem2D with the same rho (index j n + i).
+    std::vector<Real> gap_min, order_mult;
+    Real vol_mult = 0; ///< volume conservation, as Problem2D::vol_mult
     /// Node positions in s and dX/dy' (column-major): s_i and 0 on a vertical grid; the current s
     /// and (x_o - s)/(y_o - y) on a radial one.
     std::vector<Real> S, k;
@@ -58,6 +77,9 @@ Real eval_3d(const Problem3D& P, int j_begin, int j_end, int jw0, const Real* xw
 /// corners (i,j), (i+1,j), (i+1,j+1), (i,j+1).
 Real removed_volume_3d(const Problem3D& P, int i, int j, int jw0, const Real* xw,
                        std::array<Real, 4>* dv = nullptr);
+/// Radial: the same residual and update of the node-order constraint of every z line, from the
+/// full column-major vector x.
+Real update_order_3d(Problem3D& P, const Real* x);
 /// Coplanarity residual c(i, j) (thesis units, see Grid3D) and, with dc, its derivatives by the
 /// heights of the same four corners.
 Real coplanarity_3d(const Problem3D& P, int i, int j, int jw0, const Real* xw,

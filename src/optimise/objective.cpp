@@ -2,6 +2,7 @@
 #include "millwear/optimise/objective.hpp"
 
 #include "millwear/core/error.hpp"
+#include "millwear/liner/cell_triangles.hpp"
 
 #include <Eigen/Dense>
 #include <fmt/format.h>
@@ -141,6 +142,8 @@ Problem2D make_problem(const Profile2D& p, std::span<const Real> V, const Weight
     }
     for (Real v : V) P.V.push_back(v / (u * u * u));
     if (P.radial) {
+        for (int i = 0; i < P.n; ++i) P.gap_min.push_back(kGapFraction * (P.s[i + 1] - P.s[i]));
+        P.order_mult.assign(static_cast<std::size_t>(P.n), 0.0);
         // Orientation sign: the initial profile's total signed pivot-triangle area is positive.
         Real a = 0;
         for (int i = 0; i < P.n; ++i)
@@ -170,8 +173,9 @@ Real eval_2d(const Problem2D& P, const Real* x, Real* g, Terms* t) {
     if (g) std::fill(g, g + n + 1, 0.0);
     // Volume term: sum_i (removed_area_i L - V_i)^2.
     for (int i = 0; i < n; ++i) {
-        const Real r = removed_area_2d(P, i, x) * P.L - P.V[i];
+        const Real vp = removed_area_2d(P, i, x) * P.L, r = vp - P.V[i];
         T.volume += r * r;
+        T.conserve += P.vol_mult * vp;
         if (g) {
             Real da, db; // d(removed area)/dx_i, /dx_i+1
             if (P.radial) {
@@ -181,8 +185,8 @@ Real eval_2d(const Problem2D& P, const Real* x, Real* g, Terms* t) {
             } else {
                 da = db = -0.5 * (P.s[i + 1] - P.s[i]);
             }
-            g[i] += 2 * r * P.L * da;
-            g[i + 1] += 2 * r * P.L * db;
+            g[i] += (2 * r + P.vol_mult) * P.L * da;
+            g[i + 1] += (2 * r + P.vol_mult) * P.L * db;
         }
     }
     // Slopes q_i = (x_i+1 - x_i) / (X_i+1 - X_i) with moved X (radial) and their derivatives.
@@ -225,8 +229,35 @@ Real eval_2d(const Problem2D& P, const Real* x, Real* g, Terms* t) {
             if (g) g[i] += w.beta * de;
         }
     }
+    if (P.radial && P.rho > 0) { // node order, augmented Lagrangian (kernels.hpp)
+        for (int i = 0; i < n; ++i) {
+            const Real gi = P.gap_min[i] - (P.X(i + 1, x[i + 1]) - P.X(i, x[i]));
+            const Real mu = P.order_mult[i], tt = mu + P.rho * gi;
+            if (tt > 0) {
+                T.ordering += (tt * tt - mu * mu) / (2 * P.rho);
+                if (g) {
+                    g[i + 1] -= tt * P.k[i + 1];
+                    g[i] += tt * P.k[i];
+                }
+            } else {
+                T.ordering -= mu * mu / (2 * P.rho);
+            }
+        }
+    }
     if (t) *t = T;
     return T.total();
+}
+
+Real update_order_2d(Problem2D& P, const Real* x) {
+    if (!P.radial) return 0;
+    Real res = 0;
+    for (int i = 0; i < P.n; ++i) {
+        const Real gi = P.gap_min[i] - (P.X(i + 1, x[i + 1]) - P.X(i, x[i]));
+        Real& mu = P.order_mult[i];
+        res = std::max(res, std::abs(std::max(gi, -mu / P.rho)));
+        mu = std::max(0.0, mu + P.rho * gi);
+    }
+    return res;
 }
 
 Problem3D make_problem(const Grid3D& gr, std::span<const Real> V, const Weights& w) {
@@ -251,6 +282,12 @@ Problem3D make_problem(const Grid3D& gr, std::span<const Real> V, const Weights&
             if (P.radial) P.k[c] = (gr.pivot_s / u - P.S[c]) / (gr.pivot_h / u - P.y0[c]);
         }
     for (Real v : V) P.V.push_back(v / (u * u * u));
+    if (P.radial) {
+        for (int j = 0; j <= P.m; ++j)
+            for (int i = 0; i < P.n; ++i)
+                P.gap_min.push_back(kGapFraction * (P.S[P.col(i + 1, j)] - P.S[P.col(i, j)]));
+        P.order_mult.assign(P.gap_min.size(), 0.0);
+    }
     return P;
 }
 
@@ -280,24 +317,42 @@ Real removed_volume_3d(const Problem3D& P, int i, int j, int jw0, const Real* xw
         nw[k] = Vec3(P.X(ii[k], jj[k], yn), yn, P.z[jj[k]]);
     }
     if (dv) {
-        if (!P.radial) { // dV'/dy'_k = -dx dz / 6 (2, 1, 2, 1)
+        if (!P.radial) {
+            // dV'/dy'_k = -dx dz / 6 times the number of the cell's triangles at corner k
+            // (liner::cell_triangles: 1, 2, 1, 2 for the diagonal 1-3)
             const Real c = -(P.s[i + 1] - P.s[i]) * (P.z[j + 1] - P.z[j]) / 6;
-            *dv = {2 * c, c, 2 * c, c};
+            *dv = {0, 0, 0, 0};
+            for (const auto& t : liner::cell_triangles)
+                for (const int k : t) (*dv)[static_cast<std::size_t>(k)] += c;
         } else { // the six tetrahedra of cell_volume_3d, differentiated by the moved corners
             std::array<Vec3, 4> go{}, gn{};
             for (auto& v : go) v.setZero();
             for (auto& v : gn) v.setZero();
-            auto prism = [&](int a, int b, int c) {
+            for (const auto& t : liner::cell_triangles) {
+                const int a = t[0], b = t[1], c = t[2];
                 tetra_gradient(o[a], o[b], o[c], nw[a], 1, go[a], go[b], go[c], gn[a]);
                 tetra_gradient(o[b], o[c], nw[a], nw[b], 1, go[b], go[c], gn[a], gn[b]);
                 tetra_gradient(o[c], nw[a], nw[b], nw[c], 1, go[c], gn[a], gn[b], gn[c]);
-            };
-            prism(0, 1, 2);
-            prism(0, 2, 3);
+            }
             for (int k = 0; k < 4; ++k) (*dv)[k] = gn[k].x() * P.k[P.col(ii[k], jj[k])] + gn[k].y();
         }
     }
     return cell_volume_3d(o, nw);
+}
+
+Real update_order_3d(Problem3D& P, const Real* x) {
+    if (!P.radial) return 0;
+    Real res = 0;
+    for (int j = 0; j <= P.m; ++j)
+        for (int i = 0; i < P.n; ++i) {
+            const auto o = static_cast<std::size_t>(j * P.n + i);
+            const Real gi =
+                P.gap_min[o] - (P.X(i + 1, j, x[P.col(i + 1, j)]) - P.X(i, j, x[P.col(i, j)]));
+            Real& mu = P.order_mult[o];
+            res = std::max(res, std::abs(std::max(gi, -mu / P.rho)));
+            mu = std::max(0.0, mu + P.rho * gi);
+        }
+    return res;
 }
 
 Real coplanarity_3d(const Problem3D& P, int i, int j, int jw0, const Real* xw,
@@ -347,9 +402,11 @@ Real eval_3d(const Problem3D& P, int j_begin, int j_end, int jw0, const Real* xw
                 G(i, j + 1, f * d[3]);
             };
             std::array<Real, 4> dv{}, dc{};
-            const Real r = removed_volume_3d(P, i, j, jw0, xw, gw ? &dv : nullptr) - P.V[i * m + j];
+            const Real vp = removed_volume_3d(P, i, j, jw0, xw, gw ? &dv : nullptr);
+            const Real r = vp - P.V[i * m + j];
             T.volume += r * r;
-            if (gw) G4(dv, 2 * r);
+            T.conserve += P.vol_mult * vp;
+            if (gw) G4(dv, 2 * r + P.vol_mult);
             if (w.coplanarity == Coplanarity::penalty) {
                 const Real cp = coplanarity_3d(P, i, j, jw0, xw, gw ? &dc : nullptr);
                 T.coplanarity += w.coplanarity_weight * cp * cp;
@@ -388,6 +445,18 @@ Real eval_3d(const Problem3D& P, int j_begin, int j_end, int jw0, const Real* xw
             const Real c = -2 * w.alpha * e;
             G(i, j, c * dqa[i]);
             G(i + 1, j, c * dqb[i]);
+        }
+        for (int i = 0; i < n && P.rho > 0; ++i) { // node order, augmented Lagrangian
+            const auto o = static_cast<std::size_t>(j * n + i);
+            const Real gi = P.gap_min[o] - (P.X(i + 1, j, X(i + 1, j)) - P.X(i, j, X(i, j)));
+            const Real mu = P.order_mult[o], tt = mu + P.rho * gi;
+            if (tt > 0) {
+                T.ordering += (tt * tt - mu * mu) / (2 * P.rho);
+                G(i + 1, j, -tt * P.k[P.col(i + 1, j)]);
+                G(i, j, tt * P.k[P.col(i, j)]);
+            } else {
+                T.ordering -= mu * mu / (2 * P.rho);
+            }
         }
     }
     for (int j = j_begin; j < nj1; ++j) {
@@ -524,15 +593,17 @@ Real tetra_volume_cayley_menger(const Vec3& a, const Vec3& b, const Vec3& c, con
 }
 
 Real cell_volume_3d(const std::array<Vec3, 4>& o, const std::array<Vec3, 4>& nw) {
-    // Prism between old triangle (a,b,c) and new (a',b',c') as three signed tetrahedra. With
-    // points (s, height, z) and the corner order of the header, (b-a, c-a, a'-a) is right-handed
-    // when a' lies below a, so V' > 0 for removal (checked against Cayley-Menger and CGAL).
-    auto prism = [](const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& a2, const Vec3& b2,
-                    const Vec3& c2) {
-        return tetra_volume(a, b, c, a2) + tetra_volume(b, c, a2, b2) + tetra_volume(c, a2, b2, c2);
-    };
-    return prism(o[0], o[1], o[2], nw[0], nw[1], nw[2]) +
-           prism(o[0], o[2], o[3], nw[0], nw[2], nw[3]);
+    // The prism between old triangle (a,b,c) and new (a',b',c') of each of the cell's two
+    // triangles (liner::cell_triangles, the lifter mesh's), as three signed tetrahedra. With
+    // points (s, height, z), both triangles run so that (b-a, c-a, a'-a) is right-handed when a'
+    // lies below a, hence V' > 0 for removal (checked against CGAL's volume between two meshes).
+    Real v = 0;
+    for (const auto& t : liner::cell_triangles) {
+        const Vec3 &a = o[t[0]], &b = o[t[1]], &c = o[t[2]];
+        const Vec3 &a2 = nw[t[0]], &b2 = nw[t[1]], &c2 = nw[t[2]];
+        v += tetra_volume(a, b, c, a2) + tetra_volume(b, c, a2, b2) + tetra_volume(c, a2, b2, c2);
+    }
+    return v;
 }
 
 Real max_coplanarity_residual(const Grid3D& g, std::span<const Real> y_new) {

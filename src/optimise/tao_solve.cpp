@@ -106,12 +106,15 @@ void set_defaults(Tao tao) {
     check(TaoSetMaximumFunctionEvaluations(tao, 200000), "TaoSetMaximumFunctionEvaluations");
 }
 
-std::string reason_name(Tao tao, int& iterations) {
+/// TAO's reason of the last solve by name; its iterations and the reason's value (> 0
+/// converged, < 0 diverged, e.g. the iteration cap) through the references.
+std::string reason_name(Tao tao, int& iterations, int& reason) {
     TaoConvergedReason r;
     check(TaoGetConvergedReason(tao, &r), "TaoGetConvergedReason");
     PetscInt it = 0;
     check(TaoGetIterationNumber(tao, &it), "TaoGetIterationNumber");
     iterations = static_cast<int>(it);
+    reason = static_cast<int>(r);
     return TaoConvergedReasons[r];
 }
 
@@ -314,13 +317,67 @@ PetscErrorCode eq_jac_3d(Tao, Vec, Mat, Mat, void*) noexcept {
 
 namespace {
 
+// The method of multipliers: enforced coplanarity (3D) and the node order of a radial grid.
+constexpr Real kRho = 1e4;           ///< initial multiplier-method penalty (thesis units^-2)
+constexpr Real kRhoMax = 1e8;        ///< largest penalty the method stiffens to
+constexpr Real kCoplanarTol = 1e-10; ///< m, largest coplanarity residual accepted
+constexpr Real kOrderTol = 1e-10;    ///< m, largest violation of the radial node order accepted
+constexpr int kMaxOuter = 50;        ///< multiplier updates at most
+
+constexpr Real kVolumeTol = 1e-3; ///< relative |sum V' - sum V| accepted (0.1 %)
+
+/// The volume multiplier of Weights::conserve_volume: mu with h(mu) = sum V'(y*(mu)) - sum V = 0,
+/// by secant steps between the multiplier rounds. The term mu sum V' takes mu / 2 off every
+/// cell's target V, so h falls with slope -cells / 2 while no bound is in the way; the secant
+/// learns the true slope, and the first guess is used where a round's other multipliers moved h
+/// the wrong way.
+class VolumeMultiplier {
+public:
+    VolumeMultiplier(bool on, Real total, int cells)
+        : on_(on && total > 0)
+        , total_(total)
+        , slope0_(-0.5 * cells)
+        , slope_(slope0_) {}
+    bool on() const noexcept { return on_; }
+    /// After a round with sum V' - sum V = h (thesis units): true when |h| is within the
+    /// tolerance or no longer moves (the bounds hold sum V'); otherwise mu for the next round.
+    bool settled(Real h, Real& mu) {
+        if (!on_) return true;
+        if (std::abs(h) <= kVolumeTol * total_) return true;
+        if (have_prev_ && mu != mu_prev_) {
+            if (std::abs(h - h_prev_) <= 1e-9 * total_) return true; // the bounds hold it
+            const Real s = (h - h_prev_) / (mu - mu_prev_);
+            slope_ = s < 0 && std::abs(s) > 1e-6 * std::abs(slope0_) ? s : slope0_;
+        }
+        have_prev_ = true;
+        mu_prev_ = mu;
+        h_prev_ = h;
+        mu -= h / slope_;
+        return false;
+    }
+
+private:
+    bool on_;
+    Real total_, slope0_, slope_;
+    bool have_prev_ = false;
+    Real mu_prev_ = 0, h_prev_ = 0;
+};
+
+/// Rounding floor of the gradient norm on N nodes of heights up to ymax (thesis units): the
+/// stiff terms (weight w: a coplanarity penalty or the current rho) amplify the rounding of
+/// their residuals ~ eps |y| by 2 w, summed over N nodes; gatol never asks for less.
+Real gatol_floor(std::size_t nodes, Real ymax, Real stiff) {
+    return std::max(1e-9,
+                    10 * std::sqrt(static_cast<Real>(nodes)) * 2.2e-16 * ymax * (1 + 2 * stiff));
+}
+
 SolveReport tao_solve_2d(const Profile2D& p, std::span<const Real> V, const Weights& w, Real y_min,
                          const std::string& tao_options) {
     validate(p, V);
     if (!std::isfinite(y_min))
         throw InputError("objective", "y_min", fmt::format("must be finite, got {}", y_min));
     require_session();
-    const auto P = detail::make_problem(p, V, w);
+    auto P = detail::make_problem(p, V, w);
     const int nn = P.n + 1;
     const Real u = w.length_unit;
     // Bounds and start (thesis units).
@@ -328,7 +385,11 @@ SolveReport tao_solve_2d(const Profile2D& p, std::span<const Real> V, const Weig
     int fixed = 0;
     for (int i = 0; i < nn; ++i) {
         const bool left = i > 0, right = i < P.n;
-        const bool energised = (left && V[i - 1] != 0) || (right && V[i] != 0);
+        // thesis: a node of any cell without volume is held; isolated: only a node whose
+        // adjacent cells all have none
+        const bool any_zero = (left && V[i - 1] == 0) || (right && V[i] == 0);
+        const bool all_zero = (!left || V[i - 1] == 0) && (!right || V[i] == 0);
+        const bool energised = w.fixed_nodes == FixedNodes::thesis ? !any_zero : !all_zero;
         Real depth = 0;
         int cnt = 0;
         if (left) depth += P.V[i - 1] / ((P.s[i] - P.s[i - 1]) * P.L), ++cnt;
@@ -370,13 +431,51 @@ SolveReport tao_solve_2d(const Profile2D& p, std::span<const Real> V, const Weig
         check(TaoSetHessian(tao.t, H.m, H.m, hess_2d, &ctx), "TaoSetHessian");
         check(TaoSetType(tao.t, TAOBNLS), "TaoSetType");
         check(TaoSetMaximumIterations(tao.t, 1000), "TaoSetMaximumIterations");
+        // Radial: the nodes keep their order (kernels.hpp), by multipliers around the solve;
+        // the volume multiplier makes sum V' = sum V (Weights::conserve_volume).
+        const bool ordering = P.radial;
+        Real total = 0;
+        for (Real v : P.V) total += v;
+        VolumeMultiplier vol(w.conserve_volume, total, P.n);
+        Real ymax = 1;
+        for (Real v : P.y0) ymax = std::max(ymax, std::abs(v));
+        if (ordering) {
+            P.rho = kRho;
+            check(TaoSetTolerances(tao.t, gatol_floor(nn, ymax, P.rho), 1e-14, 0.0),
+                  "TaoSetTolerances");
+        }
         check(TaoSetFromOptions(tao.t), "TaoSetFromOptions");
-        check(TaoSolve(tao.t), "TaoSolve");
-        rep.converged_reason = reason_name(tao.t, rep.iterations);
-        const PetscScalar* xs = nullptr;
-        check(VecGetArrayRead(x.v, &xs), "VecGetArrayRead");
-        std::vector<Real> xf(xs, xs + nn);
-        check(VecRestoreArrayRead(x.v, &xs), "VecRestoreArrayRead");
+        std::vector<Real> xf(static_cast<std::size_t>(nn));
+        int outer = 0;
+        Real rprev = std::numeric_limits<Real>::max();
+        for (;; ++outer) {
+            check(TaoSolve(tao.t), "TaoSolve");
+            int it = 0;
+            rep.converged_reason = reason_name(tao.t, it, rep.tao_reason);
+            rep.iterations += it;
+            const PetscScalar* xs = nullptr;
+            check(VecGetArrayRead(x.v, &xs), "VecGetArrayRead");
+            std::copy(xs, xs + nn, xf.begin());
+            check(VecRestoreArrayRead(x.v, &xs), "VecRestoreArrayRead");
+            Real h = -total;
+            for (int i = 0; i < P.n; ++i) h += detail::removed_area_2d(P, i, xf.data()) * P.L;
+            const Real res = ordering ? detail::update_order_2d(P, xf.data()) : 0.0;
+            const bool held = vol.settled(h, P.vol_mult);
+            if ((res * u <= kOrderTol && held) || outer >= kMaxOuter) {
+                rep.converged = rep.tao_reason > 0 && res * u <= kOrderTol;
+                break;
+            }
+            if (ordering && res > 0.25 * rprev) {
+                P.rho = std::min(10 * P.rho, kRhoMax);
+                check(TaoSetTolerances(tao.t, gatol_floor(nn, ymax, P.rho), 1e-14, 0.0),
+                      "TaoSetTolerances");
+            }
+            rprev = res;
+        }
+        rep.multiplier_rounds = outer;
+        rep.volume_shift = -0.5 * P.vol_mult * u * u * u;
+        P.rho = 0; // report S^2 without the Lagrangian terms
+        P.vol_mult = 0;
         Terms t;
         detail::eval_2d(P, xf.data(), nullptr, &t);
         fill_terms(rep, t);
@@ -387,6 +486,7 @@ SolveReport tao_solve_2d(const Profile2D& p, std::span<const Real> V, const Weig
     rep.removed = removed_volumes_2d(p, rep.y_new);
     for (Real v : V) rep.sum_V += v;
     for (Real v : rep.removed) rep.sum_V_removed += v;
+    rep.volume_conserved = std::abs(rep.sum_V_removed - rep.sum_V) <= kVolumeTol * rep.sum_V;
     for (int i = 0; i < nn; ++i) {
         if (rep.y_new[i] <= y_min + 1e-9)
             rep.nodes_at_y_min.push_back(i);
@@ -397,11 +497,6 @@ SolveReport tao_solve_2d(const Profile2D& p, std::span<const Real> V, const Weig
 }
 
 // ---- solve_3d ----
-
-constexpr Real kRho = 1e4;           ///< initial multiplier-method penalty (thesis units^-2)
-constexpr Real kRhoMax = 1e8;        ///< largest penalty the method stiffens to
-constexpr Real kCoplanarTol = 1e-10; ///< m, largest coplanarity residual accepted
-constexpr int kMaxOuter = 50;        ///< multiplier updates at most
 
 SolveReport tao_solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V, const Weights& w,
                          Real y_min, const std::string& tao_options) {
@@ -444,25 +539,30 @@ SolveReport tao_solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V
             check(VecGetArray(x.v, &a), "VecGetArray");
             check(VecGetArray(xl.v, &b), "VecGetArray");
             check(VecGetArray(xu.v, &c), "VecGetArray");
-            // Start (PHYSICS §7, "good starting values"): y' = y - depth / 2, with depth the mean
-            // removal depth V / (dx dz) of the adjacent cells. With coplanarity, the depth field
-            // is replaced by its additively separable part alpha_i + beta_j (row and column
+            // Start (docs/physics.md §7, "good starting values"): y' = y - depth / 2, with depth
+            // the mean removal depth V / (dx dz) of the adjacent cells. With coplanarity, the depth
+            // field is replaced by its additively separable part alpha_i + beta_j (row and column
             // means), so the start is coplanar wherever y is.
             std::vector<Real> D(static_cast<std::size_t>(n1) * m1, 0.0);
+            // A node is held at its height (fixed) when any (thesis) or all (isolated) of its
+            // adjacent cells have no volume.
             std::vector<char> energised(D.size(), 0);
             rep.fixed_nodes = 0;
+            const bool thesis_rule = w.fixed_nodes == FixedNodes::thesis;
             for (int j = 0; j < m1; ++j)
                 for (int i = 0; i < n1; ++i) {
                     Real depth = 0;
                     int cnt = 0;
+                    bool any_zero = false, any_worn = false;
                     for (int ci = i - 1; ci <= i; ++ci)
                         for (int cj = j - 1; cj <= j; ++cj) {
                             if (ci < 0 || ci >= n || cj < 0 || cj >= m) continue;
-                            energised[P.col(i, j)] |= V[ci * m + cj] != 0;
+                            (V[ci * m + cj] != 0 ? any_worn : any_zero) = true;
                             depth += P.V[ci * m + cj] /
                                      ((P.s[ci + 1] - P.s[ci]) * (P.z[cj + 1] - P.z[cj]));
                             ++cnt;
                         }
+                    energised[P.col(i, j)] = thesis_rule ? !any_zero : any_worn;
                     D[P.col(i, j)] = depth / cnt;
                     rep.fixed_nodes += energised[P.col(i, j)] ? 0 : 1;
                 }
@@ -556,21 +656,25 @@ SolveReport tao_solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V
             check(TaoSetType(tao.t, TAOBNLS), "TaoSetType");
             check(TaoSetMaximumIterations(tao.t, 1000), "TaoSetMaximumIterations");
         }
-        // Rounding floor of the gradient norm: the stiff coplanarity terms (weight w) amplify
-        // the rounding of c ~ eps |y| by 2 w, summed over N nodes; gatol never asks for less.
+        // The method of multipliers runs for enforced coplanarity and, on a radial grid, for
+        // the node order (kernels.hpp), both with the one rho; the volume multiplier makes
+        // sum V' = sum V (Weights::conserve_volume; not with TAOALMM).
+        const bool ordering = P.radial;
+        const bool al = multipliers || ordering;
+        Real total = 0;
+        for (Real v : P.V) total += v;
+        VolumeMultiplier vol(w.conserve_volume && !almm, total, n * m);
+        const bool outer_loop = al || vol.on();
         Real ymax = 1;
         for (Real v : P.y0) ymax = std::max(ymax, std::abs(v));
-        auto gatol_for = [&](Real stiff) {
-            return std::max(1e-9, 10 * std::sqrt(static_cast<Real>(n1) * m1) * 2.2e-16 * ymax *
-                                      (1 + 2 * stiff));
+        const Real penalty = w.coplanarity == Coplanarity::penalty ? w.coplanarity_weight : 0.0;
+        auto gatol_for = [&](Real rho) {
+            return gatol_floor(static_cast<std::size_t>(n1) * m1, ymax, std::max(rho, penalty));
         };
-        const Real stiff = multipliers                             ? kRho
-                           : w.coplanarity == Coplanarity::penalty ? w.coplanarity_weight
-                                                                   : 0.0;
-        check(TaoSetTolerances(tao.t, gatol_for(stiff), 1e-14, 0.0), "TaoSetTolerances");
+        check(TaoSetTolerances(tao.t, gatol_for(al ? kRho : 0.0), 1e-14, 0.0), "TaoSetTolerances");
         check(TaoSetFromOptions(tao.t), "TaoSetFromOptions");
-        if (multipliers) {
-            P.mult.assign(static_cast<std::size_t>(n) * m, 0.0);
+        if (al) {
+            if (multipliers) P.mult.assign(static_cast<std::size_t>(n) * m, 0.0);
             P.rho = kRho;
         }
         ScatterH all;
@@ -581,7 +685,7 @@ SolveReport tao_solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V
         for (;; ++outer) {
             check(TaoSolve(tao.t), "TaoSolve");
             int it = 0;
-            rep.converged_reason = reason_name(tao.t, it);
+            rep.converged_reason = reason_name(tao.t, it, rep.tao_reason);
             rep.iterations += it;
             // Gather the solution to every rank (column-major).
             check(VecScatterBegin(all.s, x.v, xall.v, INSERT_VALUES, SCATTER_FORWARD), "scatter");
@@ -590,29 +694,48 @@ SolveReport tao_solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V
             check(VecGetArrayRead(xall.v, &xs), "VecGetArrayRead");
             std::copy(xs, xs + xf.size(), xf.begin());
             check(VecRestoreArrayRead(xall.v, &xs), "VecRestoreArrayRead");
-            if (!multipliers) break;
-            // Method of multipliers: mult += rho c, until max |c| <= kCoplanarTol (m). Every rank
-            // updates from the same gathered vector, so the multipliers agree everywhere.
+            if (!outer_loop) {
+                rep.converged = rep.tao_reason > 0;
+                break;
+            }
+            // Method of multipliers: mult += rho c, until max |c| <= kCoplanarTol (m), and the
+            // order multipliers until the node order holds to kOrderTol. Every rank updates from
+            // the same gathered vector, so the multipliers agree everywhere.
             Real cmax = 0;
             const Real rho = P.rho;
+            if (multipliers)
+                for (int i = 0; i < n; ++i)
+                    for (int j = 0; j < m; ++j) {
+                        const Real c = detail::coplanarity_3d(P, i, j, 0, xf.data());
+                        cmax = std::max(cmax, std::abs(c));
+                        P.mult[i * m + j] += rho * c;
+                    }
+            const Real omax = detail::update_order_3d(P, xf.data());
+            Real h = -total;
             for (int i = 0; i < n; ++i)
-                for (int j = 0; j < m; ++j) {
-                    const Real c = detail::coplanarity_3d(P, i, j, 0, xf.data());
-                    cmax = std::max(cmax, std::abs(c));
-                    P.mult[i * m + j] += rho * c;
-                }
-            if (cmax * u <= kCoplanarTol || outer >= kMaxOuter) break;
+                for (int j = 0; j < m; ++j) h += detail::removed_volume_3d(P, i, j, 0, xf.data());
+            const bool held = vol.settled(h, P.vol_mult);
+            if ((cmax * u <= kCoplanarTol && omax * u <= kOrderTol && held) || outer >= kMaxOuter) {
+                // converged: the last inner solve did and the constraints hold to the tolerance
+                rep.converged =
+                    rep.tao_reason > 0 && cmax * u <= kCoplanarTol && omax * u <= kOrderTol;
+                break;
+            }
             // Standard augmented-Lagrangian safeguard: if the residual did not fall by 4, stiffen.
-            if (cmax > 0.25 * cprev) {
+            const Real worst = std::max(cmax, omax);
+            if (al && worst > 0.25 * cprev) {
                 P.rho = std::min(10 * P.rho, kRhoMax);
                 check(TaoSetTolerances(tao.t, gatol_for(P.rho), 1e-14, 0.0), "TaoSetTolerances");
             }
-            cprev = cmax;
+            cprev = worst;
         }
-        if (multipliers) {
+        if (outer_loop) {
+            rep.multiplier_rounds = outer;
             rep.converged_reason += fmt::format(" ({} multiplier updates)", outer);
-            P.rho = 0; // report S^2 without the Lagrangian terms
         }
+        rep.volume_shift = -0.5 * P.vol_mult * u * u * u;
+        P.rho = 0; // report S^2 without the Lagrangian terms
+        P.vol_mult = 0;
         Terms t;
         detail::eval_3d(P, 0, m1, 0, xf.data(), nullptr, &t);
         fill_terms(rep, t);
@@ -623,6 +746,7 @@ SolveReport tao_solve_3d(MPI_Comm comm, const Grid3D& g, std::span<const Real> V
     rep.removed = removed_volumes_3d(g, rep.y_new);
     for (Real v : V) rep.sum_V += v;
     for (Real v : rep.removed) rep.sum_V_removed += v;
+    rep.volume_conserved = std::abs(rep.sum_V_removed - rep.sum_V) <= kVolumeTol * rep.sum_V;
     rep.max_coplanarity_residual = max_coplanarity_residual(g, rep.y_new);
     for (std::size_t k = 0; k < rep.y_new.size(); ++k) {
         if (rep.y_new[k] <= y_min + 1e-9)

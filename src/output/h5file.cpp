@@ -105,7 +105,7 @@ bool fits_int(std::int64_t v) {
 
 /// Buffers of the row redistribution: four buffers of a round's rows (the ids and rows sent, and
 /// the ids and rows received, the rows then put in id order where they lie; docs/performance.md
-/// §5, "Sixteenth session"). Trajectory frames keep them from round to round and frame to frame;
+/// §5). Trajectory frames keep them from round to round and frame to frame;
 /// a one-off write lets them go at its end.
 struct RowScratch {
     template <class T> struct Rows { std::vector<T> send, recv; };
@@ -632,6 +632,40 @@ void H5File::write(const std::string& path, std::span<const std::int64_t> data,
     write_replicated<std::int64_t>(path, data, std::move(dims), units);
 }
 
+void H5File::write_text(const std::string& path, const std::string& text) {
+    require_writable("write_text");
+    // every rank must agree on the length (the dataset's type); rank 0's text is written
+    unsigned long long len = text.size();
+    MPI_Bcast(&len, 1, MPI_UNSIGNED_LONG_LONG, 0, comm_);
+    Hid type = string_type(static_cast<std::size_t>(len));
+    Hid space(H5Screate(H5S_SCALAR), H5Sclose);
+    Hid d = create_dataset(fid(), path, type.get(), space.get(), H5P_DEFAULT, "", final_.string());
+    std::string buf = rank_ == 0 ? text : std::string();
+    buf.resize(std::max<std::size_t>(static_cast<std::size_t>(len), 1), '\0');
+    Hid mem(H5Screate(H5S_SCALAR), H5Sclose);
+    if (rank_ != 0) {
+        H5Sselect_none(mem.get());
+        H5Sselect_none(space.get());
+    }
+    Hid xfer = collective_xfer();
+    const herr_t rc = H5Dwrite(d.get(), type.get(), mem.get(), space.get(), xfer.get(), buf.data());
+    if (!all_ok(comm_, rc >= 0)) fail("writing '" + path + "' failed");
+}
+
+std::string H5File::read_text(const std::string& path) const {
+    Hid d(H5Dopen2(fid(), path.c_str(), H5P_DEFAULT), H5Dclose);
+    if (!d) throw InputError(final_.string(), path, "missing in the file");
+    Hid t(H5Dget_type(d.get()), H5Tclose);
+    if (H5Tget_class(t.get()) != H5T_STRING || H5Tis_variable_str(t.get()) > 0)
+        throw InputError(final_.string(), path, "not a fixed-length string dataset");
+    std::string buf(H5Tget_size(t.get()), '\0');
+    Hid xfer = collective_xfer();
+    const herr_t rc = H5Dread(d.get(), t.get(), H5S_ALL, H5S_ALL, xfer.get(), buf.data());
+    if (!all_ok(comm_, rc >= 0)) fail("reading '" + path + "' failed");
+    buf.resize(std::strlen(buf.c_str()));
+    return buf;
+}
+
 template <class T, class S>
 bool H5File::write_rounds(hid_t d, hid_t space, const std::vector<hsize_t>& dims,
                           std::size_t row_axis, hsize_t frame, IdView ids, std::span<const S> rows,
@@ -680,11 +714,9 @@ void H5File::write_rows(const std::string& path, IdView ids, std::span<const S> 
                            final_.string());
     // In rounds of ids, each rank writing at most 48 KiB of rows a round (2,048 rows of 3
     // values): the redistribution's four buffers (ids and rows sent and received) hold a round,
-    // not the whole dataset (the stop checkpoint of Lethabo held 7.1 MB of them on each of 2
-    // ranks; with rounds of 32,768 rows, 5 MB more than the run before it, the peak of a 2-rank
-    // run of 367,368 balls; with 8,192 rows, 1 MB above the resumed 2-rank Lethabo run's steps;
-    // docs/performance.md §5). A round's rows are counted first, so that its arrays are made
-    // once, not grown.
+    // not the whole dataset (a whole dataset's buffers are 7.1 MB on each of 2 ranks at
+    // Lethabo's stop checkpoint; docs/performance.md §5). A round's rows are counted first, so that
+    // its arrays are made once, not grown.
     if (!write_rounds<T>(d.get(), space.get(), dims, 0, 0, ids, rows, ncomp, n_total,
                          "writing '" + path + "' failed")) { // nothing of it stays in the file
         d = Hid();

@@ -101,6 +101,8 @@ XdmfContent xdmf_content(const H5File& f) {
         c.n_triangles = t;
         c.impact_energy = rows_of(f, "/facets/impact_energy", 0) == t;
         c.abrasion_energy = rows_of(f, "/facets/abrasion_energy", 0) == t;
+        c.impact_energy_per_area = rows_of(f, "/facets/impact_energy_per_area", 0) == t;
+        c.abrasion_energy_per_area = rows_of(f, "/facets/abrasion_energy_per_area", 0) == t;
     }
     return c;
 }
@@ -145,6 +147,13 @@ std::string xdmf_text(const std::string& h5_ref, const XdmfContent& c) {
                          f, item(h5, "/mesh/triangles", f, 3, true));
         s += fmt::format("      <Geometry GeometryType=\"XYZ\">\n        {}\n      </Geometry>\n",
                          item(h5, "/mesh/vertices", c.n_vertices, 3, false));
+        // the first scalar is the one ParaView colours by when the file is opened
+        if (c.impact_energy_per_area)
+            s += attribute(h5, "impact_energy_per_area", "/facets/impact_energy_per_area", f, 1,
+                           false, "Cell");
+        if (c.abrasion_energy_per_area)
+            s += attribute(h5, "abrasion_energy_per_area", "/facets/abrasion_energy_per_area", f, 1,
+                           false, "Cell");
         if (c.impact_energy)
             s += attribute(h5, "impact_energy", "/facets/impact_energy", f, 1, false, "Cell");
         if (c.abrasion_energy)

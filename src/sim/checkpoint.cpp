@@ -3,6 +3,8 @@
 #include "millwear/core/error.hpp"
 #include "millwear/core/free_heap.hpp"
 #include "millwear/output/h5file.hpp"
+#include "millwear/parallel/comm.hpp"
+#include "millwear/sim/provenance.hpp"
 
 #include <fmt/format.h>
 
@@ -18,6 +20,19 @@
 namespace mw::sim {
 namespace {
 
+/// 8: the partner key of a contact with a lifter or a static mesh names the smooth surface it is
+/// on (geometry::SurfaceContact::key); 7 and before, its place among the ball's contacts with
+/// that lifter or mesh patch. Those contacts of an older file are not carried over (a place says
+/// nothing of the surface): they start afresh, and read_checkpoint() counts them; the analytic
+/// walls' keys (shell, end walls, planes) are the same in every version.
+/// 7: the energies of the balance by term: /meta/initial_energy holds 8 values (kinetic,
+/// potential, stored, its tangential part, impact, abrasion, quadrature remainder, drive work),
+/// and each /ledger/rows row the quadrature remainder by contact kind (Ledger::quadrature).
+/// Versions 1 to 6 held 5 initial energies (kinetic, potential, the normal springs' stored
+/// energy, impact + abrasion + the tangential springs' work, drive work: read as stored, impact
+/// and 0 for the rest) and in each row, in the place of the quadrature, the tangential springs'
+/// work with it: a term the balance no longer has, not read (the quadrature counts from the
+/// resume).
 /// 6: /history/ids holds 2 values per contact (owner, partner); 5 and before held the contact's
 /// count of steps in contact after them, which nothing read (not read from those files either).
 /// 5: the ball wear per size class in the ledger's rows (Ledger::ball_impact, ball_abrasion, at
@@ -26,12 +41,12 @@ namespace {
 /// without the class sums) resumes with the class sums made from its balls' energies.
 /// 4: no /particles/mass (computed from the material's density and the radius: mass_of()).
 /// 3: no /particles/inv_inertia (computed from the mass and radius: inverse_inertia()).
-/// 2: /history/state holds 4 values per contact (xi, the event's impact energy); 1 (before
-/// 2026-12-20) held 6, the event's abrasion energy and largest normal force after them: a
+/// 2: /history/state holds 4 values per contact (xi, the event's impact energy); 1 held 6, the
+/// event's abrasion energy and largest normal force after them: a
 /// version-1 file still resumes (those two columns are not read: nothing uses them), and so do
 /// files of versions 1 to 3 (their /particles/inv_inertia and /particles/mass, the same values
 /// as computed, are not read).
-constexpr std::int64_t format_version = 6;
+constexpr std::int64_t format_version = 8;
 constexpr std::int64_t oldest_format_version = 1;
 
 /// The checkpoint's format version, or an error naming the file when it is not a checkpoint.
@@ -53,21 +68,10 @@ constexpr hsize_t history_ids_width(std::int64_t v) {
     return v >= 6 ? 2 : 3;
 }
 
-int comm_size(MPI_Comm c) {
-    int s = 1;
-    MPI_Comm_size(c, &s);
-    return s;
-}
-int comm_rank(MPI_Comm c) {
-    int r = 0;
-    MPI_Comm_rank(c, &r);
-    return r;
-}
-
 /// Rows of the contact history (and of the other blocked datasets) read or written at a time
-/// (set_checkpoint_block_rows()): 64 KiB of /history/state. With 16,384 rows the blocks' buffers
-/// (512 KiB of /history/state, 384 KiB of rebuild positions) put the stop checkpoint of a
-/// landing charge 1 MB above its steps on each of 2 ranks (docs/performance.md §5).
+/// (set_checkpoint_block_rows()): 64 KiB of /history/state. Larger blocks cost memory at the stop
+/// checkpoint: 16,384 rows (512 KiB of /history/state, 384 KiB of rebuild positions) put a
+/// landing charge's stop 1 MB above its steps on each of 2 ranks (docs/performance.md §5).
 std::size_t history_block = 2048;
 
 } // namespace
@@ -114,9 +118,9 @@ CheckpointFrames checkpoint_trajectory(MPI_Comm comm, const std::filesystem::pat
 
 void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunRecorder& rec,
                       const CheckpointMeta& meta) {
-    const MPI_Comm comm = eng.comm();
-    const int size = comm_size(comm);
-    auto f = output::H5File::create_atomic(comm, path);
+    const parallel::Comm& comm = eng.decomposition().comm();
+    const int size = comm.size();
+    auto f = output::H5File::create_atomic(eng.comm(), path);
     const ParticleStore& p = eng.particles();
     const std::size_t n = p.n_owned;
     const std::int64_t n_total = eng.global_count();
@@ -176,17 +180,14 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
         "/meta/order", n, 1, history_block, [&p](std::size_t first, std::span<std::int64_t> out) {
             std::copy_n(p.id.begin() + static_cast<std::ptrdiff_t>(first), out.size(), out.begin());
         });
-    std::vector<std::int64_t> counts(static_cast<std::size_t>(size));
-    const auto mine = static_cast<std::int64_t>(n);
-    MPI_Allgather(&mine, 1, MPI_INT64_T, counts.data(), 1, MPI_INT64_T, comm);
+    const std::vector<std::int64_t> counts = comm.all_gather(static_cast<std::int64_t>(n));
     f.write("/meta/rank_counts", std::span<const std::int64_t>(counts),
             {static_cast<hsize_t>(size)});
     const auto& bounds = eng.decomposition().bounds();
     f.write("/meta/bounds", bounds, {bounds.size()}, "m");
     // positions at the last rebuild, in store order: the resumed run rebuilds the same lists
-    // in blocks of rows, as the history: one collective write of the whole array had the MPI-IO
-    // layer buffer it (4 MB more on each of 2 ranks at the stop of a 367,368-ball run, its peak;
-    // docs/performance.md §5)
+    // in blocks of rows, as the history (whole, the array would be buffered by MPI-IO: 4 MB more
+    // on each of 2 ranks at the stop of a 367,368-ball run, its peak; docs/performance.md §5)
     const std::span<const Real> ref(eng.rebuild_positions());
     f.write_concat_blocks(
         "/meta/rebuild_positions", ref.size() / 3, 3, history_block,
@@ -196,7 +197,7 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
         },
         "m");
 
-    // booked records and samplers: the ledger in blocks of its packed row (whole, it was 1.2 MB
+    // booked records and samplers: the ledger in blocks of its packed row (whole, 1.2 MB
     // at Lethabo's 52,800 facets, the peak of a 2-rank run's stop; docs/performance.md §5)
     {
         const Ledger& L = eng.ledger();
@@ -224,19 +225,21 @@ void write_checkpoint(const std::filesystem::path& path, Engine& eng, const RunR
     f.attr("/meta", "case", meta.case_file);
     f.attr("/meta", "trajectory_frames", meta.trajectory_frames);
     f.attr("/meta", "trajectory_file", meta.trajectory_file);
-    const std::vector<Real> e0{meta.e0.kinetic, meta.e0.potential, meta.e0.stored,
-                               meta.e0.dissipated, meta.e0.drive_work};
-    f.write("/meta/initial_energy", e0, {5}, "J");
+    f.attr("/meta", "resume_chain", meta.resume_chain);
+    f.attr("/meta", "written_utc", utc_now());
+    const std::vector<Real> e0{meta.e0.kinetic,           meta.e0.potential, meta.e0.stored,
+                               meta.e0.stored_tangential, meta.e0.impact,    meta.e0.abrasion,
+                               meta.e0.quadrature,        meta.e0.drive_work};
+    f.write("/meta/initial_energy", e0, {e0.size()}, "J");
     f.write("/meta/driver_state", meta.extra, {meta.extra.size()}, "");
     f.commit();
     release_free_heap();
 }
 
 CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, RunRecorder& rec) {
-    const MPI_Comm comm = eng.comm();
-    const int size = comm_size(comm), rank = comm_rank(comm);
+    const int size = eng.decomposition().size(), rank = eng.decomposition().rank();
     const std::string file = path.string();
-    const auto f = output::H5File::open_read(comm, path);
+    const auto f = output::H5File::open_read(eng.comm(), path);
     const std::int64_t version = checked_format_version(f, file);
     const hsize_t width = history_state_width(version);
     const hsize_t id_width = history_ids_width(version);
@@ -258,7 +261,8 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
         ids.assign(order.begin() + begin,
                    order.begin() + begin + counts[static_cast<std::size_t>(rank)]);
     } else { // another rank count: the owners by position, a block of rows at a time (the
-             // whole column was 4.4 MB at 183,684 balls on every rank, above the restore's peak)
+             // whole column would be 4.4 MB at 183,684 balls on every rank, above the restore's
+             // peak)
         std::vector<Real> pos;
         const auto blk = static_cast<std::int64_t>(history_block);
         for (std::int64_t b = 0; b < n_total; b += blk) {
@@ -302,8 +306,8 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
     if (version < 5 && !classes.empty()) {
         const auto add = [&](std::size_t half, std::span<const Real> e) {
             for (std::size_t k = 0; k < e.size(); ++k)
-                old_class_sums[half * classes.size() + nearest_ball_class(classes, s.radius[k])] +=
-                    e[k];
+                old_class_sums[half * classes.size() +
+                               contact::nearest_ball_class(classes, s.radius[k])] += e[k];
         };
         if (s.ball_energies) {
             add(0, std::span<const Real>(s.e_impact.data(), ids.size()));
@@ -325,6 +329,9 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
     if (f.dims("/history/state").at(0) != n_rows)
         throw InputError(file, "/history/state", "not one row per row of /history/ids");
     HistoryList hist;
+    // format 6 and before: a lifter or mesh contact's key was a place in a list (see above)
+    const int analytic_slots = eng.walls().n_analytic_slots();
+    std::int64_t dropped = 0;
     {
         std::vector<std::int64_t> hid;
         std::vector<Real> hstate;
@@ -351,6 +358,12 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
                                                  hid[id_width * k + 1], hid[id_width * k],
                                                  n_total - 1));
                 if (!mine(hid[id_width * k])) continue;
+                const GlobalId partner = hid[id_width * k + 1];
+                if (version < 8 && is_wall_partner(partner) &&
+                    wall_of_partner(partner) >= analytic_slots) {
+                    ++dropped;
+                    continue;
+                }
                 HistoryEntry h;
                 h.owner = static_cast<HistoryId>(hid[id_width * k]);
                 h.partner = static_cast<HistoryId>(hid[id_width * k + 1]);
@@ -381,11 +394,13 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
 
     // records: this rank's row, or (another rank count) the sum on rank 0. One row of the file
     // at a time, summed in place: the rows of every old rank at once, and copies of the ledger
-    // to sum and zero them, were 5.7 MB above the restore's peak on each of 2 ranks resuming a
-    // 1-rank Lethabo checkpoint (its ledger is 1.2 MB; docs/performance.md §5, "Eleventh session").
+    // to sum and zero them, would be 5.7 MB above the restore's peak on each of 2 ranks resuming
+    // a 1-rank Lethabo checkpoint (its ledger is 1.2 MB; docs/performance.md §5).
     Ledger& L = eng.ledger();
-    const bool ball_sums = version >= 5; // older rows end before the ball class sums
-    const std::size_t len = L.packed_size(ball_sums);
+    // older rows end before the ball class sums (version 4 and before) and hold the tangential
+    // springs' work in the place of the quadrature by kind (6 and before)
+    const PackedLayout layout{.ball_sums = version >= 5, .quadrature_by_kind = version >= 7};
+    const std::size_t len = L.packed_size(layout);
     const auto old_rows = static_cast<hsize_t>(old_ranks);
     if (f.dims("/ledger/rows") != std::vector<hsize_t>{old_rows, static_cast<hsize_t>(len)})
         throw InputError(file, "--resume", "the booked records do not match this case's outputs");
@@ -397,14 +412,13 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
     st.series = f.read_double("/recorder/series");
     // Collective reads: every rank reads each row it needs. The ledger row goes into `into` (or
     // nowhere: a rank that only takes part in the read) a block of values at a time; read whole,
-    // the 1.2 MB row of Lethabo's 52,800 facets and the read's buffers were 1.2 MB above the
-    // restore on each of 2 ranks resuming a 1-rank checkpoint (docs/performance.md §5,
-    // "Sixteenth session").
+    // the 1.2 MB row of Lethabo's 52,800 facets and the read's buffers would be 1.2 MB above the
+    // restore on each of 2 ranks resuming a 1-rank checkpoint (docs/performance.md §5).
     std::vector<Real> local_row;
     const auto read_row = [&](int r, Ledger* into) {
         f.read_row_blocks("/ledger/rows", static_cast<hsize_t>(r), history_block,
                           [&](std::size_t first, std::span<const Real> v) {
-                              if (into) into->unpack_range(first, v, ball_sums);
+                              if (into) into->unpack_range(first, v, layout);
                           });
         if (llen > 0)
             f.read_row_range("/recorder/local", static_cast<hsize_t>(r), 1, llen, local_row);
@@ -428,7 +442,7 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
             for (std::size_t k = 0; k < llen; ++k) st.local[k] += local_row[k];
         }
     }
-    if (!ball_sums) // each rank's balls' part (older files; zero otherwise)
+    if (!layout.ball_sums) // each rank's balls' part (older files; zero otherwise)
         for (std::size_t k = 0; k < classes.size(); ++k) {
             L.ball_impact[k] += old_class_sums[k];
             L.ball_abrasion[k] += old_class_sums[classes.size() + k];
@@ -444,12 +458,38 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
     meta.wear_step = f.attr_int64("/meta", "wear_step");
     meta.case_file = f.attr_string("/meta", "case");
     const auto e0 = f.read_double("/meta/initial_energy");
-    meta.e0 = {e0.at(0), e0.at(1), e0.at(2), e0.at(3), e0.at(4)};
+    const std::size_t n_e0 = version >= 7 ? 8 : 5;
+    if (e0.size() != n_e0)
+        throw InputError(file, "/meta/initial_energy",
+                         fmt::format("{} values, not {}", e0.size(), n_e0));
+    if (version >= 7) {
+        meta.e0.kinetic = e0[0];
+        meta.e0.potential = e0[1];
+        meta.e0.stored = e0[2];
+        meta.e0.stored_tangential = e0[3];
+        meta.e0.impact = e0[4];
+        meta.e0.abrasion = e0[5];
+        meta.e0.quadrature = e0[6];
+        meta.e0.drive_work = e0[7];
+    } else {
+        meta.e0.kinetic = e0[0];
+        meta.e0.potential = e0[1];
+        meta.e0.stored = e0[2];
+        meta.e0.impact = e0[3];
+        meta.e0.drive_work = e0[4];
+    }
     meta.extra = f.read_double("/meta/driver_state");
+    meta.dropped_mesh_contacts = eng.decomposition().comm().sum(dropped);
     meta.trajectory_frames =
         f.has_attr("/meta", "trajectory_frames") ? f.attr_int64("/meta", "trajectory_frames") : 0;
     if (f.has_attr("/meta", "trajectory_file"))
         meta.trajectory_file = f.attr_string("/meta", "trajectory_file");
+    if (f.has_attr("/meta", "resume_chain"))
+        meta.resume_chain = f.attr_string("/meta", "resume_chain");
+    meta.step = f.attr_int64("/meta", "step");
+    meta.time = f.attr_double("/meta", "time_s");
+    if (f.has_attr("/meta", "written_utc"))
+        meta.written_utc = f.attr_string("/meta", "written_utc");
     release_free_heap();
     return meta;
 }

@@ -1,12 +1,13 @@
-// Mill results (PHYSICS.md §5; INTERFACE.md): lifter forces by angle with toe and shoulder,
+// Mill results (docs/physics.md §5; docs/output.md): lifter forces by angle with toe and shoulder,
 // energy maps per facet and per cell, spectra, position density, charge centre, ball wear.
 #include "millwear/liner/mill.hpp"
+#include "millwear/parallel/comm.hpp"
 #include "millwear/sim/ball_wear.hpp"
+#include "millwear/sim/morrell.hpp"
 #include "millwear/sim/results.hpp"
 
 #include <fmt/format.h>
 
-#include "reduce.hpp"
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -19,6 +20,32 @@ constexpr Real nan = std::numeric_limits<Real>::quiet_NaN();
 
 } // namespace
 
+void RunRecorder::write_liner_record() {
+    const LinerRecord& r = scene_.liner;
+    const std::string s = "/summary";
+    if (!r.lifters_from.empty()) {
+        file_.attr(s, "lifters_from", r.lifters_from);
+        file_.attr(s, "lifters_from_step", r.from_step);
+    }
+    file_.attr(s, "start_service_hours", r.start_service_hours, "h");
+    if (!r.operators.empty()) {
+        std::string ops;
+        for (const auto& o : r.operators) ops += (ops.empty() ? "" : "; ") + o;
+        file_.attr(s, "lifter_operators", ops);
+        file_.attr(s, "lifter_volume_as_read_m3", r.lifter_volume_as_read, "m^3");
+    }
+    file_.attr(s, "lifter_volume_m3", r.lifter_volume, "m^3");
+    if (r.filling > 0) {
+        file_.attr(s, "filling", r.filling);
+        file_.attr(s, "filling_reference",
+                   std::string(r.hold_filling ? "free volume" : "shell volume"));
+        file_.attr(s, "shell_volume_m3", r.shell_volume, "m^3");
+        file_.attr(s, "free_volume_m3", r.shell_volume - r.lifter_volume, "m^3");
+        file_.attr(s, "balls_of_shell_volume", r.balls_of_shell_volume);
+        if (r.balls_as_read >= 0) file_.attr(s, "balls_as_read", r.balls_as_read);
+    }
+}
+
 void RunRecorder::write_mill(Engine& eng) {
     const MillWalls* mill = eng.walls().mill();
     if (mill == nullptr) return;
@@ -27,7 +54,7 @@ void RunRecorder::write_mill(Engine& eng) {
     const int nl = liner.n_lifters();
     const Real thr = case_.output.force_threshold;
     const WindowSummary w = summarise_window(eng, thr);
-    const MPI_Comm comm = eng.comm();
+    const parallel::Comm& comm = eng.decomposition().comm();
     Ledger& L = eng.ledger();
 
     // ---- lifter forces by angle, toe and shoulder ---------------------------------------
@@ -62,30 +89,71 @@ void RunRecorder::write_mill(Engine& eng) {
         const auto& cnt = eng.ledger().lifter_samples;
         std::vector<std::int64_t> c64(cnt.begin(), cnt.end());
         file_.write("/lifters/samples", std::span<const std::int64_t>(c64), {nlh, 360}, "steps");
-        file_.write("/lifters/toe_deg", w.toe, {nlh}, "deg");
-        file_.write("/lifters/shoulder_deg", w.shoulder, {nlh}, "deg");
+        file_.write("/lifters/toe_deg", w.angles.toe, {nlh}, "deg");
+        file_.write("/lifters/shoulder_deg", w.angles.shoulder, {nlh}, "deg");
         file_.attr("/lifters", "force_threshold_N", thr, "N");
     }
-    auto minmax = [](const std::vector<Real>& v) {
-        Real lo = nan, hi = nan;
-        for (Real x : v)
-            if (std::isfinite(x)) {
-                lo = std::isfinite(lo) ? std::min(lo, x) : x;
-                hi = std::isfinite(hi) ? std::max(hi, x) : x;
-            }
-        return std::pair(lo, hi);
-    };
-    const auto [toe_lo, toe_hi] = minmax(w.toe);
-    const auto [sh_lo, sh_hi] = minmax(w.shoulder);
-    file_.attr("/summary", "toe_deg", w.toe_mean, "deg");
-    file_.attr("/summary", "shoulder_deg", w.shoulder_mean, "deg");
-    file_.attr("/summary", "toe_earliest_deg", toe_lo, "deg");
-    file_.attr("/summary", "toe_latest_deg", toe_hi, "deg");
-    file_.attr("/summary", "shoulder_earliest_deg", sh_lo, "deg");
-    file_.attr("/summary", "shoulder_latest_deg", sh_hi, "deg");
+    const LifterAngles& la = w.angles;
+    if (!la.pooled_normal.empty()) {
+        file_.write("/lifters/force_normal_pooled", la.pooled_normal, {360}, "N");
+        file_.write("/lifters/force_tangential_pooled", la.pooled_tangential, {360}, "N");
+    }
+    file_.attr("/summary", "toe_deg", la.toe_mean, "deg");
+    file_.attr("/summary", "shoulder_deg", la.shoulder_mean, "deg");
+    // "lifters": circular mean over the lifters that passed both; "pooled": a short record
+    file_.attr("/summary", "toe_shoulder_from", la.source);
+    file_.attr("/summary", "toe_shoulder_lifters", static_cast<std::int64_t>(la.toe_lifters.count));
+    file_.attr("/summary", "n_lifters", static_cast<std::int64_t>(nl));
+    file_.attr("/summary", "toe_pooled_deg", la.toe_pooled, "deg");
+    file_.attr("/summary", "shoulder_pooled_deg", la.shoulder_pooled, "deg");
+    file_.attr("/summary", "toe_earliest_deg", la.toe_lifters.earliest, "deg");
+    file_.attr("/summary", "toe_latest_deg", la.toe_lifters.latest, "deg");
+    file_.attr("/summary", "shoulder_earliest_deg", la.shoulder_lifters.earliest, "deg");
+    file_.attr("/summary", "shoulder_latest_deg", la.shoulder_lifters.latest, "deg");
+    warnings_.insert(warnings_.end(), la.warnings.begin(), la.warnings.end());
+    { // Morrell's net power from this run's toe and shoulder, beside the DEM's
+        const ParticleStore& p = eng.particles();
+        std::vector<Real> mv{0.0, 0.0}; // ball mass, ball volume
+        for (std::size_t i = 0; i < p.n_owned; ++i) {
+            mv[0] += mass_of(p, i);
+            mv[1] += ball_volume(p.radius[i]);
+        }
+        comm.sum_in_place(mv);
+        const Real R = 0.5 * case_.mill->diameter, len = case_.mill->length;
+        const Real vol = pi * R * R * len;
+        // J as the case gives it, else from the balls with the case's bed porosity
+        const Real porosity = case_.charge ? case_.charge->porosity : io::ChargeSpec{}.porosity;
+        const Real J = case_.charge && case_.charge->filling ? *case_.charge->filling
+                                                             : mv[1] / ((1 - porosity) * vol);
+        MorrellInput in;
+        in.length = len;
+        in.radius = R;
+        in.rev_per_s = scene_.rpm / 60;
+        in.filling = J;
+        in.density = J > 0 ? mv[0] / (J * vol) : 0.0;
+        in.toe_deg = la.toe_mean;
+        in.shoulder_deg = la.shoulder_mean;
+        in.gravity = std::hypot(case_.scene.gravity[0], case_.scene.gravity[1]);
+        const MorrellPower m = morrell_power(in);
+        file_.attr("/summary", "power_morrell_W", m.power, "W");
+        file_.attr("/summary", "morrell_filling", J);
+        file_.attr("/summary", "morrell_charge_density_kg_m3", in.density, "kg/m^3");
+        file_.attr("/summary", "morrell_active_fraction", m.beta);
+        file_.attr("/summary", "morrell_inner_radius_m", m.r_i, "m");
+        file_.attr("/summary", "morrell_z", m.z);
+        file_.attr("/summary", "morrell_toe_rad", m.theta_t, "rad");
+        file_.attr("/summary", "morrell_shoulder_rad", m.theta_s, "rad");
+    }
+    if (scene_.revolution_time > 0) { // what this run did, whatever the case file says
+        file_.attr("/summary", "settle_revolutions",
+                   static_cast<Real>(scene_.settle_steps) * eng.dt() / scene_.revolution_time);
+        file_.attr("/summary", "record_revolutions",
+                   static_cast<Real>(scene_.record_steps) * eng.dt() / scene_.revolution_time);
+    }
     file_.attr("/summary", "rpm", scene_.rpm, "rev/min");
     file_.attr("/summary", "fraction_critical", scene_.rpm / scene_.critical_rpm);
     file_.attr("/summary", "omega_rad_s", scene_.omega, "rad/s");
+    write_liner_record();
 
     // ---- energy maps per facet and per cell ---------------------------------------------
     const int nf = liner.n_facets();
@@ -105,6 +173,13 @@ void RunRecorder::write_mill(Engine& eng) {
         file_.write("/facets/lifter", std::span<const std::int64_t>(lifter), {nfh});
         file_.write("/facets/cell", std::span<const std::int64_t>(cell), {nfh, 2});
         file_.write("/facets/area", area, {nfh}, "m^2");
+        std::vector<Real> ia(area.size()), aa(area.size());
+        for (std::size_t f = 0; f < area.size(); ++f) {
+            ia[f] = area[f] > 0 ? w.facet_impact[f] / area[f] : 0.0;
+            aa[f] = area[f] > 0 ? w.facet_abrasion[f] / area[f] : 0.0;
+        }
+        file_.write("/facets/impact_energy_per_area", ia, {nfh}, "J/m^2");
+        file_.write("/facets/abrasion_energy_per_area", aa, {nfh}, "J/m^2");
 
         const liner::LifterGrid& g = liner.grid();
         if (!w.cell_impact.empty()) {
@@ -129,6 +204,10 @@ void RunRecorder::write_mill(Engine& eng) {
                         {static_cast<hsize_t>(nl), nh, mh}, "J");
             file_.attr("/cells", "flank_impact_energy_J", w.flank_impact, "J");
             file_.attr("/cells", "flank_abrasion_energy_J", w.flank_abrasion, "J");
+            // per axial cell, leading flank then trailing: what `millwear wear` folds into the
+            // end cells
+            file_.write("/cells/flank_impact_energy", w.flank_impact_by_cell, {2, mh}, "J");
+            file_.write("/cells/flank_abrasion_energy", w.flank_abrasion_by_cell, {2, mh}, "J");
         }
         // the lifter surface in the lab frame at the end, for ParaView (facet order = /facets)
         geometry::SurfaceMesh mesh = liner.lifters_mesh(mw_.rotation0 + mw_.omega * eng.time());
@@ -151,6 +230,7 @@ void RunRecorder::write_mill(Engine& eng) {
             xdmf_.n_vertices = static_cast<std::int64_t>(verts.size() / 3);
             xdmf_.n_triangles = static_cast<std::int64_t>(tris.size() / 3);
             xdmf_.impact_energy = xdmf_.abrasion_energy = true;
+            xdmf_.impact_energy_per_area = xdmf_.abrasion_energy_per_area = true;
         }
     }
 
@@ -168,9 +248,9 @@ void RunRecorder::write_mill(Engine& eng) {
             std::vector<std::int64_t> counts = sp->counts;
             counts.push_back(sp->underflow);
             counts.push_back(sp->overflow);
-            sum_all(comm, counts);
+            comm.sum_in_place(counts);
             std::vector<Real> energy = sp->energy;
-            sum_all(comm, energy);
+            comm.sum_in_place(energy);
             const std::int64_t under = counts[bins], over = counts[bins + 1];
             counts.resize(bins);
             const std::string p = std::string("/spectra/") + name;
@@ -200,7 +280,7 @@ void RunRecorder::write_mill(Engine& eng) {
     // ---- position density and charge centre --------------------------------------------
     if (!pdp_counts_.empty()) {
         std::vector<Real> counts = pdp_counts_;
-        sum_all(comm, counts);
+        comm.sum_in_place(counts);
         const Real total = std::accumulate(counts.begin(), counts.end(), 0.0);
         std::vector<Real> dens(counts.size());
         for (std::size_t k = 0; k < counts.size(); ++k) dens[k] = total > 0 ? counts[k] / total : 0;
@@ -216,7 +296,7 @@ void RunRecorder::write_mill(Engine& eng) {
         file_.write("/pdp/x_edges", xe, {nx + 1}, "m");
         file_.write("/pdp/y_edges", ye, {ny + 1}, "m");
         std::vector<Real> com{com_x_, com_y_, com_w_};
-        sum_all(comm, com);
+        comm.sum_in_place(com);
         if (com[2] > 0) {
             const Real cx = com[0] / com[2], cy = com[1] / com[2];
             const Real ang = liner::mill_angle(cx, cy) * 180.0 / pi;
@@ -231,9 +311,9 @@ void RunRecorder::write_mill(Engine& eng) {
     if (!kin_count_.empty()) {
         std::vector<Real> cnt = kin_count_, vs = kin_vsum_;
         std::vector<Real> fit(kin_fit_.begin(), kin_fit_.end());
-        sum_all(comm, cnt);
-        sum_all(comm, vs);
-        sum_all(comm, fit);
+        comm.sum_in_place(cnt);
+        comm.sum_in_place(vs);
+        comm.sum_in_place(fit);
         std::vector<Real> rc(cnt.size()), vm(cnt.size());
         for (std::size_t b = 0; b < cnt.size(); ++b) {
             rc[b] = (static_cast<Real>(b) + 0.5) * kin_R_ / static_cast<Real>(cnt.size());
@@ -261,12 +341,12 @@ void RunRecorder::write_mill(Engine& eng) {
         const std::size_t nc = scene_.class_diameters.size();
         std::vector<Real> acc(3 * nc, 0.0);
         for (std::size_t i = 0; i < p.n_owned; ++i)
-            acc[3 * nearest_ball_class(scene_.class_diameters, p.radius[i])] += 1;
+            acc[3 * contact::nearest_ball_class(scene_.class_diameters, p.radius[i])] += 1;
         for (std::size_t k = 0; k < nc; ++k) {
             acc[3 * k + 1] = L.ball_impact[k];
             acc[3 * k + 2] = L.ball_abrasion[k];
         }
-        sum_all(comm, acc);
+        comm.sum_in_place(acc);
         std::vector<Real> count(nc), imp(nc), abr(nc);
         for (std::size_t k = 0; k < nc; ++k) {
             count[k] = acc[3 * k];

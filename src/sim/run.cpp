@@ -3,25 +3,28 @@
 #include "millwear/core/error.hpp"
 #include "millwear/liner/mill.hpp"
 #include "millwear/output/h5file.hpp"
+#include "millwear/parallel/comm.hpp"
 #include "millwear/sim/checkpoint.hpp"
 #include "millwear/sim/engine.hpp"
 #include "millwear/sim/results.hpp"
 #include "millwear/sim/scene.hpp"
 #include "millwear/sim/surrogate_run.hpp"
+#include "millwear/sim/wear_life.hpp"
 #include "millwear/wear/volumes.hpp"
 
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <limits>
-#include <numeric>
 #include <optional>
 #include <ostream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -41,7 +44,7 @@ std::string hms(double s) {
     return fmt::format("{:02}:{:02}", t / 60, t % 60);
 }
 
-/// Progress lines on rank 0 every `interval` wall seconds (INTERFACE.md: stderr).
+/// Progress lines on rank 0 every `interval` wall seconds (stderr; README "Using it").
 class Progress {
 public:
     /// `first`: the step the run starts from (the checkpoint's step on --resume), so that the rate
@@ -121,8 +124,10 @@ struct WearState {
     Real calibrated_rate = 0;          ///< W found at the first step (target fractions)
     std::vector<Real> heights;         ///< current node heights (after the last completed step)
 
+    // The step count is stored as -(n + 1) since the records carry real time (an older
+    // checkpoint's count is >= 0 and its records have no real-time fields).
     std::vector<Real> pack() const {
-        std::vector<Real> v{static_cast<Real>(steps.size()), calibrated_rate,
+        std::vector<Real> v{-static_cast<Real>(steps.size()) - 1, calibrated_rate,
                             static_cast<Real>(heights.size())};
         v.insert(v.end(), heights.begin(), heights.end());
         for (const auto& r : steps) {
@@ -134,39 +139,42 @@ struct WearState {
     static WearState unpack(std::span<const Real> v) {
         WearState w;
         if (v.size() < 3) return w;
-        const auto n = static_cast<std::size_t>(v[0]);
+        const bool timed = v[0] < 0;
+        const auto n = static_cast<std::size_t>(timed ? -v[0] - 1 : v[0]);
         w.calibrated_rate = v[1];
         const auto nh = static_cast<std::size_t>(v[2]);
         w.heights.assign(v.begin() + 3, v.begin() + 3 + static_cast<std::ptrdiff_t>(nh));
         std::size_t at = 3 + nh;
-        for (std::size_t k = 0; k < n; ++k) w.steps.push_back(WearStepRecord::unpack(v, at));
+        for (std::size_t k = 0; k < n; ++k) w.steps.push_back(WearStepRecord::unpack(v, at, timed));
         return w;
     }
 };
 
-/// W of this wear step [m^3/J] (PHYSICS.md §6): given, time-scaled, or calibrated once on the
-/// first step's energies so that the planned steps remove the target fraction.
+/// W of this wear step [m^3/J] (docs/physics.md §6): given, time-scaled, or calibrated once on the
+/// first step's energies (of the wear cells, flanks included) so that the planned steps remove
+/// the target fraction.
 Real wear_rate(const io::CaseSpec& c, const liner::LifterGrid& g, const WindowSummary& w,
-               WearState& st) {
+               std::span<const Real> e_impact, std::span<const Real> e_abrasion, WearState& st) {
     const io::WearSpec& spec = *c.wear;
     const wear::EnergyWeights ew{spec.a_impact, spec.a_abrasion};
     switch (spec.scaling) {
     case io::WearScaling::rate:
         return spec.rate;
     case io::WearScaling::real_time:
-        return wear::time_scaled_rate(spec.rate_real, spec.real_time, w.window);
+    case io::WearScaling::law:
+        return plan_step(spec, g, e_impact, e_abrasion, w.window).rate;
     case io::WearScaling::target_area_fraction:
     case io::WearScaling::target_volume_fraction:
         if (st.calibrated_rate > 0) return st.calibrated_rate;
         if (g.m() == 1 && spec.scaling == io::WearScaling::target_area_fraction) {
             std::vector<Real> y(g.s_nodes.size());
             for (int i = 0; i <= g.n(); ++i) y[static_cast<std::size_t>(i)] = g.h[g.index(i, 0)];
-            st.calibrated_rate = wear::calibrate_rate_for_area(
-                g.s_nodes, y, w.cell_impact, w.cell_abrasion, ew, g.length(), spec.target_fraction,
-                static_cast<int>(spec.steps));
+            st.calibrated_rate =
+                wear::calibrate_rate_for_area(g.s_nodes, y, e_impact, e_abrasion, ew, g.length(),
+                                              spec.target_fraction, static_cast<int>(spec.steps));
         } else {
             st.calibrated_rate = wear::calibrate_rate_for_volume(
-                wear::grid_volume(g.s_nodes, g.z_nodes, g.h), w.cell_impact, w.cell_abrasion, ew,
+                wear::grid_volume(g.s_nodes, g.z_nodes, g.h), e_impact, e_abrasion, ew,
                 spec.target_fraction, static_cast<int>(spec.steps));
         }
         return st.calibrated_rate;
@@ -174,34 +182,115 @@ Real wear_rate(const io::CaseSpec& c, const liner::LifterGrid& g, const WindowSu
     return spec.rate;
 }
 
-void write_wear(output::H5File& f, const WearState& st, const liner::LifterGrid& g) {
+/// A wear update that failed: the run stops at it, keeping what it computed.
+struct FailedUpdate {
+    std::int64_t step = 0; ///< the wear step, from 0
+    std::string why;
+    WearStepRecord record;              ///< its window: heights before, energies, V, W (no V')
+    std::optional<WearOutcome> outcome; ///< the attempted update (none: the solver did not run)
+};
+
+/// /wear of the result file: every completed step, then the heights after the last one, or
+/// (`failed`) the window of the step whose update failed, with the reason.
+void write_wear(output::H5File& f, const WearState& st, const liner::LifterGrid& g,
+                const io::WearSpec& spec, Real start_hours, const FailedUpdate* failed = nullptr) {
     const auto n1 = static_cast<hsize_t>(g.n() + 1), m1 = static_cast<hsize_t>(g.m() + 1);
     const auto n = n1 - 1, m = m1 - 1;
     for (std::size_t k = 0; k <= st.steps.size(); ++k) {
         const std::string grp = fmt::format("/wear/step_{:03}", k);
-        if (k == st.steps.size()) { // heights after the last step
+        if (k == st.steps.size() && !failed) { // heights after the last step
             f.write(grp + "/height", g.h, {n1, m1}, "m");
             f.write(grp + "/s", g.s, {n1, m1}, "m");
             break;
         }
-        const WearStepRecord& r = st.steps[k];
+        const bool updated = k < st.steps.size();
+        const WearStepRecord& r = updated ? st.steps[k] : failed->record;
         f.write(grp + "/height", r.height, {n1, m1}, "m");
         f.write(grp + "/s", r.s, {n1, m1}, "m");
         f.write(grp + "/impact_energy", r.impact, {n, m}, "J");
         f.write(grp + "/abrasion_energy", r.abrasion, {n, m}, "J");
         f.write(grp + "/predicted_volume", r.predicted, {n, m}, "m^3");
-        f.write(grp + "/removed_volume", r.removed, {n, m}, "m^3");
+        if (updated) f.write(grp + "/removed_volume", r.removed, {n, m}, "m^3");
         f.attr(grp, "power_W", r.power, "W");
         f.attr(grp, "torque_Nm", r.torque, "N m");
         f.attr(grp, "toe_deg", r.toe, "deg");
         f.attr(grp, "shoulder_deg", r.shoulder, "deg");
         f.attr(grp, "rate_m3_per_J", r.rate, "m^3/J");
+        f.attr(grp, "charge_angle_deg", r.charge_angle, "deg");
+        f.attr(grp, "hours", r.hours, "h");
+        if (!updated) {
+            f.attr(grp, "failed", failed->why);
+            break;
+        }
+        f.attr(grp, "service_hours", r.service_hours, "h");
+        f.attr(grp, "volume_lost_fraction", r.volume_lost_fraction);
+        f.attr(grp, "max_height_m", r.max_height_after, "m");
+        f.attr(grp, "min_thickness_m", r.min_thickness_after, "m");
+        f.attr(grp, "max_depth_m", r.max_depth, "m");
+        f.attr(grp, "solves", static_cast<std::int64_t>(r.solves));
+        // the profile update of a completed step
         f.attr(grp, "iterations", static_cast<std::int64_t>(r.iterations));
         f.attr(grp, "objective_S2", r.s2);
         f.attr(grp, "max_coplanarity_residual_m", r.max_coplanarity_residual, "m");
         f.attr(grp, "nodes_at_y_min", r.nodes_at_y_min);
+        f.write(grp + "/flank_impact_energy", r.flank_impact, {2, m}, "J");
+        f.write(grp + "/flank_abrasion_energy", r.flank_abrasion, {2, m}, "J");
+        f.attr(grp, "converged", static_cast<std::int64_t>(r.converged ? 1 : 0));
+        f.attr(grp, "converged_reason", r.converged_reason);
+        f.attr(grp, "multiplier_rounds", static_cast<std::int64_t>(r.multiplier_rounds));
+        f.attr(grp, "fixed_nodes", static_cast<std::int64_t>(r.fixed_nodes));
+        for (std::size_t t = 0; t < kS2Terms.size(); ++t)
+            f.attr(grp, fmt::format("S2_{}", kS2Terms[t]), r.terms[t]);
     }
     f.attr("/wear", "steps", static_cast<std::int64_t>(st.steps.size()));
+    if (failed) f.attr("/wear", "failed_step", failed->step + 1);
+    write_life_attrs(f, spec, st.steps, start_hours);
+}
+
+/// Collective: OUT.failed.h5 of a failed wear update (docs/robustness.md): the reason, the
+/// step's window (heights before, energies, V), and the attempted update with the solver's
+/// record when the solver ran.
+void write_failed_update(MPI_Comm comm, const std::filesystem::path& path, const FailedUpdate& fu,
+                         const liner::LifterGrid& g, std::int64_t dem_step, Real time) {
+    output::H5File d = output::H5File::create_atomic(comm, path);
+    const auto n1 = static_cast<hsize_t>(g.n() + 1), m1 = static_cast<hsize_t>(g.m() + 1);
+    const auto n = n1 - 1, m = m1 - 1;
+    d.attr("/failure", "reason", fu.why);
+    d.attr("/failure", "wear_step", fu.step + 1);
+    d.attr("/failure", "step", dem_step);
+    d.attr("/failure", "time_s", time, "s");
+    const WearStepRecord& r = fu.record;
+    d.write("/update/height_before", r.height, {n1, m1}, "m");
+    d.write("/update/s_before", r.s, {n1, m1}, "m");
+    d.write("/update/impact_energy", r.impact, {n, m}, "J");
+    d.write("/update/abrasion_energy", r.abrasion, {n, m}, "J");
+    d.write("/update/predicted_volume", r.predicted, {n, m}, "m^3");
+    d.attr("/update", "rate_m3_per_J", r.rate, "m^3/J");
+    if (!fu.outcome) {
+        d.commit();
+        return;
+    }
+    const WearOutcome& o = *fu.outcome;
+    if (o.heights.size() == n1 * m1) {
+        d.write("/update/height_attempted", o.heights, {n1, m1}, "m");
+        if (std::all_of(o.heights.begin(), o.heights.end(),
+                        [](Real h) { return std::isfinite(h); })) {
+            liner::LifterGrid a = g; // where the nodes would be (a radial grid moves them)
+            a.set_heights(o.heights);
+            d.write("/update/s_attempted", a.s, {n1, m1}, "m");
+        }
+    }
+    if (o.removed.size() == n * m) d.write("/update/removed_volume", o.removed, {n, m}, "m^3");
+    d.attr("/update", "converged", static_cast<std::int64_t>(o.converged ? 1 : 0));
+    d.attr("/update", "converged_reason", o.converged_reason);
+    d.attr("/update", "iterations", static_cast<std::int64_t>(o.iterations));
+    d.attr("/update", "objective_S2", o.s2);
+    for (const auto& [name, v] : o.terms) d.attr("/update", "term_" + name, v);
+    d.attr("/update", "sum_V_m3", o.sum_V, "m^3");
+    d.attr("/update", "sum_V_removed_m3", o.sum_V_removed, "m^3");
+    d.attr("/update", "max_coplanarity_residual_m", o.max_coplanarity_residual, "m");
+    d.attr("/update", "nodes_at_y_min", static_cast<std::int64_t>(o.nodes_at_y_min.size()));
+    d.commit();
 }
 
 } // namespace
@@ -224,10 +313,11 @@ constexpr std::int64_t health_every = 1000;
 constexpr Real energy_growth_limit = 0.5;
 
 /// Energy-growth, NaN and lost-ball watch of the time loop (docs/robustness.md). The energy
-/// balance of PHYSICS.md §4, E = kinetic + potential + stored + dissipated - drive work, is
-/// constant for an exact integrator; an unstable time step makes it grow without bound. The run
-/// is stopped when E - E0 > energy_growth_limit * scale, where
-///   scale = max(|drive work|, |dissipated|, kinetic0 + stored0, M |g| L)
+/// balance of docs/physics.md §4, E = kinetic + potential + stored + impact + abrasion + quadrature
+/// - drive work (EnergyState::total()), is constant for an exact integrator; an unstable time
+/// step makes it grow without bound. The run is stopped when E - E0 > energy_growth_limit *
+/// scale, where
+///   scale = max(|drive work|, |impact + abrasion|, kinetic0 + stored0, M |g| L)
 /// (the energy flows since the start, the initial energy of motion, and the energy of lifting
 /// the whole charge, mass M, over the mill diameter or the extent L of the initial balls, at
 /// least a ball diameter) [J].
@@ -255,11 +345,12 @@ public:
                 v[4 + d] = std::max(v[4 + d], p.position[i][d]);
             }
         }
-        Real mass = 0, lo[3], hi[3];
-        MPI_Allreduce(&v[0], &mass, 1, MPI_DOUBLE, MPI_SUM, eng.comm());
-        MPI_Allreduce(&v[1], lo, 3, MPI_DOUBLE, MPI_MIN, eng.comm());
-        MPI_Allreduce(&v[4], hi, 3, MPI_DOUBLE, MPI_MAX, eng.comm());
-        MPI_Allreduce(MPI_IN_PLACE, &r_max, 1, MPI_DOUBLE, MPI_MAX, eng.comm());
+        const parallel::Comm& comm = eng.decomposition().comm();
+        const Real mass = comm.sum(v[0]);
+        Real lo[3] = {v[1], v[2], v[3]}, hi[3] = {v[4], v[5], v[6]};
+        comm.min_in_place(std::span<Real>(lo));
+        comm.max_in_place(std::span<Real>(hi));
+        r_max = comm.max(r_max);
         Real extent = 2 * r_max; // at least a ball diameter (one ball, or balls in a plane)
         for (int d = 0; d < 3; ++d)
             if (hi[d] >= lo[d]) extent = std::max(extent, hi[d] - lo[d]);
@@ -299,7 +390,8 @@ private:
     Real scale(const EnergyState& e) const {
         // the last term: rounding of the sums themselves, for scenes where all else is 0
         return std::max({std::abs(e.drive_work - e0_.drive_work),
-                         std::abs(e.dissipated - e0_.dissipated), e0_.kinetic + e0_.stored, lift_,
+                         std::abs((e.impact + e.abrasion) - (e0_.impact + e0_.abrasion)),
+                         e0_.kinetic + e0_.stored, lift_,
                          1e-9 * (std::abs(e.kinetic) + std::abs(e.potential) + std::abs(e.stored)),
                          1e-300});
     }
@@ -339,16 +431,9 @@ FailureScan scan_failure(Engine& eng) {
             }
         }
     }
-    MPI_Allreduce(&bad, &f.non_finite, 1, MPI_INT64_T, MPI_SUM, eng.comm());
-    int ranks = 1;
-    MPI_Comm_size(eng.comm(), &ranks);
-    int n = static_cast<int>(mine.size());
-    std::vector<int> counts(static_cast<std::size_t>(ranks)), displs(counts.size(), 0);
-    MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, eng.comm());
-    std::partial_sum(counts.begin(), counts.end() - 1, displs.begin() + 1);
-    f.escaped.resize(static_cast<std::size_t>(displs.back() + counts.back()));
-    MPI_Allgatherv(mine.data(), n, MPI_DOUBLE, f.escaped.data(), counts.data(), displs.data(),
-                   MPI_DOUBLE, eng.comm());
+    const parallel::Comm& comm = eng.decomposition().comm();
+    f.non_finite = comm.sum(bad);
+    f.escaped = comm.all_gatherv(std::span<const Real>(mine));
     return f;
 }
 
@@ -381,14 +466,25 @@ void write_failure_dump(const std::filesystem::path& path, Engine& eng, const Fa
 
 } // namespace
 
-void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
-    // the semi-empirical wear life: no DEM scene at all (docs/models.md §1)
-    if (c.wear && c.wear->energies == io::WearEnergies::surrogate)
-        return run_surrogate_case(comm, c, opt);
-    int rank = 0;
-    MPI_Comm_rank(comm, &rank);
-    const auto setup_start = Clock::now();
-    Scene scene = build_scene(c, scene_part(comm)); // this rank's part of a mill's charge
+namespace {
+
+/// The scene of a run: the case's (this rank's part of a mill's charge), at the time step of
+/// --force-dt-fraction when one is given. The scale comes first, counted before anything grows
+/// with the balls: a case that cannot fit stops here (check_scale).
+Scene scene_of_run(const parallel::Comm& comm, const io::CaseSpec& c, const RunOptions& opt) {
+    const ScaleCheck scale = check_scale(comm.get(), c);
+    if (comm.rank() == 0 && opt.progress) {
+        std::istringstream lines(scale_summary(scale));
+        for (std::string line; std::getline(lines, line);)
+            std::fprintf(stderr, "[millwear] %s\n", line.c_str());
+    }
+    if (comm.rank() == 0)
+        for (const auto& w : scale.plan.warnings)
+            std::fprintf(stderr, "[millwear] warning: %s\n", w.c_str());
+    Scene scene = build_scene(c, ScenePart{comm.rank(), comm.size()});
+    if (comm.rank() == 0 && opt.progress)
+        for (const std::string& note : scene.notes)
+            std::fprintf(stderr, "[millwear] %s\n", note.c_str());
     if (opt.force_dt_fraction > 0) {
         // the case's own dt passed the input checks; this one is taken as given (stress tests)
         const Real dt = opt.force_dt_fraction * scene.dt_scale;
@@ -404,343 +500,656 @@ void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
         } else if (c.scene.duration) {
             scene.steps = static_cast<std::int64_t>(std::ceil(*c.scene.duration / dt - 1e-9));
         }
-        if (rank == 0)
+        if (comm.rank() == 0)
             std::fprintf(stderr,
                          "[millwear] warning: --force-dt-fraction %.4g: dt = %.4g s, %s the "
                          "validated limit 0.5 of 2 sqrt(m_min/k_n) = %.4g s\n",
                          opt.force_dt_fraction, dt,
                          opt.force_dt_fraction > 0.5 ? "beyond" : "within", scene.dt_scale);
     }
-    const std::filesystem::path out =
-        opt.output.empty() ? c.source.parent_path() / c.output.file : opt.output;
+    return scene;
+}
 
+/// Whether the run has a wear cycle; InputError when it has one and no profile solver.
+bool has_wear_cycle(const Scene& s, const io::CaseSpec& c, const RunOptions& opt) {
+    const bool on = s.mill && c.wear && c.wear->steps > 0;
+    if (on && !opt.solver)
+        throw InputError(c.source.string(), "wear", "this program has no profile solver");
+    return on;
+}
+
+/// One run of a case, as the stages it goes through in order (run()):
+///
+///   set up       scene, engine, result file, the checkpoint resumed from (the constructor)
+///   checkpoint   at the start of the first wear step (a mill with [wear])
+///   per window   a mill runs one window per wear step (one without [wear]), a generic scene one:
+///     settle       the window's settling steps, not recorded (a mill only)
+///     record       the recorded steps (a generic scene: all its steps)
+///     wear update  window energies -> V -> S^2 -> new heights, and the step's record (a mill
+///                  with [wear]); an update that cannot be taken stops the run, keeping the
+///                  result so far and the attempt (fail_update)
+///     checkpoint   at every wear-step boundary
+///   write        the result file and its companions
+///
+/// Under settle and record runs the time loop (advance()), with its policies after each step:
+/// samplers, progress, health checks, periodic checkpoints and stops (signals, --stop-after).
+/// A stop checkpoints and ends the run without a result file; a blow-up (fail_run) names the
+/// last checkpoint and writes no result.
+class CaseRun {
+public:
+    CaseRun(MPI_Comm world, const io::CaseSpec& c, const RunOptions& opt);
+    CaseRun(const CaseRun&) = delete;
+    CaseRun& operator=(const CaseRun&) = delete;
+
+    /// Collective: every stage, in order, from where the set-up left the run.
+    void run();
+
+private:
+    // ---- stages ------------------------------------------------------------------------------
+    void resume_checkpoint();
+    [[nodiscard]] bool settle(std::int64_t w);
+    [[nodiscard]] bool record_window(std::int64_t w);
+    void wear_update(std::int64_t w);
+    // its parts, in order
+    /// V and W of the step into `r`; the energies with the flanks' in e_imp, e_abr.
+    void predict_volumes(std::int64_t w, const WindowSummary& ws, WearStepRecord& r,
+                         std::vector<Real>& e_imp, std::vector<Real>& e_abr);
+    WearOutcome update_profile(std::int64_t w, const WearStepRecord& r);
+    void book_wear_step(std::int64_t w, WearStepRecord r, const WearOutcome& o);
+    [[noreturn]] void fail_update(std::int64_t w, const WearStepRecord& r, const WearOutcome* o,
+                                  const std::string& why);
+    void checkpoint();
+    /// The result file; `failed`: of a run stopped at that wear update.
+    void write_results(const FailedUpdate* failed = nullptr);
+
+    // ---- the time loop under settle and record -----------------------------------------------
+    /// Steps until the loop has done `until`; false when --stop-after stopped the run.
+    [[nodiscard]] bool advance(std::int64_t until, const char* phase);
+    /// The policies after each step; false to stop the run (--stop-after).
+    [[nodiscard]] bool after_step(const char* phase);
+    /// The watch at a check point; its failure goes through fail_run like the engine's.
+    EnergyState watched();
+    [[noreturn]] void fail_run(const std::string& why);
+    void revolution_line(const EnergyState& e);
+    void warn_thin_slabs() const;
+
+    /// The window the run starts in: the one of its first step, or the one before when the run
+    /// was stopped after that window's last step and before its wear update.
+    std::int64_t first_window() const;
+    std::int64_t window_start(std::int64_t w) const { return w * per_window_; }
+
+    const parallel::Comm comm_;
+    const io::CaseSpec& c_;
+    const RunOptions& opt_;
+    const Clock::time_point setup_start_ = Clock::now();
+    Scene scene_;
+    const bool wear_on_;
+    const std::filesystem::path out_, ckpt_, dump_;
     // the engine takes the particle list and frees it once its store is built (memory:
     // docs/performance.md)
-    Engine eng = make_engine(comm, scene);
-    const std::int64_t n_total = eng.global_count();
-    {
-        int ranks = 1;
-        MPI_Comm_size(comm, &ranks);
-        const Real span = scene.engine.z_max - scene.engine.z_min;
-        const Real cutoff = eng.cutoff();
-        if (rank == 0 && ranks > 1 && span / ranks < cutoff)
-            std::fprintf(stderr,
-                         "[millwear] warning: %d slabs of %.3g m are thinner than the interaction "
-                         "cutoff %.3g m; every rank then holds most balls as ghosts and the run "
-                         "is slower than on fewer ranks (use at most %d)\n",
-                         ranks, span / ranks, cutoff, std::max(1, static_cast<int>(span / cutoff)));
-    }
-    const bool wear_on = scene.mill && c.wear && c.wear->steps > 0;
-    if (wear_on && !opt.solver)
-        throw InputError(c.source.string(), "wear", "this program has no profile solver");
-    const std::int64_t per_window = scene.settle_steps + scene.record_steps;
-    const std::int64_t n_windows = wear_on ? c.wear->steps : 1;
-    const std::int64_t total_steps = scene.mill ? per_window * n_windows : scene.steps;
-    WearState wear;
+    Engine eng_;
+    const std::int64_t n_total_;
+    const std::int64_t per_window_, n_windows_, total_steps_;
+    /// steps per revolution of a mill (0: no revolution lines)
+    const std::int64_t per_rev_;
+    WearState wear_;
     // A resumed run's result starts as the copy of the unfinished result file its checkpoint
     // kept, so that it holds the trajectory frames written before the checkpoint.
-    const CheckpointFrames resume_frames =
-        opt.resume ? checkpoint_trajectory(comm, *opt.resume) : CheckpointFrames{};
-    output::H5File file = resume_frames.frames > 0
-                              ? output::H5File::create_atomic_from(comm, out, resume_frames.file)
-                              : output::H5File::create_atomic(comm, out);
-    RunRecorder rec(c, scene, eng, file);
-    const std::filesystem::path ckpt = checkpoint_path(out);
-    CheckpointMeta meta;
-    meta.case_file = c.source.string();
-    std::int64_t k0 = 0;
+    const CheckpointFrames resume_frames_;
+    output::H5File file_;
+    RunRecorder rec_;
+    CheckpointMeta meta_;
+    std::int64_t k0_ = 0; ///< the loop's first step in this process (the checkpoint's on --resume)
+    std::int64_t k_ = 0;  ///< steps of the run's time loop done
     // the checkpoint a failure message names: the last one written (or resumed from)
-    std::optional<std::filesystem::path> good_ckpt;
-    std::int64_t good_step = 0;
-    Real good_time = 0;
-    if (opt.resume) {
-        const CheckpointMeta old = read_checkpoint(*opt.resume, eng, rec);
-        rec.keep_trajectory_frames(old.trajectory_frames, resume_frames.file.string());
-        k0 = old.loop_step;
-        good_ckpt = *opt.resume;
-        good_step = k0;
-        good_time = eng.time();
-        meta.e0 = old.e0;
-        wear = WearState::unpack(old.extra);
-        if (liner::MillLiner* lp = eng.mill_liner(); wear_on && lp && !wear.heights.empty())
-            lp->set_heights(wear.heights);
-        if (rank == 0 && opt.progress)
-            std::fprintf(stderr, "[millwear] resumed from %s at step %lld (t = %.6g s)\n",
-                         opt.resume->string().c_str(), static_cast<long long>(k0), eng.time());
-    } else {
-        meta.e0 = eng.energy();
-    }
-    const EnergyState e0 = meta.e0;
+    std::optional<std::filesystem::path> good_ckpt_;
+    std::int64_t good_step_ = 0;
+    Real good_time_ = 0;
+    EnergyState e0_;
+    double setup_seconds_ = 0;
+    std::optional<StopSignals> signals_;
+    std::optional<HealthWatch> watch_;
+    /// A tag unique to this run (its start time on rank 0) for the frames files of its
+    /// checkpoints: a kill between the frames and the checkpoint leaves the previous pair intact.
+    std::int64_t run_tag_ = 0;
+    std::optional<Progress> progress_;
+    Clock::time_point run_start_;
+    std::optional<EnergyState> rev_start_; ///< energies at the last revolution line
+    /// charge centre sums (x, y, mass) at the end of the last window, all ranks [kg m, kg s]
+    std::array<Real, 3> com_prev_{};
+    bool life_stop_ = false;  ///< a [wear.life] criterion ended the run
+    double step_seconds_ = 0; ///< wall time inside Engine::step [s]
+};
+
+CaseRun::CaseRun(MPI_Comm world, const io::CaseSpec& c, const RunOptions& opt)
+    : comm_(world)
+    , c_(c)
+    , opt_(opt)
+    , scene_(scene_of_run(comm_, c, opt))
+    , wear_on_(has_wear_cycle(scene_, c, opt))
+    , out_(opt.output.empty() ? c.source.parent_path() / c.output.file : opt.output)
+    , ckpt_(checkpoint_path(out_))
+    , dump_(failure_dump_path(out_))
+    , eng_(make_engine(comm_.get(), scene_))
+    , n_total_(eng_.global_count())
+    , per_window_(scene_.settle_steps + scene_.record_steps)
+    , n_windows_(wear_on_ ? c.wear->steps : 1)
+    , total_steps_(scene_.mill ? per_window_ * n_windows_ : scene_.steps)
+    , per_rev_(scene_.mill ? scene_.steps_per_revolution : 0)
+    , resume_frames_(opt.resume ? checkpoint_trajectory(comm_.get(), *opt.resume)
+                                : CheckpointFrames{})
+    , file_(resume_frames_.frames > 0
+                ? output::H5File::create_atomic_from(comm_.get(), out_, resume_frames_.file)
+                : output::H5File::create_atomic(comm_.get(), out_))
+    , rec_(c, scene_, eng_, file_) {
+    rec_.set_provenance(opt.provenance);
+    warn_thin_slabs();
+    meta_.case_file = c.source.string();
+    if (opt.resume)
+        resume_checkpoint();
+    else
+        meta_.e0 = eng_.energy();
+    e0_ = meta_.e0;
     // The result file is closed until it is written (trajectory frames, the results at the
     // end) and again before each checkpoint: the steps of a run without frames hold no metadata
     // cache or MPI-IO state of it, and a checkpoint opens one HDF5 file, not two
-    // (H5File::release, docs/performance.md §5 "Sixteenth session"). A run with frames keeps it
+    // (H5File::release, docs/performance.md §5). A run with frames keeps it
     // open from frame to frame: opening it for each frame would cost more than the frame.
-    file.release();
-    const double setup_seconds = seconds_since(setup_start);
-    StopSignals signals;
-    eng.set_interrupt_flag(&g_signal);
-    const HealthWatch watch(eng, e0, scene, c, n_total);
-    const std::filesystem::path dump = failure_dump_path(out);
+    file_.release();
+    setup_seconds_ = seconds_since(setup_start_);
+    signals_.emplace();
+    eng_.set_interrupt_flag(&g_signal);
+    watch_.emplace(eng_, e0_, scene_, c, n_total_);
+    run_tag_ = comm_.broadcast(
+        static_cast<std::int64_t>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                      std::chrono::system_clock::now().time_since_epoch())
+                                      .count()));
+    if (!scene_.mill) eng_.set_recording(true); // a generic scene's whole run is its window
+    if (wear_on_ && comm_.rank() == 0)
+        std::fprintf(stderr, "[millwear] wear: %s\n", wear_mode_text(*c.wear).c_str());
+    if (opt.resume) { // the charge centre of the resumed window counts from here
+        const auto sums = rec_.charge_sums();
+        std::vector<Real> all(sums.begin(), sums.end());
+        comm_.sum_in_place(all);
+        std::copy(all.begin(), all.end(), com_prev_.begin());
+    }
+    run_start_ = Clock::now();
+    progress_.emplace(opt.progress && comm_.rank() == 0, c.output.progress_interval, k0_,
+                      total_steps_, n_total_, scene_.mill ? scene_.revolution_time : 0.0);
+    progress_->set_dt(eng_.dt());
+    if (k0_ == 0) rec_.sample(eng_, true);
+}
 
-    // A run that blew up or lost balls (docs/robustness.md): its state cannot be resumed, so the
-    // last good checkpoint is left as it is and named, the failing state goes to a diagnostic
-    // dump, and the message says where balls escaped and what time step to try. Collective (the
-    // engine and the watch throw on every rank together).
-    auto fail_run = [&](const std::string& why) {
-        const FailureScan f = scan_failure(eng);
-        std::string msg = why;
-        const std::size_t n_esc = f.escaped.size() / 5;
-        if (n_esc > 0) {
-            msg += fmt::format("; {} ball(s) outside the mill:", n_esc);
-            const Real turned = eng.walls().omega() * eng.time() * 180 / pi;
-            for (std::size_t q = 0; q < std::min<std::size_t>(n_esc, 5); ++q) {
-                const Real* r = &f.escaped[5 * q];
-                const Real lab = liner::mill_angle(r[1], r[2]) * 180 / pi;
-                Real mill_frame = std::fmod(lab - turned, 360.0);
-                if (mill_frame < 0) mill_frame += 360;
-                msg += fmt::format("{} ball {} at {:.1f} deg ({:.1f} deg in the mill frame), "
-                                   "{:.4g} m from the axis, z = {:.4g} m",
-                                   q == 0 ? "" : ";", static_cast<long long>(r[0]), lab, mill_frame,
-                                   r[4], r[3]);
-            }
-            if (n_esc > 5) msg += fmt::format("; and {} more", n_esc - 5);
-        }
-        if (f.non_finite > 0)
-            msg += fmt::format("; {} ball(s) with a NaN or infinite position or velocity",
-                               f.non_finite);
-        if (good_ckpt)
-            msg += fmt::format("; last good checkpoint: {} (step {}, t = {:.6g} s)",
-                               good_ckpt->string(), good_step, good_time);
-        else
-            msg += fmt::format("; no checkpoint was written before (output.checkpoint_every = {})",
-                               c.output.checkpoint_every);
-        try {
-            write_failure_dump(dump, eng, f, why);
-            msg += fmt::format("; the failing state is in {} (for inspection, not for --resume)",
-                               dump.string());
-        } catch (const RunFailure& e) {
-            msg += fmt::format("; the diagnostic dump could not be written ({})", e.what());
-        }
-        if (scene.dt_scale > 0) {
-            const Real f_now = eng.dt() / scene.dt_scale;
-            msg += fmt::format("; {}rerun with a smaller time step, e.g. scene.dt_fraction = "
-                               "{:.3g} (now {:.3g})",
-                               n_esc > 0 ? "if no gap in the walls explains it, " : "", 0.5 * f_now,
-                               f_now);
-        }
-        throw RunFailure(msg);
-    };
-    // The watch at a check point; its failure goes through fail_run like the engine's.
-    auto watched = [&]() -> EnergyState {
-        try {
-            return watch.check(eng);
-        } catch (const Interrupted&) {
-            throw;
-        } catch (const RunFailure& e) {
-            fail_run(e.what());
-        }
-        return {};
-    };
-    // A tag unique to this run (its start time on rank 0) for the frames files of its
-    // checkpoints: a kill between the frames and the checkpoint leaves the previous pair intact.
-    long long run_tag = std::chrono::duration_cast<std::chrono::milliseconds>(
-                            std::chrono::system_clock::now().time_since_epoch())
-                            .count();
-    MPI_Bcast(&run_tag, 1, MPI_LONG_LONG, 0, comm);
-    auto checkpoint = [&](std::int64_t done) {
-        (void)watched(); // never checkpoint a state that has blown up
-        // the frames file of the checkpoint this one replaces, removed once it is replaced
-        int had = 0;
-        if (rank == 0) had = std::filesystem::exists(ckpt) ? 1 : 0;
-        MPI_Bcast(&had, 1, MPI_INT, 0, comm);
-        std::filesystem::path old_frames;
-        if (had) {
-            try {
-                old_frames = checkpoint_trajectory(comm, ckpt).file;
-            } catch (const InputError&) { // not a checkpoint: it is replaced anyway
-            }
-        }
-        meta.loop_step = done;
-        meta.extra = wear.pack();
-        meta.trajectory_frames = rec.trajectory_frames();
-        meta.trajectory_file.clear();
-        std::filesystem::path frames;
-        if (meta.trajectory_frames > 0) { // the frames so far, beside the checkpoint
-            frames = trajectory_frames_path(ckpt, fmt::format("{}-{:x}", done, run_tag));
-            file.flush();
-            output::H5File::copy_atomic(comm, file.open_path(), frames);
-            meta.trajectory_file = frames.filename().string();
-        }
-        file.release(); // one HDF5 file open at a time (the frames reopen it)
-        write_checkpoint(ckpt, eng, rec, meta);
-        if (rank == 0 && !old_frames.empty() && old_frames != frames) {
-            std::error_code ec;
-            std::filesystem::remove(old_frames, ec);
-        }
-        good_ckpt = ckpt;
-        good_step = done;
-        good_time = eng.time();
-    };
-    // Per revolution of a mill, a line for long runs (bench/scripts/soak.sh reads it): balls,
-    // the energy balance error since the start and over the revolution, RSS, wall time.
-    const std::int64_t per_rev = scene.mill ? scene.steps_per_revolution : 0;
-    std::optional<EnergyState> rev_start;
-    const auto run_start = Clock::now();
-    auto revolution_line = [&](std::int64_t done, const EnergyState& e) {
-        const double rss = comm_max(comm, resident_bytes());
-        if (rank == 0 && opt.progress)
-            std::fprintf(stderr,
-                         "[millwear] revolution %lld: %lld balls, energy balance %.4e (this "
-                         "revolution %.4e), RSS %.1f MiB, %.1f s\n",
-                         static_cast<long long>(std::llround(static_cast<double>(done) /
-                                                             static_cast<double>(per_rev))),
-                         static_cast<long long>(n_total), energy_balance_error(e0, e),
-                         energy_balance_error(rev_start ? *rev_start : e0, e),
-                         rss / (1024.0 * 1024.0), seconds_since(run_start));
-        rev_start = e;
-    };
-    if (!scene.mill) eng.set_recording(true); // a generic scene's whole run is its window
+void CaseRun::warn_thin_slabs() const {
+    const int ranks = comm_.size();
+    const Real span = scene_.engine.z_max - scene_.engine.z_min;
+    const Real cutoff = eng_.cutoff();
+    if (comm_.rank() == 0 && ranks > 1 && span / ranks < cutoff)
+        std::fprintf(stderr,
+                     "[millwear] warning: %d slabs of %.3g m are thinner than the interaction "
+                     "cutoff %.3g m; every rank then holds most balls as ghosts and the run "
+                     "is slower than on fewer ranks (use at most %d)\n",
+                     ranks, span / ranks, cutoff, std::max(1, static_cast<int>(span / cutoff)));
+}
 
-    // One wear step (PHYSICS.md §8): energies of the window -> V -> S^2 -> new heights.
-    auto wear_step = [&](std::int64_t w) {
-        const WindowSummary ws = summarise_window(eng, c.output.force_threshold);
-        liner::MillLiner* lp = eng.mill_liner();
-        if (lp == nullptr) throw RunFailure("wear cycle without a mill liner");
-        liner::MillLiner& ln = *lp;
-        const liner::LifterGrid& g = ln.grid();
-        WearStepRecord r;
-        r.height = g.h;
-        r.s = g.s;
-        r.impact = ws.cell_impact;
-        r.abrasion = ws.cell_abrasion;
-        Real weighted = 0;
-        for (std::size_t q = 0; q < ws.cell_impact.size(); ++q)
-            weighted +=
-                c.wear->a_impact * ws.cell_impact[q] + c.wear->a_abrasion * ws.cell_abrasion[q];
-        if (!(weighted > 0))
-            throw RunFailure(fmt::format(
-                "wear step {}: the recorded window booked no energy on the lifter cells, so "
-                "there is nothing to wear; record longer (run.record_revolutions) or check the "
-                "charge reaches the lifters",
-                w + 1));
-        r.rate = wear_rate(c, g, ws, wear);
-        r.predicted = wear::wear_volumes(ws.cell_impact, ws.cell_abrasion,
-                                         {c.wear->a_impact, c.wear->a_abrasion}, r.rate);
-        WearProblem prob;
-        prob.comm = comm;
-        prob.grid = &g;
-        prob.volume = r.predicted;
-        prob.length = g.length();
-        prob.y_min = c.wear->y_min;
-        prob.objective = &c.wear->objective;
-        const WearOutcome o = opt.solver(prob);
-        r.removed = o.removed;
-        r.power = ws.power;
-        r.torque = ws.torque;
-        r.toe = ws.toe_mean;
-        r.shoulder = ws.shoulder_mean;
-        r.iterations = o.iterations;
-        r.s2 = o.s2;
-        r.max_coplanarity_residual = o.max_coplanarity_residual;
-        // the replacement criterion: nodes that reached y_min in this step (not those that
-        // started there, like a profile's base nodes)
-        std::vector<int> reached;
-        for (int q : o.nodes_at_y_min)
-            if (g.h[static_cast<std::size_t>(q)] > c.wear->y_min + 1e-9) reached.push_back(q);
-        r.nodes_at_y_min = static_cast<std::int64_t>(reached.size());
-        ln.set_heights(o.heights); // CGAL-checked; RunFailure if the worn mesh is invalid
-        wear.steps.push_back(r);
-        wear.heights = o.heights;
-        if (rank == 0 && opt.progress)
-            std::fprintf(stderr,
-                         "[millwear] wear step %lld/%lld: W = %.4g m^3/J, sum V = %.4g "
-                         "m^3, sum V' = %.4g m^3, %d iterations, power %.4g W\n",
-                         static_cast<long long>(w + 1), static_cast<long long>(n_windows), r.rate,
-                         o.sum_V, o.sum_V_removed, o.iterations, r.power);
-        if (rank == 0 && !reached.empty()) {
-            std::string when =
-                c.wear->scaling == io::WearScaling::real_time
-                    ? fmt::format(", about {:.4g} h of service",
-                                  static_cast<Real>(w + 1) * c.wear->real_time / 3600)
-                    : std::string();
-            std::fprintf(stderr,
-                         "[millwear] replacement criterion: %zu node(s) reached "
-                         "wear.y_min = %.4g m at wear step %lld%s\n",
-                         reached.size(), c.wear->y_min, static_cast<long long>(w + 1),
-                         when.c_str());
-        }
-        if (w + 1 < n_windows) reset_window(eng.ledger()); // the last window goes to /cells
-    };
+void CaseRun::run() {
+    // the start of the first wear step is a wear-step boundary too
+    if (wear_on_ && k_ == 0 && !opt_.resume) checkpoint();
+    for (std::int64_t w = first_window(); w < n_windows_; ++w) {
+        if (!settle(w) || !record_window(w)) return; // stopped: checkpointed, no result file
+        if (!wear_on_) continue;
+        wear_update(w);
+        if (life_stop_) break; // the lifter's life is over: the result so far is the result
+        if (k_ < total_steps_) checkpoint(); // restart at every wear-step boundary
+    }
+    write_results();
+}
 
-    Progress progress(opt.progress && rank == 0, c.output.progress_interval, k0, total_steps,
-                      n_total, scene.mill ? scene.revolution_time : 0.0);
-    progress.set_dt(eng.dt());
-    double step_seconds = 0;
-    if (k0 == 0) rec.sample(eng, true);
-    const std::int64_t every = c.output.checkpoint_every;
-    for (std::int64_t k = k0; k < total_steps; ++k) {
-        const std::int64_t local = scene.mill ? k % per_window : k;
-        if (scene.mill) eng.set_recording(local >= scene.settle_steps);
+std::int64_t CaseRun::first_window() const {
+    if (!scene_.mill || per_window_ <= 0) return 0;
+    const std::int64_t w = std::min(k_ / per_window_, n_windows_);
+    const bool update_due = wear_on_ && w > 0 && k_ % per_window_ == 0 &&
+                            static_cast<std::int64_t>(wear_.steps.size()) == w - 1;
+    return update_due ? w - 1 : w;
+}
+
+// ---- set up: the checkpoint resumed from ----------------------------------------------------
+
+void CaseRun::resume_checkpoint() {
+    const CheckpointMeta old = read_checkpoint(*opt_.resume, eng_, rec_);
+    meta_.resume_chain =
+        rec_.resumed_from(*opt_.resume, old.resume_chain, old.step, old.time, old.written_utc);
+    rec_.keep_trajectory_frames(old.trajectory_frames, resume_frames_.file.string());
+    k0_ = k_ = old.loop_step;
+    good_ckpt_ = *opt_.resume;
+    good_step_ = k0_;
+    good_time_ = eng_.time();
+    meta_.e0 = old.e0;
+    wear_ = WearState::unpack(old.extra);
+    if (liner::MillLiner* lp = eng_.mill_liner(); wear_on_ && lp && !wear_.heights.empty())
+        lp->set_heights(wear_.heights);
+    if (comm_.rank() == 0 && opt_.progress)
+        std::fprintf(stderr, "[millwear] resumed from %s at step %lld (t = %.6g s)\n",
+                     opt_.resume->string().c_str(), static_cast<long long>(k0_), eng_.time());
+    if (comm_.rank() == 0 && old.dropped_mesh_contacts > 0)
+        std::fprintf(stderr,
+                     "[millwear] warning: %s is a checkpoint of format 7 or older, whose lifter "
+                     "and mesh contacts are keyed by their place in a list: the tangential "
+                     "springs and impact sums of its %lld open lifter and mesh contacts start "
+                     "afresh\n",
+                     opt_.resume->string().c_str(),
+                     static_cast<long long>(old.dropped_mesh_contacts));
+}
+
+// ---- settle and record ------------------------------------------------------------------------
+
+bool CaseRun::settle(std::int64_t w) {
+    if (!scene_.mill) return true;
+    eng_.set_recording(false);
+    return advance(window_start(w) + scene_.settle_steps, "settle");
+}
+
+bool CaseRun::record_window(std::int64_t w) {
+    if (!scene_.mill) return advance(total_steps_, "run");
+    eng_.set_recording(true);
+    return advance(window_start(w) + per_window_, "record");
+}
+
+bool CaseRun::advance(std::int64_t until, const char* phase) {
+    while (k_ < until) {
         const auto t0 = Clock::now();
         try {
-            eng.step();
+            eng_.step();
         } catch (const RunFailure& e) {
             fail_run(e.what());
         }
-        step_seconds += seconds_since(t0);
-        rec.sample(eng, false);
-        progress.update(k + 1, eng.time(),
-                        eng.recording() ? "record" : (scene.mill ? "settle" : "run"));
-        if (per_rev > 0 && ((k + 1) % per_rev == 0 || k + 1 == total_steps)) {
-            revolution_line(k + 1, watched());
-        } else if ((k + 1) % health_every == 0) {
-            (void)watched();
+        step_seconds_ += seconds_since(t0);
+        ++k_;
+        if (!after_step(phase)) return false;
+    }
+    return true;
+}
+
+bool CaseRun::after_step(const char* phase) {
+    rec_.sample(eng_, false);
+    progress_->update(k_, eng_.time(), phase);
+    if (per_rev_ > 0 && (k_ % per_rev_ == 0 || k_ == total_steps_)) {
+        revolution_line(watched());
+    } else if (k_ % health_every == 0) {
+        (void)watched();
+    }
+    if (eng_.interrupted()) {
+        checkpoint();
+        throw Interrupted(fmt::format("stopped by signal {} at step {} (t = {:.6g} s); "
+                                      "checkpoint {}; continue with --resume {}",
+                                      static_cast<int>(g_signal), k_, eng_.time(), ckpt_.string(),
+                                      ckpt_.string()));
+    }
+    if (opt_.stop_after > 0 && k_ - k0_ == opt_.stop_after && k_ < total_steps_) {
+        checkpoint();
+        if (comm_.rank() == 0)
+            std::fprintf(stderr,
+                         "[millwear] stopped after %lld steps at step %lld; "
+                         "checkpoint %s (continue with --resume)\n",
+                         static_cast<long long>(opt_.stop_after), static_cast<long long>(k_),
+                         ckpt_.string().c_str());
+        return false; // the result file is not written: the run is not finished
+    }
+    const std::int64_t every = c_.output.checkpoint_every;
+    // run() checkpoints at wear-step boundaries itself
+    const bool wear_boundary = wear_on_ && per_window_ > 0 && k_ % per_window_ == 0;
+    if (every > 0 && k_ % every == 0 && k_ < total_steps_ && !wear_boundary) checkpoint();
+    return true;
+}
+
+EnergyState CaseRun::watched() {
+    try {
+        return watch_->check(eng_);
+    } catch (const Interrupted&) {
+        throw;
+    } catch (const RunFailure& e) {
+        fail_run(e.what());
+    }
+}
+
+// A run that blew up or lost balls (docs/robustness.md): its state cannot be resumed, so the
+// last good checkpoint is left as it is and named, the failing state goes to a diagnostic
+// dump, and the message says where balls escaped and what time step to try. Collective (the
+// engine and the watch throw on every rank together).
+void CaseRun::fail_run(const std::string& why) {
+    const FailureScan f = scan_failure(eng_);
+    std::string msg = why;
+    const std::size_t n_esc = f.escaped.size() / 5;
+    if (n_esc > 0) {
+        msg += fmt::format("; {} ball(s) outside the mill:", n_esc);
+        const Real turned = eng_.walls().omega() * eng_.time() * 180 / pi;
+        for (std::size_t q = 0; q < std::min<std::size_t>(n_esc, 5); ++q) {
+            const Real* r = &f.escaped[5 * q];
+            const Real lab = liner::mill_angle(r[1], r[2]) * 180 / pi;
+            Real mill_frame = std::fmod(lab - turned, 360.0);
+            if (mill_frame < 0) mill_frame += 360;
+            msg += fmt::format("{} ball {} at {:.1f} deg ({:.1f} deg in the mill frame), "
+                               "{:.4g} m from the axis, z = {:.4g} m",
+                               q == 0 ? "" : ";", static_cast<long long>(r[0]), lab, mill_frame,
+                               r[4], r[3]);
         }
-        if (eng.interrupted()) {
-            checkpoint(k + 1);
-            throw Interrupted(fmt::format("stopped by signal {} at step {} (t = {:.6g} s); "
-                                          "checkpoint {}; continue with --resume {}",
-                                          static_cast<int>(g_signal), k + 1, eng.time(),
-                                          ckpt.string(), ckpt.string()));
-        }
-        if (opt.stop_after > 0 && k + 1 - k0 == opt.stop_after && k + 1 < total_steps) {
-            checkpoint(k + 1);
-            if (rank == 0)
-                std::fprintf(stderr,
-                             "[millwear] stopped after %lld steps at step %lld; "
-                             "checkpoint %s (continue with --resume)\n",
-                             static_cast<long long>(opt.stop_after), static_cast<long long>(k + 1),
-                             ckpt.string().c_str());
-            return; // the result file is not written: the run is not finished
-        }
-        if (wear_on && local + 1 == per_window) {
-            wear_step(k / per_window);
-            if (k + 1 < total_steps) checkpoint(k + 1); // restart at every wear-step boundary
-        } else if (every > 0 && (k + 1) % every == 0 && k + 1 < total_steps) {
-            checkpoint(k + 1);
+        if (n_esc > 5) msg += fmt::format("; and {} more", n_esc - 5);
+    }
+    if (f.non_finite > 0)
+        msg +=
+            fmt::format("; {} ball(s) with a NaN or infinite position or velocity", f.non_finite);
+    if (good_ckpt_)
+        msg += fmt::format("; last good checkpoint: {} (step {}, t = {:.6g} s)",
+                           good_ckpt_->string(), good_step_, good_time_);
+    else
+        msg += fmt::format("; no checkpoint was written before (output.checkpoint_every = {})",
+                           c_.output.checkpoint_every);
+    try {
+        write_failure_dump(dump_, eng_, f, why);
+        msg += fmt::format("; the failing state is in {} (for inspection, not for --resume)",
+                           dump_.string());
+    } catch (const RunFailure& e) {
+        msg += fmt::format("; the diagnostic dump could not be written ({})", e.what());
+    }
+    if (scene_.dt_scale > 0) {
+        const Real f_now = eng_.dt() / scene_.dt_scale;
+        msg += fmt::format("; {}rerun with a smaller time step, e.g. scene.dt_fraction = "
+                           "{:.3g} (now {:.3g})",
+                           n_esc > 0 ? "if no gap in the walls explains it, " : "", 0.5 * f_now,
+                           f_now);
+    }
+    throw RunFailure(msg);
+}
+
+// Per revolution of a mill, a line for long runs (bench/scripts/soak.sh reads it): balls, the
+// energy balance error since the start and over the revolution, RSS, wall time.
+void CaseRun::revolution_line(const EnergyState& e) {
+    const double rss = comm_.max(resident_bytes());
+    if (comm_.rank() == 0 && opt_.progress)
+        std::fprintf(stderr,
+                     "[millwear] revolution %lld: %lld balls, energy balance %.4e (this "
+                     "revolution %.4e), RSS %.1f MiB, %.1f s\n",
+                     static_cast<long long>(
+                         std::llround(static_cast<double>(k_) / static_cast<double>(per_rev_))),
+                     static_cast<long long>(n_total_), energy_balance_error(e0_, e),
+                     energy_balance_error(rev_start_ ? *rev_start_ : e0_, e),
+                     rss / (1024.0 * 1024.0), seconds_since(run_start_));
+    rev_start_ = e;
+}
+
+// ---- wear update ------------------------------------------------------------------------------
+
+// One wear step's update (docs/physics.md §8): the window's energies -> V -> S^2 -> new heights,
+// then the step is booked. An update that cannot be taken stops the run (fail_update).
+void CaseRun::wear_update(std::int64_t w) {
+    liner::MillLiner* lp = eng_.mill_liner();
+    if (lp == nullptr) throw RunFailure("wear cycle without a mill liner");
+    const WindowSummary ws = summarise_window(eng_, c_.output.force_threshold);
+    WearStepRecord r;
+    r.height = lp->grid().h;
+    r.s = lp->grid().s;
+    r.impact = ws.cell_impact;
+    r.abrasion = ws.cell_abrasion;
+    r.power = ws.power;
+    r.torque = ws.torque;
+    r.toe = ws.toe_mean;
+    r.shoulder = ws.shoulder_mean;
+    { // the charge centre of this window (the recorder's sums run over all windows)
+        const auto sums = rec_.charge_sums();
+        std::vector<Real> all(sums.begin(), sums.end());
+        comm_.sum_in_place(all);
+        r.charge_angle =
+            charge_angle_deg(all[0] - com_prev_[0], all[1] - com_prev_[1], all[2] - com_prev_[2]);
+        std::copy(all.begin(), all.end(), com_prev_.begin());
+    }
+    std::vector<Real> e_imp, e_abr;
+    predict_volumes(w, ws, r, e_imp, e_abr);
+    StepTime t{r.hours, r.rate};
+    const WearOutcome o = solve_timed(*c_.wear, r.height, t, [&](Real rate) {
+        r.rate = rate;
+        r.predicted =
+            wear::wear_volumes(e_imp, e_abr, {c_.wear->a_impact, c_.wear->a_abrasion}, rate);
+        ++r.solves;
+        return update_profile(w, r);
+    });
+    r.hours = t.hours;
+    try {
+        lp->set_heights(o.heights); // CGAL-checked; RunFailure if the worn mesh is invalid
+    } catch (const RunFailure& e) {
+        fail_update(w, r, &o, e.what());
+    }
+    book_wear_step(w, std::move(r), o);
+    if (w + 1 < n_windows_ && !life_stop_)
+        reset_window(eng_.ledger()); // the last window goes to /cells
+}
+
+// V of every cell (docs/physics.md §6) from the window's energies, and W into the step's record.
+void CaseRun::predict_volumes(std::int64_t w, const WindowSummary& ws, WearStepRecord& r,
+                              std::vector<Real>& e_imp, std::vector<Real>& e_abr) {
+    const liner::LifterGrid& g = eng_.mill_liner()->grid();
+    r.flank_impact = ws.flank_impact_by_cell;
+    r.flank_abrasion = ws.flank_abrasion_by_cell;
+    // the flanks wear the end cells (docs/wear.md §1)
+    const bool cells = ws.cell_impact.size() == static_cast<std::size_t>(g.n()) * g.m();
+    e_imp = cells ? wear::with_flank_energies(ws.cell_impact, ws.flank_impact_by_cell, g.n(), g.m())
+                  : ws.cell_impact;
+    e_abr =
+        cells ? wear::with_flank_energies(ws.cell_abrasion, ws.flank_abrasion_by_cell, g.n(), g.m())
+              : ws.cell_abrasion;
+    Real weighted = 0;
+    for (std::size_t q = 0; q < e_imp.size(); ++q)
+        weighted += c_.wear->a_impact * e_imp[q] + c_.wear->a_abrasion * e_abr[q];
+    if (!(weighted > 0)) {
+        r.predicted.assign(r.impact.size(), 0.0);
+        fail_update(w, r, nullptr,
+                    "the recorded window booked no energy on the lifter cells, so there is "
+                    "nothing to wear; record longer (run.record_revolutions) or check the charge "
+                    "reaches the lifters");
+    }
+    r.rate = wear_rate(c_, g, ws, e_imp, e_abr, wear_);
+    if (has_real_time(*c_.wear)) {
+        try {
+            r.hours = plan_step(*c_.wear, g, e_imp, e_abr, ws.window).hours;
+        } catch (const RunFailure& e) {
+            fail_update(w, r, nullptr, e.what());
         }
     }
+    r.solves = 0;
+    r.predicted =
+        wear::wear_volumes(e_imp, e_abr, {c_.wear->a_impact, c_.wear->a_abrasion}, r.rate);
+}
+
+// The new heights that minimise S^2 for the step's V (docs/physics.md §7), when they can be taken:
+// finite, one per node, and converged unless wear.require_convergence = false.
+WearOutcome CaseRun::update_profile(std::int64_t w, const WearStepRecord& r) {
+    const liner::LifterGrid& g = eng_.mill_liner()->grid();
+    WearProblem prob;
+    prob.comm = comm_.get();
+    prob.grid = &g;
+    prob.volume = r.predicted;
+    prob.length = g.length();
+    prob.y_min = c_.wear->y_min;
+    prob.objective = &c_.wear->objective;
+    prob.fixed_nodes = c_.wear->fixed_nodes;
+    WearOutcome o;
+    try {
+        o = opt_.solver(prob);
+    } catch (const RunFailure& e) {
+        fail_update(w, r, nullptr, e.what());
+    }
+    const auto bad =
+        std::count_if(o.heights.begin(), o.heights.end(), [](Real h) { return !std::isfinite(h); });
+    if (o.heights.size() != g.h.size() || bad > 0)
+        fail_update(w, r, &o,
+                    fmt::format("the profile update returned {} heights for {} nodes, {} of them "
+                                "not finite ({})",
+                                o.heights.size(), g.h.size(), bad, o.converged_reason));
+    if (!o.converged && c_.wear->require_convergence)
+        fail_update(
+            w, r, &o,
+            fmt::format("the profile update did not converge ({} after {} iterations), with {} "
+                        "multiplier rounds and coplanarity residual {:.3g} m; change "
+                        "the solver's settings ([wear.objective], e.g. "
+                        "wear.objective.tao.tao_max_it) or take such an update anyway "
+                        "with wear.require_convergence = false",
+                        o.converged_reason, o.iterations, o.multiplier_rounds,
+                        o.max_coplanarity_residual));
+    return o;
+}
+
+// A taken update: the step's record (what /wear/step_NNN and the checkpoints hold), the new
+// heights of the wear state, the progress line and the replacement criterion.
+void CaseRun::book_wear_step(std::int64_t w, WearStepRecord r, const WearOutcome& o) {
+    const std::vector<int> reached = r.take(o, c_.wear->y_min);
+    book_profile_state(eng_.mill_liner()->grid(), *c_.wear, wear_.steps,
+                       scene_.liner.start_service_hours, r, o);
+    if (comm_.rank() == 0 && !o.converged)
+        std::fprintf(stderr,
+                     "[millwear] warning: wear step %lld: the profile update did not converge "
+                     "(%s after %d iterations), with %d multiplier rounds and coplanarity residual "
+                     "%.3g m; taken (wear.require_convergence = false)\n",
+                     static_cast<long long>(w + 1), o.converged_reason.c_str(), o.iterations,
+                     o.multiplier_rounds, o.max_coplanarity_residual);
+    if (comm_.rank() == 0 && opt_.progress)
+        std::fprintf(stderr,
+                     "[millwear] wear step %lld/%lld: W = %.4g m^3/J, sum V = %.4g "
+                     "m^3, sum V' = %.4g m^3, %d iterations, power %.4g W%s\n",
+                     static_cast<long long>(w + 1), static_cast<long long>(n_windows_), r.rate,
+                     o.sum_V, o.sum_V_removed, o.iterations, r.power,
+                     std::isnan(r.service_hours)
+                         ? ""
+                         : fmt::format("; {:.6g} h (service {} h), {:.4g} % of the volume lost, "
+                                       "max height {:.4g} mm, deepest node {:.3g} mm",
+                                       r.hours, thousands(r.service_hours),
+                                       100 * r.volume_lost_fraction, 1000 * r.max_height_after,
+                                       1000 * r.max_depth)
+                               .c_str());
+    if (comm_.rank() == 0 && !reached.empty()) {
+        std::string when = std::isnan(r.service_hours)
+                               ? std::string()
+                               : fmt::format(", {} h of service", thousands(r.service_hours));
+        std::fprintf(stderr,
+                     "[millwear] replacement criterion: %zu node(s) reached "
+                     "wear.y_min = %.4g m at wear step %lld%s\n",
+                     reached.size(), c_.wear->y_min, static_cast<long long>(w + 1), when.c_str());
+    }
+    wear_.steps.push_back(std::move(r));
+    wear_.heights = o.heights;
+    if (c_.wear->life.any() && find_life(c_.wear->life, wear_.steps, 0).met()) life_stop_ = true;
+}
+
+// A wear update that cannot be taken (the worn mesh invalid, the solver not converged, no
+// energy to wear): its DEM window is healthy, so nothing computed is lost. The result so far is
+// written (every completed step, and the failed step's window in /wear/step_NNN with the
+// reason), the attempted update goes to OUT.failed.h5, and the last checkpoint (at the latest
+// the one at the start of the step) is named for --resume with changed [wear] settings.
+// Collective: every rank has the same outcome and the same mesh.
+void CaseRun::fail_update(std::int64_t w, const WearStepRecord& r, const WearOutcome* o,
+                          const std::string& why) {
+    FailedUpdate fu{w, why, r, o ? std::optional<WearOutcome>(*o) : std::nullopt};
+    std::string msg =
+        fmt::format("wear step {} of {} failed at its profile update: {}", w + 1, n_windows_, why);
+    write_results(&fu);
+    msg += w == 0 ? fmt::format("; the result so far is in {} (no completed wear step; the "
+                                "energies of wear step 1)",
+                                out_.string())
+                  : fmt::format("; the result so far is in {} (wear steps 1 to {} and the "
+                                "energies of wear step {})",
+                                out_.string(), w, w + 1);
+    try {
+        write_failed_update(comm_.get(), dump_, fu, eng_.mill_liner()->grid(), eng_.step_count(),
+                            eng_.time());
+        msg += fmt::format("; the attempted update is in {}", dump_.string());
+    } catch (const RunFailure& e) {
+        msg += fmt::format("; the attempted update could not be written ({})", e.what());
+    }
+    if (good_ckpt_)
+        msg += fmt::format("; change [wear] (e.g. with --set) and continue with --resume {} "
+                           "(step {}, t = {:.6g} s{})",
+                           good_ckpt_->string(), good_step_, good_time_,
+                           good_step_ == window_start(w)
+                               ? fmt::format(", the start of wear step {}", w + 1)
+                               : std::string());
+    throw RunFailure(msg);
+}
+
+// ---- checkpoint -------------------------------------------------------------------------------
+
+void CaseRun::checkpoint() {
+    (void)watched(); // never checkpoint a state that has blown up
+    // the frames file of the checkpoint this one replaces, removed once it is replaced
+    const int had = comm_.broadcast(comm_.rank() == 0 && std::filesystem::exists(ckpt_) ? 1 : 0);
+    std::filesystem::path old_frames;
+    if (had) {
+        try {
+            old_frames = checkpoint_trajectory(comm_.get(), ckpt_).file;
+        } catch (const InputError&) { // not a checkpoint: it is replaced anyway
+        }
+    }
+    meta_.loop_step = k_;
+    meta_.wear_step = static_cast<std::int64_t>(wear_.steps.size());
+    meta_.extra = wear_.pack();
+    meta_.trajectory_frames = rec_.trajectory_frames();
+    meta_.trajectory_file.clear();
+    std::filesystem::path frames;
+    if (meta_.trajectory_frames > 0) { // the frames so far, beside the checkpoint
+        frames = trajectory_frames_path(ckpt_, fmt::format("{}-{:x}", k_, run_tag_));
+        file_.flush();
+        output::H5File::copy_atomic(comm_.get(), file_.open_path(), frames);
+        meta_.trajectory_file = frames.filename().string();
+    }
+    file_.release(); // one HDF5 file open at a time (the frames reopen it)
+    write_checkpoint(ckpt_, eng_, rec_, meta_);
+    if (comm_.rank() == 0 && !old_frames.empty() && old_frames != frames) {
+        std::error_code ec;
+        std::filesystem::remove(old_frames, ec);
+    }
+    good_ckpt_ = ckpt_;
+    good_step_ = k_;
+    good_time_ = eng_.time();
+}
+
+// ---- write ------------------------------------------------------------------------------------
+
+void CaseRun::write_results(const FailedUpdate* failed) {
     const EnergyState e1 = watched(); // a run that blew up in its last steps writes no result
     RunTotals totals;
-    totals.e0 = e0;
+    totals.e0 = e0_;
     totals.e1 = e1;
-    totals.steps = total_steps;
-    totals.timed_steps = total_steps - k0;
-    totals.step_seconds = comm_max(comm, step_seconds);
-    totals.setup_seconds = setup_seconds;
-    totals.n_particles = n_total;
-    rec.finish(eng, totals);
-    if (const liner::MillLiner* lp = eng.mill_liner(); wear_on && lp)
-        write_wear(file, wear, lp->grid());
-    file.commit();
-    rec.write_companions(out);
-    if (rank == 0 && opt.progress)
+    totals.steps = failed || life_stop_ ? k_ : total_steps_;
+    totals.timed_steps = totals.steps - k0_;
+    totals.step_seconds = comm_.max(step_seconds_);
+    totals.setup_seconds = setup_seconds_;
+    totals.n_particles = n_total_;
+    rec_.finish(eng_, totals);
+    if (const liner::MillLiner* lp = eng_.mill_liner(); wear_on_ && lp)
+        write_wear(file_, wear_, lp->grid(), *c_.wear, scene_.liner.start_service_hours, failed);
+    file_.commit();
+    rec_.write_companions(out_);
+    if (!failed) { // the summary on stdout; with -q the warnings alone on stderr (collective)
+        const std::string summary = result_summary(comm_.get(), out_, !opt_.progress);
+        if (comm_.rank() == 0) std::fputs(summary.c_str(), opt_.progress ? stdout : stderr);
+    }
+    if (const liner::MillLiner* lp = eng_.mill_liner();
+        wear_on_ && lp && comm_.rank() == 0 && !failed)
+        std::fprintf(
+            stderr, "[millwear] %s\n",
+            life_line(*c_.wear, find_life(c_.wear->life, wear_.steps, 0), wear_.steps).c_str());
+    if (comm_.rank() == 0 && opt_.progress && !failed)
         std::fprintf(stderr, "[millwear] wrote %s (%.3g particle-steps/s over %lld steps)\n",
-                     out.string().c_str(),
-                     static_cast<double>(n_total) * static_cast<double>(totals.timed_steps) /
+                     out_.string().c_str(),
+                     static_cast<double>(n_total_) * static_cast<double>(totals.timed_steps) /
                          std::max(totals.step_seconds, 1e-12),
                      static_cast<long long>(totals.timed_steps));
+}
+
+} // namespace
+
+void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
+    // the semi-empirical wear life: no DEM scene at all (docs/models.md §1)
+    if (c.wear && c.wear->energies == io::WearEnergies::surrogate)
+        return run_surrogate_case(comm, c, opt);
+    CaseRun(comm, c, opt).run();
 }
 
 } // namespace mw::sim

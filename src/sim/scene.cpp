@@ -13,16 +13,17 @@
 
 namespace mw::sim {
 
+// The case loader's default of contact.smooth_fold_deg is the geometry's.
+static_assert(io::ContactSpec{}.smooth_fold_deg == geometry::default_smooth_fold_deg);
+
 Vec3 to_vec(const io::Real3& a) {
     return Vec3(a[0], a[1], a[2]);
 }
 
 contact::LawConfig law_config(const io::CaseSpec& c) {
     contact::LawConfig cfg;
-    cfg.model =
-        c.contact.model == io::ContactModel::hertz ? contact::Model::hertz : contact::Model::linear;
-    cfg.tensile = c.contact.tensile == io::TensileMode::allow ? contact::Tensile::allow
-                                                              : contact::Tensile::clamp;
+    cfg.model = c.contact.model;
+    cfg.tensile = c.contact.tensile;
     if (c.contact.linear) {
         cfg.k_n = c.contact.linear->k_n;
         cfg.k_t = c.contact.linear->k_t;
@@ -57,9 +58,13 @@ Bookkeeping bookkeeping(const io::CaseSpec& c) {
 }
 
 /// The time step of a case: dt, or dt_fraction of the critical scale. A dt above half the scale
-/// (PHYSICS.md §2: dt <= 2 sqrt(m_min/k_n)/2) is refused, naming scene.dt.
-void choose_time_step(const io::CaseSpec& c, Scene& s, Real r_min, Real v_ref) {
-    s.dt_scale = contact::critical_time_scale(s.engine.law, s.m_min, r_min, v_ref);
+/// (docs/physics.md §2: dt <= 2 sqrt(m_min/k_n)/2; Hertz: half the shortest contact time of the
+/// pairs that meet) is refused, naming scene.dt.
+void choose_time_step(const io::CaseSpec& c, Scene& s, std::span<const contact::BallSize> balls,
+                      std::span<const TypeId> wall_materials, Real v_ref) {
+    s.dt_scale = contact::critical_time_scale(s.engine.law, balls, wall_materials, v_ref);
+    Real r_min = std::numeric_limits<Real>::infinity();
+    for (const auto& b : balls) r_min = std::min(r_min, b.radius);
     s.engine.skin = c.scene.skin * r_min; // Verlet skin [m] (docs/performance.md §3)
     const std::string file = c.source.string();
     if (c.scene.dt) {
@@ -68,9 +73,14 @@ void choose_time_step(const io::CaseSpec& c, Scene& s, Real r_min, Real v_ref) {
         if (dt > 0.5 * s.dt_scale)
             throw InputError(file, "scene.dt",
                              fmt::format("dt = {:.4g} s is above the stability limit {:.4g} s "
-                                         "(half of 2 sqrt(m_min/k_n) = {:.4g} s); use dt <= "
+                                         "(half of {} = {:.4g} s); use dt <= "
                                          "{:.4g} s or scene.dt_fraction in (0, 0.5]",
-                                         dt, 0.5 * s.dt_scale, s.dt_scale, 0.5 * s.dt_scale));
+                                         dt, 0.5 * s.dt_scale,
+                                         s.engine.law.model == ContactModel::linear
+                                             ? "2 sqrt(m_min/k_n)"
+                                             : "the Hertz contact time of the ball-ball and "
+                                               "ball-wall pairs at the reference speed",
+                                         s.dt_scale, 0.5 * s.dt_scale));
         s.engine.dt = dt;
     } else {
         const Real f = c.scene.dt_fraction;
@@ -79,6 +89,15 @@ void choose_time_step(const io::CaseSpec& c, Scene& s, Real r_min, Real v_ref) {
                              fmt::format("must be in (0, 0.5], got {}", f));
         s.engine.dt = f * s.dt_scale;
     }
+}
+
+void note_ball(std::vector<contact::BallSize>& balls, TypeId material, Real mass, Real radius) {
+    for (auto& b : balls)
+        if (b.material == material) {
+            if (radius < b.radius) b = {material, mass, radius};
+            return;
+        }
+    balls.push_back({material, mass, radius});
 }
 
 void engine_settings(const io::CaseSpec& c, Scene& s) {
@@ -99,6 +118,8 @@ Scene build_generic_scene(const io::CaseSpec& c) {
     Real r_min = std::numeric_limits<Real>::infinity(), z_lo = r_min, z_hi = -r_min;
     Real v_max = 0;
     s.m_min = std::numeric_limits<Real>::infinity();
+    std::vector<contact::BallSize> smallest; // per ball material
+    std::vector<TypeId> wall_materials;
     for (std::size_t k = 0; k < c.particles.size(); ++k) {
         const auto& p = c.particles[k];
         const int mat = c.material_index(p.material);
@@ -106,7 +127,9 @@ Scene build_generic_scene(const io::CaseSpec& c) {
                                 p.radius, static_cast<TypeId>(mat)};
         s.particles.push_back(init);
         const Real rho = s.engine.law.materials[static_cast<std::size_t>(mat)].density;
-        s.m_min = std::min(s.m_min, rho * 4.0 / 3.0 * pi * p.radius * p.radius * p.radius);
+        const Real m = ball_mass(rho, p.radius);
+        s.m_min = std::min(s.m_min, m);
+        note_ball(smallest, static_cast<TypeId>(mat), m, p.radius);
         r_min = std::min(r_min, p.radius);
         z_lo = std::min(z_lo, init.position.z() - p.radius);
         z_hi = std::max(z_hi, init.position.z() + p.radius);
@@ -119,6 +142,7 @@ Scene build_generic_scene(const io::CaseSpec& c) {
     for (std::size_t k = 0; k < c.walls.size(); ++k) {
         const auto& w = c.walls[k];
         const auto mat = static_cast<TypeId>(c.material_index(w.material));
+        wall_materials.push_back(mat);
         if (w.type == io::WallType::plane) {
             walls.add_plane(to_vec(w.point), to_vec(w.normal), mat, file,
                             fmt::format("walls.{}.normal", k));
@@ -126,12 +150,14 @@ Scene build_generic_scene(const io::CaseSpec& c) {
             const geometry::SurfaceMesh raw = geometry::read_mesh(w.file.string());
             std::vector<Real> v = raw.vertices();
             for (std::size_t q = 0; q < v.size(); ++q) v[q] = w.scale * v[q] + w.offset[q % 3];
-            walls.add_mesh(geometry::SurfaceMesh(std::move(v), raw.triangles()), mat);
+            walls.add_mesh(geometry::SurfaceMesh(std::move(v), raw.triangles(),
+                                                 c.contact.smooth_fold_deg * pi / 180),
+                           mat);
         }
     }
     s.walls = Walls(std::move(walls));
     // Hertz: the contact time at the fastest initial speed (at least 1 m/s) sets the scale.
-    choose_time_step(c, s, r_min, std::max(v_max, 1.0));
+    choose_time_step(c, s, smallest, wall_materials, std::max(v_max, 1.0));
     if (c.scene.steps)
         s.steps = *c.scene.steps;
     else if (c.scene.duration)

@@ -1,8 +1,8 @@
 // Reduction of a mill's recording window: power, lifter forces by angle with toe and shoulder,
-// energy per facet and per cell (PHYSICS.md §5). Used by the result file and the wear cycle.
+// energy per facet and per cell (docs/physics.md §5). Used by the result file and the wear cycle.
+#include "millwear/parallel/comm.hpp"
 #include "millwear/sim/results.hpp"
 
-#include "reduce.hpp"
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -52,14 +52,14 @@ void reset_window(Ledger& L) {
 }
 
 WindowSummary summarise_window(Engine& eng, Real threshold) {
-    const MPI_Comm comm = eng.comm();
+    const parallel::Comm& comm = eng.decomposition().comm();
     WindowSummary w;
     Ledger& L = eng.ledger();
     std::vector<Real> e{L.rec_torque_time, 0.0};
     for (int k = 0; k < n_contact_kinds; ++k)
         e[1] +=
             L.rec_impact[static_cast<std::size_t>(k)] + L.rec_abrasion[static_cast<std::size_t>(k)];
-    sum_all(comm, e);
+    comm.sum_in_place(e);
     w.window = L.rec_time;
     w.torque = w.window > 0 ? e[0] / w.window : 0.0;
     w.power = eng.walls().omega() * w.torque;
@@ -71,16 +71,16 @@ WindowSummary summarise_window(Engine& eng, Real threshold) {
     w.n_lifters = nl;
 
     // lifter forces: time averages per 1-degree bin of each lifter's centre angle
-    w.toe.assign(static_cast<std::size_t>(nl), nan);
-    w.shoulder.assign(static_cast<std::size_t>(nl), nan);
+    w.angles.toe.assign(static_cast<std::size_t>(nl), nan);
+    w.angles.shoulder.assign(static_cast<std::size_t>(nl), nan);
     if (L.n_lifters > 0) {
         w.force_normal = L.lifter_fn_sum;
         w.force_tangential = L.lifter_ft_sum;
-        sum_all(comm, w.force_normal);
-        sum_all(comm, w.force_tangential);
+        comm.sum_in_place(w.force_normal);
+        comm.sum_in_place(w.force_tangential);
         // per contact (5.5): force sums over the summed contact counts
         std::vector<Real> contacts(L.lifter_contacts.begin(), L.lifter_contacts.end());
-        sum_all(comm, contacts);
+        comm.sum_in_place(contacts);
         w.force_normal_per_contact.resize(contacts.size());
         w.force_tangential_per_contact.resize(contacts.size());
         for (std::size_t k = 0; k < contacts.size(); ++k) {
@@ -100,25 +100,19 @@ WindowSummary summarise_window(Engine& eng, Real threshold) {
         w.force_magnitude.resize(w.force_normal.size());
         for (std::size_t k = 0; k < w.force_normal.size(); ++k)
             w.force_magnitude[k] = std::hypot(w.force_normal[k], w.force_tangential[k]);
-        for (int k = 0; k < nl; ++k) {
-            const auto [a, b] =
-                toe_and_shoulder(std::span<const Real>(w.force_magnitude)
-                                     .subspan(static_cast<std::size_t>(k) * 360, 360),
-                                 threshold);
-            w.toe[static_cast<std::size_t>(k)] = a;
-            w.shoulder[static_cast<std::size_t>(k)] = b;
-        }
+        w.angles = lifter_angles(w.force_normal, w.force_tangential, cnt, nl, threshold,
+                                 eng.walls().omega() * w.window / (2 * pi));
     }
-    w.toe_mean = mean_finite(w.toe);
-    w.shoulder_mean = mean_finite(w.shoulder);
+    w.toe_mean = w.angles.toe_mean;
+    w.shoulder_mean = w.angles.shoulder_mean;
 
     // energy per facet, per cell of each lifter, mean over lifters
     const int nf = liner.n_facets();
     if (L.facet_impact.empty() || nf == 0) return w;
     w.facet_impact = L.facet_impact;
     w.facet_abrasion = L.facet_abrasion;
-    sum_all(comm, w.facet_impact);
-    sum_all(comm, w.facet_abrasion);
+    comm.sum_in_place(w.facet_impact);
+    comm.sum_in_place(w.facet_abrasion);
     const liner::LifterGrid& g = liner.grid();
     w.n = g.n();
     w.m = g.m();
@@ -127,6 +121,8 @@ WindowSummary summarise_window(Engine& eng, Real threshold) {
     w.cell_impact_by_lifter.assign(static_cast<std::size_t>(nl) * nm, 0.0);
     w.cell_abrasion_by_lifter.assign(w.cell_impact_by_lifter.size(), 0.0);
     w.cell_area.assign(nm, 0.0);
+    w.flank_impact_by_cell.assign(2 * static_cast<std::size_t>(w.m), 0.0);
+    w.flank_abrasion_by_cell.assign(w.flank_impact_by_cell.size(), 0.0);
     for (int f = 0; f < nf; ++f) {
         const auto info = liner.facet(f);
         if (info.lifter < 0) continue;
@@ -134,6 +130,10 @@ WindowSummary summarise_window(Engine& eng, Real threshold) {
         if (info.i < 0 || info.i >= w.n) {
             w.flank_impact += w.facet_impact[uf] / nl;
             w.flank_abrasion += w.facet_abrasion[uf] / nl;
+            const std::size_t q =
+                static_cast<std::size_t>(info.i < 0 ? 0 : w.m) + static_cast<std::size_t>(info.j);
+            w.flank_impact_by_cell[q] += w.facet_impact[uf] / nl;
+            w.flank_abrasion_by_cell[q] += w.facet_abrasion[uf] / nl;
             continue;
         }
         const std::size_t at = static_cast<std::size_t>(info.i) * static_cast<std::size_t>(w.m) +

@@ -7,7 +7,7 @@ mw_module(NAME wear
 mw_module(NAME wear_tool
   SOURCES tool.cpp
   PUBLIC mw::wear mw::optimise
-  PRIVATE fmt::fmt mw::hdf5)
+  PRIVATE fmt::fmt mw::output mw::liner)
 # surrogate: the semi-empirical wear model of thesis Ch. 9 (docs/models.md §1), its fit from DEM
 # wear results and its model file
 mw_module(NAME surrogate

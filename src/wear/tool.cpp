@@ -2,11 +2,12 @@
 #include "millwear/wear/tool.hpp"
 
 #include "millwear/core/error.hpp"
+#include "millwear/liner/lifter_grid.hpp"
 #include "millwear/optimise/solve.hpp"
+#include "millwear/output/h5_reader.hpp"
 
 #include <fmt/format.h>
 #include <fmt/ostream.h>
-#include <hdf5.h>
 #include <mpi.h>
 
 #include <algorithm>
@@ -103,37 +104,15 @@ struct EnergyMap {
     int n = 0, m = 0;
 };
 
-std::vector<Real> read_h5(hid_t f, const std::string& file, const std::string& name,
-                          std::vector<hsize_t>& dims) {
-    if (H5Lexists(f, "/cells", H5P_DEFAULT) <= 0 || H5Lexists(f, name.c_str(), H5P_DEFAULT) <= 0)
-        throw InputError(file, name, "dataset missing");
-    const hid_t d = H5Dopen2(f, name.c_str(), H5P_DEFAULT);
-    if (d < 0) throw InputError(file, name, "cannot open dataset");
-    const hid_t sp = H5Dget_space(d);
-    const int rank = H5Sget_simple_extent_ndims(sp);
-    dims.assign(static_cast<std::size_t>(std::max(rank, 0)), 0);
-    H5Sget_simple_extent_dims(sp, dims.data(), nullptr);
-    hsize_t total = 1;
-    for (auto x : dims) total *= x;
-    std::vector<Real> v(total);
-    const herr_t e = H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-    H5Sclose(sp);
-    H5Dclose(d);
-    if (e < 0) throw InputError(file, name, "cannot be read as double");
-    return v;
-}
-
 EnergyMap read_energy_h5(const std::string& file) {
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-    const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-    if (f < 0) throw InputError(file, "file", "cannot be opened as HDF5");
+    const output::H5Reader f(file, "--energy-h5");
     EnergyMap e;
-    try {
+    {
         std::vector<hsize_t> ds, dz, di, da;
-        e.s_nodes = read_h5(f, file, "/cells/s_nodes", ds);
-        e.z_nodes = read_h5(f, file, "/cells/z_nodes", dz);
-        e.impact = read_h5(f, file, "/cells/impact_energy", di);
-        e.abrasion = read_h5(f, file, "/cells/abrasion_energy", da);
+        e.s_nodes = f.read("/cells/s_nodes", ds);
+        e.z_nodes = f.read("/cells/z_nodes", dz);
+        e.impact = f.read("/cells/impact_energy", di);
+        e.abrasion = f.read("/cells/abrasion_energy", da);
         if (ds.size() != 1 || dz.size() != 1 || ds[0] < 2 || dz[0] < 2)
             throw InputError(file, "/cells/s_nodes",
                              "s_nodes and z_nodes must be 1-D with >= 2 entries");
@@ -146,11 +125,18 @@ EnergyMap read_energy_h5(const std::string& file) {
         if (da != want)
             throw InputError(file, "/cells/abrasion_energy",
                              fmt::format("shape must be [n, m] = [{}, {}]", want[0], want[1]));
-    } catch (...) {
-        H5Fclose(f);
-        throw;
+        // The flank energies per axial cell, when the file has them, wear the end cells.
+        for (auto [name, cells] : {std::pair{"/cells/flank_impact_energy", &e.impact},
+                                   std::pair{"/cells/flank_abrasion_energy", &e.abrasion}}) {
+            if (!f.exists(name)) continue;
+            std::vector<hsize_t> df;
+            const std::vector<Real> flank = f.read(name, df);
+            if (df != std::vector<hsize_t>{2, dz[0] - 1})
+                throw InputError(file, name,
+                                 fmt::format("shape must be [2, m] = [2, {}]", dz[0] - 1));
+            *cells = with_flank_energies(*cells, flank, e.n, e.m);
+        }
     }
-    H5Fclose(f);
     return e;
 }
 
@@ -213,7 +199,8 @@ void check_nodes(const std::vector<Real>& mine, const std::vector<Real>& h5,
 }
 
 void print_report(std::ostream& out, const optimise::SolveReport& r) {
-    fmt::print(out, "TAO: {} after {} iterations\n", r.converged_reason, r.iterations);
+    fmt::print(out, "TAO: {} after {} iterations{}\n", r.converged_reason, r.iterations,
+               r.converged ? "" : " - warning: the profile update did not converge");
     fmt::print(out,
                "S^2 = {:.6e}: volume {:.6e}, lambda {:.6e}, delta {:.6e}, alpha {:.6e}, "
                "gamma {:.6e}, beta {:.6e}, coplanarity {:.6e}\n",
@@ -230,15 +217,10 @@ void print_report(std::ostream& out, const optimise::SolveReport& r) {
                    r.nodes_at_y_min.size(), fmt::join(r.nodes_at_y_min, " "));
 }
 
-int run_2d(const WearToolArgs& a, const Table& h, std::ostream& out) {
+int run_2d(const WearToolArgs& a, const liner::Profile& heights, std::ostream& out) {
     optimise::Profile2D p;
-    if (h.has("s_cm")) {
-        for (Real v : h.values("s_cm")) p.s.push_back(0.01 * v);
-        for (Real v : h.values("h_cm")) p.y.push_back(0.01 * v);
-    } else {
-        p.s = h.values("s");
-        p.y = h.values("y");
-    }
+    p.s = heights.s;
+    p.y = heights.h;
     const int n = static_cast<int>(p.s.size()) - 1;
     if (n < 1) throw InputError(a.heights_csv, "s", "needs >= 2 nodes");
     EnergyMap e;
@@ -287,31 +269,14 @@ int run_2d(const WearToolArgs& a, const Table& h, std::ostream& out) {
     return 0;
 }
 
-int run_3d(const WearToolArgs& a, const Table& h, std::ostream& out) {
-    const auto S = h.values("s"), Z = h.values("z"), Y = h.values("y");
-    std::vector<Real> su(S), zu(Z);
-    std::sort(su.begin(), su.end());
-    su.erase(std::unique(su.begin(), su.end()), su.end());
-    std::sort(zu.begin(), zu.end());
-    zu.erase(std::unique(zu.begin(), zu.end()), zu.end());
+int run_3d(const WearToolArgs& a, const liner::HeightTable& t, std::ostream& out) {
+    const std::vector<Real>& su = t.s;
+    const std::vector<Real>& zu = t.z;
     optimise::Grid3D g;
     g.s_nodes = su;
     g.z_nodes = zu;
     const std::size_t m1 = zu.size();
-    g.y.assign(su.size() * m1, 0.0);
-    std::vector<char> seen(g.y.size(), 0);
-    for (std::size_t r = 0; r < S.size(); ++r) {
-        const auto i =
-            static_cast<std::size_t>(std::lower_bound(su.begin(), su.end(), S[r]) - su.begin());
-        const auto j =
-            static_cast<std::size_t>(std::lower_bound(zu.begin(), zu.end(), Z[r]) - zu.begin());
-        if (seen[i * m1 + j]) throw InputError(a.heights_csv, "s", "node given twice", h.lines[r]);
-        seen[i * m1 + j] = 1;
-        g.y[i * m1 + j] = Y[r];
-    }
-    if (std::find(seen.begin(), seen.end(), 0) != seen.end())
-        throw InputError(a.heights_csv, "y",
-                         fmt::format("needs every node of the {} x {} grid", su.size(), m1));
+    g.y = t.h;
     const int n = static_cast<int>(su.size()) - 1, m = static_cast<int>(m1) - 1;
     EnergyMap e;
     if (!a.energy_h5.empty()) {
@@ -362,10 +327,16 @@ int wear_tool(const WearToolArgs& a, std::ostream& out) {
     if (a.rate == 0 && !(a.target_area_fraction > 0 && a.target_area_fraction <= 1))
         throw InputError("command line", "target_area_fraction",
                          "without a rate, a target fraction in (0, 1] is needed");
-    const Table h = read_csv(a.heights_csv);
+    // The lifter-height readers of the case loader (lifters.profile, lifters.height_grid): the
+    // files this tool writes are cases' profiles, and a case's profile is this tool's input.
+    if (liner::is_height_table_csv(a.heights_csv)) {
+        const liner::HeightTable t = liner::read_height_table_csv(a.heights_csv);
+        optimise::PetscSession session(MPI_COMM_WORLD);
+        return run_3d(a, t, out);
+    }
+    const liner::Profile p = liner::read_profile_csv(a.heights_csv);
     optimise::PetscSession session(MPI_COMM_WORLD);
-    if (h.has("z")) return run_3d(a, h, out);
-    return run_2d(a, h, out);
+    return run_2d(a, p, out);
 }
 
 int wear_tool(const WearToolArgs& a) {

@@ -1,4 +1,4 @@
-// Wear volumes, time scaling and calibration (PHYSICS.md §6).
+// Wear volumes, time scaling and calibration (docs/physics.md §6).
 #include "millwear/wear/volumes.hpp"
 
 #include "millwear/core/error.hpp"
@@ -57,6 +57,28 @@ std::vector<Real> weighted_energy(std::span<const Real> ei, std::span<const Real
     check_weights(w);
     std::vector<Real> e(ei.size());
     for (std::size_t k = 0; k < ei.size(); ++k) e[k] = w.a_impact * ei[k] + w.a_abrasion * ea[k];
+    return e;
+}
+
+std::vector<Real> with_flank_energies(std::span<const Real> cells, std::span<const Real> flanks,
+                                      int n, int m) {
+    require(n >= 1 && m >= 1 && cells.size() == static_cast<std::size_t>(n) * m, "cells",
+            fmt::format("needs n m = {} x {} cell energies, got {}", n, m, cells.size()));
+    std::vector<Real> e(cells.begin(), cells.end());
+    if (flanks.empty()) return e;
+    require(flanks.size() == 2 * static_cast<std::size_t>(m), "cells.flank_energy",
+            fmt::format("needs 2 m = {} flank energies (leading, trailing), got {}", 2 * m,
+                        flanks.size()));
+    for (int j = 0; j < m; ++j) {
+        const Real lead = flanks[static_cast<std::size_t>(j)];
+        const Real trail = flanks[static_cast<std::size_t>(m + j)];
+        require(std::isfinite(lead) && lead >= 0 && std::isfinite(trail) && trail >= 0,
+                "cells.flank_energy",
+                fmt::format("axial cell {}: must be finite and >= 0 (J), got {} and {}", j, lead,
+                            trail));
+        e[static_cast<std::size_t>(j)] += lead;
+        e[static_cast<std::size_t>(n - 1) * m + j] += trail;
+    }
     return e;
 }
 

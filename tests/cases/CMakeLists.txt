@@ -16,6 +16,8 @@ set(MW_CASE_FILES
     valderrama1996.no_deflector valderrama1996/no_deflector.toml
     lethabo.slice lethabo/slice.toml
     lethabo.full3d lethabo/full3d.toml
+    kendal.unworn kendal/unworn.toml
+    kendal.life kendal/life.toml
     matimba.slice matimba/slice.toml
     ballwear600.mill ballwear600/mill.toml)
 list(LENGTH MW_CASE_FILES n_items)
@@ -41,12 +43,16 @@ add_test(NAME cases.count.lethabo_full3d
 add_test(NAME cases.count.override
          COMMAND ${EXPECT} 0 "particles: 300$" -- $<TARGET_FILE:millwear> check
                  ${CASES}/lethabo/full3d.toml --set charge.count=300)
+# Kendal holds J on the free volume: 1705 balls, 110 fewer than J of pi R^2 L.
+add_test(NAME cases.count.kendal_held
+         COMMAND ${EXPECT} 0 "particles: 1705$" -- $<TARGET_FILE:millwear> check
+                 ${CASES}/kendal/unworn.toml)
 # ballwear600: equal numbers of the four sizes (cases/ballwear600/README.md)
 add_test(NAME cases.count.ballwear600
-         COMMAND ${EXPECT} 0 "size class 3: d = 0.01 m, 471 balls" -- $<TARGET_FILE:millwear> check
+         COMMAND ${EXPECT} 0 "size class 3: d = 10 mm, 471 balls" -- $<TARGET_FILE:millwear> check
                  ${CASES}/ballwear600/mill.toml)
 list(APPEND MW_CASE_TESTS cases.count.valderrama1996 cases.count.lethabo_full3d
-     cases.count.override cases.count.ballwear600)
+     cases.count.override cases.count.ballwear600 cases.count.kendal_held)
 
 # ---- tiny runs ------------------------------------------------------------------------------
 # Overrides: 300 balls (charge.count replaces the case's charge.filling), short windows; the wear
@@ -77,19 +83,23 @@ add_test(NAME cases.run.valderrama1996.deflector.np2
 add_test(NAME cases.run.lethabo.slice.np2
          COMMAND ${EXPECT} 0 "wear step 8/8: W = " -- ${MPI2} $<TARGET_FILE:millwear> run
                  ${CASES}/lethabo/slice.toml -o ${CMAKE_CURRENT_BINARY_DIR}/lethabo_slice_np2.h5
-                 ${TINY_ESKOM})
+                 ${TINY_ESKOM} --set wear.steps=8)
 add_test(NAME cases.run.valderrama1996.no_deflector
          COMMAND ${EXPECT} 0 "wear step 5/5: W = " -- $<TARGET_FILE:millwear> run
                  ${CASES}/valderrama1996/no_deflector.toml -o
                  ${CMAKE_CURRENT_BINARY_DIR}/valderrama_no_deflector.h5 ${TINY_LAB})
+# 300 balls for 0.02 revolution leave most of the 903 cells without energy, and with enforced
+# coplanarity the fixed nodes hold their rows and columns: the multiplier rounds stop at their
+# cap (residual ~1e-6 m), which the case takes here (a smoke test of the 3D pipeline); a real run
+# keeps wear.require_convergence = true
 add_test(NAME cases.run.lethabo.full3d.np2
          COMMAND ${EXPECT} 0 "wear step 2/2: W = " -- ${MPI2} $<TARGET_FILE:millwear> run
                  ${CASES}/lethabo/full3d.toml -o ${CMAKE_CURRENT_BINARY_DIR}/lethabo_full3d_np2.h5
-                 ${TINY_ESKOM_3D})
+                 ${TINY_ESKOM_3D} --set wear.require_convergence=false)
 add_test(NAME cases.run.matimba.slice
          COMMAND ${EXPECT} 0 "wear step 5/5: W = " -- $<TARGET_FILE:millwear> run
                  ${CASES}/matimba/slice.toml -o ${CMAKE_CURRENT_BINARY_DIR}/matimba_slice.h5
-                 ${TINY_ESKOM})
+                 ${TINY_ESKOM} --set wear.steps=5)
 add_test(NAME cases.run.moys2001.mill60
          COMMAND ${EXPECT} 0 "wrote" -- $<TARGET_FILE:millwear> run
                  ${CASES}/moys2001/mill60.toml -o ${CMAKE_CURRENT_BINARY_DIR}/moys60.h5
@@ -109,21 +119,44 @@ add_test(NAME cases.surrogate.fit_lethabo
 add_test(NAME cases.surrogate.run_lethabo
          COMMAND ${EXPECT} 0 "surrogate wear step 8/8: W = " -- $<TARGET_FILE:millwear> run
                  ${CASES}/lethabo/slice.toml -o ${CMAKE_CURRENT_BINARY_DIR}/lethabo_surrogate.h5
-                 --set wear.energies=surrogate
+                 --set wear.energies=surrogate --set wear.steps=8
                  --set wear.surrogate=${CMAKE_CURRENT_BINARY_DIR}/lethabo_tiny_surrogate.toml)
 # The model fitted on the case's DEM life (cases/lethabo/README.md, "Surrogate model").
 add_test(NAME cases.surrogate.run_lethabo_fitted
          COMMAND ${EXPECT} 0 "surrogate wear step 8/8: W = " -- $<TARGET_FILE:millwear> run
                  ${CASES}/lethabo/slice.toml -o
                  ${CMAKE_CURRENT_BINARY_DIR}/lethabo_surrogate_fitted.h5
+                 --set wear.energies=surrogate --set wear.surrogate=surrogate.toml
+                 --set wear.steps=8)
+# The wear law from the command a user types (docs/wear.md §6), on the fitted surrogate energies
+# (no DEM): calibrate on Lethabo's 38.5 % at 57,726 h, then the case with that law predicts the
+# same life; a law file with a bad unit is refused with exit 2 naming the file and the key.
+add_test(NAME cases.law.calibrate_lethabo_surrogate
+         COMMAND ${EXPECT} 0 "wear law .*W = .* measured life 57726 h" -- $<TARGET_FILE:millwear>
+                 calibrate ${CASES}/lethabo/slice.toml --measured-life 57726
+                 --measured area_fraction=0.385 -o ${CMAKE_CURRENT_BINARY_DIR}/lethabo_law.toml
+                 --result ${CMAKE_CURRENT_BINARY_DIR}/lethabo_law_calibrate.h5
                  --set wear.energies=surrogate --set wear.surrogate=surrogate.toml)
+add_test(NAME cases.law.predict_lethabo_surrogate
+         COMMAND ${EXPECT} 0 "lifter life: 57,72[67] h \\(area loss 38.5 % reached during step"
+                 -- $<TARGET_FILE:millwear> run ${CASES}/lethabo/slice.toml
+                 -o ${CMAKE_CURRENT_BINARY_DIR}/lethabo_law_predict.h5
+                 --set wear.energies=surrogate --set wear.surrogate=surrogate.toml
+                 --set wear.law=${CMAKE_CURRENT_BINARY_DIR}/lethabo_law.toml)
+set_tests_properties(cases.law.calibrate_lethabo_surrogate PROPERTIES FIXTURES_SETUP lethabo_law)
+set_tests_properties(cases.law.predict_lethabo_surrogate PROPERTIES FIXTURES_REQUIRED lethabo_law)
+add_test(NAME cases.law.bad_unit
+         COMMAND ${EXPECT} 2 "bad_law_unit\\.toml:[0-9]+: W_unit: must be \"m\\^3/J\""
+                 -- $<TARGET_FILE:millwear> check ${CASES}/lethabo/slice.toml
+                 --set wear.law=${DATA}/bad_law_unit.toml)
 set_tests_properties(cases.run.lethabo.slice.np2 PROPERTIES FIXTURES_SETUP lethabo_tiny)
 set_tests_properties(cases.surrogate.fit_lethabo PROPERTIES FIXTURES_REQUIRED lethabo_tiny
                      FIXTURES_SETUP lethabo_tiny_surrogate)
 set_tests_properties(cases.surrogate.run_lethabo PROPERTIES FIXTURES_REQUIRED
                      lethabo_tiny_surrogate)
 list(APPEND MW_CASE_TESTS cases.run.ballwear600 cases.surrogate.fit_lethabo
-     cases.surrogate.run_lethabo cases.surrogate.run_lethabo_fitted)
+     cases.surrogate.run_lethabo cases.surrogate.run_lethabo_fitted
+     cases.law.calibrate_lethabo_surrogate cases.law.predict_lethabo_surrogate cases.law.bad_unit)
 set(MW_CASE_RUNS cases.run.valderrama1996.deflector.np2 cases.run.lethabo.slice.np2
     cases.run.valderrama1996.no_deflector cases.run.lethabo.full3d.np2 cases.run.matimba.slice
     cases.run.moys2001.mill60)
@@ -234,4 +267,67 @@ else()
   list(APPEND MW_CASE_TESTS cases.hdf5.shared_run_loads_libhdf5)
 endif()
 
+# ---- lifter operators, lifters.from, hold_filling from the command line (geometry.md §4b) ---
+set(SHIM50 --set lifters.operators.0.type=shim --set lifters.operators.0.height=0.05)
+add_test(NAME cases.operators.profile_shim
+         COMMAND ${EXPECT} 0 "stage 1: lifters\\.operators\\.0: shim 0\\.05 m: .*tilt 6\\.193 deg" --
+                 $<TARGET_FILE:millwear> profile ${CASES}/kendal/unworn.toml -o
+                 ${CMAKE_CURRENT_BINARY_DIR}/kendal_shim_stages ${SHIM50})
+# the shim takes free volume: the held charge loses balls, and says how many
+add_test(NAME cases.operators.hold_after_shim
+         COMMAND ${EXPECT} 0 "the operators changed the lifters' volume by \\+0\\.0[0-9]+ m\\^3 and the charge by -[0-9]+ balls" --
+                 $<TARGET_FILE:millwear> check ${CASES}/kendal/unworn.toml ${SHIM50})
+add_test(NAME cases.operators.bar_too_high
+         COMMAND ${EXPECT} 2 "unworn\\.toml: lifters\\.operators\\.0\\.height: the bar height must be in" --
+                 $<TARGET_FILE:millwear> check ${CASES}/kendal/unworn.toml
+                 --set lifters.operators.0.type=shim --set lifters.operators.0.height=0.5)
+add_test(NAME cases.operators.raised_past_the_axis
+         COMMAND ${EXPECT} 2 "unworn\\.toml: lifters\\.operators\\.1: the lifter is .* must be lower than R - d_max" --
+                 $<TARGET_FILE:millwear> check ${CASES}/kendal/unworn.toml ${SHIM50}
+                 --set lifters.operators.1.type=raise --set lifters.operators.1.height=2.2)
+# a chained run: one tiny Lethabo wear step, then a run from the step after it, whose lifters
+# start at the first run's service hours (the Eskom law's adaptive step: hundreds of hours)
+add_test(NAME cases.chain.first
+         COMMAND ${EXPECT} 0 "wear step 1/1: W = " -- $<TARGET_FILE:millwear> run
+                 ${CASES}/lethabo/slice.toml -o ${CMAKE_CURRENT_BINARY_DIR}/lethabo_chain_first.h5
+                 ${TINY_WEAR1})
+add_test(NAME cases.chain.second
+         COMMAND ${EXPECT} 0 "lifters from .*lethabo_chain_first\\.h5:last \\(/wear/step_001 of 1 steps, 43 x 2 nodes\\), starting age [1-9][0-9]*(\\.[0-9]+)? h" --
+                 $<TARGET_FILE:millwear> run ${CASES}/lethabo/slice.toml -o
+                 ${CMAKE_CURRENT_BINARY_DIR}/lethabo_chain_second.h5 ${TINY_WEAR1}
+                 --lifters-from ${CMAKE_CURRENT_BINARY_DIR}/lethabo_chain_first.h5:last)
+set_tests_properties(cases.chain.first PROPERTIES FIXTURES_SETUP lethabo_chain)
+set_tests_properties(cases.chain.second PROPERTIES FIXTURES_REQUIRED lethabo_chain)
+list(APPEND MW_CASE_TESTS cases.operators.profile_shim cases.operators.hold_after_shim
+     cases.operators.bar_too_high cases.operators.raised_past_the_axis cases.chain.first
+     cases.chain.second)
+# ---- rank counts: one whole revolution of a small Moys mill on 1, 2 and 4 ranks -------------
+# The physics is not bitwise the same on another rank count (the force sums change order and the
+# flow amplifies the rounding, docs/parallel.md §7): what a revolution measures (power from the
+# torque and from the dissipation, mean kinetic energy, centre of the position density) must
+# agree with the 1-rank run's within the limits stated there (ranks_agree.py). The Moys mill at
+# 60 % of critical with 300 balls of 12 mm (65,000 steps a revolution; its 6.7 mm balls take
+# 157,000), 0.25 revolution to settle and 0.75 recorded.
+set(RANKS_MOYS --set charge.count=300 --set charge.sizes.0.diameter=0.012
+    --set run.settle_revolutions=0.25 --set run.record_revolutions=0.75)
+set(MW_RANKS_TESTS)
+foreach(np 1 2 4)
+  add_test(NAME cases.ranks.moys60.np${np}
+           COMMAND ${EXPECT} 0 "wrote" -- ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np}
+                   ${MW_MPIEXEC_EXTRA_FLAGS} $<TARGET_FILE:millwear> run
+                   ${CASES}/moys2001/mill60.toml -o
+                   ${CMAKE_CURRENT_BINARY_DIR}/ranks_moys60_np${np}.h5 ${RANKS_MOYS})
+  set_tests_properties(cases.ranks.moys60.np${np} PROPERTIES PROCESSORS ${np}
+                       FIXTURES_SETUP ranks_moys60)
+  list(APPEND MW_RANKS_TESTS cases.ranks.moys60.np${np})
+endforeach()
+add_test(NAME cases.ranks.moys60.agree
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/ranks_agree.py
+                 ${CMAKE_CURRENT_BINARY_DIR}/ranks_moys60_np1.h5
+                 ${CMAKE_CURRENT_BINARY_DIR}/ranks_moys60_np2.h5
+                 ${CMAKE_CURRENT_BINARY_DIR}/ranks_moys60_np4.h5)
+set_tests_properties(cases.ranks.moys60.agree PROPERTIES FIXTURES_REQUIRED ranks_moys60)
+list(APPEND MW_CASE_TESTS ${MW_RANKS_TESTS} cases.ranks.moys60.agree)
+
 set_tests_properties(${MW_CASE_TESTS} PROPERTIES LABELS "cases;cli" TIMEOUT 120)
+set_tests_properties(${MW_RANKS_TESTS} PROPERTIES LABELS "cases;cli;ranks" TIMEOUT 900)

@@ -101,6 +101,46 @@ TEST_CASE("balls_for_filling matches the target volume", "[charge]") {
     CHECK(std::max({nc[0], nc[1], nc[2]}) - std::min({nc[0], nc[1], nc[2]}) <= 1);
 }
 
+TEST_CASE("size fractions by mass or by number, summing to 1 within 0.01", "[charge]") {
+    const MillSpace mill{0.5, 0.5, 0.45};
+    // A plant's make-up: half the mass in 40 mm balls, half in 20 mm ones.
+    ChargeRequest q;
+    q.filling = 0.3;
+    q.basis = FractionBasis::mass;
+    q.sizes = {{0.04, 0.5}, {0.02, 0.5}};
+    const auto n = balls_for_filling(q, mill);
+    const Real v40 = pi * std::pow(0.04, 3) / 6, v20 = pi * std::pow(0.02, 3) / 6;
+    const Real m40 = static_cast<Real>(n[0]) * v40, m20 = static_cast<Real>(n[1]) * v20;
+    CHECK(m40 / (m40 + m20) == Approx(0.5).margin(v40 / (m40 + m20))); // within one ball
+    CHECK(static_cast<Real>(n[1]) / static_cast<Real>(n[0]) == Approx(8).epsilon(0.01));
+    CHECK(m40 + m20 == Approx(target_volume(q, mill)).margin(v40));
+    const auto f = number_fractions(q, mill);
+    CHECK(f[0] == Approx(1.0 / 9));
+    CHECK(f[1] == Approx(8.0 / 9));
+    // The same fractions by number: as many 40 mm balls as 20 mm ones.
+    q.basis = FractionBasis::number;
+    const auto k = balls_for_filling(q, mill);
+    CHECK(std::abs(k[0] - k[1]) <= 1);
+    // By count: 900 balls by mass are 100 + 800.
+    ChargeRequest c;
+    c.count = 900;
+    c.basis = FractionBasis::mass;
+    c.sizes = {{0.04, 0.5}, {0.02, 0.5}};
+    CHECK(balls_for_filling(c, mill) == std::vector<std::int64_t>{100, 800});
+    // Rounded percentages are accepted and scaled to 1; 0.3 + 0.3 is not.
+    c.sizes = {{0.04, 0.33}, {0.03, 0.33}, {0.02, 0.33}};
+    const auto r = number_fractions(c, mill);
+    CHECK(r[0] + r[1] + r[2] == Approx(1.0));
+    c.sizes = {{0.04, 0.3}, {0.02, 0.3}};
+    try {
+        (void)balls_for_filling(c, mill);
+        FAIL("0.3 + 0.3 accepted");
+    } catch (const InputError& e) {
+        CHECK(e.key() == "charge.sizes");
+        CHECK_THAT(e.why(), Catch::Contains("mass fractions must sum to 1 (within 0.01), got 0.6"));
+    }
+}
+
 TEST_CASE("placed charges: filling within 2 %, no overlap, inside the mill", "[charge]") {
     struct Case {
         MillSpace mill;

@@ -2,7 +2,7 @@
 /// \file
 /// A tiny two-body / sphere-on-plane DEM driver for the contact tests. It advances a real
 /// ParticleStore with mw::integrate (velocity Verlet) and evaluates the real contact laws, so the
-/// laws are verified through the integrator the solver uses. Kinematics follow PHYSICS.md §2:
+/// laws are verified through the integrator the solver uses. Kinematics follow docs/physics.md §2:
 /// levers r_i n and -r_j n, v = v_j^c - v_i^c.
 #include "millwear/contact/table.hpp"
 #include "millwear/integrate/verlet.hpp"
@@ -13,7 +13,7 @@
 namespace mw::test {
 
 inline Real sphere_mass(Real density, Real r) {
-    return density * 4 * pi / 3 * r * r * r;
+    return ball_mass(density, r);
 }
 
 /// What one step found.
@@ -39,7 +39,7 @@ template <class Law> struct MiniDem {
     Vec3 plane_normal = Vec3::UnitY(); ///< points from the wall into the domain
     Real booked_impact = 0;            ///< over all contacts so far [J]
     Real booked_abrasion = 0;
-    Real booked_spring = 0; ///< sum of ContactResult::d_spring [J]
+    Real booked_quadrature = 0; ///< sum of ContactResult::d_quadrature [J]
     int contacts_started = 0;
     int contacts_ended = 0;
 
@@ -90,7 +90,7 @@ template <class Law> struct MiniDem {
             }
             booked_impact += info.result.d_impact;
             booked_abrasion += info.result.d_abrasion;
-            booked_spring += info.result.d_spring;
+            booked_quadrature += info.result.d_quadrature;
             info.stored = law.stored_energy(params, c, state);
             info.stored_normal = law.normal_energy(params, c);
         } else if (touching) {
@@ -107,8 +107,7 @@ template <class Law> struct MiniDem {
 };
 
 /// A one-material configuration with the given pair properties.
-inline contact::LawConfig one_material(contact::Model model, contact::Tensile tensile, Real e,
-                                       Real mu) {
+inline contact::LawConfig one_material(ContactModel model, TensileMode tensile, Real e, Real mu) {
     contact::LawConfig cfg;
     cfg.model = model;
     cfg.tensile = tensile;

@@ -52,7 +52,7 @@ Lane random_lane(std::mt19937_64& rng, const BallPairCoef<LinearLaw>& c, int coe
 template <class Law> struct Reference {
     Vec3 force, ta, tb;
     ContactState st;
-    Real d_impact, d_abrasion, d_spring, ratio;
+    Real d_impact, d_abrasion, d_quadrature, ratio;
     bool sliding;
 };
 
@@ -72,7 +72,7 @@ Reference<Law> one(const Law& law, const BallPairCoef<Law>& c, const Lane& l, Re
     r.tb = lever_b.cross(Vec3(-res.force));
     r.d_impact = res.d_impact;
     r.d_abrasion = res.d_abrasion;
-    r.d_spring = res.d_spring;
+    r.d_quadrature = res.d_quadrature;
     r.ratio = overlap * c.inv_rmin;
     r.sliding = res.sliding;
     return r;
@@ -122,7 +122,7 @@ void check_batches(const Law& law, const std::vector<BallPairCoef<Law>>& coefs,
                 REQUIRE(b.st.impact[i] == r.st.impact);
                 REQUIRE(b.d_impact[i] == r.d_impact);
                 REQUIRE(b.d_abrasion[i] == r.d_abrasion);
-                REQUIRE(b.d_spring[i] == r.d_spring);
+                REQUIRE(b.d_quadrature[i] == r.d_quadrature);
                 REQUIRE(b.ratio[i] == r.ratio);
                 sliding += r.sliding ? 1 : 0; // both outcomes of the Coulomb test are covered
                 sticking += r.sliding ? 0 : 1;
@@ -143,8 +143,8 @@ std::vector<BallPairCoef<LinearLaw>> geometry_of(Real dt) {
     const LinearLaw::Params p{4e5, 3e5, 1, 0.75, 0.3};
     for (int a = 0; a < 3; ++a)
         for (int b = 0; b < 3; ++b) {
-            const Real ma = 7800 * 4.0 / 3 * pi * r[a] * r[a] * r[a];
-            const Real mb = 7800 * 4.0 / 3 * pi * r[b] * r[b] * r[b];
+            const Real ma = ball_mass(7800, r[a]);
+            const Real mb = ball_mass(7800, r[b]);
             g.push_back(ball_pair_coef(law, p, r[a], r[b], ma, mb, dt));
         }
     return g;
@@ -156,14 +156,14 @@ std::vector<BallPairCoef<Law>> coefs_of(const AnyLaw& any, Real dt,
     const auto& lt = std::get<std::pair<Law, PairTable<typename Law::Params>>>(any);
     std::vector<BallPairCoef<Law>> c;
     for (const auto& x : g) {
-        const Real ma = 7800 * 4.0 / 3 * pi * x.r_a * x.r_a * x.r_a;
-        const Real mb = 7800 * 4.0 / 3 * pi * x.r_b * x.r_b * x.r_b;
+        const Real ma = ball_mass(7800, x.r_a);
+        const Real mb = ball_mass(7800, x.r_b);
         c.push_back(ball_pair_coef(lt.first, lt.second(0, 0), x.r_a, x.r_b, ma, mb, dt));
     }
     return c;
 }
 
-LawConfig config(Model model, Tensile tensile) {
+LawConfig config(ContactModel model, TensileMode tensile) {
     LawConfig cfg;
     cfg.model = model;
     cfg.tensile = tensile;
@@ -179,8 +179,8 @@ LawConfig config(Model model, Tensile tensile) {
 TEST_CASE("batched linear law equals the one-contact law bit for bit", "[contact][batch]") {
     const Real dt = 1e-5;
     const auto g = geometry_of(dt);
-    for (const Tensile t : {Tensile::clamp, Tensile::allow}) {
-        const AnyLaw any = make_law(config(Model::linear, t));
+    for (const TensileMode t : {TensileMode::clamp, TensileMode::allow}) {
+        const AnyLaw any = make_law(config(ContactModel::linear, t));
         const auto& law = std::get<0>(any).first;
         check_batches(law, coefs_of<LinearLaw>(any, dt, g), g, dt, 11 + static_cast<int>(t));
         // one class only
@@ -193,8 +193,8 @@ TEST_CASE("batched linear law equals the one-contact law bit for bit", "[contact
 TEST_CASE("batched Hertz-Mindlin law equals the one-contact law bit for bit", "[contact][batch]") {
     const Real dt = 1e-6;
     const auto g = geometry_of(dt);
-    for (const Tensile t : {Tensile::clamp, Tensile::allow}) {
-        const AnyLaw any = make_law(config(Model::hertz, t));
+    for (const TensileMode t : {TensileMode::clamp, TensileMode::allow}) {
+        const AnyLaw any = make_law(config(ContactModel::hertz, t));
         const auto& law = std::get<1>(any).first;
         check_batches(law, coefs_of<HertzMindlinLaw>(any, dt, g), g, dt, 23 + static_cast<int>(t));
     }
@@ -208,7 +208,7 @@ template <class Law> void check_wall_batches(const Law& law, const AnyLaw& any, 
     const auto& lt = std::get<std::pair<Law, PairTable<typename Law::Params>>>(any);
     std::vector<typename Law::Coef> coefs;
     for (const Real r : {0.00335, 0.006, 0.025})
-        coefs.push_back(law.coef(lt.second(0, 0), r, 7800 * 4.0 / 3 * pi * r * r * r, dt));
+        coefs.push_back(law.coef(lt.second(0, 0), r, ball_mass(7800, r), dt));
     const auto g = geometry_of(dt);
     std::mt19937_64 rng(31);
     int lanes = 0, sliding = 0, sticking = 0;
@@ -249,7 +249,7 @@ template <class Law> void check_wall_batches(const Law& law, const AnyLaw& any, 
             REQUIRE(b.st.impact[i] == st.impact);
             REQUIRE(b.d_impact[i] == r.d_impact);
             REQUIRE(b.d_abrasion[i] == r.d_abrasion);
-            REQUIRE(b.d_spring[i] == r.d_spring);
+            REQUIRE(b.d_quadrature[i] == r.d_quadrature);
             sliding += r.sliding ? 1 : 0;
             sticking += r.sliding ? 0 : 1;
             ++lanes;
@@ -263,10 +263,10 @@ template <class Law> void check_wall_batches(const Law& law, const AnyLaw& any, 
 } // namespace
 
 TEST_CASE("batched ball-wall contacts equal the one-contact law bit for bit", "[contact][batch]") {
-    for (const Tensile t : {Tensile::clamp, Tensile::allow}) {
-        const AnyLaw lin = make_law(config(Model::linear, t));
+    for (const TensileMode t : {TensileMode::clamp, TensileMode::allow}) {
+        const AnyLaw lin = make_law(config(ContactModel::linear, t));
         check_wall_batches(std::get<0>(lin).first, lin, 1e-5);
-        const AnyLaw hz = make_law(config(Model::hertz, t));
+        const AnyLaw hz = make_law(config(ContactModel::hertz, t));
         check_wall_batches(std::get<1>(hz).first, hz, 1e-6);
     }
 }

@@ -10,22 +10,20 @@
 
 using namespace mw;
 using contact::LinearLaw;
-using contact::Model;
-using contact::Tensile;
 
 namespace {
 
 struct HeadOn {
     Real restitution = 0; ///< separation speed / approach speed
     Real ke_loss = 0;     ///< kinetic energy before - after [J]
-    Real booked = 0;      ///< sum of d_impact + d_abrasion + d_spring [J]
+    Real booked = 0;      ///< sum of d_impact + d_abrasion + d_quadrature [J]
     Real booked_abrasion = 0;
 };
 
 /// Two balls approaching along x with relative speed v_app; dt = (undamped half period) / steps.
-HeadOn head_on(Tensile tensile, Real e, Real r0, Real rho0, Real r1, Real rho1, Real v_app,
+HeadOn head_on(TensileMode tensile, Real e, Real r0, Real rho0, Real r1, Real rho1, Real v_app,
                int steps) {
-    auto cfg = test::one_material(Model::linear, tensile, e, 0.3);
+    auto cfg = test::one_material(ContactModel::linear, tensile, e, 0.3);
     auto d = test::make_dem<LinearLaw>(cfg);
     const Real m0 = test::sphere_mass(rho0, r0), m1 = test::sphere_mass(rho1, r1);
     // zero total momentum; start just touching
@@ -39,7 +37,7 @@ HeadOn head_on(Tensile tensile, Real e, Real r0, Real rho0, Real r1, Real rho1, 
     HeadOn h;
     h.restitution = (d.p.velocity[1].x() - d.p.velocity[0].x()) / v_app;
     h.ke_loss = ke0 - d.kinetic();
-    h.booked = d.booked_impact + d.booked_abrasion + d.booked_spring;
+    h.booked = d.booked_impact + d.booked_abrasion + d.booked_quadrature;
     h.booked_abrasion = d.booked_abrasion;
     return h;
 }
@@ -49,8 +47,8 @@ HeadOn head_on(Tensile tensile, Real e, Real r0, Real rho0, Real r1, Real rho1, 
 TEST_CASE("linear head-on, tensile allow: restitution equals e", "[contact][linear]") {
     for (Real e : {0.1, 0.3, 0.5, 0.7, 0.9}) {
         // equal balls, then unequal radii and densities (m1/m0 = 8 * 0.5 = 4)
-        const HeadOn a = head_on(Tensile::allow, e, 0.01, 7800, 0.01, 7800, 1.0, 20000);
-        const HeadOn b = head_on(Tensile::allow, e, 0.01, 7800, 0.02, 3900, 2.0, 20000);
+        const HeadOn a = head_on(TensileMode::allow, e, 0.01, 7800, 0.01, 7800, 1.0, 20000);
+        const HeadOn b = head_on(TensileMode::allow, e, 0.01, 7800, 0.02, 3900, 2.0, 20000);
         INFO("e = " << e);
         CHECK(a.restitution == Approx(e).margin(1e-4));
         CHECK(b.restitution == Approx(e).margin(1e-4));
@@ -64,8 +62,8 @@ TEST_CASE("linear head-on, tensile clamp: effective restitution matches the clos
     Real previous = 0;
     for (Real e : {0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95}) {
         const Real closed = contact::linear_clamped_restitution(e);
-        const HeadOn a = head_on(Tensile::clamp, e, 0.01, 7800, 0.01, 7800, 1.0, 20000);
-        const HeadOn b = head_on(Tensile::clamp, e, 0.01, 7800, 0.02, 3900, 0.5, 20000);
+        const HeadOn a = head_on(TensileMode::clamp, e, 0.01, 7800, 0.01, 7800, 1.0, 20000);
+        const HeadOn b = head_on(TensileMode::clamp, e, 0.01, 7800, 0.02, 3900, 0.5, 20000);
         INFO("e = " << e << ", closed form " << closed);
         CHECK(a.restitution == Approx(closed).margin(2e-4));
         CHECK(b.restitution == Approx(closed).margin(2e-4));
@@ -87,9 +85,9 @@ TEST_CASE("linear head-on: booked impact energy equals the kinetic energy lost",
     // §7): the books close to round-off at a fine step and stay within 0.3 % at the thesis' coarse
     // step (dt = 2 sqrt(m/k)/10, 11 steps per contact) for e = 0.2, where booking C v^2 dt with the
     // half-step velocity alone would be 18 % off.
-    for (Tensile t : {Tensile::allow, Tensile::clamp})
+    for (TensileMode t : {TensileMode::allow, TensileMode::clamp})
         for (Real e : {0.2, 0.5, 0.8}) {
-            INFO("e = " << e << ", clamp = " << (t == Tensile::clamp));
+            INFO("e = " << e << ", clamp = " << (t == TensileMode::clamp));
             const HeadOn fine = head_on(t, e, 0.01, 7800, 0.015, 7800, 1.0, 20000);
             CHECK(fine.booked == Approx(fine.ke_loss).epsilon(1e-6));
             CHECK(fine.booked_abrasion == 0);
@@ -101,7 +99,7 @@ TEST_CASE("linear head-on: booked impact energy equals the kinetic energy lost",
 }
 
 TEST_CASE("sphere sliding on a plane ends rolling at 5/7 v0", "[contact][linear]") {
-    auto cfg = test::one_material(Model::linear, Tensile::clamp, 0.5, 0.3);
+    auto cfg = test::one_material(ContactModel::linear, TensileMode::clamp, 0.5, 0.3);
     auto d = test::make_dem<LinearLaw>(cfg);
     d.plane = true;
     d.gravity = Vec3(0, -9.81, 0);
@@ -121,9 +119,9 @@ TEST_CASE("sphere sliding on a plane ends rolling at 5/7 v0", "[contact][linear]
 }
 
 TEST_CASE("oblique impact in gross sliding: rigid-body impulse solution", "[contact][linear]") {
-    for (Tensile t : {Tensile::clamp, Tensile::allow}) {
+    for (TensileMode t : {TensileMode::clamp, TensileMode::allow}) {
         const Real e = 0.5, mu = 0.2, r = 0.01, rho = 7800, vn = 1.0, vt = 3.0;
-        auto cfg = test::one_material(Model::linear, t, e, mu);
+        auto cfg = test::one_material(ContactModel::linear, t, e, mu);
         auto d = test::make_dem<LinearLaw>(cfg);
         d.plane = true;
         const Real m = test::sphere_mass(rho, r);
@@ -138,10 +136,10 @@ TEST_CASE("oblique impact in gross sliding: rigid-body impulse solution", "[cont
         }
         REQUIRE(always_sliding);
         const Real e_n = d.p.velocity[0].y() / vn; // measured normal restitution
-        const Real expect_e = t == Tensile::clamp ? contact::linear_clamped_restitution(e) : e;
-        INFO("clamp = " << (t == Tensile::clamp));
+        const Real expect_e = t == TensileMode::clamp ? contact::linear_clamped_restitution(e) : e;
+        INFO("clamp = " << (t == TensileMode::clamp));
         CHECK(e_n == Approx(expect_e).margin(2e-4));
-        if (t == Tensile::clamp) {
+        if (t == TensileMode::clamp) {
             // the friction impulse is mu times the normal impulse m (1 + e') v_n
             CHECK(vt - d.p.velocity[0].x() == Approx(mu * (1 + e_n) * vn).epsilon(1e-3));
             CHECK(-d.p.omega[0].z() == Approx(5 * mu * (1 + e_n) * vn / (2 * r)).epsilon(1e-3));
@@ -153,9 +151,9 @@ TEST_CASE("oblique impact in gross sliding: rigid-body impulse solution", "[cont
             CHECK(-d.p.omega[0].z() == Approx(5 * mu * (1 + e_c) * vn / (2 * r)).epsilon(1e-3));
         }
         CHECK(d.p.velocity[0].z() == 0);
-        // energy: in gross sliding impact + abrasion = kinetic energy lost; no spring work
+        // energy: in gross sliding impact + abrasion = kinetic energy lost; nothing unbooked
         CHECK(d.booked_impact + d.booked_abrasion == Approx(ke0 - d.kinetic()).epsilon(1e-6));
-        CHECK(std::abs(d.booked_spring) < 1e-12);
+        CHECK(std::abs(d.booked_quadrature) < 1e-12);
     }
 }
 
@@ -163,11 +161,12 @@ TEST_CASE("energy split with sticking and sliding: booked + stored = kinetic ene
           "[contact][linear][energy]") {
     // Two spinning balls in an oblique collision: the contact sticks and slides in turn.
     // Velocity Verlet's discrete energy balance is exact in its own terms: the work booked through
-    // step n equals the kinetic energy lost up to the half-step velocity v_{n+3/2}, and the spring
-    // energy is the "shadow" k delta_{n+1} delta_{n+2} / 2 (docs/contact.md §7). Both are obtained
-    // from a copy of the store advanced by one more first_half().
+    // step n equals the kinetic energy lost up to the half-step velocity v_{n+3/2}, and the normal
+    // spring's energy is the "shadow" k delta_{n+1} delta_{n+2} / 2 (docs/contact.md §7). Both are
+    // obtained from a copy of the store advanced by one more first_half(). The tangential spring's
+    // energy is taken from its state, k_t |xi|^2 / 2.
     for (Real mu : {0.05, 0.3, 5.0}) {
-        auto cfg = test::one_material(Model::linear, Tensile::clamp, 0.4, mu);
+        auto cfg = test::one_material(ContactModel::linear, TensileMode::clamp, 0.4, mu);
         auto d = test::make_dem<LinearLaw>(cfg);
         const Real r = 0.01, rho = 7800, m = test::sphere_mass(rho, r);
         test::add_ball(d.p, r, rho, Vec3(0, 0, 0), Vec3(1.0, 0.5, 0.1), Vec3(10, -20, 30));
@@ -175,7 +174,7 @@ TEST_CASE("energy split with sticking and sliding: booked + stored = kinetic ene
                        Vec3(0, 15, -40));
         d.dt = pi * std::sqrt(m / 2 / cfg.k_n) / 20000;
         const Real ke0 = d.kinetic();
-        Real worst = 0, worst_stick = 0;
+        Real worst_slide = 0, worst_stick = 0;
         int stick = 0, slide = 0;
         while (d.contacts_ended == 0) {
             const auto s = d.step();
@@ -187,23 +186,36 @@ TEST_CASE("energy split with sticking and sliding: booked + stored = kinetic ene
             const Real delta_next = ahead.frame(next) ? next.overlap : 0;
             const Real lost = ke0 - ahead.kinetic();
             const Real shadow_n = 0.5 * cfg.k_n * s.overlap * delta_next;
-            const Real booked = d.booked_impact + d.booked_abrasion + d.booked_spring;
-            worst = std::max(worst, std::abs(booked + shadow_n - lost) / ke0);
+            const Real booked = d.booked_impact + d.booked_abrasion + d.booked_quadrature;
+            // sliding from first touch: nothing goes into the tangential spring
+            if (stick == 0)
+                worst_slide = std::max(worst_slide, std::abs(booked + shadow_n - lost) / ke0);
+            // sticking from first touch: the work the bodies put into the tangential spring is its
+            // energy k_t |xi|^2 / 2 (to O(dt): the work is k_t xi . v_t dt, the energy's change
+            // k_t xi . v_t dt - k_t |v_t|^2 dt^2 / 2)
             if (slide == 0) {
-                // sticking from first touch: the tangential spring work is the stored spring
-                // energy k_t |xi|^2 / 2 (to O(dt): the shadow energy differs by k_t xi.v_t dt/2)
                 const Real stored_t = s.stored - s.stored_normal;
-                worst_stick = std::max(worst_stick, std::abs(d.booked_spring - stored_t) / ke0);
+                worst_stick =
+                    std::max(worst_stick, std::abs(booked + shadow_n + stored_t - lost) / ke0);
             }
         }
-        INFO("mu = " << mu << ", sticking steps " << stick << ", sliding steps " << slide);
-        CHECK(worst < 1e-6);
+        // after the collision: what impact, abrasion and quadrature do not book is the energy
+        // the tangential spring took and did not give back (released by the slips and at
+        // separation, without friction work: docs/physics.md §4's abrasion does not count it)
+        const Real unbooked =
+            (ke0 - d.kinetic()) - (d.booked_impact + d.booked_abrasion + d.booked_quadrature);
+        INFO("mu = " << mu << ", sticking steps " << stick << ", sliding steps " << slide
+                     << ", unbooked " << unbooked / ke0 << " of the kinetic energy");
+        CHECK(worst_slide < 1e-6);
         CHECK(worst_stick < 1e-4);
-        // after the collision the books close: impact + abrasion + spring work = KE lost
-        CHECK(d.booked_impact + d.booked_abrasion + d.booked_spring ==
-              Approx(ke0 - d.kinetic()).epsilon(1e-6));
         if (mu > 1) CHECK(stick > 10000);
-        if (mu < 0.1) CHECK(stick == 0);
+        if (mu < 0.1) {
+            CHECK(stick == 0);
+            CHECK(std::abs(unbooked) < 1e-6 * ke0);
+        } else {
+            CHECK(unbooked > 0);
+            CHECK(unbooked < 1e-3 * ke0); // measured 6.4e-5 (mu = 0.3) and 3.8e-4 (mu = 5)
+        }
         CHECK(d.booked_abrasion > 0);
         // linear momentum is conserved by the pair forces
         const Vec3 p = mass_of(d.p, 0) * d.p.velocity[0] + mass_of(d.p, 1) * d.p.velocity[1];
@@ -214,9 +226,11 @@ TEST_CASE("energy split with sticking and sliding: booked + stored = kinetic ene
 TEST_CASE("a spinning ball bouncing to rest on a plane under gravity: the books close",
           "[contact][linear][energy]") {
     // six bounces, then a resting rolling contact: gravity's share of the kick is not seen by the
-    // law, so the closure is second order in dt (docs/contact.md §7)
-    for (auto [n, tol] : {std::pair{22, 3e-3}, std::pair{110, 2e-4}}) {
-        auto cfg = test::one_material(Model::linear, Tensile::clamp, 0.5, 0.3);
+    // law (second order in dt), and the tangential spring keeps some of the energy it took in the
+    // bounces (released later without friction work; docs/contact.md §7): measured -1.3e-3 at 22
+    // and 2.0e-4 at 110 steps per contact
+    for (auto [n, tol] : {std::pair{22, 3e-3}, std::pair{110, 5e-4}}) {
+        auto cfg = test::one_material(ContactModel::linear, TensileMode::clamp, 0.5, 0.3);
         auto d = test::make_dem<LinearLaw>(cfg);
         d.plane = true;
         d.gravity = Vec3(0, -9.81, 0);
@@ -228,9 +242,9 @@ TEST_CASE("a spinning ball bouncing to rest on a plane under gravity: the books 
         for (int k = 0; k < static_cast<int>(0.5 / d.dt); ++k) last = d.step();
         REQUIRE(last.in_contact);
         CHECK(d.contacts_started > 3);
-        const Real lost = e0 - (d.kinetic() + d.potential() + last.stored_normal);
-        const Real booked = d.booked_impact + d.booked_abrasion + d.booked_spring;
-        INFO(n << " steps per contact");
+        const Real lost = e0 - (d.kinetic() + d.potential() + last.stored);
+        const Real booked = d.booked_impact + d.booked_abrasion + d.booked_quadrature;
+        INFO(n << " steps per contact, booked / lost - 1 = " << booked / lost - 1);
         CHECK(booked == Approx(lost).epsilon(tol));
         CHECK(d.booked_abrasion > 0);
     }

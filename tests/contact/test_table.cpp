@@ -12,12 +12,10 @@ using namespace mw;
 using contact::HertzMindlinLaw;
 using contact::LawConfig;
 using contact::LinearLaw;
-using contact::Model;
-using contact::Tensile;
 
 namespace {
 
-LawConfig two_materials(Model model) {
+LawConfig two_materials(ContactModel model) {
     LawConfig c;
     c.model = model;
     c.k_n = 4.0e5;
@@ -43,11 +41,11 @@ void check_throws_key(const std::function<void()>& f, const std::string& key) {
 } // namespace
 
 TEST_CASE("linear table: per-pair constants", "[contact][table]") {
-    auto any = contact::make_law(two_materials(Model::linear));
+    auto any = contact::make_law(two_materials(ContactModel::linear));
     REQUIRE(
         std::holds_alternative<std::pair<LinearLaw, contact::PairTable<LinearLaw::Params>>>(any));
     const auto& [law, t] = std::get<0>(any);
-    CHECK(law.tensile == Tensile::clamp);
+    CHECK(law.tensile == TensileMode::clamp);
     REQUIRE(t.n == 2);
     const auto& p01 = t(0, 1);
     const auto& p10 = t(1, 0);
@@ -66,13 +64,13 @@ TEST_CASE("linear table: per-pair constants", "[contact][table]") {
 }
 
 TEST_CASE("Hertz table: effective moduli", "[contact][table]") {
-    auto cfg = two_materials(Model::hertz);
-    cfg.tensile = Tensile::allow;
+    auto cfg = two_materials(ContactModel::hertz);
+    cfg.tensile = TensileMode::allow;
     auto any = contact::make_law(cfg);
     REQUIRE(std::holds_alternative<
             std::pair<HertzMindlinLaw, contact::PairTable<HertzMindlinLaw::Params>>>(any));
     const auto& [law, t] = std::get<1>(any);
-    CHECK(law.tensile == Tensile::allow);
+    CHECK(law.tensile == TensileMode::allow);
     // steel-steel: E* = E / (2 (1 - nu^2)), G* = E / (4 (2 - nu)(1 + nu))
     CHECK(t(0, 0).e_star == Approx(2.0e11 / (2 * 0.91)));
     CHECK(t(0, 0).g_star == Approx(2.0e11 / (4 * 1.7 * 1.3)));
@@ -92,61 +90,63 @@ TEST_CASE("Hertz table: effective moduli", "[contact][table]") {
 
 TEST_CASE("bad contact parameters throw InputError naming the key", "[contact][table]") {
     using F = std::function<void(LawConfig&)>;
-    auto expect = [](Model model, const F& mutate, const std::string& key) {
+    auto expect = [](ContactModel model, const F& mutate, const std::string& key) {
         LawConfig c = two_materials(model);
         mutate(c);
         check_throws_key([&] { contact::make_law(c); }, key);
     };
     for (Real e : {0.0, -0.5, 1.01}) {
         expect(
-            Model::linear, [e](LawConfig& c) { c.pairs[3].restitution = e; },
+            ContactModel::linear, [e](LawConfig& c) { c.pairs[3].restitution = e; },
             "rubber-rubber.restitution");
         expect(
-            Model::hertz, [e](LawConfig& c) { c.pairs[0].restitution = e; },
+            ContactModel::hertz, [e](LawConfig& c) { c.pairs[0].restitution = e; },
             "steel-steel.restitution");
     }
     expect(
-        Model::linear, [](LawConfig& c) { c.pairs[0].friction = -0.1; }, "steel-steel.friction");
+        ContactModel::linear, [](LawConfig& c) { c.pairs[0].friction = -0.1; },
+        "steel-steel.friction");
     expect(
-        Model::linear, [](LawConfig& c) { c.pairs[0].friction = NAN; }, "friction");
+        ContactModel::linear, [](LawConfig& c) { c.pairs[0].friction = NAN; }, "friction");
     for (Real k : {0.0, -1.0}) {
         expect(
-            Model::linear, [k](LawConfig& c) { c.k_n = k; }, "contact.linear.k_n");
+            ContactModel::linear, [k](LawConfig& c) { c.k_n = k; }, "contact.linear.k_n");
         expect(
-            Model::linear, [k](LawConfig& c) { c.k_t = k; }, "contact.linear.k_t");
+            ContactModel::linear, [k](LawConfig& c) { c.k_t = k; }, "contact.linear.k_t");
     }
     expect(
-        Model::linear, [](LawConfig& c) { c.tangential_damping_ratio = -0.1; },
+        ContactModel::linear, [](LawConfig& c) { c.tangential_damping_ratio = -0.1; },
         "tangential_damping_ratio");
     for (Real E : {0.0, -2.0e11})
         expect(
-            Model::hertz, [E](LawConfig& c) { c.materials[1].youngs_modulus = E; },
+            ContactModel::hertz, [E](LawConfig& c) { c.materials[1].youngs_modulus = E; },
             "materials.1.youngs_modulus");
     for (Real nu : {-1.0, -1.5, 0.5, 0.7})
         expect(
-            Model::hertz, [nu](LawConfig& c) { c.materials[0].poisson_ratio = nu; },
+            ContactModel::hertz, [nu](LawConfig& c) { c.materials[0].poisson_ratio = nu; },
             "materials.0.poisson_ratio");
     expect(
-        Model::linear, [](LawConfig& c) { c.materials[0].density = 0; }, "materials.0.density");
+        ContactModel::linear, [](LawConfig& c) { c.materials[0].density = 0; },
+        "materials.0.density");
     expect(
-        Model::linear, [](LawConfig& c) { c.pairs.pop_back(); }, "interactions");
+        ContactModel::linear, [](LawConfig& c) { c.pairs.pop_back(); }, "interactions");
     expect(
-        Model::linear, [](LawConfig& c) { c.pairs[1].friction = 0.5; }, "steel-rubber");
+        ContactModel::linear, [](LawConfig& c) { c.pairs[1].friction = 0.5; }, "steel-rubber");
     expect(
-        Model::linear, [](LawConfig& c) { c.materials.clear(); }, "materials");
+        ContactModel::linear, [](LawConfig& c) { c.materials.clear(); }, "materials");
     // limits that are allowed
-    LawConfig ok = two_materials(Model::hertz);
+    LawConfig ok = two_materials(ContactModel::hertz);
     ok.pairs[0] = {0.0, 1.0};
     ok.materials[0].poisson_ratio = -0.99;
     CHECK_NOTHROW(contact::make_law(ok));
     // the linear model does not need elastic constants
-    LawConfig lin = two_materials(Model::linear);
+    LawConfig lin = two_materials(ContactModel::linear);
     lin.materials[0].youngs_modulus = 0;
     CHECK_NOTHROW(contact::make_law(lin));
 }
 
 TEST_CASE("evaluate: forces, signs, symmetry and history", "[contact][table]") {
-    auto cfg = test::one_material(Model::linear, Tensile::clamp, 0.5, 0.4);
+    auto cfg = test::one_material(ContactModel::linear, TensileMode::clamp, 0.5, 0.4);
     auto any = contact::make_law(cfg);
     const auto& [law, t] = std::get<0>(any);
     const auto& p = t(0, 0);
@@ -197,7 +197,7 @@ TEST_CASE("evaluate: forces, signs, symmetry and history", "[contact][table]") {
     // friction work with the end-of-step contact velocity v_t + 7/2 F_t,j dt / (2 m*)
     CHECK(r3.d_abrasion ==
           Approx(std::abs((-r3.f_t).dot(Vec3(0, 0, 3.0) - 3.5 * kick * r3.f_t)) * 1e-6));
-    CHECK(r3.d_spring == Approx(0).margin(1e-15));
+    CHECK(r3.d_quadrature == Approx(0).margin(1e-15));
     // clamp: a separating pair with a strong dashpot feels no pull
     ContactState s4;
     c.v_rel = Vec3(5.0, 0, 0);
@@ -206,7 +206,7 @@ TEST_CASE("evaluate: forces, signs, symmetry and history", "[contact][table]") {
     CHECK(r4.force.norm() == 0);
     CHECK(r4.d_impact == Approx(4.0e5 * 1e-4 * 5.0 * 1e-6)); // F_el v_n dt
     auto cfg_allow = cfg;
-    cfg_allow.tensile = Tensile::allow;
+    cfg_allow.tensile = TensileMode::allow;
     auto any_allow = contact::make_law(cfg_allow);
     ContactState s5;
     const auto r5 = std::get<0>(any_allow).first.evaluate(p, c, s5, 1e-6);

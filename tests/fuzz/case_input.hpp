@@ -70,7 +70,8 @@ inline void check_invariants(const io::CaseSpec& c) {
             require(s.diameter > 0.0 && s.diameter <= c.mill->length, "ball fits the length");
             sum += s.fraction;
         }
-        require(!c.charge->sizes.empty() && std::abs(sum - 1.0) <= 1e-9, "fractions sum to 1");
+        require(!c.charge->sizes.empty() && std::abs(sum - 1.0) <= 0.01 + 1e-12,
+                "fractions sum to 1 within 0.01");
         require(c.charge->filling.has_value() != c.charge->count.has_value(), "filling xor count");
         require(c.interaction(c.charge->material, c.mill->material) != nullptr, "ball-shell pair");
         const auto& m = c.materials[static_cast<std::size_t>(c.material_index(c.charge->material))];

@@ -250,3 +250,128 @@ TEST_CASE("at most four contacts per patch, the deepest, ordered by triangle",
     std::sort(expect.begin(), expect.end());
     for (int q = 0; q < 4; ++q) CHECK(out[q].triangle == expect[q]);
 }
+
+namespace {
+
+/// A fold along the y axis: two strips x in [-w, 0] and [0, w] (y in [0, 2], four triangles
+/// each along y), each rising from the fold line at `slope_deg` (a valley seen from +z: the
+/// interior angle is 180 - 2 slope_deg). Triangles 0..3 left, 4..7 right, normals up.
+SurfaceMesh fold(Real slope_deg, Real w = 1) {
+    const Real a = slope_deg * mw::pi / 180, c = std::cos(a) * w, s = std::sin(a) * w;
+    const std::vector<Real> v = {-c, 0, s, -c, 1, s, -c, 2, s,  // 0 1 2 left rim
+                                 0,  0, 0, 0,  1, 0, 0,  2, 0,  // 3 4 5 fold
+                                 c,  0, s, c,  1, s, c,  2, s}; // 6 7 8 right rim
+    return SurfaceMesh(v, {{0, 3, 1},
+                           {1, 3, 4},
+                           {1, 4, 2},
+                           {2, 4, 5}, //
+                           {3, 6, 4},
+                           {4, 6, 7},
+                           {4, 7, 5},
+                           {5, 7, 8}});
+}
+
+} // namespace
+
+TEST_CASE("smooth edges and smooth surfaces of a mesh", "[geometry][mesh]") {
+    // a 4 deg fold (176 deg valley): one smooth surface at the default 30 deg
+    const SurfaceMesh shallow = fold(2);
+    CHECK(shallow.smooth_fold() == Approx(default_smooth_fold_deg * mw::pi / 180));
+    CHECK(shallow.n_surfaces() == 1);
+    for (int t = 0; t < 8; ++t) CHECK(shallow.surface(t) == 0);
+    // a 60 deg fold (120 deg groove): two, each named by its lowest triangle
+    const SurfaceMesh groove = fold(30);
+    CHECK(groove.n_surfaces() == 2);
+    for (int t = 0; t < 8; ++t) CHECK(groove.surface(t) == (t < 4 ? 0 : 4));
+    // the tolerance decides: 4 deg is sharp below a 3 deg smooth fold, 60 deg smooth below 61 deg
+    const Real deg = mw::pi / 180;
+    CHECK(SurfaceMesh(shallow.vertices(), shallow.triangles(), 3 * deg).n_surfaces() == 2);
+    CHECK(SurfaceMesh(groove.vertices(), groove.triangles(), 61 * deg).n_surfaces() == 1);
+    // a flat mesh is one smooth surface even at a smooth fold of 0
+    CHECK(SurfaceMesh(fold(0).vertices(), fold(0).triangles(), 0).n_surfaces() == 1);
+    // orientation does not matter: a triangle flipped across a flat edge is still smooth
+    std::vector<Triangle> flipped = fold(0).triangles();
+    std::swap(flipped[5][1], flipped[5][2]);
+    CHECK(SurfaceMesh(fold(0).vertices(), flipped, 0).n_surfaces() == 1);
+    CHECK_THROWS_AS(SurfaceMesh(shallow.vertices(), shallow.triangles(), 90 * deg),
+                    std::invalid_argument);
+    CHECK_THROWS_AS(SurfaceMesh(shallow.vertices(), shallow.triangles(), -1e-3),
+                    std::invalid_argument);
+}
+
+TEST_CASE("a shallow fold is one contact, the nearest point's; a sharp groove two",
+          "[geometry][contact]") {
+    std::array<SurfaceContact, max_contacts_per_patch> out;
+    const Real r = 0.3;
+    // 176 deg valley: a ball resting in it touches both sides, and has one contact, with the
+    // normal and overlap of the nearest point
+    {
+        const SurfaceMesh m = fold(2);
+        const std::vector<int> cand = all_triangles(m);
+        const Real a = 2 * mw::pi / 180;
+        for (const Real x : {-0.05, -0.01, -1e-4, 1e-4, 0.02, 0.07}) {
+            const Vec3 c(x, 0.9, 0.29);
+            const Vec3 nl(std::sin(a), 0, std::cos(a)), nr(-std::sin(a), 0, std::cos(a));
+            const Real dl = nl.dot(c), dr = nr.dot(c); // distances to the two planes
+            REQUIRE(dl < r);
+            REQUIRE(dr < r);
+            REQUIRE(surface_contacts(m, cand, c, r, out) == 1);
+            CAPTURE(x);
+            const bool left = dl < dr;
+            CHECK(out[0].overlap == Approx(r - std::min(dl, dr)).epsilon(1e-12));
+            CHECK((out[0].normal + (left ? nl : nr)).norm() < 1e-12);
+            CHECK((out[0].triangle < 4) == left); // booked on the facet holding the point
+            CHECK(out[0].feature == Feature::face);
+            CHECK(out[0].key == 0);
+        }
+    }
+    // 120 deg groove: two contacts, one per side, each the plane's; their keys differ
+    {
+        const SurfaceMesh m = fold(30);
+        const std::vector<int> cand = all_triangles(m);
+        const Real a = 30 * mw::pi / 180;
+        const Vec3 c(0.01, 0.9, 0.33);
+        const Vec3 nl(std::sin(a), 0, std::cos(a)), nr(-std::sin(a), 0, std::cos(a));
+        REQUIRE(surface_contacts(m, cand, c, r, out) == 2);
+        CHECK(out[0].triangle < 4);
+        CHECK(out[1].triangle >= 4);
+        CHECK(out[0].overlap == Approx(r - nl.dot(c)).epsilon(1e-12));
+        CHECK(out[1].overlap == Approx(r - nr.dot(c)).epsilon(1e-12));
+        CHECK(out[0].key == max_contacts_per_patch * 0);
+        CHECK(out[1].key == max_contacts_per_patch * 4);
+    }
+}
+
+TEST_CASE("a ball bridging a groove of shallow folds has a contact on each side",
+          "[geometry][contact]") {
+    // A groove across x made of 18 deg folds (one smooth surface at the default smooth fold):
+    // flat, then 4 cm segments at -18, -36, -18, 0, 18, 36, 18 deg, then flat. A ball of radius
+    // 0.3 over it touches both rims, the bottom out of its reach (0.3066 and more from its
+    // centre): two pieces of one smooth surface, a contact at each, keys 4 s and 4 s + 1.
+    std::vector<std::pair<Real, Real>> profile = {{-1.0, 0.0}, {-0.1, 0.0}};
+    for (const Real deg : {-18.0, -36.0, -18.0, 0.0, 18.0, 36.0, 18.0}) {
+        const auto [x, z] = profile.back();
+        const Real a = deg * mw::pi / 180;
+        profile.emplace_back(x + 0.04 * std::cos(a), z + 0.04 * std::sin(a));
+    }
+    profile.emplace_back(1.0, 0.0);
+    std::vector<Real> v;
+    for (const auto& [x, z] : profile) v.insert(v.end(), {x, 0.0, z, x, 1.0, z});
+    std::vector<Triangle> t;
+    for (int i = 0; i + 1 < static_cast<int>(profile.size()); ++i) {
+        t.push_back({2 * i, 2 * i + 2, 2 * i + 1});
+        t.push_back({2 * i + 2, 2 * i + 3, 2 * i + 1});
+    }
+    const SurfaceMesh m(v, t);
+    REQUIRE(m.n_surfaces() == 1);
+    const std::vector<int> cand = all_triangles(m);
+    std::array<SurfaceContact, max_contacts_per_patch> out;
+    const Real mid = 0.5 * (profile[1].first + profile[profile.size() - 2].first);
+    const Vec3 c(mid + 0.001, 0.5, 0.265);
+    REQUIRE(surface_contacts(m, cand, c, 0.3, out) == 2);
+    CHECK(out[0].point.x() < mid - 0.05);
+    CHECK(out[1].point.x() > mid + 0.05);
+    CHECK(out[0].overlap == Approx(0.3 - 0.2920).margin(2e-4));
+    CHECK(out[0].key == 0);
+    CHECK(out[1].key == 1);
+}

@@ -29,7 +29,8 @@ TEST_CASE("StaticWalls: planes and meshes, slots and facets", "[geometry][walls]
         two = SurfaceMesh(std::move(v), std::move(t));
     }
     w.add_mesh(two, 5);
-    CHECK(w.n_slots() == 1 + 4 * 1 + 4 * 2);
+    // keys: the plane's, then 4 per triangle of each mesh (SurfaceContact::key)
+    CHECK(w.n_slots() == 1 + 4 * 12 + 4 * 24);
     CHECK(w.n_facets() == 12 + 24);
     std::vector<WallContact> got;
     auto collect = [&](const WallContact& c) { got.push_back(c); };
@@ -48,18 +49,19 @@ TEST_CASE("StaticWalls: planes and meshes, slots and facets", "[geometry][walls]
     got.clear();
     w.for_each_contact(Vec3(1.95, 0.5, 0.5), 0.1, collect);
     REQUIRE(got.size() == 1);
-    CHECK(got[0].slot == 1);
+    CHECK(got[0].slot == 1 + 4 * mw::test::box_mesh(2, 3, 0, 1, 0, 1).surface(got[0].facet));
     CHECK(got[0].kind == WallKind::mesh);
     CHECK(got[0].material == 4);
     CHECK(got[0].facet >= 0);
     CHECK(got[0].facet < 12);
     CHECK(got[0].overlap == Approx(0.05));
     CHECK(got[0].normal.isApprox(Vec3(1, 0, 0)));
-    // Ball on the far box (second patch of the second mesh): slot 1 + 4 + 4 = 9, facet >= 24.
+    // Ball on the far box (second patch of the second mesh): slot 1 + 4 * 12 + its key, facet
+    // >= 24.
     got.clear();
     w.for_each_contact(Vec3(10.5, 1.02, 0.5), 0.05, collect);
     REQUIRE(got.size() == 1);
-    CHECK(got[0].slot == 9);
+    CHECK(got[0].slot == 1 + 4 * 12 + 4 * two.surface(got[0].facet - 12));
     CHECK(got[0].facet >= 24);
     CHECK(got[0].material == 5);
     // Ball on the edge of a box: one contact, on the edge.
@@ -107,7 +109,7 @@ TEST_CASE("StaticWalls grid lookup equals a brute-force test of every patch", "[
         std::array<SurfaceContact, max_contacts_per_patch> found;
         for (int p = 0; p < boxes.n_patches(); ++p) {
             const int n = surface_contacts(boxes, boxes.patch_triangles(p), c, r, found);
-            for (int k = 0; k < n; ++k) expect.emplace_back(4 * p + k, found[k].triangle);
+            for (int k = 0; k < n; ++k) expect.emplace_back(found[k].key, found[k].triangle);
         }
         REQUIRE(got.size() == expect.size());
         for (std::size_t k = 0; k < got.size(); ++k) {

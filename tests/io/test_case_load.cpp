@@ -46,6 +46,7 @@ TEST_CASE("generic scene loads with its values and defaults", "[io]") {
     CHECK_FALSE(c.scene.steps);
     CHECK(c.contact.model == ContactModel::linear);
     CHECK(c.contact.tensile == TensileMode::clamp);
+    CHECK(c.contact.smooth_fold_deg == 30.0); // default
     REQUIRE(c.contact.linear);
     CHECK(c.contact.linear->k_n == 4.0e5);
     CHECK(c.contact.linear->k_t == 3.0e5);
@@ -134,6 +135,7 @@ TEST_CASE("mill case loads with its values and defaults", "[io]") {
     REQUIRE(c.lifters->profile);
     CHECK(*c.lifters->profile == data / "square22.csv");
     CHECK(*c.lifters->segments == 19);
+    CHECK(c.lifters->cell_spacing == CellSpacing::graded); // default
     CHECK(c.lifters->axial_segments == 1);
     CHECK(c.lifters->discretisation == Discretisation::vertical);
     CHECK(c.lifters->material == "liner");
@@ -142,6 +144,7 @@ TEST_CASE("mill case loads with its values and defaults", "[io]") {
     CHECK(*c.charge->filling == 0.20);
     CHECK(c.charge->porosity == 0.4);
     CHECK(c.charge->seed == 1);
+    CHECK(c.charge->fraction_by == FractionBasis::mass); // default: a plant's make-up
     REQUIRE(c.charge->sizes.size() == 1);
     CHECK(c.charge->sizes[0].diameter == 0.0067);
     REQUIRE(c.run);
@@ -157,6 +160,9 @@ TEST_CASE("mill case loads with its values and defaults", "[io]") {
     CHECK(c.wear->objective.coplanarity == Coplanarity::penalty);
     CHECK(c.wear->objective.coplanarity_weight == 1.0e4);
     CHECK(c.wear->objective.negative_wear == NegativeWear::bound);
+    CHECK(c.wear->fixed_nodes == FixedNodes::isolated); // defaults
+    CHECK(c.wear->require_convergence);
+    CHECK(c.wear->objective.conserve_volume);
     CHECK(c.wear->objective.tao.at("tao_type") == "bqnls");
     CHECK(c.wear->objective.tao.at("tao_max_it") == "200");
     CHECK(c.output.timeseries_every == 50);
@@ -165,6 +171,18 @@ TEST_CASE("mill case loads with its values and defaults", "[io]") {
     CHECK(c.output.file == data / "out.h5"); // default name, next to the case
     const double m = 7800.0 * 4.0 / 3.0 * mw::pi * std::pow(0.00335, 3);
     CHECK(critical_time_step(c) == Approx(2.0 * std::sqrt(m / 4.0e5)).epsilon(1e-12));
+}
+
+TEST_CASE("wear.fixed_nodes, wear.require_convergence, conserve_volume are read", "[io]") {
+    const CaseSpec c =
+        load_case(data / "moys_60.toml",
+                  std::vector<Override>{parse_override("wear.fixed_nodes=thesis"),
+                                        parse_override("wear.require_convergence=false"),
+                                        parse_override("wear.objective.conserve_volume=false")});
+    REQUIRE(c.wear);
+    CHECK(c.wear->fixed_nodes == FixedNodes::thesis);
+    CHECK_FALSE(c.wear->require_convergence);
+    CHECK_FALSE(c.wear->objective.conserve_volume);
 }
 
 TEST_CASE("--set parses KEY=VALUE", "[io][override]") {
@@ -206,6 +224,19 @@ TEST_CASE("--set overrides scalars, nested keys, array elements, strings, option
         REQUIRE(c.charge->sizes.size() == 2);
         CHECK(c.charge->sizes[1].diameter == 0.01);
         CHECK(c.charge->sizes[1].fraction == 0.75);
+    }
+    SECTION("size fractions by number, rounded percentages, uniform wear cells") {
+        const auto c =
+            load_with(f, {"charge.fraction_by=number", "charge.sizes.0.fraction=0.33",
+                          "charge.sizes.1.diameter=0.01", "charge.sizes.1.fraction=0.33",
+                          "charge.sizes.2.diameter=0.005", "charge.sizes.2.fraction=0.33",
+                          "lifters.cell_spacing=uniform"});
+        CHECK(c.charge->fraction_by == FractionBasis::number);
+        CHECK(c.charge->sizes.size() == 3); // 0.99: within 0.01
+        CHECK(c.lifters->cell_spacing == CellSpacing::uniform);
+        const auto h = load_with(f, {"charge.sizes.0.fraction=0.5", "charge.sizes.1.diameter=0.01",
+                                     "charge.sizes.1.fraction=0.5"});
+        CHECK(h.charge->fraction_by == FractionBasis::mass);
     }
     SECTION("string without and with quotes") {
         const auto c = load_with(f, {"mill.speed.critical_diameter=shell", "title=\"sweep 1\"",
@@ -386,4 +417,34 @@ TEST_CASE("every key in the reference tables is a known key", "[io][docs]") {
         ++rows;
     }
     CHECK(rows == static_cast<int>(known_keys().size()));
+}
+
+TEST_CASE("lifter operators, lifters.from and hold_filling are read in order, also from --set",
+          "[io][lifters]") {
+    const fs::path f = data / "moys_60.toml";
+    const CaseSpec a =
+        load_with(f, {"lifters.operators.0.type=shim", "lifters.operators.0.height=0.005",
+                      "lifters.operators.1.type=reverse", "lifters.operators.2.type=raise",
+                      "lifters.operators.2.height=-0.001", "charge.hold_filling=true"});
+    REQUIRE(a.lifters->operators.size() == 3);
+    CHECK(a.lifters->operators[0].type == ProfileOpType::shim);
+    CHECK(a.lifters->operators[0].height == 0.005);
+    CHECK(a.lifters->operators[1].type == ProfileOpType::reverse);
+    CHECK(a.lifters->operators[2].type == ProfileOpType::raise);
+    CHECK(a.lifters->operators[2].height == -0.001);
+    CHECK(a.charge->hold_filling);
+    const CaseSpec b = load_with(f, {"lifters.operators=[{type = \"reverse\"}]"});
+    REQUIRE(b.lifters->operators.size() == 1);
+    CHECK(b.lifters->operators[0].type == ProfileOpType::reverse);
+    CHECK_FALSE(b.charge->hold_filling);
+    // --set lifters.from replaces the file's profile and its segments (the step defines them)
+    const CaseSpec c = load_with(f, {"lifters.from=square22.csv:3"});
+    REQUIRE(c.lifters->from);
+    CHECK(*c.lifters->from->step == 3);
+    CHECK(c.lifters->from->file == data / "square22.csv");
+    CHECK(c.lifters->from->text == "square22.csv:3");
+    CHECK_FALSE(c.lifters->profile);
+    CHECK_FALSE(c.lifters->segments);
+    const CaseSpec d = load_with(f, {"lifters.from=square22.csv:last"});
+    CHECK_FALSE(d.lifters->from->step);
 }

@@ -3,6 +3,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -186,4 +187,87 @@ TEST_CASE("height table h(s, z) and node motion under wear", "[liner][grid]") {
     ro.pivot_h = 0.022;
     expect_input_error([&] { make_grid(rectangle_profile(0.022, 0.022), 0.023, ro); },
                        "lifters.pivot");
+}
+
+TEST_CASE("the files of `millwear wear` are profiles and height tables", "[liner][profile]") {
+    // 2D output of the wear tool (metres): y_new is the profile, y_old is not.
+    const std::string out2 = write_text("worn.csv", "s,y_old,y_new\n0,0.02,0.019\n0.01,0.02,"
+                                                    "0.0185\n0.02,0.02,0.0195\n");
+    const Profile w = read_profile_csv(out2);
+    CHECK(w.s == std::vector<Real>{0, 0.01, 0.02});
+    CHECK(w.h == std::vector<Real>{0.019, 0.0185, 0.0195});
+    CHECK_FALSE(is_height_table_csv(out2));
+    // its input (s, y in metres) and the unit columns in either order
+    const Profile in = read_profile_csv(write_text("in.csv", "s,y\n0,0.02\n0.01,0.03\n"));
+    CHECK(in.h[1] == 0.03);
+    const Profile swapped = read_profile_csv(write_text("sw.csv", "h_mm,s_cm\n5,0\n7,2\n"));
+    CHECK(swapped.s[1] == Approx(0.02));
+    CHECK(swapped.h[1] == Approx(0.007));
+    // half of the wear output, a second height, a 3D table as a profile, an unnamed column
+    const std::string old_only = write_text("old.csv", "s,y_old\n0,1\n1,1\n");
+    expect_input_error([&] { read_profile_csv(old_only); }, "y_old", 1);
+    const std::string two_h = write_text("twoh.csv", "s_mm,h_mm,y\n0,1,1\n1,1,1\n");
+    expect_input_error([&] { read_profile_csv(two_h); }, "y", 1);
+    const std::string three_d = write_text("3d.csv", "s,z,y\n0,0,1\n1,0,1\n");
+    expect_input_error([&] { read_profile_csv(three_d); }, "z", 1);
+    const std::string extra = write_text("extra.csv", "s_m,h_m,\n0,1,\n1,1,\n");
+    expect_input_error([&] { read_profile_csv(extra); }, "column 3", 1);
+
+    // 3D output of the wear tool: one node per row, any order.
+    const std::string out3 = write_text("worn3.csv", "s,z,y_old,y_new\n"
+                                                     "0.01,0.1,1,0.5\n0,0,1,0.1\n0,0.1,1,0.2\n"
+                                                     "0.01,0,1,0.3\n");
+    REQUIRE(is_height_table_csv(out3));
+    const HeightTable t = read_height_table_csv(out3);
+    CHECK(t.s == std::vector<Real>{0, 0.01});
+    CHECK(t.z == std::vector<Real>{0, 0.1});
+    CHECK(t.h == std::vector<Real>{0.1, 0.2, 0.3, 0.5});
+    const HeightTable mm = read_height_table_csv(
+        write_text("mm3.csv", "z_mm,s_mm,h_mm\n0,0,1\n0,10,2\n100,0,3\n100,10,4\n"));
+    CHECK(mm.h == std::vector<Real>{0.001, 0.003, 0.002, 0.004});
+    const std::string dup = write_text("dup3.csv", "s,z,y\n0,0,1\n0,0,2\n1,0,1\n1,1,1\n");
+    expect_input_error([&] { read_height_table_csv(dup); }, "s", 3); // (0, 0) twice
+    const std::string twice = write_text("tw3.csv", "s,z,y\n0,0,1\n0,0,2\n1,1,1\n1,0,1\n0,1,1\n"
+                                                    "1,1,1\n");
+    expect_input_error([&] { read_height_table_csv(twice); }, "rows");
+    const std::string no_z = write_text("noz.csv", "s_m,h_m\n0,1\n1,1\n");
+    expect_input_error([&] { read_height_table_csv(no_z); }, "header", 1);
+}
+
+TEST_CASE("corner resampling: graded or uniform cells inside each piece", "[liner][grid]") {
+    GridOptions opt;
+    opt.resample = Resample::corners;
+    opt.segments = 22;
+    const Profile square = rectangle_profile(0.022, 0.022);
+    // graded (the default): cosine-graded, 0.112 mm at the corners to 1.565 mm in the middle
+    const LifterGrid g = make_grid(square, 0.023, opt);
+    REQUIRE(g.n() == 22);
+    Real lo = 1, hi = 0;
+    for (int i = 0; i < g.n(); ++i) {
+        lo = std::min(lo, g.s_nodes[i + 1] - g.s_nodes[i]);
+        hi = std::max(hi, g.s_nodes[i + 1] - g.s_nodes[i]);
+    }
+    CHECK(lo == Approx(0.011 * (1 - std::cos(mw::pi / 22))));
+    CHECK(hi == Approx(0.022 * std::sin(mw::pi / 44) * std::sin(21 * mw::pi / 44)));
+    // uniform: 22 cells of 1 mm
+    opt.spacing = Spacing::uniform;
+    const LifterGrid u = make_grid(square, 0.023, opt);
+    REQUIRE(u.n() == 22);
+    for (int i = 0; i < u.n(); ++i) CHECK(u.s_nodes[i + 1] - u.s_nodes[i] == Approx(0.001));
+    // a trapezoid keeps its corners as nodes; each piece's cells are equal
+    const Profile tz = trapezoid_profile(0.024, 0.005, 45, 60);
+    opt.segments = 16;
+    const LifterGrid t = make_grid(tz, 0.11, opt);
+    for (const Real corner : tz.s)
+        CHECK(std::find_if(t.s_nodes.begin(), t.s_nodes.end(), [&](Real s) {
+                  return std::abs(s - corner) < 1e-12;
+              }) != t.s_nodes.end());
+    for (std::size_t q = 0; q + 1 < tz.s.size(); ++q) {
+        std::vector<Real> cells;
+        for (int i = 0; i < t.n(); ++i)
+            if (t.s_nodes[i] >= tz.s[q] - 1e-12 && t.s_nodes[i + 1] <= tz.s[q + 1] + 1e-12)
+                cells.push_back(t.s_nodes[i + 1] - t.s_nodes[i]);
+        REQUIRE_FALSE(cells.empty());
+        for (Real c : cells) CHECK(c == Approx(cells.front()));
+    }
 }

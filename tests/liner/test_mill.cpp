@@ -80,8 +80,8 @@ std::vector<WallContact> brute(const mw::geometry::SurfaceMesh& lab, const MillL
         for (int q = 0; q < n; ++q) {
             const auto& s = found[q];
             REQUIRE(s.triangle / m.facets_per_lifter() == p);
-            out.push_back(WallContact{3 + 4 * p + q, s.triangle, 3, WallKind::lifter, s.point,
-                                      s.normal, s.overlap,
+            out.push_back(WallContact{3 + s.key, s.triangle, 3, WallKind::lifter, s.point, s.normal,
+                                      s.overlap,
                                       Vec3(-omega * s.point.y(), omega * s.point.x(), 0)});
         }
     }
@@ -132,7 +132,7 @@ TEST_CASE("mill liner: facet numbering, cells and flanks", "[liner][mill]") {
     REQUIRE(m.n_lifters() == 12);
     REQUIRE(m.facets_per_lifter() == 2 * n * mz + 2 * mz + 2 * mz);
     CHECK(m.n_facets() == 12 * m.facets_per_lifter());
-    CHECK(m.n_slots() == 3 + 4 * 12);
+    CHECK(m.n_slots() == 3 + 4 * 12 * m.facets_per_lifter());
     CHECK(m.h_max() == Approx(0.022));
     CHECK(m.wall_free_radius() <= 0.275 - 0.022);
     CHECK(m.wall_free_radius() > 0.275 - 0.0221);
@@ -230,7 +230,9 @@ TEST_CASE("a ball resting in a lifter pocket", "[liner][mill]") {
         CHECK(shell.material == 1);
         CHECK(shell.wall_velocity.isApprox(omega * Vec3(-shell.point.y(), shell.point.x(), 0)));
         CHECK(flank.kind == WallKind::lifter);
-        CHECK(flank.slot == 3 + 4 * 3);
+        const int local = flank.facet - 3 * m.facets_per_lifter();
+        CHECK(flank.slot ==
+              3 + 4 * (3 * m.facets_per_lifter() + m.reference_lifter().surface(local)));
         CHECK(m.facet(flank.facet).lifter == 3);
         CHECK(m.facet(flank.facet).i == -1); // leading flank
         CHECK(flank.overlap == Approx(r - gap).epsilon(1e-9));
@@ -343,12 +345,13 @@ TEST_CASE("Valderrama deflector plate as a static mesh", "[liner][mill]") {
     CHECK(chk.signed_volume == Approx(0.005 * 0.1 * 0.11).epsilon(1e-9));
     MillLiner m = valderrama();
     m.add_static_mesh(plate, 7);
-    CHECK(m.n_slots() == 3 + 4 * 16 + 4);
+    CHECK(m.n_slots() == 3 + 4 * 16 * m.facets_per_lifter() + 4 * 12);
     CHECK(m.n_facets() == 16 * m.facets_per_lifter() + 12);
     const auto got = lookup(m, Vec3(-0.098, 0.0, 0.05), 0.0025, 1.0, 2.0, false);
     REQUIRE(got.size() == 1);
     CHECK(got[0].kind == WallKind::static_mesh);
-    CHECK(got[0].slot == 3 + 4 * 16);
+    CHECK(got[0].slot == 3 + 4 * 16 * m.facets_per_lifter() +
+                             4 * plate.surface(got[0].facet - 16 * m.facets_per_lifter()));
     CHECK(got[0].facet >= 16 * m.facets_per_lifter());
     CHECK(m.facet(got[0].facet).lifter == -1);
     CHECK(got[0].material == 7);
@@ -461,7 +464,7 @@ TEST_CASE("interior heights may wear below the shell; flank nodes may not", "[li
 TEST_CASE("Lethabo: interior nodes may wear below the reference line, end nodes stay on the shell",
           "[liner][mill][wear]") {
     // cases/lethabo: D = 4.267 m, 30 double-wave lifters whose heights are measured from the
-    // valley line (validation README §3); end nodes at 1 cm carry the flanks.
+    // valley line (docs/validation.md §3); end nodes at 1 cm carry the flanks.
     MillConfig cfg;
     cfg.radius = 2.1335;
     cfg.length = 0.05;
@@ -620,4 +623,58 @@ TEST_CASE("lifter_candidates' runs give the sector lookup's contacts bit for bit
         // a few triangles per listed ball, not the lifter's whole mesh
         CHECK(listed_triangles < balls_listed * liner.facets_per_lifter() / 4);
     }
+}
+
+TEST_CASE("a ball on a wave lifter has one top contact whose key stays as it slides",
+          "[liner][mill][history]") {
+    // Lethabo's double-wave lifter (thesis Table I.1, 43 nodes 1 cm apart, folds up to 14.8 deg:
+    // one smooth top at the default smooth fold of 30 deg). A 50 mm ball pressed 0.1 mm into the
+    // top is moved over it from the leading to the trailing edge: it has one contact with the
+    // top wherever it is (the old rule gave two at every concave fold: the trough between the
+    // waves, the foot of each wave), on the facet holding the nearest point, and the contact's
+    // key (history slot) stays the same from edge to edge.
+    MillConfig cfg;
+    cfg.radius = 4.267 / 2;
+    cfg.length = 0.05;
+    cfg.n_lifters = 30;
+    GridOptions opt;
+    opt.resample = Resample::keep;
+    const MillLiner m(cfg, make_grid(read_profile_csv(mesh_dir + "lethabo/unworn.csv"), 0.05, opt));
+    const Real R = cfg.radius, r = 0.025, phi = 0.7;
+    const auto& ref = m.reference_lifter();
+    int top_slot = -1, positions = 0, flank_too = 0;
+    for (Real s = 0.03; s <= 0.392; s += 0.0005) {
+        // the ball's centre on the radial line at s of lifter 2, 0.1 mm inside the lifter
+        const Real th = m.leading_edge_angle(2, phi) - s / R;
+        const Vec3 e(-std::sin(th), std::cos(th), 0);
+        Real lo = R - 0.1, hi = R - 0.001; // the centre's radius: bisection on the overlap
+        for (int it = 0; it < 60; ++it) {
+            const Real mid = 0.5 * (lo + hi);
+            Real deepest = 0;
+            for (const auto& c : lookup(m, mid * e + Vec3(0, 0, 0.025), r, phi, 1.0, true))
+                deepest = std::max(deepest, c.overlap);
+            (deepest < 1e-4 ? lo : hi) = mid;
+        }
+        const auto got = lookup(m, hi * e + Vec3(0, 0, 0.025), r, phi, 1.0, true);
+        CAPTURE(s, got.size());
+        int on_top = 0;
+        for (const auto& c : got) {
+            const int local = c.facet - 2 * m.facets_per_lifter();
+            REQUIRE(local >= 0);
+            REQUIRE(local < m.facets_per_lifter());
+            if (m.facet(c.facet).i >= 0 && m.facet(c.facet).i < m.grid().n()) {
+                ++on_top;
+                if (top_slot < 0) top_slot = c.slot;
+                CHECK(c.slot == top_slot);
+                CHECK(c.overlap == Approx(1e-4).margin(1e-9));
+            } else {
+                ++flank_too;
+                CHECK(ref.surface(local) != ref.surface(0));
+            }
+        }
+        CHECK(on_top == 1);
+        ++positions;
+    }
+    CHECK(positions > 700);
+    CHECK(top_slot == 3 + 4 * (2 * m.facets_per_lifter() + ref.surface(0)));
 }

@@ -8,7 +8,7 @@
 
 namespace mw::test {
 
-/// First wave of the Lethabo double-wave lifter (validation/lethabo_unworn.csv, s = 0..21 cm).
+/// First wave of the Lethabo double-wave lifter (mesh/lethabo/unworn.csv, s = 0..21 cm).
 inline optimise::Profile2D lethabo_wave(Real length_L = 0.05) {
     const double h_cm[] = {1,    1.3, 1.45, 1.7, 2.25, 3.2,  3.9, 4.5,  4.8,  5.05, 5.15,
                            5.05, 4.8, 4.5,  3.9, 3.2,  2.25, 1.4, 0.75, 0.35, 0.1,  0};
@@ -21,7 +21,7 @@ inline optimise::Profile2D lethabo_wave(Real length_L = 0.05) {
     return p;
 }
 
-/// The whole Lethabo double-wave lifter (validation/lethabo_unworn.csv: 43 nodes, s = 0, 1, ...,
+/// The whole Lethabo double-wave lifter (mesh/lethabo/unworn.csv: 43 nodes, s = 0, 1, ...,
 /// 41, 42.2 cm; the valley node at s = 21 cm has h = 0, the reference line).
 inline optimise::Profile2D lethabo_double_wave(Real length_L = 0.05) {
     const double h_cm[] = {1,    1.3,  1.45, 1.7, 2.25, 3.2,  3.9, 4.5,  4.8,  5.05, 5.15,

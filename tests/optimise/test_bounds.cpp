@@ -120,7 +120,9 @@ TEST_CASE("Lethabo full3d grid: a valley node fixed at y_min = 0 makes the updat
     // hence b_j = -a_21 for all j: one worn profile for the whole mill, fitted to the mean of V.
     const auto g = lethabo_full3d();
     const auto V = test::noisy_volumes_3d(g, 0.0014, 0.5, 7);
-    const auto r = solve_3d(MPI_COMM_SELF, g, V, Weights{}, 0.0);
+    Weights w;
+    w.conserve_volume = false; // S^2 alone: the held valley costs volume
+    const auto r = solve_3d(MPI_COMM_SELF, g, V, w, 0.0);
     const std::size_t n1 = g.s_nodes.size(), m1 = g.z_nodes.size();
     Real spread = 0;
     for (std::size_t i = 0; i < n1; ++i)
@@ -129,6 +131,10 @@ TEST_CASE("Lethabo full3d grid: a valley node fixed at y_min = 0 makes the updat
                                                (r.y_new[i * m1] - g.y[i * m1])));
     CHECK(spread <= 1e-7); // m, against about 1e-3 m of wear (coplanarity holds to 1e-10 per cell)
     CHECK(r.sum_V_removed < 0.99 * r.sum_V);
+    // With the volume constraint (default) the same uniform profile removes sum V.
+    const auto rc = solve_3d(MPI_COMM_SELF, g, V, Weights{}, 0.0);
+    CHECK(rc.volume_conserved);
+    CHECK(std::abs(rc.sum_V_removed - rc.sum_V) <= 1e-3 * rc.sum_V);
 }
 
 TEST_CASE("Enforced coplanarity: an unworn row and column of cells fix the whole lifter",

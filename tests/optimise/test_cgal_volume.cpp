@@ -1,65 +1,133 @@
-// V' of a cell (six signed tetrahedra, Appendix C) against CGAL's volume of the same closed
-// polyhedron. CGAL stays in this one test translation unit.
+// V' of the profile update (six signed tetrahedra per cell, Appendix C) against the volume
+// between the two lifter meshes the DEM uses before and after the update (MillLiner's own
+// triangles), measured by CGAL (geometry::closed_mesh_volume_cgal): no formula with V''s
+// assumptions, only the meshes.
+#include "millwear/geometry/mesh_check.hpp"
+#include "millwear/liner/mill.hpp"
 #include "millwear/optimise/objective.hpp"
 
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/Polygon_mesh_processing/measure.h>
-#include <CGAL/Polygon_mesh_processing/orientation.h>
-#include <CGAL/Surface_mesh.h>
 #include <catch2/catch.hpp>
 
+#include <array>
+#include <map>
 #include <random>
+#include <set>
 
 using namespace mw;
-using K = CGAL::Exact_predicates_inexact_constructions_kernel;
-using Mesh = CGAL::Surface_mesh<K::Point_3>;
 
 namespace {
 
-/// The closed polyhedron between the old and new surface of one cell: old top cut along the
-/// diagonal 0-2, new bottom along the same diagonal, four vertical side faces (planar).
-Real cgal_cell_volume(const std::array<Vec3, 4>& o, const std::array<Vec3, 4>& n) {
-    Mesh m;
-    Mesh::Vertex_index vo[4], vn[4];
-    for (int c = 0; c < 4; ++c) {
-        vo[c] = m.add_vertex(K::Point_3(o[c].x(), o[c].y(), o[c].z()));
-        vn[c] = m.add_vertex(K::Point_3(n[c].x(), n[c].y(), n[c].z()));
+/// A lifter with `n` cells around the profile and `m` along z on a mill of radius R: with
+/// R = 1 km the shell is flat to 1e-5 over the lifter, so the mesh volume is the (s, h, z)
+/// volume of V' up to that.
+liner::MillLiner lifter(Real R, int n, int m, liner::Discretisation disc) {
+    liner::MillConfig cfg;
+    cfg.radius = R;
+    cfg.length = 0.3;
+    cfg.n_lifters = 1;
+    liner::Profile p{{0, 0.02, 0.05, 0.07, 0.1}, {0.04, 0.05, 0.045, 0.06, 0.03}, "test"};
+    liner::GridOptions opt;
+    opt.segments = n;
+    opt.resample = liner::Resample::uniform;
+    opt.axial_segments = m;
+    opt.discretisation = disc;
+    opt.pivot_s = 0.06;
+    opt.pivot_h = -0.2;
+    return liner::MillLiner(cfg, liner::make_grid(p, cfg.length, opt));
+}
+
+/// Volume between the old and the new mesh over cell (i, j): the cell's two top facets of the
+/// old mesh, those of the new one turned over, and a wall under each boundary edge of the cell,
+/// as one closed mesh whose volume CGAL measures. Vertices are shifted by `origin` (a
+/// translation, for rounding).
+Real mesh_cell_volume(const geometry::SurfaceMesh& old_mesh, const geometry::SurfaceMesh& new_mesh,
+                      int i, int j, int m, const Vec3& origin) {
+    std::map<int, int> local; // mesh vertex -> 0..3
+    std::vector<Real> v;
+    std::vector<geometry::Triangle> t;
+    std::vector<std::array<int, 3>> top;
+    for (int f = 0; f < 2; ++f) {
+        const auto& tri = old_mesh.triangle(2 * (i * m + j) + f);
+        REQUIRE(tri == new_mesh.triangle(2 * (i * m + j) + f));
+        std::array<int, 3> loc{};
+        for (int k = 0; k < 3; ++k) {
+            loc[k] = local.try_emplace(tri[k], static_cast<int>(local.size())).first->second;
+        }
+        top.push_back(loc);
     }
-    // Outward orientation for old above new: the corner order 0,1,2,3 runs clockwise seen from +y
-    // (s = x, z), so the top faces are (0,2,1), (0,3,2) and the bottom faces (0,1,2), (0,2,3).
-    m.add_face(vo[0], vo[2], vo[1]);
-    m.add_face(vo[0], vo[3], vo[2]);
-    m.add_face(vn[0], vn[1], vn[2]);
-    m.add_face(vn[0], vn[2], vn[3]);
-    for (int c = 0; c < 4; ++c) {
-        const int d = (c + 1) % 4;
-        m.add_face(vo[c], vo[d], vn[d]);
-        m.add_face(vo[c], vn[d], vn[c]);
+    REQUIRE(local.size() == 4);
+    std::vector<int> by_local(4);
+    for (const auto& [q, l] : local) by_local[static_cast<std::size_t>(l)] = q;
+    for (const auto* mesh : {&old_mesh, &new_mesh})
+        for (int l = 0; l < 4; ++l) {
+            const Vec3 p = mesh->vertex(by_local[static_cast<std::size_t>(l)]) - origin;
+            v.insert(v.end(), {p.x(), p.y(), p.z()});
+        }
+    auto O = [](int l) { return l; };
+    auto N = [](int l) { return 4 + l; };
+    std::set<std::pair<int, int>> edges; // directed boundary edges of the old facets
+    for (const auto& tri : top) {
+        t.push_back({O(tri[0]), O(tri[1]), O(tri[2])}); // faces the axis: out of the region
+        t.push_back({N(tri[0]), N(tri[2]), N(tri[1])}); // turned over
+        for (int k = 0; k < 3; ++k) {
+            const int a = tri[k], b = tri[(k + 1) % 3];
+            if (edges.erase({b, a}) == 0) edges.insert({a, b});
+        }
     }
-    REQUIRE(CGAL::is_closed(m));
-    REQUIRE(CGAL::Polygon_mesh_processing::is_outward_oriented(m));
-    return CGAL::Polygon_mesh_processing::volume(m);
+    REQUIRE(edges.size() == 4);
+    for (const auto& [a, b] : edges) {
+        t.push_back({O(b), O(a), N(a)});
+        t.push_back({O(b), N(a), N(b)});
+    }
+    return geometry::closed_mesh_volume_cgal(v, t);
+}
+
+void compare(liner::Discretisation disc, unsigned seed) {
+    const int n = 5, m = 3;
+    liner::MillLiner before = lifter(1000.0, n, m, disc), after = before;
+    const liner::LifterGrid& g = before.grid();
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<Real> u(0, 1);
+    // Every node lower by 1-5 mm at random: the new corners of a cell are far from one plane,
+    // so the two diagonals of a cell give V' that differ by tens of per cent.
+    std::vector<Real> y(g.h.size());
+    for (std::size_t q = 0; q < y.size(); ++q) y[q] = g.h[q] - 0.001 - 0.004 * u(rng);
+    after.set_heights(y);
+    optimise::Grid3D grid;
+    grid.s_nodes = g.s_nodes;
+    grid.z_nodes = g.z_nodes;
+    grid.y = g.h;
+    if (disc == liner::Discretisation::radial) {
+        grid.disc = optimise::Discretisation::radial;
+        grid.pivot_s = g.pivot_s;
+        grid.pivot_h = g.pivot_h;
+        grid.s = g.s;
+    }
+    const std::vector<Real> Vp = optimise::removed_volumes_3d(grid, y);
+    const Vec3 origin = before.reference_lifter().vertex(0);
+    Real sum_mesh = 0, sum_Vp = 0, worst = 0;
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < m; ++j) {
+            const Real mesh = mesh_cell_volume(before.reference_lifter(), after.reference_lifter(),
+                                               i, j, m, origin);
+            const Real vp = Vp[static_cast<std::size_t>(i * m + j)];
+            sum_mesh += mesh;
+            sum_Vp += vp;
+            worst = std::max(worst, std::abs(vp - mesh) / mesh);
+        }
+    INFO("radial " << (disc == liner::Discretisation::radial) << ": largest |V' - mesh| / mesh "
+                   << worst << ", sums " << sum_Vp << " and " << sum_mesh << " m^3");
+    CHECK(sum_mesh > 0);
+    CHECK(worst < 2e-4); // the shell's curvature over 10 cm at R = 1 km, and rounding
+    CHECK(std::abs(sum_Vp - sum_mesh) < 1e-4 * sum_mesh);
 }
 
 } // namespace
 
-TEST_CASE("cell volume equals CGAL's volume of the closed polyhedron", "[optimise][cgal]") {
-    std::mt19937 rng(17);
-    std::uniform_real_distribution<Real> u(0, 1);
-    for (int k = 0; k < 200; ++k) {
-        const Real s0 = u(rng), z0 = u(rng), dx = 0.01 + 0.05 * u(rng), dz = 0.01 + 0.2 * u(rng);
-        const Real S[4] = {s0, s0 + dx, s0 + dx, s0};
-        const Real Z[4] = {z0, z0, z0 + dz, z0 + dz};
-        std::array<Vec3, 4> o, n;
-        for (int c = 0; c < 4; ++c) {
-            const Real y = 0.03 + 0.02 * u(rng);
-            o[c] = Vec3(S[c], y, Z[c]);
-            n[c] = Vec3(S[c], y - 0.001 - 0.01 * u(rng), Z[c]); // new surface below the old
-        }
-        const Real mine = optimise::cell_volume_3d(o, n);
-        const Real cgal = cgal_cell_volume(o, n);
-        INFO("cell " << k);
-        CHECK(mine > 0);
-        CHECK(std::abs(mine - cgal) <= 1e-10 * cgal); // relative, volumes are ~1e-6 m^3
+TEST_CASE("V' of every cell is the volume between the lifter meshes before and after (CGAL)",
+          "[optimise][cgal]") {
+    for (unsigned seed : {1u, 2u, 3u}) {
+        compare(liner::Discretisation::vertical, seed);
+        compare(liner::Discretisation::radial, seed);
     }
 }

@@ -133,7 +133,7 @@ TEST_CASE("3D gradients match central differences, penalty coplanarity included"
 
 TEST_CASE("3D radial gradients match central differences, penalty coplanarity included",
           "[optimise]") {
-    // Nodes move on lines to a pivot below the lifter (PHYSICS.md §3).
+    // Nodes move on lines to a pivot below the lifter (docs/physics.md §3).
     check_3d_gradients(9, true);
 }
 
@@ -199,7 +199,8 @@ TEST_CASE("signed tetrahedra agree with Cayley-Menger when positively oriented",
           Approx(1.0 / 6));
 }
 
-TEST_CASE("cell volume: six tetrahedra equal dx dz/6 (2 d0 + d1 + 2 d2 + d3)", "[optimise]") {
+TEST_CASE("cell volume: six tetrahedra equal dx dz/6 (d0 + 2 d1 + d2 + 2 d3), the diagonal 1-3",
+          "[optimise]") {
     std::mt19937 rng(11);
     std::uniform_real_distribution<Real> u(-1, 1);
     for (int k = 0; k < 100; ++k) {
@@ -215,7 +216,8 @@ TEST_CASE("cell volume: six tetrahedra equal dx dz/6 (2 d0 + d1 + 2 d2 + d3)", "
             o[c] = Vec3(S[c], y, Z[c]);
             n[c] = Vec3(S[c], y - d[c], Z[c]);
         }
-        const Real closed = dx * dz / 6 * (2 * d[0] + d[1] + 2 * d[2] + d[3]);
+        // corners 1 and 3 are in both triangles of the cell (liner::cell_triangles)
+        const Real closed = dx * dz / 6 * (d[0] + 2 * d[1] + d[2] + 2 * d[3]);
         CHECK(cell_volume_3d(o, n) == Approx(closed).epsilon(1e-12).margin(1e-14));
     }
     // Uniform removal of depth 1 over a unit cell: volume 1, positive.

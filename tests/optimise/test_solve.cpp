@@ -92,12 +92,15 @@ TEST_CASE("Fig. 4.11: beta = 0 with the penalty form lets y' rise above y", "[op
 
 TEST_CASE("Figs. 4.12-4.13: lambda controls the smoothness of the worn profile",
           "[optimise][solve]") {
-    // L = 5 mm: the one-ball slice of the thesis' Valderrama runs (validation/README.md §2).
+    // L = 5 mm: the one-ball slice of the thesis' Valderrama runs (docs/validation.md §2).
     const auto p = test::lethabo_wave(0.005);
     const auto V = test::noisy_volumes(p, 0.006, 0.8, 13);
     auto solve_lambda = [&](Real lambda) {
         Weights w = thesis_weights();
         w.lambda = lambda;
+        // the thesis' figures are of S^2 alone: a large lambda removes more than V (a straight
+        // line under the wave), which the volume constraint would not allow
+        w.conserve_volume = false;
         return solve_2d(p, V, w, kNoYmin);
     };
     const auto r0 = solve_lambda(0), r10 = solve_lambda(10), r500 = solve_lambda(500),
@@ -182,6 +185,85 @@ TEST_CASE("2D: nodes without energy stay put, y_min is reached and reported", "[
         CHECK(r.y_new[i] >= std::min(y_min, p.y[i]) - 1e-12);
 }
 
+TEST_CASE("fixed nodes: 'thesis' holds both nodes of a cell without volume, 'isolated' only a "
+          "node whose cells all have none",
+          "[optimise][solve][fixed]") {
+    const auto p = test::lethabo_wave(0.05);
+    auto V = test::noisy_volumes(p, 0.004, 0.3, 8);
+    V[10] = 0; // the cell between nodes 10 and 11
+    V[0] = 0;  // the first cell: node 0 has no other
+    Weights w = thesis_weights();
+    w.fixed_nodes = FixedNodes::isolated;
+    const auto iso = solve_2d(p, V, w, kNoYmin);
+    w.fixed_nodes = FixedNodes::thesis;
+    const auto th = solve_2d(p, V, w, kNoYmin);
+    CHECK(iso.converged);
+    CHECK(th.converged);
+    CHECK(iso.fixed_nodes == 1); // node 0
+    CHECK(iso.y_new[0] == p.y[0]);
+    CHECK(iso.y_new[1] < p.y[1]);
+    CHECK(iso.y_new[10] < p.y[10]);
+    CHECK(iso.y_new[11] < p.y[11]);
+    CHECK(th.fixed_nodes == 4); // nodes 0, 1, 10, 11
+    for (int i : {0, 1, 10, 11}) CHECK(th.y_new[static_cast<std::size_t>(i)] == p.y[i]);
+    CHECK(th.y_new[2] < p.y[2]);
+
+    // 3D: one cell without volume holds its four corners (thesis) or nothing (isolated); a 2 x 2
+    // block of them holds nine nodes or only its centre.
+    const auto g = test::grid_from(test::coarse_wave(0.05), 4, 0.05);
+    const std::size_t m = 4, m1 = 5;
+    auto V3 = test::noisy_volumes_3d(g, 0.004, 0.3, 9);
+    V3[2 * m + 1] = 0;
+    for (std::size_t i : {6u, 7u})
+        for (std::size_t j : {1u, 2u}) V3[i * m + j] = 0;
+    Weights w3 = thesis_weights();
+    w3.coplanarity = Coplanarity::off;
+    w3.fixed_nodes = FixedNodes::isolated;
+    const auto iso3 = solve_3d(MPI_COMM_WORLD, g, V3, w3, kNoYmin);
+    w3.fixed_nodes = FixedNodes::thesis;
+    const auto th3 = solve_3d(MPI_COMM_WORLD, g, V3, w3, kNoYmin);
+    CHECK(iso3.fixed_nodes == 1);
+    CHECK(iso3.y_new[7 * m1 + 2] == g.y[7 * m1 + 2]);
+    CHECK(iso3.y_new[2 * m1 + 1] < g.y[2 * m1 + 1]);
+    CHECK(th3.fixed_nodes == 4 + 9);
+    for (std::size_t i : {2u, 3u})
+        for (std::size_t j : {1u, 2u}) CHECK(th3.y_new[i * m1 + j] == g.y[i * m1 + j]);
+    for (std::size_t i : {6u, 7u, 8u})
+        for (std::size_t j : {1u, 2u, 3u}) CHECK(th3.y_new[i * m1 + j] == g.y[i * m1 + j]);
+}
+
+TEST_CASE("every solve says whether it converged; an iteration cap of 1 is flagged",
+          "[optimise][solve][convergence]") {
+    const auto p = test::lethabo_wave(0.05);
+    const auto V = test::noisy_volumes(p, 0.004, 0.5, 21);
+    const auto ok = solve_2d(p, V, thesis_weights(), kNoYmin);
+    CHECK(ok.converged);
+    CHECK(ok.tao_reason > 0);
+    const auto capped = solve_2d(p, V, thesis_weights(), kNoYmin, "-tao_max_it 1");
+    INFO("2D capped: " << capped.converged_reason);
+    CHECK(!capped.converged);
+    CHECK(capped.tao_reason < 0);
+    CHECK(capped.iterations == 1);
+    CHECK(capped.converged_reason.find("DIVERGED_MAXITS") != std::string::npos);
+
+    const auto g = test::grid_from(test::coarse_wave(0.05), 4, 0.05);
+    const auto V3 = test::noisy_volumes_3d(g, 0.004, 0.5, 31);
+    const auto ok3 = solve_3d(MPI_COMM_WORLD, g, V3, thesis_weights(), kNoYmin);
+    CHECK(ok3.converged);
+    CHECK(ok3.multiplier_rounds > 0);
+    CHECK(ok3.max_coplanarity_residual <= 1e-9);
+    // One solve capped at one Newton step (coplanarity off). With enforced coplanarity each
+    // warm-started round needs a single Newton step, so the cap does not stop the multipliers.
+    Weights off = thesis_weights();
+    off.coplanarity = Coplanarity::off;
+    off.conserve_volume = false; // one solve: no multiplier rounds
+    const auto capped3 = solve_3d(MPI_COMM_WORLD, g, V3, off, kNoYmin, "-tao_max_it 1");
+    INFO("3D capped: " << capped3.converged_reason);
+    CHECK(!capped3.converged);
+    CHECK(capped3.tao_reason < 0);
+    CHECK(solve_3d(MPI_COMM_WORLD, g, V3, off, kNoYmin).converged);
+}
+
 namespace {
 void check_enforced(const Grid3D& g, const SolveReport& r, bool converged = true) {
     if (converged) CHECK(r.converged_reason.find("CONVERGED") != std::string::npos);
@@ -226,6 +308,7 @@ TEST_CASE("3D: coplanarity enforced by TAOALMM gives the same profile", "[optimi
     const auto g = test::grid_from(p, 4, 0.05);
     const auto V = test::noisy_volumes_3d(g, 0.004, 0.5, 31);
     Weights w = thesis_weights();
+    w.conserve_volume = false; // TAOALMM has no volume constraint
     const auto mult = solve_3d(MPI_COMM_SELF, g, V, w, kNoYmin);
     w.enforce_method = Weights::Enforce::almm;
     const auto almm = solve_3d(MPI_COMM_SELF, g, V, w, kNoYmin);
@@ -332,6 +415,55 @@ TEST_CASE("3D radial: volume conserved, coplanar, and the vertical limit",
     for (std::size_t k = 0; k < g.y.size(); ++k)
         d12 = std::max(d12, std::abs(r.y_new[k] - serial.y_new[k]));
     CHECK(d12 <= 1e-8);
+}
+
+TEST_CASE("radial: neighbouring nodes never cross, in 2D and 3D", "[optimise][solve][radial]") {
+    // The first Lethabo wave, pivot 20 cm below its middle, no smoothing (lambda = 0) and a hot
+    // leading edge: unconstrained, the first nodes move past their neighbours in s.
+    auto p = test::lethabo_wave(0.05);
+    p.disc = Discretisation::radial;
+    p.pivot_s = 0.105;
+    p.pivot_h = -0.2;
+    Weights w = thesis_weights();
+    w.lambda = 0;
+    w.delta = 0;
+    auto moved = [&](const std::vector<Real>& s, const std::vector<Real>& y0, std::size_t k,
+                     Real yn) {
+        return s[k] + (yn - y0[k]) * (p.pivot_s - s[k]) / (p.pivot_h - y0[k]);
+    };
+    for (Real depth : {0.005, 0.02}) {
+        std::vector<Real> V;
+        for (std::size_t i = 0; i + 1 < p.s.size(); ++i)
+            V.push_back(depth * (i < 3 ? 3.0 : 0.3) * (p.s[i + 1] - p.s[i]) * p.length_L);
+        const auto r = solve_2d(p, V, w, kNoYmin);
+        INFO("2D, " << depth << " m: " << r.converged_reason);
+        CHECK(r.converged);
+        for (std::size_t i = 0; i + 1 < p.s.size(); ++i)
+            CHECK(moved(p.s, p.y, i + 1, r.y_new[i + 1]) - moved(p.s, p.y, i, r.y_new[i]) >=
+                  0.1 * (p.s[i + 1] - p.s[i]) - 1e-9);
+        CHECK(std::abs(r.sum_V_removed - r.sum_V) <= 0.05 * r.sum_V);
+    }
+    auto g = test::grid_from(p, 3, 0.05);
+    g.disc = Discretisation::radial;
+    g.pivot_s = p.pivot_s;
+    g.pivot_h = p.pivot_h;
+    const std::size_t n1 = g.s_nodes.size(), m1 = g.z_nodes.size(), m = m1 - 1;
+    std::vector<Real> V3;
+    for (std::size_t i = 0; i + 1 < n1; ++i)
+        for (std::size_t j = 0; j < m; ++j)
+            V3.push_back(0.01 * (i < 3 ? 3.0 : 0.3) * (g.s_nodes[i + 1] - g.s_nodes[i]) * 0.05);
+    const auto r3 = solve_3d(MPI_COMM_WORLD, g, V3, w, kNoYmin);
+    INFO("3D: " << r3.converged_reason);
+    CHECK(r3.converged);
+    CHECK(r3.max_coplanarity_residual <= 1e-9);
+    std::vector<Real> s0(n1), y0(n1);
+    for (std::size_t j = 0; j < m1; ++j) {
+        for (std::size_t i = 0; i < n1; ++i) s0[i] = g.s_nodes[i], y0[i] = g.y[i * m1 + j];
+        for (std::size_t i = 0; i + 1 < n1; ++i)
+            CHECK(moved(s0, y0, i + 1, r3.y_new[(i + 1) * m1 + j]) -
+                      moved(s0, y0, i, r3.y_new[i * m1 + j]) >=
+                  0.1 * (s0[i + 1] - s0[i]) - 1e-9);
+    }
 }
 
 TEST_CASE("PetscSession only finalises what it initialised", "[optimise]") {

@@ -1,16 +1,19 @@
 """Opens the XDMF files of test_xdmf.cpp with ParaView's readers (run with pvpython) and checks
 the points, cells and arrays they read. Registered as a test only where pvpython is installed.
 
-usage: pvpython check_xdmf_paraview.py FILE.xdmf N_BALLS N_TRIANGLES N_FRAMES
-  FILE.xdmf (balls + lifters) is read with both the "XDMF Reader" and the "Xdmf3 Reader";
+usage: pvpython check_xdmf_paraview.py FILE.xdmf N_BALLS N_TRIANGLES [N_FRAMES]
+  FILE.xdmf (balls + lifters) is read with both the "XDMF Reader" and the "Xdmf3 Reader"; the
+  lifters must carry the facet energies per m^2 and J, and showing the file (what File -> Open,
+  Apply does) must colour them by the impact energy per m^2.
   FILE_trajectory.xdmf (N_FRAMES frames, hyperslabs) with the "XDMF Reader" (ParaView's Xdmf3
-  reader does not read HyperSlab data items).
+  reader does not read HyperSlab data items); no trajectory check without N_FRAMES.
+  N_BALLS, N_TRIANGLES: "auto" takes them from the HDF5 file the XDMF file names.
 """
 import os
 import sys
 
 from paraview import servermanager as sm
-from paraview.simple import XDMFReader, Xdmf3ReaderS
+from paraview.simple import CreateRenderView, Show, XDMFReader, Xdmf3ReaderS
 
 
 def fail(msg):
@@ -48,17 +51,42 @@ def check_final(reader, what, n_balls, n_tri):
         fail(f"{what}: ball arrays {arrays(balls[0].GetPointData())}")
     if balls[0].GetPointData().GetArray("velocity").GetNumberOfComponents() != 3:
         fail(f"{what}: velocity is not a vector")
-    if "impact_energy" not in arrays(lifters[0].GetCellData()):
-        fail(f"{what}: lifter cell arrays {arrays(lifters[0].GetCellData())}")
+    want = {"impact_energy", "abrasion_energy", "impact_energy_per_area", "abrasion_energy_per_area"}
+    if not want <= arrays(lifters[0].GetCellData()):
+        fail(f"{what}: lifter cell arrays {arrays(lifters[0].GetCellData())}, want {want}")
+    active = lifters[0].GetCellData().GetScalars()
+    if active is None or active.GetName() != "impact_energy_per_area":
+        fail(f"{what}: the lifters' active cell scalars are "
+             f"{active.GetName() if active else None}, not impact_energy_per_area")
+    shown = Show(reader, CreateRenderView())
+    if list(shown.ColorArrayName) != ["CELLS", "impact_energy_per_area"]:
+        fail(f"{what}: opened, it is coloured by {list(shown.ColorArrayName)}")
     if lifters[0].GetCellType(0) != 5:  # VTK_TRIANGLE
         fail(f"{what}: lifter cell type {lifters[0].GetCellType(0)}")
 
 
+def counts_from_h5(xdmf):
+    import re
+    import h5py
+    text = open(xdmf).read()
+    h5 = re.search(r">([^<>:]+\.h5):/particles/final/position<", text).group(1)
+    with h5py.File(os.path.join(os.path.dirname(os.path.abspath(xdmf)), h5), "r") as f:
+        return f["/particles/final/position"].shape[0], f["/mesh/triangles"].shape[0]
+
+
 def main():
-    xdmf, n_balls, n_tri, n_frames = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
+    xdmf = sys.argv[1]
     path = os.path.abspath(xdmf)
+    if "auto" in sys.argv[2:4]:
+        n_balls, n_tri = counts_from_h5(path)
+    else:
+        n_balls, n_tri = int(sys.argv[2]), int(sys.argv[3])
     check_final(XDMFReader(FileNames=[path]), "XDMF Reader", n_balls, n_tri)
     check_final(Xdmf3ReaderS(FileName=[path]), "Xdmf3 Reader", n_balls, n_tri)
+    if len(sys.argv) < 5:
+        print("check_xdmf_paraview: OK")
+        return
+    n_frames = int(sys.argv[4])
 
     t = XDMFReader(FileNames=[path.replace(".xdmf", "_trajectory.xdmf")])
     t.UpdatePipelineInformation()

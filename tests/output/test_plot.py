@@ -1,10 +1,13 @@
 #!/usr/bin/python3
 """Test of tools/millwear_plot.py: writes synthetic result files with h5py, runs the tool and
-fails if a PNG that the datasets call for is missing, empty, not a PNG or blank, or if one is drawn
-that the file does not call for.
+fails if a PNG that the datasets call for is missing, empty, not a PNG or blank, if one is drawn
+that the file does not call for, or if a panel of a picture holds no data (NaN everywhere, as the
+NaN-unaware means gave for a short record). Then the same on each RESULT.h5 given (short runs of
+real cases, written by the ctest fixture), which must call for every picture listed after it.
 
-usage: test_plot.py TOOL WORK_DIR
+usage: test_plot.py TOOL WORK_DIR [RESULT.h5=PICTURE,PICTURE...] ...
 """
+import importlib.util
 import os
 import shutil
 import subprocess
@@ -82,6 +85,87 @@ def full_file(path):
         f.create_group("/summary").attrs["power_W"] = 180.0
 
 
+def features_file(path):
+    """What the pictures must show, beyond having data: events below the spectra's lowest edge,
+    energy per unit area with the faces, heights below 0, a power mean over the record only."""
+    rng = np.random.default_rng(7)
+    with h5py.File(path, "w") as f:
+        edges = np.logspace(-6, 0, 13)
+        dset(f, "/spectra/edges", edges, "J")
+        d = dset(f, "/spectra/ball_ball", np.histogram(rng.lognormal(-5, 1.5, 2000), edges)[0], "")
+        d.attrs["underflow"] = 700
+        d.attrs["overflow"] = 0
+        s = np.linspace(0, 0.1, 11)
+        dset(f, "/cells/s_nodes", s, "m")
+        dset(f, "/cells/impact_energy", np.full((10, 1), 2.0), "J")
+        dset(f, "/cells/abrasion_energy", np.full((10, 1), 1.0), "J")
+        dset(f, "/cells/area", np.full((10, 1), 0.01), "m^2")  # 200 and 100 J/m^2
+        # facets: 10 top cells and the two faces of one lifter
+        cell = np.array([[i, 0] for i in range(10)] + [[-1, 0], [10, 0]])
+        dset(f, "/facets/cell", cell, "")
+        dset(f, "/facets/lifter", np.zeros(12, dtype=np.int64), "")
+        dset(f, "/facets/area", np.r_[np.full(10, 0.01), 0.002, 0.002], "m^2")
+        dset(f, "/facets/impact_energy", np.r_[np.full(10, 2.0), 3.0, 0.0], "J")  # 1500 J/m^2
+        dset(f, "/facets/abrasion_energy", np.r_[np.full(10, 1.0), 0.0, 0.2], "J")
+        for k, drop in enumerate((0.0, 0.03)):
+            h = np.full((11, 2), 0.02) - drop * np.exp(-s / 0.03)[:, None]
+            dset(f, f"/wear/step_{k:03d}/height", h, "m")  # the second reaches -0.01 m
+        t = np.linspace(0, 1, 101)
+        rec = (t > 0.5).astype(np.int64)
+        dset(f, "/timeseries/time", t, "s")
+        dset(f, "/timeseries/power", np.where(rec > 0, 100.0, 10.0), "W")
+        dset(f, "/timeseries/recording", rec, "")
+        g = f.create_group("/summary")
+        g.attrs["power_W"] = 100.0
+        g.attrs["power_morrell_W"] = 90.0
+
+
+def check_features(mod, work):
+    errors = []
+    h5 = os.path.join(work, "features.h5")
+    features_file(h5)
+    plt = mod.plt
+    plt.close("all")
+    close = plt.close
+    plt.close = lambda *a, **k: None
+    try:
+        import contextlib
+        import io
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf):
+            mod.main([h5, os.path.join(work, "features")])
+        names = [os.path.basename(m) for m in buf.getvalue().split()]
+    finally:
+        plt.close = close
+    figs = dict(zip(names, (plt.figure(n) for n in plt.get_fignums())))
+    sp = figs.get("spectra.png")
+    if sp is None or not any(p.get_x() < 1e-6 and p.get_height() > 0.2
+                             for p in sp.axes[0].patches if hasattr(p, "get_x")):
+        errors.append("spectra.png: no underflow bar for the 700 of 2700 events below 1e-6 J")
+    ce = figs.get("cell_energy.png")
+    if ce is None or "m²" not in ce.axes[0].get_ylabel() and "m^2" not in ce.axes[0].get_ylabel():
+        errors.append("cell_energy.png: not per unit area")
+    elif not any(abs(p.get_height() - 1500) < 1e-6 for p in ce.axes[0].patches
+                 if hasattr(p, "get_x") and not hasattr(p, "get_data")):
+        errors.append("cell_energy.png: no leading face bar of 1500 J/m^2")
+    else:
+        top = [p for p in ce.axes[0].patches if hasattr(p, "get_data")]
+        if not top or not np.allclose(np.asarray(top[0].get_data().values), 200.0):
+            errors.append("cell_energy.png: the top surface is not 200 J/m^2")
+    pr = figs.get("profiles.png")
+    if pr is None or pr.axes[0].get_ylim()[0] > -0.0099:
+        errors.append("profiles.png: heights below 0 are cut off")
+    ts = figs.get("timeseries.png")
+    labels = [t.get_text() for ax in (ts.axes if ts else []) for t in
+              (ax.get_legend().get_texts() if ax.get_legend() else [])]
+    if not any("100 W" in x and "record" in x for x in labels):
+        errors.append(f"timeseries.png: no mean of 100 W over the record ({labels})")
+    if not any("Morrell" in x and "90" in x for x in labels):
+        errors.append(f"timeseries.png: no Morrell power ({labels})")
+    plt.close("all")
+    return errors
+
+
 def check_png(path):
     if not os.path.isfile(path):
         return f"{path} missing"
@@ -98,6 +182,110 @@ def check_png(path):
 
 def run(tool, h5, out):
     return subprocess.run([sys.executable, tool, h5, out], capture_output=True, text=True)
+
+
+def load_tool(tool):
+    spec = importlib.util.spec_from_file_location("millwear_plot", tool)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def data_points(ax):
+    """Finite data values drawn in a panel: points of lines, vertices of collections (filled
+    bands, contours), values of step patches and bars, pixels of images. Reference lines and
+    bands (gid "ref": toe, shoulder, means, thresholds) are not data."""
+    n = 0
+    for ln in ax.get_lines():
+        if ln.get_gid() != "ref":
+            xy = np.asarray(ln.get_xydata(), dtype=float)
+            n += int(np.isfinite(xy).all(axis=1).sum()) if xy.size else 0
+    for c in ax.collections:
+        if c.get_gid() == "ref":
+            continue
+        for p in c.get_paths():
+            v = np.asarray(p.vertices, dtype=float)
+            n += int(np.isfinite(v).all(axis=1).sum()) if v.size else 0
+    for p in ax.patches:
+        if p.get_gid() == "ref":
+            continue
+        if hasattr(p, "get_data"):
+            n += int(np.isfinite(np.asarray(p.get_data().values, dtype=float)).sum())
+        elif hasattr(p, "get_height") and p.get_height() != 0:
+            n += int(np.isfinite(p.get_height()))
+    for im in ax.images:
+        n += int(np.isfinite(np.asarray(im.get_array(), dtype=float)).sum())
+    return n
+
+
+def check_data(mod, h5, out, expected):
+    """Draws every picture of h5 in this process (the figures kept open) and checks each visible
+    panel has data and no legend entry reads 'nan'."""
+    errors = []
+    plt = mod.plt
+    plt.close("all")
+    close = plt.close
+    plt.close = lambda *a, **k: None
+    try:
+        import contextlib
+        import io
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf):
+            mod.main([h5, out])
+        made = buf.getvalue().split()
+    finally:
+        plt.close = close
+    names = [os.path.basename(m) for m in made]
+    missing = set(expected) - set(names)
+    if missing:
+        errors.append(f"{h5}: pictures not drawn: {sorted(missing)}")
+    for name, num in zip(names, plt.get_fignums()):
+        fig = plt.figure(num)
+        e = check_png(os.path.join(out, name))
+        if e:
+            errors.append(e)
+        for ax in fig.axes:
+            if not ax.get_visible() or ax.get_label() == "<colorbar>":
+                continue
+            if data_points(ax) == 0:
+                errors.append(f"{h5}: {name}: panel '{ax.get_ylabel()}' has no data")
+            leg = ax.get_legend()
+            for t in leg.get_texts() if leg else []:
+                if "nan" in t.get_text().lower():
+                    errors.append(f"{h5}: {name}: legend reads {t.get_text()!r}")
+    plt.close("all")
+    return errors
+
+
+def short_record_file(path):
+    """A mill of 12 lifters recorded for a quarter revolution, as the quick start's demo once was:
+    every lifter has NaN in three quarters of its degrees, /summary has the pooled toe/shoulder."""
+    rng = np.random.default_rng(5)
+    ang = np.arange(360) + 0.5
+    base = np.where((ang > 140) & (ang < 324), 1.0 + 0.1 * rng.standard_normal(360), 0.0)
+    fn = np.full((12, 360), np.nan)
+    samples = np.zeros((12, 360), dtype=np.int64)
+    for k in range(12):
+        d = (30 * k + np.arange(90)) % 360
+        fn[k, d] = base[d]
+        samples[k, d] = 4
+    with h5py.File(path, "w") as f:
+        dset(f, "/lifters/angle_deg", ang, "deg")
+        dset(f, "/lifters/force_normal", fn, "N")
+        dset(f, "/lifters/force_tangential", 0.5 * fn, "N")
+        dset(f, "/lifters/samples", samples, "steps")
+        dset(f, "/lifters/toe_deg", np.full(12, np.nan), "deg")
+        dset(f, "/lifters/shoulder_deg", np.full(12, np.nan), "deg")
+        s = f.create_group("/summary")
+        s.attrs["toe_deg"] = 140.5
+        s.attrs["shoulder_deg"] = 323.5
+        s.attrs["toe_shoulder_from"] = np.bytes_("pooled")
+        s.attrs["toe_shoulder_lifters"] = 0
+        s.attrs["n_lifters"] = 12
+        s.attrs["toe_earliest_deg"] = np.nan
+        s.attrs["toe_latest_deg"] = np.nan
+        s.attrs["shoulder_earliest_deg"] = np.nan
+        s.attrs["shoulder_latest_deg"] = np.nan
 
 
 def main():
@@ -153,10 +341,24 @@ def main():
     if r.returncode != 2:
         errors.append(f"non-HDF5 file: status {r.returncode}")
 
+    # a short record (NaN in most degrees of every lifter): the forces still show
+    mod = load_tool(tool)
+    short = os.path.join(work, "short.h5")
+    short_record_file(short)
+    errors += check_data(mod, short, os.path.join(work, "short"), ["lifter_forces.png"])
+    errors += check_data(mod, full, os.path.join(work, "full_data"), ALL)
+    errors += check_features(mod, work)
+
+    # short runs of real cases
+    for arg in sys.argv[3:]:
+        h5, _, pics = arg.partition("=")
+        out = os.path.join(work, os.path.splitext(os.path.basename(h5))[0])
+        errors += check_data(mod, h5, out, [p for p in pics.split(",") if p])
+
     for e in errors:
         print("test_plot: FAIL:", e)
     if not errors:
-        print(f"test_plot: OK ({len(ALL)} pictures in {out})")
+        print(f"test_plot: OK (synthetic files and {len(sys.argv) - 3} result files)")
     return 1 if errors else 0
 
 

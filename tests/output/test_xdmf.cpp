@@ -62,6 +62,14 @@ TEST_CASE("XDMF for balls and a lifter surface with facet energies", "[output][x
         CHECK(c.impact_energy);
         CHECK_FALSE(c.abrasion_energy);
         f.write("/facets/abrasion_energy", abrasion, {4}, "J"); // replaces the short one
+        // per m^2 (each triangle of the 1 cm x 2 cm strips has 1e-4 m^2)
+        std::vector<double> ia(4), aa(4);
+        for (std::size_t k = 0; k < 4; ++k) {
+            ia[k] = impact[k] / 1e-4;
+            aa[k] = abrasion[k] / 1e-4;
+        }
+        f.write("/facets/impact_energy_per_area", ia, {4}, "J/m^2");
+        f.write("/facets/abrasion_energy_per_area", aa, {4}, "J/m^2");
         mw::output::TrajectoryWriter traj(f, n);
         for (int t = 0; t < 3; ++t) traj.append(rows, 0.1 * t);
         CHECK(traj.frames() == 3);
@@ -87,6 +95,12 @@ TEST_CASE("XDMF for balls and a lifter surface with facet energies", "[output][x
         CHECK(text.find("Name=\"impact_energy\" AttributeType=\"Scalar\" Center=\"Cell\"") !=
               std::string::npos);
         CHECK(text.find("xdmf_case.h5:/facets/abrasion_energy") != std::string::npos);
+        CHECK(c.impact_energy_per_area);
+        CHECK(c.abrasion_energy_per_area);
+        // the per-m^2 energies come first: ParaView colours the lifters by the first scalar
+        const auto per_area = text.find("Name=\"impact_energy_per_area\" AttributeType=\"Scalar\"");
+        CHECK(per_area != std::string::npos);
+        CHECK(per_area < text.find("Name=\"impact_energy\""));
         CHECK(text.find("Dimensions=\"50 3\" NumberType=\"Float\"") != std::string::npos);
         CHECK(text.find("<Time Value=\"1.5\"/>") != std::string::npos);
         // the trajectory as a temporal collection of hyperslabs

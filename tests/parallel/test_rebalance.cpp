@@ -158,6 +158,34 @@ TEST_CASE("Comm reductions", "[parallel][comm]") {
     moved.barrier();
 }
 
+TEST_CASE("Comm broadcast, gathers and reductions of spans", "[parallel][comm]") {
+    Comm comm(MPI_COMM_WORLD);
+    const int p = comm.size(), r = comm.rank();
+    CHECK(comm.broadcast(std::int64_t{100} + r) == 100);
+    CHECK(comm.broadcast(r * 2, p - 1) == 2 * (p - 1));
+    const std::vector<int> each = comm.all_gather(3 * r);
+    REQUIRE(each.size() == static_cast<std::size_t>(p));
+    for (int q = 0; q < p; ++q) CHECK(each[static_cast<std::size_t>(q)] == 3 * q);
+    // rank q gives q values q + 0.5: rank 0 none, the others in rank order
+    const std::vector<Real> mine(static_cast<std::size_t>(r), r + 0.5);
+    const std::vector<Real> all = comm.all_gatherv(std::span<const Real>(mine));
+    REQUIRE(all.size() == static_cast<std::size_t>(p * (p - 1) / 2));
+    std::size_t at = 0;
+    for (int q = 0; q < p; ++q)
+        for (int k = 0; k < q; ++k) CHECK(all[at++] == q + 0.5);
+    Real lo[2] = {static_cast<Real>(r), static_cast<Real>(-r)};
+    comm.min_in_place(std::span<Real>(lo));
+    CHECK(lo[0] == 0);
+    CHECK(lo[1] == -(p - 1));
+    std::int64_t n[2] = {1, r};
+    comm.sum_in_place(std::span<std::int64_t>(n));
+    CHECK(n[0] == p);
+    CHECK(n[1] == p * (p - 1) / 2);
+    std::vector<Real> none;
+    comm.sum_in_place(none); // no call: every rank passes an empty range
+    CHECK(none.empty());
+}
+
 TEST_CASE("bounds restored for a restart", "[parallel][slab]") {
     const Comm comm(MPI_COMM_WORLD);
     const Real length = 2.0;

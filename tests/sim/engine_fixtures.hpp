@@ -7,10 +7,9 @@
 
 namespace mw::test {
 
-inline contact::LawConfig steel_law(Real e, Real mu,
-                                    contact::Tensile tensile = contact::Tensile::clamp) {
+inline contact::LawConfig steel_law(Real e, Real mu, TensileMode tensile = TensileMode::clamp) {
     contact::LawConfig law;
-    law.model = contact::Model::linear;
+    law.model = ContactModel::linear;
     law.tensile = tensile;
     law.k_n = 4.0e5;
     law.k_t = 3.0e5;
@@ -22,7 +21,7 @@ inline contact::LawConfig steel_law(Real e, Real mu,
 
 /// Critical scale 2 sqrt(m/k_n) of a steel ball of radius r with k_n = 4e5 N/m.
 inline Real linear_scale(Real r) {
-    const Real m = 7800.0 * 4.0 / 3.0 * pi * r * r * r;
+    const Real m = ball_mass(7800.0, r);
     return 2 * std::sqrt(m / 4.0e5);
 }
 

@@ -249,24 +249,32 @@ TEST_CASE("the contact history is written and read in blocks of rows", "[checkpo
     CHECK_THROWS_AS(sim::set_checkpoint_block_rows(0), std::invalid_argument);
 }
 
-TEST_CASE("checkpoints of format versions 1 to 5 still resume, bit for bit", "[checkpoint]") {
-    // Version 6 keeps 2 values per contact in /history/ids; versions 1 to 5 also held the
-    // contact's count of steps in contact. Version 5 keeps the ball wear per size class at the end
-    // of each ledger row; versions 1 to 4 did not (their balls' energies, always written, are
-    // summed per class instead). Version 4 stores no mass (computed from the material's density and
-    // the radius); versions 1 to 3 held it as /particles/mass. Version 3 stores no inverse inertia
-    // (computed from the mass and radius); versions 1 and 2 held it as /particles/inv_inertia.
-    // Version 2 keeps 4 values per contact in /history/state; version 1 also held the event's
-    // abrasion energy and largest normal force. None of these is read: files of versions 5 to 1
-    // made from a version-6 one (those datasets and columns filled with junk) resume to the same
-    // end.
+TEST_CASE("checkpoints of format versions 1 to 7 still resume, their mesh contacts afresh",
+          "[checkpoint]") {
+    // Version 8 keys a lifter or mesh contact by the smooth surface it is on; versions 1 to 7 by
+    // its place among the ball's contacts with that lifter, which names no surface: those
+    // entries are not carried over (the contacts start afresh, counted and reported), the rest
+    // is. Version 7 keeps 8 initial energies and the quadrature remainder of each ledger row by
+    // contact kind; versions 1 to 6 kept 5 energies and, in its place, the tangential springs'
+    // work (not read). Version 6 keeps 2 values per contact in /history/ids; versions 1 to 5 also
+    // held the contact's count of steps in contact. Version 5 keeps the ball wear per size class at
+    // the end of each ledger row; versions 1 to 4 did not (their balls' energies, always written,
+    // are summed per class instead). Version 4 stores no mass (computed from the material's density
+    // and the radius); versions 1 to 3 held it as /particles/mass. Version 3 stores no inverse
+    // inertia (computed from the mass and radius); versions 1 and 2 held it as
+    // /particles/inv_inertia. Version 2 keeps 4 values per contact in /history/state; version 1
+    // also held the event's abrasion energy and largest normal force. None of these is read: files
+    // of versions 7 to 1 made from a version-8 one (those datasets and columns filled with junk)
+    // resume to the same end, that of the version-7 file.
     const int rank = world_rank(), size = world_size();
     const io::CaseSpec c = tiny_moys(0);
     sim::RunOptions opt = quiet_run();
-    opt.output = name("ckpt_v6", size);
+    opt.output = name("ckpt_v8", size);
     opt.stop_after = 1500;
     sim::run_case(MPI_COMM_WORLD, c, opt);
-    const fs::path v6 = sim::checkpoint_path(opt.output);
+    const fs::path v8 = sim::checkpoint_path(opt.output);
+    const fs::path v7 = fs::path(name("ckpt_v7", size)).replace_extension(".ckpt.h5");
+    const fs::path v6 = fs::path(name("ckpt_v6", size)).replace_extension(".ckpt.h5");
     const fs::path v5 = fs::path(name("ckpt_v5", size)).replace_extension(".ckpt.h5");
     const fs::path v4 = fs::path(name("ckpt_v4", size)).replace_extension(".ckpt.h5");
     const fs::path v3 = fs::path(name("ckpt_v3", size)).replace_extension(".ckpt.h5");
@@ -274,9 +282,14 @@ TEST_CASE("checkpoints of format versions 1 to 5 still resume, bit for bit", "[c
     const fs::path v1 = fs::path(name("ckpt_v1", size)).replace_extension(".ckpt.h5");
     std::size_t n_rows = 0;
     hsize_t ledger_dims[2] = {0, 0};
+    std::int64_t n_mesh = 0; // history rows of lifter contacts (wall keys from 3 on)
     {
-        const auto f = output::H5File::open_read(MPI_COMM_WORLD, v6);
-        CHECK(f.attr_int64("/meta", "format_version") == 6);
+        const auto f = output::H5File::open_read(MPI_COMM_WORLD, v8);
+        CHECK(f.attr_int64("/meta", "format_version") == 8);
+        CHECK(f.dims("/meta/initial_energy") == std::vector<hsize_t>{8});
+        const auto ids = f.read_int64("/history/ids");
+        for (std::size_t k = 1; k < ids.size(); k += 2)
+            n_mesh += is_wall_partner(ids[k]) && wall_of_partner(ids[k]) >= 3 ? 1 : 0;
         CHECK(f.dims("/history/ids") == std::vector<hsize_t>{f.dims("/history/state").at(0), 2});
         CHECK_FALSE(f.exists("/particles/inv_inertia"));
         CHECK_FALSE(f.exists("/particles/mass"));
@@ -317,11 +330,48 @@ TEST_CASE("checkpoints of format versions 1 to 5 still resume, bit for bit", "[c
         H5Sclose(space);
         return ok;
     };
+    REQUIRE(n_mesh > 0); // balls on the lifters at the stop
     int made = 1;
     if (rank == 0) {
+        // version 7: the same layout, the mesh keys read as places in a list
+        fs::copy_file(v8, v7, fs::copy_options::overwrite_existing);
+        hid_t file = H5Fopen(v7.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+        made &= set_version(file, 7) ? 1 : 0;
+        made &= H5Fclose(file) >= 0;
+        // version 6: 5 initial energies (kinetic, potential, stored, the booked terms summed,
+        // drive work) and in each ledger row one value of junk (the tangential springs' work: not
+        // read) in the place of the 7 kinds' quadrature (after impact, abrasion by kind and the
+        // drive work)
+        fs::copy_file(v7, v6, fs::copy_options::overwrite_existing);
+        file = H5Fopen(v6.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+        {
+            std::vector<double> e(8);
+            const hid_t d = H5Dopen2(file, "/meta/initial_energy", H5P_DEFAULT);
+            made &= H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, e.data()) >= 0;
+            H5Dclose(d);
+            const std::vector<double> five{e[0], e[1], e[2], e[4] + e[5] + e[6], e[7]};
+            const hsize_t dims[1] = {5};
+            made &= put(file, "/meta/initial_energy", 1, dims, five, true);
+            constexpr std::size_t kinds = sim::n_contact_kinds, at = 2 * kinds + 1;
+            std::vector<double> rows(ledger_dims[0] * ledger_dims[1]);
+            const hid_t l = H5Dopen2(file, "/ledger/rows", H5P_DEFAULT);
+            made &= H5Dread(l, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, rows.data()) >= 0;
+            H5Dclose(l);
+            std::vector<double> cut;
+            for (hsize_t r = 0; r < ledger_dims[0]; ++r) {
+                const double* row = rows.data() + r * ledger_dims[1];
+                cut.insert(cut.end(), row, row + at);
+                cut.push_back(-1e30);
+                cut.insert(cut.end(), row + at + kinds, row + ledger_dims[1]);
+            }
+            ledger_dims[1] -= kinds - 1;
+            made &= put(file, "/ledger/rows", 2, ledger_dims, cut, true);
+        }
+        made &= set_version(file, 6) ? 1 : 0;
+        made &= H5Fclose(file) >= 0;
         // version 5: a third column in /history/ids, of junk (a count of steps: not read)
         fs::copy_file(v6, v5, fs::copy_options::overwrite_existing);
-        hid_t file = H5Fopen(v5.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+        file = H5Fopen(v5.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
         {
             std::vector<std::int64_t> two(2 * n_rows), three(3 * n_rows);
             const hid_t d = H5Dopen2(file, "/history/ids", H5P_DEFAULT);
@@ -395,19 +445,49 @@ TEST_CASE("checkpoints of format versions 1 to 5 still resume, bit for bit", "[c
     MPI_Bcast(&made, 1, MPI_INT, 0, MPI_COMM_WORLD);
     REQUIRE(made == 1);
     MPI_Barrier(MPI_COMM_WORLD);
+    // what a resume keeps of each version's history: all of version 8's, versions 7's and 6's
+    // but their lifter contacts
+    for (const auto& [file, dropped] :
+         {std::pair{v8, std::int64_t{0}}, std::pair{v7, n_mesh}, std::pair{v6, n_mesh}}) {
+        INFO(file);
+        sim::Scene scene = sim::build_scene(c, sim::scene_part(MPI_COMM_WORLD));
+        sim::Engine eng = sim::make_engine(MPI_COMM_WORLD, scene);
+        output::H5File scratch =
+            output::H5File::create_atomic(MPI_COMM_WORLD, name("ckpt_old_scratch", size));
+        sim::RunRecorder rec(c, scene, eng, scratch);
+        const sim::CheckpointMeta meta = sim::read_checkpoint(file, eng, rec);
+        CHECK(meta.dropped_mesh_contacts == dropped);
+        std::int64_t kept = 0, mesh = 0;
+        for (const HistoryEntry& h : eng.history()) {
+            ++kept;
+            mesh += is_wall_partner(h.partner) && wall_of_partner(h.partner) >= 3 ? 1 : 0;
+        }
+        MPI_Allreduce(MPI_IN_PLACE, &kept, 1, MPI_INT64_T, MPI_SUM, MPI_COMM_WORLD);
+        MPI_Allreduce(MPI_IN_PLACE, &mesh, 1, MPI_INT64_T, MPI_SUM, MPI_COMM_WORLD);
+        CHECK(kept == static_cast<std::int64_t>(n_rows) - dropped);
+        CHECK(mesh == n_mesh - dropped);
+    }
     opt.stop_after = 0;
-    opt.resume = v6;
-    opt.output = name("ckpt_v6_end", size);
+    opt.resume = v7;
+    opt.output = name("ckpt_v7_end", size);
     sim::run_case(MPI_COMM_WORLD, c, opt);
-    for (const auto& [old, end] :
-         {std::pair{v5, "ckpt_v5_end"}, std::pair{v4, "ckpt_v4_end"}, std::pair{v3, "ckpt_v3_end"},
-          std::pair{v2, "ckpt_v2_end"}, std::pair{v1, "ckpt_v1_end"}}) {
+    for (const auto& [old, end] : {std::pair{v6, "ckpt_v6_end"}, std::pair{v5, "ckpt_v5_end"},
+                                   std::pair{v4, "ckpt_v4_end"}, std::pair{v3, "ckpt_v3_end"},
+                                   std::pair{v2, "ckpt_v2_end"}, std::pair{v1, "ckpt_v1_end"}}) {
         opt.resume = old;
         opt.output = name(end, size);
         sim::run_case(MPI_COMM_WORLD, c, opt);
-        const auto x = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_v6_end", size));
+        const auto x = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_v7_end", size));
         const auto y = output::H5File::open_read(MPI_COMM_WORLD, name(end, size));
         check_same_results(x, y, /*balls_close=*/true);
+        // the energy balance: the same impact and abrasion; an older file's quadrature counts
+        // from the resume
+        const auto term = [](const output::H5File& f, const char* a) {
+            return f.attr_double("/energy", a);
+        };
+        CHECK(term(y, "impact_J") == Approx(term(x, "impact_J")).epsilon(1e-12));
+        CHECK(term(y, "abrasion_J") == Approx(term(x, "abrasion_J")).epsilon(1e-12));
+        CHECK(term(y, "quadrature_J") >= term(x, "quadrature_J")); // both <= 0
     }
     // a version-4 file resumed without the energy per ball: its balls' energies (read and not
     // kept) are the class sums
@@ -416,7 +496,7 @@ TEST_CASE("checkpoints of format versions 1 to 5 still resume, bit for bit", "[c
         r.resume = v4;
         r.output = name("ckpt_v4_noballs_end", size);
         sim::run_case(MPI_COMM_WORLD, tiny_moys(0, false), r);
-        const auto x = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_v6_end", size));
+        const auto x = output::H5File::open_read(MPI_COMM_WORLD, name("ckpt_v7_end", size));
         const auto y = output::H5File::open_read(MPI_COMM_WORLD, r.output);
         CHECK_FALSE(y.exists("/particles/final/impact_energy"));
         CHECK(x.read_double("/particles/final/position") ==
@@ -436,7 +516,7 @@ TEST_CASE("checkpoints of format versions 1 to 5 still resume, bit for bit", "[c
     made = 1;
     if (rank == 0) {
         const hid_t file = H5Fopen(v1.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-        made = set_version(file, 7) ? 1 : 0;
+        made = set_version(file, 9) ? 1 : 0;
         made &= H5Fclose(file) >= 0;
     }
     MPI_Bcast(&made, 1, MPI_INT, 0, MPI_COMM_WORLD);
@@ -454,12 +534,12 @@ TEST_CASE("checkpoints of format versions 1 to 5 still resume, bit for bit", "[c
             CHECK(what.find(phrase) != std::string::npos);
         }
     };
-    refused(v1, "ckpt_v7_end", "format versions 1 to 6");
+    refused(v1, "ckpt_v9_end", "format versions 1 to 8");
 
     // a contact partner that is no particle id (the entries hold ids in 32 bits) is refused on
     // every rank (no hang), naming the file and the dataset
     const fs::path bad = fs::path(name("ckpt_bad_partner", size)).replace_extension(".ckpt.h5");
-    if (rank == 0) fs::copy_file(v6, bad, fs::copy_options::overwrite_existing);
+    if (rank == 0) fs::copy_file(v8, bad, fs::copy_options::overwrite_existing);
     // one row: the ranks that do not own it refuse it too
     REQUIRE(edit_history_ids(
         bad, [](std::vector<std::int64_t>& ids) { ids[1] = std::int64_t{1} << 33; }));
@@ -544,7 +624,7 @@ TEST_CASE("a checkpoint resumed on another number of ranks carries its booked re
     // facet energies, lifter forces, spectra, position density) and every rank keeps the ones
     // all ranks hold alike (window length, steps, lifter bin samples); the other ranks' additive
     // records are zero. The rows are read one at a time (the peak of a 2-rank resume of a 1-rank
-    // Lethabo checkpoint, docs/performance.md §5, "Eleventh session").
+    // Lethabo checkpoint, docs/performance.md §5).
     const int rank = world_rank(), size = world_size();
     const io::CaseSpec c = tiny_moys(0);
     sim::RunOptions opt = quiet_run();

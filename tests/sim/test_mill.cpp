@@ -85,7 +85,7 @@ TEST_CASE("a ball in a lifter pocket turns rigidly with the mill and presses the
         {Vec3(-rho * std::sin(th), rho * std::cos(th), L / 2), Vec3::Zero(), Vec3::Zero(), r, 0}};
     sim::Engine eng(MPI_COMM_WORLD, cfg, walls, init);
     eng.set_recording(true);
-    const Real m = 7800.0 * 4.0 / 3.0 * pi * r * r * r;
+    const Real m = ball_mass(7800.0, r);
 
     // Turn until the leading edge is at 200 deg; from then on the ball must keep its place in
     // the mill frame up to 265 deg (past 270 deg the radial face tilts and the frictionless ball
@@ -225,7 +225,7 @@ TEST_CASE("balls are conserved over a revolution and power from torque equals po
 namespace {
 /// The [walls] tests' scene: 250 balls of 8 mm tumbling at 75 % of critical in a mill of R = 0.1 m
 /// and L = 0.03 m with 8 lifters, with or without the engine's wall candidates.
-std::unique_ptr<sim::Engine> tumbling_mill(bool candidates) {
+std::unique_ptr<sim::Engine> tumbling_mill(bool candidates, const sim::Bookkeeping& book = {}) {
     const Real R = 0.1, L = 0.03, d = 0.008;
     const Real omega = 0.75 * critical_omega(2 * R, d);
     const sim::Walls walls = small_mill(R, L, 8, 0.01, 0.0, omega);
@@ -236,9 +236,74 @@ std::unique_ptr<sim::Engine> tumbling_mill(bool candidates) {
     cfg.z_min = 0;
     cfg.z_max = L;
     cfg.wall_candidates = candidates;
+    cfg.book = book;
     return std::make_unique<sim::Engine>(MPI_COMM_WORLD, cfg, walls, init);
 }
 } // namespace
+
+TEST_CASE("each record of the run tally switches off on its own, and the others keep their bits",
+          "[mill][mpi][tally]") {
+    // All records on (per ball and per size class too), then each optional record off alone:
+    // the motion and every other record are the same bits, and the one switched off books
+    // nothing.
+    sim::Bookkeeping all;
+    all.ball_energies = true;
+    all.ball_classes = {0.008, 0.004};
+    const auto run = [](const sim::Bookkeeping& book) {
+        auto eng = tumbling_mill(true, book);
+        eng->run(500);
+        eng->set_recording(true);
+        eng->run(1000);
+        return eng;
+    };
+    const auto ref = run(all);
+    const sim::Ledger& lr = ref->ledger();
+    const auto tally = ref->tally().records();
+    REQUIRE(tally.facets);
+    REQUIRE(tally.balls);
+    REQUIRE(tally.size_classes);
+    REQUIRE(tally.lifter_forces);
+    REQUIRE(tally.spectra);
+    for (int off = 0; off < 5; ++off) {
+        sim::Bookkeeping b = all;
+        if (off == 0) b.facet_energies = false;
+        if (off == 1) b.lifter_forces = false;
+        if (off == 2) b.spectra = false;
+        if (off == 3) b.ball_energies = false;
+        if (off == 4) b.ball_classes.clear();
+        INFO("record switched off: " << off);
+        const auto eng = run(b);
+        const sim::Ledger& l = eng->ledger();
+        const ParticleStore &p = eng->particles(), &q = ref->particles();
+        REQUIRE(p.n_owned == q.n_owned);
+        for (std::size_t i = 0; i < p.n_owned; ++i) {
+            REQUIRE(p.position[i] == q.position[i]);
+            REQUIRE(p.velocity[i] == q.velocity[i]);
+        }
+        CHECK(l.impact == lr.impact);
+        CHECK(l.abrasion == lr.abrasion);
+        CHECK(l.quadrature == lr.quadrature);
+        CHECK(l.rec_impact == lr.rec_impact);
+        CHECK(l.rec_torque_time == lr.rec_torque_time);
+        CHECK(l.drive_work == lr.drive_work);
+        CHECK((off == 0 ? l.facet_impact.empty() : l.facet_impact == lr.facet_impact));
+        CHECK((off == 1 ? l.lifter_fn_sum.empty() : l.lifter_fn_sum == lr.lifter_fn_sum));
+        CHECK((off == 2 ? l.events_ball_ball + l.events_ball_wall == 0
+                        : l.events_ball_ball == lr.events_ball_ball &&
+                              l.spectrum_ball_wall.counts == lr.spectrum_ball_wall.counts));
+        CHECK((off == 3 ? p.e_impact.empty() : p.e_impact == q.e_impact));
+        CHECK((off == 4 ? l.ball_impact.empty() : l.ball_impact == lr.ball_impact));
+    }
+    // the records that were on booked something (on this rank's share of the charge)
+    Real sums[3] = {0, 0, 0};
+    for (Real e : lr.facet_impact) sums[0] += e;
+    for (Real f : lr.lifter_fn_sum) sums[1] += std::abs(f);
+    sums[2] = static_cast<Real>(lr.events_ball_ball + lr.events_ball_wall);
+    MPI_Allreduce(MPI_IN_PLACE, sums, 3, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+    CHECK(sums[0] > 0);
+    CHECK(sums[1] > 0);
+    CHECK(sums[2] > 0);
+}
 
 TEST_CASE("the wall loop over the wall candidates gives bitwise the result of the loop over every "
           "ball",

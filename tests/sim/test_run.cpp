@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -152,7 +153,7 @@ TEST_CASE("a short mill run writes the same energies and forces on 1 and N ranks
 TEST_CASE("each rank builds only its part of a mill's charge, and the engine is the same",
           "[run][scene][mpi]") {
     // build_scene with a ScenePart keeps the balls of the rank's first slab with their global
-    // ids (the whole list was 88 B a ball on every rank, docs/performance.md §5); the engine
+    // ids (the whole list would be 88 B a ball on every rank, docs/performance.md §5); the engine
     // built from the parts holds the same store, bit for bit, as the one built from the whole
     // list, and steps to the same state
     int rank = 0, size = 1;
@@ -218,4 +219,64 @@ TEST_CASE("each rank builds only its part of a mill's charge, and the engine is 
     a.run(300);
     b.run(300);
     CHECK(same_store());
+}
+
+TEST_CASE("Hertz: a near-rigid wall sets the time step through its E* with the ball",
+          "[run][scene][hertz]") {
+    // A 0.1 m aluminium sphere at 0.2 m/s against a plane of E = 1e20 Pa (the usual way to write
+    // a rigid wall), scene.dt = 1e-6 s. The limit comes from the ball-wall pair (m* = m, R* = r,
+    // E* of aluminium against the wall) at the scene's reference speed 1 m/s, not from the
+    // wall-wall pair, whose E* = 5.5e19 Pa gave a limit of 3.3e-8 s and refused the case.
+    const io::CaseSpec c = io::load_case(data / "hertz_rigid_wall.toml");
+    sim::Scene s = sim::build_scene(c);
+    const Real r = 0.05, m = ball_mass(2700.0, r);
+    const Real es = 1 / ((1 - 0.33 * 0.33) / 7.0e10 + (1 - 0.3 * 0.3) / 1.0e20);
+    // Hertz contact duration t_c = 2.87 (m*^2 / (R* E*^2 v))^{1/5}
+    const auto t_c = [&](Real v) { return 2.87 * std::pow(m * m / (r * es * es * v), 0.2); };
+    CHECK(s.dt_scale == Approx(t_c(1.0)).epsilon(1e-3));
+    CHECK(s.engine.dt == 1.0e-6);
+    // the engine's contact at 0.2 m/s lasts t_c(0.2) (longer than the scale at 1 m/s) and gives
+    // the speed back (e = 1)
+    sim::Engine eng = sim::make_engine(MPI_COMM_WORLD, s);
+    int steps_in_contact = 0;
+    Real vy = 0;
+    for (std::int64_t k = 0; k < s.steps; ++k) {
+        eng.step();
+        const ParticleStore& p = eng.particles();
+        Real y[2] = {std::numeric_limits<Real>::infinity(), -std::numeric_limits<Real>::infinity()};
+        if (p.n_owned > 0) {
+            y[0] = p.position[0].y();
+            y[1] = p.velocity[0].y();
+        }
+        Real out[2];
+        MPI_Allreduce(&y[0], &out[0], 1, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
+        MPI_Allreduce(&y[1], &out[1], 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+        steps_in_contact += out[0] < r ? 1 : 0;
+        vy = out[1];
+    }
+    const Real duration = steps_in_contact * s.engine.dt;
+    INFO("contact " << duration << " s, Hertz " << t_c(0.2) << " s, scale " << s.dt_scale << " s");
+    CHECK(duration == Approx(t_c(0.2)).epsilon(5e-3));
+    CHECK(duration > s.dt_scale);
+    CHECK(vy == Approx(0.2).epsilon(1e-3));
+}
+
+TEST_CASE("contact.smooth_fold_deg reaches the lifters and the static meshes", "[run][scene]") {
+    // The Valderrama mill with its deflector plate: the case's smooth fold is the lifter mesh's
+    // and the plate's (default 30 deg; --set changes it), and a fold of 75 deg, the trapezoid's
+    // front, joins the lifter's top and front into one smooth surface at 80 deg only.
+    const fs::path file = fs::path(MW_SOURCE_DIR) / "cases/valderrama1996/deflector.toml";
+    const std::vector<io::Override> tiny{io::parse_override("charge.count=10")};
+    for (const Real fold : {30.0, 80.0}) {
+        std::vector<io::Override> sets = tiny;
+        if (fold != 30.0) sets.push_back(io::parse_override("contact.smooth_fold_deg=80"));
+        const sim::Scene s = sim::build_scene(io::load_case(file, sets));
+        const sim::MillWalls* m = s.walls.mill();
+        REQUIRE(m != nullptr);
+        const geometry::SurfaceMesh& lifter = m->liner.reference_lifter();
+        CHECK(lifter.smooth_fold() == Approx(fold * pi / 180));
+        REQUIRE(m->liner.static_walls().n_meshes() == 1);
+        CHECK(m->liner.static_walls().mesh(0).smooth_fold() == Approx(fold * pi / 180));
+        CHECK(lifter.n_surfaces() == (fold < 75 ? 3 : 1)); // front, top, back
+    }
 }

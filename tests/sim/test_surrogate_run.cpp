@@ -12,6 +12,8 @@
 #include <mpi.h>
 
 #include "../optimise/petsc_listener.hpp"
+#include "case_text.hpp"
+#include "mpi_world.hpp"
 #include "profile_solver.hpp"
 #include <cmath>
 #include <filesystem>
@@ -23,42 +25,15 @@ using Catch::Matchers::Contains;
 
 namespace {
 
-int world_rank() {
-    int r = 0;
-    MPI_Comm_rank(MPI_COMM_WORLD, &r);
-    return r;
-}
-int world_size() {
-    int s = 1;
-    MPI_Comm_size(MPI_COMM_WORLD, &s);
-    return s;
-}
-
+using test::world_rank;
+using test::world_size;
 void write_file(const fs::path& p, const std::string& text) {
-    if (world_rank() == 0) std::ofstream(p) << text;
-    MPI_Barrier(MPI_COMM_WORLD);
+    test::write_on_rank0(p, text);
 }
 
 /// A small mill with a lifter of the given profile (cm) and a surrogate wear section.
 std::string case_text(const std::string& profile, const std::string& surrogate, Real length) {
-    return fmt::format(R"(
-[contact]
-model = "linear"
-[contact.linear]
-k_n = 4.0e5
-[[materials]]
-name = "steel"
-density = 7800.0
-[[materials]]
-name = "liner"
-[[interactions]]
-pair = ["steel", "steel"]
-friction = 0.2
-restitution = 0.5
-[[interactions]]
-pair = ["steel", "liner"]
-friction = 0.2
-restitution = 0.4
+    return test::kSteelOnLiner + fmt::format(R"(
 [mill]
 diameter = 1.0
 length = {}
@@ -87,7 +62,7 @@ surrogate = "{}"
 [output]
 file = "unused.h5"
 )",
-                       length, profile, surrogate);
+                                             length, profile, surrogate);
 }
 
 std::string surrogate_text(Real a, Real b, Real c, Real e_imp, Real e_abr, Real length) {
@@ -107,6 +82,8 @@ struct RecordingSolver {
         sim::WearOutcome o;
         o.heights = g.h;
         o.removed = p.volume;
+        o.converged = true; // an exact update
+        o.converged_reason = "CONVERGED_EXACT";
         for (int i = 0; i < g.n(); ++i) {
             const Real ds = g.s[g.index(i + 1, 0)] - g.s[g.index(i, 0)];
             const Real depth = p.volume[static_cast<std::size_t>(i)] / (ds * p.length);

@@ -30,3 +30,11 @@ add_test(NAME stress.kill_run
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/kill_run.py $<TARGET_FILE:millwear>
                  ${MOYS} ${CMAKE_CURRENT_BINARY_DIR}/kill_run)
 set_tests_properties(stress.kill_run PROPERTIES LABELS "stress;cli;crash" TIMEOUT 300)
+
+# a wear step whose profile update does not converge (TAO allowed no iteration): exit 1 with the
+# result so far, the checkpoint at the start of the step and OUT.failed.h5; --resume with the
+# solver's iterations back ends bit for bit on the uninterrupted run
+add_test(NAME stress.wear_failure
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/wear_failure.py
+                 $<TARGET_FILE:millwear> ${MOYS} ${CMAKE_CURRENT_BINARY_DIR}/wear_failure)
+set_tests_properties(stress.wear_failure PROPERTIES LABELS "stress;cli;wear" TIMEOUT 300)

@@ -22,11 +22,15 @@ namespace mw::stress {
 namespace fs = std::filesystem;
 
 /// The Moys mill with `overrides` (KEY=VALUE) on top of 300 balls, 0.05 revolution to settle
-/// and 0.05 recorded (about 0.17 s: the balls fall from the lattice and pile up).
+/// and 0.05 recorded (about 0.17 s: the balls fall from the lattice and pile up), on the graded
+/// wear cells the stress cases were measured with (docs/robustness.md: at dt_fraction 0.6 the
+/// charge gains 0.57 of the energy scale, just past the watch's 0.5; the case's uniform cells
+/// are other facets of the same lifter top, another chaotic history).
 inline io::CaseSpec moys(const std::vector<std::string>& overrides) {
     std::vector<io::Override> o{io::parse_override("charge.count=300"),
                                 io::parse_override("run.settle_revolutions=0.05"),
-                                io::parse_override("run.record_revolutions=0.05")};
+                                io::parse_override("run.record_revolutions=0.05"),
+                                io::parse_override("lifters.cell_spacing=graded")};
     for (const auto& s : overrides) o.push_back(io::parse_override(s));
     return io::load_case(fs::path(MW_SOURCE_DIR) / "cases/moys2001/mill60.toml", o);
 }

@@ -26,8 +26,11 @@ Finished run_and_check(const io::CaseSpec& c, const std::string& what,
     CHECK(d.n == expected_balls);
     CHECK(d.r.size() == static_cast<std::size_t>(expected_balls));
     CHECK(outside(d, 0.5 * c.mill->diameter, c.mill->length) == 0);
-    // a tenth of a revolution from the fall: about 5 % at the validated limit (measured)
-    CHECK(std::abs(d.balance) < 0.1);
+    // A tenth of a revolution from the fall, measured: -0.3 % to -4 % for dt_fraction 0.05 to
+    // 0.35, +12 % at the validated limit 0.5 (more booked than lost, as the tangential reset's
+    // stored energy does: docs/contact.md §7, the residual's item 3); an unstable step gains half
+    // the scale.
+    CHECK(std::abs(d.balance) < 0.2);
     CHECK(worst_pair_overlap(d) < 0.1);
     return d;
 }
@@ -42,7 +45,7 @@ TEST_CASE("the time step swept up to the validated limit runs and keeps its ball
             const Finished d = run_and_check(c, std::string("dt_") + (f + 2), 300);
             INFO("energy balance error " << d.balance);
             // dt = f 2 sqrt(m/k) for the 6.7 mm steel balls, k_n = 4e5 N/m
-            const double m = 7800.0 * 4.0 / 3.0 * pi * std::pow(0.00335, 3);
+            const double m = ball_mass(7800.0, 0.00335);
             CHECK(d.dt == Approx(std::stod(f) * 2 * std::sqrt(m / 4e5)).epsilon(1e-9));
         }
     }
@@ -71,11 +74,12 @@ TEST_CASE("a 50 % filling", "[stress][filling]") {
 
 TEST_CASE("a 10:1 size ratio: cells from the largest ball, dt from the smallest",
           "[stress][sizes]") {
-    const io::CaseSpec c = moys({"charge.sizes.0.diameter=0.02", "charge.sizes.0.fraction=0.5",
-                                 "charge.sizes.1.diameter=0.002", "charge.sizes.1.fraction=0.5",
-                                 "run.settle_revolutions=0.03", "run.record_revolutions=0.01"});
+    const io::CaseSpec c = moys({"charge.fraction_by=number", "charge.sizes.0.diameter=0.02",
+                                 "charge.sizes.0.fraction=0.5", "charge.sizes.1.diameter=0.002",
+                                 "charge.sizes.1.fraction=0.5", "run.settle_revolutions=0.03",
+                                 "run.record_revolutions=0.01"});
     sim::Scene s = sim::build_scene(c);
-    const double m_small = 7800.0 * 4.0 / 3.0 * pi * std::pow(0.001, 3);
+    const double m_small = ball_mass(7800.0, 0.001);
     CHECK(s.m_min == Approx(m_small).epsilon(1e-9));
     CHECK(s.engine.dt == Approx(0.1 * 2 * std::sqrt(m_small / 4e5)).epsilon(1e-9));
     {

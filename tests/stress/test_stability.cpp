@@ -49,10 +49,12 @@ TEST_CASE("a time step past the stability limit stops the run with exit-1 diagno
           "[stress][blowup]") {
     // Velocity Verlet on a linear contact is stable for omega dt < 2, omega = sqrt(k/m_eff):
     // ball-ball (m_eff = m/2) needs dt_fraction < 1/sqrt(2) = 0.707, ball-wall dt_fraction < 1.
-    // Measured on this mill (docs/robustness.md): 0.6 grows its energy until the watch stops it
-    // (the dashpot makes the limit lower than the undamped one), 1.0 and 1.5 overlap beyond
-    // half a radius within a hundred steps.
-    for (const double f : {0.6, 1.0, 1.5}) {
+    // Measured on this mill (docs/robustness.md): 0.62 grows its energy until the watch stops it
+    // (the dashpot makes the limit lower than the undamped one; 2026-12-25: 0.69 to 1.4 times
+    // the energy scale by step 440 to 600, limit 0.5, where 0.6 reaches 0.51 to 0.58 or stays
+    // below on 1 rank: at the watch's limit, so any change of the trajectories flips it), 1.0
+    // and 1.5 overlap beyond half a radius within a hundred steps.
+    for (const double f : {0.62, 1.0, 1.5}) {
         DYNAMIC_SECTION("dt_fraction " << f) {
             const io::CaseSpec c = moys({"output.checkpoint_every=20"});
             sim::RunOptions opt;
@@ -63,7 +65,7 @@ TEST_CASE("a time step past the stability limit stops the run with exit-1 diagno
             INFO(msg);
             REQUIRE_FALSE(msg.empty()); // it did not finish
             CHECK(msg.find("unstable at step") != std::string::npos);
-            if (f == 0.6) CHECK(msg.find("the energy balance gained") != std::string::npos);
+            if (f < 1.0) CHECK(msg.find("the energy balance gained") != std::string::npos);
             if (f >= 1.0) CHECK(msg.find("largest overlap") != std::string::npos);
             CHECK(msg.find("rerun with a smaller time step, e.g. scene.dt_fraction = ") !=
                   std::string::npos);

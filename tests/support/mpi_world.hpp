@@ -4,6 +4,10 @@
 /// has tests/support on its include path through mw_test_main).
 #include <mpi.h>
 
+#include <filesystem>
+#include <fstream>
+#include <string>
+
 namespace mw::test {
 
 inline int world_rank() {
@@ -15,6 +19,12 @@ inline int world_size() {
     int s = 1;
     MPI_Comm_size(MPI_COMM_WORLD, &s);
     return s;
+}
+
+/// Writes `text` to `p` on rank 0; every rank returns once it is written (collective).
+inline void write_on_rank0(const std::filesystem::path& p, const std::string& text) {
+    if (world_rank() == 0) std::ofstream(p) << text;
+    MPI_Barrier(MPI_COMM_WORLD);
 }
 
 } // namespace mw::test

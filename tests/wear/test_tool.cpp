@@ -1,9 +1,11 @@
 // `millwear wear` logic: CSV and HDF5 inputs, report, output CSV, bad input (1 and 2 ranks).
 #define CATCH_CONFIG_EXTERNAL_INTERFACES // for the PETSc listener
 #include "millwear/core/error.hpp"
+#include "millwear/liner/lifter_grid.hpp"
 #include "millwear/wear/tool.hpp"
 
 #include <catch2/catch.hpp>
+#include <fmt/format.h>
 #include <hdf5.h>
 #include <mpi.h>
 
@@ -168,8 +170,10 @@ TEST_CASE("wear tool: bad input names file, column and line", "[wear][tool]") {
     a.heights_csv = "tool_bad_heights.csv";
     CHECK_THROWS_WITH(wear::wear_tool(a, out),
                       Catch::Contains("tool_bad_heights.csv:3") && Catch::Contains("y"));
-    a.heights_csv = "tool_nocol_heights.csv";
-    CHECK_THROWS_WITH(wear::wear_tool(a, out), Catch::Contains("missing column"));
+    a.heights_csv = "tool_nocol_heights.csv"; // "h" without a unit
+    CHECK_THROWS_WITH(wear::wear_tool(a, out),
+                      Catch::Contains("tool_nocol_heights.csv:1: h: unknown column") &&
+                          Catch::Contains("s_mm,h_mm"));
     a.heights_csv = "does_not_exist.csv";
     CHECK_THROWS_AS(wear::wear_tool(a, out), InputError);
     a.heights_csv = "tool_nocol_heights.csv";
@@ -178,4 +182,98 @@ TEST_CASE("wear tool: bad input names file, column and line", "[wear][tool]") {
     a.energy_h5.clear();
     a.rate = 0; // neither rate nor target
     CHECK_THROWS_WITH(wear::wear_tool(a, out), Catch::Contains("target_area_fraction"));
+}
+
+TEST_CASE("wear tool output is a case's lifter profile, and a case's profile is its input",
+          "[wear][tool][profile]") {
+    // A lifters.profile as the cases write them (mm), read by the tool...
+    const auto p = test::lethabo_wave(0.05);
+    std::string heights = "# a case's profile\nh_mm,s_mm\n", energy = "impact,abrasion\n";
+    for (std::size_t i = 0; i < p.s.size(); ++i)
+        heights += fmt::format("{},{}\n", 1000 * p.y[i], 1000 * p.s[i]); // either column order
+    for (std::size_t i = 0; i + 1 < p.s.size(); ++i) energy += fmt::format("{},{}\n", 60.0, 150.0);
+    write_file("roundtrip_profile.csv", heights);
+    write_file("roundtrip_energy.csv", energy);
+    wear::WearToolArgs a;
+    a.heights_csv = "roundtrip_profile.csv";
+    a.energy_csv = "roundtrip_energy.csv";
+    a.output_csv = "roundtrip_worn.csv";
+    a.length_L = 0.05;
+    a.rate = 2e-8;
+    std::ostringstream report;
+    REQUIRE(wear::wear_tool(a, report) == 0);
+    MPI_Barrier(MPI_COMM_WORLD);
+    // ... and its output, read as lifters.profile: the new heights y_new at the same s.
+    std::string header;
+    const auto rows = read_rows("roundtrip_worn.csv", header);
+    REQUIRE(header == "s,y_old,y_new");
+    const liner::Profile worn = liner::read_profile_csv("roundtrip_worn.csv");
+    REQUIRE(worn.s.size() == p.s.size());
+    Real lost = 0;
+    for (std::size_t i = 0; i < p.s.size(); ++i) {
+        CHECK(worn.s[i] == Approx(p.s[i]).margin(1e-12));
+        CHECK(worn.h[i] == rows[i][2]);
+        CHECK(rows[i][1] == Approx(p.y[i]).margin(1e-12)); // the mm profile came in as metres
+        lost += rows[i][1] - rows[i][2];
+    }
+    CHECK(lost > 1e-4); // it did wear
+    // The worn profile is the next step's input.
+    a.heights_csv = "roundtrip_worn.csv";
+    a.output_csv = "roundtrip_worn2.csv";
+    REQUIRE(wear::wear_tool(a, report) == 0);
+    MPI_Barrier(MPI_COMM_WORLD);
+    const liner::Profile worn2 = liner::read_profile_csv("roundtrip_worn2.csv");
+    for (std::size_t i = 0; i < p.s.size(); ++i) CHECK(worn2.h[i] <= worn.h[i] + 1e-12);
+    MPI_Barrier(MPI_COMM_WORLD);
+}
+
+TEST_CASE("wear tool 3D output is a case's lifters.height_grid, and a height grid its input",
+          "[wear][tool][profile][mpi]") {
+    const auto p = test::coarse_wave(0.05);
+    const int m = 4;
+    const auto g = test::grid_from(p, m, 0.04);
+    const std::size_t n = p.s.size() - 1, m1 = m + 1;
+    // the matrix layout of lifters.height_grid, in mm
+    std::string heights = "s_mm";
+    for (Real z : g.z_nodes) heights += fmt::format(",{}", 1000 * z);
+    heights += "\n";
+    for (std::size_t i = 0; i <= n; ++i) {
+        heights += fmt::format("{}", 1000 * g.s_nodes[i]);
+        for (std::size_t j = 0; j < m1; ++j) heights += fmt::format(",{}", 1000 * g.y[i * m1 + j]);
+        heights += "\n";
+    }
+    std::string energy = "impact,abrasion\n";
+    for (std::size_t k = 0; k < n * m; ++k) energy += "30,80\n";
+    write_file("roundtrip3d_grid.csv", heights);
+    write_file("roundtrip3d_energy.csv", energy);
+    wear::WearToolArgs a;
+    a.heights_csv = "roundtrip3d_grid.csv";
+    a.energy_csv = "roundtrip3d_energy.csv";
+    a.output_csv = "roundtrip3d_worn.csv";
+    a.rate = 1e-8;
+    std::ostringstream report;
+    REQUIRE(wear::wear_tool(a, report) == 0);
+    MPI_Barrier(MPI_COMM_WORLD);
+    std::string header;
+    const auto rows = read_rows("roundtrip3d_worn.csv", header);
+    REQUIRE(header == "s,z,y_old,y_new");
+    REQUIRE(liner::is_height_table_csv("roundtrip3d_worn.csv"));
+    const liner::HeightTable t = liner::read_height_table_csv("roundtrip3d_worn.csv");
+    REQUIRE(t.s.size() == n + 1);
+    REQUIRE(t.z.size() == m1);
+    for (const auto& r : rows) {
+        const auto i = static_cast<std::size_t>(
+            std::find_if(t.s.begin(), t.s.end(), [&](Real v) { return v == r[0]; }) - t.s.begin());
+        const auto j = static_cast<std::size_t>(
+            std::find_if(t.z.begin(), t.z.end(), [&](Real v) { return v == r[1]; }) - t.z.begin());
+        REQUIRE(i <= n);
+        REQUIRE(j < m1);
+        CHECK(t.h[i * m1 + j] == r[3]);
+        CHECK(r[2] == Approx(g.y[i * m1 + j]).margin(1e-12));
+    }
+    // and as the next step's input
+    a.heights_csv = "roundtrip3d_worn.csv";
+    a.output_csv = "roundtrip3d_worn2.csv";
+    REQUIRE(wear::wear_tool(a, report) == 0);
+    MPI_Barrier(MPI_COMM_WORLD);
 }

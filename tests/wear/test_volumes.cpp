@@ -1,4 +1,5 @@
-// Wear volumes (4.19), time scaling (4.5.1) and the calibration of one constant rate (PHYSICS §6).
+// Wear volumes (4.19), time scaling (4.5.1) and the calibration of one constant rate
+// (docs/physics.md §6).
 #define CATCH_CONFIG_EXTERNAL_INTERFACES // for the PETSc listener
 #include "millwear/core/error.hpp"
 #include "millwear/optimise/solve.hpp"
@@ -25,6 +26,18 @@ TEST_CASE("wear volumes are W (a_i E_i + a_a E_a) per cell", "[wear]") {
     const auto e = weighted_energy(ei, ea, EnergyWeights{1.0, 0.1}); // Eskom
     CHECK(e[0] == Approx(2.0));
     CHECK(e[2] == Approx(0.3));
+}
+
+TEST_CASE("flank energies wear the end cells of their axial cell", "[wear][flank]") {
+    // 3 cells around the profile, 2 along z; leading flank 5 and 7 J, trailing 0 and 2 J.
+    const std::vector<Real> cells{1, 2, 3, 4, 5, 6}, flanks{5, 7, 0, 2};
+    const auto e = with_flank_energies(cells, flanks, 3, 2);
+    CHECK(e == std::vector<Real>{6, 9, 3, 4, 5, 8});
+    CHECK(with_flank_energies(cells, {}, 3, 2) == cells); // a lifter without flanks
+    const std::vector<Real> three{1, 2, 3}, neg{1, -1, 0, 0};
+    CHECK_THROWS_WITH(with_flank_energies(cells, three, 3, 2), Catch::Contains("flank_energy"));
+    CHECK_THROWS_WITH(with_flank_energies(cells, neg, 3, 2), Catch::Contains("flank_energy"));
+    CHECK_THROWS_AS(with_flank_energies(cells, flanks, 2, 2), InputError);
 }
 
 TEST_CASE("bad energies, weights and rates throw InputError naming the key", "[wear]") {

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// Ball-ball contacts evaluated a batch at a time (docs/performance.md §1): the driver gathers up
+/// Ball-ball contacts evaluated a batch at a time (docs/performance.md §2): the driver gathers up
 /// to `batch_size` touching pairs into structure-of-arrays lanes (PairBatch), evaluate_batch()
 /// runs the contact law on all lanes in one branch-free loop that the compiler vectorises, and the
 /// driver scatters forces, torques, energies and the updated contact state back in pair order.
@@ -73,7 +73,7 @@ struct alignas(64) PairBatch {
     StateLanes st;
     std::int32_t coef[batch_size];
     Real f[3][batch_size], ta[3][batch_size], tb[3][batch_size];
-    Real d_impact[batch_size], d_abrasion[batch_size], d_spring[batch_size], ratio[batch_size];
+    Real d_impact[batch_size], d_abrasion[batch_size], d_quadrature[batch_size], ratio[batch_size];
 
     [[gnu::always_inline]] ContactState state(int i) const noexcept { return st.get(i); }
     [[gnu::always_inline]] void set_state(int i, const ContactState& s) noexcept { st.set(i, s); }
@@ -88,7 +88,7 @@ struct alignas(64) WallBatch {
     StateLanes st;
     std::int32_t coef[batch_size];
     Real f[3][batch_size];
-    Real d_impact[batch_size], d_abrasion[batch_size], d_spring[batch_size];
+    Real d_impact[batch_size], d_abrasion[batch_size], d_quadrature[batch_size];
 
     [[gnu::always_inline]] ContactState state(int i) const noexcept { return st.get(i); }
     [[gnu::always_inline]] void set_state(int i, const ContactState& s) noexcept { st.set(i, s); }
@@ -126,7 +126,7 @@ template <bool Uniform, class Law>
         b.set_state(i, st);
         b.d_impact[i] = r.d_impact;
         b.d_abrasion[i] = r.d_abrasion;
-        b.d_spring[i] = r.d_spring;
+        b.d_quadrature[i] = r.d_quadrature;
         b.ratio[i] = overlap * c.inv_rmin;
     }
 }
@@ -149,7 +149,7 @@ template <bool Uniform, class Law>
         b.set_state(i, st);
         b.d_impact[i] = r.d_impact;
         b.d_abrasion[i] = r.d_abrasion;
-        b.d_spring[i] = r.d_spring;
+        b.d_quadrature[i] = r.d_quadrature;
     }
 }
 

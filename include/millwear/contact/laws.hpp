@@ -1,15 +1,17 @@
 #pragma once
 /// \file
-/// Contact laws (PHYSICS.md §2, §4). A law is a small stateless value type with a nested Params
-/// aggregate of per-material-pair constants (precomputed by make_law(), table.hpp), an evaluate()
-/// that returns the force together with its exact dissipation split, and stored_energy(). The
-/// ContactLaw concept is the whole contract. evaluate() is the hot kernel: inline, noexcept, no
-/// allocation, no virtual call; the linear law needs one sqrt (for sqrt(m*)) while sticking.
+/// Contact laws (docs/physics.md §2, §4). A law is a small stateless value type with a nested
+/// Params aggregate of per-material-pair constants (precomputed by make_law(), table.hpp), an
+/// evaluate() that returns the force together with its exact dissipation split, and
+/// stored_energy(). The ContactLaw concept is the whole contract. evaluate() is the hot kernel:
+/// inline, noexcept, no allocation, no virtual call; the linear law needs one sqrt (for sqrt(m*))
+/// while sticking.
 ///
 /// Sign conventions: n points from i to j, v = v_j^c - v_i^c, v_n = v . n (< 0 approaching),
-/// v_t = v - v_n n. The formulas of PHYSICS.md (F_n n + F_t* with F_t* = -k_t xi - C_t v_t) are the
-/// force on j; the force on i is their negative. See docs/contact.md.
+/// v_t = v - v_n n. The formulas of docs/physics.md (F_n n + F_t* with F_t* = -k_t xi - C_t v_t)
+/// are the force on j; the force on i is their negative. See docs/contact.md.
 #include "millwear/contact/frame.hpp"
+#include "millwear/core/vocabulary.hpp"
 #include "millwear/particles/store.hpp"
 
 #include <algorithm>
@@ -17,10 +19,6 @@
 #include <concepts>
 
 namespace mw::contact {
-
-enum class Model { linear, hertz };
-/// `clamp`: F_n >= 0 (default); `allow`: the dashpot may pull at the end of a contact.
-enum class Tensile { clamp, allow };
 
 /// The whole contract of a contact law: per-pair Params, a noexcept evaluate() returning force and
 /// dissipation split, the stored energies, and the same evaluate() split in two: coef() (what
@@ -45,7 +43,7 @@ concept ContactLaw = requires(const L law, const typename L::Params& p, const Co
 namespace detail {
 
 /// Rotate the tangential history xi onto the tangent plane of the current normal n keeping its
-/// length (PHYSICS.md §2). |xi|^2 = |xi_p|^2 + (xi.n)^2, so the scale is sqrt(1 + q) with
+/// length (docs/physics.md §2). |xi|^2 = |xi_p|^2 + (xi.n)^2, so the scale is sqrt(1 + q) with
 /// q = (xi.n)^2/|xi_p|^2; for q < 1e-4 the series 1 + q/2 - q^2/8 (error < q^3/16 < 1e-13) saves
 /// the sqrt in the usual case of a slowly turning normal. A history purely normal (|xi_p| = 0) has
 /// no tangent direction to keep and becomes 0; xi.n = 0 gives q = 0 and xi unchanged.
@@ -68,41 +66,49 @@ namespace detail {
 /// end-of-step velocity this contact's own force produces: v_end = v + F dt / (2 m*) along the
 /// normal and v_end = v_t + 7/2 F_t dt / (2 m*) at the contact point (solid spheres, I = 2/5 m r^2,
 /// levers r). For an isolated contact the books then close to round-off; other forces on the same
-/// particles (several contacts, gravity against a wall) leave an O(dt) remainder.
+/// particles (several contacts, gravity against a wall, a resting contact whose own kick the
+/// others cancel) leave an O(dt) remainder.
+///
+/// The springs' stored energy is not booked per step: the driver takes it from their states
+/// (stored_energy(), normal_energy()). What the quadrature gives a step below 0 is booked as
+/// neither impact nor abrasion (energy maps never go negative) but as d_quadrature, the
+/// quadrature remainder of the energy balance (docs/contact.md §7).
 
 /// Normal part shared by both laws.
-/// F_n = F_el - C_n v_n (repulsive positive). With Tensile::clamp and F_n < 0 the force is set to
-/// 0. Energy really dissipated by the normal element this step: d(KE) = F_n v dt and
-/// d(U_el) = -F_el v dt, so D = (F_el - F_n) v dt with v = v_end (above): C_n v_n v_end dt
-/// unclamped and F_el v_n dt (> 0, separating) when clamped: the elastic energy released while the
-/// force is clamped never returns to the bodies. `kick` = dt / (2 m*) [s/kg].
-/// The quadrature can give a step a small negative value (v_n and v_end of opposite signs at the
-/// turning point, or a resting contact jittering about v_n = 0). Energy maps must never go
-/// negative, so such a step books 0 and its value goes to `remainder`, which the caller adds to
-/// d_spring: the energy balance still closes exactly.
+/// F_n = F_el - C_n v_n (repulsive positive). With TensileMode::clamp and F_n < 0 the force is set
+/// to 0. Energy really dissipated by the normal element this step: d(KE) = F_n v dt and d(U_el) =
+/// -F_el v dt, so D = (F_el - F_n) v dt with v = v_end (above): C_n v_n v_end dt unclamped and F_el
+/// v_n dt (> 0, separating) when clamped: the elastic energy released while the force is clamped
+/// never returns to the bodies. `kick` = dt / (2 m*) [s/kg]. The quadrature can give a step a small
+/// negative value (v_n and v_end of opposite signs at the turning point, or a resting contact
+/// jittering about v_n = 0). Energy maps must never go negative, so such a step books 0 impact and
+/// its value is `d_quadrature`.
 struct NormalPart {
     Real f_n;
     Real d_impact;
-    Real remainder;
+    Real d_quadrature;
 };
-[[gnu::always_inline]] inline NormalPart normal_part(Real f_el, Real c_n, Real v_n, Tensile tensile,
-                                                     Real dt, Real kick) noexcept {
+[[gnu::always_inline]] inline NormalPart
+normal_part(Real f_el, Real c_n, Real v_n, TensileMode tensile, Real dt, Real kick) noexcept {
     const Real f_raw = f_el - c_n * v_n;
-    const Real f = tensile == Tensile::clamp && f_raw < 0 ? Real(0) : f_raw;
+    const Real f = tensile == TensileMode::clamp && f_raw < 0 ? Real(0) : f_raw;
     const Real d = (f_el - f) * (v_n + kick * f) * dt;
     return NormalPart{f, d >= 0 ? d : Real(0), d >= 0 ? Real(0) : d};
 }
 
-/// Tangential spring-dashpot-slider (PHYSICS.md §2), stiffness k_t [N/m], damping c_t [N s/m],
+/// Tangential spring-dashpot-slider (docs/physics.md §2), stiffness k_t [N/m], damping c_t [N s/m],
 /// Coulomb cap mu max(F_n, 0). Writes the new history into s.spring; returns the force on j.
-/// Dissipation with v_end = v_t + kick_t F_t (kick_t = 7/2 dt / (2 m*)): sliding |F_t . v_end| dt,
-/// sticking C_t v_t . v_end dt; the rest of the tangential work, -F_t . v_end dt - d_abrasion, is
-/// the spring work d_spring.
+/// Dissipation with v_end = v_t + kick_t F_t (kick_t = 7/2 dt / (2 m*)): sliding the friction work
+/// -F_t . v_end dt, sticking C_t v_t . v_end dt; a negative sticking value is booked 0 and is
+/// `d_quadrature`. A sliding step whose force does work on the bodies (-F_t . v_end < 0: a spring
+/// loaded while sticking pushes the slip on) books 0: that energy comes out of the spring, whose
+/// energy k_t |xi|^2 / 2 the driver takes from the state, and is no dissipation. The rest of the
+/// tangential work went into or came out of the spring.
 struct TangentialPart {
     Vec3 f_t_on_j;
     Real d_abrasion;
     bool sliding;
-    Real d_spring;
+    Real d_quadrature;
 };
 [[gnu::always_inline]] inline TangentialPart tangential_part(Real k_t, Real c_t, Real cap,
                                                              const Vec3& n, const Vec3& v_t,
@@ -123,8 +129,9 @@ struct TangentialPart {
     const Vec3 v_end = v_t + kick_t * f;
     const Real work = -f.dot(v_end) * dt; // energy taken from the bodies by F_t this step
     // sticking: the dashpot's quadrature value, clipped at 0 like the normal part
-    out.d_abrasion = sliding ? std::abs(work) : std::max(Real(0), c_t * v_t.dot(v_end) * dt);
-    out.d_spring = work - out.d_abrasion;
+    const Real dashpot = c_t * v_t.dot(v_end) * dt;
+    out.d_abrasion = std::max(Real(0), sliding ? work : dashpot);
+    out.d_quadrature = sliding ? Real(0) : std::min(Real(0), dashpot);
     out.f_t_on_j = f;
     s.spring[0] = xi.x();
     s.spring[1] = xi.y();
@@ -141,7 +148,7 @@ finish(const Vec3& n, const NormalPart& np, const TangentialPart& tp, ContactSta
                          .d_impact = np.d_impact,
                          .d_abrasion = tp.d_abrasion,
                          .sliding = tp.sliding,
-                         .d_spring = tp.d_spring + np.remainder};
+                         .d_quadrature = np.d_quadrature + tp.d_quadrature};
 }
 
 } // namespace detail
@@ -149,7 +156,7 @@ finish(const Vec3& n, const NormalPart& np, const TangentialPart& tp, ContactSta
 /// Linear spring-dashpot-slider, Kalala (2008) eqs. (3.4)-(3.7) after Cundall & Strack (1979):
 ///   F_n  = k_n delta - C_n v_n,  C_n = -2 ln(e) sqrt(m* k_n) / sqrt(ln^2 e + pi^2)   [N]
 ///   F_t* = -k_t xi - C_t v_t,    C_t = (C_t/C_n) C_n,  |F_t| <= mu F_n              [N]
-/// With Tensile::allow a head-on pair separates with exactly restitution e (damped oscillator).
+/// With TensileMode::allow a head-on pair separates with exactly restitution e (damped oscillator).
 struct LinearLaw {
     struct Params {
         Real k_n = 0;    ///< normal stiffness [N/m]
@@ -158,7 +165,7 @@ struct LinearLaw {
         Real damp_t = 0; ///< C_t / sqrt(m*) = ratio * damp_n [sqrt(N/m)]
         Real mu = 0;     ///< sliding friction coefficient [-]
     };
-    Tensile tensile = Tensile::clamp;
+    TensileMode tensile = TensileMode::clamp;
 
     /// What evaluate() needs of one pair of bodies that does not change while they touch:
     /// everything that depends only on their radii, masses, materials and dt. A driver computes it
@@ -195,12 +202,12 @@ struct LinearLaw {
                                                   ContactState& s, Real dt) const noexcept {
         return evaluate(coef(p, c.r_eff, c.m_eff, dt), c.normal, c.overlap, c.v_rel, s, dt);
     }
-    /// Normal elastic energy U_n = k_n delta^2 / 2 [J]: with the booked d_spring, the stored energy
-    /// to use in an energy closure (docs/contact.md §7).
+    /// Normal elastic energy U_n = k_n delta^2 / 2 [J].
     Real normal_energy(const Params& p, const ContactFrame& c) const noexcept {
         return Real(0.5) * p.k_n * c.overlap * c.overlap;
     }
-    /// U = k_n delta^2 / 2 + k_t |xi|^2 / 2 [J]
+    /// U = k_n delta^2 / 2 + k_t |xi|^2 / 2 [J]: the stored energy of the energy balance
+    /// (docs/contact.md §7).
     Real stored_energy(const Params& p, const ContactFrame& c,
                        const ContactState& s) const noexcept {
         const Real xi2 =
@@ -225,7 +232,7 @@ struct HertzMindlinLaw {
         Real t_ratio = 0; ///< C_t / C_n = sqrt(S_t / S_n) = sqrt(4 G*/E*) [-]
         Real mu = 0;      ///< sliding friction coefficient [-]
     };
-    Tensile tensile = Tensile::clamp;
+    TensileMode tensile = TensileMode::clamp;
 
     /// Per-pair constants (see LinearLaw::Coef); the stiffnesses depend on the overlap and stay
     /// in evaluate().

@@ -4,6 +4,7 @@
 #include "millwear/contact/laws.hpp"
 
 #include <cstddef>
+#include <span>
 #include <string>
 #include <utility>
 #include <variant>
@@ -25,8 +26,8 @@ struct PairProps {
 };
 
 struct LawConfig {
-    Model model = Model::linear;
-    Tensile tensile = Tensile::clamp;
+    ContactModel model = ContactModel::linear;
+    TensileMode tensile = TensileMode::clamp;
     Real k_n = 0, k_t = 0, tangential_damping_ratio = 0.75; ///< linear model [N/m], [N/m], C_t/C_n
     std::vector<MaterialProps> materials;
     std::vector<PairProps> pairs; ///< row-major n x n, symmetric
@@ -52,22 +53,41 @@ AnyLaw make_law(const LawConfig& cfg);
 /// linear oscillator that has restitution e (C_n = 2 zeta sqrt(m* k_n)).
 Real damping_ratio(Real restitution) noexcept;
 
-/// Effective restitution of the linear law with Tensile::clamp for a head-on pair whose
-/// Tensile::allow restitution is e (closed form, docs/contact.md): with zeta = damping_ratio(e),
-/// s = sqrt(1 - zeta^2), the force k delta + C delta' vanishes at phase
-/// tau* = pi - atan2(2 zeta s, 1 - 2 zeta^2) and e_clamp = exp(-zeta tau*/s) sin(tau*)/(2 zeta s).
+/// Effective restitution of the linear law with TensileMode::clamp for a head-on pair whose
+/// TensileMode::allow restitution is e (closed form, docs/contact.md): with zeta =
+/// damping_ratio(e), s = sqrt(1 - zeta^2), the force k delta + C delta' vanishes at phase tau* = pi
+/// - atan2(2 zeta s, 1 - 2 zeta^2) and e_clamp = exp(-zeta tau*/s) sin(tau*)/(2 zeta s).
 Real linear_clamped_restitution(Real restitution) noexcept;
 
 /// Effective stiffnesses of two materials [Pa]: 1/E* = sum (1-nu^2)/E, 1/G* = sum 2(2-nu)(1+nu)/E.
 Real effective_youngs(const MaterialProps& a, const MaterialProps& b) noexcept;
 Real effective_shear(const MaterialProps& a, const MaterialProps& b) noexcept;
 
-/// Largest stable/accurate time-step scale [s].
-/// Linear: 2 sqrt(m_min / k_n) (PHYSICS.md §2, Kalala eq. 3.8: dt = that / f).
-/// Hertz: the undamped Hertz contact duration t_c = 2.9432 delta_max / v_ref of the smallest ball
-/// pair (m* = m_min/2, R* = r_min/2) with the stiffest pair of materials (largest E*),
-/// delta_max = (15 m* v_ref^2 / (16 E* sqrt(R*)))^{2/5}.
-/// Throws mw::InputError for m_min, r_min or v_ref <= 0 and for an invalid cfg.
-Real critical_time_scale(const LawConfig& cfg, Real m_min, Real r_min, Real v_ref);
+/// Undamped Hertz contact duration [s] of a head-on impact at speed v [m/s] of two bodies with
+/// effective modulus e_star [Pa], mass m_eff [kg] and radius r_eff [m]:
+///   t_c = 2.9432 delta_max / v,  delta_max = (15 m* v^2 / (16 E* sqrt(R*)))^{2/5}
+///       = 2.868 (m*^2 / (R* E*^2 v))^{1/5}.
+Real hertz_contact_time(Real e_star, Real m_eff, Real r_eff, Real v) noexcept;
+
+/// The smallest ball of one ball material of a scene.
+struct BallSize {
+    TypeId material = 0; ///< index into LawConfig::materials
+    Real mass = 0;       ///< [kg], > 0
+    Real radius = 0;     ///< [m], > 0
+};
+
+/// Largest stable/accurate time-step scale [s] of a scene whose balls are `balls` (one entry per
+/// ball material: its smallest ball) and whose walls are of `wall_materials`.
+/// Linear: 2 sqrt(m_min / k_n), m_min the smallest ball mass (docs/physics.md §2, Kalala eq. 3.8:
+/// dt = that / f).
+/// Hertz: the shortest hertz_contact_time() at the impact speed v_ref over the pairs that can
+/// meet, each with its own E*: every pair of ball materials (m* = m_a m_b / (m_a + m_b),
+/// R* = r_a r_b / (r_a + r_b) of their smallest balls) and every ball material against every
+/// wall material (m* = m, R* = r: a wall is rigid, and the laws take R* = r for it). Two walls
+/// never meet, so a near-rigid wall (E = 1e20) enters only through its E* with the balls.
+/// Throws mw::InputError for no balls, a mass, radius or v_ref <= 0, a material index out of
+/// range, and an invalid cfg.
+Real critical_time_scale(const LawConfig& cfg, std::span<const BallSize> balls,
+                         std::span<const TypeId> wall_materials, Real v_ref);
 
 } // namespace mw::contact

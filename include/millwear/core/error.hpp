@@ -1,8 +1,8 @@
 #pragma once
 /// \file
-/// The two kinds of failure the program distinguishes (INTERFACE.md exit codes):
-/// InputError -> exit 2 (bad input; names file, dotted key, line and what is allowed),
-/// any other std::exception -> exit 1.
+/// The two kinds of failure the program distinguishes (exit codes: README "Using it",
+/// docs/robustness.md): InputError -> exit 2 (bad input; names file, dotted key, line and what is
+/// allowed), any other std::exception -> exit 1.
 #include <cstdint>
 #include <stdexcept>
 #include <string>

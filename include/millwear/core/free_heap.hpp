@@ -14,7 +14,7 @@ namespace mw {
 /// first thing in main(). Left dynamic, glibc raises both after the first large block is freed
 /// (the mmap threshold to that block's size, up to 32 MiB, and the trim threshold to twice it),
 /// so from then on the rebuild's large temporaries come from the heap and their freed pages stay
-/// resident between rebuilds, under the next peak (docs/performance.md §5, "Tenth session").
+/// resident between rebuilds, under the next peak (docs/performance.md §5, "The heap").
 /// Fixed, a block of 1 MiB or more is its own mapping, given back when it is freed.
 inline void configure_heap() {
 #if defined(__GLIBC__)

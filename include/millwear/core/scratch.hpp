@@ -4,8 +4,8 @@
 /// contents are dead while the arrays live (the engine lends its force and torque arrays to a
 /// rebuild, which recomputes them afterwards). Arrays that do not fit get storage of their own.
 /// A temporary of the heap leaves a free block behind that stays resident, and the next
-/// rebuild's blocks seldom fit the same places: on each of 2 ranks of a landing Lethabo charge
-/// those free blocks were 3 MB at the rebuild's peak (docs/performance.md §5).
+/// rebuild's blocks seldom fit the same places: free blocks of about 3 MB a rank at a landing
+/// Lethabo charge's rebuild, on each of 2 ranks (docs/performance.md §5).
 #include <cstddef>
 #include <cstring>
 #include <memory>

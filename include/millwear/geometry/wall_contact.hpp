@@ -10,8 +10,9 @@ namespace mw::geometry {
 enum class WallKind : std::uint8_t { shell, end_wall, lifter, static_mesh, plane, mesh };
 
 struct WallContact {
-    int slot;        ///< history key: unique per (surface patch, contact index 0..3) in the
-                     ///< whole scene, 0 <= slot < n_slots()
+    int slot;        ///< history key, 0 <= slot < n_slots(): an analytic wall, or a mesh's
+                     ///< smooth surface and the contact's place on it (SurfaceContact::key),
+                     ///< unique in the scene; a contact keeps it while it slides over the surface
     int facet;       ///< global facet index for energy maps, -1 for analytic walls
     TypeId material; ///< wall material index
     WallKind kind;

@@ -10,7 +10,8 @@
 
 namespace mw::geometry {
 
-/// A set of static walls. Slots: plane p -> p; then, per mesh patch, max_contacts_per_patch slots.
+/// A set of static walls. Slots (history keys): plane p -> p; then each mesh's contact keys
+/// (SurfaceContact::key, max_contacts_per_patch per triangle) after those of the meshes before it.
 /// Facets: the triangles of the meshes in the order they were added (planes have facet -1).
 /// Mesh candidates come from a uniform grid over each mesh (cell about the size of a triangle),
 /// then each triangle's box; the contact rule runs per patch (surface_contacts()).
@@ -21,7 +22,8 @@ public:
     /// Throws mw::InputError(source, key, ...) for a zero or non-finite normal.
     void add_plane(const Vec3& point, const Vec3& normal, TypeId material,
                    const std::string& source = "<walls>", const std::string& key = "walls.normal");
-    /// A static triangle mesh (every patch is one contact surface, see surface_contacts()).
+    /// A static triangle mesh (contacts per patch by surface_contacts(), with the mesh's own
+    /// smooth fold).
     void add_mesh(SurfaceMesh mesh, TypeId material);
 
     int n_slots() const noexcept { return n_slots_; }

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// Velocity Verlet for translation and rotation of spheres (PHYSICS.md §2; Allen & Tildesley,
+/// Velocity Verlet for translation and rotation of spheres (docs/physics.md §2; Allen & Tildesley,
 /// Computer Simulation of Liquids, 2nd ed., §3.2.1). Acts on owned particles [0, n_owned) only;
 /// ghosts are the halo's business. Gravity is an acceleration [m/s^2].
 ///

@@ -2,10 +2,10 @@
 /// \file
 /// The mill's walls: analytic shell (inside of the cylinder rho = R) and end walls (planes z = 0
 /// and z = L), N identical lifters meshed from one LifterGrid, optional static meshes.
-/// Frames (PHYSICS.md §1): mill angle theta = atan2(-x, y); the mill turns anticlockwise seen from
-/// +z with omega z-hat; `rotation` phi is the angle the mill has turned (omega t for a constant
-/// speed). Lifter k's leading edge is at mill angle theta0 + k 2 pi / N + phi; its node (s, h, z)
-/// is at mill angle theta_k - s/R, radius R - h.
+/// Frames (docs/physics.md §1): mill angle theta = atan2(-x, y); the mill turns anticlockwise seen
+/// from +z with omega z-hat; `rotation` phi is the angle the mill has turned (omega t for a
+/// constant speed). Lifter k's leading edge is at mill angle theta0 + k 2 pi / N + phi; its node
+/// (s, h, z) is at mill angle theta_k - s/R, radius R - h.
 #include "millwear/core/types.hpp"
 #include "millwear/geometry/surface_mesh.hpp"
 #include "millwear/geometry/wall_contact.hpp"
@@ -22,7 +22,7 @@
 
 namespace mw::liner {
 
-/// Mill angle of a point about the axis (PHYSICS.md §1): theta = atan2(-x, y) wrapped to
+/// Mill angle of a point about the axis (docs/physics.md §1): theta = atan2(-x, y) wrapped to
 /// [0, 2 pi) [rad]; 0 at the top (+y), increasing in the direction of rotation.
 inline Real mill_angle(Real x, Real y) {
     const Real th = std::atan2(-x, y);
@@ -35,12 +35,17 @@ struct MillConfig {
     int n_lifters = 0;   ///< N >= 0 (0: smooth shell)
     Real theta0_deg = 0; ///< mill angle of lifter 0's leading edge at rotation 0 [deg]
     TypeId shell_material = 0, end_wall_material = 0, lifter_material = 0;
-    Real clearance = 0;            ///< lifters must satisfy max h < R - clearance [m]
+    Real clearance = 0; ///< lifters must satisfy max h < R - clearance [m]
+    /// Largest fold between adjacent lifter facets within one smooth surface [deg], in [0, 90)
+    /// (geometry::SurfaceMesh; case key contact.smooth_fold_deg).
+    Real smooth_fold_deg = geometry::default_smooth_fold_deg;
     std::string source = "<mill>"; ///< file named in error messages
 };
 
-/// Mill walls and their contact lookup. Slots: 0 shell, 1 end wall z = 0, 2 end wall z = L,
-/// 3 + 4k + c lifter k (contact c), then the static meshes. Facets: lifter k local facet f has
+/// Mill walls and their contact lookup. Slots (history keys): 0 shell, 1 end wall z = 0, 2 end
+/// wall z = L, 3 + 4 F k + key for lifter k (F = facets_per_lifter(), key the reference lifter's
+/// geometry::SurfaceContact::key: the smooth surface and the contact's place on it), then the
+/// static meshes' keys. Facets: lifter k local facet f has
 /// global index k * facets_per_lifter() + f; static meshes follow. Local facet numbering of a
 /// lifter: top cells 2 (i m + j) + {0, 1}, then the leading flank 2n m + 2j + {0, 1}, then the
 /// trailing flank (flanks only where the initial profile starts/ends above the shell).
@@ -219,7 +224,7 @@ private:
     /// Fills lifter_cs_ for `rotation` (lifter_contacts() does when the rotation changed).
     void update_lifter_angles(Real rotation) const;
     int static_slot_base() const noexcept {
-        return 3 + geometry::max_contacts_per_patch * cfg_.n_lifters;
+        return 3 + geometry::max_contacts_per_patch * cfg_.n_lifters * facets_per_lifter();
     }
     int static_facet_base() const noexcept { return cfg_.n_lifters * facets_per_lifter(); }
     /// Builds the reference mesh, bins and facet table from grid_; returns "" or the problem.
@@ -231,7 +236,7 @@ private:
     bool leading_flank_ = false, trailing_flank_ = false;
     geometry::SurfaceMesh reference_;
     /// The facets of one lifter (the lifters are copies of the reference lifter: the same cells
-    /// and areas), then those of the static meshes. Was one entry per facet of every lifter:
+    /// and areas), then those of the static meshes. One entry per facet of every lifter would take
     /// 1.3 MB on every rank of the 30-lifter Lethabo mill (docs/performance.md §5).
     std::vector<FacetInfo> ref_facets_, static_facets_;
     geometry::StaticWalls statics_;

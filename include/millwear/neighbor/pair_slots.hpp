@@ -1,7 +1,7 @@
 #pragma once
 /// \file
 /// Which entry of an engine's contact array belongs to each listed pair, in about a third of a
-/// byte a pair instead of a 4-byte index (docs/performance.md §5, twelfth session).
+/// byte a pair instead of a 4-byte index (docs/performance.md §5).
 ///
 /// Three quarters of the listed pairs do not touch, and most contacts that do were already live
 /// at the last rebuild. So a rebuild numbers its live pairs in pair order (slot 0, 1, ... in

@@ -1,7 +1,7 @@
 #pragma once
 /// \file
 /// The profile-update objective S^2 of Kalala (2008) §4.5.2, (4.15)-(4.18), as plain functions
-/// with analytic gradients (PETSc-free; the TAO driver is in solve.hpp). Model: spec/PHYSICS.md §7.
+/// with analytic gradients (PETSc-free; the TAO driver is in solve.hpp). Model: docs/physics.md §7.
 ///
 /// Units. Inputs are SI (m, m^3). The objective is evaluated in thesis units: every length is
 /// divided by Weights::length_unit (default 0.01 m, the cm of the thesis' profile tables), so
@@ -10,6 +10,7 @@
 /// in pure SI the smoothing terms would outweigh the volume term by ten orders of magnitude.
 /// Gradients returned by the public functions are dS^2/dy' in 1/m (i.e. per metre of height).
 #include "millwear/core/types.hpp"
+#include "millwear/core/vocabulary.hpp"
 
 #include <array>
 #include <span>
@@ -18,17 +19,17 @@
 
 namespace mw::optimise {
 
-/// How the four new corners of a 3D cell are kept in one plane (PHYSICS.md §7, (4.20)).
-enum class Coplanarity {
-    enforce, ///< equality constraints c(i,j) = 0 (method of multipliers, or TAOALMM)
-    penalty, ///< coplanarity_weight * sum c^2 added to S^2
-    off      ///< no coplanarity condition
-};
+/// How the four new corners of a 3D cell are kept in one plane (docs/physics.md §7, (4.20)).
+using mw::Coplanarity;
 /// "No negative wear" rule: hard upper bound y' <= y, or the thesis' exp(beta (y' - y)) term.
 enum class NegativeWear { bound, penalty };
-/// Direction in which a 2D node moves (PHYSICS.md §3): along its own constant-s line, or along the
-/// line through its initial position and the pivot (s_o, h_o).
-enum class Discretisation { vertical, radial };
+/// Which nodes a cell without volume (V = 0, no energy) holds at their height (docs/physics.md §7):
+/// `thesis`: both nodes (2D) / all four corners (3D) of every such cell, as the thesis does;
+/// `isolated`: only nodes whose adjacent cells all have V = 0.
+enum class FixedNodes { thesis, isolated };
+/// Direction in which a 2D node moves (docs/physics.md §3): along its own constant-s line, or along
+/// the line through its initial position and the pivot (s_o, h_o).
+using mw::Discretisation;
 
 /// Weights of the terms of S^2 (4.15)-(4.18).
 struct Weights {
@@ -41,6 +42,11 @@ struct Weights {
     Real coplanarity_weight = 1e6; ///< weight of sum c^2 for Coplanarity::penalty
     NegativeWear negative_wear = NegativeWear::bound;
     Real length_unit = 0.01; ///< m; the length in which S^2 is evaluated (see the file comment)
+    FixedNodes fixed_nodes = FixedNodes::isolated; ///< nodes held by cells without volume
+    /// Remove the predicted total: sum V' = sum V as a constraint (a Lagrange multiplier on
+    /// sum V', i.e. one shift of every cell's target V; docs/wear.md §3). false: the thesis'
+    /// least squares alone, whose sum V' moves away from sum V where bounds are active.
+    bool conserve_volume = true;
     /// How Coplanarity::enforce is solved in 3D: the method of multipliers around TAO's bounded
     /// Newton solver (default, fast), or TAOALMM (PETSc's augmented Lagrangian, first order).
     enum class Enforce { multipliers, almm } enforce_method = Enforce::multipliers;
@@ -63,8 +69,8 @@ struct Profile2D {
 /// A 3D lifter height grid: y at node (i, j) is y[i * (m + 1) + j], i over s_nodes (n + 1 of
 /// them), j over z_nodes (m + 1). Cell (i, j) = [s_i, s_i+1] x [z_j, z_j+1].
 ///
-/// Vertical discretisation: node (i, j) stays at s_nodes[i]. Radial (PHYSICS.md §3, (4.17) per z
-/// line): node (i, j) sits at s[k] (k = i * (m + 1) + j; empty s = s_nodes[i]) and moves on the
+/// Vertical discretisation: node (i, j) stays at s_nodes[i]. Radial (docs/physics.md §3, (4.17) per
+/// z line): node (i, j) sits at s[k] (k = i * (m + 1) + j; empty s = s_nodes[i]) and moves on the
 /// line through (s[k], y[k]) and the pivot (pivot_s, pivot_h): X(y') = s + (y' - y) k_n with
 /// k_n = (pivot_s - s) / (pivot_h - y). V' of a cell is then the six signed tetrahedra between
 /// the old and the moved corners, slopes use the moved X, and the coplanarity residual is the
@@ -92,7 +98,18 @@ struct SolveReport {
          term_beta = 0, term_coplanarity = 0; ///< each term of S^2, weight included
     Real sum_V = 0, sum_V_removed = 0;        ///< m^3
     Real max_coplanarity_residual = 0; ///< max |y'1 - y'2 + y'3 - y'4| over cells (m); 0 in 2D
-    std::string converged_reason;
+    std::string converged_reason;      ///< TAO's reason of the last solve (+ multiplier updates)
+    /// True when TAO's last solve converged (reason > 0) and, with enforced coplanarity by
+    /// multipliers, the loop met max |c| <= 1e-10 m before its update limit.
+    bool converged = false;
+    int tao_reason = 0;        ///< TAO's TaoConvergedReason of the last solve (< 0: diverged)
+    int multiplier_rounds = 0; ///< multiplier updates (coplanarity, radial order, volume)
+    /// Weights::conserve_volume: the shift of every cell's target V that makes sum V' = sum V
+    /// (m^3; > 0 asks each cell for more), and whether it did to 1e-3 relative (false where the
+    /// bounds and fixed nodes cannot give or keep back that much: sum V' is then as close as
+    /// they allow)
+    Real volume_shift = 0;
+    bool volume_conserved = false;
     std::vector<int> nodes_at_y_min; ///< node indices (input layout) with y' <= y_min (+1e-9 m)
     /// node indices (input layout) held at a per-node floor above y_min (y' <= floor + 1e-9 m)
     std::vector<int> nodes_at_floor;
@@ -105,7 +122,12 @@ struct SolveReport {
 /// The terms of S^2, each with its weight applied (thesis units).
 struct Terms {
     Real volume = 0, lambda = 0, delta = 0, alpha = 0, gamma = 0, beta = 0, coplanarity = 0;
-    Real total() const { return volume + lambda + delta + alpha + gamma + beta + coplanarity; }
+    /// the node-order constraint's augmented Lagrangian while a radial solve runs, and the
+    /// volume multiplier's term (both 0 in the reported S^2)
+    Real ordering = 0, conserve = 0;
+    Real total() const {
+        return volume + lambda + delta + alpha + gamma + beta + coplanarity + ordering + conserve;
+    }
 };
 
 /// Checks a profile: at least 2 nodes, s strictly increasing, sizes equal, L > 0, V one per cell
@@ -139,13 +161,13 @@ Real tetra_volume(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d);
 /// 288 V^2 = det CM) - only for checking tetra_volume.
 Real tetra_volume_cayley_menger(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d);
 
-/// Volume between the old and new surface over one cell (Appendix C; PHYSICS.md §7), corners
+/// Volume between the old and new surface over one cell (Appendix C; docs/physics.md §7), corners
 /// in the order 0 = (s_i, z_j), 1 = (s_i+1, z_j), 2 = (s_i+1, z_j+1), 3 = (s_i, z_j+1); points are
-/// (s, height, z). The cell is cut along the diagonal 0-2 into the triangular prisms (0,1,2) and
-/// (0,2,3); the prism between old triangle (a,b,c) and new triangle (a',b',c') is the three
-/// tetrahedra (a,b,c,a'), (b,c,a',b'), (c,a',b',c'): six signed tetrahedra in all. Positive when
-/// the new surface lies below the old one. For vertical moves it equals
-/// dx dz / 6 (2 d0 + d1 + 2 d2 + d3), d_k = y_k - y'_k.
+/// (s, height, z). The cell is cut into the two triangles of liner::cell_triangles, (0,1,3) and
+/// (1,2,3) along the diagonal 1-3, as the lifter mesh cuts it; the prism between old triangle
+/// (a,b,c) and new triangle (a',b',c') is the three tetrahedra (a,b,c,a'), (b,c,a',b'),
+/// (c,a',b',c'): six signed tetrahedra in all. Positive when the new surface lies below the old
+/// one. For vertical moves it equals dx dz / 6 (d0 + 2 d1 + d2 + 2 d3), d_k = y_k - y'_k.
 Real cell_volume_3d(const std::array<Vec3, 4>& old_corners, const std::array<Vec3, 4>& new_corners);
 
 /// Largest |y'(i,j) - y'(i+1,j) + y'(i+1,j+1) - y'(i,j+1)| over the cells (m); radial grids: the

@@ -1,8 +1,8 @@
 #pragma once
 /// \file
-/// Profile update by PETSc/TAO (PHYSICS.md §7): minimise S^2 subject to y_min <= y' <= y (or no
-/// upper bound with NegativeWear::penalty), fixed nodes where no adjacent cell got energy, and in
-/// 3D the coplanarity equalities when Coplanarity::enforce. PETSc stays inside the plug-in
+/// Profile update by PETSc/TAO (docs/physics.md §7): minimise S^2 subject to y_min <= y' <= y (or
+/// no upper bound with NegativeWear::penalty), fixed nodes where no adjacent cell got energy, and
+/// in 3D the coplanarity equalities when Coplanarity::enforce. PETSc stays inside the plug-in
 /// libmillwear_tao.so (src/optimise/tao_solve.cpp), loaded at run time; this header and the
 /// library mw::optimise are PETSc-free.
 #include "millwear/optimise/objective.hpp"

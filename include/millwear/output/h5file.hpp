@@ -147,7 +147,7 @@ public:
     /// (read-write, the same driver). A run releases its result file once its datasets are made
     /// and before each checkpoint, so that the HDF5 metadata cache and the MPI-IO state of a file
     /// it is not writing are not held through the steps, and a checkpoint opens one file, not
-    /// two (docs/performance.md §5, "Sixteenth session"). Nothing written is lost: closing
+    /// two (docs/performance.md §5, "Files"). Nothing written is lost: closing
     /// writes it all out. A no-op on a released file.
     void release();
     /// Whether the file is closed by release() (and opened again by its next use).
@@ -175,6 +175,11 @@ public:
                const std::string& units);
     void write(const std::string& path, std::span<const std::int64_t> data,
                std::vector<hsize_t> dims, const std::string& units = "");
+
+    /// A text (rank 0's) as a scalar fixed-length UTF-8 string dataset (h5py: f[path][()] gives
+    /// bytes). Replaces an existing dataset. read_text() reads it back on every rank.
+    void write_text(const std::string& path, const std::string& text);
+    std::string read_text(const std::string& path) const;
 
     // ---- distributed rows ordered by id ----
     /// Rows distributed over ranks, written so that row k of the dataset is the row whose id is k.

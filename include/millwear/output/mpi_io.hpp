@@ -10,8 +10,8 @@ namespace mw::output {
 /// shared-file-pointer component `sm` keeps a named semaphore per file name in /dev/shm
 /// (`sem.OMPIO_<name>`) and takes it at each file open; a process killed while it holds it
 /// leaves it taken, and from then on every run on that machine that opens a file of that name
-/// waits forever (seen in tests/stress/kill_run.py, which kills runs with SIGKILL, once the
-/// result file was opened again at each checkpoint). ROMIO keeps no such state. Other MPI
+/// waits forever (tests/stress/kill_run.py kills runs with SIGKILL inside file opens, and a run
+/// opens its result file again at each checkpoint). ROMIO keeps no such state. Other MPI
 /// libraries ignore the variable.
 inline void prefer_romio() {
     setenv("OMPI_MCA_io", "^ompio", /*overwrite=*/0);

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// The per-particle datasets of a result file under the names of INTERFACE.md ("Result file"),
+/// The per-particle datasets of a result file under the names of docs/output.md,
 /// so that a driver cannot misspell them: /particles/final/* and /particles/trajectory/*.
 /// All functions are collective (see h5file.hpp).
 #include "millwear/output/h5file.hpp"

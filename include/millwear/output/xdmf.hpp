@@ -24,6 +24,8 @@ struct XdmfContent {
     std::int64_t n_triangles = 0;  ///< rows of /mesh/triangles [F, 3] (int64 vertex indices)
     bool impact_energy = false;    ///< /facets/impact_energy [F]
     bool abrasion_energy = false;  ///< /facets/abrasion_energy [F]
+    bool impact_energy_per_area = false;   ///< /facets/impact_energy_per_area [F] (J/m^2)
+    bool abrasion_energy_per_area = false; ///< /facets/abrasion_energy_per_area [F] (J/m^2)
     /// /particles/trajectory/time [T] (s), when /particles/trajectory/position is [T, N, 3]
     std::vector<double> frame_times;
     bool frame_velocity = false;         ///< /particles/trajectory/velocity [T, N, 3]
@@ -37,7 +39,9 @@ XdmfContent xdmf_content(const H5File& file);
 /// XDMF 3 file next to an HDF5 result: the balls (Polyvertex, attributes radius, velocity,
 /// angular_velocity, id) from /particles/final and, if present, the lifter surface (Triangle
 /// topology) from /mesh/vertices and /mesh/triangles with per-facet cell attributes
-/// /facets/impact_energy and /facets/abrasion_energy. The HDF5 file is referred to relative to
+/// /facets/impact_energy_per_area and abrasion_energy_per_area (J/m^2; the first, so that
+/// ParaView colours the lifters by the impact energy per m^2 when the file is opened), then
+/// /facets/impact_energy and abrasion_energy (J). The HDF5 file is referred to relative to
 /// the XDMF file's folder. Written atomically (tmp + rename). Not collective: call on one rank.
 /// Throws mw::RunFailure if the file cannot be written.
 void write_xdmf(const std::filesystem::path& xdmf, const std::filesystem::path& h5,

@@ -55,17 +55,51 @@ public:
     template <class T> T sum(T v) const { return reduce(v, MPI_SUM); }
     template <class T> T max(T v) const { return reduce(v, MPI_MAX); }
     template <class T> T min(T v) const { return reduce(v, MPI_MIN); }
-    /// Element-wise global sum / max / min in place (every rank passes the same length).
-    void sum_in_place(std::vector<Real>& v) const { reduce_in_place(std::span<Real>(v), MPI_SUM); }
-    void max_in_place(std::vector<Real>& v) const { reduce_in_place(std::span<Real>(v), MPI_MAX); }
-    void min_in_place(std::vector<Real>& v) const { reduce_in_place(std::span<Real>(v), MPI_MIN); }
-    void sum_in_place(std::vector<std::int64_t>& v) const {
-        reduce_in_place(std::span<std::int64_t>(v), MPI_SUM);
+    /// Element-wise global sum / max / min in place (every rank passes the same length; an
+    /// empty range is no call).
+    template <class T> void sum_in_place(std::span<T> v) const { reduce_in_place(v, MPI_SUM); }
+    template <class T> void max_in_place(std::span<T> v) const { reduce_in_place(v, MPI_MAX); }
+    template <class T> void min_in_place(std::span<T> v) const { reduce_in_place(v, MPI_MIN); }
+    template <class T> void sum_in_place(std::vector<T>& v) const {
+        reduce_in_place(std::span<T>(v), MPI_SUM);
+    }
+    template <class T> void max_in_place(std::vector<T>& v) const {
+        reduce_in_place(std::span<T>(v), MPI_MAX);
+    }
+    template <class T> void min_in_place(std::vector<T>& v) const {
+        reduce_in_place(std::span<T>(v), MPI_MIN);
     }
 
     template <class T> void reduce_in_place(std::span<T> v, MPI_Op op) const {
+        if (v.empty()) return;
         MPI_Allreduce(MPI_IN_PLACE, v.data(), static_cast<int>(v.size()), detail::mpi_type<T>(), op,
                       comm_);
+    }
+
+    /// `v` of rank `root` on every rank.
+    template <class T> T broadcast(T v, int root = 0) const {
+        MPI_Bcast(&v, 1, detail::mpi_type<T>(), root, comm_);
+        return v;
+    }
+    /// Every rank's `v`, in rank order, on every rank.
+    template <class T> std::vector<T> all_gather(T v) const {
+        std::vector<T> out(static_cast<std::size_t>(size_));
+        MPI_Allgather(&v, 1, detail::mpi_type<T>(), out.data(), 1, detail::mpi_type<T>(), comm_);
+        return out;
+    }
+    /// Every rank's `mine` (any length), concatenated in rank order, on every rank.
+    template <class T> std::vector<T> all_gatherv(std::span<const T> mine) const {
+        const std::vector<int> counts = all_gather(static_cast<int>(mine.size()));
+        std::vector<int> displs(counts.size(), 0);
+        int total = 0;
+        for (std::size_t r = 0; r < counts.size(); ++r) {
+            displs[r] = total;
+            total += counts[r];
+        }
+        std::vector<T> out(static_cast<std::size_t>(total));
+        MPI_Allgatherv(mine.data(), static_cast<int>(mine.size()), detail::mpi_type<T>(),
+                       out.data(), counts.data(), displs.data(), detail::mpi_type<T>(), comm_);
+        return out;
     }
 
 private:

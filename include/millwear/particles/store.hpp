@@ -2,6 +2,7 @@
 /// \file
 /// Structure-of-arrays particle storage. Owned particles occupy [0, n_owned), ghosts follow.
 /// The store knows nothing about MPI; `parallel` moves fields according to their Sync policy.
+#include "millwear/core/ball.hpp"
 #include "millwear/core/pod_array.hpp"
 #include "millwear/core/types.hpp"
 
@@ -41,7 +42,6 @@ struct ParticleStore {
 
     /// Mass per cubed radius of each material, rho 4/3 pi [kg/m^3] (mass_per_r3_of()), indexed
     /// by material: a ball's mass is mass_of(). Not a field: every rank holds the same table.
-    /// (Until 2026-12-21 the mass was a field of the store, 8 B a ball, holding these values.)
     std::vector<Real> mass_per_r3;
 
     std::size_t n_owned = 0;
@@ -66,23 +66,14 @@ template <class Store, class F> void for_each_field(Store& s, F&& f) {
     }
 }
 
-/// rho 4/3 pi of a material of density rho [kg/m^3]: the first factors of a ball's mass, in the
-/// order of rho * 4.0 / 3.0 * pi * r * r * r (so that mass_of() is bitwise that product).
-inline Real mass_per_r3_of(Real density) noexcept {
-    return density * 4.0 / 3.0 * pi;
-}
-/// Mass of a ball of radius r [kg] from its material's mass_per_r3 entry: per_r3 r^3, bitwise
-/// rho * 4.0 / 3.0 * pi * r * r * r.
-inline Real ball_mass(Real per_r3, Real r) noexcept {
-    return per_r3 * r * r * r;
-}
-/// Mass of particle i [kg] (ball_mass() of its material and radius).
+/// Mass of particle i [kg] (ball_mass_per_r3() of its material and radius: bitwise ball_mass()
+/// of its material's density).
 inline Real mass_of(const ParticleStore& s, std::size_t i) noexcept {
-    return ball_mass(s.mass_per_r3[s.material[i]], s.radius[i]);
+    return ball_mass_per_r3(s.mass_per_r3[s.material[i]], s.radius[i]);
 }
 
 /// 1 / I of a solid sphere, I = 2/5 m r^2 [1/(kg m^2)]: computed where it is used, not stored
-/// (8 B a ball; until 2026-12-20 a field of the store, which held these same values).
+/// (8 B a ball saved).
 inline Real inverse_inertia(Real mass, Real radius) noexcept {
     return 1.0 / (0.4 * mass * radius * radius);
 }
@@ -104,9 +95,9 @@ inline void reserve(ParticleStore& s, std::size_t n) {
 
 /// n particles in every field, in arrays made anew with room for n/16 more (the old arrays freed
 /// first, their values not kept): for a store all of whose particles are replaced. A resume
-/// reads its checkpoint into the store the case's insertion was built in, which may have held
-/// more balls on this rank (its capacity, held for the whole run, was 8 % above the resumed
-/// slab's own and ghost balls on one rank of a 2-rank Lethabo run: docs/performance.md §5).
+/// reads its checkpoint into the store the case's insertion was built in, which may hold more
+/// balls than this rank's resumed slab needs (8 % more on a rank of a 2-rank Lethabo run,
+/// docs/performance.md §5); its capacity would be held for the whole run.
 inline void renew(ParticleStore& s, std::size_t n) {
     for_each_field(s, [](auto, auto& v, Sync) {
         if constexpr (requires { v.storage(); })
@@ -121,7 +112,8 @@ inline void renew(ParticleStore& s, std::size_t n) {
 /// resize() to n, first reserving n + n/16 in every field when n is more than the capacity: an
 /// append past the capacity (ghosts, arrivals) would otherwise double each field one at a time,
 /// and a slab that gains a few balls at each rebuild would reallocate every field at each one
-/// (their freed blocks grew a rank's heap by 12 MB in 100 steps, docs/performance.md §5).
+/// (their freed blocks would grow a rank's heap, 12 MB in 100 steps of Lethabo on 2 ranks,
+/// docs/performance.md §5).
 inline void resize_with_room(ParticleStore& s, std::size_t n) {
     if (n > s.id.capacity()) reserve(s, n + n / 16);
     resize(s, n);
@@ -146,12 +138,10 @@ inline std::size_t push_particle(ParticleStore& s, GlobalId id, TypeId mat, Real
 
 /// State a contact carries from step to step (trivially copyable: travels with MPI and HDF5):
 /// 32 bytes. Only what the model and the outputs read: the spring, and the event's impact energy
-/// for the spectra (PHYSICS §4). The abrasion energy goes to the maps step by step (each step's
-/// d_abrasion), so an event's sum of it is not kept, nor its largest normal force (both were
-/// kept until 2026-12-20 and read by nothing: 16 B of every contact), nor its count of steps in
-/// contact (kept until 2026-12-21, read by nothing: 4 B of every contact and of every entry a
-/// rebuild widens them into, docs/performance.md §5). Whether a pair touches is the pair
-/// slots' bit (PairSlots), and a wall record exists only while its contact lasts.
+/// for the spectra (docs/physics.md §4). The abrasion energy goes to the maps step by step (each
+/// step's d_abrasion), so an event's sum of it is not kept, nor its largest normal force or its
+/// count of steps in contact: nothing reads them (docs/performance.md §5). Whether a pair touches
+/// is the pair slots' bit (PairSlots), and a wall record exists only while its contact lasts.
 struct ContactState {
     Real spring[3] = {0, 0, 0}; ///< tangential spring displacement xi [m]
     Real impact = 0;            ///< impact energy of this collision event so far [J]

@@ -1,12 +1,12 @@
 #pragma once
 /// \file
-/// Checkpoints of a run (INTERFACE.md `--resume`, `output.checkpoint_every`): everything the time
-/// loop needs to continue — particles with their forces, contact history, slab bounds and
-/// per-rank order, the booked energies and records, the samplers — in one HDF5 file written
-/// atomically (temporary name, then rename), so a kill at any moment leaves the previous complete
-/// checkpoint readable. Resuming on the same number of ranks continues bit for bit; on another
-/// number of ranks the particles are redistributed by slab and the run continues (no longer bit
-/// for bit: the force sums change order).
+/// Checkpoints of a run (docs/robustness.md "Checkpoints and resume", `output.checkpoint_every`):
+/// everything the time loop needs to continue — particles with their forces, contact history, slab
+/// bounds and per-rank order, the booked energies and records, the samplers — in one HDF5 file
+/// written atomically (temporary name, then rename), so a kill at any moment leaves the previous
+/// complete checkpoint readable. Resuming on the same number of ranks continues bit for bit; on
+/// another number of ranks the particles are redistributed by slab and the run continues, not bit
+/// for bit (the force sums change order).
 #include "millwear/sim/engine.hpp"
 #include "millwear/sim/results.hpp"
 
@@ -26,6 +26,17 @@ struct CheckpointMeta {
     /// `trajectory_file` (a copy of the unfinished result file, named in the same folder)
     std::int64_t trajectory_frames = 0;
     std::string trajectory_file; ///< file name of that copy ("" without trajectory frames)
+    /// read_checkpoint(): contacts with lifters and static meshes of a checkpoint older than
+    /// format 8 that were not carried over (their keys were list positions; the contacts start
+    /// afresh), summed over the ranks
+    std::int64_t dropped_mesh_contacts = 0;
+    /// the checkpoints the run had resumed from before this one, one line each, oldest first
+    /// (provenance of the result; "" for a run from the start)
+    std::string resume_chain;
+    // read back only (what the file says of itself): engine step, time [s], when written
+    std::int64_t step = 0;
+    Real time = 0;
+    std::string written_utc;
 };
 
 /// Collective. Writes `path` atomically; changes nothing in the run (a run that checkpoints
@@ -39,7 +50,7 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
 
 /// Rows of the contact history that write_checkpoint() and read_checkpoint() hold at a time (the
 /// history is never held whole beside the engine's own: peak memory, docs/performance.md §5);
-/// default 16,384. Tests set a small one to cover several blocks. Returns the previous value;
+/// default 2,048. Tests set a small one to cover several blocks. Returns the previous value;
 /// std::invalid_argument for 0. Set the same value on every rank.
 std::size_t set_checkpoint_block_rows(std::size_t rows);
 

@@ -1,10 +1,11 @@
 #pragma once
 /// \file
 /// The DEM engine of one run: particles, contact laws, walls and the slab decomposition, and the
-/// time step that ties them together (DESIGN.md §1). The step reads top to bottom in
+/// time step that ties them together (docs/architecture.md §3). The step reads top to bottom in
 /// Engine::step(); physics formulas live in `contact`, `integrate` and `geometry`/`liner`, and
 /// communication in `parallel` — this file only orders the stages and books the results.
-#include "millwear/contact/batch.hpp"
+#include "millwear/contact/coef_table.hpp"
+#include "millwear/contact/contact_store.hpp"
 #include "millwear/contact/table.hpp"
 #include "millwear/core/pod_array.hpp"
 #include "millwear/core/types.hpp"
@@ -14,10 +15,13 @@
 #include "millwear/parallel/slab_decomposition.hpp"
 #include "millwear/particles/store.hpp"
 #include "millwear/sim/ledger.hpp"
+#include "millwear/sim/mill_walls.hpp"
+#include "millwear/sim/run_tally.hpp"
 #include "millwear/sim/walls.hpp"
 
 #include <mpi.h>
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <variant>
@@ -55,29 +59,37 @@ struct EngineConfig {
     bool wall_candidates = true;
 };
 
-/// Energy totals over all ranks (collective to compute) [J].
+/// Energy totals over all ranks (collective to compute) [J]: the terms of the energy balance
+/// (docs/physics.md §4, docs/contact.md §7)
+///   drive work = kinetic + potential + stored + impact + abrasion + quadrature,
+/// each side counted from the start of the run; what the two sides differ by is the balance's
+/// residual (energy_balance_residual(), energy_balance_error()).
 struct EnergyState {
     Real kinetic = 0;   ///< translational + rotational
     Real potential = 0; ///< -m g . x
-    Real stored = 0;    ///< elastic energy of the normal springs
-    /// impact + abrasion since the start, plus the tangential work that went into tangential
-    /// springs (Ledger::spring_work), so that the balance closes with `stored` normal-only
-    Real dissipated = 0;
+    /// elastic energy of the live contacts from their states: normal springs and tangential
+    /// springs k_t |xi|^2 / 2 (ContactLaw::stored_energy)
+    Real stored = 0;
+    Real stored_tangential = 0; ///< the tangential springs' part of `stored`
+    Real impact = 0;            ///< impact energy booked since the start
+    Real abrasion = 0;          ///< abrasion energy booked since the start
+    /// The contacts' quadrature remainder since the start (<= 0): what the quadrature gave their
+    /// dissipation below 0, booked as neither impact nor abrasion (Ledger::quadrature)
+    Real quadrature = 0;
     Real drive_work = 0; ///< work done by the moving walls on the balls since the start
-    /// mechanical + dissipated - drive work: constant for an exact integrator
-    Real total() const { return kinetic + potential + stored + dissipated - drive_work; }
+    /// kinetic + potential + stored + impact + abrasion + quadrature - drive work: constant for an
+    /// exact integrator
+    Real total() const {
+        return kinetic + potential + stored + impact + abrasion + quadrature - drive_work;
+    }
 };
-
-/// How the engine's pair loop finds a pair's constants: one ball class (one set for every pair),
-/// a table per pair of classes, or computed per contact (more than Engine::max_classes classes).
-enum class PairConstants { one_class, class_table, per_contact };
 
 class Engine {
 public:
     Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<ParticleInit>& init)
         : Engine(comm, std::move(cfg), std::move(walls), init, nullptr, nullptr) {}
     /// The same, and frees `init` once its particles are in the store, before the first pair
-    /// list is built (the peak memory of a run is then no longer that list plus the store).
+    /// list is built (so that the run's peak memory is not that list plus the store).
     Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, std::vector<ParticleInit>&& init)
         : Engine(comm, std::move(cfg), std::move(walls), init, &init, nullptr) {}
     /// One rank's part of the particles (sim::build_scene with a sim::ScenePart): `init` holds
@@ -89,7 +101,7 @@ public:
            PodArray<GlobalId>&& ids)
         : Engine(comm, std::move(cfg), std::move(walls), init, &init, &ids) {}
 
-    /// One velocity-Verlet step of every stage (DESIGN.md §1).
+    /// One velocity-Verlet step of every stage (docs/architecture.md §3).
     void step();
     /// `n` steps.
     void run(std::int64_t n) {
@@ -118,29 +130,21 @@ public:
     Real cutoff() const noexcept { return cutoff_; }
     /// Heap bytes held by this rank's particle, list and contact arrays (capacities).
     std::size_t memory_bytes() const noexcept;
-    Ledger& ledger() noexcept { return ledger_; }
-    const Ledger& ledger() const noexcept { return ledger_; }
+    /// The run's records (RunTally, built from EngineConfig::book) and their values.
+    const RunTally& tally() const noexcept { return tally_; }
+    Ledger& ledger() noexcept { return tally_.ledger(); }
+    const Ledger& ledger() const noexcept { return tally_.ledger(); }
 
     /// Collective: global particle count.
     std::int64_t global_count() const;
-    /// Collective: energies for the balance of PHYSICS.md §4.
+    /// Collective: energies for the balance of docs/physics.md §4.
     EnergyState energy() const;
     /// Live contacts in rank-independent form (for checkpoints).
     std::vector<HistoryEntry> history() const;
     /// Calls `f(owner, partner, state)` for each entry of history(), in the same order, without
     /// a copy of the history (a checkpoint writes it column by column).
     template <class F> void for_each_history(F&& f) const {
-        // the ball-ball contacts in pair order: (owner, partner) = the pair's ids (the smaller
-        // id first, as the pair list orders them)
-        pair_slots_.for_each_live([&](std::size_t k, std::int32_t s) {
-            f(store_.id[static_cast<std::size_t>(pairs_.a[k])],
-              store_.id[static_cast<std::size_t>(pairs_.b[k])],
-              contacts_[static_cast<std::size_t>(s)]);
-        });
-        for (const auto& w : wall_prev_) {
-            const HistoryEntry h = wall_entry(w);
-            f(h.owner, h.partner, h.state);
-        }
+        contacts_.for_each_history(pairs_, store_, f);
     }
     /// Positions of the owned particles at the last rebuild (interleaved, store order).
     const std::vector<Real>& rebuild_positions() const noexcept {
@@ -173,119 +177,73 @@ public:
 private:
     Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<ParticleInit>& init,
            std::vector<ParticleInit>* consume, PodArray<GlobalId>* ids);
-    void rebuild();
-    /// `reorganise`: rebalance and spatially sort when due (off when restoring a checkpoint).
-    /// `own_reference`: the Verlet list copies its reference positions (false: restore() hands
-    /// them over afterwards, and finds the wall candidates then). `forces_dead`: the force and
-    /// torque arrays hold nothing the caller reads before compute_forces() zeroes them (a
-    /// rebuild in a step: not a restore, whose forces are the checkpoint's), so the lookup's
-    /// temporaries are placed in them (Scratch) instead of the heap.
-    void rebuild_with(HistoryList hist, bool reorganise = true, bool own_reference = true,
-                      bool forces_dead = false);
-    /// Zeroes force and torque of the local particles [zero_from, size) (those below must be 0
-    /// already: step() zeroes the owned ones as it reads them), then computes them.
-    void compute_forces(std::size_t zero_from = 0);
-    template <class Law, class Table> void pair_forces(const Law& law, const Table& table);
-    template <PairConstants Mode, class Law, class Table>
-    void pair_loop(const Law& law, const Table& table);
-    /// The ball wear of a flushed batch of m lanes per size class, into size_sums_ (several
-    /// size classes; `by_class`: the balls' classes hold their size class). Out of the pair
-    /// loop, which books one size class from its totals.
-    [[gnu::noinline]] void book_size_classes(const contact::PairBatch& bt, const LocalIndex* lane_a,
-                                             const LocalIndex* lane_b, int m, bool by_class);
-    template <class Law, class Table, class WallSet>
-    void wall_forces(const Law& law, const Table& table, const WallSet& walls);
+
+    // ---- the stages of a step, in order (step()) ---------------------------------------
+    /// v(n+1/2), x(n+1), the half-skin test and the owned force and torque zeroed, in one pass;
+    /// the clock advanced. Returns whether a ball moved more than half the skin.
+    bool first_half_kick_and_drift();
+    /// One reduction over the ranks: whether any rank must rebuild (and whether a stop signal
+    /// arrived: interrupted()).
+    bool rebuild_due(bool moved);
+    /// Overlaps, NaN and escaped balls since the last check: RunFailure (collective).
     void check_health();
+    /// The free heap given back (release_free_heap()): the last rebuild's temporaries are not
+    /// resident beside the next one's peak.
+    void trim_heap() const;
+    /// History out, migrate, sort, halo, lists, classes, history in.
+    void rebuild();
+    /// Ghost positions and velocities from their owners.
+    void forward_halo() { halo_->forward(store_); }
+    /// Zeroes force and torque of the local particles [zero_from, size) (those below must be 0
+    /// already: the first half-kick zeroes the owned ones as it reads them).
+    void zero_forces(std::size_t zero_from);
+    void pair_forces();
+    void wall_forces();
+    /// Ghost force, torque and ball energies summed back onto their owners.
+    void reverse_halo() { halo_->reverse(store_); }
+    /// v(n+1).
+    void second_half_kick();
+    /// The drive work of the step and the recording window's clock (RunTally::end_of_step).
+    void end_of_step_records() { tally_.end_of_step(walls_.omega(), cfg_.dt, recording_); }
+
+    /// How a rebuild runs.
+    struct RebuildOptions {
+        /// Rebalance and spatially sort when due (off when restoring a checkpoint).
+        bool reorganise = true;
+        /// The Verlet list copies its reference positions (false: restore() hands them over
+        /// afterwards, and finds the wall candidates then).
+        bool own_reference = true;
+        /// The force and torque arrays hold nothing read before zero_forces() (a rebuild in a
+        /// step; not a restore, whose forces are the checkpoint's): the rebuild's temporaries
+        /// may live there (the rebuild arena, engine.cpp).
+        bool forces_dead = false;
+    };
+    void rebuild_with(HistoryList hist, RebuildOptions opt);
+    /// Classify the local particles (after a rebuild): the constants of new classes and their
+    /// kicks' factors.
+    void classify();
+    void find_wall_candidates();
 
     MPI_Comm comm_;
     EngineConfig cfg_;
-    contact::AnyLaw law_;
+    /// The law, its per-material-pair parameters and the constants of the ball classes.
+    contact::CoefTable coefs_;
     Walls walls_;
     parallel::SlabDecomposition decomp_;
     std::optional<parallel::HaloPlan> halo_;
     ParticleStore store_;
     neighbor::VerletList verlet_;
     neighbor::PairList pairs_;
-    /// Aligned with pairs_: whether the pair touches, and the index in contacts_ of its live
-    /// contact (neighbor::PairSlots: about 0.3 B a pair, was a 4-byte index a pair). The pairs
-    /// that do not touch (three quarters of the listed ones) cost no state at all.
-    neighbor::PairSlots pair_slots_;
-    /// The state of the live ball-ball contacts, in no particular order: pair_slots_ holds each
-    /// pair's entry, and the pair's ids are the contact's (so the entries carry none: 36 B, not
-    /// the 44 B of a HistoryEntry). A rebuild numbers the live contacts in pair order, and each
-    /// keeps its entry until the next rebuild; a contact that begins at another pair takes an
-    /// entry from free_slots_ (or a new one) and leaves it there when it ends. A rebuild widens
-    /// the array in place into the history that migrate() moves (rebuild()) and narrows it back
-    /// in pair order (rebuild_with()): no second copy.
-    PodArray<ContactState> contacts_;
-    std::vector<std::int32_t> free_slots_;
-
-    /// Ball classes: distinct (radius, mass, material); a charge has a few (its size classes),
-    /// so the constants of every pair of classes are precomputed once (pair_coef_) instead of
-    /// per contact and step. Above max_classes the pair loop computes them per contact.
-    struct BallClass {
-        Real radius, mass;
-        TypeId material;
-    };
-    static constexpr std::size_t max_classes = 64;
-    std::vector<BallClass> classes_;
-    std::vector<std::uint8_t> class_of_; ///< per local particle (owned and ghosts), at rebuild
-    bool class_table_ = false;           ///< every local particle has a class
-    /// Per class: dt/2 / m and dt/2 I^-1, the kicks' factors (integrate::KickTable).
+    /// The live contacts (ball-ball by pair slot, ball-wall by ball and wall slot).
+    contact::ContactStore contacts_;
+    /// Per ball class: dt/2 / m and dt/2 I^-1, the kicks' factors (integrate::KickTable).
     std::vector<Real> kick_hm_, kick_hi_;
-    /// Per class: its ball size class (nearest_ball_class() of Bookkeeping::ball_classes).
-    std::vector<std::int32_t> size_class_of_;
-    std::vector<Real> size_sums_; ///< the pair loop's sums per size class (pair_loop())
     integrate::KickTable kick_table() const noexcept {
-        if (!class_table_) return {};
-        return {class_of_.data(), kick_hm_.data(), kick_hi_.data()};
+        if (!coefs_.has_classes()) return {};
+        return {coefs_.class_of(), kick_hm_.data(), kick_hi_.data()};
     }
-    /// Per pair of classes (row-major): the law's Coef and the pair geometry.
-    template <class Law> using PairCoef = contact::BallPairCoef<Law>;
-    std::variant<std::vector<PairCoef<contact::LinearLaw>>,
-                 std::vector<PairCoef<contact::HertzMindlinLaw>>>
-        pair_coef_;
-    /// Per (ball class, wall material) (row-major): the law's Coef of a ball against a wall
-    /// (R* = r, m* = m), for the wall contacts.
-    std::variant<std::vector<typename contact::LinearLaw::Coef>,
-                 std::vector<typename contact::HertzMindlinLaw::Coef>>
-        wall_coef_;
-    /// Classify the local particles (after a rebuild) and refresh pair_coef_ and wall_coef_ for
-    /// new classes.
-    void classify();
-
-    struct WallRecord {
-        LocalIndex ball;
-        int slot;
-        ContactState state;
-    };
-    std::vector<WallRecord> wall_prev_, wall_next_; ///< sorted by ball
-    /// A wall record in rank-independent form (the ball's id, the wall's partner code).
-    HistoryEntry wall_entry(const WallRecord& w) const {
-        return {static_cast<HistoryId>(store_.id[static_cast<std::size_t>(w.ball)]),
-                static_cast<HistoryId>(wall_partner(w.slot)), w.state};
-    }
-    /// The owned balls that can touch a wall before the next rebuild (ascending), in a mill
-    /// without static meshes: those whose position at the last rebuild is within half a skin
-    /// of an end wall, of the shell, or of the lifter zone (rho >= wall_free_radius - r) where a
-    /// lifter can be in reach, plus those with a wall record. A ball moves less than half a skin
-    /// between rebuilds, so the others touch nothing and the wall loop skips them (the same
-    /// contacts, in the same order). `lifter`: whether it can reach a lifter
-    /// (MillLiner::lifter_reachable within half a skin and wall_cand_window_ of the rotation
-    /// wall_cand_rotation_). The candidates are found again when the rotation leaves that window or
-    /// the liner's revision changes.
-    struct WallCandidate {
-        LocalIndex ball;
-        std::uint32_t run_begin, run_end; ///< its lifter triangles: wall_runs_[begin, end)
-    };
-    std::vector<WallCandidate> wall_cand_;
-    std::vector<int> wall_runs_; ///< MillLiner::lifter_candidates' runs of all candidates
-    bool wall_cand_all_ = true;  ///< every owned ball is a candidate (and may reach a lifter)
-    std::uint64_t wall_cand_revision_ = 0;               ///< the liner's, when wall_cand_ was made
-    Real wall_cand_rotation_ = 0, wall_cand_window_ = 0; ///< [rad]
-    void find_wall_candidates();
-    /// release_free_heap() at a rebuild (the free heap under its peak; see engine.cpp).
-    void release_rebuild_temporaries() const;
+    /// The balls of a mill that can reach a wall before the next rebuild.
+    MillWallCandidates wall_cand_;
 
     /// balance_by_time: compute seconds of this rank since the last rebalance, counted between
     /// work_begin() and work_end() (the waits of the halo and the step's reduction are outside).
@@ -299,7 +257,7 @@ private:
     }
     double work_now() const;
 
-    Ledger ledger_;
+    RunTally tally_; ///< the records the case asks for, in their Ledger
     Real time_ = 0;
     std::int64_t step_ = 0;
     std::int64_t rebuilds_ = 0;

@@ -3,7 +3,8 @@
 /// What a run books while it steps: energy totals by contact kind, per-facet energies, lifter
 /// forces by angle, collision-event spectra, torque. Everything here is rank-local; reduce() sums
 /// it over ranks for output. Optional records cost nothing unless Bookkeeping asks for them
-/// (decided at set-up, DESIGN.md §3).
+/// (decided at set-up, docs/architecture.md §6).
+#include "millwear/contact/coef_table.hpp"
 #include "millwear/core/types.hpp"
 #include "millwear/geometry/wall_contact.hpp"
 
@@ -35,15 +36,6 @@ struct Bookkeeping {
     Real spectra_e_min = 1e-9; ///< [J]
     Real spectra_e_max = 10.0; ///< [J]
 };
-
-/// The size class of a ball of radius r [m]: the index of the diameter nearest 2 r (the first
-/// of equally near ones). `diameters` is not empty.
-inline std::size_t nearest_ball_class(std::span<const Real> diameters, Real r) noexcept {
-    std::size_t best = 0;
-    for (std::size_t k = 1; k < diameters.size(); ++k)
-        if (std::abs(diameters[k] - 2 * r) < std::abs(diameters[best] - 2 * r)) best = k;
-    return best;
-}
 
 /// Contact kinds for the energy totals: ball-ball, then one per geometry::WallKind.
 inline constexpr int n_contact_kinds = 7;
@@ -93,15 +85,25 @@ struct Spectrum {
     }
 };
 
+/// Which layout a packed ledger row has (checkpoint format versions, src/sim/checkpoint.cpp).
+struct PackedLayout {
+    /// With the ball wear per size class at the end (format version 5 on).
+    bool ball_sums = true;
+    /// Ledger::quadrature by contact kind (version 7 on). Before it, one value in its place: the
+    /// tangential springs' work with the quadrature remainder, a term the energy balance no longer
+    /// has (not read: the quadrature counts from the resume).
+    bool quadrature_by_kind = true;
+};
+
 struct Ledger {
     // ---- always on (the energy balance and power need them) -------------------------------
     std::array<Real, n_contact_kinds> impact{};   ///< impact energy by contact kind, whole run [J]
     std::array<Real, n_contact_kinds> abrasion{}; ///< abrasion energy by contact kind [J]
     Real drive_work = 0; ///< work of the moving walls on the balls, whole run [J]
-    /// Tangential work that is not abrasion (it went into or came out of tangential springs,
-    /// including what a sliding reset discards), whole run [J]. Closes the energy balance with
-    /// the normal elastic energy as the stored energy; never booked on facets or balls.
-    Real spring_work = 0;
+    /// Quadrature remainder by contact kind, whole run [J] (<= 0: the sum of ContactResult::
+    /// d_quadrature, what the quadrature gave the dissipation below 0); a term of the energy
+    /// balance, never booked on facets or balls.
+    std::array<Real, n_contact_kinds> quadrature{};
     Real torque_now = 0; ///< drive torque of the last step (rank-local part) [N m]
 
     // ---- recording window only -----------------------------------------------------------
@@ -131,17 +133,21 @@ struct Ledger {
     std::vector<Real> ball_impact, ball_abrasion;
 
     /// Calls f(x) with a reference to each value of the packed layout, in its order (arrays,
-    /// vectors and scalars, counts included); `ball_sums` false: without ball_impact and
-    /// ball_abrasion (the layout of checkpoint format versions 1 to 4). One order for
+    /// vectors and scalars, counts included), in the layout `lay` (PackedLayout). One order for
     /// packed_size(), pack(), pack_range() and unpack(). `Self` is Ledger or const Ledger.
-    template <class Self, class F> static void visit_packed(Self& L, bool ball_sums, F&& f) {
+    template <class Self, class F> static void visit_packed(Self& L, PackedLayout lay, F&& f) {
         const auto all = [&f](auto& c) {
             for (auto& x : c) f(x);
         };
         all(L.impact);
         all(L.abrasion);
         f(L.drive_work);
-        f(L.spring_work);
+        if (lay.quadrature_by_kind) {
+            all(L.quadrature);
+        } else {
+            Real spring_work = 0; // not read
+            f(spring_work);
+        }
         f(L.torque_now);
         all(L.rec_impact);
         all(L.rec_abrasion);
@@ -163,64 +169,65 @@ struct Ledger {
         }
         f(L.events_ball_ball);
         f(L.events_ball_wall);
-        if (ball_sums) {
+        if (lay.ball_sums) {
             all(L.ball_impact);
             all(L.ball_abrasion);
         }
     }
-    /// Length of pack(), without building it (`ball_sums`: as visit_packed()).
-    std::size_t packed_size(bool ball_sums = true) const {
+    /// Length of pack(), without building it (`lay`: as visit_packed()).
+    std::size_t packed_size(PackedLayout lay = {}) const {
         std::size_t n = 0;
-        visit_packed(*this, ball_sums, [&n](const auto&) { ++n; });
+        visit_packed(*this, lay, [&n](const auto&) { ++n; });
         return n;
     }
     /// Everything in one flat array (checkpoints): counts travel as doubles (exact below 2^53).
     std::vector<Real> pack() const {
         std::vector<Real> v;
         v.reserve(packed_size()); // one allocation (growing by doubling held up to 3x its size)
-        visit_packed(*this, true, [&v](const auto& x) { v.push_back(static_cast<Real>(x)); });
+        visit_packed(*this, {}, [&v](const auto& x) { v.push_back(static_cast<Real>(x)); });
         return v;
     }
     /// Values [first, first + out.size()) of pack() into `out`, without the whole array (a
     /// checkpoint writes the 1.2 MB of Lethabo's ledger in blocks: docs/performance.md §5).
     void pack_range(std::size_t first, std::span<Real> out) const {
         std::size_t k = 0;
-        visit_packed(*this, true, [&](const auto& x) {
+        visit_packed(*this, {}, [&](const auto& x) {
             if (k >= first && k - first < out.size()) out[k - first] = static_cast<Real>(x);
             ++k;
         });
     }
-    /// Inverse of pack() for a ledger initialised with the same Bookkeeping and sizes; with
-    /// `ball_sums` false, of a row without the ball class sums (which are then zeroed).
-    /// Returns false if the sizes do not match.
-    bool unpack(std::span<const Real> v, bool ball_sums = true) {
-        if (v.size() != packed_size(ball_sums)) return false;
+    /// Inverse of pack() for a ledger initialised with the same Bookkeeping and sizes, of a row
+    /// in layout `lay`: what the layout lacks is zeroed (clear_missing()). Returns false if the
+    /// sizes do not match.
+    bool unpack(std::span<const Real> v, PackedLayout lay = {}) {
+        if (v.size() != packed_size(lay)) return false;
+        clear_missing(lay);
         std::size_t k = 0;
-        visit_packed(*this, ball_sums,
+        visit_packed(*this, lay,
                      [&v, &k](auto& x) { x = static_cast<std::decay_t<decltype(x)>>(v[k++]); });
-        if (!ball_sums) {
-            std::fill(ball_impact.begin(), ball_impact.end(), 0.0);
-            std::fill(ball_abrasion.begin(), ball_abrasion.end(), 0.0);
-        }
         return true;
     }
 
-    /// Values [first, first + v.size()) of the packed layout from `v` (a checkpoint's row read in
-    /// blocks: the inverse of pack_range()). With `ball_sums` false (a row without the ball class
-    /// sums), the call with first == 0 zeroes them. Returns false if the values run past
-    /// packed_size(ball_sums).
-    bool unpack_range(std::size_t first, std::span<const Real> v, bool ball_sums = true) {
+    /// Values [first, first + v.size()) of the packed layout `lay` from `v` (a checkpoint's row
+    /// read in blocks: the inverse of pack_range()). The call with first == 0 zeroes what the
+    /// layout lacks (as unpack()). Returns false if the values run past packed_size(lay).
+    bool unpack_range(std::size_t first, std::span<const Real> v, PackedLayout lay = {}) {
+        if (first == 0) clear_missing(lay);
         std::size_t k = 0;
-        visit_packed(*this, ball_sums, [&](auto& x) {
+        visit_packed(*this, lay, [&](auto& x) {
             if (k >= first && k - first < v.size())
                 x = static_cast<std::decay_t<decltype(x)>>(v[k - first]);
             ++k;
         });
-        if (!ball_sums && first == 0) {
+        return first + v.size() <= k;
+    }
+    /// Zeroes the records that a row of layout `lay` does not hold.
+    void clear_missing(PackedLayout lay) {
+        if (!lay.ball_sums) {
             std::fill(ball_impact.begin(), ball_impact.end(), 0.0);
             std::fill(ball_abrasion.begin(), ball_abrasion.end(), 0.0);
         }
-        return first + v.size() <= k;
+        if (!lay.quadrature_by_kind) quadrature.fill(0.0);
     }
 
     /// Calls f(mine, theirs) for each rank-additive record (energies, forces, counts: arrays,
@@ -230,7 +237,7 @@ struct Ledger {
         f(impact, o.impact);
         f(abrasion, o.abrasion);
         f(drive_work, o.drive_work);
-        f(spring_work, o.spring_work);
+        f(quadrature, o.quadrature);
         f(torque_now, o.torque_now);
         f(rec_impact, o.rec_impact);
         f(rec_abrasion, o.rec_abrasion);

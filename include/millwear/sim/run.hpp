@@ -4,6 +4,7 @@
 /// command is a thin wrapper over these.
 #include "millwear/core/error.hpp"
 #include "millwear/io/case.hpp"
+#include "millwear/sim/provenance.hpp"
 #include "millwear/sim/wear_cycle.hpp"
 
 #include <mpi.h>
@@ -26,6 +27,10 @@ struct RunOptions {
     /// The profile update of the wear cycle; a case with [wear] needs one (the `millwear`
     /// command passes one built on PETSc/TAO).
     ProfileSolver solver;
+    /// Where the run comes from, written to the result's /provenance: the `millwear` command
+    /// fills in the command line, the overrides and the case text; the run adds the resolved
+    /// case, the checkpoints it resumed from and the machine.
+    Provenance provenance;
 };
 
 /// A run stopped by SIGINT or SIGTERM after writing its checkpoint (exit status 1).
@@ -34,12 +39,20 @@ public:
     using RunFailure::RunFailure;
 };
 
-/// Runs the case; collective over `comm`. Throws InputError (exit 2) or other exceptions (exit 1).
+/// Runs the case; collective over `comm`. Counts the case first (check_scale: prints its scale
+/// on rank 0 and refuses one that cannot fit before building anything). Throws InputError
+/// (exit 2) or other exceptions (exit 1). A wear update that fails (invalid worn mesh, solver not
+/// converged) throws RunFailure after writing the result so far and OUT.failed.h5, naming the
+/// checkpoint to resume (docs/robustness.md "A failed wear step").
 void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt);
 
-/// `millwear check`: validates the whole scene (builds it, inserts the charge) and prints balls
-/// per size, total mass, dt and the critical dt, steps per revolution, a memory estimate and an
-/// estimated time per revolution on this machine. Runs no time step of the case itself.
+/// `millwear check`: first the scale, counted before anything grows with the balls
+/// (check_scale: a case that cannot fit is refused with InputError), then the whole scene as a
+/// run builds it (the charge placed: every check), and prints (rank 0) what it builds: the mill
+/// and its speed, the lifters and wear cells, the charge per size, the contact and its overlaps,
+/// dt, the steps of every window, the wear plan, the memory estimate against the host and the
+/// run time from this machine's rate on a dense bed (docs/case-reference.md, "millwear check").
+/// Runs no time step of the case itself. The same on every rank count; collective.
 void check_case(MPI_Comm comm, const io::CaseSpec& c, std::ostream& out);
 
 } // namespace mw::sim

@@ -18,7 +18,7 @@ struct MillWalls {
 };
 
 /// Mill angle of lifter k's centre line (the middle of its arc [s_0, s_n]) at a mill rotation
-/// [rad]: theta_k - s_mid / R (PHYSICS.md §3).
+/// [rad]: theta_k - s_mid / R (docs/physics.md §3).
 inline Real lifter_centre_angle(const liner::MillLiner& l, int k, Real rotation) {
     const auto& s = l.grid().s_nodes;
     const Real s_mid = s.empty() ? 0.0 : 0.5 * (s.front() + s.back());
@@ -52,6 +52,12 @@ public:
     }
     int n_facets() const {
         return std::visit([](const auto& w) { return facets(w); }, v_);
+    }
+    /// Slots below this are the analytic walls' (a mill's shell and end walls, 0 to 2; the
+    /// planes of static walls); the meshes' (lifters, static meshes) follow.
+    int n_analytic_slots() const {
+        const MillWalls* m = mill();
+        return m ? 3 : std::get<geometry::StaticWalls>(v_).n_planes();
     }
     int n_lifters() const {
         const MillWalls* m = mill();

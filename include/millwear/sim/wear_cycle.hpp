@@ -1,16 +1,18 @@
 #pragma once
 /// \file
-/// The wear cycle of PHYSICS.md §8 (Fig. 7.4): DEM window → cell energies → V(i,j) → new heights
-/// by minimising S² → next window with the worn liner. `sim` runs the cycle; the profile update
-/// itself is a ProfileSolver handed in by the caller (the `millwear` command gives one built on
-/// `optimise`, PETSc/TAO), so `sim` never needs PETSc (DESIGN.md §2).
+/// The wear cycle of docs/physics.md §8 (Fig. 7.4): DEM window → cell energies → V(i,j) → new
+/// heights by minimising S² → next window with the worn liner. `sim` runs the cycle; the profile
+/// update itself is a ProfileSolver handed in by the caller (the `millwear` command gives one built
+/// on `optimise`, PETSc/TAO), so `sim` never needs PETSc (docs/architecture.md §1).
 #include "millwear/core/types.hpp"
 #include "millwear/io/case.hpp"
 #include "millwear/liner/lifter_grid.hpp"
 
 #include <mpi.h>
 
+#include <array>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -24,6 +26,7 @@ struct WearProblem {
     Real length = 0;                         ///< axial length the energies were gathered over [m]
     Real y_min = 0;                          ///< lowest allowed height [m]
     const io::ObjectiveSpec* objective = nullptr;
+    io::FixedNodes fixed_nodes = io::FixedNodes::isolated; ///< nodes held by cells without V
 };
 
 /// Its result.
@@ -36,26 +39,59 @@ struct WearOutcome {
     Real sum_V = 0, sum_V_removed = 0;               ///< [m^3]
     Real max_coplanarity_residual = 0;               ///< [m]
     std::string converged_reason;
+    /// The solver met its tolerances: TAO's last solve converged and, with enforced coplanarity,
+    /// the multiplier rounds met the residual tolerance. A step that did not is warned about
+    /// (and stops the run with wear.require_convergence).
+    bool converged = false;
+    int multiplier_rounds = 0;       ///< multiplier updates of enforced coplanarity (else 0)
+    int fixed_nodes = 0;             ///< nodes held because cells around them have no V
     std::vector<int> nodes_at_y_min; ///< node indices (i * (m+1) + j) with y' at y_min
 };
 
 using ProfileSolver = std::function<WearOutcome(const WearProblem&)>;
 
+/// Names of the terms of S^2 in the order of WearStepRecord::terms (docs/physics.md §7).
+inline constexpr std::array<const char*, 7> kS2Terms{"volume", "lambda", "delta",      "alpha",
+                                                     "gamma",  "beta",   "coplanarity"};
+
 /// What one wear step leaves in /wear/step_NNN.
 struct WearStepRecord {
     std::vector<Real> height;           ///< heights before the step [(n+1) * (m+1)] [m]
     std::vector<Real> s;                ///< node arc lengths before the step (radial grids move)
-    std::vector<Real> impact, abrasion; ///< cell energies of the window, mean over lifters [J]
-    std::vector<Real> predicted;        ///< V [m^3]
-    std::vector<Real> removed;          ///< V' [m^3]
+    std::vector<Real> impact, abrasion; ///< top-cell energies of the window, mean over lifters [J]
+    /// flank energies per axial cell, leading flank j = 0..m-1 then trailing, mean over lifters
+    /// [2 m] [J] (zeros where the lifter has no flank); they wear the end cells (docs/wear.md §1)
+    std::vector<Real> flank_impact, flank_abrasion;
+    std::vector<Real> predicted; ///< V [m^3], flank energies included
+    std::vector<Real> removed;   ///< V' [m^3]
     Real power = 0, torque = 0, toe = 0, shoulder = 0, rate = 0;
     int iterations = 0;
     Real s2 = 0, max_coplanarity_residual = 0;
     std::int64_t nodes_at_y_min = 0;
+    bool converged = false;
+    std::string converged_reason;
+    int multiplier_rounds = 0;
+    int fixed_nodes = 0;
+    std::array<Real, kS2Terms.size()> terms{}; ///< each term of S^2 (thesis units), kS2Terms
+    // real time and the profile's state (docs/wear.md §6); NaN hours: no real time
+    Real hours = std::numeric_limits<Real>::quiet_NaN();         ///< this step's hours [h]
+    Real service_hours = std::numeric_limits<Real>::quiet_NaN(); ///< cumulative, end [h]
+    Real charge_angle = std::numeric_limits<Real>::quiet_NaN();  ///< /charge centre, window [deg]
+    Real volume_lost_fraction = 0; ///< of the starting lifter, at the end of the step
+    Real max_height_before = 0, max_height_after = 0;       ///< [m] (ProfileState)
+    Real min_thickness_before = 0, min_thickness_after = 0; ///< [m]
+    Real max_depth = 0;                                     ///< largest node drop of the update [m]
+    int solves = 1;                                         ///< profile solves of an adaptive step
 
-    /// Flat form for checkpoints, and back (sizes from the grid).
+    /// Books a taken profile update: V', the solver's record and the nodes that reached y_min
+    /// in this step (not those that started there, like a profile's base nodes), which it
+    /// returns (the replacement criterion). `height` must still hold the heights before the step.
+    std::vector<int> take(const WearOutcome& o, Real y_min);
+
+    /// Flat form for checkpoints, and back (sizes from the grid). `timed`: the record has the
+    /// real-time fields (checkpoints before them do not).
     std::vector<Real> pack() const;
-    static WearStepRecord unpack(std::span<const Real> v, std::size_t& at);
+    static WearStepRecord unpack(std::span<const Real> v, std::size_t& at, bool timed = true);
 };
 
 } // namespace mw::sim

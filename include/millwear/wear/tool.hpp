@@ -15,8 +15,12 @@
 namespace mw::wear {
 
 struct WearToolArgs {
-    /// Heights CSV ('#' comments, one header line). 2D: columns `s,y` (m) or `s_cm,h_cm` (cm, the
-    /// thesis tables). 3D: columns `s,z,y` (m), one row per grid node in any order, a full grid.
+    /// Heights CSV, read by the case loader's readers (liner::read_profile_csv and
+    /// read_height_table_csv), so that a case's lifters.profile / lifters.height_grid is an input
+    /// and this tool's output is a case's profile. 2D: columns `s,y` (m), `s_<u>,h_<u>` (u = m,
+    /// mm, cm) or this tool's output `s,y_old,y_new` (y_new taken). 3D: one row per grid node,
+    /// any order, `s,z,y` (m), `s_<u>,z_<u>,h_<u>` or `s,z,y_old,y_new`; or the height-grid
+    /// matrix `s_<u>,z0,z1,...`.
     std::string heights_csv;
     /// Energy map CSV: columns `impact,abrasion` (J per cell), one row per cell in the order
     /// i * m + j, or with extra integer columns `i,j` in any order. Give this or energy_h5.

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// Wear volumes from cell energies, time scaling and rate calibration (PHYSICS.md §6; Kalala
+/// Wear volumes from cell energies, time scaling and rate calibration (docs/physics.md §6; Kalala
 /// 2008, (4.6), (4.19), §4.5.1, Table 6.3). SI units: J, m, m^3, s.
 #include "millwear/core/types.hpp"
 
@@ -19,6 +19,14 @@ struct EnergyWeights {
 /// Weighted energy a_impact E_impact + a_abr E_abr per cell (J).
 std::vector<Real> weighted_energy(std::span<const Real> e_impact, std::span<const Real> e_abrasion,
                                   const EnergyWeights& w);
+
+/// Energies of the wear cells with the lifter's flank energies added (docs/wear.md §1): the
+/// leading flank of axial cell j wears cell (0, j), the trailing flank cell (n - 1, j), whose
+/// nodes carry the flank's top edge. `cells` [n m] row-major (J); `flanks` [2 m], the leading
+/// flank's cells j = 0..m-1 then the trailing flank's (J), or empty (no flanks: `cells` as is).
+/// Throws mw::InputError for mismatched sizes or negative or non-finite flank energies.
+std::vector<Real> with_flank_energies(std::span<const Real> cells, std::span<const Real> flanks,
+                                      int n, int m);
 
 /// V(i,j) = W (a_impact E_impact(i,j) + a_abr E_abr(i,j)) (m^3), (4.19). Energies (J) per cell,
 /// row-major i * m + j, already averaged over the lifters; rate_W in m^3/J. Throws
