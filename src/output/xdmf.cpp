@@ -5,9 +5,11 @@
 #include <fmt/format.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fcntl.h>
+#include <limits>
 #include <unistd.h>
 
 namespace mw::output {
@@ -104,6 +106,28 @@ XdmfContent xdmf_content(const H5File& f) {
         c.impact_energy_per_area = rows_of(f, "/facets/impact_energy_per_area", 0) == t;
         c.abrasion_energy_per_area = rows_of(f, "/facets/abrasion_energy_per_area", 0) == t;
     }
+    bool hours = true;
+    for (std::int64_t k = 0;; ++k) {
+        const std::string grp = fmt::format("/wear/step_{:03}", k);
+        const std::int64_t wv = rows_of(f, grp + "/mesh/vertices", 3);
+        const std::int64_t wt = wv > 0 ? rows_of(f, grp + "/mesh/triangles", 3) : -1;
+        if (wv <= 0 || wt <= 0) break;
+        WearFrame w;
+        w.step = k;
+        w.n_vertices = wv;
+        w.n_triangles = wt;
+        w.impact_energy_per_area = rows_of(f, grp + "/facets/impact_energy_per_area", 0) == wt;
+        w.abrasion_energy_per_area = rows_of(f, grp + "/facets/abrasion_energy_per_area", 0) == wt;
+        w.height_loss = rows_of(f, grp + "/facets/height_loss", 0) == wt;
+        w.time = f.has_attr(grp + "/mesh", "service_hours")
+                     ? f.attr_double(grp + "/mesh", "service_hours")
+                     : std::numeric_limits<double>::quiet_NaN();
+        hours = hours && std::isfinite(w.time);
+        c.wear_frames.push_back(w);
+    }
+    c.wear_time_is_hours = hours && !c.wear_frames.empty();
+    if (!c.wear_time_is_hours)
+        for (auto& w : c.wear_frames) w.time = static_cast<double>(w.step);
     return c;
 }
 
@@ -256,6 +280,49 @@ void write_xdmf_trajectory(const fs::path& xdmf, const fs::path& h5, const XdmfC
     if (c.frame_times.empty() || c.n_particles <= 0)
         throw RunFailure(xdmf.string() + ": no trajectory frames to describe");
     write_text_atomic(xdmf, xdmf_trajectory_text(h5_reference(xdmf, h5), c));
+}
+
+std::string xdmf_wear_text(const std::string& h5_ref, const XdmfContent& c) {
+    const std::string h5 = xml_escape(h5_ref);
+    std::string s = "<?xml version=\"1.0\" ?>\n"
+                    "<Xdmf xmlns:xi=\"http://www.w3.org/2001/XInclude\" Version=\"3.0\">\n"
+                    "  <Domain>\n"
+                    "    <Grid Name=\"wear\" GridType=\"Collection\" "
+                    "CollectionType=\"Temporal\">\n";
+    for (const WearFrame& w : c.wear_frames) {
+        const std::string grp = fmt::format("/wear/step_{:03}", w.step);
+        const std::int64_t f = w.n_triangles;
+        s += fmt::format("    <Grid Name=\"step_{:03}\" GridType=\"Uniform\">\n", w.step);
+        s += fmt::format("      <Time Value=\"{:.17g}\"/>\n", w.time);
+        s += fmt::format("      <Topology TopologyType=\"Triangle\" NumberOfElements=\"{}\">\n"
+                         "        {}\n      </Topology>\n",
+                         f, item(h5, grp + "/mesh/triangles", f, 3, true));
+        s += fmt::format("      <Geometry GeometryType=\"XYZ\">\n        {}\n      </Geometry>\n",
+                         item(h5, grp + "/mesh/vertices", w.n_vertices, 3, false));
+        // the first scalar is the one ParaView colours by when the file is opened
+        if (w.impact_energy_per_area)
+            s += attribute(h5, "impact_energy_per_area", grp + "/facets/impact_energy_per_area", f,
+                           1, false, "Cell");
+        if (w.abrasion_energy_per_area)
+            s += attribute(h5, "abrasion_energy_per_area", grp + "/facets/abrasion_energy_per_area",
+                           f, 1, false, "Cell");
+        if (w.height_loss)
+            s += attribute(h5, "height_loss", grp + "/facets/height_loss", f, 1, false, "Cell");
+        s += "    </Grid>\n";
+    }
+    s += "    </Grid>\n  </Domain>\n</Xdmf>\n";
+    return s;
+}
+
+void write_xdmf_wear(const fs::path& xdmf, const fs::path& h5, const XdmfContent& c) {
+    if (c.wear_frames.empty()) throw RunFailure(xdmf.string() + ": no wear frames to describe");
+    write_text_atomic(xdmf, xdmf_wear_text(h5_reference(xdmf, h5), c));
+}
+
+fs::path wear_xdmf_path(const fs::path& h5) {
+    fs::path p = h5;
+    p.replace_extension(".wear.xdmf");
+    return p;
 }
 
 } // namespace mw::output

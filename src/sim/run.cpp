@@ -1122,10 +1122,17 @@ void CaseRun::write_results(const FailedUpdate* failed) {
     totals.setup_seconds = setup_seconds_;
     totals.n_particles = n_total_;
     rec_.finish(eng_, totals);
-    if (const liner::MillLiner* lp = eng_.mill_liner(); wear_on_ && lp)
+    output::XdmfContent wear_series; // the worn lifter of every step, for OUT.wear.xdmf
+    if (const liner::MillLiner* lp = eng_.mill_liner(); wear_on_ && lp) {
         write_wear(file_, wear_, lp->grid(), *c_.wear, scene_.liner.start_service_hours, failed);
+        wear_series.wear_frames =
+            write_wear_meshes(file_, *lp, wear_.steps, failed ? &failed->record : nullptr,
+                              scene_.liner.start_service_hours);
+    }
     file_.commit();
     rec_.write_companions(out_);
+    if (c_.output.xdmf && comm_.rank() == 0 && !wear_series.wear_frames.empty())
+        output::write_xdmf_wear(output::wear_xdmf_path(out_), out_, wear_series);
     if (!failed) { // the summary on stdout; with -q the warnings alone on stderr (collective)
         const std::string summary = result_summary(comm_.get(), out_, !opt_.progress);
         if (comm_.rank() == 0) std::fputs(summary.c_str(), opt_.progress ? stdout : stderr);

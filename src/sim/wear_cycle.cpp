@@ -1,5 +1,16 @@
 #include "millwear/sim/wear_cycle.hpp"
 
+#include "millwear/liner/mill.hpp"
+#include "millwear/output/h5file.hpp"
+#include "millwear/output/xdmf.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <map>
+#include <optional>
 #include <stdexcept>
 
 namespace mw::sim {
@@ -83,6 +94,122 @@ WearStepRecord WearStepRecord::unpack(std::span<const Real> v, std::size_t& at, 
         *x = v[at++];
     r.solves = static_cast<int>(v[at++]);
     return r;
+}
+
+namespace {
+/// One frame's profile and window: heights and arc lengths (grid layout), the cell energies
+/// [n m] and flank energies [2 m] (empty: no window ran on this profile).
+struct FrameSource {
+    const std::vector<Real>* h = nullptr;
+    const std::vector<Real>* s = nullptr;
+    const WearStepRecord* window = nullptr;
+    Real age = std::numeric_limits<Real>::quiet_NaN(); ///< h of service
+};
+} // namespace
+
+std::vector<output::WearFrame> write_wear_meshes(output::H5File& f, const liner::MillLiner& liner,
+                                                 std::span<const WearStepRecord> steps,
+                                                 const WearStepRecord* failed, Real start_hours) {
+    const liner::LifterGrid& g0 = liner.grid();
+    std::vector<FrameSource> src;
+    for (std::size_t k = 0; k < steps.size(); ++k)
+        src.push_back({&steps[k].height, &steps[k].s, &steps[k],
+                       k == 0 ? start_hours : steps[k - 1].service_hours});
+    const Real last_age = steps.empty() ? start_hours : steps.back().service_hours;
+    if (failed != nullptr)
+        src.push_back({&failed->height, &failed->s, failed, last_age});
+    else
+        src.push_back({&g0.h, &g0.s, nullptr, last_age});
+    const std::vector<Real>& h_first = *src.front().h;
+    const int n = g0.n(), m = g0.m();
+    const Real nan = std::numeric_limits<Real>::quiet_NaN();
+    std::vector<output::WearFrame> frames;
+    for (std::size_t k = 0; k < src.size(); ++k) {
+        const FrameSource& fs = src[k];
+        if (fs.h->size() != g0.h.size() || fs.s->size() != g0.s.size()) continue;
+        liner::LifterGrid g = g0;
+        g.h = *fs.h;
+        g.s = *fs.s;
+        std::optional<liner::MillLiner> one;
+        try {
+            one.emplace(liner.config(), std::move(g));
+        } catch (const std::exception&) {
+            continue; // the same on every rank: the frames stay collective
+        }
+        const geometry::SurfaceMesh& mesh = one->reference_lifter();
+        const int nf = mesh.n_triangles();
+        std::vector<std::int64_t> tris;
+        tris.reserve(3 * static_cast<std::size_t>(nf));
+        for (const auto& t : mesh.triangles())
+            for (const int q : t) tris.push_back(q);
+        // the two flank facets of each axial cell share its flank energy
+        std::map<std::pair<int, int>, Real> flank_area;
+        for (int t = 0; t < nf; ++t) {
+            const auto fi = one->facet(t);
+            if (fi.i < 0 || fi.i >= n) flank_area[{fi.i, fi.j}] += fi.area;
+        }
+        const Real tiny_area = 1e-14 * liner.radius() * liner.radius();
+        std::vector<Real> impact(static_cast<std::size_t>(nf)), abrasion(impact.size()),
+            loss(impact.size());
+        const auto node_count = static_cast<int>(g0.h.size());
+        for (int t = 0; t < nf; ++t) {
+            const auto fi = one->facet(t);
+            const bool flank = fi.i < 0 || fi.i >= n;
+            const auto ts = static_cast<std::size_t>(t);
+            if (fs.window == nullptr) {
+                impact[ts] = abrasion[ts] = nan;
+            } else if (!flank) {
+                const auto c = static_cast<std::size_t>(fi.i * m + fi.j);
+                const Real a = one->cell_area(fi.i, fi.j);
+                impact[ts] = a > tiny_area ? fs.window->impact[c] / a : 0;
+                abrasion[ts] = a > tiny_area ? fs.window->abrasion[c] / a : 0;
+            } else {
+                const auto c = static_cast<std::size_t>((fi.i < 0 ? 0 : m) + fi.j);
+                const Real a = flank_area[{fi.i, fi.j}];
+                const bool has = a > tiny_area && c < fs.window->flank_impact.size();
+                impact[ts] = has ? fs.window->flank_impact[c] / a : 0;
+                abrasion[ts] = has ? fs.window->flank_abrasion[c] / a : 0;
+            }
+            // height loss since frame 0: over the facet's grid nodes (vertex q < (n+1)(m+1) is
+            // node q of the grid), a flank facet over its end nodes at z nodes j and j + 1
+            Real sum = 0;
+            int cnt = 0;
+            auto add = [&](std::size_t q) {
+                sum += h_first[q] - (*fs.h)[q];
+                ++cnt;
+            };
+            if (flank) {
+                const int ie = fi.i < 0 ? 0 : n;
+                add(g0.index(ie, fi.j));
+                add(g0.index(ie, fi.j + 1));
+            } else {
+                for (const int q : mesh.triangle(t))
+                    if (q < node_count) add(static_cast<std::size_t>(q));
+            }
+            loss[ts] = cnt > 0 ? sum / cnt : 0;
+        }
+        const std::string grp = fmt::format("/wear/step_{:03}", k);
+        const auto nv = static_cast<hsize_t>(mesh.n_vertices());
+        const auto F = static_cast<hsize_t>(nf);
+        f.write(grp + "/mesh/vertices", mesh.vertices(), {nv, 3}, "m");
+        f.write(grp + "/mesh/triangles", std::span<const std::int64_t>(tris), {F, 3});
+        f.attr(grp + "/mesh", "service_hours", fs.age, "h");
+        f.write(grp + "/facets/impact_energy_per_area", impact, {F}, "J/m^2");
+        f.write(grp + "/facets/abrasion_energy_per_area", abrasion, {F}, "J/m^2");
+        f.write(grp + "/facets/height_loss", loss, {F}, "m");
+        output::WearFrame w;
+        w.step = static_cast<std::int64_t>(k);
+        w.time = fs.age;
+        w.n_vertices = static_cast<std::int64_t>(nv);
+        w.n_triangles = nf;
+        w.impact_energy_per_area = w.abrasion_energy_per_area = w.height_loss = true;
+        frames.push_back(w);
+    }
+    bool hours = !frames.empty();
+    for (const auto& w : frames) hours = hours && std::isfinite(w.time);
+    if (!hours)
+        for (auto& w : frames) w.time = static_cast<double>(w.step);
+    return frames;
 }
 
 } // namespace mw::sim

@@ -60,11 +60,20 @@ if(MW_PVPYTHON)
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(output_xdmf_paraview_run PROPERTIES FIXTURES_REQUIRED output_short_runs
                        LABELS output TIMEOUT 300)
+  # the worn lifter series of the wear run (2 steps: 3 profiles), scrubbed frame by frame
+  add_test(NAME output_xdmf_paraview_wear
+           COMMAND ${MW_PVPYTHON} --force-offscreen-rendering
+                   ${CMAKE_CURRENT_SOURCE_DIR}/check_xdmf_paraview.py --wear
+                   ${MW_SHORT_RUNS}/matimba.wear.xdmf 3
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(output_xdmf_paraview_wear PROPERTIES FIXTURES_REQUIRED output_short_runs
+                       LABELS output TIMEOUT 300)
 endif()
 # the XDMF of a real run against its HDF5 file (a real XML parser, every DataItem resolved)
 add_test(NAME output_xdmf_check_run
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_xdmf.py
                  ${MW_SHORT_RUNS}/matimba.xdmf=balls,lifters ${MW_SHORT_RUNS}/moys60.xdmf=balls,lifters
+                 ${MW_SHORT_RUNS}/matimba.wear.xdmf=step_000,step_001,step_002
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(output_xdmf_check_run PROPERTIES FIXTURES_REQUIRED output_short_runs
                      LABELS output TIMEOUT 60)

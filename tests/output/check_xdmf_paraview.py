@@ -2,12 +2,17 @@
 the points, cells and arrays they read. Registered as a test only where pvpython is installed.
 
 usage: pvpython check_xdmf_paraview.py FILE.xdmf N_BALLS N_TRIANGLES [N_FRAMES]
+       pvpython check_xdmf_paraview.py --wear FILE.wear.xdmf N_FRAMES
   FILE.xdmf (balls + lifters) is read with both the "XDMF Reader" and the "Xdmf3 Reader"; the
   lifters must carry the facet energies per m^2 and J, and showing the file (what File -> Open,
   Apply does) must colour them by the impact energy per m^2.
   FILE_trajectory.xdmf (N_FRAMES frames, hyperslabs) with the "XDMF Reader" (ParaView's Xdmf3
   reader does not read HyperSlab data items); no trajectory check without N_FRAMES.
   N_BALLS, N_TRIANGLES: "auto" takes them from the HDF5 file the XDMF file names.
+  --wear: the worn lifter series of a wear run, read with both readers: N_FRAMES time steps, each
+  the lifter's triangles with the cell arrays impact_energy_per_area, abrasion_energy_per_area
+  and height_loss, coloured by impact_energy_per_area when shown; height_loss 0 in the first
+  frame and above 0 somewhere in the last (the lifter wore).
 """
 import os
 import sys
@@ -74,7 +79,42 @@ def counts_from_h5(xdmf):
         return f["/particles/final/position"].shape[0], f["/mesh/triangles"].shape[0]
 
 
+def check_wear(reader, what, n_frames):
+    reader.UpdatePipelineInformation()
+    times = list(reader.TimestepValues) if reader.TimestepValues else []
+    print(what, "wear times", times)
+    if len(times) != n_frames:
+        fail(f"{what}: {len(times)} time steps, expected {n_frames}")
+    want = {"impact_energy_per_area", "abrasion_energy_per_area", "height_loss"}
+    loss_range = []
+    for t in times:
+        reader.UpdatePipeline(t)
+        blocks = [b for b in leaves(sm.Fetch(reader)) if b.GetNumberOfCells() > 0]
+        if len(blocks) != 1:
+            fail(f"{what}: frame at {t}: {len(blocks)} blocks with cells, expected the lifter")
+        b = blocks[0]
+        if b.GetCellType(0) != 5:  # VTK_TRIANGLE
+            fail(f"{what}: frame at {t}: cell type {b.GetCellType(0)}")
+        if not want <= arrays(b.GetCellData()):
+            fail(f"{what}: frame at {t}: cell arrays {arrays(b.GetCellData())}, want {want}")
+        loss_range.append(b.GetCellData().GetArray("height_loss").GetRange())
+    print(what, "height_loss ranges", loss_range)
+    if loss_range[0] != (0.0, 0.0):
+        fail(f"{what}: height_loss of the first frame is {loss_range[0]}, not 0")
+    if not loss_range[-1][1] > 0:
+        fail(f"{what}: height_loss of the last frame is {loss_range[-1]}: no wear")
+    shown = Show(reader, CreateRenderView())
+    if list(shown.ColorArrayName) != ["CELLS", "impact_energy_per_area"]:
+        fail(f"{what}: opened, it is coloured by {list(shown.ColorArrayName)}")
+
+
 def main():
+    if sys.argv[1] == "--wear":
+        path, n_frames = os.path.abspath(sys.argv[2]), int(sys.argv[3])
+        check_wear(XDMFReader(FileNames=[path]), "XDMF Reader", n_frames)
+        check_wear(Xdmf3ReaderS(FileName=[path]), "Xdmf3 Reader", n_frames)
+        print("check_xdmf_paraview: OK")
+        return
     xdmf = sys.argv[1]
     path = os.path.abspath(xdmf)
     if "auto" in sys.argv[2:4]:

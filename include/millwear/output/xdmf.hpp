@@ -11,6 +11,17 @@
 
 namespace mw::output {
 
+/// One frame of the wear series: the lifter of /wear/step_NNN (docs/output.md "/wear").
+struct WearFrame {
+    std::int64_t step = 0;        ///< NNN: the profile before wear step NNN (after the last: K)
+    double time = 0;              ///< h of service of that profile, or NNN without real time
+    std::int64_t n_vertices = 0;  ///< rows of /wear/step_NNN/mesh/vertices [V, 3]
+    std::int64_t n_triangles = 0; ///< rows of /wear/step_NNN/mesh/triangles [F, 3]
+    bool impact_energy_per_area = false;   ///< /wear/step_NNN/facets/impact_energy_per_area [F]
+    bool abrasion_energy_per_area = false; ///< /wear/step_NNN/facets/abrasion_energy_per_area [F]
+    bool height_loss = false;              ///< /wear/step_NNN/facets/height_loss [F] (m)
+};
+
 /// What the HDF5 file holds (shapes), as xdmf_content() finds it.
 struct XdmfContent {
     double time = 0;               ///< s, the time of /particles/final (Time element)
@@ -30,6 +41,10 @@ struct XdmfContent {
     std::vector<double> frame_times;
     bool frame_velocity = false;         ///< /particles/trajectory/velocity [T, N, 3]
     bool frame_angular_velocity = false; ///< /particles/trajectory/angular_velocity [T, N, 3]
+    /// /wear/step_NNN/mesh, NNN = 0, 1, ... while present; times in hours of service when every
+    /// frame has a finite /wear/step_NNN/mesh attribute `service_hours`, else the step index
+    std::vector<WearFrame> wear_frames;
+    bool wear_time_is_hours = false;
 };
 
 /// Collective: reads the shapes of the datasets above from an open file (written or committed).
@@ -57,5 +72,16 @@ std::string xdmf_text(const std::string& h5_ref, const XdmfContent& content);
 void write_xdmf_trajectory(const std::filesystem::path& xdmf, const std::filesystem::path& h5,
                            const XdmfContent& content);
 std::string xdmf_trajectory_text(const std::string& h5_ref, const XdmfContent& content);
+
+/// XDMF 3 temporal collection of the worn lifter, one grid per wear frame (content.wear_frames):
+/// Triangle topology /wear/step_NNN/mesh/triangles, geometry /wear/step_NNN/mesh/vertices, cell
+/// attributes impact_energy_per_area (first: ParaView colours by it), abrasion_energy_per_area
+/// (J/m^2) and height_loss (m) from /wear/step_NNN/facets, those present; Time = the frame's
+/// time. Atomic, not collective, like write_xdmf(); RunFailure if content has no wear frames.
+void write_xdmf_wear(const std::filesystem::path& xdmf, const std::filesystem::path& h5,
+                     const XdmfContent& content);
+std::string xdmf_wear_text(const std::string& h5_ref, const XdmfContent& content);
+/// OUT.wear.xdmf for the result OUT.h5 (the extension replaced).
+std::filesystem::path wear_xdmf_path(const std::filesystem::path& h5);
 
 } // namespace mw::output

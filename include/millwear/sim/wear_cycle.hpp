@@ -13,8 +13,17 @@
 #include <array>
 #include <functional>
 #include <limits>
+#include <span>
 #include <string>
 #include <vector>
+
+namespace mw::liner {
+class MillLiner;
+}
+namespace mw::output {
+class H5File;
+struct WearFrame;
+} // namespace mw::output
 
 namespace mw::sim {
 
@@ -93,5 +102,24 @@ struct WearStepRecord {
     std::vector<Real> pack() const;
     static WearStepRecord unpack(std::span<const Real> v, std::size_t& at, bool timed = true);
 };
+
+/// Collective: the worn lifter of every wear frame into the result file, for the ParaView series
+/// OUT.wear.xdmf (docs/output.md "/wear"). Frame k < K = steps.size() is the profile before step
+/// k with that step's window; frame K is `failed`'s (the profile before the failed step and its
+/// window) or, without one, the profile after the last step (liner.grid()), whose energies are
+/// NaN (no window ran on it). Each frame: /wear/step_{k:03}/mesh/{vertices [V, 3], triangles
+/// [F, 3]} of one lifter (lifter 0 at rotation 0, the mill frame: the lifter stays in place from
+/// frame to frame; triangle t is local facet t of MillLiner), the attribute `service_hours`
+/// (the profile's age: `start_hours` for frame 0, then the service hours at the end of step k-1;
+/// NaN without real time), and /wear/step_{k:03}/facets/{impact_energy_per_area,
+/// abrasion_energy_per_area} (J/m^2: the cell's energy, mean over the lifters, over the area of
+/// its two top facets; a flank facet: its axial cell's flank energy over the two flank facets'
+/// area, 0 on a flank worn to no area) and height_loss (m: frame 0's node height minus this
+/// frame's, mean over the facet's grid nodes; a flank facet: over its end nodes j, j+1). Returns
+/// the frames for output::write_xdmf_wear(). A frame whose lifter the liner refuses (it cannot
+/// be: every frame's profile is one the DEM ran on) is left out.
+std::vector<output::WearFrame> write_wear_meshes(output::H5File& f, const liner::MillLiner& liner,
+                                                 std::span<const WearStepRecord> steps,
+                                                 const WearStepRecord* failed, Real start_hours);
 
 } // namespace mw::sim
