@@ -13,3 +13,12 @@ mw_add_test(NAME test_optimise_plugin SOURCES test_plugin.cpp
 # a worn 3D lifter is always valid: recorded and adversarial Lethabo full3d maps (issue 27)
 mw_add_test(NAME test_optimise_worn_lifter SOURCES test_worn_lifter.cpp
             LIBS mw::optimise mw::liner mw::wear LABELS optimise TIMEOUT 300)
+# the same profile from the update split along z over 2 ranks as from the serial solve, on the
+# recorded map (the test case is hidden from the 1-rank run: it needs 2 ranks to compare)
+add_test(NAME test_optimise_worn_lifter.ranks.np2
+         COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MW_MPIEXEC_EXTRA_FLAGS}
+                 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:test_optimise_worn_lifter> ${MPIEXEC_POSTFLAGS}
+                 "[ranks]")
+set_tests_properties(test_optimise_worn_lifter.ranks.np2 PROPERTIES PROCESSORS 2
+                     LABELS "optimise;mpi;np2" TIMEOUT 300 WORKING_DIRECTORY
+                     ${CMAKE_CURRENT_BINARY_DIR})

@@ -96,6 +96,7 @@ void wear_life(MPI_Comm comm, const EnergyMap& map, int steps, const char* what,
     optimise::Weights w; // cases/lethabo/full3d.toml: lambda 10, delta 10, enforce, bound
     w.fixed_nodes = rule;
     int at_shell = 0;
+    Real ratio_lo = 1e300, ratio_hi = -1e300;
     for (int step = 1; step <= steps; ++step) {
         optimise::Grid3D grid;
         grid.s_nodes = g.s_nodes;
@@ -111,9 +112,12 @@ void wear_life(MPI_Comm comm, const EnergyMap& map, int steps, const char* what,
         CHECK(std::abs(r.sum_V_removed - r.sum_V) <= 0.01 * r.sum_V);
         CHECK(r.max_coplanarity_residual <= 1e-9);
         REQUIRE_NOTHROW(mill.set_heights(r.y_new)); // RunFailure naming the problem otherwise
+        ratio_lo = std::min(ratio_lo, r.sum_V_removed / r.sum_V);
+        ratio_hi = std::max(ratio_hi, r.sum_V_removed / r.sum_V);
     }
     WARN(what << ": " << steps << " updates, the worn mesh valid after each; " << at_shell
-              << " end nodes on the shell at the end");
+              << " end nodes on the shell at the end; sum V'/sum V " << ratio_lo << " .. "
+              << ratio_hi);
 }
 
 EnergyMap recorded() {
@@ -184,5 +188,50 @@ TEST_CASE("Lethabo full3d: adversarial maps wear a valid lifter", "[optimise][wo
              << iso.fixed_nodes << " fixed, " << iso.sum_V_removed / iso.sum_V);
         CHECK(th.sum_V_removed < 0.01 * th.sum_V);
         CHECK(std::abs(iso.sum_V_removed - iso.sum_V) <= 0.01 * iso.sum_V);
+    }
+}
+
+// The 3D update with the Vec split along z across the ranks (tao_solve_3d: each rank owns a block
+// of axial node columns) gives the profile of the serial solve on the recorded map, step after
+// step. Registered on 2 ranks (test_optimise_worn_lifter.ranks.np2); hidden from the 1-rank run,
+// where MPI_COMM_WORLD is MPI_COMM_SELF.
+TEST_CASE("Lethabo full3d: the distributed update equals the serial one on the recorded map",
+          "[.][ranks][optimise][worn][mpi]") {
+    int size = 1;
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    liner::MillLiner mill = lethabo_full3d();
+    const liner::LifterGrid& g = mill.grid();
+    const int n = g.n(), m = g.m();
+    const EnergyMap map = recorded();
+    const auto ei = wear::with_flank_energies(map.impact, map.flank_impact, n, m);
+    const auto ea = wear::with_flank_energies(map.abrasion, map.flank_abrasion, n, m);
+    const wear::EnergyWeights ew{1.0, 0.1};
+    const Real W = wear::calibrate_rate_for_volume(wear::grid_volume(g.s_nodes, g.z_nodes, g.h), ei,
+                                                   ea, ew, 0.385, 8);
+    const std::vector<Real> V = wear::wear_volumes(ei, ea, ew, W);
+    const optimise::Weights w; // the case's objective: lambda 10, delta 10, enforce
+    for (int step = 1; step <= 2; ++step) {
+        optimise::Grid3D grid;
+        grid.s_nodes = g.s_nodes;
+        grid.z_nodes = g.z_nodes;
+        grid.y = g.h;
+        grid.y_floor = liner::shell_floor(g);
+        const auto dist = optimise::solve_3d(MPI_COMM_WORLD, grid, V, w, -0.03);
+        const auto serial = optimise::solve_3d(MPI_COMM_SELF, grid, V, w, -0.03);
+        REQUIRE(dist.y_new.size() == serial.y_new.size());
+        Real diff = 0, depth = 0;
+        for (std::size_t q = 0; q < dist.y_new.size(); ++q) {
+            diff = std::max(diff, std::abs(dist.y_new[q] - serial.y_new[q]));
+            depth = std::max(depth, grid.y[q] - serial.y_new[q]);
+        }
+        WARN("recorded map, step " << step << ", " << size << " ranks: " << dist.converged_reason
+                                   << " in " << dist.iterations << " iterations (serial "
+                                   << serial.iterations << "), deepest drop " << depth
+                                   << " m, max |y'(distributed) - y'(serial)| = " << diff << " m");
+        CHECK(dist.converged);
+        CHECK(serial.converged);
+        CHECK(depth > 1e-4); // the step wore the lifter: the comparison is not of two copies of y
+        CHECK(diff <= 1e-9);
+        REQUIRE_NOTHROW(mill.set_heights(dist.y_new));
     }
 }
