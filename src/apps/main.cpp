@@ -184,6 +184,8 @@ int main(int argc, char** argv) {
         wear->add_option("--alpha", wa.weights.alpha, "circumferential initial-slope weight");
         wear->add_option("--beta", wa.weights.beta, "negative-wear exponent (penalty form)");
         wear->add_option("--delta", wa.weights.delta, "axial smoothing weight (3D)");
+        wear->add_option("--axial-smoothing", wa.weights.axial_smoothing,
+                         "grid-relative axial smoothing kappa (3D): delta + kappa ds^2 dz^4");
         wear->add_option("--gamma", wa.weights.gamma, "axial initial-slope weight (3D)");
         wear->add_option("--coplanarity", coplanarity, "enforce | penalty | off")
             ->check(CLI::IsMember({"enforce", "penalty", "off"}));

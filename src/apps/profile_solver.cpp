@@ -19,6 +19,7 @@ optimise::Weights weights_of(const io::ObjectiveSpec& o, io::FixedNodes fixed) {
     w.alpha = o.alpha;
     w.beta = o.beta;
     w.delta = o.delta;
+    w.axial_smoothing = o.axial_smoothing;
     w.gamma = o.gamma;
     w.coplanarity = o.coplanarity;
     w.coplanarity_weight = o.coplanarity_weight;

@@ -153,6 +153,7 @@ constexpr std::string_view schema[] = {
     "wear.objective.alpha",
     "wear.objective.beta",
     "wear.objective.delta",
+    "wear.objective.axial_smoothing",
     "wear.objective.gamma",
     "wear.objective.coplanarity",
     "wear.objective.coplanarity_weight",
@@ -1449,6 +1450,8 @@ WearSpec read_wear(const Tab& t) {
         s.alpha = o->real_or("alpha", s.alpha, non_negative);
         s.beta = o->real_or("beta", s.beta, non_negative);
         s.delta = o->real_or("delta", s.delta, non_negative);
+        s.axial_smoothing =
+            o->real_or("axial_smoothing", s.axial_smoothing, Range{0.0, 1000.0, true, true});
         s.gamma = o->real_or("gamma", s.gamma, non_negative);
         s.coplanarity = o->choice("coplanarity", Coplanarity::enforce,
                                   {{"enforce", Coplanarity::enforce},

@@ -329,6 +329,7 @@ std::string resolved_case_toml(const CaseSpec& c) {
         w.key("alpha", real(o.alpha));
         w.key("beta", real(o.beta));
         w.key("delta", real(o.delta));
+        w.key("axial_smoothing", real(o.axial_smoothing));
         w.key("gamma", real(o.gamma));
         w.key("coplanarity", quote(name_of(o.coplanarity)));
         if (o.coplanarity == Coplanarity::penalty)

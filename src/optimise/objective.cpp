@@ -44,6 +44,9 @@ void check_weights(const Weights& w, const std::string& file) {
     nonneg(w.alpha, "wear.objective.alpha");
     nonneg(w.beta, "wear.objective.beta");
     nonneg(w.delta, "wear.objective.delta");
+    require(std::isfinite(w.axial_smoothing) && w.axial_smoothing >= 0 && w.axial_smoothing <= 1000,
+            file, "wear.objective.axial_smoothing",
+            fmt::format("must be in [0, 1000], got {}", w.axial_smoothing));
     nonneg(w.gamma, "wear.objective.gamma");
     nonneg(w.coplanarity_weight, "wear.objective.coplanarity_weight");
     require(std::isfinite(w.length_unit) && w.length_unit > 0, file, "wear.objective.length_unit",
@@ -269,6 +272,13 @@ Problem3D make_problem(const Grid3D& gr, std::span<const Real> V, const Weights&
     P.w = w;
     for (Real s : gr.s_nodes) P.s.push_back(s / u);
     for (Real z : gr.z_nodes) P.z.push_back(z / u);
+    // The grid-relative axial smoothing (Weights::axial_smoothing): delta + kappa ds^2 dz^4 with
+    // the mean cell sides; a slice (m < 2) has no axial slope change term, its weights stay.
+    if (P.m >= 2 && w.axial_smoothing > 0) {
+        const Real ds = (P.s.back() - P.s.front()) / P.n;
+        const Real dz = (P.z.back() - P.z.front()) / P.m;
+        P.w.delta = w.delta + w.axial_smoothing * ds * ds * dz * dz * dz * dz;
+    }
     P.y0.resize(gr.y.size());
     P.S.resize(gr.y.size());
     P.k.assign(gr.y.size(), 0.0);

@@ -43,7 +43,8 @@ Real fit_residual(const std::vector<Real>& s, const std::vector<Real>& y, int de
 }
 
 Weights thesis_weights() {
-    Weights w; // lambda 10, alpha 0, beta 1000, delta 10, gamma 0, enforce, bound
+    Weights w;             // lambda 10, alpha 0, beta 1000, delta 10, gamma 0, enforce, bound
+    w.axial_smoothing = 0; // the thesis' weights (docs/wear.md)
     return w;
 }
 

@@ -6,6 +6,7 @@
 // removed volume matches the predicted one within 1 %.
 #define CATCH_CONFIG_EXTERNAL_INTERFACES // for the PETSc listener (petsc_listener.hpp)
 #include "millwear/core/error.hpp"
+#include "millwear/io/case.hpp"
 #include "millwear/liner/mill.hpp"
 #include "millwear/optimise/solve.hpp"
 #include "millwear/wear/volumes.hpp"
@@ -93,7 +94,7 @@ void wear_life(MPI_Comm comm, const EnergyMap& map, int steps, const char* what,
     const Real W = wear::calibrate_rate_for_volume(wear::grid_volume(g.s_nodes, g.z_nodes, g.h), ei,
                                                    ea, ew, 0.385, 8);
     const std::vector<Real> V = wear::wear_volumes(ei, ea, ew, W);
-    optimise::Weights w; // cases/lethabo/full3d.toml: lambda 10, delta 10, enforce, bound
+    optimise::Weights w; // cases/lethabo/full3d.toml: lambda 10, delta 10, kappa 0.1, enforce
     w.fixed_nodes = rule;
     int at_shell = 0;
     Real ratio_lo = 1e300, ratio_hi = -1e300;
@@ -209,7 +210,7 @@ TEST_CASE("Lethabo full3d: the distributed update equals the serial one on the r
     const Real W = wear::calibrate_rate_for_volume(wear::grid_volume(g.s_nodes, g.z_nodes, g.h), ei,
                                                    ea, ew, 0.385, 8);
     const std::vector<Real> V = wear::wear_volumes(ei, ea, ew, W);
-    const optimise::Weights w; // the case's objective: lambda 10, delta 10, enforce
+    const optimise::Weights w; // the case's objective: lambda 10, delta 10, kappa 0.1, enforce
     for (int step = 1; step <= 2; ++step) {
         optimise::Grid3D grid;
         grid.s_nodes = g.s_nodes;
@@ -234,4 +235,58 @@ TEST_CASE("Lethabo full3d: the distributed update equals the serial one on the r
         CHECK(diff <= 1e-9);
         REQUIRE_NOTHROW(mill.set_heights(dist.y_new));
     }
+}
+
+// The default axial smoothing of the 3D update (docs/wear.md "3D: coplanarity and the axial
+// smoothing"): with enforced coplanarity a cell's V' sees b_j + b_{j+1} of the update
+// y' - y = a_i + b_j only, so the alternation of neighbouring node columns is held by the axial
+// smoothing (delta + kappa ds^2 dz^4) alone. Criterion for the default: on the recorded map the
+// odd-even mode (largest second difference of the interior column means of the depth, over the mean
+// depth) stays under 5 % of the mean depth, with sum V' within 0.1 % of sum V (delta = 10 alone,
+// kappa = 0, gives 0.50).
+TEST_CASE("Lethabo full3d: the default axial smoothing leaves no odd-even ridge along the mill",
+          "[optimise][worn]") {
+    liner::MillLiner mill = lethabo_full3d();
+    const liner::LifterGrid& g = mill.grid();
+    const int n = g.n(), m = g.m();
+    const EnergyMap map = recorded();
+    const auto ei = wear::with_flank_energies(map.impact, map.flank_impact, n, m);
+    const auto ea = wear::with_flank_energies(map.abrasion, map.flank_abrasion, n, m);
+    const wear::EnergyWeights ew{1.0, 0.1};
+    const Real W = wear::calibrate_rate_for_volume(wear::grid_volume(g.s_nodes, g.z_nodes, g.h), ei,
+                                                   ea, ew, 0.385, 8);
+    const std::vector<Real> V = wear::wear_volumes(ei, ea, ew, W);
+    optimise::Grid3D grid;
+    grid.s_nodes = g.s_nodes;
+    grid.z_nodes = g.z_nodes;
+    grid.y = g.h;
+    grid.y_floor = liner::shell_floor(g);
+    const optimise::Weights w; // the defaults: enforce, the default delta
+    const auto r = optimise::solve_3d(MPI_COMM_SELF, grid, V, w, -0.03);
+    REQUIRE(r.converged);
+    std::vector<Real> col(static_cast<std::size_t>(m + 1), 0.0);
+    Real mean = 0;
+    for (int i = 0; i <= n; ++i)
+        for (int j = 0; j <= m; ++j) {
+            const Real d = g.h[g.index(i, j)] - r.y_new[g.index(i, j)];
+            col[static_cast<std::size_t>(j)] += d / (n + 1);
+            mean += d / ((n + 1) * (m + 1));
+        }
+    Real zigzag = 0; // interior columns 2 .. m-2: not the end drop
+    for (int j = 3; j <= m - 3; ++j) {
+        const auto q = static_cast<std::size_t>(j);
+        zigzag = std::max(zigzag, std::abs(col[q - 1] - 2 * col[q] + col[q + 1]));
+    }
+    const Real ds = (g.s_nodes.back() - g.s_nodes.front()) / n / w.length_unit;
+    const Real dz = g.length() / m / w.length_unit;
+    WARN("recorded map, delta " << w.delta << " + kappa " << w.axial_smoothing << " x "
+                                << ds * ds * dz * dz * dz * dz << ": odd-even " << zigzag / mean
+                                << " of the mean depth " << mean
+                                << " m, sum V'/sum V = " << r.sum_V_removed / r.sum_V);
+    CHECK(mean > 1e-4);
+    CHECK(zigzag < 0.05 * mean);
+    CHECK(std::abs(r.sum_V_removed / r.sum_V - 1) <= 1e-3);
+    // the case's defaults are the solver's
+    CHECK(w.delta == io::ObjectiveSpec{}.delta);
+    CHECK(w.axial_smoothing == io::ObjectiveSpec{}.axial_smoothing);
 }

@@ -233,7 +233,12 @@ struct ObjectiveSpec {
     Real alpha = 0.0;   ///< circumferential initial-slope weight, >= 0
     Real beta = 1000.0; ///< exponent of the negative-wear penalty [1/cm], >= 0
     Real delta = 10.0;  ///< axial smoothing weight, >= 0
-    Real gamma = 0.0;   ///< axial initial-slope weight, >= 0
+    /// kappa, in [0, 1000]: the axial smoothing relative to the grid, added to delta in 3D as
+    /// kappa ds^2 dz^4 (mean cell sides in the optimiser's length unit); it holds the odd-even
+    /// mode along z of a coplanar update (docs/wear.md "3D: coplanarity and the axial
+    /// smoothing"); no effect with one axial cell
+    Real axial_smoothing = 0.1;
+    Real gamma = 0.0; ///< axial initial-slope weight, >= 0
     Coplanarity coplanarity = Coplanarity::enforce;
     Real coplanarity_weight = 1e6; ///< penalty weight when coplanarity = "penalty", > 0
     NegativeWear negative_wear = NegativeWear::bound;

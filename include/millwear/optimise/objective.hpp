@@ -37,7 +37,14 @@ struct Weights {
     Real alpha = 0;   ///< circumferential slope vs the initial slope
     Real beta = 1000; ///< exp(beta (y' - y)) term, per length_unit; used with NegativeWear::penalty
     Real delta = 10;  ///< axial slope change (3D)
-    Real gamma = 0;   ///< axial slope vs initial (3D)
+    /// kappa: the axial slope change weight relative to the grid, added to delta in 3D as
+    /// kappa ds^2 dz^4 (ds, dz: mean cell sides in length_unit), the weight at which the axial
+    /// term of an odd-even column mode of depth a (16 a^2 / dz^2 per node) weighs like the volume
+    /// term of a cell worn a too deep ((ds dz a)^2); it holds that mode, which the cell volumes of
+    /// a coplanar update do not see (docs/wear.md "3D: coplanarity and the axial smoothing").
+    /// No term with fewer than 2 axial cells (a slice).
+    Real axial_smoothing = 0.1;
+    Real gamma = 0; ///< axial slope vs initial (3D)
     Coplanarity coplanarity = Coplanarity::enforce;
     Real coplanarity_weight = 1e6; ///< weight of sum c^2 for Coplanarity::penalty
     NegativeWear negative_wear = NegativeWear::bound;
