@@ -6,6 +6,7 @@
 // removed volume matches the predicted one within 1 %.
 #define CATCH_CONFIG_EXTERNAL_INTERFACES // for the PETSc listener (petsc_listener.hpp)
 #include "millwear/core/error.hpp"
+#include "millwear/io/case.hpp"
 #include "millwear/liner/mill.hpp"
 #include "millwear/optimise/solve.hpp"
 #include "millwear/wear/volumes.hpp"
@@ -93,9 +94,10 @@ void wear_life(MPI_Comm comm, const EnergyMap& map, int steps, const char* what,
     const Real W = wear::calibrate_rate_for_volume(wear::grid_volume(g.s_nodes, g.z_nodes, g.h), ei,
                                                    ea, ew, 0.385, 8);
     const std::vector<Real> V = wear::wear_volumes(ei, ea, ew, W);
-    optimise::Weights w; // cases/lethabo/full3d.toml: lambda 10, delta 10, enforce, bound
+    optimise::Weights w; // cases/lethabo/full3d.toml: lambda 10, delta 10, kappa 0.1, enforce
     w.fixed_nodes = rule;
     int at_shell = 0;
+    Real ratio_lo = 1e300, ratio_hi = -1e300;
     for (int step = 1; step <= steps; ++step) {
         optimise::Grid3D grid;
         grid.s_nodes = g.s_nodes;
@@ -111,9 +113,12 @@ void wear_life(MPI_Comm comm, const EnergyMap& map, int steps, const char* what,
         CHECK(std::abs(r.sum_V_removed - r.sum_V) <= 0.01 * r.sum_V);
         CHECK(r.max_coplanarity_residual <= 1e-9);
         REQUIRE_NOTHROW(mill.set_heights(r.y_new)); // RunFailure naming the problem otherwise
+        ratio_lo = std::min(ratio_lo, r.sum_V_removed / r.sum_V);
+        ratio_hi = std::max(ratio_hi, r.sum_V_removed / r.sum_V);
     }
     WARN(what << ": " << steps << " updates, the worn mesh valid after each; " << at_shell
-              << " end nodes on the shell at the end");
+              << " end nodes on the shell at the end; sum V'/sum V " << ratio_lo << " .. "
+              << ratio_hi);
 }
 
 EnergyMap recorded() {
@@ -185,4 +190,103 @@ TEST_CASE("Lethabo full3d: adversarial maps wear a valid lifter", "[optimise][wo
         CHECK(th.sum_V_removed < 0.01 * th.sum_V);
         CHECK(std::abs(iso.sum_V_removed - iso.sum_V) <= 0.01 * iso.sum_V);
     }
+}
+
+// The 3D update with the Vec split along z across the ranks (tao_solve_3d: each rank owns a block
+// of axial node columns) gives the profile of the serial solve on the recorded map, step after
+// step. Registered on 2 ranks (test_optimise_worn_lifter.ranks.np2); hidden from the 1-rank run,
+// where MPI_COMM_WORLD is MPI_COMM_SELF.
+TEST_CASE("Lethabo full3d: the distributed update equals the serial one on the recorded map",
+          "[.][ranks][optimise][worn][mpi]") {
+    int size = 1;
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    liner::MillLiner mill = lethabo_full3d();
+    const liner::LifterGrid& g = mill.grid();
+    const int n = g.n(), m = g.m();
+    const EnergyMap map = recorded();
+    const auto ei = wear::with_flank_energies(map.impact, map.flank_impact, n, m);
+    const auto ea = wear::with_flank_energies(map.abrasion, map.flank_abrasion, n, m);
+    const wear::EnergyWeights ew{1.0, 0.1};
+    const Real W = wear::calibrate_rate_for_volume(wear::grid_volume(g.s_nodes, g.z_nodes, g.h), ei,
+                                                   ea, ew, 0.385, 8);
+    const std::vector<Real> V = wear::wear_volumes(ei, ea, ew, W);
+    const optimise::Weights w; // the case's objective: lambda 10, delta 10, kappa 0.1, enforce
+    for (int step = 1; step <= 2; ++step) {
+        optimise::Grid3D grid;
+        grid.s_nodes = g.s_nodes;
+        grid.z_nodes = g.z_nodes;
+        grid.y = g.h;
+        grid.y_floor = liner::shell_floor(g);
+        const auto dist = optimise::solve_3d(MPI_COMM_WORLD, grid, V, w, -0.03);
+        const auto serial = optimise::solve_3d(MPI_COMM_SELF, grid, V, w, -0.03);
+        REQUIRE(dist.y_new.size() == serial.y_new.size());
+        Real diff = 0, depth = 0;
+        for (std::size_t q = 0; q < dist.y_new.size(); ++q) {
+            diff = std::max(diff, std::abs(dist.y_new[q] - serial.y_new[q]));
+            depth = std::max(depth, grid.y[q] - serial.y_new[q]);
+        }
+        WARN("recorded map, step " << step << ", " << size << " ranks: " << dist.converged_reason
+                                   << " in " << dist.iterations << " iterations (serial "
+                                   << serial.iterations << "), deepest drop " << depth
+                                   << " m, max |y'(distributed) - y'(serial)| = " << diff << " m");
+        CHECK(dist.converged);
+        CHECK(serial.converged);
+        CHECK(depth > 1e-4); // the step wore the lifter: the comparison is not of two copies of y
+        CHECK(diff <= 1e-9);
+        REQUIRE_NOTHROW(mill.set_heights(dist.y_new));
+    }
+}
+
+// The default axial smoothing of the 3D update (docs/wear.md "3D: coplanarity and the axial
+// smoothing"): with enforced coplanarity a cell's V' sees b_j + b_{j+1} of the update
+// y' - y = a_i + b_j only, so the alternation of neighbouring node columns is held by the axial
+// smoothing (delta + kappa ds^2 dz^4) alone. Criterion for the default: on the recorded map the
+// odd-even mode (largest second difference of the interior column means of the depth, over the mean
+// depth) stays under 5 % of the mean depth, with sum V' within 0.1 % of sum V (delta = 10 alone,
+// kappa = 0, gives 0.50).
+TEST_CASE("Lethabo full3d: the default axial smoothing leaves no odd-even ridge along the mill",
+          "[optimise][worn]") {
+    liner::MillLiner mill = lethabo_full3d();
+    const liner::LifterGrid& g = mill.grid();
+    const int n = g.n(), m = g.m();
+    const EnergyMap map = recorded();
+    const auto ei = wear::with_flank_energies(map.impact, map.flank_impact, n, m);
+    const auto ea = wear::with_flank_energies(map.abrasion, map.flank_abrasion, n, m);
+    const wear::EnergyWeights ew{1.0, 0.1};
+    const Real W = wear::calibrate_rate_for_volume(wear::grid_volume(g.s_nodes, g.z_nodes, g.h), ei,
+                                                   ea, ew, 0.385, 8);
+    const std::vector<Real> V = wear::wear_volumes(ei, ea, ew, W);
+    optimise::Grid3D grid;
+    grid.s_nodes = g.s_nodes;
+    grid.z_nodes = g.z_nodes;
+    grid.y = g.h;
+    grid.y_floor = liner::shell_floor(g);
+    const optimise::Weights w; // the defaults: enforce, the default delta
+    const auto r = optimise::solve_3d(MPI_COMM_SELF, grid, V, w, -0.03);
+    REQUIRE(r.converged);
+    std::vector<Real> col(static_cast<std::size_t>(m + 1), 0.0);
+    Real mean = 0;
+    for (int i = 0; i <= n; ++i)
+        for (int j = 0; j <= m; ++j) {
+            const Real d = g.h[g.index(i, j)] - r.y_new[g.index(i, j)];
+            col[static_cast<std::size_t>(j)] += d / (n + 1);
+            mean += d / ((n + 1) * (m + 1));
+        }
+    Real zigzag = 0; // interior columns 2 .. m-2: not the end drop
+    for (int j = 3; j <= m - 3; ++j) {
+        const auto q = static_cast<std::size_t>(j);
+        zigzag = std::max(zigzag, std::abs(col[q - 1] - 2 * col[q] + col[q + 1]));
+    }
+    const Real ds = (g.s_nodes.back() - g.s_nodes.front()) / n / w.length_unit;
+    const Real dz = g.length() / m / w.length_unit;
+    WARN("recorded map, delta " << w.delta << " + kappa " << w.axial_smoothing << " x "
+                                << ds * ds * dz * dz * dz * dz << ": odd-even " << zigzag / mean
+                                << " of the mean depth " << mean
+                                << " m, sum V'/sum V = " << r.sum_V_removed / r.sum_V);
+    CHECK(mean > 1e-4);
+    CHECK(zigzag < 0.05 * mean);
+    CHECK(std::abs(r.sum_V_removed / r.sum_V - 1) <= 1e-3);
+    // the case's defaults are the solver's
+    CHECK(w.delta == io::ObjectiveSpec{}.delta);
+    CHECK(w.axial_smoothing == io::ObjectiveSpec{}.axial_smoothing);
 }
