@@ -15,8 +15,9 @@ column names, NaN for a value not recorded), for spreadsheets and pandas
             the last (/wear/step_NNN); without wear steps the heights of /cells/height
   summary   one row per attribute of /summary, /energy (and its groups) and /provenance:
             group, name, value, units
-  wear      one row per wear step: every attribute of /wear/step_NNN, and the sums of the
-            predicted and removed volumes
+  wear      one row per wear step: every attribute of /wear/step_NNN (the table against lifter
+            age, in the columns of the run's OUT.wear.csv), and the sums of the predicted and
+            removed volumes
 
 Exit status: 0 done, 2 bad input (missing or not HDF5, or the table is not in the file).
 """
@@ -194,12 +195,28 @@ def summary(f):
     return ["group", "name", "value", "units"], rows
 
 
+def in_order_sum(values):
+    """The sum of the values that are not NaN, added one by one in file order (as the run adds
+    them for OUT.wear.csv, so the two tables agree to the last digit)."""
+    total = 0.0
+    for x in np.asarray(values, dtype=float).ravel():
+        if not math.isnan(x):
+            total += float(x)
+    return total
+
+
 def wear(f):
     steps = [k for k in wear_steps(f) if len(f["/wear"][k].attrs)]
     if not steps:
         raise BadInput(f"{f.filename}: no wear steps (/wear/step_NNN) in the file: the run had "
                        f"no [wear] cycle")
     names = []
+    # the run's own column order (the columns of OUT.wear.csv), else the attributes as listed
+    order = f["/wear"].attrs.get("table_columns")
+    if order is not None:
+        order = order.decode() if isinstance(order, bytes) else str(order)
+        names = [c for c in order.split(",")
+                 if c not in ("step", "predicted_volume_m3", "removed_volume_m3")]
     for k in steps:
         for a in f["/wear"][k].attrs:
             if not a.endswith("_units") and a not in names:
@@ -212,7 +229,7 @@ def wear(f):
         for a in names:
             row.append(g.attrs[a] if a in g.attrs else "")
         for d in ("predicted_volume", "removed_volume"):
-            row.append(float(np.nansum(np.asarray(g[d], dtype=float))) if d in g else math.nan)
+            row.append(in_order_sum(g[d]) if d in g else math.nan)
         rows.append(row)
     return header, rows
 

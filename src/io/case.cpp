@@ -76,6 +76,9 @@ constexpr std::string_view schema[] = {
     "output.pdp.nx",
     "output.pdp.ny",
     "output.pdp.every",
+    "output.kinematics.sector_from_deg",
+    "output.kinematics.sector_to_deg",
+    "output.blocks",
     "output.trace.ids",
     "output.trace.every",
     "mill.diameter",
@@ -1058,6 +1061,17 @@ OutputSpec read_output(const Tab& root, const Ctx& ctx) {
         o.pdp_ny = p->int_or("ny", o.pdp_ny, 1, 100000);
         o.pdp_every = p->int_or("every", o.pdp_every, 1, big);
     }
+    if (const auto k = t->sub("kinematics")) {
+        const Range deg{0.0, 360.0, true, true};
+        o.kinematics_from_deg = k->real_or("sector_from_deg", o.kinematics_from_deg, deg);
+        o.kinematics_to_deg = k->real_or("sector_to_deg", o.kinematics_to_deg, deg);
+        if (!(o.kinematics_to_deg > o.kinematics_from_deg))
+            k->fail(k->has("sector_to_deg") ? "sector_to_deg" : "sector_from_deg",
+                    fmt::format("must satisfy sector_from_deg < sector_to_deg (mill angles in "
+                                "[0, 360]), got sector_from_deg = {}, sector_to_deg = {}",
+                                num(o.kinematics_from_deg), num(o.kinematics_to_deg)));
+    }
+    o.blocks = t->int_or("blocks", o.blocks, 1, 64);
     if (const auto tr = t->sub("trace")) {
         o.trace_every = tr->int_or("every", o.trace_every, 1, big);
         if (const toml::node* n = tr->node("ids")) {

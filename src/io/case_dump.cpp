@@ -352,6 +352,7 @@ std::string resolved_case_toml(const CaseSpec& c) {
     w.key("ball_energies", boolean(o.ball_energies));
     w.key("progress_interval", real(o.progress_interval));
     w.key("force_threshold", real(o.force_threshold));
+    w.key("blocks", fmt::format("{}", o.blocks));
     w.table("output.spectra");
     w.key("enabled", boolean(o.spectra));
     w.key("bins", fmt::format("{}", o.spectra_bins));
@@ -362,6 +363,9 @@ std::string resolved_case_toml(const CaseSpec& c) {
     w.key("nx", fmt::format("{}", o.pdp_nx));
     w.key("ny", fmt::format("{}", o.pdp_ny));
     w.key("every", fmt::format("{}", o.pdp_every));
+    w.table("output.kinematics");
+    w.key("sector_from_deg", real(o.kinematics_from_deg));
+    w.key("sector_to_deg", real(o.kinematics_to_deg));
     w.table("output.trace");
     std::string ids;
     for (const auto id : o.trace_ids) ids += (ids.empty() ? "" : ", ") + fmt::format("{}", id);

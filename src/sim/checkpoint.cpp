@@ -20,6 +20,10 @@
 namespace mw::sim {
 namespace {
 
+/// 9: /meta/driver_state's wear-step records carry each step's row of the table against lifter
+/// age (AgeRow), and the current window's recording blocks (WindowBlocks) follow them; a file of
+/// version 8 or before resumes with those rows empty (NaN) and the blocks of the window it
+/// resumes in counted from the resume.
 /// 8: the partner key of a contact with a lifter or a static mesh names the smooth surface it is
 /// on (geometry::SurfaceContact::key); 7 and before, its place among the ball's contacts with
 /// that lifter or mesh patch. Those contacts of an older file are not carried over (a place says
@@ -46,7 +50,7 @@ namespace {
 /// version-1 file still resumes (those two columns are not read: nothing uses them), and so do
 /// files of versions 1 to 3 (their /particles/inv_inertia and /particles/mass, the same values
 /// as computed, are not read).
-constexpr std::int64_t format_version = 8;
+constexpr std::int64_t format_version = 9;
 constexpr std::int64_t oldest_format_version = 1;
 
 /// The checkpoint's format version, or an error naming the file when it is not a checkpoint.
@@ -479,6 +483,7 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
         meta.e0.drive_work = e0[4];
     }
     meta.extra = f.read_double("/meta/driver_state");
+    meta.format_version = version;
     meta.dropped_mesh_contacts = eng.decomposition().comm().sum(dropped);
     meta.trajectory_frames =
         f.has_attr("/meta", "trajectory_frames") ? f.attr_int64("/meta", "trajectory_frames") : 0;

@@ -194,9 +194,10 @@ RunRecorder::RunRecorder(const io::CaseSpec& c, const Scene& s, Engine& eng, out
         pdp_counts_.assign(static_cast<std::size_t>(pdp_nx_ * pdp_ny_), 0.0);
     }
     if (s.mill) {
-        // the sector of Figs. 8.2/8.6: a 10-degree wedge about 6 o'clock, through the charge
-        kin_lo_ = 175.0 * pi / 180;
-        kin_hi_ = 185.0 * pi / 180;
+        // the sector of Figs. 8.2/8.6 (output.kinematics; by default a 10-degree wedge about
+        // 6 o'clock, through the charge)
+        kin_lo_ = c.output.kinematics_from_deg * pi / 180;
+        kin_hi_ = c.output.kinematics_to_deg * pi / 180;
         kin_R_ = 0.5 * c.mill->diameter;
         kin_count_.assign(kin_bins_, 0.0);
         kin_vsum_.assign(kin_bins_, 0.0);

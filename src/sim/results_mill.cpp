@@ -1,10 +1,12 @@
 // Mill results (docs/physics.md §5; docs/output.md): lifter forces by angle with toe and shoulder,
 // energy maps per facet and per cell, spectra, position density, charge centre, ball wear.
+#include "millwear/core/error.hpp"
 #include "millwear/liner/mill.hpp"
 #include "millwear/parallel/comm.hpp"
 #include "millwear/sim/ball_wear.hpp"
 #include "millwear/sim/morrell.hpp"
 #include "millwear/sim/results.hpp"
+#include "millwear/sim/wear_life.hpp"
 
 #include <fmt/format.h>
 
@@ -12,6 +14,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <tuple>
 
 namespace mw::sim {
 namespace {
@@ -19,6 +22,233 @@ namespace {
 constexpr Real nan = std::numeric_limits<Real>::quiet_NaN();
 
 } // namespace
+
+std::vector<Real> reduce_spectra(const Ledger& L, const Bookkeeping& b,
+                                 const parallel::Comm& comm) {
+    std::vector<Real> v;
+    if (!b.spectra) return v;
+    for (const Spectrum* sp : {&L.spectrum_ball_ball, &L.spectrum_ball_wall}) {
+        v.insert(v.end(), sp->counts.begin(), sp->counts.end());
+        v.push_back(static_cast<Real>(sp->underflow));
+        v.push_back(static_cast<Real>(sp->overflow));
+        v.insert(v.end(), sp->energy.begin(), sp->energy.end());
+    }
+    comm.sum_in_place(v);
+    return v;
+}
+
+void write_spectra(output::H5File& f, const std::string& group, const Bookkeeping& b,
+                   std::span<const Real> reduced) {
+    const auto bins = static_cast<std::size_t>(b.spectra_bins);
+    if (reduced.size() != 2 * (2 * bins + 2)) return;
+    std::vector<Real> edges(bins + 1);
+    const Real l0 = std::log(b.spectra_e_min), l1 = std::log(b.spectra_e_max);
+    for (std::size_t k = 0; k <= bins; ++k)
+        edges[k] = std::exp(l0 + (l1 - l0) * static_cast<Real>(k) / static_cast<Real>(bins));
+    f.write(group + "/edges", edges, {bins + 1}, "J");
+    std::size_t at = 0;
+    for (const char* name : {"ball_ball", "ball_wall"}) {
+        std::vector<std::int64_t> counts(bins);
+        for (std::size_t k = 0; k < bins; ++k)
+            counts[k] = static_cast<std::int64_t>(std::llround(reduced[at + k]));
+        const auto under = static_cast<std::int64_t>(std::llround(reduced[at + bins]));
+        const auto over = static_cast<std::int64_t>(std::llround(reduced[at + bins + 1]));
+        const std::vector<Real> energy(reduced.begin() + static_cast<std::ptrdiff_t>(at + bins + 2),
+                                       reduced.begin() +
+                                           static_cast<std::ptrdiff_t>(at + 2 * bins + 2));
+        at += 2 * bins + 2;
+        const std::string p = group + "/" + name;
+        f.write(p, std::span<const std::int64_t>(counts), {bins}, "collisions");
+        f.write(p + "_energy", energy, {bins}, "J");
+        std::int64_t total = under + over;
+        for (auto c : counts) total += c;
+        // Fig. 8.7: frequency f_i, density d_i = f_i I_i (I_i the bin's geometric centre),
+        // cumulative E_i = sum_{k<=i} d_k
+        std::vector<Real> freq(bins), dens(bins), cum(bins);
+        Real run = 0;
+        for (std::size_t k = 0; k < bins; ++k) {
+            freq[k] = total > 0 ? static_cast<Real>(counts[k]) / static_cast<Real>(total) : 0;
+            dens[k] = freq[k] * std::sqrt(edges[k] * edges[k + 1]);
+            run += dens[k];
+            cum[k] = run;
+        }
+        f.write(p + "_frequency", freq, {bins}, "1");
+        f.write(p + "_density", dens, {bins}, "J");
+        f.write(p + "_cumulative", cum, {bins}, "J");
+        f.attr(p, "underflow", under);
+        f.attr(p, "overflow", over);
+        f.attr(p, "events", total);
+    }
+}
+
+std::pair<Real, Real> line_fit(std::span<const Real, 5> fit) {
+    const Real n = fit[0], den = n * fit[3] - fit[1] * fit[1];
+    const Real slope = den != 0 ? (n * fit[4] - fit[1] * fit[2]) / den : nan;
+    const Real icpt = n > 0 ? (fit[2] - slope * fit[1]) / n : nan;
+    return {icpt, slope};
+}
+
+// ---- recording blocks of a wear step's window ---------------------------------------------
+//
+// The running sums, over the ranks, in this order: the window's drive torque integral [N m s],
+// its length [s], the ball-ball and ball-lifter impact and abrasion energies [J], the charge
+// centre sums (x, y, mass) [kg m, kg m, kg], the sector-velocity sums (5, line_fit()), then the
+// lifter force sums (normal, tangential) [n_lifters * 360] each and the samples per bin
+// [n_lifters * 360]. The Ledger's window records restart at each window (reset_window()), the
+// recorder's sums run over all windows: a block's values are differences either way.
+namespace {
+
+constexpr std::size_t bs_torque = 0, bs_time = 1, bs_energy = 2, bs_charge = 6, bs_fit = 9,
+                      bs_lifters = 14;
+
+} // namespace
+
+WindowBlocks::WindowBlocks(std::int64_t blocks, std::int64_t record_steps)
+    : blocks_(std::max<std::int64_t>(1, std::min(blocks, record_steps)))
+    , record_(record_steps) {}
+
+std::vector<Real> WindowBlocks::sums(Engine& eng, const RunRecorder& rec) const {
+    const Ledger& L = eng.ledger();
+    const auto bl = static_cast<std::size_t>(kind_index(geometry::WallKind::lifter));
+    const auto bb = static_cast<std::size_t>(kind_ball_ball);
+    const auto com = rec.charge_sums();
+    const auto& fit = rec.kinematics_sums();
+    std::vector<Real> v{L.rec_torque_time,
+                        0.0,
+                        L.rec_impact[bb],
+                        L.rec_abrasion[bb],
+                        L.rec_impact[bl],
+                        L.rec_abrasion[bl],
+                        com[0],
+                        com[1],
+                        com[2]};
+    v.insert(v.end(), fit.begin(), fit.end());
+    v.insert(v.end(), L.lifter_fn_sum.begin(), L.lifter_fn_sum.end());
+    v.insert(v.end(), L.lifter_ft_sum.begin(), L.lifter_ft_sum.end());
+    eng.decomposition().comm().sum_in_place(v);
+    // the same on every rank: not summed
+    v[bs_time] = L.rec_time;
+    v.insert(v.end(), L.lifter_samples.begin(), L.lifter_samples.end());
+    return v;
+}
+
+void WindowBlocks::start(Engine& eng, const RunRecorder& rec) {
+    const MillWalls* mill = eng.walls().mill();
+    n_lifters_ = mill ? eng.ledger().n_lifters : 0;
+    omega_ = eng.walls().omega();
+    at_start_ = sums(eng, rec);
+    at_block_ = at_start_;
+    values_.clear();
+}
+
+void WindowBlocks::step(Engine& eng, const RunRecorder& rec, std::int64_t j, Real force_threshold) {
+    const auto booked = static_cast<std::int64_t>(values_.size() / kAgeScalars.size());
+    if (booked >= blocks_ || j != (booked + 1) * record_ / blocks_) return;
+    const std::vector<Real> now = sums(eng, rec);
+    if (at_block_.size() != now.size() || now.size() < bs_lifters) {
+        // resumed from a checkpoint without blocks: the blocks count from here
+        start(eng, rec);
+        return;
+    }
+    std::vector<Real> d(now.size());
+    for (std::size_t q = 0; q < d.size(); ++q) d[q] = now[q] - at_block_[q];
+    std::array<Real, kAgeScalars.size()> b{};
+    const Real len = d[bs_time];
+    b[0] = len > 0 ? omega_ * d[bs_torque] / len : nan;
+    // toe and shoulder of the block's force curves (/summary's rule on a shorter record)
+    b[1] = b[2] = nan;
+    const auto nb = static_cast<std::size_t>(n_lifters_) * 360;
+    if (nb > 0 && d.size() == bs_lifters + 3 * nb) {
+        std::vector<Real> fn(nb), ft(nb);
+        std::vector<std::int64_t> samples(nb);
+        for (std::size_t q = 0; q < nb; ++q) {
+            samples[q] = static_cast<std::int64_t>(std::llround(d[bs_lifters + 2 * nb + q]));
+            const auto c = static_cast<Real>(samples[q]);
+            fn[q] = samples[q] > 0 ? d[bs_lifters + q] / c : nan;
+            ft[q] = samples[q] > 0 ? d[bs_lifters + nb + q] / c : nan;
+        }
+        const LifterAngles la =
+            lifter_angles(fn, ft, samples, n_lifters_, force_threshold, omega_ * len / (2 * pi));
+        b[1] = la.toe_mean;
+        b[2] = la.shoulder_mean;
+    }
+    b[3] = charge_angle_deg(d[bs_charge], d[bs_charge + 1], d[bs_charge + 2]);
+    std::tie(b[4], b[5]) = line_fit(std::span<const Real, 5>(d.data() + bs_fit, 5));
+    for (std::size_t e = 0; e < 4; ++e) b[kAgeFirstEnergy + e] = d[bs_energy + e];
+    values_.insert(values_.end(), b.begin(), b.end());
+    at_block_ = now;
+}
+
+AgeRow WindowBlocks::row(const WindowSummary& ws, Real charge_angle,
+                         std::vector<Real> spectra) const {
+    AgeRow r;
+    constexpr std::size_t ns = kAgeScalars.size();
+    r.blocks = static_cast<std::int64_t>(values_.size() / ns);
+    r.per_block = values_;
+    r.spectra = std::move(spectra);
+    r.value[0] = ws.power;
+    r.value[1] = ws.toe_mean;
+    r.value[2] = ws.shoulder_mean;
+    r.value[3] = charge_angle;
+    if (at_block_.size() == at_start_.size() && at_block_.size() > bs_lifters) {
+        std::array<Real, 5> fit{};
+        for (std::size_t q = 0; q < 5; ++q) fit[q] = at_block_[bs_fit + q] - at_start_[bs_fit + q];
+        std::tie(r.value[4], r.value[5]) = line_fit(fit);
+    }
+    // the energies: the sum of the blocks' (the window's total)
+    for (std::size_t e = kAgeFirstEnergy; e < ns; ++e) {
+        Real sum = 0;
+        for (std::int64_t k = 0; k < r.blocks; ++k)
+            sum += values_[static_cast<std::size_t>(k) * ns + e];
+        r.value[e] = r.blocks > 0 ? sum : nan;
+    }
+    std::vector<Real> col(static_cast<std::size_t>(r.blocks));
+    for (std::size_t s = 0; s < ns; ++s) {
+        int finite = 0;
+        for (std::int64_t k = 0; k < r.blocks; ++k) {
+            Real x = values_[static_cast<std::size_t>(k) * ns + s];
+            if (s >= kAgeFirstEnergy) x *= static_cast<Real>(r.blocks);
+            col[static_cast<std::size_t>(k)] = x;
+            finite += std::isfinite(x) ? 1 : 0;
+        }
+        Real sd = nan;
+        (void)mean_finite(col, &sd);
+        r.sd[s] = finite >= 2 ? sd : nan;
+    }
+    return r;
+}
+
+std::vector<Real> WindowBlocks::pack() const {
+    std::vector<Real> v{static_cast<Real>(blocks_), static_cast<Real>(record_),
+                        static_cast<Real>(n_lifters_), omega_};
+    for (const auto* a : {&at_start_, &at_block_, &values_}) {
+        v.push_back(static_cast<Real>(a->size()));
+        v.insert(v.end(), a->begin(), a->end());
+    }
+    return v;
+}
+
+void WindowBlocks::unpack(std::span<const Real> v, const std::string& source) {
+    if (v.empty()) return;
+    auto bad = [&] {
+        throw InputError(source, "output.blocks",
+                         "the checkpoint's recording blocks do not match this case");
+    };
+    if (v.size() < 4 || static_cast<std::int64_t>(v[0]) != blocks_ ||
+        static_cast<std::int64_t>(v[1]) != record_)
+        bad();
+    n_lifters_ = static_cast<int>(v[2]);
+    omega_ = v[3];
+    std::size_t at = 4;
+    for (auto* a : {&at_start_, &at_block_, &values_}) {
+        if (at >= v.size()) bad();
+        const auto n = static_cast<std::size_t>(v[at++]);
+        if (at + n > v.size()) bad();
+        a->assign(v.begin() + static_cast<std::ptrdiff_t>(at),
+                  v.begin() + static_cast<std::ptrdiff_t>(at + n));
+        at += n;
+    }
+}
 
 void RunRecorder::write_liner_record() {
     const LinerRecord& r = scene_.liner;
@@ -235,47 +465,9 @@ void RunRecorder::write_mill(Engine& eng) {
     }
 
     // ---- collision-event spectra -------------------------------------------------------
-    if (eng.config().book.spectra) {
-        const Bookkeeping& b = eng.config().book;
-        const auto bins = static_cast<std::size_t>(b.spectra_bins);
-        std::vector<Real> edges(bins + 1);
-        const Real l0 = std::log(b.spectra_e_min), l1 = std::log(b.spectra_e_max);
-        for (std::size_t k = 0; k <= bins; ++k)
-            edges[k] = std::exp(l0 + (l1 - l0) * static_cast<Real>(k) / static_cast<Real>(bins));
-        file_.write("/spectra/edges", edges, {bins + 1}, "J");
-        for (auto [name, sp] : {std::pair{"ball_ball", &L.spectrum_ball_ball},
-                                std::pair{"ball_wall", &L.spectrum_ball_wall}}) {
-            std::vector<std::int64_t> counts = sp->counts;
-            counts.push_back(sp->underflow);
-            counts.push_back(sp->overflow);
-            comm.sum_in_place(counts);
-            std::vector<Real> energy = sp->energy;
-            comm.sum_in_place(energy);
-            const std::int64_t under = counts[bins], over = counts[bins + 1];
-            counts.resize(bins);
-            const std::string p = std::string("/spectra/") + name;
-            file_.write(p, std::span<const std::int64_t>(counts), {bins}, "collisions");
-            file_.write(p + "_energy", energy, {bins}, "J");
-            std::int64_t total = under + over;
-            for (auto c : counts) total += c;
-            // Fig. 8.7: frequency f_i, density d_i = f_i I_i (I_i the bin's geometric centre),
-            // cumulative E_i = sum_{k<=i} d_k
-            std::vector<Real> freq(bins), dens(bins), cum(bins);
-            Real run = 0;
-            for (std::size_t k = 0; k < bins; ++k) {
-                freq[k] = total > 0 ? static_cast<Real>(counts[k]) / static_cast<Real>(total) : 0;
-                dens[k] = freq[k] * std::sqrt(edges[k] * edges[k + 1]);
-                run += dens[k];
-                cum[k] = run;
-            }
-            file_.write(p + "_frequency", freq, {bins}, "1");
-            file_.write(p + "_density", dens, {bins}, "J");
-            file_.write(p + "_cumulative", cum, {bins}, "J");
-            file_.attr(p, "underflow", under);
-            file_.attr(p, "overflow", over);
-            file_.attr(p, "events", total);
-        }
-    }
+    if (eng.config().book.spectra)
+        write_spectra(file_, "/spectra", eng.config().book,
+                      reduce_spectra(L, eng.config().book, comm));
 
     // ---- position density and charge centre --------------------------------------------
     if (!pdp_counts_.empty()) {
@@ -323,9 +515,7 @@ void RunRecorder::write_mill(Engine& eng) {
         file_.write("/kinematics/radius", rc, {nb}, "m");
         file_.write("/kinematics/tangential_velocity", vm, {nb}, "m/s");
         file_.write("/kinematics/samples", cnt, {nb}, "samples");
-        const Real n = fit[0], den = n * fit[3] - fit[1] * fit[1];
-        const Real slope = den != 0 ? (n * fit[4] - fit[1] * fit[2]) / den : nan;
-        const Real icpt = n > 0 ? (fit[2] - slope * fit[1]) / n : nan;
+        const auto [icpt, slope] = line_fit(std::span<const Real, 5>(fit.data(), 5));
         file_.attr("/kinematics", "sector_from_deg", kin_lo_ * 180 / pi, "deg");
         file_.attr("/kinematics", "sector_to_deg", kin_hi_ * 180 / pi, "deg");
         file_.attr("/kinematics", "fit_slope_per_s", slope, "1/s");

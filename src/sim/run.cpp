@@ -26,6 +26,8 @@
 #include <ostream>
 #include <sstream>
 #include <string>
+#include <type_traits>
+#include <variant>
 #include <vector>
 
 namespace mw::sim {
@@ -123,6 +125,7 @@ struct WearState {
     std::vector<WearStepRecord> steps; ///< completed wear steps
     Real calibrated_rate = 0;          ///< W found at the first step (target fractions)
     std::vector<Real> heights;         ///< current node heights (after the last completed step)
+    std::vector<Real> blocks;          ///< the current window's WindowBlocks::pack()
 
     // The step count is stored as -(n + 1) since the records carry real time (an older
     // checkpoint's count is >= 0 and its records have no real-time fields).
@@ -134,9 +137,12 @@ struct WearState {
             const auto p = r.pack();
             v.insert(v.end(), p.begin(), p.end());
         }
+        v.push_back(static_cast<Real>(blocks.size()));
+        v.insert(v.end(), blocks.begin(), blocks.end());
         return v;
     }
-    static WearState unpack(std::span<const Real> v) {
+    /// `aged`: the records carry their AgeRow and the blocks follow them (checkpoint format 9 on).
+    static WearState unpack(std::span<const Real> v, bool aged) {
         WearState w;
         if (v.size() < 3) return w;
         const bool timed = v[0] < 0;
@@ -145,7 +151,14 @@ struct WearState {
         const auto nh = static_cast<std::size_t>(v[2]);
         w.heights.assign(v.begin() + 3, v.begin() + 3 + static_cast<std::ptrdiff_t>(nh));
         std::size_t at = 3 + nh;
-        for (std::size_t k = 0; k < n; ++k) w.steps.push_back(WearStepRecord::unpack(v, at, timed));
+        for (std::size_t k = 0; k < n; ++k)
+            w.steps.push_back(WearStepRecord::unpack(v, at, timed, aged));
+        if (aged && at < v.size()) {
+            const auto nb = static_cast<std::size_t>(v[at++]);
+            if (at + nb > v.size()) throw std::out_of_range("wear state blocks");
+            w.blocks.assign(v.begin() + static_cast<std::ptrdiff_t>(at),
+                            v.begin() + static_cast<std::ptrdiff_t>(at + nb));
+        }
         return w;
     }
 };
@@ -190,10 +203,192 @@ struct FailedUpdate {
     std::optional<WearOutcome> outcome; ///< the attempted update (none: the solver did not run)
 };
 
+std::string joined(const std::vector<std::string>& v, const char* sep) {
+    std::string out;
+    for (std::size_t q = 0; q < v.size(); ++q) {
+        if (q > 0) out.append(sep);
+        out.append(v[q]);
+    }
+    return out;
+}
+
+/// The units of the columns of /wear/step_NNN/blocks, e.g. "W, deg, ...".
+std::string block_units() {
+    return joined(std::vector<std::string>(kAgeUnits.begin(), kAgeUnits.end()), ", ");
+}
+
+/// One value of a wear step's row: an attribute of /wear/step_NNN and a column of the table
+/// against lifter age (OUT.wear.csv, `millwear export --what wear`).
+struct StepCell {
+    std::string name;
+    std::variant<Real, std::int64_t, std::string> value;
+    std::string units; ///< of a Real ("" none)
+};
+
+/// The attributes of /wear/step_NNN in the order of the table's columns: the step's time, its
+/// load behaviour (each scalar of AgeRow with its spread over the blocks, and relative to the
+/// run's first step `first`, the profile the run started from), then the wear update's record
+/// (`updated`: a completed step; else `failed_why`, the step whose update failed).
+std::vector<StepCell> step_cells(const WearStepRecord& r, const WearStepRecord& first, bool updated,
+                                 const std::string& failed_why) {
+    std::vector<StepCell> c;
+    const auto add = [&c](std::string name, auto v, std::string units = {}) {
+        c.push_back({std::move(name), v, std::move(units)});
+    };
+    add("hours", r.hours, "h");
+    if (updated) add("service_hours", r.service_hours, "h");
+    const AgeRow& a = r.age;
+    // power, toe, shoulder and charge angle as the step's record has them (also where the
+    // record has no AgeRow: a checkpoint before format 9)
+    const auto values = [](const WearStepRecord& x) {
+        std::array<Real, kAgeScalars.size()> v = x.age.value;
+        v[0] = x.power;
+        v[1] = x.toe;
+        v[2] = x.shoulder;
+        v[3] = x.charge_angle;
+        return v;
+    };
+    const auto value = values(r), value0 = values(first);
+    // relative to the first step: the value and its spread over the first step's value
+    const auto relative = [&](std::size_t s, const std::string& name) {
+        const Real ref = value0[s];
+        add(name, value[s] / ref);
+        add(name + "_sd", a.sd[s] / std::abs(ref));
+    };
+    for (std::size_t s = 0; s < kAgeScalars.size(); ++s) {
+        const std::string name = kAgeScalars[s];
+        add(name, value[s], kAgeUnits[s]);
+        add(name + "_sd", a.sd[s], kAgeUnits[s]);
+        if (s == 0) relative(s, "power_rel");
+        if (s == kAgeFitSlope) relative(s, "k"); // the thesis' k = b / b(unworn)
+        if (s >= kAgeFirstEnergy) relative(s, name.substr(0, name.size() - 2) + "_rel");
+    }
+    add("blocks", a.blocks);
+    add("torque_Nm", r.torque, "N m");
+    add("rate_m3_per_J", r.rate, "m^3/J");
+    if (!updated) {
+        add("failed", failed_why);
+        return c;
+    }
+    add("volume_lost_fraction", r.volume_lost_fraction);
+    add("max_height_m", r.max_height_after, "m");
+    add("min_thickness_m", r.min_thickness_after, "m");
+    add("max_depth_m", r.max_depth, "m");
+    add("solves", static_cast<std::int64_t>(r.solves));
+    // the profile update of a completed step
+    add("iterations", static_cast<std::int64_t>(r.iterations));
+    add("objective_S2", r.s2);
+    add("max_coplanarity_residual_m", r.max_coplanarity_residual, "m");
+    add("nodes_at_y_min", r.nodes_at_y_min);
+    add("converged", static_cast<std::int64_t>(r.converged ? 1 : 0));
+    add("converged_reason", r.converged_reason);
+    add("multiplier_rounds", static_cast<std::int64_t>(r.multiplier_rounds));
+    add("fixed_nodes", static_cast<std::int64_t>(r.fixed_nodes));
+    for (std::size_t t = 0; t < kS2Terms.size(); ++t)
+        add(fmt::format("S2_{}", kS2Terms[t]), r.terms[t]);
+    return c;
+}
+
+/// The rows of the table against lifter age (every completed step, then `failed`'s step): the
+/// column names, step first and the volume sums last, and per row its cells by column ("" where
+/// a row has none), as `millwear export --what wear` writes them.
+struct WearTable {
+    std::vector<std::string> columns;
+    std::vector<std::vector<std::string>> rows;
+};
+
+/// A cell as `millwear export` (Python's csv module) writes it: a double in its shortest
+/// round-trip form with ".0" on an integral value (Python's repr), "NaN", a string quoted when
+/// it holds a comma, quote or line break.
+std::string cell_text(const std::variant<Real, std::int64_t, std::string>& v) {
+    if (const Real* x = std::get_if<Real>(&v)) {
+        if (std::isnan(*x)) return "NaN";
+        std::string t = fmt::format("{}", *x);
+        if (t.find_first_of(".eni") == std::string::npos) t += ".0";
+        return t;
+    }
+    if (const auto* i = std::get_if<std::int64_t>(&v)) return fmt::format("{}", *i);
+    const std::string& t = std::get<std::string>(v);
+    if (t.find_first_of(",\"\r\n") == std::string::npos) return t;
+    std::string q = "\"";
+    for (char ch : t) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+    return q + "\"";
+}
+
+Real volume_sum(const std::vector<Real>& v) {
+    Real s = 0;
+    for (Real x : v)
+        if (!std::isnan(x)) s += x;
+    return s;
+}
+
+WearTable wear_table(std::span<const WearStepRecord> steps, const FailedUpdate* failed) {
+    WearTable t;
+    std::vector<std::vector<StepCell>> cells;
+    const std::size_t n = steps.size() + (failed ? 1 : 0);
+    for (std::size_t k = 0; k < n; ++k) {
+        const bool updated = k < steps.size();
+        const WearStepRecord& r = updated ? steps[k] : failed->record;
+        cells.push_back(step_cells(r, steps.empty() ? r : steps[0], updated,
+                                   updated ? std::string() : failed->why));
+    }
+    std::vector<std::string> names;
+    for (const auto& row : cells)
+        for (const auto& c : row)
+            if (std::find(names.begin(), names.end(), c.name) == names.end())
+                names.push_back(c.name);
+    t.columns = {"step"};
+    t.columns.insert(t.columns.end(), names.begin(), names.end());
+    t.columns.insert(t.columns.end(), {"predicted_volume_m3", "removed_volume_m3"});
+    for (std::size_t k = 0; k < n; ++k) {
+        const bool updated = k < steps.size();
+        const WearStepRecord& r = updated ? steps[k] : failed->record;
+        std::vector<std::string> row{fmt::format("{}", k + 1)};
+        for (const auto& name : names) {
+            const auto it = std::find_if(cells[k].begin(), cells[k].end(),
+                                         [&](const StepCell& c) { return c.name == name; });
+            row.push_back(it == cells[k].end() ? std::string() : cell_text(it->value));
+        }
+        row.push_back(cell_text(volume_sum(r.predicted)));
+        row.push_back(updated ? cell_text(volume_sum(r.removed)) : std::string("NaN"));
+        t.rows.push_back(std::move(row));
+    }
+    return t;
+}
+
+/// OUT.wear.csv (rank 0), the text `millwear export --what wear` writes from the result file:
+/// written to a temporary name and renamed, so a reader never sees half a table.
+void write_wear_table(const std::filesystem::path& csv, std::span<const WearStepRecord> steps,
+                      const FailedUpdate* failed = nullptr) {
+    const WearTable t = wear_table(steps, failed);
+    const std::filesystem::path tmp = csv.string() + ".tmp";
+    {
+        std::ofstream out(tmp);
+        // CRLF line ends, as Python's csv module (and so `millwear export`) writes them
+        const auto line = [&out](const std::vector<std::string>& v) {
+            out << joined(v, ",") << "\r\n";
+        };
+        line(t.columns);
+        for (const auto& r : t.rows) line(r);
+        if (!out) {
+            std::fprintf(stderr, "[millwear] warning: could not write %s\n", csv.string().c_str());
+            return;
+        }
+    }
+    std::error_code ec;
+    std::filesystem::rename(tmp, csv, ec);
+    if (ec)
+        std::fprintf(stderr, "[millwear] warning: could not write %s (%s)\n", csv.string().c_str(),
+                     ec.message().c_str());
+}
+
 /// /wear of the result file: every completed step, then the heights after the last one, or
-/// (`failed`) the window of the step whose update failed, with the reason.
+/// (`failed`) the window of the step whose update failed, with the reason. Each step's group
+/// holds its row of the table against lifter age (attributes, in the table's column order in
+/// /wear `table_columns`), its blocks' values and its window's spectra.
 void write_wear(output::H5File& f, const WearState& st, const liner::LifterGrid& g,
-                const io::WearSpec& spec, Real start_hours, const FailedUpdate* failed = nullptr) {
+                const io::WearSpec& spec, const io::OutputSpec& out, const Bookkeeping& book,
+                Real start_hours, const FailedUpdate* failed = nullptr) {
     const auto n1 = static_cast<hsize_t>(g.n() + 1), m1 = static_cast<hsize_t>(g.m() + 1);
     const auto n = n1 - 1, m = m1 - 1;
     for (std::size_t k = 0; k <= st.steps.size(); ++k) {
@@ -210,40 +405,37 @@ void write_wear(output::H5File& f, const WearState& st, const liner::LifterGrid&
         f.write(grp + "/impact_energy", r.impact, {n, m}, "J");
         f.write(grp + "/abrasion_energy", r.abrasion, {n, m}, "J");
         f.write(grp + "/predicted_volume", r.predicted, {n, m}, "m^3");
-        if (updated) f.write(grp + "/removed_volume", r.removed, {n, m}, "m^3");
-        f.attr(grp, "power_W", r.power, "W");
-        f.attr(grp, "torque_Nm", r.torque, "N m");
-        f.attr(grp, "toe_deg", r.toe, "deg");
-        f.attr(grp, "shoulder_deg", r.shoulder, "deg");
-        f.attr(grp, "rate_m3_per_J", r.rate, "m^3/J");
-        f.attr(grp, "charge_angle_deg", r.charge_angle, "deg");
-        f.attr(grp, "hours", r.hours, "h");
-        if (!updated) {
-            f.attr(grp, "failed", failed->why);
-            break;
+        if (updated) {
+            f.write(grp + "/removed_volume", r.removed, {n, m}, "m^3");
+            f.write(grp + "/flank_impact_energy", r.flank_impact, {2, m}, "J");
+            f.write(grp + "/flank_abrasion_energy", r.flank_abrasion, {2, m}, "J");
         }
-        f.attr(grp, "service_hours", r.service_hours, "h");
-        f.attr(grp, "volume_lost_fraction", r.volume_lost_fraction);
-        f.attr(grp, "max_height_m", r.max_height_after, "m");
-        f.attr(grp, "min_thickness_m", r.min_thickness_after, "m");
-        f.attr(grp, "max_depth_m", r.max_depth, "m");
-        f.attr(grp, "solves", static_cast<std::int64_t>(r.solves));
-        // the profile update of a completed step
-        f.attr(grp, "iterations", static_cast<std::int64_t>(r.iterations));
-        f.attr(grp, "objective_S2", r.s2);
-        f.attr(grp, "max_coplanarity_residual_m", r.max_coplanarity_residual, "m");
-        f.attr(grp, "nodes_at_y_min", r.nodes_at_y_min);
-        f.write(grp + "/flank_impact_energy", r.flank_impact, {2, m}, "J");
-        f.write(grp + "/flank_abrasion_energy", r.flank_abrasion, {2, m}, "J");
-        f.attr(grp, "converged", static_cast<std::int64_t>(r.converged ? 1 : 0));
-        f.attr(grp, "converged_reason", r.converged_reason);
-        f.attr(grp, "multiplier_rounds", static_cast<std::int64_t>(r.multiplier_rounds));
-        f.attr(grp, "fixed_nodes", static_cast<std::int64_t>(r.fixed_nodes));
-        for (std::size_t t = 0; t < kS2Terms.size(); ++t)
-            f.attr(grp, fmt::format("S2_{}", kS2Terms[t]), r.terms[t]);
+        for (const StepCell& c : step_cells(r, st.steps.empty() ? r : st.steps[0], updated,
+                                            updated ? std::string() : failed->why))
+            std::visit(
+                [&](const auto& v) {
+                    if constexpr (std::is_same_v<std::decay_t<decltype(v)>, Real>)
+                        f.attr(grp, c.name, v, c.units);
+                    else
+                        f.attr(grp, c.name, v);
+                },
+                c.value);
+        const AgeRow& a = r.age; // each block's values, columns /wear block_columns
+        if (!a.per_block.empty())
+            f.write(grp + "/blocks", a.per_block,
+                    {static_cast<hsize_t>(a.blocks), static_cast<hsize_t>(kAgeScalars.size())},
+                    block_units());
+        if (!a.spectra.empty()) write_spectra(f, grp + "/spectra", book, a.spectra);
+        if (!updated) break;
     }
     f.attr("/wear", "steps", static_cast<std::int64_t>(st.steps.size()));
     if (failed) f.attr("/wear", "failed_step", failed->step + 1);
+    f.attr("/wear", "table_columns", joined(wear_table(st.steps, failed).columns, ","));
+    f.attr("/wear", "block_columns",
+           joined(std::vector<std::string>(kAgeScalars.begin(), kAgeScalars.end()), ","));
+    f.attr("/wear", "blocks", out.blocks);
+    f.attr("/wear", "kinematics_sector_from_deg", out.kinematics_from_deg, "deg");
+    f.attr("/wear", "kinematics_sector_to_deg", out.kinematics_to_deg, "deg");
     write_life_attrs(f, spec, st.steps, start_hours);
 }
 
@@ -617,8 +809,11 @@ private:
     std::optional<EnergyState> rev_start_; ///< energies at the last revolution line
     /// charge centre sums (x, y, mass) at the end of the last window, all ranks [kg m, kg s]
     std::array<Real, 3> com_prev_{};
-    bool life_stop_ = false;  ///< a [wear.life] criterion ended the run
-    double step_seconds_ = 0; ///< wall time inside Engine::step [s]
+    /// the recording blocks of the current wear step's window (the /wear table's spread)
+    WindowBlocks blocks_;
+    const std::filesystem::path csv_; ///< the /wear table as CSV (OUT.wear.csv)
+    bool life_stop_ = false;          ///< a [wear.life] criterion ended the run
+    double step_seconds_ = 0;         ///< wall time inside Engine::step [s]
 };
 
 CaseRun::CaseRun(MPI_Comm world, const io::CaseSpec& c, const RunOptions& opt)
@@ -641,7 +836,9 @@ CaseRun::CaseRun(MPI_Comm world, const io::CaseSpec& c, const RunOptions& opt)
     , file_(resume_frames_.frames > 0
                 ? output::H5File::create_atomic_from(comm_.get(), out_, resume_frames_.file)
                 : output::H5File::create_atomic(comm_.get(), out_))
-    , rec_(c, scene_, eng_, file_) {
+    , rec_(c, scene_, eng_, file_)
+    , blocks_(c.output.blocks, scene_.record_steps)
+    , csv_(wear_table_path(out_)) {
     rec_.set_provenance(opt.provenance);
     warn_thin_slabs();
     meta_.case_file = c.source.string();
@@ -725,7 +922,8 @@ void CaseRun::resume_checkpoint() {
     good_step_ = k0_;
     good_time_ = eng_.time();
     meta_.e0 = old.e0;
-    wear_ = WearState::unpack(old.extra);
+    wear_ = WearState::unpack(old.extra, old.format_version >= 9);
+    blocks_.unpack(wear_.blocks, opt_.resume->string());
     if (liner::MillLiner* lp = eng_.mill_liner(); wear_on_ && lp && !wear_.heights.empty())
         lp->set_heights(wear_.heights);
     if (comm_.rank() == 0 && opt_.progress)
@@ -752,6 +950,9 @@ bool CaseRun::settle(std::int64_t w) {
 bool CaseRun::record_window(std::int64_t w) {
     if (!scene_.mill) return advance(total_steps_, "run");
     eng_.set_recording(true);
+    // the window's first recorded step is still to come (a run resumed inside the record has
+    // the blocks of its checkpoint)
+    if (wear_on_ && k_ == window_start(w) + scene_.settle_steps) blocks_.start(eng_, rec_);
     return advance(window_start(w) + per_window_, "record");
 }
 
@@ -772,6 +973,11 @@ bool CaseRun::advance(std::int64_t until, const char* phase) {
 
 bool CaseRun::after_step(const char* phase) {
     rec_.sample(eng_, false);
+    if (wear_on_ && eng_.recording() && per_window_ > 0) { // before a checkpoint of this step
+        const std::int64_t w = (k_ - 1) / per_window_;
+        blocks_.step(eng_, rec_, k_ - window_start(w) - scene_.settle_steps,
+                     c_.output.force_threshold);
+    }
     progress_->update(k_, eng_.time(), phase);
     if (per_rev_ > 0 && (k_ % per_rev_ == 0 || k_ == total_steps_)) {
         revolution_line(watched());
@@ -902,6 +1108,8 @@ void CaseRun::wear_update(std::int64_t w) {
             charge_angle_deg(all[0] - com_prev_[0], all[1] - com_prev_[1], all[2] - com_prev_[2]);
         std::copy(all.begin(), all.end(), com_prev_.begin());
     }
+    r.age =
+        blocks_.row(ws, r.charge_angle, reduce_spectra(eng_.ledger(), eng_.config().book, comm_));
     std::vector<Real> e_imp, e_abr;
     predict_volumes(w, ws, r, e_imp, e_abr);
     StepTime t{r.hours, r.rate};
@@ -1035,6 +1243,7 @@ void CaseRun::book_wear_step(std::int64_t w, WearStepRecord r, const WearOutcome
     }
     wear_.steps.push_back(std::move(r));
     wear_.heights = o.heights;
+    if (comm_.rank() == 0) write_wear_table(csv_, wear_.steps);
     if (c_.wear->life.any() && find_life(c_.wear->life, wear_.steps, 0).met()) life_stop_ = true;
 }
 
@@ -1088,6 +1297,7 @@ void CaseRun::checkpoint() {
     }
     meta_.loop_step = k_;
     meta_.wear_step = static_cast<std::int64_t>(wear_.steps.size());
+    wear_.blocks = blocks_.pack();
     meta_.extra = wear_.pack();
     meta_.trajectory_frames = rec_.trajectory_frames();
     meta_.trajectory_file.clear();
@@ -1123,7 +1333,9 @@ void CaseRun::write_results(const FailedUpdate* failed) {
     totals.n_particles = n_total_;
     rec_.finish(eng_, totals);
     if (const liner::MillLiner* lp = eng_.mill_liner(); wear_on_ && lp)
-        write_wear(file_, wear_, lp->grid(), *c_.wear, scene_.liner.start_service_hours, failed);
+        write_wear(file_, wear_, lp->grid(), *c_.wear, c_.output, eng_.config().book,
+                   scene_.liner.start_service_hours, failed);
+    if (wear_on_ && comm_.rank() == 0) write_wear_table(csv_, wear_.steps, failed);
     file_.commit();
     rec_.write_companions(out_);
     if (!failed) { // the summary on stdout; with -q the warnings alone on stderr (collective)
@@ -1144,6 +1356,12 @@ void CaseRun::write_results(const FailedUpdate* failed) {
 }
 
 } // namespace
+
+std::filesystem::path wear_table_path(const std::filesystem::path& result) {
+    std::filesystem::path p = result;
+    p.replace_extension();
+    return p.string() + ".wear.csv";
+}
 
 void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt) {
     // the semi-empirical wear life: no DEM scene at all (docs/models.md §1)

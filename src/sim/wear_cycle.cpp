@@ -41,10 +41,18 @@ std::vector<Real> WearStepRecord::pack() const {
     v.insert(v.end(), {hours, service_hours, charge_angle, volume_lost_fraction, max_height_before,
                        max_height_after, min_thickness_before, min_thickness_after, max_depth,
                        static_cast<Real>(solves)});
+    v.insert(v.end(), age.value.begin(), age.value.end());
+    v.insert(v.end(), age.sd.begin(), age.sd.end());
+    v.push_back(static_cast<Real>(age.blocks));
+    for (const auto* a : {&age.per_block, &age.spectra}) {
+        v.push_back(static_cast<Real>(a->size()));
+        v.insert(v.end(), a->begin(), a->end());
+    }
     return v;
 }
 
-WearStepRecord WearStepRecord::unpack(std::span<const Real> v, std::size_t& at, bool timed) {
+WearStepRecord WearStepRecord::unpack(std::span<const Real> v, std::size_t& at, bool timed,
+                                      bool aged) {
     WearStepRecord r;
     auto take = [&](std::vector<Real>& a) {
         if (at >= v.size()) throw std::out_of_range("wear step record");
@@ -82,6 +90,12 @@ WearStepRecord WearStepRecord::unpack(std::span<const Real> v, std::size_t& at, 
                     &r.min_thickness_after, &r.max_depth})
         *x = v[at++];
     r.solves = static_cast<int>(v[at++]);
+    if (!aged) return r;
+    if (at + 2 * kAgeScalars.size() + 1 > v.size()) throw std::out_of_range("wear step record");
+    for (Real& x : r.age.value) x = v[at++];
+    for (Real& x : r.age.sd) x = v[at++];
+    r.age.blocks = static_cast<std::int64_t>(v[at++]);
+    for (auto* a : {&r.age.per_block, &r.age.spectra}) take(*a);
     return r;
 }
 

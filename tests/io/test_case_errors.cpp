@@ -168,6 +168,10 @@ const std::vector<BadCase> bad_cases = {
     {"float where integer", scene, {{38, "trajectory_every = 1.5"}}, "output.trajectory_every", 38, "must be an integer"},
     {"negative output interval", scene, {{38, "trajectory_every = -1"}}, "output.trajectory_every", 38, "[0, "},
     {"bad spectrum range", scene, {{0, "[output.spectra]"}, {0, "e_min = 1.0"}, {0, "e_max = 0.5"}}, "output.spectra.e_max", 41, "e_min < e_max"},
+    {"zero recording blocks", scene, {{38, "blocks = 0"}}, "output.blocks", 38, "[1, 64]"},
+    {"65 recording blocks", scene, {{38, "blocks = 65"}}, "output.blocks", 38, "[1, 64]"},
+    {"empty kinematics sector", scene, {{0, "[output.kinematics]"}, {0, "sector_from_deg = 200.0"}, {0, "sector_to_deg = 190.0"}}, "output.kinematics.sector_to_deg", 41, "sector_from_deg < sector_to_deg"},
+    {"kinematics sector past 360", scene, {{0, "[output.kinematics]"}, {0, "sector_to_deg = 400.0"}}, "output.kinematics.sector_to_deg", 40, "[0, 360]"},
     {"duplicate trace id", scene, {{0, "[output.trace]"}, {0, "ids = [1, 1]"}}, "output.trace.ids", 40, "twice"},
     // --- unknown keys, key names
     {"misspelt key", scene, {{11, "k_tt = 3.0e5"}}, "contact.linear.k_tt", 11, "did you mean \"contact.linear.k_t\""},

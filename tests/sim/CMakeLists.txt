@@ -39,6 +39,10 @@ mw_add_test(NAME test_wear_cycle
             SOURCES test_wear_cycle.cpp ${PROJECT_SOURCE_DIR}/src/apps/profile_solver.cpp
             LIBS mw::sim mw::optimise RANKS 1 2 LABELS engine wear TIMEOUT 600)
 target_include_directories(test_wear_cycle PRIVATE ${PROJECT_SOURCE_DIR}/src/apps)
+mw_add_test(NAME test_wear_table
+            SOURCES test_wear_table.cpp ${PROJECT_SOURCE_DIR}/src/apps/profile_solver.cpp
+            LIBS mw::sim mw::optimise RANKS 1 2 LABELS engine wear checkpoint TIMEOUT 600)
+target_include_directories(test_wear_table PRIVATE ${PROJECT_SOURCE_DIR}/src/apps)
 mw_add_test(NAME test_wear_failure SOURCES test_wear_failure.cpp LIBS mw::sim RANKS 1 2
             LABELS engine wear checkpoint TIMEOUT 600)
 mw_add_test(NAME test_spectra SOURCES test_spectra.cpp LIBS mw::sim RANKS 1 2 LABELS engine)

@@ -285,7 +285,7 @@ TEST_CASE("checkpoints of format versions 1 to 7 still resume, their mesh contac
     std::int64_t n_mesh = 0; // history rows of lifter contacts (wall keys from 3 on)
     {
         const auto f = output::H5File::open_read(MPI_COMM_WORLD, v8);
-        CHECK(f.attr_int64("/meta", "format_version") == 8);
+        CHECK(f.attr_int64("/meta", "format_version") == 9);
         CHECK(f.dims("/meta/initial_energy") == std::vector<hsize_t>{8});
         const auto ids = f.read_int64("/history/ids");
         for (std::size_t k = 1; k < ids.size(); k += 2)
@@ -516,7 +516,7 @@ TEST_CASE("checkpoints of format versions 1 to 7 still resume, their mesh contac
     made = 1;
     if (rank == 0) {
         const hid_t file = H5Fopen(v1.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-        made = set_version(file, 9) ? 1 : 0;
+        made = set_version(file, 10) ? 1 : 0;
         made &= H5Fclose(file) >= 0;
     }
     MPI_Bcast(&made, 1, MPI_INT, 0, MPI_COMM_WORLD);
@@ -534,7 +534,7 @@ TEST_CASE("checkpoints of format versions 1 to 7 still resume, their mesh contac
             CHECK(what.find(phrase) != std::string::npos);
         }
     };
-    refused(v1, "ckpt_v9_end", "format versions 1 to 8");
+    refused(v1, "ckpt_v10_end", "format versions 1 to 9");
 
     // a contact partner that is no particle id (the entries hold ids in 32 bits) is refused on
     // every rank (no hang), naming the file and the dataset

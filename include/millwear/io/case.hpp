@@ -123,17 +123,23 @@ struct OutputSpec {
     std::int64_t checkpoint_every = 0;     ///< steps between checkpoints (0 = only on signals)
     std::int64_t timeseries_every = 100;   ///< steps between /timeseries samples (0 = none)
     bool xdmf = true;                      ///< write an XDMF companion file
-    bool ball_energies = false;      ///< /particles/final impact / abrasion energy of every ball
-    Real progress_interval = 10.0;   ///< wall seconds between progress lines [s]
-    Real force_threshold = 0.05;     ///< lifter-force noise threshold for toe/shoulder [N]
-    bool spectra = true;             ///< [output.spectra] enabled: impact-energy spectra
-    std::int64_t spectra_bins = 60;  ///< [output.spectra] bins: log bins
-    Real spectra_e_min = 1e-9;       ///< [output.spectra] e_min: lowest bin edge [J]
-    Real spectra_e_max = 10.0;       ///< [output.spectra] e_max: highest bin edge [J]
-    bool pdp = true;                 ///< [output.pdp] enabled: position density plot
-    std::int64_t pdp_nx = 100;       ///< [output.pdp] nx: cells along x
-    std::int64_t pdp_ny = 100;       ///< [output.pdp] ny: cells along y
-    std::int64_t pdp_every = 10;     ///< [output.pdp] every: steps between samples
+    bool ball_energies = false;     ///< /particles/final impact / abrasion energy of every ball
+    Real progress_interval = 10.0;  ///< wall seconds between progress lines [s]
+    Real force_threshold = 0.05;    ///< lifter-force noise threshold for toe/shoulder [N]
+    bool spectra = true;            ///< [output.spectra] enabled: impact-energy spectra
+    std::int64_t spectra_bins = 60; ///< [output.spectra] bins: log bins
+    Real spectra_e_min = 1e-9;      ///< [output.spectra] e_min: lowest bin edge [J]
+    Real spectra_e_max = 10.0;      ///< [output.spectra] e_max: highest bin edge [J]
+    bool pdp = true;                ///< [output.pdp] enabled: position density plot
+    std::int64_t pdp_nx = 100;      ///< [output.pdp] nx: cells along x
+    std::int64_t pdp_ny = 100;      ///< [output.pdp] ny: cells along y
+    std::int64_t pdp_every = 10;    ///< [output.pdp] every: steps between samples
+    /// [output.kinematics] sector_from_deg, sector_to_deg: the sector of mill angles of the
+    /// tangential-velocity fit (/kinematics, the /wear table) [deg], 0 <= from < to <= 360
+    Real kinematics_from_deg = 175.0, kinematics_to_deg = 185.0;
+    /// blocks: the recording blocks each wear step's window is split into for the spread of
+    /// the /wear table's scalars, in [1, 64]
+    std::int64_t blocks = 4;
     std::vector<GlobalId> trace_ids; ///< [output.trace] ids: particles whose paths are kept
     std::int64_t trace_every = 10;   ///< [output.trace] every: steps between samples
 };

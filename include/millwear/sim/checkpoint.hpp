@@ -33,10 +33,12 @@ struct CheckpointMeta {
     /// the checkpoints the run had resumed from before this one, one line each, oldest first
     /// (provenance of the result; "" for a run from the start)
     std::string resume_chain;
-    // read back only (what the file says of itself): engine step, time [s], when written
+    // read back only (what the file says of itself): engine step, time [s], when written, its
+    // format version
     std::int64_t step = 0;
     Real time = 0;
     std::string written_utc;
+    std::int64_t format_version = 0;
 };
 
 /// Collective. Writes `path` atomically; changes nothing in the run (a run that checkpoints

@@ -5,9 +5,11 @@
 #include "millwear/io/case.hpp"
 #include "millwear/output/h5file.hpp"
 #include "millwear/output/xdmf.hpp"
+#include "millwear/parallel/comm.hpp"
 #include "millwear/sim/engine.hpp"
 #include "millwear/sim/provenance.hpp"
 #include "millwear/sim/scene.hpp"
+#include "millwear/sim/wear_cycle.hpp"
 
 #include <array>
 #include <filesystem>
@@ -124,6 +126,54 @@ void reset_window(Ledger& L);
 /// Mean of the finite values (NaN if none); the sample standard deviation in *sd.
 Real mean_finite(std::span<const Real> v, Real* sd = nullptr);
 
+/// Collective: the collision-event spectra of the ledger's window summed over the ranks, per
+/// kind (ball-ball, then ball-wall) its bin counts, underflow, overflow and each bin's energy
+/// [2 (2 bins + 2)] (counts as doubles, exact below 2^53). Empty when the run books no spectra.
+std::vector<Real> reduce_spectra(const Ledger& L, const Bookkeeping& b, const parallel::Comm& comm);
+/// The /spectra layout (docs/output.md) under `group` from reduce_spectra()'s values.
+void write_spectra(output::H5File& f, const std::string& group, const Bookkeeping& b,
+                   std::span<const Real> reduced);
+
+/// The least-squares line v = a + b r of the sums (n, sum r, sum v, sum r^2, sum r v):
+/// {a, b}, NaN where the sums do not fix it.
+std::pair<Real, Real> line_fit(std::span<const Real, 5> sums);
+
+class RunRecorder;
+
+/// The recording blocks of a wear step's window (output.blocks): the window's recorded steps
+/// split into that many runs of consecutive steps, as equal as whole steps allow, and the
+/// scalars of the table against lifter age (AgeRow) of each block, found as the differences of
+/// the run's running sums (the Ledger's window records, the recorder's charge-centre and
+/// sector-velocity sums) between the block's ends. The sums at the window's start and at the end
+/// of the last block, and the blocks booked so far, travel in checkpoints (pack()).
+class WindowBlocks {
+public:
+    WindowBlocks() = default;
+    /// `blocks` per window of `record_steps` recorded steps (fewer when the window is shorter).
+    WindowBlocks(std::int64_t blocks, std::int64_t record_steps);
+    std::int64_t blocks() const noexcept { return blocks_; }
+    /// Collective: the start of a window's record; its running sums now.
+    void start(Engine& eng, const RunRecorder& rec);
+    /// Collective: after the window's recorded step j (1 .. record_steps); books the block that
+    /// ends there, if one does.
+    void step(Engine& eng, const RunRecorder& rec, std::int64_t j, Real force_threshold);
+    /// The row of the window whose last block was just booked; `ws` its summary (power, toe and
+    /// shoulder), `charge_angle` its charge angle [deg], `spectra` its reduce_spectra().
+    AgeRow row(const WindowSummary& ws, Real charge_angle, std::vector<Real> spectra) const;
+    std::vector<Real> pack() const;
+    /// Inverse of pack() (empty: a fresh window); mw::InputError naming `source` on a mismatch.
+    void unpack(std::span<const Real> v, const std::string& source);
+
+private:
+    /// Collective: the running sums, over the ranks (see the layout in results_mill.cpp).
+    std::vector<Real> sums(Engine& eng, const RunRecorder& rec) const;
+    std::int64_t blocks_ = 1, record_ = 0;
+    int n_lifters_ = 0;
+    Real omega_ = 0;
+    std::vector<Real> at_start_, at_block_; ///< running sums at the window start, last block end
+    std::vector<Real> values_;              ///< [booked blocks * kAgeScalars]
+};
+
 class RunRecorder {
 public:
     RunRecorder(const io::CaseSpec& c, const Scene& s, Engine& eng, output::H5File& file);
@@ -157,6 +207,9 @@ public:
     /// y and the mass [kg m, kg m, kg] (summed over ranks, and differenced between windows, by
     /// the wear cycle for the charge angle of each step).
     std::array<Real, 3> charge_sums() const noexcept { return {com_x_, com_y_, com_w_}; }
+    /// This rank's sums of the sector-velocity fit over the recorded windows so far (n, r, v,
+    /// r^2, r v: line_fit()), differenced between blocks by WindowBlocks.
+    const std::array<Real, 5>& kinematics_sums() const noexcept { return kin_fit_; }
 
     /// Trajectory frames written to the result file so far (0: no trajectory output).
     std::int64_t trajectory_frames() const noexcept {
@@ -189,9 +242,9 @@ private:
     Real pdp_half_ = 0;
     // charge centre of mass, time-averaged over the window [kg m], and mass-time [kg s]
     Real com_x_ = 0, com_y_ = 0, com_w_ = 0;
-    // tangential velocity against radius in the sector [kin_lo_, kin_hi_] of mill angles
-    // (thesis Figs. 8.2, 8.6): per radius bin the count and the sum of v_t, and the sums of a
-    // least-squares line v_t = a + b r (n, r, v, r^2, r v)
+    // tangential velocity against radius in the sector [kin_lo_, kin_hi_) of mill angles
+    // (output.kinematics; thesis Figs. 8.2, 8.6): per radius bin the count and the sum of v_t, and
+    // the sums of a least-squares line v_t = a + b r (n, r, v, r^2, r v)
     static constexpr int kin_bins_ = 40;
     Real kin_lo_ = 0, kin_hi_ = 0, kin_R_ = 0;
     std::vector<Real> kin_count_, kin_vsum_;

@@ -46,6 +46,11 @@ public:
 /// checkpoint to resume (docs/robustness.md "A failed wear step").
 void run_case(MPI_Comm comm, const io::CaseSpec& c, const RunOptions& opt);
 
+/// The table against lifter age of a run with wear steps, one CSV row per step, beside its
+/// result file: OUT.h5 -> OUT.wear.csv (docs/output.md "/wear table"; rank 0 rewrites it after
+/// every completed wear step).
+std::filesystem::path wear_table_path(const std::filesystem::path& result);
+
 /// `millwear check`: first the scale, counted before anything grows with the balls
 /// (check_scale: a case that cannot fit is refused with InputError), then the whole scene as a
 /// run builds it (the charge placed: every check), and prints (rank 0) what it builds: the mill

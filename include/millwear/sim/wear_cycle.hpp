@@ -54,6 +54,45 @@ using ProfileSolver = std::function<WearOutcome(const WearProblem&)>;
 inline constexpr std::array<const char*, 7> kS2Terms{"volume", "lambda", "delta",      "alpha",
                                                      "gamma",  "beta",   "coplanarity"};
 
+/// The scalars of a wear step's row in the table against lifter age (docs/output.md "/wear
+/// table"), in the order of AgeRow::value; the energies are those of the step's recorded window.
+inline constexpr std::array<const char*, 10> kAgeScalars{"power_W",
+                                                         "toe_deg",
+                                                         "shoulder_deg",
+                                                         "charge_angle_deg",
+                                                         "fit_intercept_m_s",
+                                                         "fit_slope_per_s",
+                                                         "ball_ball_impact_J",
+                                                         "ball_ball_abrasion_J",
+                                                         "ball_lifter_impact_J",
+                                                         "ball_lifter_abrasion_J"};
+inline constexpr std::array<const char*, kAgeScalars.size()> kAgeUnits{
+    "W", "deg", "deg", "deg", "m/s", "1/s", "J", "J", "J", "J"};
+/// Index of the first energy of kAgeScalars (the energies are summed over the blocks, the other
+/// scalars are rates or angles of each block).
+inline constexpr std::size_t kAgeFirstEnergy = 6;
+inline constexpr std::size_t kAgeFitSlope = 5;
+
+/// One wear step's row of the table against lifter age: each scalar of the step's window and its
+/// spread over the window's recording blocks (output.blocks), and the window's spectra.
+struct AgeRow {
+    /// the window's value: power, toe, shoulder and charge angle as /summary finds them for a
+    /// window, the fit over the window's samples, the energies summed over the window
+    std::array<Real, kAgeScalars.size()> value{};
+    /// sample standard deviation over the blocks of each block's value (an energy: the block's
+    /// energy times the number of blocks, what the window would book at that block's rate); NaN
+    /// with fewer than 2 blocks that have a value
+    std::array<Real, kAgeScalars.size()> sd{};
+    std::int64_t blocks = 0;     ///< blocks of the window
+    std::vector<Real> per_block; ///< [blocks * kAgeScalars] each block's value (energies: its own)
+    std::vector<Real> spectra;   ///< the window's spectra, reduce_spectra() (empty: none)
+
+    AgeRow() {
+        value.fill(std::numeric_limits<Real>::quiet_NaN());
+        sd.fill(std::numeric_limits<Real>::quiet_NaN());
+    }
+};
+
 /// What one wear step leaves in /wear/step_NNN.
 struct WearStepRecord {
     std::vector<Real> height;           ///< heights before the step [(n+1) * (m+1)] [m]
@@ -82,6 +121,7 @@ struct WearStepRecord {
     Real min_thickness_before = 0, min_thickness_after = 0; ///< [m]
     Real max_depth = 0;                                     ///< largest node drop of the update [m]
     int solves = 1;                                         ///< profile solves of an adaptive step
+    AgeRow age; ///< the step's row of the table against lifter age
 
     /// Books a taken profile update: V', the solver's record and the nodes that reached y_min
     /// in this step (not those that started there, like a profile's base nodes), which it
@@ -89,9 +129,11 @@ struct WearStepRecord {
     std::vector<int> take(const WearOutcome& o, Real y_min);
 
     /// Flat form for checkpoints, and back (sizes from the grid). `timed`: the record has the
-    /// real-time fields (checkpoints before them do not).
+    /// real-time fields (checkpoints before them do not); `aged`: it has the AgeRow
+    /// (checkpoint format 9 on).
     std::vector<Real> pack() const;
-    static WearStepRecord unpack(std::span<const Real> v, std::size_t& at, bool timed = true);
+    static WearStepRecord unpack(std::span<const Real> v, std::size_t& at, bool timed = true,
+                                 bool aged = true);
 };
 
 } // namespace mw::sim
