@@ -22,8 +22,9 @@ namespace {
 
 /// 9: /meta/driver_state's wear-step records carry each step's row of the table against lifter
 /// age (AgeRow), and the current window's recording blocks (WindowBlocks) follow them; a file of
-/// version 8 or before resumes with those rows empty (NaN) and the blocks of the window it
-/// resumes in counted from the resume.
+/// version 8 or before resumes with those rows' load behaviour from the step records alone (the
+/// spreads, fit, energies and spectra NaN or empty) and the window it resumes in counted from the
+/// resume.
 /// 8: the partner key of a contact with a lifter or a static mesh names the smooth surface it is
 /// on (geometry::SurfaceContact::key); 7 and before, its place among the ball's contacts with
 /// that lifter or mesh patch. Those contacts of an older file are not carried over (a place says

@@ -145,15 +145,12 @@ void WindowBlocks::step(Engine& eng, const RunRecorder& rec, std::int64_t j, Rea
     const auto booked = static_cast<std::int64_t>(values_.size() / kAgeScalars.size());
     if (booked >= blocks_ || j != (booked + 1) * record_ / blocks_) return;
     const std::vector<Real> now = sums(eng, rec);
-    if (at_block_.size() != now.size() || now.size() < bs_lifters) {
-        // resumed from a checkpoint without blocks: the blocks count from here
-        start(eng, rec);
-        return;
-    }
+    if (at_block_.size() != now.size())
+        throw RunFailure("recording blocks: the running sums changed size within a window");
     std::vector<Real> d(now.size());
     for (std::size_t q = 0; q < d.size(); ++q) d[q] = now[q] - at_block_[q];
     std::array<Real, kAgeScalars.size()> b{};
-    const Real len = d[bs_time];
+    const Real len = now[bs_time] - at_block_[bs_time];
     b[0] = len > 0 ? omega_ * d[bs_torque] / len : nan;
     // toe and shoulder of the block's force curves (/summary's rule on a shorter record)
     b[1] = b[2] = nan;
@@ -179,8 +176,7 @@ void WindowBlocks::step(Engine& eng, const RunRecorder& rec, std::int64_t j, Rea
     at_block_ = now;
 }
 
-AgeRow WindowBlocks::row(const WindowSummary& ws, Real charge_angle,
-                         std::vector<Real> spectra) const {
+AgeRow WindowBlocks::row(const WindowSummary& ws, std::vector<Real> spectra) const {
     AgeRow r;
     constexpr std::size_t ns = kAgeScalars.size();
     r.blocks = static_cast<std::int64_t>(values_.size() / ns);
@@ -189,11 +185,11 @@ AgeRow WindowBlocks::row(const WindowSummary& ws, Real charge_angle,
     r.value[0] = ws.power;
     r.value[1] = ws.toe_mean;
     r.value[2] = ws.shoulder_mean;
-    r.value[3] = charge_angle;
     if (at_block_.size() == at_start_.size() && at_block_.size() > bs_lifters) {
-        std::array<Real, 5> fit{};
-        for (std::size_t q = 0; q < 5; ++q) fit[q] = at_block_[bs_fit + q] - at_start_[bs_fit + q];
-        std::tie(r.value[4], r.value[5]) = line_fit(fit);
+        std::array<Real, bs_lifters> d{};
+        for (std::size_t q = 0; q < d.size(); ++q) d[q] = at_block_[q] - at_start_[q];
+        r.value[3] = charge_angle_deg(d[bs_charge], d[bs_charge + 1], d[bs_charge + 2]);
+        std::tie(r.value[4], r.value[5]) = line_fit(std::span<const Real, 5>(d.data() + bs_fit, 5));
     }
     // the energies: the sum of the blocks' (the window's total)
     for (std::size_t e = kAgeFirstEnergy; e < ns; ++e) {

@@ -807,8 +807,6 @@ private:
     std::optional<Progress> progress_;
     Clock::time_point run_start_;
     std::optional<EnergyState> rev_start_; ///< energies at the last revolution line
-    /// charge centre sums (x, y, mass) at the end of the last window, all ranks [kg m, kg s]
-    std::array<Real, 3> com_prev_{};
     /// the recording blocks of the current wear step's window (the /wear table's spread)
     WindowBlocks blocks_;
     const std::filesystem::path csv_; ///< the /wear table as CSV (OUT.wear.csv)
@@ -864,12 +862,6 @@ CaseRun::CaseRun(MPI_Comm world, const io::CaseSpec& c, const RunOptions& opt)
     if (!scene_.mill) eng_.set_recording(true); // a generic scene's whole run is its window
     if (wear_on_ && comm_.rank() == 0)
         std::fprintf(stderr, "[millwear] wear: %s\n", wear_mode_text(*c.wear).c_str());
-    if (opt.resume) { // the charge centre of the resumed window counts from here
-        const auto sums = rec_.charge_sums();
-        std::vector<Real> all(sums.begin(), sums.end());
-        comm_.sum_in_place(all);
-        std::copy(all.begin(), all.end(), com_prev_.begin());
-    }
     run_start_ = Clock::now();
     progress_.emplace(opt.progress && comm_.rank() == 0, c.output.progress_interval, k0_,
                       total_steps_, n_total_, scene_.mill ? scene_.revolution_time : 0.0);
@@ -951,8 +943,9 @@ bool CaseRun::record_window(std::int64_t w) {
     if (!scene_.mill) return advance(total_steps_, "run");
     eng_.set_recording(true);
     // the window's first recorded step is still to come (a run resumed inside the record has
-    // the blocks of its checkpoint)
-    if (wear_on_ && k_ == window_start(w) + scene_.settle_steps) blocks_.start(eng_, rec_);
+    // the blocks of its checkpoint; one of format 8 or before has none: from here)
+    if (wear_on_ && (k_ == window_start(w) + scene_.settle_steps || !blocks_.started()))
+        blocks_.start(eng_, rec_);
     return advance(window_start(w) + per_window_, "record");
 }
 
@@ -1100,16 +1093,10 @@ void CaseRun::wear_update(std::int64_t w) {
     r.torque = ws.torque;
     r.toe = ws.toe_mean;
     r.shoulder = ws.shoulder_mean;
-    { // the charge centre of this window (the recorder's sums run over all windows)
-        const auto sums = rec_.charge_sums();
-        std::vector<Real> all(sums.begin(), sums.end());
-        comm_.sum_in_place(all);
-        r.charge_angle =
-            charge_angle_deg(all[0] - com_prev_[0], all[1] - com_prev_[1], all[2] - com_prev_[2]);
-        std::copy(all.begin(), all.end(), com_prev_.begin());
-    }
-    r.age =
-        blocks_.row(ws, r.charge_angle, reduce_spectra(eng_.ledger(), eng_.config().book, comm_));
+    // the window's row of the table, its charge angle from the sums at the window's start (kept
+    // in checkpoints: also a window resumed in its middle)
+    r.age = blocks_.row(ws, reduce_spectra(eng_.ledger(), eng_.config().book, comm_));
+    r.charge_angle = r.age.value[3];
     std::vector<Real> e_imp, e_abr;
     predict_volumes(w, ws, r, e_imp, e_abr);
     StepTime t{r.hours, r.rate};

@@ -15,6 +15,7 @@
 #include "profile_solver.hpp"
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -32,25 +33,30 @@ constexpr int n_blocks = 4;
 
 /// Two wear steps of the small Moys mill, four blocks per window, the sector through the charge.
 io::CaseSpec two_step_case() {
-    const std::vector<io::Override> o{
-        io::parse_override("charge.count=400"),
-        io::parse_override("run.settle_revolutions=0.03"),
-        io::parse_override("run.record_revolutions=0.06"),
-        io::parse_override("wear.steps=2"),
-        io::parse_override("wear.target_area_fraction=0.2"),
-        io::parse_override("wear.a_impact=1.0"),
-        io::parse_override("wear.a_abrasion=0.1"),
-        io::parse_override("output.blocks=" + std::to_string(n_blocks)),
-        io::parse_override("output.pdp.every=1"),
-        io::parse_override("output.kinematics.sector_from_deg=180.0"),
-        io::parse_override("output.kinematics.sector_to_deg=270.0"),
-    };
+    std::vector<io::Override> o;
+    for (const std::string set :
+         {"charge.count=400", "run.settle_revolutions=0.03", "run.record_revolutions=0.06",
+          "wear.steps=2", "wear.target_area_fraction=0.2", "wear.a_impact=1.0",
+          "wear.a_abrasion=0.1", "output.pdp.every=1", "output.kinematics.sector_from_deg=180.0",
+          "output.kinematics.sector_to_deg=270.0"})
+        o.push_back(io::parse_override(set));
+    o.push_back(io::parse_override("output.blocks=" + std::to_string(n_blocks)));
     return io::load_case(fs::path(MW_SOURCE_DIR) / "cases/moys2001/mill60.toml", o);
 }
 
-std::string name(const char* what, int size) {
-    return (fs::current_path() / (std::string(what) + "_np" + std::to_string(size) + ".h5"))
-        .string();
+std::string fmt_name(const char* what, int size) {
+    return std::string(what) + "_np" + std::to_string(size) + ".h5";
+}
+
+/// The options of a quiet run with the profile solver, its result WHAT_npSIZE.h5 here.
+sim::RunOptions wear_run(const char* what) {
+    int size = 1;
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    sim::RunOptions o;
+    o.progress = false;
+    o.solver = apps::solve_profile;
+    o.output = fs::current_path() / fmt_name(what, size);
+    return o;
 }
 
 std::vector<std::string> split(const std::string& line) {
@@ -100,14 +106,10 @@ double sample_sd(const std::vector<double>& v) {
 TEST_CASE("every wear step has its row of the table against lifter age, with block spreads, "
           "in /wear and OUT.wear.csv, the same after a resume inside a block",
           "[wear][table][checkpoint]") {
-    int rank = 0, size = 1;
+    int rank = 0;
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-    MPI_Comm_size(MPI_COMM_WORLD, &size);
     const io::CaseSpec c = two_step_case();
-    sim::RunOptions opt;
-    opt.progress = false;
-    opt.solver = apps::solve_profile;
-    opt.output = name("wear_table_whole", size);
+    const sim::RunOptions opt = wear_run("wear_table_whole");
     sim::run_case(MPI_COMM_WORLD, c, opt);
 
     const auto f = output::H5File::open_read(MPI_COMM_WORLD, opt.output);
@@ -218,9 +220,21 @@ TEST_CASE("every wear step has its row of the table against lifter age, with blo
     CHECK(f.read_int64(last + "/spectra/ball_ball") == f.read_int64("/spectra/ball_ball"));
     CHECK(f.attr_double(last, "power_W") == f.attr_double("/summary", "power_W"));
 
+    // `millwear export --what wear` writes the same text from the result file (rank 0; the
+    // project's Python, as tests/output/test_result_tools.py)
+    int same = 1;
+    if (rank == 0) {
+        const fs::path exported = fs::path(opt.output).replace_extension(".export.csv");
+        const std::string cmd =
+            "/usr/bin/python3 " + (fs::path(MW_SOURCE_DIR) / "tools/millwear_export.py").string() +
+            " " + opt.output.string() + " --what wear -o " + exported.string() + " > /dev/null";
+        same = std::system(cmd.c_str()) == 0 && read_csv(exported).text == t.text ? 1 : 0;
+    }
+    MPI_Bcast(&same, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    CHECK(same == 1);
+
     // stopped inside a block of the second window, resumed: the same table, to the character
-    sim::RunOptions a = opt;
-    a.output = name("wear_table_parts", size);
+    sim::RunOptions a = wear_run("wear_table_parts");
     const std::int64_t per = f.attr_int64("/summary", "n_steps") / 2;
     a.stop_after = per + per / 2 + per / 7;
     sim::run_case(MPI_COMM_WORLD, c, a);

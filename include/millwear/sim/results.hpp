@@ -152,14 +152,17 @@ public:
     /// `blocks` per window of `record_steps` recorded steps (fewer when the window is shorter).
     WindowBlocks(std::int64_t blocks, std::int64_t record_steps);
     std::int64_t blocks() const noexcept { return blocks_; }
+    /// Whether a window's sums were taken (start() or a checkpoint's).
+    bool started() const noexcept { return !at_start_.empty(); }
     /// Collective: the start of a window's record; its running sums now.
     void start(Engine& eng, const RunRecorder& rec);
     /// Collective: after the window's recorded step j (1 .. record_steps); books the block that
     /// ends there, if one does.
     void step(Engine& eng, const RunRecorder& rec, std::int64_t j, Real force_threshold);
     /// The row of the window whose last block was just booked; `ws` its summary (power, toe and
-    /// shoulder), `charge_angle` its charge angle [deg], `spectra` its reduce_spectra().
-    AgeRow row(const WindowSummary& ws, Real charge_angle, std::vector<Real> spectra) const;
+    /// shoulder), `spectra` its reduce_spectra(). The charge angle and the line fit are those
+    /// of the window's samples (the running sums from its start).
+    AgeRow row(const WindowSummary& ws, std::vector<Real> spectra) const;
     std::vector<Real> pack() const;
     /// Inverse of pack() (empty: a fresh window); mw::InputError naming `source` on a mismatch.
     void unpack(std::span<const Real> v, const std::string& source);
