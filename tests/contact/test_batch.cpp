@@ -124,6 +124,7 @@ void check_batches(const Law& law, const std::vector<BallPairCoef<Law>>& coefs,
                 REQUIRE(b.d_abrasion[i] == r.d_abrasion);
                 REQUIRE(b.d_quadrature[i] == r.d_quadrature);
                 REQUIRE(b.ratio[i] == r.ratio);
+                REQUIRE(b.sliding[i] == (r.sliding ? 1 : 0));
                 sliding += r.sliding ? 1 : 0; // both outcomes of the Coulomb test are covered
                 sticking += r.sliding ? 0 : 1;
                 ++lanes;
@@ -250,6 +251,7 @@ template <class Law> void check_wall_batches(const Law& law, const AnyLaw& any, 
             REQUIRE(b.d_impact[i] == r.d_impact);
             REQUIRE(b.d_abrasion[i] == r.d_abrasion);
             REQUIRE(b.d_quadrature[i] == r.d_quadrature);
+            REQUIRE(b.sliding[i] == (r.sliding ? 1 : 0));
             sliding += r.sliding ? 1 : 0;
             sticking += r.sliding ? 0 : 1;
             ++lanes;

@@ -180,11 +180,11 @@ TEST_CASE("energy split with sticking and sliding: booked + stored = kinetic ene
             const auto s = d.step();
             if (!s.in_contact) continue;
             (s.result.sliding ? slide : stick)++;
-            auto ahead = d; // one more half kick and drift
-            integrate::first_half(ahead.p, d.dt, d.gravity);
+            ParticleStore ahead = d.p; // one more half kick and drift
+            integrate::first_half(ahead, d.dt, d.gravity);
             contact::ContactFrame next{};
-            const Real delta_next = ahead.frame(next) ? next.overlap : 0;
-            const Real lost = ke0 - ahead.kinetic();
+            const Real delta_next = d.frame(ahead, next) ? next.overlap : 0;
+            const Real lost = ke0 - integrate::kinetic_energy(ahead);
             const Real shadow_n = 0.5 * cfg.k_n * s.overlap * delta_next;
             const Real booked = d.booked_impact + d.booked_abrasion + d.booked_quadrature;
             // sliding from first touch: nothing goes into the tangential spring

@@ -66,7 +66,8 @@ struct StateLanes {
 /// distance vector d = x_b - x_a [m] and |d|^2, the velocities [m/s] and angular velocities
 /// [rad/s] of both balls, the contact state and the index of the pair's BallPairCoef. Outputs: the
 /// force on a (b receives its negative) [N], the torques on a and b [N m], the energies of this
-/// step [J] and overlap / min radius.
+/// step [J], overlap / min radius, and 1 where the Coulomb cap was active (ContactResult::sliding),
+/// else 0 (a Real, as wide as the other lanes: the loop stays one vector width).
 struct alignas(64) PairBatch {
     Real dx[batch_size], dy[batch_size], dz[batch_size], d2[batch_size];
     Real va[3][batch_size], wa[3][batch_size], vb[3][batch_size], wb[3][batch_size];
@@ -74,6 +75,7 @@ struct alignas(64) PairBatch {
     std::int32_t coef[batch_size];
     Real f[3][batch_size], ta[3][batch_size], tb[3][batch_size];
     Real d_impact[batch_size], d_abrasion[batch_size], d_quadrature[batch_size], ratio[batch_size];
+    Real sliding[batch_size];
 
     [[gnu::always_inline]] ContactState state(int i) const noexcept { return st.get(i); }
     [[gnu::always_inline]] void set_state(int i, const ContactState& s) noexcept { st.set(i, s); }
@@ -82,13 +84,15 @@ struct alignas(64) PairBatch {
 /// One batch of ball-wall contacts in structure-of-arrays form. Inputs: the unit normal from the
 /// ball's centre toward the wall, the overlap [m], the contact-point velocity of the wall
 /// relative to the ball [m/s], the contact state and the index of the lane's Law::Coef. Outputs:
-/// the force on the ball [N] and the energies of this step [J].
+/// the force on the ball [N], the energies of this step [J] and 1 where the Coulomb cap was
+/// active, else 0 (as PairBatch::sliding).
 struct alignas(64) WallBatch {
     Real n[3][batch_size], overlap[batch_size], v[3][batch_size];
     StateLanes st;
     std::int32_t coef[batch_size];
     Real f[3][batch_size];
     Real d_impact[batch_size], d_abrasion[batch_size], d_quadrature[batch_size];
+    Real sliding[batch_size];
 
     [[gnu::always_inline]] ContactState state(int i) const noexcept { return st.get(i); }
     [[gnu::always_inline]] void set_state(int i, const ContactState& s) noexcept { st.set(i, s); }
@@ -128,6 +132,7 @@ template <bool Uniform, class Law>
         b.d_abrasion[i] = r.d_abrasion;
         b.d_quadrature[i] = r.d_quadrature;
         b.ratio[i] = overlap * c.inv_rmin;
+        b.sliding[i] = r.sliding ? Real(1) : Real(0);
     }
 }
 
@@ -150,6 +155,7 @@ template <bool Uniform, class Law>
         b.d_impact[i] = r.d_impact;
         b.d_abrasion[i] = r.d_abrasion;
         b.d_quadrature[i] = r.d_quadrature;
+        b.sliding[i] = r.sliding ? Real(1) : Real(0);
     }
 }
 
