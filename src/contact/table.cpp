@@ -1,68 +1,73 @@
 #include "millwear/contact/table.hpp"
 
-// GCC 12 reports a false -Wrestrict (GCC PR 105329) inside InputError::compose when it is inlined
-// at -O2/-O3; the diagnostic is silenced for this translation unit only.
-#pragma GCC diagnostic ignored "-Wrestrict"
-#include "millwear/core/error.hpp"
-
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace mw::contact {
 namespace {
 
-constexpr const char* file = "<contact>";
-
-void require(bool ok, const std::string& key, const std::string& why) {
-    if (!ok) throw InputError(file, key, why);
+// A LawConfig is built from a validated case (io::load_case refuses bad values with the case
+// file, the dotted key and the allowed range) or by a program: a value out of range here is the
+// caller's mistake, named by the function and the LawConfig field.
+void require(bool ok, const char* where, const std::string& field, const std::string& why) {
+    if (!ok)
+        throw std::invalid_argument(
+            fmt::format("contact::{}: LawConfig {} {} (a LawConfig holds validated values)", where,
+                        field, why));
 }
 
-std::string pair_key(const LawConfig& cfg, std::size_t a, std::size_t b, const char* what) {
-    return fmt::format("interactions.{}-{}.{}", cfg.materials[a].name, cfg.materials[b].name, what);
+std::string pair_field(const LawConfig& cfg, std::size_t a, std::size_t b, const char* what) {
+    return fmt::format("pairs[{}] ({}-{}).{}", a * cfg.materials.size() + b, cfg.materials[a].name,
+                       cfg.materials[b].name, what);
 }
 
-void validate(const LawConfig& cfg) {
+void validate(const LawConfig& cfg, const char* where) {
     const std::size_t n = cfg.materials.size();
-    require(n > 0, "materials", "at least one material is required");
-    require(n <= 65536, "materials", fmt::format("at most 65536 materials, got {}", n));
-    require(cfg.pairs.size() == n * n, "interactions",
-            fmt::format("need a {0} x {0} table of pairs ({1} entries), got {2}", n, n * n,
+    require(n > 0, where, "materials", "must not be empty");
+    require(n <= std::size_t{std::numeric_limits<TypeId>::max()} + 1, where, "materials",
+            fmt::format("must hold at most {} entries (TypeId), got {}",
+                        std::size_t{std::numeric_limits<TypeId>::max()} + 1, n));
+    require(cfg.pairs.size() == n * n, where, "pairs",
+            fmt::format("must hold n x n = {} entries for {} materials, got {}", n * n, n,
                         cfg.pairs.size()));
     for (std::size_t i = 0; i < n; ++i) {
         const auto& m = cfg.materials[i];
-        const std::string k = fmt::format("materials.{}", i);
-        require(std::isfinite(m.density) && m.density > 0, k + ".density",
+        const std::string k = fmt::format("materials[{}] ({})", i, m.name);
+        require(std::isfinite(m.density) && m.density > 0, where, k + ".density",
                 fmt::format("must be > 0 kg/m^3, got {}", m.density));
         if (cfg.model == ContactModel::hertz) {
-            require(std::isfinite(m.youngs_modulus) && m.youngs_modulus > 0, k + ".youngs_modulus",
-                    fmt::format("must be > 0 Pa, got {}", m.youngs_modulus));
-            require(m.poisson_ratio > -1 && m.poisson_ratio < 0.5, k + ".poisson_ratio",
+            require(std::isfinite(m.youngs_modulus) && m.youngs_modulus > 0, where,
+                    k + ".youngs_modulus", fmt::format("must be > 0 Pa, got {}", m.youngs_modulus));
+            require(m.poisson_ratio > -1 && m.poisson_ratio < 0.5, where, k + ".poisson_ratio",
                     fmt::format("must be in (-1, 0.5), got {}", m.poisson_ratio));
         }
     }
     for (std::size_t a = 0; a < n; ++a)
         for (std::size_t b = 0; b < n; ++b) {
             const PairProps& p = cfg.pairs[a * n + b];
-            require(p.restitution > 0 && p.restitution <= 1, pair_key(cfg, a, b, "restitution"),
+            require(p.restitution > 0 && p.restitution <= 1, where,
+                    pair_field(cfg, a, b, "restitution"),
                     fmt::format("must be in (0, 1], got {}", p.restitution));
-            require(std::isfinite(p.friction) && p.friction >= 0, pair_key(cfg, a, b, "friction"),
+            require(std::isfinite(p.friction) && p.friction >= 0, where,
+                    pair_field(cfg, a, b, "friction"),
                     fmt::format("must be >= 0, got {}", p.friction));
             const PairProps& q = cfg.pairs[b * n + a];
-            require(p.restitution == q.restitution && p.friction == q.friction,
-                    pair_key(cfg, a, b, "restitution"),
-                    fmt::format("the table must be symmetric: ({0},{1}) differs from ({1},{0})",
-                                cfg.materials[a].name, cfg.materials[b].name));
+            require(p.restitution == q.restitution && p.friction == q.friction, where,
+                    pair_field(cfg, a, b, "friction and restitution"),
+                    fmt::format("must equal those of pairs[{}] ({}-{}): the table is symmetric",
+                                b * n + a, cfg.materials[b].name, cfg.materials[a].name));
         }
     if (cfg.model == ContactModel::linear) {
-        require(std::isfinite(cfg.k_n) && cfg.k_n > 0, "contact.linear.k_n",
+        require(std::isfinite(cfg.k_n) && cfg.k_n > 0, where, "k_n",
                 fmt::format("must be > 0 N/m, got {}", cfg.k_n));
-        require(std::isfinite(cfg.k_t) && cfg.k_t > 0, "contact.linear.k_t",
+        require(std::isfinite(cfg.k_t) && cfg.k_t > 0, where, "k_t",
                 fmt::format("must be > 0 N/m, got {}", cfg.k_t));
         require(std::isfinite(cfg.tangential_damping_ratio) && cfg.tangential_damping_ratio >= 0,
-                "contact.linear.tangential_damping_ratio",
+                where, "tangential_damping_ratio",
                 fmt::format("must be >= 0, got {}", cfg.tangential_damping_ratio));
     }
 }
@@ -93,7 +98,7 @@ Real effective_shear(const MaterialProps& a, const MaterialProps& b) noexcept {
 }
 
 AnyLaw make_law(const LawConfig& cfg) {
-    validate(cfg);
+    validate(cfg, "make_law");
     const std::size_t n = cfg.materials.size();
     if (cfg.model == ContactModel::linear) {
         PairTable<LinearLaw::Params> t{n, std::vector<LinearLaw::Params>(n * n)};
@@ -131,24 +136,27 @@ Real hertz_contact_time(Real e_star, Real m_eff, Real r_eff, Real v) noexcept {
 
 Real critical_time_scale(const LawConfig& cfg, std::span<const BallSize> balls,
                          std::span<const TypeId> wall_materials, Real v_ref) {
-    validate(cfg);
-    require(!balls.empty(), "balls", "the scene has no balls");
+    constexpr const char* where = "critical_time_scale";
+    validate(cfg, where);
+    const auto need = [](bool ok, const std::string& what) {
+        if (!ok) throw std::invalid_argument("contact::critical_time_scale: " + what);
+    };
+    need(!balls.empty(), "no balls given (a scene without balls has no time step)");
     const std::size_t n = cfg.materials.size();
     Real m_min = std::numeric_limits<Real>::infinity();
     for (const BallSize& b : balls) {
-        require(b.material < n, "balls.material",
-                fmt::format("material index {} of {} materials", b.material, n));
-        require(std::isfinite(b.mass) && b.mass > 0, "m_min",
-                fmt::format("must be > 0 kg, got {}", b.mass));
-        require(std::isfinite(b.radius) && b.radius > 0, "r_min",
-                fmt::format("must be > 0 m, got {}", b.radius));
+        need(b.material < n, fmt::format("ball material index {} of {} materials", b.material, n));
+        need(std::isfinite(b.mass) && b.mass > 0,
+             fmt::format("a ball's mass must be > 0 kg, got {}", b.mass));
+        need(std::isfinite(b.radius) && b.radius > 0,
+             fmt::format("a ball's radius must be > 0 m, got {}", b.radius));
         m_min = std::min(m_min, b.mass);
     }
     for (const TypeId w : wall_materials)
-        require(w < n, "walls.material", fmt::format("material index {} of {} materials", w, n));
+        need(w < n, fmt::format("wall material index {} of {} materials", w, n));
     if (cfg.model == ContactModel::linear) return 2 * std::sqrt(m_min / cfg.k_n);
-    require(std::isfinite(v_ref) && v_ref > 0, "v_ref",
-            fmt::format("must be > 0 m/s, got {}", v_ref));
+    need(std::isfinite(v_ref) && v_ref > 0,
+         fmt::format("the reference speed must be > 0 m/s, got {}", v_ref));
     Real t = std::numeric_limits<Real>::infinity();
     for (std::size_t i = 0; i < balls.size(); ++i) {
         const BallSize& a = balls[i];

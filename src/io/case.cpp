@@ -891,7 +891,7 @@ ContactSpec read_contact(const Tab& root) {
     if (const auto l = t.sub("linear")) {
         LinearContactSpec lin;
         lin.k_n = l->real("k_n", positive);
-        lin.k_t = l->real_or("k_t", 0.75 * lin.k_n, non_negative);
+        lin.k_t = l->real_or("k_t", 0.75 * lin.k_n, positive);
         lin.tangential_damping_ratio =
             l->real_or("tangential_damping_ratio", lin.tangential_damping_ratio, non_negative);
         c.linear = lin;
@@ -905,6 +905,13 @@ std::vector<MaterialSpec> read_materials(const Tab& root) {
     std::vector<MaterialSpec> out;
     const auto tabs = root.tables("materials");
     if (tabs.empty()) root.missing("materials", "at least one [[materials]] entry");
+    // a material index is a TypeId
+    constexpr std::size_t max_materials = std::size_t{std::numeric_limits<TypeId>::max()} + 1;
+    if (tabs.size() > max_materials)
+        root.ctx().fail(
+            "materials", nullptr,
+            fmt::format("at most {} [[materials]] entries, got {}", max_materials, tabs.size()),
+            tabs[max_materials].line());
     for (const Tab& t : tabs) {
         MaterialSpec m;
         m.name = t.str("name");

@@ -40,19 +40,23 @@ Engine::Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<P
              cfg_.book.ball_classes)
     , walls_(std::move(walls))
     , decomp_(comm, cfg_.z_min, cfg_.z_max) {
-    if (!(cfg_.dt > 0)) throw InputError("<engine>", "scene.dt", "must be > 0");
+    // The engine's inputs are validated values (a case's by io::load_case and the scene
+    // builders, naming the case file and key): what is out of range here is the caller's mistake.
+    if (!(cfg_.dt > 0))
+        throw std::invalid_argument(
+            fmt::format("Engine: EngineConfig::dt must be > 0, got {}", cfg_.dt));
     // a part (ids given): this rank's particles of a list that the ranks hold between them
     if (ids != nullptr && ids->size() != init.size())
         throw std::invalid_argument("Engine: one id per particle of the part");
     const parallel::Comm& cm = decomp_.comm();
     const auto n_init = static_cast<std::int64_t>(init.size());
     const std::int64_t n_total = ids != nullptr ? cm.sum(n_init) : n_init;
-    if (n_total == 0) throw InputError("<engine>", "particles", "the scene has no particles");
+    if (n_total == 0) throw std::invalid_argument("Engine: no particles given");
     // ids are the particles' places in the list, and history entries hold them in 32 bits
     if (n_total > std::int64_t{std::numeric_limits<HistoryId>::max()})
-        throw InputError("<engine>", "particles",
-                         fmt::format("{} particles; at most {} in one run", n_total,
-                                     std::numeric_limits<HistoryId>::max()));
+        throw std::invalid_argument(
+            fmt::format("Engine: {} particles given; at most {} (HistoryId)", n_total,
+                        std::numeric_limits<HistoryId>::max()));
     // Every rank reduces the same list (r_min/r_max global without communication), or a part
     // of it (reduced over the ranks).
     Real r_min = min_radius(init), r_max = max_radius(init);
@@ -60,7 +64,9 @@ Engine::Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<P
         r_min = cm.min(r_min);
         r_max = cm.max(r_max);
     }
-    if (!(r_min > 0)) throw InputError("<engine>", "particles.radius", "must be > 0");
+    if (!(r_min > 0))
+        throw std::invalid_argument(
+            fmt::format("Engine: a particle radius must be > 0, got {}", r_min));
     if (cfg_.skin <= 0) cfg_.skin = 0.8 * r_min; // the case default (scene.skin)
     cutoff_ = 2 * r_max + cfg_.skin;
     timed_ = cfg_.balance_by_time && decomp_.size() > 1 && cfg_.rebalance_every > 0;
@@ -75,8 +81,9 @@ Engine::Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<P
         if (init[k].material >= n_mat) bad = id_of(k);
     if (ids != nullptr) bad = cm.min(bad);
     if (bad != std::numeric_limits<GlobalId>::max())
-        throw InputError("<engine>", fmt::format("particles.{}.material", bad),
-                         "unknown material index");
+        throw std::invalid_argument(fmt::format("Engine: particle {}'s material index is not "
+                                                "one of the {} of EngineConfig::law",
+                                                bad, n_mat));
     // a part is this rank's already (the same slabs; a particle in another rank's slab would
     // move there at the first rebuild's migration)
     const auto mine_here = [&](const ParticleInit& p) {

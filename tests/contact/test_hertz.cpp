@@ -1,12 +1,11 @@
 // Hertz-Mindlin verified through the real velocity Verlet integrator: undamped maximum overlap and
 // contact duration against Hertz theory, velocity-independent restitution of the Tsuji damping,
 // critical_time_scale, and the energy split.
-#include "millwear/core/error.hpp"
-
 #include <catch2/catch.hpp>
 
 #include "dem_support.hpp"
 #include <cmath>
+#include <stdexcept>
 #include <tuple>
 #include <vector>
 
@@ -220,10 +219,10 @@ TEST_CASE("critical_time_scale", "[contact][table]") {
     CHECK(scale(hz, {steel, hard}, {}, 2.0) ==
           Approx(contact::hertz_contact_time(1.0e20 / (2 * (1 - 0.09)), m / 2, 0.0025, 2.0)));
 
-    CHECK_THROWS_AS(scale(hz, {}, {}, 1.0), InputError);
-    CHECK_THROWS_AS(scale(hz, {{0, 0.0, 0.005}}, {}, 1.0), InputError);
-    CHECK_THROWS_AS(scale(hz, {{0, m, -1.0}}, {}, 1.0), InputError);
-    CHECK_THROWS_AS(scale(hz, {steel}, {}, 0.0), InputError);
-    CHECK_THROWS_AS(scale(hz, {{7, m, 0.005}}, {}, 1.0), InputError);
-    CHECK_THROWS_AS(scale(hz, {steel}, {7}, 1.0), InputError);
+    CHECK_THROWS_AS(scale(hz, {}, {}, 1.0), std::invalid_argument);
+    CHECK_THROWS_AS(scale(hz, {{0, 0.0, 0.005}}, {}, 1.0), std::invalid_argument);
+    CHECK_THROWS_AS(scale(hz, {{0, m, -1.0}}, {}, 1.0), std::invalid_argument);
+    CHECK_THROWS_AS(scale(hz, {steel}, {}, 0.0), std::invalid_argument);
+    CHECK_THROWS_AS(scale(hz, {{7, m, 0.005}}, {}, 1.0), std::invalid_argument);
+    CHECK_THROWS_AS(scale(hz, {steel}, {7}, 1.0), std::invalid_argument);
 }

@@ -1,11 +1,12 @@
-// Parameter tables: precomputed constants, the variant of built laws, and input validation.
-#include "millwear/core/error.hpp"
-
+// Parameter tables: precomputed constants, the variant of built laws, and their preconditions
+// (user input is validated by the case loader: tests/io/test_case_errors.cpp).
 #include <catch2/catch.hpp>
 
 #include "dem_support.hpp"
 #include <cmath>
 #include <functional>
+#include <limits>
+#include <stdexcept>
 #include <string>
 
 using namespace mw;
@@ -25,16 +26,17 @@ LawConfig two_materials(ContactModel model) {
     return c;
 }
 
-/// The call throws InputError whose key contains `key`.
-void check_throws_key(const std::function<void()>& f, const std::string& key) {
+/// The call throws std::invalid_argument (a LawConfig of bad values is the caller's mistake)
+/// naming make_law and the LawConfig field `field`.
+void check_throws_field(const std::function<void()>& f, const std::string& field) {
     try {
         f();
-        FAIL("no InputError for " << key);
-    } catch (const InputError& e) {
-        INFO(e.what());
-        CHECK(e.file() == "<contact>");
-        CHECK(e.key().find(key) != std::string::npos);
-        CHECK(!e.why().empty());
+        FAIL("no std::invalid_argument for " << field);
+    } catch (const std::invalid_argument& e) {
+        const std::string what = e.what();
+        INFO(what);
+        CHECK(what.find("contact::make_law: LawConfig ") == 0);
+        CHECK(what.find(field) != std::string::npos);
     }
 }
 
@@ -88,52 +90,64 @@ TEST_CASE("Hertz table: effective moduli", "[contact][table]") {
     CHECK(law.stored_energy(t(0, 0), c, ContactState{}) == Approx(u));
 }
 
-TEST_CASE("bad contact parameters throw InputError naming the key", "[contact][table]") {
+TEST_CASE("a LawConfig out of range breaks make_law's preconditions, naming the field",
+          "[contact][table]") {
     using F = std::function<void(LawConfig&)>;
-    auto expect = [](ContactModel model, const F& mutate, const std::string& key) {
+    auto expect = [](ContactModel model, const F& mutate, const std::string& field) {
         LawConfig c = two_materials(model);
         mutate(c);
-        check_throws_key([&] { contact::make_law(c); }, key);
+        check_throws_field([&] { contact::make_law(c); }, field);
     };
     for (Real e : {0.0, -0.5, 1.01}) {
         expect(
             ContactModel::linear, [e](LawConfig& c) { c.pairs[3].restitution = e; },
-            "rubber-rubber.restitution");
+            "pairs[3] (rubber-rubber).restitution must be in (0, 1]");
         expect(
             ContactModel::hertz, [e](LawConfig& c) { c.pairs[0].restitution = e; },
-            "steel-steel.restitution");
+            "pairs[0] (steel-steel).restitution must be in (0, 1]");
     }
     expect(
         ContactModel::linear, [](LawConfig& c) { c.pairs[0].friction = -0.1; },
-        "steel-steel.friction");
+        "pairs[0] (steel-steel).friction must be >= 0");
     expect(
         ContactModel::linear, [](LawConfig& c) { c.pairs[0].friction = NAN; }, "friction");
-    for (Real k : {0.0, -1.0}) {
+    for (Real k : {0.0, -1.0, std::numeric_limits<Real>::infinity()}) {
         expect(
-            ContactModel::linear, [k](LawConfig& c) { c.k_n = k; }, "contact.linear.k_n");
+            ContactModel::linear, [k](LawConfig& c) { c.k_n = k; }, "k_n must be > 0 N/m");
         expect(
-            ContactModel::linear, [k](LawConfig& c) { c.k_t = k; }, "contact.linear.k_t");
+            ContactModel::linear, [k](LawConfig& c) { c.k_t = k; }, "k_t must be > 0 N/m");
     }
     expect(
         ContactModel::linear, [](LawConfig& c) { c.tangential_damping_ratio = -0.1; },
-        "tangential_damping_ratio");
+        "tangential_damping_ratio must be >= 0");
     for (Real E : {0.0, -2.0e11})
         expect(
             ContactModel::hertz, [E](LawConfig& c) { c.materials[1].youngs_modulus = E; },
-            "materials.1.youngs_modulus");
+            "materials[1] (rubber).youngs_modulus must be > 0 Pa");
     for (Real nu : {-1.0, -1.5, 0.5, 0.7})
         expect(
             ContactModel::hertz, [nu](LawConfig& c) { c.materials[0].poisson_ratio = nu; },
-            "materials.0.poisson_ratio");
+            "materials[0] (steel).poisson_ratio must be in (-1, 0.5)");
     expect(
         ContactModel::linear, [](LawConfig& c) { c.materials[0].density = 0; },
-        "materials.0.density");
+        "materials[0] (steel).density must be > 0");
     expect(
-        ContactModel::linear, [](LawConfig& c) { c.pairs.pop_back(); }, "interactions");
+        ContactModel::linear, [](LawConfig& c) { c.pairs.pop_back(); },
+        "pairs must hold n x n = 4 entries");
     expect(
-        ContactModel::linear, [](LawConfig& c) { c.pairs[1].friction = 0.5; }, "steel-rubber");
+        ContactModel::linear, [](LawConfig& c) { c.pairs[1].friction = 0.5; },
+        "pairs[1] (steel-rubber).friction and restitution must equal those of pairs[2] "
+        "(rubber-steel)");
     expect(
-        ContactModel::linear, [](LawConfig& c) { c.materials.clear(); }, "materials");
+        ContactModel::linear, [](LawConfig& c) { c.materials.clear(); },
+        "materials must not be empty");
+    expect(
+        ContactModel::linear,
+        [](LawConfig& c) {
+            c.materials.resize(65537, c.materials[0]);
+            c.pairs.clear();
+        },
+        "materials must hold at most 65536 entries");
     // limits that are allowed
     LawConfig ok = two_materials(ContactModel::hertz);
     ok.pairs[0] = {0.0, 1.0};

@@ -239,6 +239,22 @@ const std::vector<BadCase> bad_cases = {
     {"from with segments", mill, {{30, "from = \"square22.csv:last\""}}, "lifters.segments", 31, "stored wear step"},
     {"hold_filling with count", mill, {{34, "count = 100"}, {35, "hold_filling = true"}}, "charge.hold_filling", 35, "give charge.filling"},
     {"hold_filling not a boolean", mill, {{35, "hold_filling = 1"}}, "charge.hold_filling", 35, "true or false"},
+    // --- what the engine and the contact laws take as validated (their preconditions)
+    {"zero dt", scene, {{5, "dt = 0.0"}}, "scene.dt", 5, "must be > 0, got 0"},
+    {"negative dt", scene, {{5, "dt = -1.0e-6"}}, "scene.dt", 5, "must be > 0"},
+    {"zero tangential stiffness", scene, {{11, "k_t = 0.0"}}, "contact.linear.k_t", 11, "must be > 0, got 0"},
+    {"infinite stiffness", scene, {{10, "k_n = inf"}}, "contact.linear.k_n", 10, "must be > 0"},
+    {"negative tangential damping", scene, {{12, "tangential_damping_ratio = -0.1"}}, "contact.linear.tangential_damping_ratio", 12, "must be >= 0, got -0.1"},
+    {"restitution above 1", scene, {{21, "restitution = 1.01"}}, "interactions.0.restitution", 21, "in (0, 1], got 1.01"},
+    {"nan friction", scene, {{20, "friction = nan"}}, "interactions.0.friction", 20, "must be >= 0"},
+    {"zero density", scene, {{15, "density = 0.0"}}, "materials.0.density", 15, "must be > 0"},
+    {"zero Young's modulus", scene, {{7, "model = \"hertz\""}, {16, "youngs_modulus = 0.0"}}, "materials.0.youngs_modulus", 16, "must be > 0"},
+    {"poisson ratio -1", scene, {{17, "poisson_ratio = -1.0"}}, "materials.0.poisson_ratio", 17, "in (-1, 0.5)"},
+    {"no materials", scene, {{13, ""}, {14, ""}, {15, ""}, {16, ""}, {17, ""}}, "materials", 1, "at least one [[materials]]"},
+    {"scene without particles", scene, {{22, ""}, {23, ""}, {24, ""}, {25, ""}, {26, ""}, {27, ""}, {28, ""}, {29, ""}, {30, ""}}, "particles", 1, "at least one [[particles]]"},
+    {"mill without charge or particles", mill, {{33, ""}, {34, ""}, {35, ""}, {36, ""}, {37, ""}, {38, ""}, {39, ""}}, "charge", 1, "[charge] or explicit [[particles]]"},
+    {"zero ball diameter", mill, {{38, "diameter = 0.0"}}, "charge.sizes.0.diameter", 38, "must be > 0"},
+    {"more balls than a run holds", mill, {{34, "count = 3000000000"}, {35, ""}}, "charge.count", 34, "[1, 1000000000]"},
     {"particle outside the mill", mill, {{0, "[[particles]]"}, {0, "position = [0.3, 0.0, 0.01]"}, {0, "radius = 0.005"}, {0, "material = \"steel\""}}, "particles.0.position", 52, "inside the mill"},
 };
 // clang-format on
@@ -267,6 +283,23 @@ TEST_CASE("bad inputs throw InputError naming file, key and line", "[io][errors]
             CHECK(e.line() == b.line);
             CHECK_THAT(e.why(), Contains(b.why));
         }
+    }
+}
+
+TEST_CASE("more materials than a material index holds is an InputError", "[io][errors]") {
+    // the base case's material and 65,536 more: material index 65,536 is not a TypeId
+    std::string text = build(scene, {});
+    for (int i = 0; i < 65536; ++i)
+        text += "[[materials]]\nname = \"m" + std::to_string(i) + "\"\n";
+    try {
+        parse_case_string(text, "case.toml", {}, data);
+        FAIL("no InputError for 65,537 materials");
+    } catch (const mw::InputError& e) {
+        INFO(e.what());
+        CHECK(e.file() == "case.toml");
+        CHECK(e.key() == "materials");
+        CHECK(e.line() == 39 + 2 * 65535); // the 65,537th [[materials]]
+        CHECK_THAT(e.why(), Contains("at most 65536 [[materials]] entries, got 65537"));
     }
 }
 

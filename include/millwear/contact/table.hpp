@@ -44,9 +44,10 @@ template <class P> struct PairTable {
 using AnyLaw = std::variant<std::pair<LinearLaw, PairTable<LinearLaw::Params>>,
                             std::pair<HertzMindlinLaw, PairTable<HertzMindlinLaw::Params>>>;
 
-/// Validate `cfg` and precompute the per-pair constants. Throws mw::InputError (file "<contact>")
-/// naming the key (`contact.linear.k_n`, `materials.<i>.poisson_ratio`,
-/// `interactions.<a>-<b>.restitution`, ...) and the allowed range.
+/// The per-pair constants of `cfg`. `cfg` holds validated values (a case's are validated by
+/// io::load_case, which names the case file, the dotted key and the allowed range): a value out
+/// of the ranges documented above, a pair table that is not n x n and symmetric, or no materials
+/// are the caller's mistake, and throw std::invalid_argument naming the LawConfig field.
 AnyLaw make_law(const LawConfig& cfg);
 
 /// Damping factor -ln(e)/sqrt(ln^2 e + pi^2) = -beta in [0, 1): the damping ratio zeta of the
@@ -85,8 +86,8 @@ struct BallSize {
 /// R* = r_a r_b / (r_a + r_b) of their smallest balls) and every ball material against every
 /// wall material (m* = m, R* = r: a wall is rigid, and the laws take R* = r for it). Two walls
 /// never meet, so a near-rigid wall (E = 1e20) enters only through its E* with the balls.
-/// Throws mw::InputError for no balls, a mass, radius or v_ref <= 0, a material index out of
-/// range, and an invalid cfg.
+/// Preconditions (std::invalid_argument when broken): at least one ball, masses, radii and v_ref
+/// > 0, material indices in range, and a cfg that make_law() accepts.
 Real critical_time_scale(const LawConfig& cfg, std::span<const BallSize> balls,
                          std::span<const TypeId> wall_materials, Real v_ref);
 

@@ -86,6 +86,10 @@ struct EnergyState {
 
 class Engine {
 public:
+    /// The engine of `init`'s particles in `walls`. `cfg` and `init` hold validated values (a
+    /// case's are checked by io::load_case and the scene builders, naming the case file and
+    /// key): a dt <= 0, no particles, more than HistoryId's maximum, a radius <= 0 or a material
+    /// index outside cfg.law are the caller's mistake and throw std::invalid_argument.
     Engine(MPI_Comm comm, EngineConfig cfg, Walls walls, const std::vector<ParticleInit>& init)
         : Engine(comm, std::move(cfg), std::move(walls), init, nullptr, nullptr) {}
     /// The same, and frees `init` once its particles are in the store, before the first pair
