@@ -456,7 +456,7 @@ CheckpointMeta read_checkpoint(const std::filesystem::path& path, Engine& eng, R
         st.trace = f.read_double("/recorder/trace"); // sorted at the end anyway
     else
         (void)f.read_double("/recorder/trace");
-    rec.set_state(st);
+    rec.set_state(st, file);
 
     CheckpointMeta meta;
     meta.loop_step = f.attr_int64("/meta", "loop_step");

@@ -191,7 +191,6 @@ LifterSource lifter_source(const io::CaseSpec& c) {
 }
 
 liner::LifterGrid lifter_grid(const io::CaseSpec& c, const LifterStage& stage) {
-    const io::LifterSpec& l = *c.lifters;
     liner::GridOptions opt = grid_options(c);
     const Real length = c.mill->length;
     if (stage.table) return liner::make_grid(*stage.table, length, opt);

@@ -279,12 +279,14 @@ RunRecorder::State RunRecorder::state() const {
     return st;
 }
 
-void RunRecorder::set_state(const State& st) {
+void RunRecorder::set_state(const State& st, const std::string& source) {
     const auto n = st.series.empty() ? std::size_t{0} : static_cast<std::size_t>(st.series[0]);
     const std::size_t nk = kin_count_.size();
     if (st.series.size() != 1 + 4 * n ||
         st.local.size() != pdp_counts_.size() + 3 + 2 * nk + kin_fit_.size())
-        throw InputError("<checkpoint>", "recorder", "sampler sizes do not match this case");
+        throw InputError(source, "/recorder",
+                         "its sampler sizes do not match this case (output.pdp or the kinematics "
+                         "sector changed since the checkpoint)");
     std::size_t k = 1;
     for (auto* v : {&ts_time_, &ts_torque_, &ts_power_, &ts_kinetic_}) {
         v->assign(st.series.begin() + static_cast<std::ptrdiff_t>(k),

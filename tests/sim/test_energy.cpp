@@ -174,7 +174,6 @@ TEST_CASE("oblique impact in gross sliding: impact and abrasion against the impu
     int k = 0;
     for (const Real f : {0.1, 0.05, 0.025}) {
         OneBall b(e, mu, f, Vec3::UnitY(), Vec3::Zero(), ball(Vec3(0, r, 0), Vec3(u0, -vn, 0)));
-        const sim::EnergyState e0 = b.eng.energy();
         b.eng.run(static_cast<std::int64_t>(std::ceil(2e-3 / b.eng.dt())));
         const sim::EnergyState e1 = b.eng.energy();
         Vec3 x, v, w;

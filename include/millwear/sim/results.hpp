@@ -203,8 +203,9 @@ public:
     };
     State state() const;
     /// Restores a state; on another rank count `local` is the sum over the old ranks on rank 0
-    /// and zeros elsewhere, and `trace` is all old rows on rank 0.
-    void set_state(const State& s);
+    /// and zeros elsewhere, and `trace` is all old rows on rank 0. Throws mw::InputError naming
+    /// `source` (the checkpoint file) when the state's sizes are not this recorder's.
+    void set_state(const State& s, const std::string& source);
 
     /// This rank's sums of the charge centre over the recorded windows so far: mass-weighted x,
     /// y and the mass [kg m, kg m, kg] (summed over ranks, and differenced between windows, by
