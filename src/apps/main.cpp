@@ -10,6 +10,7 @@
 #include "millwear/sim/lifters.hpp"
 #include "millwear/sim/provenance.hpp"
 #include "millwear/sim/run.hpp"
+#include "millwear/sim/study.hpp"
 #include "millwear/wear/surrogate_io.hpp"
 #include "millwear/wear/tool.hpp"
 
@@ -148,6 +149,27 @@ int main(int argc, char** argv) {
         check->add_option("--set", sets, "override a case key: KEY=VALUE (repeatable)");
         check->add_option("--lifters-from", lifters_from, from_help);
 
+        std::string study_file, study_dir;
+        std::vector<std::string> study_sets;
+        bool no_figures = false, study_plan = false;
+        auto* study = app.add_subcommand(
+            "study", "run the stages of a study file (cases chained by lifters_from, swept over "
+                     "values; restartable) and write the tables and figures comparing them "
+                     "(docs/studies.md)");
+        study->add_option("study", study_file, "study file (TOML)")->required();
+        study
+            ->add_option("-o,--output", study_dir,
+                         "folder for the stages' results, study.csv, steps.csv, study.md and "
+                         "the figures")
+            ->required();
+        study->add_option("--set", study_sets,
+                          "override a case key of every stage, KEY=VALUE, or of one stage, "
+                          "STAGE:KEY=VALUE (repeatable)");
+        study->add_flag("-q,--quiet", quiet, "no progress lines of the stages");
+        study->add_flag("--no-figures", no_figures, "the tables only (no Python tool)");
+        study->add_flag("--plan", study_plan,
+                        "check the study and print its stages with their overrides; run none");
+
         std::string profile_dir;
         auto* profile = app.add_subcommand(
             "profile", "write the case's lifter profile as read and after each of its "
@@ -236,7 +258,7 @@ int main(int argc, char** argv) {
             ->required()
             ->check(CLI::IsMember({"lifters", "cells", "profiles", "summary", "wear"}));
         exp->add_option("-o,--output", export_csv, "CSV file")->required();
-        for (auto* sub : {plot, report, exp})
+        for (auto* sub : {plot, report, exp, study})
             sub->add_option("--python", python,
                             "the Python to run the tool with (needs numpy, h5py, matplotlib; "
                             "default: MILLWEAR_PYTHON, else the first of python3 and "
@@ -279,6 +301,33 @@ int main(int argc, char** argv) {
                 negative == "penalty" ? op::NegativeWear::penalty : op::NegativeWear::bound;
             wa.disc = disc == "radial" ? op::Discretisation::radial : op::Discretisation::vertical;
             rc = mw::wear::wear_tool(wa);
+        } else if (*study) {
+            const mw::sim::Study st = mw::sim::load_study(study_file, study_sets);
+            if (study_plan) {
+                if (root) mw::sim::print_study_plan(st, study_dir, std::cout);
+            } else {
+                (void)mw::optimise::tao_plugin_path(); // a stage with wear needs it: say so now
+                mw::sim::StudyOptions so;
+                so.dir = study_dir;
+                so.progress = !quiet;
+                so.solver = mw::apps::solve_profile;
+                so.command_line = mw::sim::command_line(argc, argv);
+                mw::sim::run_study(MPI_COMM_WORLD, st, so, std::cerr);
+                if (root && !no_figures) {
+                    mw::apps::PythonTool t;
+                    t.script = "study_plot.py";
+                    t.result = (std::filesystem::path(study_dir) / (st.stages.front().name + ".h5"))
+                                   .string();
+                    t.python = python;
+                    t.args = {study_dir};
+                    try {
+                        rc = mw::apps::run_python_tool(t);
+                    } catch (const mw::RunFailure& e) {
+                        std::fprintf(stderr, "millwear: %s\n", e.what());
+                        rc = 1;
+                    }
+                }
+            }
         } else if (*profile) {
             const mw::io::CaseSpec c = mw::io::load_case(case_file, overrides(sets, lifters_from));
             if (!c.lifters)
