@@ -301,6 +301,33 @@ set_tests_properties(cases.chain.second PROPERTIES FIXTURES_REQUIRED lethabo_cha
 list(APPEND MW_CASE_TESTS cases.operators.profile_shim cases.operators.hold_after_shim
      cases.operators.bar_too_high cases.operators.raised_past_the_axis cases.chain.first
      cases.chain.second)
+# ---- the thesis' studies (docs/studies.md), shortened: 300 balls, windows of 0.03 rev, one wear
+# step per life, on 2 ranks; study_check.py reads what the study table must show
+set(MW_STUDY_TESTS)
+foreach(study kendal matimba)
+  if(study STREQUAL "kendal")
+    set(short --set life:wear.steps=1 --set shimmed_life:wear.steps=1)
+  else()
+    set(short --set life:wear.steps=1)
+  endif()
+  add_test(NAME cases.study.${study}.plan
+           COMMAND ${EXPECT} 0 "stage 5/5 " -- $<TARGET_FILE:millwear> study
+                   ${CASES}/${study}/study.toml -o ${CMAKE_CURRENT_BINARY_DIR}/study_${study}
+                   --plan)
+  add_test(NAME cases.study.${study}.np2
+           COMMAND ${EXPECT} 0 "study: wrote .*study_steps\\.png" -- ${MPI2}
+                   $<TARGET_FILE:millwear> study ${CASES}/${study}/study.toml -o
+                   ${CMAKE_CURRENT_BINARY_DIR}/study_${study} -q ${TINY_ESKOM} ${short})
+  add_test(NAME cases.study.${study}.table
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/study_check.py ${study}
+                   ${CMAKE_CURRENT_BINARY_DIR}/study_${study})
+  set_tests_properties(cases.study.${study}.np2 PROPERTIES PROCESSORS 2
+                       FIXTURES_SETUP study_${study})
+  set_tests_properties(cases.study.${study}.table PROPERTIES FIXTURES_REQUIRED study_${study})
+  list(APPEND MW_STUDY_TESTS cases.study.${study}.plan cases.study.${study}.np2
+       cases.study.${study}.table)
+endforeach()
+list(APPEND MW_CASE_TESTS ${MW_STUDY_TESTS})
 # ---- rank counts: one whole revolution of a small Moys mill on 1, 2 and 4 ranks -------------
 # The physics is not bitwise the same on another rank count (the force sums change order and the
 # flow amplifies the rounding, docs/parallel.md §7): what a revolution measures (power from the
@@ -331,3 +358,4 @@ list(APPEND MW_CASE_TESTS ${MW_RANKS_TESTS} cases.ranks.moys60.agree)
 
 set_tests_properties(${MW_CASE_TESTS} PROPERTIES LABELS "cases;cli" TIMEOUT 120)
 set_tests_properties(${MW_RANKS_TESTS} PROPERTIES LABELS "cases;cli;ranks" TIMEOUT 900)
+set_tests_properties(${MW_STUDY_TESTS} PROPERTIES LABELS "cases;cli;study" TIMEOUT 300)

@@ -75,3 +75,38 @@ add_test(NAME cli.init_templates
                  ${CMAKE_CURRENT_BINARY_DIR}/init_templates)
 list(APPEND MW_CLI_TESTS cli.init_templates)
 set_tests_properties(${MW_CLI_TESTS} PROPERTIES LABELS "io;cli" TIMEOUT 120)
+
+# ---- `millwear study` (docs/studies.md) --------------------------------------------------------
+# two chained tiny wear stages on 2 ranks: bit-for-bit chaining, the tables, skip and rerun
+add_test(NAME cli.study_chain_restart
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_study.sh ${MPIEXEC_EXECUTABLE}
+                 ${MPIEXEC_NUMPROC_FLAG} 2 ${MW_MPIEXEC_EXTRA_FLAGS} -- $<TARGET_FILE:millwear>
+                 ${CMAKE_CURRENT_BINARY_DIR}/study_chain ${IO_DATA}/study_chain.toml)
+set_tests_properties(cli.study_chain_restart PROPERTIES LABELS "io;cli" TIMEOUT 300 PROCESSORS 2)
+# bad study files: exit 2 naming the study file and the key, before any stage runs
+set(MW_STUDY_BAD
+    bad_key "study_bad_key\\.toml:6: study\\.stage\\.0\\.sett: unknown key \\(did you mean \"set\"\\?\\)"
+    bad_case "study_bad_case\\.toml:5: study\\.stage\\.0\\.case: file \".*no_such_case\\.toml\" does not exist"
+    bad_from "study_bad_from\\.toml:6: study\\.stage\\.0\\.lifters_from: \"b\" names no earlier stage"
+    bad_dup "study_bad_dup\\.toml:7: study\\.stage\\.1\\.name: \"a\" is the name of study\\.stage\\.0 too"
+    bad_set "study_bad_set\\.toml: study\\.stage\\.0: stage \"a\": .*charge\\.countt")
+list(LENGTH MW_STUDY_BAD n_bad)
+math(EXPR last_bad "${n_bad} - 1")
+foreach(i RANGE 0 ${last_bad} 2)
+  math(EXPR j "${i} + 1")
+  list(GET MW_STUDY_BAD ${i} name)
+  list(GET MW_STUDY_BAD ${j} regex)
+  mw_cli_test(study_${name} 2 "${regex}" study ${IO_DATA}/study_${name}.toml -o
+              ${CMAKE_CURRENT_BINARY_DIR}/study_${name})
+  set_tests_properties(cli.study_${name} PROPERTIES LABELS "io;cli" TIMEOUT 60)
+endforeach()
+# a --set of a stage the study does not have
+mw_cli_test(study_bad_stage_set 2 "--set: nosuch:run\\.record_revolutions=1: \"nosuch\" is no stage"
+            study ${IO_DATA}/study_chain.toml -o ${CMAKE_CURRENT_BINARY_DIR}/study_never
+            --set nosuch:run.record_revolutions=1)
+# the sweep: two speeds x two fillings are four stages, each with its overrides (--plan runs none)
+mw_cli_test(study_sweep_plan 0
+            "stage 4/4 mill_fraction_critical0\\.7_filling0\\.3: moys_60\\.toml --set mill\\.speed\\.fraction_critical=0\\.7 --set charge\\.filling=0\\.3"
+            study ${IO_DATA}/study_sweep.toml -o ${CMAKE_CURRENT_BINARY_DIR}/study_sweep --plan)
+set_tests_properties(cli.study_bad_stage_set cli.study_sweep_plan PROPERTIES LABELS "io;cli"
+                     TIMEOUT 60)
