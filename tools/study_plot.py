@@ -94,14 +94,20 @@ def steps_figure(steps, out):
     axes = np.atleast_1d(axes)
     for stage in stages:
         rs = [r for r in steps if r["stage"] == stage]
-        t = np.array([num(r, "service_hours") for r in rs])
-        if np.all(np.isnan(t)):
-            t = np.array([num(r, "step") for r in rs])
+        # the load of step k is its window's, on the profile at the start of the step; the
+        # maximum height is after the step's update
+        end = np.array([num(r, "service_hours") for r in rs])
+        start = end - np.array([num(r, "hours") for r in rs])
+        hours = not np.all(np.isnan(end))
+        if not hours:
+            start = end = np.array([num(r, "step") for r in rs])
         for ax, (key, label, scale) in zip(axes, panels):
+            t = end if key == "max_height_m" else start
             ax.plot(t, np.array([num(r, key) for r in rs]) * scale, "o-", ms=3, label=stage)
             ax.set_ylabel(label)
-    for ax in axes:
-        ax.set_xlabel("service hours at the end of the step (h)")
+    for ax, (key, _, _) in zip(axes, panels):
+        when = "end" if key == "max_height_m" else "start"
+        ax.set_xlabel(f"service hours at the {when} of the step (h)" if hours else "wear step")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
     fig.tight_layout()

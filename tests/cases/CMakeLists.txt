@@ -19,6 +19,7 @@ set(MW_CASE_FILES
     kendal.unworn kendal/unworn.toml
     kendal.life kendal/life.toml
     matimba.slice matimba/slice.toml
+    matimba.unworn matimba/unworn.toml
     ballwear600.mill ballwear600/mill.toml)
 list(LENGTH MW_CASE_FILES n_items)
 math(EXPR last "${n_items} - 1")
