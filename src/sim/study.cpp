@@ -563,10 +563,13 @@ std::vector<StageOutcome> run_study(MPI_Comm comm, const Study& s, const StudyOp
                 fs::remove(ckpt, ec);
                 std::ofstream f(sidecar, std::ios::binary);
                 f << fingerprint;
-                if (!f) throw RunFailure("cannot write " + sidecar.string());
+                if (!f) state = -1;
             }
         }
         MPI_Bcast(&state, 1, MPI_INT, 0, comm);
+        if (state < 0) // on every rank, so that none waits for the stage
+            throw RunFailure(fmt::format("{}: stage \"{}\": cannot write {}", s.file.string(),
+                                         g.name, sidecar.string()));
         const std::string head = fmt::format(
             "[millwear] study stage {}/{} \"{}\" ({}{})", i + 1, n, g.name,
             g.case_file.filename().string(),

@@ -18,6 +18,8 @@ set(MW_CASE_FILES
     lethabo.full3d lethabo/full3d.toml
     kendal.unworn kendal/unworn.toml
     kendal.life kendal/life.toml
+    kendal.worn kendal/worn.toml
+    kendal.shimmed kendal/shimmed.toml
     matimba.slice matimba/slice.toml
     matimba.unworn matimba/unworn.toml
     ballwear600.mill ballwear600/mill.toml)
@@ -52,6 +54,15 @@ add_test(NAME cases.count.kendal_held
 add_test(NAME cases.count.ballwear600
          COMMAND ${EXPECT} 0 "size class 3: d = 10 mm, 471 balls" -- $<TARGET_FILE:millwear> check
                  ${CASES}/ballwear600/mill.toml)
+# the worn-out lifter of the Kendal study holds 73 balls less volume than J of pi R^2 L takes
+# (1742 balls); shimmed by 50 mm it takes back what it lost (1705, the unworn count)
+add_test(NAME cases.count.kendal_worn_held
+         COMMAND ${EXPECT} 0 "particles: 1742$" -- $<TARGET_FILE:millwear> check
+                 ${CASES}/kendal/worn.toml)
+add_test(NAME cases.count.kendal_shimmed_held
+         COMMAND ${EXPECT} 0 "particles: 1705$" -- $<TARGET_FILE:millwear> check
+                 ${CASES}/kendal/shimmed.toml)
+list(APPEND MW_CASE_TESTS cases.count.kendal_worn_held cases.count.kendal_shimmed_held)
 list(APPEND MW_CASE_TESTS cases.count.valderrama1996 cases.count.lethabo_full3d
      cases.count.override cases.count.ballwear600 cases.count.kendal_held)
 
