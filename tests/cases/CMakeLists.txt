@@ -18,7 +18,10 @@ set(MW_CASE_FILES
     lethabo.full3d lethabo/full3d.toml
     kendal.unworn kendal/unworn.toml
     kendal.life kendal/life.toml
+    kendal.worn kendal/worn.toml
+    kendal.shimmed kendal/shimmed.toml
     matimba.slice matimba/slice.toml
+    matimba.unworn matimba/unworn.toml
     ballwear600.mill ballwear600/mill.toml)
 list(LENGTH MW_CASE_FILES n_items)
 math(EXPR last "${n_items} - 1")
@@ -51,6 +54,15 @@ add_test(NAME cases.count.kendal_held
 add_test(NAME cases.count.ballwear600
          COMMAND ${EXPECT} 0 "size class 3: d = 10 mm, 471 balls" -- $<TARGET_FILE:millwear> check
                  ${CASES}/ballwear600/mill.toml)
+# the worn-out lifter of the Kendal study holds 73 balls less volume than J of pi R^2 L takes
+# (1742 balls); shimmed by 50 mm it takes back what it lost (1705, the unworn count)
+add_test(NAME cases.count.kendal_worn_held
+         COMMAND ${EXPECT} 0 "particles: 1742$" -- $<TARGET_FILE:millwear> check
+                 ${CASES}/kendal/worn.toml)
+add_test(NAME cases.count.kendal_shimmed_held
+         COMMAND ${EXPECT} 0 "particles: 1705$" -- $<TARGET_FILE:millwear> check
+                 ${CASES}/kendal/shimmed.toml)
+list(APPEND MW_CASE_TESTS cases.count.kendal_worn_held cases.count.kendal_shimmed_held)
 list(APPEND MW_CASE_TESTS cases.count.valderrama1996 cases.count.lethabo_full3d
      cases.count.override cases.count.ballwear600 cases.count.kendal_held)
 
@@ -301,6 +313,33 @@ set_tests_properties(cases.chain.second PROPERTIES FIXTURES_REQUIRED lethabo_cha
 list(APPEND MW_CASE_TESTS cases.operators.profile_shim cases.operators.hold_after_shim
      cases.operators.bar_too_high cases.operators.raised_past_the_axis cases.chain.first
      cases.chain.second)
+# ---- the thesis' studies (docs/studies.md), shortened: 300 balls, windows of 0.03 rev, one wear
+# step per life, on 2 ranks; study_check.py reads what the study table must show
+set(MW_STUDY_TESTS)
+foreach(study kendal matimba)
+  if(study STREQUAL "kendal")
+    set(short --set life:wear.steps=1 --set shimmed_life:wear.steps=1)
+  else()
+    set(short --set life:wear.steps=1)
+  endif()
+  add_test(NAME cases.study.${study}.plan
+           COMMAND ${EXPECT} 0 "stage 5/5 " -- $<TARGET_FILE:millwear> study
+                   ${CASES}/${study}/study.toml -o ${CMAKE_CURRENT_BINARY_DIR}/study_${study}
+                   --plan)
+  add_test(NAME cases.study.${study}.np2
+           COMMAND ${EXPECT} 0 "study: wrote .*study_steps\\.png" -- ${MPI2}
+                   $<TARGET_FILE:millwear> study ${CASES}/${study}/study.toml -o
+                   ${CMAKE_CURRENT_BINARY_DIR}/study_${study} -q ${TINY_ESKOM} ${short})
+  add_test(NAME cases.study.${study}.table
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/study_check.py ${study}
+                   ${CMAKE_CURRENT_BINARY_DIR}/study_${study})
+  set_tests_properties(cases.study.${study}.np2 PROPERTIES PROCESSORS 2
+                       FIXTURES_SETUP study_${study})
+  set_tests_properties(cases.study.${study}.table PROPERTIES FIXTURES_REQUIRED study_${study})
+  list(APPEND MW_STUDY_TESTS cases.study.${study}.plan cases.study.${study}.np2
+       cases.study.${study}.table)
+endforeach()
+list(APPEND MW_CASE_TESTS ${MW_STUDY_TESTS})
 # ---- rank counts: one whole revolution of a small Moys mill on 1, 2 and 4 ranks -------------
 # The physics is not bitwise the same on another rank count (the force sums change order and the
 # flow amplifies the rounding, docs/parallel.md §7): what a revolution measures (power from the
@@ -331,3 +370,4 @@ list(APPEND MW_CASE_TESTS ${MW_RANKS_TESTS} cases.ranks.moys60.agree)
 
 set_tests_properties(${MW_CASE_TESTS} PROPERTIES LABELS "cases;cli" TIMEOUT 120)
 set_tests_properties(${MW_RANKS_TESTS} PROPERTIES LABELS "cases;cli;ranks" TIMEOUT 900)
+set_tests_properties(${MW_STUDY_TESTS} PROPERTIES LABELS "cases;cli;study" TIMEOUT 300)
