@@ -27,4 +27,5 @@ add_dependencies(millwear millwear_tao)
 install(TARGETS millwear RUNTIME DESTINATION bin)
 install(PROGRAMS ${PROJECT_SOURCE_DIR}/tools/millwear_plot.py
                  ${PROJECT_SOURCE_DIR}/tools/millwear_report.py
-                 ${PROJECT_SOURCE_DIR}/tools/millwear_export.py DESTINATION share/millwear)
+                 ${PROJECT_SOURCE_DIR}/tools/millwear_export.py
+                 ${PROJECT_SOURCE_DIR}/tools/study_plot.py DESTINATION share/millwear)
