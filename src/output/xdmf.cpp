@@ -131,13 +131,23 @@ XdmfContent xdmf_content(const H5File& f) {
     return c;
 }
 
+namespace {
+
+/// The document's head up to the opening of its top collection grid `name` of `type`
+/// ("Spatial", "Temporal").
+std::string xdmf_open(const char* name, const char* type) {
+    return fmt::format("<?xml version=\"1.0\" ?>\n"
+                       "<Xdmf xmlns:xi=\"http://www.w3.org/2001/XInclude\" Version=\"3.0\">\n"
+                       "  <Domain>\n"
+                       "    <Grid Name=\"{}\" GridType=\"Collection\" CollectionType=\"{}\">\n",
+                       name, type);
+}
+
+} // namespace
+
 std::string xdmf_text(const std::string& h5_ref, const XdmfContent& c) {
     const std::string h5 = xml_escape(h5_ref);
-    std::string s = "<?xml version=\"1.0\" ?>\n"
-                    "<Xdmf xmlns:xi=\"http://www.w3.org/2001/XInclude\" Version=\"3.0\">\n"
-                    "  <Domain>\n"
-                    "    <Grid Name=\"millwear\" GridType=\"Collection\" "
-                    "CollectionType=\"Spatial\">\n";
+    std::string s = xdmf_open("millwear", "Spatial");
     s += fmt::format("    <Time Value=\"{:.17g}\"/>\n", c.time);
     if (c.n_particles > 0) {
         const std::int64_t n = c.n_particles;
@@ -247,11 +257,7 @@ std::string xdmf_trajectory_text(const std::string& h5_ref, const XdmfContent& c
     const std::string h5 = xml_escape(h5_ref);
     const std::int64_t n = c.n_particles;
     const std::size_t T = c.frame_times.size();
-    std::string s = "<?xml version=\"1.0\" ?>\n"
-                    "<Xdmf xmlns:xi=\"http://www.w3.org/2001/XInclude\" Version=\"3.0\">\n"
-                    "  <Domain>\n"
-                    "    <Grid Name=\"trajectory\" GridType=\"Collection\" "
-                    "CollectionType=\"Temporal\">\n";
+    std::string s = xdmf_open("trajectory", "Temporal");
     for (std::size_t t = 0; t < T; ++t) {
         s += fmt::format("    <Grid Name=\"frame_{}\" GridType=\"Uniform\">\n", t);
         s += fmt::format("      <Time Value=\"{:.17g}\"/>\n", c.frame_times[t]);
@@ -284,11 +290,7 @@ void write_xdmf_trajectory(const fs::path& xdmf, const fs::path& h5, const XdmfC
 
 std::string xdmf_wear_text(const std::string& h5_ref, const XdmfContent& c) {
     const std::string h5 = xml_escape(h5_ref);
-    std::string s = "<?xml version=\"1.0\" ?>\n"
-                    "<Xdmf xmlns:xi=\"http://www.w3.org/2001/XInclude\" Version=\"3.0\">\n"
-                    "  <Domain>\n"
-                    "    <Grid Name=\"wear\" GridType=\"Collection\" "
-                    "CollectionType=\"Temporal\">\n";
+    std::string s = xdmf_open("wear", "Temporal");
     for (const WearFrame& w : c.wear_frames) {
         const std::string grp = fmt::format("/wear/step_{:03}", w.step);
         const std::int64_t f = w.n_triangles;

@@ -80,6 +80,28 @@ liner::MillLiner lethabo_full3d() {
                               cfg.length, opt));
 }
 
+/// The update's grid: the lifter's nodes, with the shell below its end nodes.
+optimise::Grid3D update_grid(const liner::LifterGrid& g) {
+    optimise::Grid3D grid;
+    grid.s_nodes = g.s_nodes;
+    grid.z_nodes = g.z_nodes;
+    grid.y = g.h;
+    grid.y_floor = liner::shell_floor(g);
+    return grid;
+}
+
+/// The map's V on the grid (flank energies on the end cells), W calibrated as the case does
+/// (38.5 % of the lifter volume in 8 steps).
+std::vector<Real> predicted_volumes(const liner::LifterGrid& g, const EnergyMap& map) {
+    const int n = g.n(), m = g.m();
+    const auto ei = wear::with_flank_energies(map.impact, map.flank_impact, n, m);
+    const auto ea = wear::with_flank_energies(map.abrasion, map.flank_abrasion, n, m);
+    const wear::EnergyWeights ew{1.0, 0.1};
+    const Real W = wear::calibrate_rate_for_volume(wear::grid_volume(g.s_nodes, g.z_nodes, g.h), ei,
+                                                   ea, ew, 0.385, 8);
+    return wear::wear_volumes(ei, ea, ew, W);
+}
+
 /// `steps` profile updates of the Lethabo grid with the map's V each time, W calibrated as the
 /// case does (38.5 % of the lifter volume in 8 steps): every worn mesh valid, sum V' = sum V
 /// within 1 %.
@@ -87,23 +109,13 @@ void wear_life(MPI_Comm comm, const EnergyMap& map, int steps, const char* what,
                optimise::FixedNodes rule = optimise::FixedNodes::isolated) {
     liner::MillLiner mill = lethabo_full3d();
     const liner::LifterGrid& g = mill.grid();
-    const int n = g.n(), m = g.m();
-    const auto ei = wear::with_flank_energies(map.impact, map.flank_impact, n, m);
-    const auto ea = wear::with_flank_energies(map.abrasion, map.flank_abrasion, n, m);
-    const wear::EnergyWeights ew{1.0, 0.1};
-    const Real W = wear::calibrate_rate_for_volume(wear::grid_volume(g.s_nodes, g.z_nodes, g.h), ei,
-                                                   ea, ew, 0.385, 8);
-    const std::vector<Real> V = wear::wear_volumes(ei, ea, ew, W);
+    const std::vector<Real> V = predicted_volumes(g, map);
     optimise::Weights w; // cases/lethabo/full3d.toml: lambda 10, delta 10, kappa 0.1, enforce
     w.fixed_nodes = rule;
     int at_shell = 0;
     Real ratio_lo = 1e300, ratio_hi = -1e300;
     for (int step = 1; step <= steps; ++step) {
-        optimise::Grid3D grid;
-        grid.s_nodes = g.s_nodes;
-        grid.z_nodes = g.z_nodes;
-        grid.y = g.h;
-        grid.y_floor = liner::shell_floor(g);
+        const optimise::Grid3D grid = update_grid(g);
         const optimise::SolveReport r = optimise::solve_3d(comm, grid, V, w, -0.03);
         at_shell = static_cast<int>(r.nodes_at_floor.size());
         INFO(what << ", step " << step << ": " << r.converged_reason << ", V " << r.sum_V
@@ -168,16 +180,8 @@ TEST_CASE("Lethabo full3d: adversarial maps wear a valid lifter", "[optimise][wo
         // enforced coplanarity (y' - y = a_i + b_j) those nodes hold the whole lifter.
         liner::MillLiner mill = lethabo_full3d();
         const liner::LifterGrid& g = mill.grid();
-        optimise::Grid3D grid;
-        grid.s_nodes = g.s_nodes;
-        grid.z_nodes = g.z_nodes;
-        grid.y = g.h;
-        grid.y_floor = liner::shell_floor(g);
-        const auto ei = wear::with_flank_energies(e.impact, e.flank_impact, n, m);
-        const auto ea = wear::with_flank_energies(e.abrasion, e.flank_abrasion, n, m);
-        const Real W = wear::calibrate_rate_for_volume(wear::grid_volume(g.s_nodes, g.z_nodes, g.h),
-                                                       ei, ea, {1.0, 0.1}, 0.385, 8);
-        const auto V = wear::wear_volumes(ei, ea, {1.0, 0.1}, W);
+        const optimise::Grid3D grid = update_grid(g);
+        const auto V = predicted_volumes(g, e);
         optimise::Weights w;
         w.fixed_nodes = optimise::FixedNodes::thesis;
         const auto th = optimise::solve_3d(MPI_COMM_WORLD, grid, V, w, -0.03);
@@ -202,21 +206,10 @@ TEST_CASE("Lethabo full3d: the distributed update equals the serial one on the r
     MPI_Comm_size(MPI_COMM_WORLD, &size);
     liner::MillLiner mill = lethabo_full3d();
     const liner::LifterGrid& g = mill.grid();
-    const int n = g.n(), m = g.m();
-    const EnergyMap map = recorded();
-    const auto ei = wear::with_flank_energies(map.impact, map.flank_impact, n, m);
-    const auto ea = wear::with_flank_energies(map.abrasion, map.flank_abrasion, n, m);
-    const wear::EnergyWeights ew{1.0, 0.1};
-    const Real W = wear::calibrate_rate_for_volume(wear::grid_volume(g.s_nodes, g.z_nodes, g.h), ei,
-                                                   ea, ew, 0.385, 8);
-    const std::vector<Real> V = wear::wear_volumes(ei, ea, ew, W);
+    const std::vector<Real> V = predicted_volumes(g, recorded());
     const optimise::Weights w; // the case's objective: lambda 10, delta 10, kappa 0.1, enforce
     for (int step = 1; step <= 2; ++step) {
-        optimise::Grid3D grid;
-        grid.s_nodes = g.s_nodes;
-        grid.z_nodes = g.z_nodes;
-        grid.y = g.h;
-        grid.y_floor = liner::shell_floor(g);
+        const optimise::Grid3D grid = update_grid(g);
         const auto dist = optimise::solve_3d(MPI_COMM_WORLD, grid, V, w, -0.03);
         const auto serial = optimise::solve_3d(MPI_COMM_SELF, grid, V, w, -0.03);
         REQUIRE(dist.y_new.size() == serial.y_new.size());
@@ -249,18 +242,8 @@ TEST_CASE("Lethabo full3d: the default axial smoothing leaves no odd-even ridge 
     liner::MillLiner mill = lethabo_full3d();
     const liner::LifterGrid& g = mill.grid();
     const int n = g.n(), m = g.m();
-    const EnergyMap map = recorded();
-    const auto ei = wear::with_flank_energies(map.impact, map.flank_impact, n, m);
-    const auto ea = wear::with_flank_energies(map.abrasion, map.flank_abrasion, n, m);
-    const wear::EnergyWeights ew{1.0, 0.1};
-    const Real W = wear::calibrate_rate_for_volume(wear::grid_volume(g.s_nodes, g.z_nodes, g.h), ei,
-                                                   ea, ew, 0.385, 8);
-    const std::vector<Real> V = wear::wear_volumes(ei, ea, ew, W);
-    optimise::Grid3D grid;
-    grid.s_nodes = g.s_nodes;
-    grid.z_nodes = g.z_nodes;
-    grid.y = g.h;
-    grid.y_floor = liner::shell_floor(g);
+    const std::vector<Real> V = predicted_volumes(g, recorded());
+    const optimise::Grid3D grid = update_grid(g);
     const optimise::Weights w; // the defaults: enforce, the default delta
     const auto r = optimise::solve_3d(MPI_COMM_SELF, grid, V, w, -0.03);
     REQUIRE(r.converged);
