@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""millwear export OUT.h5 --what lifters|cells|profiles|summary|wear -o FILE.csv
+"""millwear export OUT.h5 --what lifters|cells|profiles|summary|wear|axial -o FILE.csv
 
 Writes one table of a millwear result file as CSV (comma-separated, one header row, units in the
 column names, NaN for a value not recorded), for spreadsheets and pandas
@@ -18,6 +18,10 @@ column names, NaN for a value not recorded), for spreadsheets and pandas
   wear      one row per wear step: every attribute of /wear/step_NNN (the table against lifter
             age, in the columns of the run's OUT.wear.csv), and the sums of the predicted and
             removed volumes
+  axial     one row per wear step and axial cell j of a 3D result (more than one axial cell):
+            z range, the cell's cross-section after the step, the cross-section lost since the
+            unworn profile (m^2 and fraction), the mean height loss, and the mean impact and
+            abrasion energy per wear cell that drove the step (tools/axial_wear.py)
 
 Exit status: 0 done, 2 bad input (missing or not HDF5, or the table is not in the file).
 """
@@ -36,6 +40,9 @@ except ImportError as e:  # pragma: no cover - environment problem
     print(f"millwear export: {e} (Debian: apt-get install python3-numpy python3-h5py)",
           file=sys.stderr)
     sys.exit(1)
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import axial_wear  # noqa: E402  (the wear along the mill)
 
 
 class BadInput(Exception):
@@ -234,8 +241,33 @@ def wear(f):
     return header, rows
 
 
+def axial(f):
+    if axial_wear.axial_cells(f) < 2:
+        raise BadInput(f"{f.filename}: not a 3D wear result: the axial table needs more than one "
+                       f"axial cell (/wear/step_NNN/height with 3 or more node columns)")
+    if not axial_wear.is_3d(f):
+        raise BadInput(f"{f.filename}: no completed wear step (one /wear/step_NNN/height only)")
+    ax = axial_wear.Axial(f)
+    header = ["step", "j", "z_from_m", "z_to_m", "z_m", "section_area_m2", "section_loss_m2",
+              "section_loss_fraction", "mean_height_loss_m", "impact_energy_mean_J",
+              "abrasion_energy_mean_J"]
+    rows = []
+    for k in range(1, len(ax.steps)):
+        area = ax.cell_area(k)
+        lost, frac = ax.section_loss(k)
+        dh = ax.cell_height_loss(k)
+        e = {key: ax.energy[key][k - 1] for key in ("impact_energy", "abrasion_energy")}
+        for j in range(ax.m):
+            row = [int(ax.steps[k][5:]), j, ax.z[j], ax.z[j + 1], 0.5 * (ax.z[j] + ax.z[j + 1]),
+                   area[j], lost[j], frac[j], dh[j]]
+            for key in ("impact_energy", "abrasion_energy"):
+                row.append(float(np.mean(e[key][:, j])) if e[key] is not None else math.nan)
+            rows.append(row)
+    return header, rows
+
+
 TABLES = {"lifters": lifters, "cells": cells, "profiles": profiles, "summary": summary,
-          "wear": wear}
+          "wear": wear, "axial": axial}
 
 
 def cell_text(v):

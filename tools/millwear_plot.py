@@ -26,10 +26,23 @@ curve; it never blanks a picture.
   timeseries.png     /timeseries/time with torque, power and kinetic_energy [K]: means over the
                      record windows (/timeseries/recording), settling shaded; the power panel
                      shows /summary power_W (DEM) and power_morrell_W (Morrell's model)
+  axial_*.png        only for a 3D wear result (more than one axial cell, tools/axial_wear.py):
+    axial_loss_map.png        height loss of every wear step, s against z (colour = loss), and
+                              the total
+    axial_section_loss.png    cross-section fraction lost per axial cell against z after each
+                              step, the slice's (--slice SLICE.h5) as a line per step
+    axial_energy.png          impact energy per cell along s normalised by its mean, per axial
+                              cell and for the mill's sum, against the slice's (thesis Fig. 7.15),
+                              for the first and the last wear step
+    axial_middle_profile.png  the worn profile of the middle of the mill after each step against
+                              the slice's
+    axial_end_effects.png     cross-section loss of the first and last axial cells over the
+                              middle's, against the step
   balls.png          /balls/diameter with the impact and abrasion energy per ball and per unit
                      ball volume [size classes]: ball wear per size (thesis App. L), log-log, with
                      the fitted power law of the energy per volume (/balls exponent attributes)
 
+`millwear plot OUT.h5 DIR --slice SLICE.h5` adds a one-slice result's lines to the 3D figures.
 Needs only numpy, h5py and matplotlib (Debian: python3-numpy python3-h5py python3-matplotlib).
 Exit status: 0 done (the names of the pictures on stdout), 2 bad input (missing or unreadable
 file), 1 a missing Python module.
@@ -54,6 +67,9 @@ except ImportError as e:  # pragma: no cover - environment problem
     print(f"millwear plot: {e} (Debian: apt-get install python3-numpy python3-h5py "
           f"python3-matplotlib)", file=sys.stderr)
     sys.exit(1)
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import axial_wear  # noqa: E402  (the wear along the mill)
 
 REF = "ref"  # gid of reference lines and bands: not data
 
@@ -487,6 +503,164 @@ def plot_profiles(f, out_dir, made):
     save(fig, out_dir, "profiles.png", made)
 
 
+
+# ---- the wear along the mill (3D results) ---------------------------------------------------
+
+def slice_axial(path):
+    """The slice result's Axial (one axial cell), or None with a message."""
+    if path is None:
+        return None
+    g = open_result(path)
+    if g is None:
+        return None
+    with g:
+        if len(axial_wear.height_steps(g)) < 2:
+            print(f"millwear plot: --slice {path}: no wear steps; the slice is left out",
+                  file=sys.stderr)
+            return None
+        if axial_wear.axial_cells(g) != 1:
+            print(f"millwear plot: --slice {path}: {axial_wear.axial_cells(g)} axial cells, "
+                  f"not a slice; drawn as its mean over z", file=sys.stderr)
+        return axial_wear.Axial(g)
+
+
+def step_colour(k, n):
+    return plt.get_cmap("plasma")(0.9 * (k - 1) / max(1, n - 1))
+
+
+def plot_axial_loss_map(ax3, out_dir, made):
+    n = len(ax3.steps) - 1
+    losses = [ax3.h[k - 1] - ax3.h[k] for k in range(1, n + 1)] + [ax3.h[0] - ax3.h[n]]
+    titles = [f"step {k}" for k in range(1, n + 1)] + [f"total after {n} step(s)"]
+    cols = min(len(losses), 3)
+    rows = math.ceil(len(losses) / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.4 * rows), squeeze=False,
+                             constrained_layout=True)
+    vmax = max(float(np.nanmax(np.abs(d))) for d in losses[:-1]) or 1.0
+    for idx, (d, title) in enumerate(zip(losses, titles)):
+        a = axes[idx // cols, idx % cols]
+        k = min(idx + 1, n)
+        s = ax3.s[k - 1].mean(axis=1)
+        top = vmax if idx < n else (float(np.nanmax(np.abs(d))) or 1.0)
+        mesh = a.pcolormesh(ax3.z, s, 1000 * d, shading="nearest", cmap="magma_r",
+                            vmin=min(0.0, 1000 * float(np.nanmin(d))), vmax=1000 * top)
+        fig.colorbar(mesh, ax=a, label="height loss [mm]")
+        a.set_title(title, fontsize=9)
+        a.set_xlabel("z along the mill [m]")
+        a.set_ylabel("s along the profile [m]")
+    for idx in range(len(losses), rows * cols):
+        axes[idx // cols, idx % cols].set_visible(False)
+    fig.suptitle(f"Height loss of the lifter over its wear grid ({ax3.m} axial cells)")
+    save(fig, out_dir, "axial_loss_map.png", made)
+
+
+def plot_axial_section_loss(ax3, sl, out_dir, made):
+    n = len(ax3.steps) - 1
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    for k in range(1, n + 1):
+        c = step_colour(k, n)
+        _, frac = ax3.section_loss(k)
+        ax.stairs(100 * frac, ax3.z, color=c, lw=1.5, baseline=None, label=f"3D after step {k}")
+        if sl is not None and k < len(sl.steps):
+            v = 100 * sl.section_loss_whole(k)
+            ax.axhline(v, color=c, ls="--", lw=1.0, gid=REF, label=f"slice after step {k}: {v:.2f} %")
+    ax.set_xlabel("z along the mill [m]")
+    ax.set_ylabel("cross-section lost since the unworn profile [%]")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    ax.set_title("Cross-section loss per axial cell" + (" against the slice" if sl else ""))
+    save(fig, out_dir, "axial_section_loss.png", made)
+
+
+def normalised(e):
+    m = np.nanmean(e)
+    return e / m if m > 0 else np.full_like(e, math.nan)
+
+
+def plot_axial_energy(ax3, sl, out_dir, made):
+    have = [k for k in range(len(ax3.steps)) if ax3.energy["impact_energy"][k] is not None]
+    if not have:
+        return
+    shown = [have[0]] if len(have) == 1 else [have[0], have[-1]]
+    fig, axes = plt.subplots(len(shown), 1, figsize=(8, 3.8 * len(shown)), squeeze=False)
+    for a, k in zip(axes[:, 0], shown):
+        E = ax3.energy["impact_energy"][k]
+        s = ax3.s[k].mean(axis=1)
+        for j in range(ax3.m):
+            a.stairs(normalised(E[:, j]), s, lw=0.7, color=plt.get_cmap("viridis")(j / max(1, ax3.m - 1)),
+                     label=f"3D cell {j} (z {ax3.z[j]:.3g}–{ax3.z[j + 1]:.3g} m)" if ax3.m <= 8 or j in (0, ax3.m - 1) else None)
+        a.stairs(normalised(np.nansum(E, axis=1)), s, lw=2.2, color="k", label="3D, whole mill")
+        if sl is not None and k < len(sl.steps) and sl.energy["impact_energy"][k] is not None:
+            Es = sl.energy["impact_energy"][k]
+            a.stairs(normalised(np.nansum(Es, axis=1)), sl.s[k].mean(axis=1), lw=2.0, color="C3",
+                     ls="--", label="slice")
+        a.axhline(1.0, color="0.5", lw=0.6, gid=REF)
+        a.set_ylabel("impact energy / its mean")
+        a.set_title(f"energies of wear step {k + 1}" + (" (unworn lifter)" if k == 0 else ""),
+                    fontsize=9)
+        a.grid(alpha=0.3)
+        a.legend(fontsize=7, ncol=2)
+    axes[-1, 0].set_xlabel("s along the profile [m]")
+    fig.suptitle("Impact energy per cell normalised by its mean, 3D against the slice "
+                 "(thesis Fig. 7.15)" if sl else "Impact energy per cell normalised by its mean")
+    save(fig, out_dir, "axial_energy.png", made)
+
+
+def plot_axial_middle_profile(ax3, sl, out_dir, made):
+    n = len(ax3.steps) - 1
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    cells = ax3.middle_cells()
+    where = (f"cell {cells[0]}" if len(cells) == 1 else f"cells {cells[0]}–{cells[1]}")
+    s0, h0 = ax3.middle_profile(0)
+    ax.plot(s0, 1000 * h0, color="0.4", lw=1.0, label="unworn")
+    for k in range(1, n + 1):
+        c = step_colour(k, n)
+        s, h = ax3.middle_profile(k)
+        ax.plot(s, 1000 * h, color=c, marker=".", ms=3, label=f"3D middle ({where}) after step {k}")
+        if sl is not None and k < len(sl.steps):
+            ss, hs = sl.mean_profile(k)
+            ax.plot(ss, 1000 * hs, color=c, ls="--", lw=1.0, label=f"slice after step {k}")
+    ax.axhline(0.0, color="k", lw=0.6, gid=REF)
+    ax.set_xlabel("s along the profile [m]")
+    ax.set_ylabel("height [mm]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    ax.set_title("Worn profile at the middle of the mill" + (" against the slice" if sl else ""))
+    save(fig, out_dir, "axial_middle_profile.png", made)
+
+
+def plot_axial_end_effects(ax3, out_dir, made):
+    n = len(ax3.steps) - 1
+    k = np.arange(1, n + 1)
+    mid = np.array([ax3.middle_loss(i) for i in k])
+    first = np.array([ax3.section_loss(i)[1][0] for i in k])
+    last = np.array([ax3.section_loss(i)[1][-1] for i in k])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rf, rl = first / mid, last / mid
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(k, rf, "o-", color="C0", label=f"first cell (z {ax3.z[0]:.3g}–{ax3.z[1]:.3g} m) / middle")
+    ax.plot(k, rl, "s-", color="C1", label=f"last cell (z {ax3.z[-2]:.3g}–{ax3.z[-1]:.3g} m) / middle")
+    ax.axhline(1.0, color="k", ls=":", lw=0.8, gid=REF, label="no end effect")
+    ax.set_xlabel("after wear step")
+    ax.set_xticks(k)
+    ax.set_ylabel("cross-section lost, end cell / middle")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title("End effects: wear at the end walls against the middle of the mill")
+    save(fig, out_dir, "axial_end_effects.png", made)
+
+
+def plot_axial(f, out_dir, made, slice_path=None):
+    ax3 = axial_wear.Axial(f)
+    sl = slice_axial(slice_path)
+    plot_axial_loss_map(ax3, out_dir, made)
+    plot_axial_section_loss(ax3, sl, out_dir, made)
+    plot_axial_energy(ax3, sl, out_dir, made)
+    plot_axial_middle_profile(ax3, sl, out_dir, made)
+    plot_axial_end_effects(ax3, out_dir, made)
+
+
 # ---- time series ----------------------------------------------------------------------------
 
 def recording_mask(f, t):
@@ -573,9 +747,9 @@ def plot_balls(f, out_dir, made):
     save(fig, out_dir, "balls.png", made)
 
 
-def draw_all(f, out_dir):
+def draw_all(f, out_dir, slice_path=None):
     """Draws every picture the open file calls for into out_dir (created if missing); returns
-    their paths."""
+    their paths. slice_path: a one-slice result for the 3D figures' comparison lines."""
     os.makedirs(out_dir, exist_ok=True)
     made = []
     if has(f, "/pdp/counts", "/pdp/x_edges", "/pdp/y_edges"):
@@ -590,6 +764,11 @@ def draw_all(f, out_dir):
         plot_spectra(f, out_dir, made)
     if "/wear" in f and isinstance(f["/wear"], h5py.Group):
         plot_profiles(f, out_dir, made)
+    if axial_wear.is_3d(f):
+        plot_axial(f, out_dir, made, slice_path)
+    elif slice_path is not None:
+        print("millwear plot: --slice: the result is not 3D (one axial cell or no wear step); "
+              "the slice is not used", file=sys.stderr)
     if has(f, "/timeseries/time"):
         plot_timeseries(f, out_dir, made)
     if has(f, "/balls/diameter"):
@@ -614,13 +793,19 @@ def main(argv=None):
                                 description="Draw PNG pictures from a millwear result file.")
     p.add_argument("result", help="result file OUT.h5")
     p.add_argument("out_dir", help="folder for the PNG files (created if missing)")
+    p.add_argument("--slice", metavar="SLICE.h5", default=None,
+                   help="a one-slice wear result that the 3D figures compare against")
     a = p.parse_args(argv)
     f = open_result(a.result)
     if f is None:
         return 2
+    if a.slice is not None and not os.path.isfile(a.slice):
+        f.close()
+        print(f"{a.slice}: file not found (--slice)", file=sys.stderr)
+        return 2
     os.makedirs(a.out_dir, exist_ok=True)
     with f:
-        made = draw_all(f, a.out_dir)
+        made = draw_all(f, a.out_dir, a.slice)
     for m in made:
         print(m)
     if not made:

@@ -183,6 +183,13 @@ def figures(f, out_dir):
         "profiles.png": "The lifter profile before each wear step and after the last.",
         "timeseries.png": "Torque, power and kinetic energy against time (settling shaded).",
         "balls.png": "Impact and abrasion energy per ball and per unit ball volume, by size class.",
+        "axial_loss_map.png": "Height loss of every wear step over the wear grid, s against z.",
+        "axial_section_loss.png": "Cross-section lost per axial cell against z after each step.",
+        "axial_energy.png": "Impact energy per cell normalised by its mean, per axial cell and "
+                            "for the whole mill.",
+        "axial_middle_profile.png": "The worn profile at the middle of the mill after each step.",
+        "axial_end_effects.png": "Cross-section lost in the first and last axial cells over the "
+                                 "middle's.",
     }
     out = []
     for p in paths:

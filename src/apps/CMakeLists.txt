@@ -28,4 +28,5 @@ install(TARGETS millwear RUNTIME DESTINATION bin)
 install(PROGRAMS ${PROJECT_SOURCE_DIR}/tools/millwear_plot.py
                  ${PROJECT_SOURCE_DIR}/tools/millwear_report.py
                  ${PROJECT_SOURCE_DIR}/tools/millwear_export.py
-                 ${PROJECT_SOURCE_DIR}/tools/study_plot.py DESTINATION share/millwear)
+                 ${PROJECT_SOURCE_DIR}/tools/study_plot.py
+                 ${PROJECT_SOURCE_DIR}/tools/axial_wear.py DESTINATION share/millwear)

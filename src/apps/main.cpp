@@ -246,19 +246,22 @@ int main(int argc, char** argv) {
         init->add_flag("--force", init_force, "replace existing files");
 
         // ---- reading results: plot, report, export (Python tools, docs/output.md) ----------
-        std::string result_h5, plot_dir, python, report_dir, export_what, export_csv;
+        std::string result_h5, plot_dir, python, report_dir, export_what, export_csv, plot_slice;
         auto* plot = app.add_subcommand("plot", "draw the thesis' figures from a result file");
         plot->add_option("result", result_h5, "result file (HDF5)")->required();
         plot->add_option("dir", plot_dir, "folder for the PNG files")->required();
+        plot->add_option("--slice", plot_slice,
+                         "a slice result (one axial cell) that the 3D figures compare against");
         auto* report = app.add_subcommand(
             "report", "write a self-contained HTML report of a result (case, tables, figures)");
         report->add_option("result", result_h5, "result file (HDF5)")->required();
         report->add_option("-o,--output", report_dir, "folder for report.html")->required();
         auto* exp = app.add_subcommand("export", "write a table of a result as CSV");
         exp->add_option("result", result_h5, "result file (HDF5)")->required();
-        exp->add_option("--what", export_what, "lifters | cells | profiles | summary | wear")
+        exp->add_option("--what", export_what,
+                        "lifters | cells | profiles | summary | wear | axial")
             ->required()
-            ->check(CLI::IsMember({"lifters", "cells", "profiles", "summary", "wear"}));
+            ->check(CLI::IsMember({"lifters", "cells", "profiles", "summary", "wear", "axial"}));
         exp->add_option("-o,--output", export_csv, "CSV file")->required();
         for (auto* sub : {plot, report, exp, study})
             sub->add_option("--python", python,
@@ -401,6 +404,10 @@ int main(int argc, char** argv) {
                 if (*plot) {
                     t.script = "millwear_plot.py";
                     t.args = {result_h5, plot_dir};
+                    if (!plot_slice.empty()) {
+                        t.args.push_back("--slice");
+                        t.args.push_back(plot_slice);
+                    }
                 } else if (*report) {
                     t.script = "millwear_report.py";
                     t.args = {result_h5, report_dir};

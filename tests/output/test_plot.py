@@ -2,7 +2,8 @@
 """Test of tools/millwear_plot.py: writes synthetic result files with h5py, runs the tool and
 fails if a PNG that the datasets call for is missing, empty, not a PNG or blank, if one is drawn
 that the file does not call for, or if a panel of a picture holds no data (NaN everywhere, as the
-NaN-unaware means gave for a short record). Then the same on each RESULT.h5 given (short runs of
+NaN-unaware means gave for a short record). The 3D figures (axial_*.png) on a synthetic 3D wear
+result with and without a slice, and never for a slice or a file without wear steps. Then the same on each RESULT.h5 given (short runs of
 real cases, written by the ctest fixture), which must call for every picture listed after it.
 
 usage: test_plot.py TOOL WORK_DIR [RESULT.h5=PICTURE,PICTURE...] ...
@@ -17,8 +18,17 @@ import h5py
 import numpy as np
 from matplotlib import image
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import synthetic_3d  # noqa: E402
+
 ALL = ["pdp.png", "lifter_forces.png", "cell_energy.png", "spectra.png", "profiles.png",
        "timeseries.png", "balls.png"]
+# the 3D figures of a wear result with more than one axial cell; axial_energy.png needs the
+# steps' energies
+AXIAL = ["axial_loss_map.png", "axial_section_loss.png", "axial_energy.png",
+         "axial_middle_profile.png", "axial_end_effects.png"]
+# full_file: 2 axial cells and 3 profiles but no energies per step
+FULL = ALL + [a for a in AXIAL if a != "axial_energy.png"]
 
 
 def dset(f, path, data, units):
@@ -257,6 +267,81 @@ def check_data(mod, h5, out, expected):
     return errors
 
 
+def legend_texts(fig):
+    return [t.get_text() for ax in fig.axes if ax.get_legend()
+            for t in ax.get_legend().get_texts()]
+
+
+def check_axial(tool, mod, work):
+    """The 3D figures: all five on a 3D result, each panel with data; with --slice the slice's
+    lines in the section-loss, energy and middle-profile figures; none for a slice, and none
+    from a 3D grid without a wear step; a missing --slice file is bad input (status 2)."""
+    errors = []
+    r3 = synthetic_3d.write(os.path.join(work, "axial3d.h5"), m=5, length=1.0, seed=11)
+    sl = synthetic_3d.write(os.path.join(work, "axial_slice.h5"), m=1, length=0.05, seed=12)
+    out = os.path.join(work, "axial3d")
+    r = subprocess.run([sys.executable, tool, r3, out, "--slice", sl], capture_output=True,
+                       text=True)
+    if r.returncode != 0:
+        errors.append(f"3D result with --slice: status {r.returncode}: {r.stderr}")
+    listed = set(os.path.basename(x) for x in r.stdout.split())
+    if not set(AXIAL) <= listed:
+        errors.append(f"3D result: not drawn: {sorted(set(AXIAL) - listed)}")
+    for name in AXIAL:
+        e = check_png(os.path.join(out, name))
+        if e:
+            errors.append(e)
+    errors += check_data(mod, r3, os.path.join(work, "axial3d_data"), AXIAL)
+    # the slice's lines, drawn in this process to read the legends
+    plt = mod.plt
+    plt.close("all")
+    close = plt.close
+    plt.close = lambda *a, **k: None
+    try:
+        import contextlib
+        import io
+        with contextlib.redirect_stdout(io.StringIO()) as buf:
+            mod.main([r3, os.path.join(work, "axial3d_slice"), "--slice", sl])
+        names = [os.path.basename(m) for m in buf.getvalue().split()]
+        figs = dict(zip(names, [plt.figure(n) for n in plt.get_fignums()]))
+    finally:
+        plt.close = close
+    for name in ("axial_section_loss.png", "axial_energy.png", "axial_middle_profile.png"):
+        if name in figs and not any("slice" in t for t in legend_texts(figs[name])):
+            errors.append(f"{name}: no slice line with --slice")
+    # the section loss legend gives the slice's own loss after step 1, recomputed here
+    with h5py.File(sl, "r") as f:
+        h0, h1 = f["/wear/step_000/height"][()], f["/wear/step_001/height"][()]
+        s0, s1 = f["/wear/step_000/s"][()], f["/wear/step_001/s"][()]
+    a = [np.mean([np.sum(0.5 * (h[1:, j] + h[:-1, j]) * np.diff(x[:, j])) for j in range(2)])
+         for h, x in ((h0, s0), (h1, s1))]
+    want = f"slice after step 1: {100 * (1 - a[1] / a[0]):.2f} %"
+    if "axial_section_loss.png" in figs and want not in legend_texts(figs["axial_section_loss.png"]):
+        errors.append(f"axial_section_loss.png: no '{want}' in {legend_texts(figs['axial_section_loss.png'])}")
+    plt.close("all")
+    # a slice: no 3D figure
+    r = subprocess.run([sys.executable, tool, sl, os.path.join(work, "axial_slice_out")],
+                       capture_output=True, text=True)
+    drawn = set(os.listdir(os.path.join(work, "axial_slice_out"))) & set(AXIAL)
+    if r.returncode != 0 or drawn:
+        errors.append(f"slice result: status {r.returncode}, 3D figures {sorted(drawn)}")
+    # a 3D grid before any wear step (one profile): no 3D figure
+    one = os.path.join(work, "axial_one.h5")
+    with h5py.File(r3, "r") as f, h5py.File(one, "w") as g:
+        for path in ("/cells/s_nodes", "/cells/z_nodes", "/wear/step_000/height"):
+            g.create_dataset(path, data=f[path][()])
+    r = subprocess.run([sys.executable, tool, one, os.path.join(work, "axial_one_out")],
+                       capture_output=True, text=True)
+    drawn = set(os.listdir(os.path.join(work, "axial_one_out"))) & set(AXIAL)
+    if r.returncode != 0 or drawn:
+        errors.append(f"3D grid without a wear step: status {r.returncode}, 3D figures {sorted(drawn)}")
+    r = subprocess.run([sys.executable, tool, r3, os.path.join(work, "axial_missing"), "--slice",
+                        os.path.join(work, "no_such_slice.h5")], capture_output=True, text=True)
+    if r.returncode != 2 or "not found" not in r.stderr:
+        errors.append(f"missing --slice file: status {r.returncode}, stderr {r.stderr!r}")
+    return errors
+
+
 def short_record_file(path):
     """A mill of 12 lifters recorded for a quarter revolution, as the quick start's demo once was:
     every lifter has NaN in three quarters of its degrees, /summary has the pooled toe/shoulder."""
@@ -300,12 +385,12 @@ def main():
     r = run(tool, full, out)
     if r.returncode != 0:
         errors.append(f"tool failed on the full file: {r.returncode} {r.stderr}")
-    for name in ALL:
+    for name in FULL:
         e = check_png(os.path.join(out, name))
         if e:
             errors.append(e)
     listed = set(os.path.basename(x) for x in r.stdout.split())
-    if listed != set(ALL):
+    if listed != set(FULL):
         errors.append(f"tool listed {sorted(listed)}")
 
     # only a time series: exactly one picture
@@ -346,8 +431,9 @@ def main():
     short = os.path.join(work, "short.h5")
     short_record_file(short)
     errors += check_data(mod, short, os.path.join(work, "short"), ["lifter_forces.png"])
-    errors += check_data(mod, full, os.path.join(work, "full_data"), ALL)
+    errors += check_data(mod, full, os.path.join(work, "full_data"), FULL)
     errors += check_features(mod, work)
+    errors += check_axial(tool, mod, work)
 
     # short runs of real cases
     for arg in sys.argv[3:]:

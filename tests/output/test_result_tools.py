@@ -20,6 +20,9 @@ import sys
 import h5py
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import synthetic_3d  # noqa: E402
+
 errors = []
 
 
@@ -129,6 +132,64 @@ def test_export(mw, runs, work):
     check(r.returncode == 2 and "no wear steps" in r.stderr, f"export wear of a run without wear: {r.returncode} {r.stderr}")
     r = run([mw, "export", h5, "--what", "everything", "-o", os.path.join(work, "x.csv")])
     check(r.returncode == 2, f"export --what everything: exit {r.returncode}")
+
+
+def test_axial(mw, work):
+    """`millwear export --what axial` on a synthetic 3D wear result: one row per step and axial
+    cell whose cross-section loss equals a recomputation from /wear/step_NNN/height (and s) to
+    1e-12 relative, the energies the step's means; a slice is bad input (status 2). `millwear
+    plot --slice` draws the 3D figures."""
+    r3 = synthetic_3d.write(os.path.join(work, "axial3d.h5"), m=5, length=1.0, seed=21)
+    sl = synthetic_3d.write(os.path.join(work, "axial_slice.h5"), m=1, length=0.05, seed=22)
+    out = os.path.join(work, "axial.csv")
+    r = run([mw, "export", r3, "--what", "axial", "-o", out])
+    if not check(r.returncode == 0, f"export axial: exit {r.returncode}: {r.stderr}"):
+        return
+    header, table = read_csv(out)
+    rows = [dict(zip(header, r)) for r in table]
+    with h5py.File(r3, "r") as f:
+        z = f["/cells/z_nodes"][()]
+        h = [f[f"/wear/step_{k:03d}/height"][()] for k in range(synthetic_3d.STEPS + 1)]
+        x = [f[f"/wear/step_{k:03d}/s"][()] for k in range(synthetic_3d.STEPS + 1)]
+        e = [f[f"/wear/step_{k:03d}/impact_energy"][()] for k in range(synthetic_3d.STEPS)]
+    m = len(z) - 1
+    check(len(rows) == synthetic_3d.STEPS * m, f"export axial: {len(rows)} rows, want "
+          f"{synthetic_3d.STEPS * m}")
+
+    def section(k, j):  # the cell's cross-section: the mean of its two columns' trapezoid areas
+        trapz = getattr(np, "trapezoid", None) or np.trapz
+        return 0.5 * sum(trapz(h[k][:, c], x[k][:, c]) for c in (j, j + 1))
+
+    def close(a, b):
+        return abs(a - b) <= 1e-12 * max(abs(a), abs(b), 1e-300)
+
+    bad = []
+    for row in rows:
+        k, j = int(row["step"]), int(row["j"])
+        a0, ak = section(0, j), section(k, j)
+        want = {"z_from_m": z[j], "z_to_m": z[j + 1], "section_area_m2": ak,
+                "section_loss_m2": a0 - ak, "section_loss_fraction": 1 - ak / a0,
+                "mean_height_loss_m": float(np.mean(h[0][:, j:j + 2] - h[k][:, j:j + 2])),
+                "impact_energy_mean_J": float(np.mean(e[k - 1][:, j]))}
+        for col, v in want.items():
+            if not close(float(row[col]), v):
+                bad.append(f"step {k} cell {j} {col}: {row[col]} != {v!r}")
+    check(not bad, "export axial: " + "; ".join(bad[:5]))
+    # the end cells wear more than the middle in this file: the table shows it
+    last = [r for r in rows if int(r["step"]) == synthetic_3d.STEPS]
+    frac = [float(r["section_loss_fraction"]) for r in last]
+    check(frac[0] > frac[m // 2] and frac[-1] > frac[m // 2],
+          f"export axial: end cells do not wear more than the middle: {frac}")
+    r = run([mw, "export", sl, "--what", "axial", "-o", os.path.join(work, "axial_slice.csv")])
+    check(r.returncode == 2 and "not a 3D wear result" in r.stderr,
+          f"export axial of a slice: exit {r.returncode}, {r.stderr!r}")
+    figs = os.path.join(work, "axial_figures")
+    r = run([mw, "plot", r3, figs, "--slice", sl])
+    if check(r.returncode == 0, f"plot --slice: exit {r.returncode}: {r.stderr}"):
+        for name in ("axial_loss_map.png", "axial_section_loss.png", "axial_energy.png",
+                     "axial_middle_profile.png", "axial_end_effects.png"):
+            p = os.path.join(figs, name)
+            check(os.path.isfile(p) and os.path.getsize(p) > 1000, f"plot --slice: no {name}")
 
 
 def test_bad_input(mw, work):
@@ -241,6 +302,7 @@ def main():
     test_report(mw, runs, work)
     test_export(mw, runs, work)
     test_bad_input(mw, work)
+    test_axial(mw, work)
     test_provenance_and_resume(mw, mpiexec, src, work)
     test_quiet_run_warns(mw, src, work)
     test_docs_example(src, runs, work)
