@@ -106,6 +106,12 @@ constexpr std::string_view schema[] = {
     "lifters.pivot",
     "lifters.material",
     "lifters.angle_offset_deg",
+    "lifters.pattern",
+    "lifters.kinds.*.profile",
+    "lifters.kinds.*.height_grid",
+    "lifters.kinds.*.from",
+    "lifters.kinds.*.operators.*.type",
+    "lifters.kinds.*.operators.*.height",
     "charge.filling",
     "charge.porosity",
     "charge.count",
@@ -1270,6 +1276,44 @@ LifterSpec read_lifters(const Tab& t, const CaseSpec& c) {
     }
     l.material = material_ref(t, "material", c, mill.material);
     l.angle_offset_deg = t.real_or("angle_offset_deg", 0.0, Range{0.0, 360.0, true, false});
+    for (const Tab& k : t.tables("kinds")) {
+        LifterKindSpec ks;
+        if (int(k.has("profile")) + int(k.has("height_grid")) + int(k.has("from")) > 1)
+            k.fail(k.conflict({"profile", "height_grid", "from"}),
+                   "give at most one of profile, height_grid and from (none: the kind starts "
+                   "from the case's lifter)");
+        ks.profile = k.opt_file("profile");
+        ks.height_grid = k.opt_file("height_grid");
+        ks.from = read_lifters_from(k);
+        ks.operators = read_operators(k);
+        ks.line = k.line();
+        l.kinds.push_back(std::move(ks));
+    }
+    if (const toml::node* n = t.node("pattern")) {
+        const auto kinds = static_cast<std::int64_t>(l.n_kinds());
+        const auto* a = n->as_array();
+        if (!a || a->empty())
+            t.fail("pattern", fmt::format("must be a non-empty array of lifter kinds (integers in "
+                                          "[0, {}]), got {}",
+                                          kinds - 1, describe(*n)));
+        l.pattern.clear();
+        for (const auto& e : *a) {
+            const auto* i = e.as_integer();
+            if (!i || i->get() < 0 || i->get() >= kinds)
+                t.fail("pattern",
+                       fmt::format("every entry must be a lifter kind, an integer in [0, {}] "
+                                   "(the [[lifters.kinds]]{}), got {}",
+                                   kinds - 1, l.kinds.empty() ? ": none given, kind 0 only" : "",
+                                   describe(e)));
+            l.pattern.push_back(i->get());
+        }
+        if (static_cast<std::int64_t>(l.pattern.size()) > l.count)
+            t.fail("pattern", fmt::format("has {} entries for {} lifters (lifters.count)",
+                                          l.pattern.size(), l.count));
+    } else if (l.kinds.size() > 1) {
+        t.missing("pattern", "the kind of each lifter, e.g. pattern = [0, 1] (lifter k is of "
+                             "kind pattern[k mod len])");
+    }
     return l;
 }
 
@@ -1717,6 +1761,13 @@ CaseSpec parse_case_string(std::string_view text, const fs::path& name_for_messa
         if (const auto ch = r.sub("charge")) c.charge = read_charge(*ch, c);
         c.run = read_run(r.req_sub("run", "[run] with record_revolutions"));
         if (const auto w = r.sub("wear")) c.wear = read_wear(*w);
+        // the wear cycle updates one lifter profile: mixed lifters run without [wear]
+        if (c.wear && c.lifters && c.lifters->n_kinds() > 1)
+            r.sub("lifters")->fail(
+                "kinds", fmt::format("{} lifter kinds with [wear]: the wear cycle updates one "
+                                     "lifter profile, so a mill of mixed lifters runs without "
+                                     "[wear] (its power, toe and shoulder); give one kind",
+                                     c.lifters->n_kinds()));
     }
     c.particles = read_particles(r, c);
     c.walls = read_walls(r, c);

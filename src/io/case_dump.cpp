@@ -218,6 +218,12 @@ std::string resolved_case_toml(const CaseSpec& c) {
             w.key("pivot", fmt::format("[{}, {}]", real((*l.pivot)[0]), real((*l.pivot)[1])));
         w.key("material", quote(l.material));
         w.key("angle_offset_deg", real(l.angle_offset_deg));
+        if (!l.kinds.empty() || l.pattern != std::vector<std::int64_t>{0}) {
+            std::string p;
+            for (const std::int64_t q : l.pattern)
+                p += fmt::format("{}{}", p.empty() ? "" : ", ", q);
+            w.key("pattern", "[" + p + "]");
+        }
         if (l.shape) {
             const LifterShapeSpec& s = *l.shape;
             w.table("lifters.shape");
@@ -233,6 +239,19 @@ std::string resolved_case_toml(const CaseSpec& c) {
             w.array_table("lifters.operators");
             w.key("type", quote(name_of(op.type)));
             if (op.type != ProfileOpType::reverse) w.key("height", real(op.height));
+        }
+        for (const LifterKindSpec& k : l.kinds) {
+            w.array_table("lifters.kinds");
+            if (k.from)
+                w.key("from", quote(k.from->file.string() + ":" +
+                                    (k.from->step ? fmt::format("{}", *k.from->step) : "last")));
+            if (k.profile) w.key("profile", quote(k.profile->string()));
+            if (k.height_grid) w.key("height_grid", quote(k.height_grid->string()));
+            for (const ProfileOpSpec& op : k.operators) {
+                w.array_table("lifters.kinds.operators");
+                w.key("type", quote(name_of(op.type)));
+                if (op.type != ProfileOpType::reverse) w.key("height", real(op.height));
+            }
         }
     }
     if (c.charge) {

@@ -74,11 +74,21 @@ std::uint64_t next_revision() {
 } // namespace
 
 MillLiner::MillLiner(const MillConfig& cfg, LifterGrid grid)
+    : MillLiner(
+          cfg,
+          [&] {
+              std::vector<LifterGrid> one;
+              one.push_back(std::move(grid));
+              return one;
+          }(),
+          std::vector<int>{0}) {}
+
+MillLiner::MillLiner(const MillConfig& cfg, std::vector<LifterGrid> kinds, std::vector<int> pattern)
     : cfg_(cfg)
-    , grid_(std::move(grid))
     , R_(cfg.radius)
     , L_(cfg.length)
     , theta0_(cfg.theta0_deg * pi / 180)
+    , pattern_(std::move(pattern))
     , revision_(next_revision()) {
     const std::string& src = cfg_.source;
     if (!(R_ > 0) || !std::isfinite(R_)) {
@@ -99,76 +109,136 @@ MillLiner::MillLiner(const MillConfig& cfg, LifterGrid grid)
         throw InputError(src, "contact.smooth_fold_deg",
                          fmt::format("must be in [0, 90), got {}", cfg_.smooth_fold_deg));
     }
+    if (kinds.empty()) throw InputError(src, "lifters.kinds", "needs at least one lifter kind");
+    const auto n_kinds = static_cast<int>(kinds.size());
+    if (pattern_.empty())
+        throw InputError(src, "lifters.pattern", "must list at least one lifter kind");
+    for (std::size_t q = 0; q < pattern_.size(); ++q) {
+        if (pattern_[q] < 0 || pattern_[q] >= n_kinds)
+            throw InputError(src, fmt::format("lifters.pattern.{}", q),
+                             fmt::format("kind {} must be in [0, {}] (the [[lifters.kinds]])",
+                                         pattern_[q], n_kinds - 1));
+    }
+    kinds_.clear();
+    kinds_.resize(kinds.size());
+    for (std::size_t q = 0; q < kinds.size(); ++q) kinds_[q].grid = std::move(kinds[q]);
     wall_free_radius_ = R_;
     if (cfg_.n_lifters == 0) return;
-    if (grid_.n() < 1 || grid_.m() < 1 || grid_.h.size() != grid_.index(grid_.n(), grid_.m()) + 1 ||
-        grid_.s.size() != grid_.h.size()) {
-        throw InputError(src, "lifters", "lifter grid needs >= 2 s nodes and >= 2 z nodes");
-    }
-    if (std::abs(grid_.z_nodes.front()) > 1e-9 * L_ ||
-        std::abs(grid_.z_nodes.back() - L_) > 1e-9 * L_) {
-        throw InputError(src, "lifters.axial_segments",
-                         fmt::format("the lifter grid must run from z = 0 to the mill length {} m, "
-                                     "got {} .. {}",
-                                     L_, grid_.z_nodes.front(), grid_.z_nodes.back()));
-    }
-    for (int j = 1; j <= grid_.m(); ++j) {
-        if (!(grid_.z_nodes[j] > grid_.z_nodes[j - 1])) {
-            throw InputError(src, "lifters.axial_segments", "z nodes must increase strictly");
-        }
-    }
-    const Real tiny = 1e-12 * R_;
-    int lead = 0, trail = 0;
-    for (int j = 0; j <= grid_.m(); ++j) {
-        lead += grid_.h0[grid_.index(0, j)] > tiny ? 1 : 0;
-        trail += grid_.h0[grid_.index(grid_.n(), j)] > tiny ? 1 : 0;
-    }
-    if ((lead != 0 && lead != grid_.m() + 1) || (trail != 0 && trail != grid_.m() + 1)) {
-        throw InputError(src, "lifters.profile",
-                         "the first (last) profile node must be above the shell (h > 0) at every "
-                         "z, or on the shell (h = 0) at every z");
-    }
-    leading_flank_ = lead > 0;
-    trailing_flank_ = trail > 0;
-    // Width against the pitch, heights against the radius, s order.
+    kind_of_.resize(static_cast<std::size_t>(cfg_.n_lifters));
+    for (int k = 0; k < cfg_.n_lifters; ++k)
+        kind_of_[static_cast<std::size_t>(k)] =
+            pattern_[static_cast<std::size_t>(k) % pattern_.size()];
+    for (int q = 0; q < n_kinds; ++q) validate_grid(q);
+    // Width of the envelope of every kind against the pitch: neighbours of any kinds do not
+    // overlap.
     Real s_min = 1e300, s_max = -1e300;
-    for (std::size_t q = 0; q < grid_.s.size(); ++q) {
-        s_min = std::min(s_min, grid_.s[q]);
-        s_max = std::max(s_max, grid_.s[q]);
+    for (const Kind& kd : kinds_) {
+        for (const Real sq : kd.grid.s) {
+            s_min = std::min(s_min, sq);
+            s_max = std::max(s_max, sq);
+        }
     }
     const Real pitch_arc = 2 * pi * R_ / cfg_.n_lifters;
     if (!(s_max - s_min < pitch_arc)) {
         throw InputError(
             src, "lifters",
             fmt::format("lifter width {:.6g} m must be less than its pitch 2 pi R / N = "
-                        "{:.6g} m (R = {} m, N = {})",
-                        s_max - s_min, pitch_arc, R_, cfg_.n_lifters));
+                        "{:.6g} m (R = {} m, N = {}){}",
+                        s_max - s_min, pitch_arc, R_, cfg_.n_lifters,
+                        n_kinds > 1 ? " (the span of every lifter kind)" : ""));
     }
-    for (int i = 0; i <= grid_.n(); ++i) {
-        for (int j = 0; j <= grid_.m(); ++j) {
-            const Real h = grid_.h[grid_.index(i, j)];
+    for (int q = 0; q < n_kinds; ++q) {
+        const std::string problem = build(q);
+        if (!problem.empty()) {
+            throw InputError(src, n_kinds > 1 ? fmt::format("lifters.kinds.{}", q) : "lifters",
+                             "invalid lifter mesh: " + problem);
+        }
+    }
+}
+
+void MillLiner::validate_grid(int kind) {
+    const std::string& src = cfg_.source;
+    const LifterGrid& g = kinds_[static_cast<std::size_t>(kind)].grid;
+    const bool several = kinds_.size() > 1;
+    // the key of a problem of this kind's profile: itself with one kind, lifters.kinds.K else
+    auto key = [&](const char* one) {
+        return several ? fmt::format("lifters.kinds.{}", kind) : std::string(one);
+    };
+    if (g.n() < 1 || g.m() < 1 || g.h.size() != g.index(g.n(), g.m()) + 1 ||
+        g.s.size() != g.h.size()) {
+        throw InputError(src, key("lifters"), "lifter grid needs >= 2 s nodes and >= 2 z nodes");
+    }
+    if (std::abs(g.z_nodes.front()) > 1e-9 * L_ || std::abs(g.z_nodes.back() - L_) > 1e-9 * L_) {
+        throw InputError(src, several ? key("") : std::string("lifters.axial_segments"),
+                         fmt::format("the lifter grid must run from z = 0 to the mill length {} m, "
+                                     "got {} .. {}",
+                                     L_, g.z_nodes.front(), g.z_nodes.back()));
+    }
+    for (int j = 1; j <= g.m(); ++j) {
+        if (!(g.z_nodes[j] > g.z_nodes[j - 1])) {
+            throw InputError(src, several ? key("") : std::string("lifters.axial_segments"),
+                             "z nodes must increase strictly");
+        }
+    }
+    const Real tiny = 1e-12 * R_;
+    int lead = 0, trail = 0;
+    for (int j = 0; j <= g.m(); ++j) {
+        lead += g.h0[g.index(0, j)] > tiny ? 1 : 0;
+        trail += g.h0[g.index(g.n(), j)] > tiny ? 1 : 0;
+    }
+    if ((lead != 0 && lead != g.m() + 1) || (trail != 0 && trail != g.m() + 1)) {
+        throw InputError(src, key("lifters.profile"),
+                         "the first (last) profile node must be above the shell (h > 0) at every "
+                         "z, or on the shell (h = 0) at every z");
+    }
+    if (kind == 0) {
+        // the flank layout of every kind
+        leading_flank_ = lead > 0;
+        trailing_flank_ = trail > 0;
+    } else {
+        const LifterGrid& g0 = kinds_[0].grid;
+        if (g.n() != g0.n() || g.m() != g0.m())
+            throw InputError(src, key(""),
+                             fmt::format("the grid has (n, m) = ({}, {}) cells, kind 0 has ({}, "
+                                         "{}): every lifter kind needs the same wear grid "
+                                         "dimensions (lifters.segments, lifters.axial_segments)",
+                                         g.n(), g.m(), g0.n(), g0.m()));
+        for (int j = 0; j <= g.m(); ++j)
+            if (std::abs(g.z_nodes[j] - g0.z_nodes[j]) > 1e-9 * L_)
+                throw InputError(src, key(""),
+                                 fmt::format("z node {} is at {} m, kind 0's at {} m: every "
+                                             "lifter kind needs the same z nodes",
+                                             j, g.z_nodes[j], g0.z_nodes[j]));
+        if ((lead > 0) != leading_flank_ || (trail > 0) != trailing_flank_)
+            throw InputError(src, key(""),
+                             "its leading (trailing) flank differs from kind 0's: every lifter "
+                             "kind's first (last) node must be above the shell where kind 0's "
+                             "is, and on it where kind 0's is");
+    }
+    for (int i = 0; i <= g.n(); ++i) {
+        for (int j = 0; j <= g.m(); ++j) {
+            const Real h = g.h[g.index(i, j)];
             if (!(h < R_ - cfg_.clearance) || !std::isfinite(h)) {
-                throw InputError(src, "lifters",
+                throw InputError(src, key("lifters"),
                                  fmt::format("lifter height {:.6g} m at node ({}, {}) must be less "
                                              "than R - clearance = {:.6g} m",
                                              h, i, j, R_ - cfg_.clearance));
             }
-            if (i > 0 && !(grid_.s[grid_.index(i, j)] > grid_.s[grid_.index(i - 1, j)])) {
-                throw InputError(src, "lifters.profile",
+            if (i > 0 && !(g.s[g.index(i, j)] > g.s[g.index(i - 1, j)])) {
+                throw InputError(src, key("lifters.profile"),
                                  fmt::format("s must increase strictly from the leading edge: node "
                                              "{} has s = {} m after {} m",
-                                             i, grid_.s[grid_.index(i, j)],
-                                             grid_.s[grid_.index(i - 1, j)]));
+                                             i, g.s[g.index(i, j)], g.s[g.index(i - 1, j)]));
             }
         }
     }
-    const std::string problem = build();
-    if (!problem.empty()) throw InputError(src, "lifters", "invalid lifter mesh: " + problem);
 }
 
-std::string MillLiner::build() {
+std::string MillLiner::build(int kind) {
     revision_ = next_revision();
-    const int n = grid_.n(), m = grid_.m();
+    Kind& kd = kinds_[static_cast<std::size_t>(kind)];
+    const LifterGrid& g = kd.grid;
+    const int n = g.n(), m = g.m();
     auto node_point = [&](Real s, Real h, Real z) {
         const Real th = theta0_ - s / R_, rho = R_ - h;
         return Vec3(-rho * std::sin(th), rho * std::cos(th), z);
@@ -182,17 +252,17 @@ std::string MillLiner::build() {
     };
     for (int i = 0; i <= n; ++i) {
         for (int j = 0; j <= m; ++j) {
-            add_vertex(grid_.s[grid_.index(i, j)], grid_.h[grid_.index(i, j)], grid_.z_nodes[j]);
+            add_vertex(g.s[g.index(i, j)], g.h[g.index(i, j)], g.z_nodes[j]);
         }
     }
     const int top = (n + 1) * (m + 1);
     const int lead_base = top;
     const int trail_base = top + (leading_flank_ ? m + 1 : 0);
     if (leading_flank_) {
-        for (int j = 0; j <= m; ++j) add_vertex(grid_.s[grid_.index(0, j)], 0, grid_.z_nodes[j]);
+        for (int j = 0; j <= m; ++j) add_vertex(g.s[g.index(0, j)], 0, g.z_nodes[j]);
     }
     if (trailing_flank_) {
-        for (int j = 0; j <= m; ++j) add_vertex(grid_.s[grid_.index(n, j)], 0, grid_.z_nodes[j]);
+        for (int j = 0; j <= m; ++j) add_vertex(g.s[g.index(n, j)], 0, g.z_nodes[j]);
     }
     auto P = [&](int i, int j) { return i * (m + 1) + j; };
     std::vector<geometry::Triangle> tris;
@@ -222,7 +292,7 @@ std::string MillLiner::build() {
         for (int& q : tri) {
             if (q < first || q > first + m) continue; // not one of this flank's shell vertices
             const int jq = q - first;
-            if (grid_.h[grid_.index(end_i, jq)] > gone) continue;
+            if (g.h[g.index(end_i, jq)] > gone) continue;
             const int node = P(end_i, jq);
             if (std::find(tri.begin(), tri.end(), node) != tri.end())
                 no_area = 1;
@@ -280,55 +350,73 @@ std::string MillLiner::build() {
     if (!chk.valid()) return chk.describe();
 
     // Accept: facet table, bins, radii.
-    reference_ = std::move(mesh);
-    ref_facets_ = std::move(info); // every lifter's (lifter 0's numbers: facet() sets the lifter)
-    h_max_ = *std::max_element(grid_.h.begin(), grid_.h.end());
-    wall_free_radius_ = R_;
-    for (int t = 0; t < reference_.n_triangles(); ++t) {
+    kd.reference = std::move(mesh);
+    kd.facets = std::move(info); // its lifters' (lifter 0's numbers: facet() sets the lifter)
+    kd.h_max = *std::max_element(g.h.begin(), g.h.end());
+    kd.wall_free_radius = R_;
+    const geometry::SurfaceMesh& ref = kd.reference;
+    for (int t = 0; t < ref.n_triangles(); ++t) {
         if (!active[t]) continue;
-        const auto& tri = reference_.triangle(t);
+        const auto& tri = ref.triangle(t);
         auto flat = [&](int k) {
-            const auto p = reference_.vertex(tri[k]);
+            const auto p = ref.vertex(tri[k]);
             return Vec3(p.x(), p.y(), 0);
         };
         const auto cp = geometry::closest_point_triangle(Vec3::Zero(), flat(0), flat(1), flat(2));
-        wall_free_radius_ = std::min(wall_free_radius_, cp.point.norm() * (1 - 1e-12));
+        kd.wall_free_radius = std::min(kd.wall_free_radius, cp.point.norm() * (1 - 1e-12));
     }
     const Real s_lo = *std::min_element(vs.begin(), vs.end());
     const Real s_hi = *std::max_element(vs.begin(), vs.end());
-    bins_s_ = std::max(1, n);
-    bins_z_ = std::max(1, m);
-    bin_s0_ = s_lo;
-    bin_ds_ = s_hi > s_lo ? (s_hi - s_lo) / bins_s_ : 1;
-    bin_dz_ = L_ / bins_z_;
+    kd.bins_s = std::max(1, n);
+    kd.bins_z = std::max(1, m);
+    kd.bin_s0 = s_lo;
+    kd.bin_ds = s_hi > s_lo ? (s_hi - s_lo) / kd.bins_s : 1;
+    kd.bin_dz = L_ / kd.bins_z;
     auto bin_s = [&](Real s) {
-        return std::clamp(static_cast<int>(std::floor((s - bin_s0_) / bin_ds_)), 0, bins_s_ - 1);
+        return std::clamp(static_cast<int>(std::floor((s - kd.bin_s0) / kd.bin_ds)), 0,
+                          kd.bins_s - 1);
     };
     auto bin_z = [&](Real z) {
-        return std::clamp(static_cast<int>(std::floor(z / bin_dz_)), 0, bins_z_ - 1);
+        return std::clamp(static_cast<int>(std::floor(z / kd.bin_dz)), 0, kd.bins_z - 1);
     };
-    std::vector<std::vector<int>> bins(static_cast<std::size_t>(bins_s_ * bins_z_));
-    for (int t = 0; t < reference_.n_triangles(); ++t) {
+    std::vector<std::vector<int>> bins(static_cast<std::size_t>(kd.bins_s * kd.bins_z));
+    for (int t = 0; t < ref.n_triangles(); ++t) {
         if (!active[t]) continue;
-        const auto& tri = reference_.triangle(t);
+        const auto& tri = ref.triangle(t);
         Real a0 = 1e300, a1 = -1e300, z0 = 1e300, z1 = -1e300;
         for (const int q : tri) {
             a0 = std::min(a0, vs[q]);
             a1 = std::max(a1, vs[q]);
-            z0 = std::min(z0, reference_.vertex(q).z());
-            z1 = std::max(z1, reference_.vertex(q).z());
+            z0 = std::min(z0, ref.vertex(q).z());
+            z1 = std::max(z1, ref.vertex(q).z());
         }
         for (int bs = bin_s(a0); bs <= bin_s(a1); ++bs) {
-            for (int bz = bin_z(z0); bz <= bin_z(z1); ++bz) bins[bs * bins_z_ + bz].push_back(t);
+            for (int bz = bin_z(z0); bz <= bin_z(z1); ++bz) bins[bs * kd.bins_z + bz].push_back(t);
         }
     }
-    bin_start_.assign(1, 0);
-    bin_facets_.clear();
+    kd.bin_start.assign(1, 0);
+    kd.bin_facets.clear();
     for (const auto& b : bins) {
-        bin_facets_.insert(bin_facets_.end(), b.begin(), b.end());
-        bin_start_.push_back(static_cast<int>(bin_facets_.size()));
+        kd.bin_facets.insert(kd.bin_facets.end(), b.begin(), b.end());
+        kd.bin_start.push_back(static_cast<int>(kd.bin_facets.size()));
     }
+    refresh_aggregates();
     return {};
+}
+
+void MillLiner::refresh_aggregates() {
+    h_max_ = 0;
+    wall_free_radius_ = R_;
+    env_s_lo_ = 1e300;
+    env_s_hi_ = -1e300;
+    for (const Kind& kd : kinds_) {
+        if (kd.facets.empty()) continue; // not built yet (the constructor builds kind by kind)
+        h_max_ = std::max(h_max_, kd.h_max);
+        wall_free_radius_ = std::min(wall_free_radius_, kd.wall_free_radius);
+        env_s_lo_ = std::min(env_s_lo_, kd.bin_s0);
+        env_s_hi_ = std::max(env_s_hi_, kd.bin_s0 + kd.bin_ds * kd.bins_s);
+    }
+    facets_per_lifter_ = kinds_[0].reference.n_triangles();
 }
 
 void MillLiner::add_static_mesh(geometry::SurfaceMesh mesh, TypeId material) {
@@ -338,30 +426,41 @@ void MillLiner::add_static_mesh(geometry::SurfaceMesh mesh, TypeId material) {
     statics_.add_mesh(std::move(mesh), material);
 }
 
-void MillLiner::set_heights(std::span<const Real> heights) {
+std::vector<int> MillLiner::lifters_of_kind(int kind) const {
+    std::vector<int> out;
+    for (int k = 0; k < cfg_.n_lifters; ++k)
+        if (kind_of(k) == kind) out.push_back(k);
+    return out;
+}
+
+void MillLiner::set_heights(int kind, std::span<const Real> heights) {
     if (cfg_.n_lifters == 0) throw std::invalid_argument("MillLiner::set_heights: no lifters");
-    const LifterGrid previous = grid_;
-    grid_.set_heights(heights);
+    if (kind < 0 || kind >= n_kinds())
+        throw std::invalid_argument(fmt::format("MillLiner::set_heights: no lifter kind {}", kind));
+    Kind& kd = kinds_[static_cast<std::size_t>(kind)];
+    const Kind previous = kd;
+    LifterGrid& g = kd.grid;
+    g.set_heights(heights);
     std::string problem;
-    for (int i = 0; i <= grid_.n() && problem.empty(); ++i) {
-        for (int j = 0; j <= grid_.m() && problem.empty(); ++j) {
-            const Real h = grid_.h[grid_.index(i, j)];
-            const bool flank_node =
-                (i == 0 && leading_flank_) || (i == grid_.n() && trailing_flank_);
+    for (int i = 0; i <= g.n() && problem.empty(); ++i) {
+        for (int j = 0; j <= g.m() && problem.empty(); ++j) {
+            const Real h = g.h[g.index(i, j)];
+            const bool flank_node = (i == 0 && leading_flank_) || (i == g.n() && trailing_flank_);
             if (!(h < R_ - cfg_.clearance)) {
                 problem =
                     fmt::format("node ({}, {}) height {:.6g} m reaches R - clearance", i, j, h);
             } else if (flank_node && h < 0) {
                 problem = fmt::format("flank node ({}, {}) below the shell", i, j);
-            } else if (i > 0 && !(grid_.s[grid_.index(i, j)] > grid_.s[grid_.index(i - 1, j)])) {
+            } else if (i > 0 && !(g.s[g.index(i, j)] > g.s[g.index(i - 1, j)])) {
                 problem = fmt::format("nodes {} and {} crossed at z node {}", i - 1, i, j);
             }
         }
     }
-    if (problem.empty()) problem = build();
+    if (problem.empty()) problem = build(kind);
     if (!problem.empty()) {
-        grid_ = previous;
-        build();
+        kd = previous;
+        revision_ = next_revision();
+        refresh_aggregates();
         throw RunFailure("worn lifter mesh is invalid, cannot continue: " + problem);
     }
 }
@@ -398,7 +497,7 @@ bool MillLiner::lifter_reachable(const Vec3& centre, Real radius, Real reach, Re
                    std::abs(window) + 1e-9;
     if (!(m < pi)) return true;
     const Real delta = pitch_angle();
-    const Real s_lo = bin_s0_, s_hi = bin_s0_ + bin_ds_ * bins_s_;
+    const Real s_lo = env_s_lo_, s_hi = env_s_hi_;
     const Real b = wrap(approx_atan2(-centre.x(), centre.y()) - rotation - theta0_, 0, 2 * pi);
     return std::floor((b + s_hi / R_ + m) / delta) >= std::ceil((b + s_lo / R_ - m) / delta);
 }
@@ -422,7 +521,7 @@ void MillLiner::visit_lifter_candidates(const Vec3& centre, Real radius, Real ro
         everywhere
             ? pi
             : std::min(pi, ratio / std::sqrt(1 - ratio * ratio)) * (1 + 1e-9) + 1e-12 + atan2_error;
-    const Real s_lo = bin_s0_, s_hi = bin_s0_ + bin_ds_ * bins_s_;
+    const Real s_lo = env_s_lo_, s_hi = env_s_hi_; // every kind's lifters lie within
     // Ball angle ahead of lifter 0's leading edge; lifter k spans [k delta - s_hi/R, k delta -
     // s_lo/R].
     const Real b = wrap(approx_atan2(-centre.x(), centre.y()) - rotation - theta0_, 0, 2 * pi);
@@ -437,37 +536,39 @@ void MillLiner::visit_lifter_candidates(const Vec3& centre, Real radius, Real ro
     std::vector<int> heap_cand;
     auto process = [&](int k) {
         const Real* cs = lifter_cs_.data() + 4 * k; // cos, sin of -rot and rot
+        const Kind& kd = kinds_[static_cast<std::size_t>(kind_of_[static_cast<std::size_t>(k)])];
         const Vec3 c = rotate_cs(centre, cs[0], cs[1]);
         const Real s_mid = 0.5 * (s_lo + s_hi);
         // s of the ball relative to lifter k: (theta_k - theta_ball) R = (k delta - b) R.
         const Real s_ball = wrap((k * delta - b) * R_, s_mid - pi * R_, 2 * pi * R_);
         const Real ms = m_ang * R_;
-        if (!everywhere && (s_ball + ms < s_lo || s_ball - ms > s_hi)) return;
+        const Real ks_lo = kd.bin_s0, ks_hi = kd.bin_s0 + kd.bin_ds * kd.bins_s; // this kind's span
+        if (!everywhere && (s_ball + ms < ks_lo || s_ball - ms > ks_hi)) return;
         if (c.z() + radius < 0 || c.z() - radius > L_) return;
         const int bs0 =
             everywhere ? 0
-                       : std::clamp(static_cast<int>(std::floor((s_ball - ms - s_lo) / bin_ds_)), 0,
-                                    bins_s_ - 1);
+                       : std::clamp(static_cast<int>(std::floor((s_ball - ms - ks_lo) / kd.bin_ds)),
+                                    0, kd.bins_s - 1);
         const int bs1 =
-            everywhere ? bins_s_ - 1
-                       : std::clamp(static_cast<int>(std::floor((s_ball + ms - s_lo) / bin_ds_)), 0,
-                                    bins_s_ - 1);
-        const int bz0 =
-            std::clamp(static_cast<int>(std::floor((c.z() - radius) / bin_dz_)), 0, bins_z_ - 1);
-        const int bz1 =
-            std::clamp(static_cast<int>(std::floor((c.z() + radius) / bin_dz_)), 0, bins_z_ - 1);
+            everywhere ? kd.bins_s - 1
+                       : std::clamp(static_cast<int>(std::floor((s_ball + ms - ks_lo) / kd.bin_ds)),
+                                    0, kd.bins_s - 1);
+        const int bz0 = std::clamp(static_cast<int>(std::floor((c.z() - radius) / kd.bin_dz)), 0,
+                                   kd.bins_z - 1);
+        const int bz1 = std::clamp(static_cast<int>(std::floor((c.z() + radius) / kd.bin_dz)), 0,
+                                   kd.bins_z - 1);
         std::size_t n_cand = 0;
         heap_cand.clear();
         for (int bs = bs0; bs <= bs1; ++bs) {
             for (int bz = bz0; bz <= bz1; ++bz) {
-                const int bin = bs * bins_z_ + bz;
-                for (int q = bin_start_[bin]; q < bin_start_[bin + 1]; ++q) {
+                const int bin = bs * kd.bins_z + bz;
+                for (int q = kd.bin_start[bin]; q < kd.bin_start[bin + 1]; ++q) {
                     if (n_cand < inline_capacity) {
-                        inline_cand[n_cand++] = bin_facets_[q];
+                        inline_cand[n_cand++] = kd.bin_facets[q];
                     } else {
                         if (heap_cand.empty())
                             heap_cand.assign(inline_cand.begin(), inline_cand.end());
-                        heap_cand.push_back(bin_facets_[q]);
+                        heap_cand.push_back(kd.bin_facets[q]);
                     }
                 }
             }
@@ -505,7 +606,9 @@ void MillLiner::emit_lifter_contacts(int k, const Vec3& c, Real radius, Real ome
                                      std::span<const int> candidates, Sink out, void* ctx) const {
     std::array<geometry::SurfaceContact, geometry::max_contacts_per_patch> found;
     const Real* cs = lifter_cs_.data() + 4 * k; // cos, sin of -rot and rot
-    const int nc = geometry::surface_contacts(reference_, candidates, c, radius, found);
+    const geometry::SurfaceMesh& ref =
+        kinds_[static_cast<std::size_t>(kind_of_[static_cast<std::size_t>(k)])].reference;
+    const int nc = geometry::surface_contacts(ref, candidates, c, radius, found);
     for (int q = 0; q < nc; ++q) {
         const geometry::SurfaceContact& sc = found[q];
         const Vec3 p = rotate_cs(sc.point, cs[2], cs[3]);
@@ -538,15 +641,15 @@ void MillLiner::lifter_candidates(const Vec3& centre, Real radius, Real reach, R
     const Real far2 = far * far;
     visit_lifter_candidates(
         centre, far, rotation, [&](int k, const Vec3& c, std::span<const int> cand) {
+            const geometry::SurfaceMesh& ref = reference_lifter(kind_of(k));
             const std::size_t head = runs.size();
             runs.push_back(k);
             runs.push_back(0);
             for (const int t : cand) {
-                if (!reference_.triangle_box(t).touches(c, far)) continue;
-                const auto& tri = reference_.triangle(t);
+                if (!ref.triangle_box(t).touches(c, far)) continue;
+                const auto& tri = ref.triangle(t);
                 const geometry::ClosestPoint cp = geometry::closest_point_triangle(
-                    c, reference_.vertex(tri[0]), reference_.vertex(tri[1]),
-                    reference_.vertex(tri[2]));
+                    c, ref.vertex(tri[0]), ref.vertex(tri[1]), ref.vertex(tri[2]));
                 if (!((cp.point - c).squaredNorm() < far2)) continue;
                 runs.push_back(t);
             }
@@ -572,30 +675,32 @@ void MillLiner::listed_lifter_contacts(const Vec3& centre, Real radius, Real rot
 }
 
 geometry::SurfaceMesh MillLiner::lifter_mesh(int k, Real rotation) const {
-    std::vector<Real> v(reference_.vertices().size());
+    const geometry::SurfaceMesh& ref = reference_lifter(kind_of(k));
+    std::vector<Real> v(ref.vertices().size());
     const Real a = rotation + k * pitch_angle();
-    for (int q = 0; q < reference_.n_vertices(); ++q) {
-        const Vec3 p = rotate_z(reference_.vertex(q), a);
+    for (int q = 0; q < ref.n_vertices(); ++q) {
+        const Vec3 p = rotate_z(ref.vertex(q), a);
         v[3 * q] = p.x();
         v[3 * q + 1] = p.y();
         v[3 * q + 2] = p.z();
     }
-    return geometry::SurfaceMesh(std::move(v), reference_.triangles(), reference_.smooth_fold());
+    return geometry::SurfaceMesh(std::move(v), ref.triangles(), ref.smooth_fold());
 }
 
 geometry::SurfaceMesh MillLiner::lifters_mesh(Real rotation) const {
     std::vector<Real> v;
     std::vector<geometry::Triangle> t;
-    const int nv = reference_.n_vertices();
+    int base = 0; // vertices of the lifters before k
     for (int k = 0; k < cfg_.n_lifters; ++k) {
         const geometry::SurfaceMesh one = lifter_mesh(k, rotation);
         v.insert(v.end(), one.vertices().begin(), one.vertices().end());
         for (auto tri : one.triangles()) {
-            for (int& q : tri) q += k * nv;
+            for (int& q : tri) q += base;
             t.push_back(tri);
         }
+        base += one.n_vertices();
     }
-    return geometry::SurfaceMesh(std::move(v), std::move(t), reference_.smooth_fold());
+    return geometry::SurfaceMesh(std::move(v), std::move(t), reference_lifter().smooth_fold());
 }
 
 } // namespace mw::liner

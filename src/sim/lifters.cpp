@@ -112,48 +112,29 @@ StoredProfile read_wear_step(const fs::path& file, std::optional<std::int64_t> s
     return out;
 }
 
-LifterSource lifter_source(const io::CaseSpec& c) {
-    const io::LifterSpec& l = *c.lifters;
+namespace {
+
+/// Appends one stage per operator of `ops` to src (keys `prefix`.K), each checked to fit the
+/// mill; `start_key` names the starting stage in the check's message.
+void apply_operators(const io::CaseSpec& c, const std::vector<io::ProfileOpSpec>& ops,
+                     const std::string& prefix, const std::string& start_key, LifterSource& src) {
+    if (ops.empty()) return;
     const std::string file = c.source.string();
     const Real R = 0.5 * c.mill->diameter;
-    LifterSource src;
-    LifterStage st;
-    if (l.from) {
-        src.stored = read_wear_step(l.from->file, l.from->step);
-        st.label =
-            fmt::format("lifters.from = \"{}\" (/wear/step_{:03})", l.from->text, src.stored->step);
-        st.table = src.stored->table;
-    } else if (l.height_grid) {
-        st.label = fmt::format("lifters.height_grid = \"{}\"", l.height_grid->string());
-        st.table = liner::read_height_table_csv(l.height_grid->string());
-    } else if (l.profile) {
-        st.label = fmt::format("lifters.profile = \"{}\"", l.profile->string());
-        st.profile = liner::read_profile_csv(l.profile->string());
-    } else {
-        const io::LifterShapeSpec& s = *l.shape;
-        st.label = "[lifters.shape]";
-        st.profile = s.type == io::ShapeType::rectangle
-                         ? liner::rectangle_profile(s.width, s.height, file)
-                         : liner::trapezoid_profile(s.width, s.height, s.front_angle_deg,
-                                                    s.back_angle_deg, file);
-    }
-    src.stages.push_back(std::move(st));
-    if (l.operators.empty()) return src;
-
     Real d_max = 0;
     if (c.charge)
         for (const auto& sz : c.charge->sizes) d_max = std::max(d_max, sz.diameter);
-    const liner::LifterFit fit{R, static_cast<int>(l.count), d_max};
+    const liner::LifterFit fit{R, static_cast<int>(c.lifters->count), d_max};
     auto check = [&](const LifterStage& s, const liner::OpSite& site) {
         if (s.profile)
             liner::check_lifter_fits(*s.profile, fit, site);
         else
             liner::check_lifter_fits(*s.table, fit, site);
     };
-    check(src.stages.front(), {file, source_key(l), 0});
-    for (std::size_t k = 0; k < l.operators.size(); ++k) {
-        const io::ProfileOpSpec& op = l.operators[k];
-        const liner::OpSite site{file, fmt::format("lifters.operators.{}", k), op.line};
+    check(src.stages.back(), {file, start_key, 0});
+    for (std::size_t k = 0; k < ops.size(); ++k) {
+        const io::ProfileOpSpec& op = ops[k];
+        const liner::OpSite site{file, fmt::format("{}.{}", prefix, k), op.line};
         LifterStage next = src.stages.back();
         switch (op.type) {
         case io::ProfileOpType::shim: {
@@ -187,11 +168,82 @@ LifterSource lifter_source(const io::CaseSpec& c) {
         check(next, site);
         src.stages.push_back(std::move(next));
     }
+}
+
+} // namespace
+
+LifterSource lifter_source(const io::CaseSpec& c) {
+    const io::LifterSpec& l = *c.lifters;
+    const std::string file = c.source.string();
+    LifterSource src;
+    LifterStage st;
+    if (l.from) {
+        src.stored = read_wear_step(l.from->file, l.from->step);
+        st.label =
+            fmt::format("lifters.from = \"{}\" (/wear/step_{:03})", l.from->text, src.stored->step);
+        st.table = src.stored->table;
+    } else if (l.height_grid) {
+        st.label = fmt::format("lifters.height_grid = \"{}\"", l.height_grid->string());
+        st.table = liner::read_height_table_csv(l.height_grid->string());
+    } else if (l.profile) {
+        st.label = fmt::format("lifters.profile = \"{}\"", l.profile->string());
+        st.profile = liner::read_profile_csv(l.profile->string());
+    } else {
+        const io::LifterShapeSpec& s = *l.shape;
+        st.label = "[lifters.shape]";
+        st.profile = s.type == io::ShapeType::rectangle
+                         ? liner::rectangle_profile(s.width, s.height, file)
+                         : liner::trapezoid_profile(s.width, s.height, s.front_angle_deg,
+                                                    s.back_angle_deg, file);
+    }
+    src.stages.push_back(std::move(st));
+    apply_operators(c, l.operators, "lifters.operators", source_key(l), src);
     return src;
+}
+
+std::vector<LifterSource> kind_sources(const io::CaseSpec& c) {
+    const io::LifterSpec& l = *c.lifters;
+    std::vector<LifterSource> out;
+    std::optional<LifterSource> own; // the case's lifter, read once
+    for (std::size_t q = 0; q < l.kinds.size(); ++q) {
+        const io::LifterKindSpec& kd = l.kinds[q];
+        const std::string key = fmt::format("lifters.kinds.{}", q);
+        LifterSource src;
+        std::string start_key;
+        if (!kd.has_source()) {
+            if (!own) own = lifter_source(c);
+            src = *own;
+            start_key = key;
+        } else {
+            LifterStage st;
+            if (kd.from) {
+                src.stored = read_wear_step(kd.from->file, kd.from->step);
+                st.label = fmt::format("{}.from = \"{}\" (/wear/step_{:03})", key, kd.from->text,
+                                       src.stored->step);
+                st.table = src.stored->table;
+                start_key = key + ".from";
+            } else if (kd.height_grid) {
+                st.label = fmt::format("{}.height_grid = \"{}\"", key, kd.height_grid->string());
+                st.table = liner::read_height_table_csv(kd.height_grid->string());
+                start_key = key + ".height_grid";
+            } else {
+                st.label = fmt::format("{}.profile = \"{}\"", key, kd.profile->string());
+                st.profile = liner::read_profile_csv(kd.profile->string());
+                start_key = key + ".profile";
+            }
+            src.stages.push_back(std::move(st));
+        }
+        apply_operators(c, kd.operators, key + ".operators", start_key, src);
+        out.push_back(std::move(src));
+    }
+    return out;
 }
 
 liner::LifterGrid lifter_grid(const io::CaseSpec& c, const LifterStage& stage) {
     liner::GridOptions opt = grid_options(c);
+    // a height table (a stored wear step, lifters.height_grid) defines its own nodes: the
+    // case's lifters.segments (allowed with [[lifters.kinds]] of other sources) does not apply
+    if (stage.table) opt.resample = liner::Resample::keep;
     const Real length = c.mill->length;
     if (stage.table) return liner::make_grid(*stage.table, length, opt);
     return liner::make_grid(*stage.profile, length, opt);

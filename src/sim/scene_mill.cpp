@@ -26,15 +26,47 @@ Real largest_diameter(const io::CaseSpec& c) {
     return d;
 }
 
+/// [[lifters.kinds]]: the lifters' volume (each lifter its kind's) as read and after the
+/// operators, and one note per kind (its lifters, stages and age).
+void record_kinds(const io::CaseSpec& c, const liner::MillLiner& liner, Scene& s) {
+    const Real R = liner.radius();
+    const std::vector<LifterSource> kinds = kind_sources(c);
+    LinerRecord& r = s.liner;
+    r.lifter_volume = r.lifter_volume_as_read = 0;
+    for (int k = 0; k < liner.n_lifters(); ++k) {
+        const auto q = static_cast<std::size_t>(liner.kind_of(k));
+        r.lifter_volume += liner::lifter_volume(liner.grid(liner.kind_of(k)), R);
+        r.lifter_volume_as_read += liner::lifter_volume(lifter_grid(c, kinds[q].stages.front()), R);
+    }
+    for (std::size_t q = 0; q < kinds.size(); ++q) {
+        const LifterSource& src = kinds[q];
+        const std::vector<int> members = liner.lifters_of_kind(static_cast<int>(q));
+        std::string list;
+        for (const int k : members) list += fmt::format("{}{}", list.empty() ? "" : ", ", k);
+        std::string stages;
+        for (const LifterStage& st : src.stages) stages += "; " + st.label;
+        s.notes.push_back(fmt::format(
+            "lifter kind {} ({} lifters: {}){}: max height {:.6g} m, cross-section above the "
+            "shell {:.6g} m^2{}",
+            q, members.size(), list.empty() ? "none" : list, stages,
+            stage_max_height(src.stages.back()), stage_area(src.stages.back(), R),
+            src.stored ? fmt::format(", starting age {} h", src.stored->service_hours) : ""));
+    }
+}
+
 /// Records where the lifters came from (lifters.from, operators) and their volume.
 void record_lifters(const io::CaseSpec& c, const LifterSource& src, const liner::MillLiner& liner,
                     Scene& s) {
     const Real R = liner.radius(), N = static_cast<Real>(liner.n_lifters());
     LinerRecord& r = s.liner;
-    r.lifter_volume = N * liner::lifter_volume(liner.grid(), R);
-    r.lifter_volume_as_read = src.stages.size() > 1
-                                  ? N * liner::lifter_volume(lifter_grid(c, src.stages.front()), R)
+    if (!c.lifters->kinds.empty()) {
+        record_kinds(c, liner, s);
+    } else {
+        r.lifter_volume = N * liner::lifter_volume(liner.grid(), R);
+        r.lifter_volume_as_read =
+            src.stages.size() > 1 ? N * liner::lifter_volume(lifter_grid(c, src.stages.front()), R)
                                   : r.lifter_volume;
+    }
     if (src.stored) {
         r.lifters_from = c.lifters->from->text;
         r.from_step = src.stored->step;
@@ -130,8 +162,17 @@ liner::MillLiner mill_liner_with(const io::CaseSpec& c, const LifterSource* lift
     mc.clearance = largest_diameter(c);
     mc.smooth_fold_deg = c.contact.smooth_fold_deg;
     mc.source = file;
-    liner::MillLiner liner = lifters ? liner::MillLiner(mc, lifter_grid(c, lifters->stages.back()))
-                                     : liner::MillLiner(mc);
+    auto with_lifters = [&] {
+        if (c.lifters->kinds.empty())
+            return liner::MillLiner(mc, lifter_grid(c, lifters->stages.back()));
+        std::vector<liner::LifterGrid> grids;
+        for (const LifterSource& k : kind_sources(c))
+            grids.push_back(lifter_grid(c, k.stages.back()));
+        std::vector<int> pattern;
+        for (const std::int64_t q : c.lifters->pattern) pattern.push_back(static_cast<int>(q));
+        return liner::MillLiner(mc, std::move(grids), std::move(pattern));
+    };
+    liner::MillLiner liner = lifters ? with_lifters() : liner::MillLiner(mc);
     for (std::size_t k = 0; k < c.walls.size(); ++k) {
         const auto& w = c.walls[k];
         if (w.type != io::WallType::mesh)

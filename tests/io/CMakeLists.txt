@@ -42,6 +42,10 @@ mw_cli_test(check_lifters 0
             check ${MOYS50})
 mw_cli_test(check_graded_cells 0 "0\\.112 mm to 1\\.565 mm along s \\(cosine-graded\\)" check
             ${MOYS50} --set lifters.cell_spacing=graded)
+# mixed lifters: each kind's lifters and stages in check's notes (docs/geometry.md §4c)
+mw_cli_test(check_mixed_lifters 0
+            "lifter kind 1 \\(8 lifters: 1, 2, 4, 5, 7, 8, 10, 11\\).*raise 0\\.003 m: max height 0\\.025 m"
+            check ${IO_DATA}/mixed_lifters.toml)
 mw_cli_test(check_charge 0 "size class 0: d = 6\\.7 mm, 4164 balls, 5\\.115 kg" check ${MOYS50})
 mw_cli_test(check_contact 0 "overlap 3\\.01e-08 m .* under its own weight, 4\\.58e-05 m .* at the impact speed omega R = 0\\.826 m/s"
             check ${MOYS50})

@@ -104,8 +104,8 @@ TEST_CASE("the resolved cases hold every key the loader knows", "[io][dump]") {
         "scene.dt", "scene.duration", "scene.steps", "mill.speed.rpm", "charge.count",
         "lifters.height_grid",
         // a result file's step: tests/sim/test_lifters_from
-        "lifters.from", "lifters.pivot", "wear.rate", "wear.rate_real", "wear.real_time",
-        "wear.target_volume_fraction",
+        "lifters.from", "lifters.pivot", "lifters.kinds.*.from", "lifters.kinds.*.height_grid",
+        "wear.rate", "wear.rate_real", "wear.real_time", "wear.target_volume_fraction",
         "wear.law", // dumped inline as [wear.law]
         "wear.hours_per_step", "wear.life.max_height", "wear.life.min_thickness",
         "wear.life.power_drop", "wear.life.shoulder_drop", "wear.life.volume_fraction",

@@ -2,6 +2,7 @@
 #include "millwear/geometry/mesh_check.hpp"
 #include "millwear/geometry/mesh_io.hpp"
 #include "millwear/liner/mill.hpp"
+#include "millwear/liner/profile_ops.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -677,4 +678,145 @@ TEST_CASE("a ball on a wave lifter has one top contact whose key stays as it sli
     }
     CHECK(positions > 700);
     CHECK(top_slot == 3 + 4 * (2 * m.facets_per_lifter() + ref.surface(0)));
+}
+
+namespace {
+
+/// Moys mill (as moys()) with lifters of two kinds: kind 0 the 22 mm square, kind 1 the same
+/// square raised by `dh`; lifter k is of kind pattern[k mod len].
+MillLiner moys_mixed(Real dh, std::vector<int> pattern) {
+    MillConfig cfg = moys().config();
+    GridOptions opt;
+    opt.segments = 19;
+    opt.axial_segments = 2;
+    const Profile sq = read_profile_csv(mesh_dir + "moys/square22.csv");
+    std::vector<LifterGrid> kinds;
+    kinds.push_back(make_grid(sq, 0.023, opt));
+    kinds.push_back(make_grid(raise_profile(sq, dh), 0.023, opt));
+    return MillLiner(cfg, std::move(kinds), std::move(pattern));
+}
+
+/// The point at mill angle th, radius rho, axial z.
+Vec3 at_angle(Real th, Real rho, Real z) {
+    return {-rho * std::sin(th), rho * std::cos(th), z};
+}
+
+} // namespace
+
+TEST_CASE("mixed lifters: a ball resting on lifter k touches the surface of kind(k)",
+          "[liner][mill][kinds]") {
+    const Real dh = 0.001; // the ball's centre stays in front of the raised top
+    const MillLiner m = moys_mixed(dh, {0, 1});
+    REQUIRE(m.n_kinds() == 2);
+    CHECK(m.h_max() == Approx(0.022 + dh));
+    CHECK(m.lifters_of_kind(1) == std::vector<int>{1, 3, 5, 7, 9, 11});
+    const LifterGrid& g0 = m.grid(0);
+    const LifterGrid& g1 = m.grid(1);
+    REQUIRE(g1.n() == g0.n());
+    REQUIRE(g1.m() == g0.m());
+    const Real R = m.radius();
+    // top cell i = n/2: its chord between nodes i and i + 1 of kind 0 (a flat top: both nodes
+    // at h = 22 mm, the same s in both kinds)
+    const int i = g0.n() / 2;
+    const Real sa = g0.s[g0.index(i, 0)], sb = g0.s[g0.index(i + 1, 0)];
+    const Real h = g0.h[g0.index(i, 0)];
+    REQUIRE(g0.h[g0.index(i + 1, 0)] == Approx(h).margin(1e-15));
+    REQUIRE(g1.s[g1.index(i, 0)] == Approx(sa).margin(1e-15));
+    REQUIRE(g1.h[g1.index(i, 0)] == Approx(h + dh).margin(1e-15));
+    const Real half = 0.5 * (sb - sa) / R; // half the angle the cell subtends
+    const Real r = 0.004, delta = 2e-4;
+    for (const Real phi : {0.0, 0.9, -4.2}) {
+        for (int k = 0; k < m.n_lifters(); ++k) {
+            // on the bisector of the chord, r - delta from kind 0's chord plane, mid z
+            const Real th = m.leading_edge_angle(k, phi) - 0.5 * (sa + sb) / R;
+            const Real rho = (R - h) * std::cos(half) - (r - delta);
+            const Vec3 c = at_angle(th, rho, 0.5 * m.length());
+            const auto found = lookup(m, c, r, phi, 0.0, true);
+            CAPTURE(phi, k, m.kind_of(k));
+            REQUIRE(found.size() == 1);
+            CHECK(m.lifter_of(found[0].facet) == k);
+            // the raised chord is parallel to kind 0's, dh cos(half) nearer the axis
+            const Real expect = m.kind_of(k) == 0 ? delta : delta + dh * std::cos(half);
+            CHECK(found[0].overlap == Approx(expect).margin(1e-12));
+            CHECK(m.facet(found[0].facet).i == i);
+        }
+    }
+}
+
+TEST_CASE("mixed lifters: the lookup equals brute force; equal kinds are one kind bit for bit",
+          "[liner][mill][kinds]") {
+    int hits = 0;
+    compare_lookup_with_brute_force(moys_mixed(0.004, {0, 1, 1}), 21, 8, 400, hits);
+    CHECK(hits > 500);
+    // two kinds with the same grid give the one-kind mill's contacts exactly
+    const MillLiner one = moys();
+    const MillLiner two = moys_mixed(0.0, {1, 0});
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<Real> unit(0, 1);
+    int compared = 0;
+    for (int q = 0; q < 4000; ++q) {
+        const Real phi = 2 * mw::pi * unit(rng), r = 0.002 + 0.02 * unit(rng);
+        const Real rho = one.radius() - 0.022 - r + (0.022 + 0.7 * r) * unit(rng);
+        const Vec3 c = at_angle(2 * mw::pi * unit(rng), rho, one.length() * unit(rng));
+        const auto a = lookup(one, c, r, phi, 2.0, false);
+        const auto b = lookup(two, c, r, phi, 2.0, false);
+        REQUIRE(a.size() == b.size());
+        for (std::size_t k = 0; k < a.size(); ++k) {
+            CHECK(a[k].slot == b[k].slot);
+            CHECK(a[k].facet == b[k].facet);
+            CHECK(a[k].point == b[k].point);
+            CHECK(a[k].overlap == b[k].overlap);
+        }
+        compared += static_cast<int>(a.size());
+    }
+    CHECK(compared > 500);
+}
+
+TEST_CASE("mixed lifters: set_heights of one kind leaves the others", "[liner][mill][kinds]") {
+    MillLiner m = moys_mixed(0.004, {0, 1});
+    const std::vector<Real> h0 = m.grid(0).h;
+    std::vector<Real> worn = m.grid(1).h;
+    for (Real& x : worn) x -= 0.001;
+    const auto rev = m.revision();
+    m.set_heights(1, worn);
+    CHECK(m.revision() != rev);
+    CHECK(m.grid(0).h == h0);
+    CHECK(m.grid(1).h == worn);
+    CHECK(m.h_max() == Approx(0.025));
+    const auto v = m.reference_lifter(1).vertex(static_cast<int>(m.grid(1).index(3, 0)));
+    CHECK(std::hypot(v.x(), v.y()) == Approx(m.radius() - worn[m.grid(1).index(3, 0)]));
+    CHECK_THROWS_AS(m.set_heights(2, worn), std::invalid_argument);
+}
+
+TEST_CASE("mixed lifters: kinds of other grid dimensions and bad patterns are refused",
+          "[liner][mill][kinds]") {
+    MillConfig cfg = moys().config();
+    cfg.source = "case.toml";
+    GridOptions opt;
+    opt.segments = 19;
+    opt.axial_segments = 2;
+    const Profile sq = read_profile_csv(mesh_dir + "moys/square22.csv");
+    auto refused = [&](std::vector<LifterGrid> kinds, std::vector<int> pattern,
+                       const std::string& key, const std::string& needle) {
+        try {
+            MillLiner(cfg, std::move(kinds), std::move(pattern));
+            FAIL("no InputError");
+        } catch (const mw::InputError& e) {
+            INFO(e.what());
+            CHECK(e.file() == "case.toml");
+            CHECK(std::string(e.what()).find(key) != std::string::npos);
+            CHECK(std::string(e.what()).find(needle) != std::string::npos);
+        }
+    };
+    GridOptions other = opt;
+    other.segments = 12;
+    refused({make_grid(sq, 0.023, opt), make_grid(sq, 0.023, other)}, {0, 1}, "lifters.kinds.1",
+            "(n, m)");
+    other = opt;
+    other.axial_segments = 3;
+    refused({make_grid(sq, 0.023, opt), make_grid(sq, 0.023, other)}, {0, 1}, "lifters.kinds.1",
+            "(n, m)");
+    refused({make_grid(sq, 0.023, opt), make_grid(sq, 0.023, opt)}, {0, 2}, "lifters.pattern.1",
+            "[0, 1]");
+    refused({make_grid(sq, 0.023, opt)}, {}, "lifters.pattern", "at least one");
 }

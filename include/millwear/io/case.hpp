@@ -186,6 +186,18 @@ struct LiftersFromSpec {
     std::string text;                 ///< as written (messages, the result's record)
 };
 
+/// One [[lifters.kinds]] entry: a lifter kind of a mill with mixed lifters
+/// (docs/case-reference.md `[[lifters.kinds]]`, docs/geometry.md §4c). At most one source; none:
+/// the kind starts from the case's lifter (lifters' source after [[lifters.operators]]).
+struct LifterKindSpec {
+    std::optional<std::filesystem::path> profile;     ///< (s, h) table, resolved, exists
+    std::optional<std::filesystem::path> height_grid; ///< h(s, z) grid file, resolved, exists
+    std::optional<LiftersFromSpec> from;              ///< a stored wear step
+    std::vector<ProfileOpSpec> operators;             ///< its [[lifters.kinds.operators]], in order
+    std::int64_t line = 0; ///< line of its table in the case file (0 from --set)
+    bool has_source() const noexcept { return profile || height_grid || from; }
+};
+
 /// [lifters]
 struct LifterSpec {
     std::int64_t count = 0;
@@ -204,6 +216,12 @@ struct LifterSpec {
     std::optional<std::array<Real, 2>> pivot; ///< (s_o, h_o) [m], radial discretisation only
     std::string material;                     ///< defaults to mill.material
     Real angle_offset_deg = 0.0;              ///< mill angle of lifter 0's leading edge at t=0
+    /// [[lifters.kinds]]; empty: one kind, the case's lifter
+    std::vector<LifterKindSpec> kinds;
+    /// lifter k is of kind pattern[k mod len]; entries in [0, max(1, kinds) - 1]
+    std::vector<std::int64_t> pattern{0};
+    /// number of lifter kinds (1 without [[lifters.kinds]])
+    std::size_t n_kinds() const noexcept { return kinds.empty() ? 1 : kinds.size(); }
 };
 
 /// [[charge.sizes]]

@@ -1,11 +1,13 @@
 #pragma once
 /// \file
 /// The mill's walls: analytic shell (inside of the cylinder rho = R) and end walls (planes z = 0
-/// and z = L), N identical lifters meshed from one LifterGrid, optional static meshes.
+/// and z = L), N lifters of one or more kinds (one LifterGrid per kind, arranged around the mill
+/// by a pattern), optional static meshes.
 /// Frames (docs/physics.md §1): mill angle theta = atan2(-x, y); the mill turns anticlockwise seen
 /// from +z with omega z-hat; `rotation` phi is the angle the mill has turned (omega t for a
 /// constant speed). Lifter k's leading edge is at mill angle theta0 + k 2 pi / N + phi; its node
-/// (s, h, z) is at mill angle theta_k - s/R, radius R - h.
+/// (s, h, z) of its kind's grid is at mill angle theta_k - s/R, radius R - h. Lifter k is of kind
+/// pattern[k mod len(pattern)] (docs/geometry.md, mixed lifters).
 #include "millwear/core/types.hpp"
 #include "millwear/geometry/surface_mesh.hpp"
 #include "millwear/geometry/wall_contact.hpp"
@@ -45,7 +47,8 @@ struct MillConfig {
 /// Mill walls and their contact lookup. Slots (history keys): 0 shell, 1 end wall z = 0, 2 end
 /// wall z = L, 3 + 4 F k + key for lifter k (F = facets_per_lifter(), key the reference lifter's
 /// geometry::SurfaceContact::key: the smooth surface and the contact's place on it), then the
-/// static meshes' keys. Facets: lifter k local facet f has
+/// static meshes' keys. Every kind has the same local facets (the same grid dimensions and
+/// flanks), so the numbering does not depend on the kinds. Facets: lifter k local facet f has
 /// global index k * facets_per_lifter() + f; static meshes follow. Local facet numbering of a
 /// lifter: top cells 2 (i m + j) + {0, 1}, then the leading flank 2n m + 2j + {0, 1}, then the
 /// trailing flank (flanks only where the initial profile starts/ends above the shell).
@@ -72,6 +75,13 @@ public:
     /// the lifter is narrower than its pitch 2 pi R / N, max h < R - clearance, s strictly
     /// increasing, flanks consistent, CGAL mesh check passes.
     MillLiner(const MillConfig& cfg, LifterGrid grid);
+    /// Lifters of several kinds: lifter k is of kind pattern[k mod pattern.size()], kinds[K] its
+    /// grid. Each kind is validated as above; besides, every kind must have kind 0's grid
+    /// dimensions (n, m), z nodes and flanks (InputError naming lifters.kinds.K), the pattern
+    /// must be non-empty with entries in [0, kinds.size()) (lifters.pattern), and the envelope of
+    /// the kinds' widths must be narrower than the pitch. One kind with pattern {0} is the
+    /// one-grid constructor.
+    MillLiner(const MillConfig& cfg, std::vector<LifterGrid> kinds, std::vector<int> pattern);
     /// Mill with a smooth shell (no lifters).
     explicit MillLiner(const MillConfig& cfg);
 
@@ -81,14 +91,17 @@ public:
     /// New node heights y'(i, j) (see LifterGrid::set_heights); rebuilds the lifter mesh and its
     /// bins. Throws mw::RunFailure when the worn mesh is invalid (inverted or self-intersecting
     /// facets, a lifter taller than R - clearance); the liner keeps its previous heights then.
-    void set_heights(std::span<const Real> heights);
+    void set_heights(std::span<const Real> heights) { set_heights(0, heights); }
+    /// set_heights for the lifters of one kind (the other kinds keep their heights).
+    void set_heights(int kind, std::span<const Real> heights);
 
     /// Calls f(const geometry::WallContact&) for every contact of the ball (centre, radius) at
     /// mill rotation `rotation` [rad] and speed `omega` [rad/s], in this order:
     /// - shell (inside of rho = R): overlap = radius - (R - rho), normal = (x, y, 0)/rho, point
     ///   R normal + z z-hat;
-    /// - lifters by ascending k (sector lookup in the reference lifter, both neighbours near a
-    ///   sector boundary; the contact rule of geometry::surface_contacts per lifter);
+    /// - lifters by ascending k (sector lookup in the reference lifter of lifter k's kind, both
+    ///   neighbours near a sector boundary; the contact rule of geometry::surface_contacts per
+    ///   lifter);
     /// - end walls z = 0 (normal -z-hat, overlap = radius - z) and z = L (normal +z-hat,
     ///   overlap = radius - (L - z));
     /// - static meshes (wall velocity 0).
@@ -161,25 +174,34 @@ public:
     int n_slots() const noexcept { return static_slot_base() + statics_.n_slots(); }
     int n_facets() const noexcept { return static_facet_base() + statics_.n_facets(); }
     int n_lifters() const noexcept { return cfg_.n_lifters; }
-    int facets_per_lifter() const noexcept { return reference_.n_triangles(); }
+    int facets_per_lifter() const noexcept { return facets_per_lifter_; }
+    /// Number of lifter kinds (1 for a mill of identical lifters; 1 without lifters).
+    int n_kinds() const noexcept { return static_cast<int>(kinds_.size()); }
+    /// Kind of lifter k in [0, n_lifters()).
+    int kind_of(int k) const { return kind_of_[static_cast<std::size_t>(k)]; }
+    /// Lifters of kind K, ascending.
+    std::vector<int> lifters_of_kind(int kind) const;
     FacetInfo facet(int global) const {
         const int base = static_facet_base();
         if (global >= base) return static_facets_[static_cast<std::size_t>(global - base)];
-        FacetInfo fi = ref_facets_[static_cast<std::size_t>(global % facets_per_lifter())];
-        fi.lifter = lifter_of(global);
+        const int k = lifter_of(global);
+        FacetInfo fi = kinds_[static_cast<std::size_t>(kind_of(k))]
+                           .facets[static_cast<std::size_t>(global % facets_per_lifter())];
+        fi.lifter = k;
         return fi;
     }
     /// facet(global).lifter without the rest: the lifter of a lifter facet, -1 for a static one.
     int lifter_of(int global) const noexcept {
         return global >= static_facet_base() ? -1 : global / facets_per_lifter();
     }
-    /// Surface area of wear cell (i, j) of one lifter: its two top facets [m^2].
-    Real cell_area(int i, int j) const {
-        const int f = 2 * (i * grid_.m() + j);
-        return ref_facets_[static_cast<std::size_t>(f)].area +
-               ref_facets_[static_cast<std::size_t>(f) + 1].area;
+    /// Surface area of wear cell (i, j) of a lifter of kind `kind`: its two top facets [m^2].
+    Real cell_area(int i, int j, int kind = 0) const {
+        const Kind& kd = kinds_[static_cast<std::size_t>(kind)];
+        const int f = 2 * (i * kd.grid.m() + j);
+        return kd.facets[static_cast<std::size_t>(f)].area +
+               kd.facets[static_cast<std::size_t>(f) + 1].area;
     }
-    /// Largest node height of the lifters [m] (0 without lifters).
+    /// Largest node height of the lifters of every kind [m] (0 without lifters).
     Real h_max() const noexcept { return h_max_; }
     /// Balls with rho < wall_free_radius() - radius touch neither shell nor lifters [m].
     Real wall_free_radius() const noexcept { return wall_free_radius_; }
@@ -191,9 +213,15 @@ public:
         return theta0_ + k * pitch_angle() + rotation;
     }
     const MillConfig& config() const noexcept { return cfg_; }
-    const LifterGrid& grid() const noexcept { return grid_; }
-    /// Lifter 0 at rotation 0 (mill frame): the reference mesh the lookup uses.
-    const geometry::SurfaceMesh& reference_lifter() const noexcept { return reference_; }
+    /// The wear grid of kind `kind` (kind 0: the grid of a mill of identical lifters).
+    const LifterGrid& grid(int kind = 0) const {
+        return kinds_[static_cast<std::size_t>(kind)].grid;
+    }
+    /// A lifter of kind `kind` at the place of lifter 0, rotation 0 (mill frame): the reference
+    /// mesh the lookup uses for the lifters of that kind.
+    const geometry::SurfaceMesh& reference_lifter(int kind = 0) const {
+        return kinds_[static_cast<std::size_t>(kind)].reference;
+    }
     /// Lifter k in the lab frame at rotation phi (facets in local order).
     geometry::SurfaceMesh lifter_mesh(int k, Real rotation) const;
     /// All lifters in the lab frame at rotation phi; triangle t is global facet t.
@@ -227,24 +255,43 @@ private:
         return 3 + geometry::max_contacts_per_patch * cfg_.n_lifters * facets_per_lifter();
     }
     int static_facet_base() const noexcept { return cfg_.n_lifters * facets_per_lifter(); }
-    /// Builds the reference mesh, bins and facet table from grid_; returns "" or the problem.
-    std::string build();
+    /// One lifter kind: its grid, reference mesh, facet table and (s, z) bins.
+    struct Kind {
+        LifterGrid grid;
+        geometry::SurfaceMesh reference;
+        /// The facets of one lifter of this kind (its lifters are copies of the reference: the
+        /// same cells and areas). One entry per facet of every lifter would take 1.3 MB on every
+        /// rank of the 30-lifter Lethabo mill (docs/performance.md §5).
+        std::vector<FacetInfo> facets;
+        Real h_max = 0, wall_free_radius = 0;
+        // (s, z) bins of the reference lifter's facets.
+        Real bin_s0 = 0, bin_ds = 1, bin_dz = 1;
+        int bins_s = 1, bins_z = 1;
+        std::vector<int> bin_start, bin_facets;
+    };
+    /// Validates kinds_[kind].grid (the checks of the constructor); throws InputError.
+    void validate_grid(int kind);
+    /// Builds kind's reference mesh, bins and facet table from its grid, then the liner's
+    /// aggregates (refresh_aggregates); returns "" or the problem (the kind unchanged then).
+    std::string build(int kind);
+    /// h_max_, wall_free_radius_ and the s envelope from the kinds.
+    void refresh_aggregates();
 
     MillConfig cfg_;
-    LifterGrid grid_;
     Real R_ = 0, L_ = 0, theta0_ = 0;
     bool leading_flank_ = false, trailing_flank_ = false;
-    geometry::SurfaceMesh reference_;
-    /// The facets of one lifter (the lifters are copies of the reference lifter: the same cells
-    /// and areas), then those of the static meshes. One entry per facet of every lifter would take
-    /// 1.3 MB on every rank of the 30-lifter Lethabo mill (docs/performance.md §5).
-    std::vector<FacetInfo> ref_facets_, static_facets_;
+    std::vector<Kind> kinds_{1};
+    std::vector<int> pattern_{0};
+    /// kind_of_[k]: the kind of lifter k (pattern_ repeated), the one indirection of the lookup.
+    std::vector<int> kind_of_;
+    int facets_per_lifter_ = 0;
+    /// The facets of the static meshes.
+    std::vector<FacetInfo> static_facets_;
     geometry::StaticWalls statics_;
     Real h_max_ = 0, wall_free_radius_ = 0;
-    // (s, z) bins of the reference lifter's facets.
-    Real bin_s0_ = 0, bin_ds_ = 1, bin_dz_ = 1;
-    int bins_s_ = 1, bins_z_ = 1;
-    std::vector<int> bin_start_, bin_facets_;
+    /// s range [env_s_lo_, env_s_hi_] of every kind's bins: a lifter of any kind spans mill angles
+    /// within [theta_k - env_s_hi_/R, theta_k - env_s_lo_/R].
+    Real env_s_lo_ = 0, env_s_hi_ = 0;
     /// Per lifter k at rotation lifter_cs_rotation_ (rot = rotation + k pitch_angle()): cos(-rot),
     /// sin(-rot), cos(rot), sin(rot), computed once per rotation instead of once per ball and
     /// lifter (a cache: the same values as computing them on the spot).

@@ -55,9 +55,15 @@ struct LifterSource {
 /// source key for stage 0 and `lifters.operators.K` after operator K.
 LifterSource lifter_source(const io::CaseSpec& c);
 
+/// The stages of every [[lifters.kinds]] entry K of a mill case (empty without them): a kind
+/// with its own source (profile, height_grid, from) starts from it, a kind without from the case's
+/// lifter (lifter_source(c)'s last stage, its stages included); then the kind's operators, keys
+/// `lifters.kinds.K.operators.J`, each checked to fit as lifter_source does.
+std::vector<LifterSource> kind_sources(const io::CaseSpec& c);
+
 /// The wear grid of a stage with the case's grid options (lifters.segments, axial_segments,
-/// discretisation, pivot): a height table from lifters.from keeps its nodes, so the run starts
-/// from the stored heights bit for bit.
+/// discretisation, pivot): a height table (lifters.from, lifters.height_grid, or a kind's) keeps
+/// its nodes, so the run starts from the stored heights bit for bit.
 liner::LifterGrid lifter_grid(const io::CaseSpec& c, const LifterStage& stage);
 
 /// Cross-section area above the shell of a stage [m^2]: the mean over its z columns.
