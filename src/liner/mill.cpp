@@ -129,6 +129,20 @@ MillLiner::MillLiner(const MillConfig& cfg, std::vector<LifterGrid> kinds, std::
         kind_of_[static_cast<std::size_t>(k)] =
             pattern_[static_cast<std::size_t>(k) % pattern_.size()];
     for (int q = 0; q < n_kinds; ++q) validate_grid(q);
+    for (int q = 0; q < n_kinds && n_kinds > 1; ++q) {
+        const LifterGrid& g = kinds_[static_cast<std::size_t>(q)].grid;
+        for (int j = 0; j <= g.m(); ++j) {
+            for (const int i : {0, g.n()}) {
+                const bool flank = i == 0 ? leading_flank_ : trailing_flank_;
+                if (flank && g.h[g.index(i, j)] < 0)
+                    throw InputError(src, fmt::format("lifters.kinds.{}", q),
+                                     fmt::format("end node ({}, {}) is below the shell (h = {:.6g} "
+                                                 "m) where another kind has a flank: an end node "
+                                                 "must be on or above the shell",
+                                                 i, j, g.h[g.index(i, j)]));
+            }
+        }
+    }
     // Width of the envelope of every kind against the pitch: neighbours of any kinds do not
     // overlap.
     Real s_min = 1e300, s_max = -1e300;
@@ -191,11 +205,11 @@ void MillLiner::validate_grid(int kind) {
                          "the first (last) profile node must be above the shell (h > 0) at every "
                          "z, or on the shell (h = 0) at every z");
     }
-    if (kind == 0) {
-        // the flank layout of every kind
-        leading_flank_ = lead > 0;
-        trailing_flank_ = trail > 0;
-    } else {
+    // Every kind has the flanks that any kind has (the same local facets): a kind whose end
+    // nodes are on the shell has zero-area flank facets there, as a flank worn to the shell.
+    leading_flank_ = (kind > 0 && leading_flank_) || lead > 0;
+    trailing_flank_ = (kind > 0 && trailing_flank_) || trail > 0;
+    if (kind > 0) {
         const LifterGrid& g0 = kinds_[0].grid;
         if (g.n() != g0.n() || g.m() != g0.m())
             throw InputError(src, key(""),
@@ -209,11 +223,6 @@ void MillLiner::validate_grid(int kind) {
                                  fmt::format("z node {} is at {} m, kind 0's at {} m: every "
                                              "lifter kind needs the same z nodes",
                                              j, g.z_nodes[j], g0.z_nodes[j]));
-        if ((lead > 0) != leading_flank_ || (trail > 0) != trailing_flank_)
-            throw InputError(src, key(""),
-                             "its leading (trailing) flank differs from kind 0's: every lifter "
-                             "kind's first (last) node must be above the shell where kind 0's "
-                             "is, and on it where kind 0's is");
     }
     for (int i = 0; i <= g.n(); ++i) {
         for (int j = 0; j <= g.m(); ++j) {

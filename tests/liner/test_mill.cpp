@@ -820,3 +820,43 @@ TEST_CASE("mixed lifters: kinds of other grid dimensions and bad patterns are re
             "[0, 1]");
     refused({make_grid(sq, 0.023, opt)}, {}, "lifters.pattern", "at least one");
 }
+
+TEST_CASE("mixed lifters: a kind without flanks gets zero-area flank facets",
+          "[liner][mill][kinds]") {
+    MillConfig cfg = moys().config();
+    GridOptions opt;
+    opt.segments = 19;
+    opt.axial_segments = 2;
+    // kind 1: a trapezoid whose end nodes are on the shell (no flanks of its own), as a lifter
+    // worn down to the shell at its ends
+    const Profile trap{{0.0, 0.005, 0.017, 0.022}, {0.0, 0.02, 0.02, 0.0}, "trap"};
+    std::vector<LifterGrid> kinds;
+    kinds.push_back(make_grid(read_profile_csv(mesh_dir + "moys/square22.csv"), 0.023, opt));
+    kinds.push_back(make_grid(trap, 0.023, opt));
+    const MillLiner m(cfg, std::move(kinds), {0, 1});
+    const MillLiner square = moys();
+    REQUIRE(m.facets_per_lifter() == square.facets_per_lifter());
+    const int F = m.facets_per_lifter();
+    int flank0 = 0, flank1 = 0;
+    for (int f = 0; f < F; ++f) {
+        const auto a = m.facet(f), b = m.facet(F + f); // lifter 0 (kind 0), lifter 1 (kind 1)
+        CHECK(a.i == b.i);
+        CHECK(a.j == b.j);
+        if (a.i < 0 || a.i >= m.grid().n()) {
+            CHECK(a.area > 0);
+            CHECK(b.area == 0);
+            ++flank0;
+            ++flank1;
+        }
+    }
+    CHECK(flank0 == 8); // 2 flanks x 2 axial cells x 2 triangles
+    // the trapezoid's top: a ball above node 8's cell touches lifter 1 only
+    const LifterGrid& g1 = m.grid(1);
+    const Real sa = g1.s[g1.index(9, 0)], sb = g1.s[g1.index(10, 0)];
+    const Real th = m.leading_edge_angle(1, 0.0) - 0.5 * (sa + sb) / m.radius();
+    const Real rho = (m.radius() - 0.02) * std::cos(0.5 * (sb - sa) / m.radius()) - 0.0038;
+    const auto found = lookup(m, at_angle(th, rho, 0.01), 0.004, 0.0, 0.0, true);
+    REQUIRE(found.size() == 1);
+    CHECK(m.lifter_of(found[0].facet) == 1);
+    CHECK(found[0].overlap == Approx(0.0002).margin(1e-12));
+}

@@ -77,10 +77,12 @@ public:
     MillLiner(const MillConfig& cfg, LifterGrid grid);
     /// Lifters of several kinds: lifter k is of kind pattern[k mod pattern.size()], kinds[K] its
     /// grid. Each kind is validated as above; besides, every kind must have kind 0's grid
-    /// dimensions (n, m), z nodes and flanks (InputError naming lifters.kinds.K), the pattern
+    /// dimensions (n, m) and z nodes (InputError naming lifters.kinds.K), the pattern
     /// must be non-empty with entries in [0, kinds.size()) (lifters.pattern), and the envelope of
     /// the kinds' widths must be narrower than the pitch. One kind with pattern {0} is the
-    /// one-grid constructor.
+    /// one-grid constructor. Every kind gets the flanks any kind has (a kind whose end nodes are
+    /// on the shell has zero-area flank facets, as a flank worn to the shell), so all kinds have
+    /// the same local facets; an end node below the shell where a flank is is refused.
     MillLiner(const MillConfig& cfg, std::vector<LifterGrid> kinds, std::vector<int> pattern);
     /// Mill with a smooth shell (no lifters).
     explicit MillLiner(const MillConfig& cfg);
