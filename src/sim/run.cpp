@@ -225,33 +225,19 @@ struct StepCell {
     std::string units; ///< of a Real ("" none)
 };
 
-/// The attributes of /wear/step_NNN in the order of the table's columns: the step's time, its
-/// load behaviour (each scalar of AgeRow with its spread over the blocks, and relative to the
-/// run's first step `first`, the profile the run started from), then the wear update's record
-/// (`updated`: a completed step; else `failed_why`, the step whose update failed).
-std::vector<StepCell> step_cells(const WearStepRecord& r, const WearStepRecord& first, bool updated,
-                                 const std::string& failed_why) {
-    std::vector<StepCell> c;
+/// A window's load behaviour, the row of the table against lifter age (a wear step's, or the
+/// /window group of a run without [wear]): each scalar of AgeRow, `value`, with its spread over
+/// the blocks, and (`value0` given) relative to that reference, then the number of blocks.
+void add_age_cells(std::vector<StepCell>& c, const AgeRow& a,
+                   const std::array<Real, kAgeScalars.size()>& value,
+                   const std::array<Real, kAgeScalars.size()>* value0) {
     const auto add = [&c](std::string name, auto v, std::string units = {}) {
         c.push_back({std::move(name), v, std::move(units)});
     };
-    add("hours", r.hours, "h");
-    if (updated) add("service_hours", r.service_hours, "h");
-    const AgeRow& a = r.age;
-    // power, toe, shoulder and charge angle as the step's record has them (also where the
-    // record has no AgeRow: a checkpoint before format 9)
-    const auto values = [](const WearStepRecord& x) {
-        std::array<Real, kAgeScalars.size()> v = x.age.value;
-        v[0] = x.power;
-        v[1] = x.toe;
-        v[2] = x.shoulder;
-        v[3] = x.charge_angle;
-        return v;
-    };
-    const auto value = values(r), value0 = values(first);
-    // relative to the first step: the value and its spread over the first step's value
+    // relative to the reference: the value and its spread over the reference's value
     const auto relative = [&](std::size_t s, const std::string& name) {
-        const Real ref = value0[s];
+        if (value0 == nullptr) return;
+        const Real ref = (*value0)[s];
         add(name, value[s] / ref);
         add(name + "_sd", a.sd[s] / std::abs(ref));
     };
@@ -264,6 +250,53 @@ std::vector<StepCell> step_cells(const WearStepRecord& r, const WearStepRecord& 
         if (s >= kAgeFirstEnergy) relative(s, name.substr(0, name.size() - 2) + "_rel");
     }
     add("blocks", a.blocks);
+}
+
+/// The cells as attributes of `grp`.
+void write_cells(output::H5File& f, const std::string& grp, const std::vector<StepCell>& cells) {
+    for (const StepCell& c : cells)
+        std::visit(
+            [&](const auto& v) {
+                if constexpr (std::is_same_v<std::decay_t<decltype(v)>, Real>)
+                    f.attr(grp, c.name, v, c.units);
+                else
+                    f.attr(grp, c.name, v);
+            },
+            c.value);
+}
+
+/// A window's blocks: GRP/blocks [B, kAgeScalars] (none where the row has no blocks).
+void write_age_blocks(output::H5File& f, const std::string& grp, const AgeRow& a) {
+    if (!a.per_block.empty())
+        f.write(grp + "/blocks", a.per_block,
+                {static_cast<hsize_t>(a.blocks), static_cast<hsize_t>(kAgeScalars.size())},
+                block_units());
+}
+
+/// The attributes of /wear/step_NNN in the order of the table's columns: the step's time, its
+/// load behaviour (add_age_cells(), relative to the run's first step `first`, the profile the
+/// run started from), then the wear update's record (`updated`: a completed step; else
+/// `failed_why`, the step whose update failed).
+std::vector<StepCell> step_cells(const WearStepRecord& r, const WearStepRecord& first, bool updated,
+                                 const std::string& failed_why) {
+    std::vector<StepCell> c;
+    const auto add = [&c](std::string name, auto v, std::string units = {}) {
+        c.push_back({std::move(name), v, std::move(units)});
+    };
+    add("hours", r.hours, "h");
+    if (updated) add("service_hours", r.service_hours, "h");
+    // power, toe, shoulder and charge angle as the step's record has them (also where the
+    // record has no AgeRow: a checkpoint before format 9)
+    const auto values = [](const WearStepRecord& x) {
+        std::array<Real, kAgeScalars.size()> v = x.age.value;
+        v[0] = x.power;
+        v[1] = x.toe;
+        v[2] = x.shoulder;
+        v[3] = x.charge_angle;
+        return v;
+    };
+    const auto value = values(r), value0 = values(first);
+    add_age_cells(c, r.age, value, &value0);
     add("torque_Nm", r.torque, "N m");
     add("rate_m3_per_J", r.rate, "m^3/J");
     if (!updated) {
@@ -410,22 +443,11 @@ void write_wear(output::H5File& f, const WearState& st, const liner::LifterGrid&
             f.write(grp + "/flank_impact_energy", r.flank_impact, {2, m}, "J");
             f.write(grp + "/flank_abrasion_energy", r.flank_abrasion, {2, m}, "J");
         }
-        for (const StepCell& c : step_cells(r, st.steps.empty() ? r : st.steps[0], updated,
-                                            updated ? std::string() : failed->why))
-            std::visit(
-                [&](const auto& v) {
-                    if constexpr (std::is_same_v<std::decay_t<decltype(v)>, Real>)
-                        f.attr(grp, c.name, v, c.units);
-                    else
-                        f.attr(grp, c.name, v);
-                },
-                c.value);
-        const AgeRow& a = r.age; // each block's values, columns /wear block_columns
-        if (!a.per_block.empty())
-            f.write(grp + "/blocks", a.per_block,
-                    {static_cast<hsize_t>(a.blocks), static_cast<hsize_t>(kAgeScalars.size())},
-                    block_units());
-        if (!a.spectra.empty()) write_spectra(f, grp + "/spectra", book, a.spectra);
+        write_cells(f, grp,
+                    step_cells(r, st.steps.empty() ? r : st.steps[0], updated,
+                               updated ? std::string() : failed->why));
+        write_age_blocks(f, grp, r.age); // each block's values, columns /wear block_columns
+        if (!r.age.spectra.empty()) write_spectra(f, grp + "/spectra", book, r.age.spectra);
         if (!updated) break;
     }
     f.attr("/wear", "steps", static_cast<std::int64_t>(st.steps.size()));
@@ -437,6 +459,20 @@ void write_wear(output::H5File& f, const WearState& st, const liner::LifterGrid&
     f.attr("/wear", "kinematics_sector_from_deg", out.kinematics_from_deg, "deg");
     f.attr("/wear", "kinematics_sector_to_deg", out.kinematics_to_deg, "deg");
     write_life_attrs(f, spec, st.steps, start_hours);
+}
+
+/// /window of a mill run without [wear]: its one recorded window's row of the table against
+/// lifter age, as a wear step's (add_age_cells(), no relative columns: the run has no reference
+/// profile), and its blocks (columns `block_columns`).
+void write_window_row(output::H5File& f, const AgeRow& a, const io::OutputSpec& out) {
+    std::vector<StepCell> c;
+    add_age_cells(c, a, a.value, nullptr);
+    write_cells(f, "/window", c);
+    write_age_blocks(f, "/window", a);
+    f.attr("/window", "block_columns",
+           joined(std::vector<std::string>(kAgeScalars.begin(), kAgeScalars.end()), ","));
+    f.attr("/window", "kinematics_sector_from_deg", out.kinematics_from_deg, "deg");
+    f.attr("/window", "kinematics_sector_to_deg", out.kinematics_to_deg, "deg");
 }
 
 /// Collective: OUT.failed.h5 of a failed wear update (docs/robustness.md): the reason, the
@@ -944,7 +980,7 @@ bool CaseRun::record_window(std::int64_t w) {
     eng_.set_recording(true);
     // the window's first recorded step is still to come (a run resumed inside the record has
     // the blocks of its checkpoint; one of format 8 or before has none: from here)
-    if (wear_on_ && (k_ == window_start(w) + scene_.settle_steps || !blocks_.started()))
+    if (k_ == window_start(w) + scene_.settle_steps || !blocks_.started())
         blocks_.start(eng_, rec_);
     return advance(window_start(w) + per_window_, "record");
 }
@@ -966,7 +1002,9 @@ bool CaseRun::advance(std::int64_t until, const char* phase) {
 
 bool CaseRun::after_step(const char* phase) {
     rec_.sample(eng_, false);
-    if (wear_on_ && eng_.recording() && per_window_ > 0) { // before a checkpoint of this step
+    // the blocks of every mill window (a run without [wear]: /window), before a checkpoint of
+    // this step
+    if (scene_.mill && eng_.recording() && per_window_ > 0) {
         const std::int64_t w = (k_ - 1) / per_window_;
         blocks_.step(eng_, rec_, k_ - window_start(w) - scene_.settle_steps,
                      c_.output.force_threshold);
@@ -1328,6 +1366,9 @@ void CaseRun::write_results(const FailedUpdate* failed) {
                               scene_.liner.start_service_hours);
     }
     if (wear_on_ && comm_.rank() == 0) write_wear_table(csv_, wear_.steps, failed);
+    if (scene_.mill && !wear_on_ && blocks_.started()) // the one window's row, as a wear step's
+        write_window_row(file_, blocks_.row(summarise_window(eng_, c_.output.force_threshold), {}),
+                         c_.output);
     file_.commit();
     rec_.write_companions(out_);
     if (c_.output.xdmf && comm_.rank() == 0 && !wear_series.wear_frames.empty())

@@ -31,17 +31,27 @@ namespace {
 
 constexpr int n_blocks = 4;
 
-/// Two wear steps of the small Moys mill, four blocks per window, the sector through the charge.
-io::CaseSpec two_step_case() {
+/// `wear_steps` wear steps (0: no [wear], one DEM window) of the small Moys mill, four blocks
+/// per window, the sector through the charge.
+io::CaseSpec moys_case(int wear_steps) {
     std::vector<io::Override> o;
     for (const std::string set :
          {"charge.count=400", "run.settle_revolutions=0.03", "run.record_revolutions=0.06",
-          "wear.steps=2", "wear.target_area_fraction=0.2", "wear.a_impact=1.0",
-          "wear.a_abrasion=0.1", "output.pdp.every=1", "output.kinematics.sector_from_deg=180.0",
+          "output.pdp.every=1", "output.kinematics.sector_from_deg=180.0",
           "output.kinematics.sector_to_deg=270.0"})
         o.push_back(io::parse_override(set));
+    if (wear_steps > 0)
+        for (const std::string set :
+             {"wear.steps=" + std::to_string(wear_steps),
+              std::string("wear.target_area_fraction=0.2"), std::string("wear.a_impact=1.0"),
+              std::string("wear.a_abrasion=0.1")})
+            o.push_back(io::parse_override(set));
     o.push_back(io::parse_override("output.blocks=" + std::to_string(n_blocks)));
     return io::load_case(fs::path(MW_SOURCE_DIR) / "cases/moys2001/mill60.toml", o);
+}
+
+io::CaseSpec two_step_case() {
+    return moys_case(2);
 }
 
 std::string fmt_name(const char* what, int size) {
@@ -244,4 +254,80 @@ TEST_CASE("every wear step has its row of the table against lifter age, with blo
     sim::run_case(MPI_COMM_WORLD, c, a);
     const Csv u = read_csv(sim::wear_table_path(a.output));
     CHECK(u.text == t.text);
+}
+
+TEST_CASE("a run without [wear] writes its window's row of the table in /window, the row a "
+          "one-step wear run records for the same window",
+          "[wear][table][window]") {
+    const sim::RunOptions opt = wear_run("window_row");
+    sim::run_case(MPI_COMM_WORLD, moys_case(0), opt);
+    const sim::RunOptions one = wear_run("window_row_one_step");
+    sim::run_case(MPI_COMM_WORLD, moys_case(1), one);
+
+    const auto f = output::H5File::open_read(MPI_COMM_WORLD, opt.output);
+    const auto g = output::H5File::open_read(MPI_COMM_WORLD, one.output);
+    REQUIRE_FALSE(f.exists("/wear"));
+    REQUIRE(f.exists("/window"));
+    REQUIRE(g.attr_int64("/wear", "steps") == 1);
+    CHECK(f.attr_int64("/window", "blocks") == n_blocks);
+    const std::vector<std::string> scalars = split(f.attr_string("/window", "block_columns"));
+    REQUIRE(scalars.size() == sim::kAgeScalars.size());
+    REQUIRE(f.dims("/window/blocks") == std::vector<hsize_t>{n_blocks, sim::kAgeScalars.size()});
+    const auto b = f.read_double("/window/blocks");
+
+    // the energies: the blocks sum to the window's totals of /energy
+    for (const auto& [kind, name] :
+         {std::pair{"ball_ball", "ball_ball"}, std::pair{"ball_lifter", "ball_lifter"}}) {
+        for (const char* what : {"impact", "abrasion"}) {
+            const std::string col = std::string(name) + "_" + what + "_J";
+            const auto s = static_cast<std::size_t>(std::find(scalars.begin(), scalars.end(), col) -
+                                                    scalars.begin());
+            REQUIRE(s < scalars.size());
+            double sum = 0;
+            for (int q = 0; q < n_blocks; ++q)
+                sum += b[static_cast<std::size_t>(q) * scalars.size() + s];
+            const double e = f.attr_double(std::string("/energy/") + kind,
+                                           std::string("recorded_") + what + "_J");
+            INFO(col);
+            CHECK(e > 0);
+            CHECK(std::abs(sum - e) <= 1e-12 * e);
+            CHECK(std::abs(f.attr_double("/window", col) - e) <= 1e-12 * e);
+        }
+    }
+    CHECK(f.attr_double("/window", "power_W") == f.attr_double("/summary", "power_W"));
+    // the spreads: finite where every block has a value, the blocks' sample sd
+    for (std::size_t s = 0; s < scalars.size(); ++s) {
+        INFO(scalars[s]);
+        std::vector<double> col;
+        for (int q = 0; q < n_blocks; ++q)
+            col.push_back(b[static_cast<std::size_t>(q) * scalars.size() + s] *
+                          (s >= sim::kAgeFirstEnergy ? n_blocks : 1));
+        const double sd = f.attr_double("/window", scalars[s] + "_sd");
+        if (std::all_of(col.begin(), col.end(), [](double x) { return std::isfinite(x); })) {
+            CHECK(std::isfinite(sd));
+            CHECK(std::abs(sd - sample_sd(col)) <= 1e-9 * sample_sd(col));
+        }
+    }
+    for (const char* name :
+         {"power_W", "charge_angle_deg", "fit_slope_per_s", "ball_lifter_impact_J"}) {
+        INFO(name);
+        CHECK(std::isfinite(f.attr_double("/window", std::string(name) + "_sd")));
+    }
+
+    // the same window in a one-step wear run (the update follows the record): the same row
+    const auto gb = g.read_double("/wear/step_000/blocks");
+    REQUIRE(gb.size() == b.size());
+    for (std::size_t q = 0; q < b.size(); ++q) {
+        INFO("block value " << q);
+        CHECK((std::isnan(b[q]) ? std::isnan(gb[q])
+                                : std::abs(gb[q] - b[q]) <= 1e-12 * std::abs(b[q])));
+    }
+    for (const std::string& name : scalars)
+        for (const std::string& col : {name, name + "_sd"}) {
+            INFO(col);
+            const double x = f.attr_double("/window", col);
+            const double y = g.attr_double("/wear/step_000", col);
+            CHECK((std::isnan(x) ? std::isnan(y) : std::abs(y - x) <= 1e-12 * std::abs(x)));
+        }
+    CHECK(f.attr_int64("/window", "blocks") == g.attr_int64("/wear/step_000", "blocks"));
 }
