@@ -7,6 +7,7 @@
 #include "millwear/output/h5file.hpp"
 #include "millwear/sim/checkpoint.hpp"
 #include "millwear/sim/provenance.hpp"
+#include "millwear/sim/wear_cycle.hpp"
 
 #include <fmt/format.h>
 #include <hdf5.h>
@@ -20,6 +21,7 @@
 #include <ostream>
 #include <set>
 #include <sstream>
+#include <string_view>
 
 namespace mw::sim {
 namespace {
@@ -635,7 +637,7 @@ void write_study_tables(const Study& s, const fs::path& dir, std::ostream& log) 
                                            "start_service_hours"};
     struct MdRow {
         std::string name, sweep;
-        double P, Psd, toe, toe0, toe1, sh, sh0, sh1, cang, bbbl, start, life, hmax;
+        double P, Psd, toe, toe_sd, sh, sh_sd, cang, cang_sd, bbbl, start, life, hmax;
         std::string crit;
     };
     std::vector<MdRow> md;
@@ -650,7 +652,7 @@ void write_study_tables(const Study& s, const fs::path& dir, std::ostream& log) 
         }
         stages.set(row, "lifters_from",
                    g.from ? s.stages[*g.from].name + ":" + g.from_step : std::string());
-        MdRow m{g.name, "", nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, ""};
+        MdRow m{g.name, "", nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, ""};
         for (const auto& kv : g.sweep) m.sweep += (m.sweep.empty() ? "" : ", ") + kv;
         std::error_code ec;
         if (!fs::is_regular_file(out, ec)) {
@@ -667,9 +669,27 @@ void write_study_tables(const Study& s, const fs::path& dir, std::ostream& log) 
             const auto it = sm.find(k);
             return it == sm.end() ? nan : it->second;
         };
+        // the stage's row of the table against lifter age, each number with its spread over
+        // the recording blocks (docs/output.md): a single run's /window, or the last completed
+        // wear step's (the window /summary holds)
+        std::string age_grp = "/window";
+        if (!f.exists(age_grp) && f.exists("/wear")) {
+            const auto n = std::llround(attr_num(f, "/wear", "steps"));
+            age_grp = n > 0 ? fmt::format("/wear/step_{:03}", n - 1) : std::string();
+        }
+        const auto age_attrs = age_grp.empty() ? decltype(summary){} : numeric_attrs(f, age_grp);
+        const std::map<std::string, double> age(age_attrs.begin(), age_attrs.end());
+        const auto age_num = [&](const std::string& k) {
+            const auto it = age.find(k);
+            return it == age.end() ? nan : it->second;
+        };
+        const auto set_sd = [&](const std::string& k) {
+            if (age.count(k + "_sd")) stages.set(row, k + "_sd", num_text(age_num(k + "_sd")));
+        };
         for (const auto& k : lead) {
             if (!sm.count(k)) continue;
             stages.set(row, k, num_text(sm[k]));
+            set_sd(k);
             // its spreads: toe_deg -> toe_earliest_deg, toe_latest_deg; power_W -> power_sd_W ...
             const std::string stem = k.substr(0, k.rfind('_'));
             for (const auto& [name, v] : summary)
@@ -679,8 +699,24 @@ void write_study_tables(const Study& s, const fs::path& dir, std::ostream& log) 
         for (const auto& [name, v] : summary) // the other spreads the run wrote
             if (is_spread(name)) stages.set(row, name, num_text(v));
         stages.set(row, "toe_shoulder_lifters", num_text(get("toe_shoulder_lifters")));
-        stages.set(row, "charge_angle_deg",
-                   num_text(attr_num(f, "/charge", "centre_of_mass_angle_deg")));
+        // the row's charge angle (the sums of its window, as its spread's), else /charge's
+        const double cang = age.count("charge_angle_deg")
+                                ? age_num("charge_angle_deg")
+                                : attr_num(f, "/charge", "centre_of_mass_angle_deg");
+        stages.set(row, "charge_angle_deg", num_text(cang));
+        set_sd("charge_angle_deg");
+        // the rest of the row: the velocity fit, the four energies of the window, the blocks
+        for (const char* k : kAgeScalars)
+            if (std::string_view(k).substr(0, 4) == "fit_" ||
+                std::string_view(k).find("_J") != std::string_view::npos) {
+                if (!age.count(k)) continue;
+                stages.set(row, k, num_text(age_num(k)));
+                set_sd(k);
+            }
+        if (age.count("blocks")) {
+            stages.set(row, "blocks", num_text(age_num("blocks")));
+            stages.set(row, "spread_from", age_grp);
+        }
         // energy totals of the recorded window, by contact kind, and Table 8.5's ratios
         for (const auto& [name, v] : numeric_attrs(f, "/energy"))
             if (name.find("over") != std::string::npos ||
@@ -720,18 +756,13 @@ void write_study_tables(const Study& s, const fs::path& dir, std::ostream& log) 
         }
         stages.rows.push_back(row);
         m.P = get("power_W");
-        m.Psd = nan;
-        for (const auto& [name, v] : summary)
-            if (name.rfind("power_", 0) == 0 && name.find("_sd") != std::string::npos &&
-                name.find("morrell") == std::string::npos && std::isnan(m.Psd))
-                m.Psd = v;
+        m.Psd = age_num("power_W_sd");
         m.toe = get("toe_deg");
-        m.toe0 = get("toe_earliest_deg");
-        m.toe1 = get("toe_latest_deg");
+        m.toe_sd = age_num("toe_deg_sd");
         m.sh = get("shoulder_deg");
-        m.sh0 = get("shoulder_earliest_deg");
-        m.sh1 = get("shoulder_latest_deg");
-        m.cang = attr_num(f, "/charge", "centre_of_mass_angle_deg");
+        m.sh_sd = age_num("shoulder_deg_sd");
+        m.cang = cang;
+        m.cang_sd = age_num("charge_angle_deg_sd");
         m.bbbl = attr_num(f, "/energy", "ball_ball_over_ball_lifter_impact");
         m.start = get("start_service_hours");
         m.life = life;
@@ -745,28 +776,29 @@ void write_study_tables(const Study& s, const fs::path& dir, std::ostream& log) 
     o << "# " << s.title << "\n\n"
       << "Study `" << s.file.string() << "`, " << s.stages.size() << " stages, "
       << "tables by millwear " << millwear_version() << " (git " << millwear_commit() << "), "
-      << utc_now() << ". Power: the DEM's drive torque x omega over the record (± the sd where "
-      << "the result has one); toe and shoulder: the mean over the lifters, the range earliest–"
-      << "latest in brackets; charge angle: the charge's centre of mass; bb/bl: the ball–ball over "
-      << "the ball–lifter impact energy of the record; hours: the lifters' age at the start, the "
-      << "life and the maximum height at the end with [wear].\n\n"
+      << utc_now() << ". Each number is mean ± sd: the value of the stage's recorded window "
+      << "(with [wear]: its last wear step's) ± the sample sd over the window's recording blocks "
+      << "(output.blocks; the spread of one block's estimate, not the error of the mean, about "
+      << "sd/√blocks; study.csv: NAME_sd). Power: the DEM's drive torque x omega; toe and "
+      << "shoulder: the mean over the lifters; charge angle: the charge's centre of mass; bb/bl: "
+      << "the ball–ball over the ball–lifter impact energy of the record; hours: the lifters' age "
+      << "at the start, the life and the maximum height at the end with [wear].\n\n"
       << "| stage | sweep | power (W) | toe (°) | shoulder (°) | charge angle (°) | bb/bl impact "
          "| start (h) | life (h) | max height at end (mm) | life criterion |\n"
       << "|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& m : md) {
-        const std::string P = std::isnan(m.Psd)
-                                  ? fmt_num(m.P, "{:.0f}")
-                                  : fmt_num(m.P, "{:.0f}") + " ± " + fmt_num(m.Psd, "{:.0f}");
-        const auto angle = [](double a, double lo, double hi) {
-            return fmt_num(a, "{:.1f}") + (std::isnan(lo) ? std::string()
-                                                          : " (" + fmt_num(lo, "{:.1f}") + "–" +
-                                                                fmt_num(hi, "{:.1f}") + ")");
+        // mean ± sd ("—" for a value the stage has not; the sd alone is left out where the
+        // result has none, e.g. fewer than 2 blocks)
+        const auto pm = [](double v, double sd, const char* spec) {
+            return std::isnan(sd) || std::isnan(v) ? fmt_num(v, spec)
+                                                   : fmt_num(v, spec) + " ± " + fmt_num(sd, spec);
         };
-        o << "| " << m.name << " | " << (m.sweep.empty() ? "—" : m.sweep) << " | " << P << " | "
-          << angle(m.toe, m.toe0, m.toe1) << " | " << angle(m.sh, m.sh0, m.sh1) << " | "
-          << fmt_num(m.cang, "{:.1f}") << " | " << fmt_num(m.bbbl, "{:.3g}") << " | "
-          << fmt_num(m.start, "{:.0f}") << " | " << fmt_num(m.life, "{:.0f}") << " | "
-          << fmt_num(m.hmax * 1e3, "{:.1f}") << " | " << (m.crit.empty() ? "—" : m.crit) << " |\n";
+        o << "| " << m.name << " | " << (m.sweep.empty() ? "—" : m.sweep) << " | "
+          << pm(m.P, m.Psd, "{:.0f}") << " | " << pm(m.toe, m.toe_sd, "{:.1f}") << " | "
+          << pm(m.sh, m.sh_sd, "{:.1f}") << " | " << pm(m.cang, m.cang_sd, "{:.1f}") << " | "
+          << fmt_num(m.bbbl, "{:.3g}") << " | " << fmt_num(m.start, "{:.0f}") << " | "
+          << fmt_num(m.life, "{:.0f}") << " | " << fmt_num(m.hmax * 1e3, "{:.1f}") << " | "
+          << (m.crit.empty() ? "—" : m.crit) << " |\n";
     }
     if (!o) throw RunFailure("cannot write " + (dir / "study.md").string());
     log << "[millwear] study: wrote " << (dir / "study.csv").string() << ", "

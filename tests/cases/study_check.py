@@ -2,10 +2,48 @@
 """study_check.py kendal|matimba DIR: what the shortened thesis studies must show in DIR/study.csv
 (docs/studies.md): the chained stages start at the first life's end, the shim adds lifter volume
 and the held charge loses balls for it (Kendal), the speed stage runs at +6.5 % and the reversed
-lifter keeps the worn lifter's volume (Matimba)."""
+lifter keeps the worn lifter's volume (Matimba); every stage's numbers carry their spread over
+the recording blocks (NAME_sd beside NAME, from the single run's /window or the last wear step's
+row) and study.md shows them as mean ± sd."""
 import csv
 import math
 import sys
+
+import h5py
+
+# the numbers of the table against lifter age that study.csv carries with their spread
+SPREAD = ("power_W", "toe_deg", "shoulder_deg", "charge_angle_deg", "fit_intercept_m_s",
+          "fit_slope_per_s", "ball_ball_impact_J", "ball_ball_abrasion_J", "ball_lifter_impact_J",
+          "ball_lifter_abrasion_J")
+
+
+def check_spreads(d, rows):
+    """NAME_sd beside NAME for every stage, equal to the row of its result; mean ± sd in study.md."""
+    cols = next(csv.reader(open(f"{d}/study.csv")))
+    md = open(f"{d}/study.md").read()
+    for name in SPREAD:
+        assert cols.index(name + "_sd") == cols.index(name) + 1, (name, cols)
+    for stage, r in rows.items():
+        with h5py.File(f"{d}/{r['result']}", "r") as f:
+            if "window" in f:
+                assert "wear" not in f, stage
+                grp = "/window"
+            else:
+                grp = f"/wear/step_{int(f['/wear'].attrs['steps']) - 1:03d}"
+            assert r["spread_from"] == grp, (stage, r["spread_from"], grp)
+            a = f[grp].attrs
+            assert int(r["blocks"]) == int(a["blocks"]) >= 2, (stage, r["blocks"])
+            for name in SPREAD:
+                v, sd = float(r[name + "_sd"]), float(a[name + "_sd"])
+                assert math.isclose(v, sd, rel_tol=1e-9) or (math.isnan(v) and math.isnan(sd)), \
+                    (stage, name, v, sd)
+            p, psd = float(r["power_W"]), float(r["power_W_sd"])
+            assert math.isclose(p, float(f["/summary"].attrs["power_W"]), rel_tol=1e-9), stage
+            assert math.isfinite(psd) and psd > 0, (stage, psd)
+            assert math.isfinite(float(r["charge_angle_deg_sd"])), stage
+            line = f"| {stage} | — | {p:.0f} ± {psd:.0f} |"
+            assert line in md, (line, md)
+    print(f"spreads: {len(rows)} stages, {len(SPREAD)} numbers with NAME_sd, study.md mean ± sd")
 
 
 def main():
@@ -26,7 +64,7 @@ def main():
         assert f("shimmed_life", "end_service_hours") > end
         print(f"kendal: shim +{dv:.6g} m^3 of lifter; balls {rows['worn']['n_particles']} -> "
               f"{rows['shimmed']['n_particles']} (count fixed here: charge.count)")
-    else:
+    elif which == "matimba":
         assert list(rows) == ["unworn", "life", "worn", "worn_fast", "reversed"], list(rows)
         assert math.isclose(f("worn_fast", "rpm"), 16.51, rel_tol=1e-12), rows["worn_fast"]["rpm"]
         assert math.isclose(f("worn", "rpm"), 15.5, rel_tol=1e-12)
@@ -35,6 +73,9 @@ def main():
         assert f("worn", "lifter_volume_m3") < f("unworn", "lifter_volume_m3")
         print(f"matimba: worn lifters {vw:.6g} m^3 (reversed {vr:.6g}), unworn "
               f"{f('unworn', 'lifter_volume_m3'):.6g}")
+    else:
+        raise SystemExit(f"study_check.py: unknown study {which!r} (kendal or matimba)")
+    check_spreads(d, rows)  # every stage of either study
     return 0
 
 
