@@ -4,8 +4,9 @@ stages' results DIR/NAME.h5:
 
   study_plot.py DIR
 
-  DIR/study_load.png      per stage: power (with its sd where the result has one), toe and
-                          shoulder (the range over the lifters, earliest to latest)
+  DIR/study_load.png      per stage: power (error bar: power_W_sd, the sd over the recording
+                          blocks), toe and shoulder (the range over the lifters, earliest to
+                          latest)
   DIR/study_steps.png     per wear step of every stage with [wear], against the service hours:
                           power, toe and shoulder, maximum lifter height (only with wear steps)
   DIR/study_profiles.png  the lifter profile each stage started from (mean over z), and the
@@ -62,7 +63,8 @@ def load_figure(rows, out):
             ax1.text(xi, pi / 1e3, f"{pi / 1e3:.2f}", ha="center", va="bottom", fontsize=8)
     ax1.set_xticks(x, names, rotation=30, ha="right")
     ax1.set_ylabel("power (kW)")
-    ax1.set_title("power (DEM, drive torque x omega)")
+    ax1.set_title("power (DEM, drive torque x omega; bar: sd over the blocks)"
+                  if not np.all(np.isnan(sd)) else "power (DEM, drive torque x omega)")
     for key, colour in (("toe", "tab:green"), ("shoulder", "tab:red")):
         a = np.array([num(r, f"{key}_deg") for r in rows])
         lo = np.array([num(r, f"{key}_earliest_deg") for r in rows])
