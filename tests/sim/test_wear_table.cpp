@@ -330,4 +330,28 @@ TEST_CASE("a run without [wear] writes its window's row of the table in /window,
             CHECK((std::isnan(x) ? std::isnan(y) : std::abs(y - x) <= 1e-12 * std::abs(x)));
         }
     CHECK(f.attr_int64("/window", "blocks") == g.attr_int64("/wear/step_000", "blocks"));
+
+    // stopped inside the record's third block (at 0.8 of the run), resumed: the same row, bit
+    // for bit
+    sim::RunOptions a = wear_run("window_row_parts");
+    const std::int64_t n = f.attr_int64("/summary", "n_steps");
+    a.stop_after = n - n / 5;
+    sim::run_case(MPI_COMM_WORLD, moys_case(0), a);
+    a.stop_after = 0;
+    a.resume = sim::checkpoint_path(a.output);
+    sim::run_case(MPI_COMM_WORLD, moys_case(0), a);
+    const auto h = output::H5File::open_read(MPI_COMM_WORLD, a.output);
+    const auto hb = h.read_double("/window/blocks");
+    REQUIRE(hb.size() == b.size());
+    for (std::size_t q = 0; q < b.size(); ++q) {
+        INFO("resumed block value " << q);
+        CHECK((std::isnan(b[q]) ? std::isnan(hb[q]) : hb[q] == b[q]));
+    }
+    for (const std::string& name : scalars)
+        for (const std::string& col : {name, name + "_sd"}) {
+            INFO("resumed " << col);
+            const double x = f.attr_double("/window", col);
+            const double y = h.attr_double("/window", col);
+            CHECK((std::isnan(x) ? std::isnan(y) : y == x));
+        }
 }
