@@ -545,10 +545,13 @@ std::vector<StageOutcome> run_study(MPI_Comm comm, const Study& s, const StudyOp
         }
         const std::string case_text = read_text(g.case_file);
         const std::string overrides = join_lines(sets);
-        // what the stage is: the case, its overrides, and the result it chains from
+        // what the stage is: the case, its overrides, the result it chains from, and the build
+        // that runs it (a result of another build lacks what this one writes, or differs)
         const std::string fingerprint = fmt::format(
-            "case {}\n{}\n-- overrides\n{}\n-- lifters from a result finished {}\n",
-            g.case_file.string(), case_text, overrides, upstream.empty() ? "(none)" : upstream);
+            "case {}\n{}\n-- overrides\n{}\n-- lifters from a result finished {}\n"
+            "-- millwear {} ({})\n",
+            g.case_file.string(), case_text, overrides, upstream.empty() ? "(none)" : upstream,
+            millwear_version(), millwear_commit());
         int state = 0; // 0 run, 1 resume, 2 skip
         if (rank == 0) {
             const StoredRun r = stored_run(out);

@@ -339,6 +339,17 @@ foreach(study kendal matimba)
   list(APPEND MW_STUDY_TESTS cases.study.${study}.plan cases.study.${study}.np2
        cases.study.${study}.table)
 endforeach()
+# pattern against total replacement (cases/lethabo/pattern_study.toml), shortened alike
+add_test(NAME cases.study.pattern.np2
+         COMMAND ${EXPECT} 0 "study: wrote .*study_steps\\.png" -- ${MPI2} $<TARGET_FILE:millwear>
+                 study ${CASES}/lethabo/pattern_study.toml -o
+                 ${CMAKE_CURRENT_BINARY_DIR}/study_pattern -q ${TINY_ESKOM} --set life:wear.steps=1)
+add_test(NAME cases.study.pattern.table
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/study_check.py pattern
+                 ${CMAKE_CURRENT_BINARY_DIR}/study_pattern)
+set_tests_properties(cases.study.pattern.np2 PROPERTIES PROCESSORS 2 FIXTURES_SETUP study_pattern)
+set_tests_properties(cases.study.pattern.table PROPERTIES FIXTURES_REQUIRED study_pattern)
+list(APPEND MW_STUDY_TESTS cases.study.pattern.np2 cases.study.pattern.table)
 list(APPEND MW_CASE_TESTS ${MW_STUDY_TESTS})
 # ---- rank counts: one whole revolution of a small Moys mill on 1, 2 and 4 ranks -------------
 # The physics is not bitwise the same on another rank count (the force sums change order and the

@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
-"""study_check.py kendal|matimba DIR: what the shortened thesis studies must show in DIR/study.csv
+"""study_check.py kendal|matimba|pattern DIR: what the shortened thesis studies must show in DIR/study.csv
 (docs/studies.md): the chained stages start at the first life's end, the shim adds lifter volume
 and the held charge loses balls for it (Kendal), the speed stage runs at +6.5 % and the reversed
-lifter keeps the worn lifter's volume (Matimba); every stage's numbers carry their spread over
+lifter keeps the worn lifter's volume (Matimba), half new holds the mean lifter (Lethabo pattern); every stage's numbers carry their spread over
 the recording blocks (NAME_sd beside NAME, from the single run's /window or the last wear step's
 row) and study.md shows them as mean ± sd."""
 import csv
@@ -73,8 +73,17 @@ def main():
         assert f("worn", "lifter_volume_m3") < f("unworn", "lifter_volume_m3")
         print(f"matimba: worn lifters {vw:.6g} m^3 (reversed {vr:.6g}), unworn "
               f"{f('unworn', 'lifter_volume_m3'):.6g}")
+    elif which == "pattern":
+        assert list(rows) == ["all_new", "life", "worn", "half_new"], list(rows)
+        for s in ("worn", "half_new"):
+            assert rows[s]["lifters_from"] == "life:last", rows[s]
+        vn, vw, vh = (f(s, "lifter_volume_m3") for s in ("all_new", "worn", "half_new"))
+        # every second lifter new, the others worn out: the liner's volume is the mean of the two
+        assert vw < vh < vn, (vn, vw, vh)
+        assert math.isclose(vh, 0.5 * (vn + vw), rel_tol=1e-9), (vn, vw, vh)
+        print(f"pattern: lifter volume all new {vn:.6g}, half new {vh:.6g}, worn {vw:.6g} m^3")
     else:
-        raise SystemExit(f"study_check.py: unknown study {which!r} (kendal or matimba)")
+        raise SystemExit(f"study_check.py: unknown study {which!r} (kendal, matimba or pattern)")
     check_spreads(d, rows)  # every stage of either study
     return 0
 
