@@ -1761,12 +1761,15 @@ CaseSpec parse_case_string(std::string_view text, const fs::path& name_for_messa
         if (const auto ch = r.sub("charge")) c.charge = read_charge(*ch, c);
         c.run = read_run(r.req_sub("run", "[run] with record_revolutions"));
         if (const auto w = r.sub("wear")) c.wear = read_wear(*w);
-        // the wear cycle updates one lifter profile: mixed lifters run without [wear]
-        if (c.wear && c.lifters && c.lifters->n_kinds() > 1)
+        // mixed lifters wear each kind on its own lifters' DEM energies; the surrogate's model
+        // gives the energy of one lifter profile
+        if (c.wear && c.wear->energies == WearEnergies::surrogate && c.lifters &&
+            c.lifters->n_kinds() > 1)
             r.sub("lifters")->fail(
-                "kinds", fmt::format("{} lifter kinds with [wear]: the wear cycle updates one "
-                                     "lifter profile, so a mill of mixed lifters runs without "
-                                     "[wear] (its power, toe and shoulder); give one kind",
+                "kinds", fmt::format("{} lifter kinds with wear.energies = \"surrogate\": the "
+                                     "surrogate model gives the energies of one lifter profile, "
+                                     "so mixed lifters wear on DEM energies "
+                                     "(wear.energies = \"dem\"); give one kind",
                                      c.lifters->n_kinds()));
     }
     c.particles = read_particles(r, c);

@@ -6,6 +6,7 @@
 #include "millwear/parallel/comm.hpp"
 #include "millwear/sim/checkpoint.hpp"
 #include "millwear/sim/engine.hpp"
+#include "millwear/sim/lifters.hpp"
 #include "millwear/sim/results.hpp"
 #include "millwear/sim/scene.hpp"
 #include "millwear/sim/surrogate_run.hpp"
@@ -126,6 +127,17 @@ struct WearState {
     Real calibrated_rate = 0;          ///< W found at the first step (target fractions)
     std::vector<Real> heights;         ///< current node heights (after the last completed step)
     std::vector<Real> blocks;          ///< the current window's WindowBlocks::pack()
+    /// Mixed lifters: the completed steps and current heights of kinds 1, 2, ... (index K - 1;
+    /// kind 0 is `steps` and `heights`). Empty for a mill of one kind.
+    std::vector<std::vector<WearStepRecord>> kind_steps;
+    std::vector<std::vector<Real>> kind_heights;
+
+    /// The completed steps of kind K.
+    std::span<const WearStepRecord> of_kind(int kind) const {
+        return kind == 0 ? std::span<const WearStepRecord>(steps)
+                         : std::span<const WearStepRecord>(
+                               kind_steps[static_cast<std::size_t>(kind - 1)]);
+    }
 
     // The step count is stored as -(n + 1) since the records carry real time (an older
     // checkpoint's count is >= 0 and its records have no real-time fields).
@@ -139,6 +151,19 @@ struct WearState {
         }
         v.push_back(static_cast<Real>(blocks.size()));
         v.insert(v.end(), blocks.begin(), blocks.end());
+        // kinds 1, 2, ... follow the blocks (nothing for one kind: its layout is format 9's)
+        if (!kind_steps.empty()) {
+            v.push_back(static_cast<Real>(kind_steps.size()));
+            for (std::size_t q = 0; q < kind_steps.size(); ++q) {
+                v.push_back(static_cast<Real>(kind_heights[q].size()));
+                v.insert(v.end(), kind_heights[q].begin(), kind_heights[q].end());
+                v.push_back(static_cast<Real>(kind_steps[q].size()));
+                for (const auto& r : kind_steps[q]) {
+                    const auto p = r.pack();
+                    v.insert(v.end(), p.begin(), p.end());
+                }
+            }
+        }
         return v;
     }
     /// `aged`: the records carry their AgeRow and the blocks follow them (checkpoint format 9 on).
@@ -158,6 +183,23 @@ struct WearState {
             if (at + nb > v.size()) throw std::out_of_range("wear state blocks");
             w.blocks.assign(v.begin() + static_cast<std::ptrdiff_t>(at),
                             v.begin() + static_cast<std::ptrdiff_t>(at + nb));
+            at += nb;
+        }
+        if (aged && at < v.size()) {
+            const auto nk = static_cast<std::size_t>(v[at++]);
+            w.kind_steps.resize(nk);
+            w.kind_heights.resize(nk);
+            for (std::size_t q = 0; q < nk; ++q) {
+                if (at >= v.size()) throw std::out_of_range("wear state kinds");
+                const auto nhk = static_cast<std::size_t>(v[at++]);
+                if (at + nhk + 1 > v.size()) throw std::out_of_range("wear state kinds");
+                w.kind_heights[q].assign(v.begin() + static_cast<std::ptrdiff_t>(at),
+                                         v.begin() + static_cast<std::ptrdiff_t>(at + nhk));
+                at += nhk;
+                const auto ns = static_cast<std::size_t>(v[at++]);
+                for (std::size_t k = 0; k < ns; ++k)
+                    w.kind_steps[q].push_back(WearStepRecord::unpack(v, at, timed, aged));
+            }
         }
         return w;
     }
@@ -778,12 +820,17 @@ private:
     [[nodiscard]] bool settle(std::int64_t w);
     [[nodiscard]] bool record_window(std::int64_t w);
     void wear_update(std::int64_t w);
+    /// wear_update of a mill of mixed lifters: one update per kind on its own lifters' energies.
+    void wear_update_kinds(std::int64_t w, const WindowSummary& ws);
     // its parts, in order
-    /// V and W of the step into `r`; the energies with the flanks' in e_imp, e_abr.
+    /// V and W of the step into `r`; the energies with the flanks' in e_imp, e_abr (`kind`: the
+    /// grid the step's hours are planned on).
     void predict_volumes(std::int64_t w, const WindowSummary& ws, WearStepRecord& r,
-                         std::vector<Real>& e_imp, std::vector<Real>& e_abr);
-    WearOutcome update_profile(std::int64_t w, const WearStepRecord& r);
+                         std::vector<Real>& e_imp, std::vector<Real>& e_abr, int kind = 0);
+    WearOutcome update_profile(std::int64_t w, const WearStepRecord& r, int kind = 0);
     void book_wear_step(std::int64_t w, WearStepRecord r, const WearOutcome& o);
+    /// book_wear_step of kind K >= 1 of mixed lifters (no table row: /wear/step_NNN/kind_K).
+    void book_kind_step(std::int64_t w, int kind, WearStepRecord r, const WearOutcome& o);
     [[noreturn]] void fail_update(std::int64_t w, const WearStepRecord& r, const WearOutcome* o,
                                   const std::string& why);
     void checkpoint();
@@ -847,7 +894,14 @@ private:
     WindowBlocks blocks_;
     const std::filesystem::path csv_; ///< the /wear table as CSV (OUT.wear.csv)
     bool life_stop_ = false;          ///< a [wear.life] criterion ended the run
-    double step_seconds_ = 0;         ///< wall time inside Engine::step [s]
+    /// Mixed lifters: each kind's age at the start of the run [h] (its stored step's service
+    /// hours, 0 for a new kind); empty for one kind (scene_.liner.start_service_hours).
+    std::vector<Real> kind_start_;
+    Real start_hours(int kind) const {
+        return kind_start_.empty() ? scene_.liner.start_service_hours
+                                   : kind_start_[static_cast<std::size_t>(kind)];
+    }
+    double step_seconds_ = 0; ///< wall time inside Engine::step [s]
 };
 
 CaseRun::CaseRun(MPI_Comm world, const io::CaseSpec& c, const RunOptions& opt)
@@ -873,6 +927,9 @@ CaseRun::CaseRun(MPI_Comm world, const io::CaseSpec& c, const RunOptions& opt)
     , rec_(c, scene_, eng_, file_)
     , blocks_(c.output.blocks, scene_.record_steps)
     , csv_(wear_table_path(out_)) {
+    if (wear_on_ && c.lifters && c.lifters->n_kinds() > 1)
+        for (const LifterSource& src : kind_sources(c))
+            kind_start_.push_back(src.stored ? src.stored->service_hours : 0.0);
     rec_.set_provenance(opt.provenance);
     warn_thin_slabs();
     meta_.case_file = c.source.string();
@@ -938,6 +995,81 @@ std::int64_t CaseRun::first_window() const {
     return update_due ? w - 1 : w;
 }
 
+/// The life of a mill of mixed lifters: the first kind to meet a criterion of [wear.life]
+/// (kind 0 when none meets one), and its life.
+std::pair<int, LifeResult> first_kind_life(const io::WearSpec& spec, const WearState& st,
+                                           std::span<const Real> starts) {
+    int best = 0;
+    LifeResult life = find_life(spec.life, st.of_kind(0), starts[0]);
+    for (int q = 1; q <= static_cast<int>(st.kind_steps.size()); ++q) {
+        LifeResult l = find_life(spec.life, st.of_kind(q), starts[static_cast<std::size_t>(q)]);
+        // the first in this run's hours (the kinds may start at different ages)
+        if (l.met() && (!life.met() || l.hours - starts[static_cast<std::size_t>(q)] <
+                                           life.hours - starts[static_cast<std::size_t>(best)])) {
+            best = q;
+            life = std::move(l);
+        }
+    }
+    return {best, life};
+}
+
+/// /wear/step_NNN/kind_K of a mill of mixed lifters (K >= 1; kind 0 is /wear/step_NNN itself):
+/// each completed step's heights, energies (the mean over the lifters of kind K) and volumes,
+/// its profile state, then the heights after the last step; the run's life is the first kind's.
+void write_wear_kinds(output::H5File& f, const WearState& st, const liner::MillLiner& liner,
+                      const io::WearSpec& spec, std::span<const Real> starts) {
+    if (st.kind_steps.empty()) return;
+    const liner::LifterGrid& g = liner.grid();
+    const auto n1 = static_cast<hsize_t>(g.n() + 1), m1 = static_cast<hsize_t>(g.m() + 1);
+    const auto n = n1 - 1, m = m1 - 1;
+    for (int q = 1; q <= static_cast<int>(st.kind_steps.size()); ++q) {
+        const auto steps = st.of_kind(q);
+        for (std::size_t k = 0; k <= steps.size(); ++k) {
+            const std::string grp = fmt::format("/wear/step_{:03}/kind_{}", k, q);
+            if (k == steps.size()) {
+                f.write(grp + "/height", liner.grid(q).h, {n1, m1}, "m");
+                f.write(grp + "/s", liner.grid(q).s, {n1, m1}, "m");
+                break;
+            }
+            const WearStepRecord& r = steps[k];
+            f.write(grp + "/height", r.height, {n1, m1}, "m");
+            f.write(grp + "/s", r.s, {n1, m1}, "m");
+            f.write(grp + "/impact_energy", r.impact, {n, m}, "J");
+            f.write(grp + "/abrasion_energy", r.abrasion, {n, m}, "J");
+            f.write(grp + "/predicted_volume", r.predicted, {n, m}, "m^3");
+            f.write(grp + "/removed_volume", r.removed, {n, m}, "m^3");
+            f.write(grp + "/flank_impact_energy", r.flank_impact, {2, m}, "J");
+            f.write(grp + "/flank_abrasion_energy", r.flank_abrasion, {2, m}, "J");
+            // the kind's profile update, named as kind 0's attributes of /wear/step_NNN (the
+            // load behaviour is the mill's: kind 0's group has it)
+            f.attr(grp, "hours", r.hours, "h");
+            f.attr(grp, "service_hours", r.service_hours, "h");
+            f.attr(grp, "rate_m3_per_J", r.rate, "m^3/J");
+            f.attr(grp, "volume_lost_fraction", r.volume_lost_fraction);
+            f.attr(grp, "max_height_m", r.max_height_after, "m");
+            f.attr(grp, "min_thickness_m", r.min_thickness_after, "m");
+            f.attr(grp, "max_depth_m", r.max_depth, "m");
+            f.attr(grp, "solves", static_cast<std::int64_t>(r.solves));
+            f.attr(grp, "iterations", static_cast<std::int64_t>(r.iterations));
+            f.attr(grp, "objective_S2", r.s2);
+            f.attr(grp, "nodes_at_y_min", r.nodes_at_y_min);
+            f.attr(grp, "converged", static_cast<std::int64_t>(r.converged ? 1 : 0));
+        }
+    }
+    f.attr("/wear", "kinds", static_cast<std::int64_t>(st.kind_steps.size() + 1));
+    f.write("/wear/kind_start_service_hours", starts, {static_cast<hsize_t>(starts.size())}, "h");
+    const auto [kind, life] = first_kind_life(spec, st, starts);
+    f.attr("/wear", "life_kind", static_cast<std::int64_t>(kind));
+    f.attr("/wear", "life_hours", life.hours, "h");
+    f.attr("/wear", "life_criterion",
+           life.met()
+               ? fmt::format("lifter kind {}: {} reached {}", kind, life.criterion, life.when)
+               : std::string());
+    f.attr("/wear", "life_line",
+           fmt::format("lifter kind {} of {}: {}", kind, st.kind_steps.size() + 1,
+                       life_line(spec, life, st.of_kind(kind))));
+}
+
 // ---- set up: the checkpoint resumed from ----------------------------------------------------
 
 void CaseRun::resume_checkpoint() {
@@ -954,6 +1086,10 @@ void CaseRun::resume_checkpoint() {
     blocks_.unpack(wear_.blocks, opt_.resume->string());
     if (liner::MillLiner* lp = eng_.mill_liner(); wear_on_ && lp && !wear_.heights.empty())
         lp->set_heights(wear_.heights);
+    if (liner::MillLiner* lp = eng_.mill_liner(); wear_on_ && lp)
+        for (std::size_t q = 0; q < wear_.kind_heights.size(); ++q)
+            if (!wear_.kind_heights[q].empty())
+                lp->set_heights(static_cast<int>(q + 1), wear_.kind_heights[q]);
     if (comm_.rank() == 0 && opt_.progress)
         std::fprintf(stderr, "[millwear] resumed from %s at step %lld (t = %.6g s)\n",
                      opt_.resume->string().c_str(), static_cast<long long>(k0_), eng_.time());
@@ -1122,6 +1258,10 @@ void CaseRun::wear_update(std::int64_t w) {
     liner::MillLiner* lp = eng_.mill_liner();
     if (lp == nullptr) throw RunFailure("wear cycle without a mill liner");
     const WindowSummary ws = summarise_window(eng_, c_.output.force_threshold);
+    if (lp->n_kinds() > 1) {
+        wear_update_kinds(w, ws);
+        return;
+    }
     WearStepRecord r;
     r.height = lp->grid().h;
     r.s = lp->grid().s;
@@ -1158,8 +1298,8 @@ void CaseRun::wear_update(std::int64_t w) {
 
 // V of every cell (docs/physics.md §6) from the window's energies, and W into the step's record.
 void CaseRun::predict_volumes(std::int64_t w, const WindowSummary& ws, WearStepRecord& r,
-                              std::vector<Real>& e_imp, std::vector<Real>& e_abr) {
-    const liner::LifterGrid& g = eng_.mill_liner()->grid();
+                              std::vector<Real>& e_imp, std::vector<Real>& e_abr, int kind) {
+    const liner::LifterGrid& g = eng_.mill_liner()->grid(kind);
     r.flank_impact = ws.flank_impact_by_cell;
     r.flank_abrasion = ws.flank_abrasion_by_cell;
     // the flanks wear the end cells (docs/wear.md §1)
@@ -1194,8 +1334,8 @@ void CaseRun::predict_volumes(std::int64_t w, const WindowSummary& ws, WearStepR
 
 // The new heights that minimise S^2 for the step's V (docs/physics.md §7), when they can be taken:
 // finite, one per node, and converged unless wear.require_convergence = false.
-WearOutcome CaseRun::update_profile(std::int64_t w, const WearStepRecord& r) {
-    const liner::LifterGrid& g = eng_.mill_liner()->grid();
+WearOutcome CaseRun::update_profile(std::int64_t w, const WearStepRecord& r, int kind) {
+    const liner::LifterGrid& g = eng_.mill_liner()->grid(kind);
     WearProblem prob;
     prob.comm = comm_.get();
     prob.grid = &g;
@@ -1234,8 +1374,7 @@ WearOutcome CaseRun::update_profile(std::int64_t w, const WearStepRecord& r) {
 // heights of the wear state, the progress line and the replacement criterion.
 void CaseRun::book_wear_step(std::int64_t w, WearStepRecord r, const WearOutcome& o) {
     const std::vector<int> reached = r.take(o, c_.wear->y_min);
-    book_profile_state(eng_.mill_liner()->grid(), *c_.wear, wear_.steps,
-                       scene_.liner.start_service_hours, r, o);
+    book_profile_state(eng_.mill_liner()->grid(), *c_.wear, wear_.steps, start_hours(0), r, o);
     if (comm_.rank() == 0 && !o.converged)
         std::fprintf(stderr,
                      "[millwear] warning: wear step %lld: the profile update did not converge "
@@ -1270,6 +1409,125 @@ void CaseRun::book_wear_step(std::int64_t w, WearStepRecord r, const WearOutcome
     wear_.heights = o.heights;
     if (comm_.rank() == 0) write_wear_table(csv_, wear_.steps);
     if (c_.wear->life.any() && find_life(c_.wear->life, wear_.steps, 0).met()) life_stop_ = true;
+}
+
+namespace {
+/// The window of the lifters of kind `kind` alone: its cells' and flanks' energies the mean over
+/// those lifters (from the per-lifter cell energies and the facets' energies), the rest the
+/// whole mill's (power, toe, shoulder).
+WindowSummary kind_window(const WindowSummary& ws, const liner::MillLiner& liner, int kind) {
+    WindowSummary k = ws;
+    const std::vector<int> mine = liner.lifters_of_kind(kind);
+    const auto nm = ws.cell_impact.size();
+    const auto nk = static_cast<Real>(std::max<std::size_t>(1, mine.size()));
+    if (ws.cell_impact_by_lifter.size() < static_cast<std::size_t>(liner.n_lifters()) * nm)
+        return k;
+    k.cell_impact.assign(nm, 0.0);
+    k.cell_abrasion.assign(nm, 0.0);
+    for (const int l : mine)
+        for (std::size_t q = 0; q < nm; ++q) {
+            k.cell_impact[q] += ws.cell_impact_by_lifter[static_cast<std::size_t>(l) * nm + q] / nk;
+            k.cell_abrasion[q] +=
+                ws.cell_abrasion_by_lifter[static_cast<std::size_t>(l) * nm + q] / nk;
+        }
+    k.flank_impact_by_cell.assign(ws.flank_impact_by_cell.size(), 0.0);
+    k.flank_abrasion_by_cell.assign(ws.flank_abrasion_by_cell.size(), 0.0);
+    const int nf = static_cast<int>(ws.facet_impact.size());
+    for (int f = 0; f < nf; ++f) {
+        const auto info = liner.facet(f);
+        if (info.lifter < 0 || liner.kind_of(info.lifter) != kind) continue;
+        if (info.i >= 0 && info.i < ws.n) continue;
+        const std::size_t q =
+            static_cast<std::size_t>(info.i < 0 ? 0 : ws.m) + static_cast<std::size_t>(info.j);
+        if (q >= k.flank_impact_by_cell.size()) continue;
+        k.flank_impact_by_cell[q] += ws.facet_impact[static_cast<std::size_t>(f)] / nk;
+        k.flank_abrasion_by_cell[q] += ws.facet_abrasion[static_cast<std::size_t>(f)] / nk;
+    }
+    return k;
+}
+} // namespace
+
+// Mixed lifters: each kind's V from the mean energies of its own lifters, one profile update per
+// kind. Every kind advances the same hours: with adaptive steps the smallest any kind needs (the
+// kind that needs it is solved with solve_timed's correction first, the others once with its
+// hours); with fixed steps or no real time the rate per window joule is the same for all kinds.
+void CaseRun::wear_update_kinds(std::int64_t w, const WindowSummary& ws) {
+    liner::MillLiner* lp = eng_.mill_liner();
+    const int nk = lp->n_kinds();
+    const AgeRow age = blocks_.row(ws, reduce_spectra(eng_.ledger(), eng_.config().book, comm_));
+    std::vector<WearStepRecord> rs(static_cast<std::size_t>(nk));
+    std::vector<std::vector<Real>> e_imp(rs.size()), e_abr(rs.size());
+    int lead = 0; // the kind that sets the step's hours
+    for (int q = 0; q < nk; ++q) {
+        const WindowSummary wk = kind_window(ws, *lp, q);
+        WearStepRecord& r = rs[static_cast<std::size_t>(q)];
+        r.height = lp->grid(q).h;
+        r.s = lp->grid(q).s;
+        r.impact = wk.cell_impact;
+        r.abrasion = wk.cell_abrasion;
+        r.power = ws.power;
+        r.torque = ws.torque;
+        r.toe = ws.toe_mean;
+        r.shoulder = ws.shoulder_mean;
+        r.age = age;
+        r.charge_angle = r.age.value[3];
+        predict_volumes(w, wk, r, e_imp[static_cast<std::size_t>(q)],
+                        e_abr[static_cast<std::size_t>(q)], q);
+        if (r.hours < rs[static_cast<std::size_t>(lead)].hours) lead = q;
+    }
+    std::vector<WearOutcome> os(rs.size());
+    auto solve_kind = [&](int q, Real rate) {
+        WearStepRecord& r = rs[static_cast<std::size_t>(q)];
+        r.rate = rate;
+        r.predicted = wear::wear_volumes(e_imp[static_cast<std::size_t>(q)],
+                                         e_abr[static_cast<std::size_t>(q)],
+                                         {c_.wear->a_impact, c_.wear->a_abrasion}, rate);
+        ++r.solves;
+        return update_profile(w, r, q);
+    };
+    WearStepRecord& rl = rs[static_cast<std::size_t>(lead)];
+    StepTime t{rl.hours, rl.rate};
+    os[static_cast<std::size_t>(lead)] =
+        solve_timed(*c_.wear, rl.height, t, [&](Real rate) { return solve_kind(lead, rate); });
+    for (int q = 0; q < nk; ++q) {
+        WearStepRecord& r = rs[static_cast<std::size_t>(q)];
+        r.hours = t.hours;
+        if (q != lead) os[static_cast<std::size_t>(q)] = solve_kind(q, t.rate);
+    }
+    for (int q = 0; q < nk; ++q) {
+        try {
+            lp->set_heights(q, os[static_cast<std::size_t>(q)].heights);
+        } catch (const RunFailure& e) {
+            fail_update(w, rs[static_cast<std::size_t>(q)], &os[static_cast<std::size_t>(q)],
+                        fmt::format("lifter kind {}: {}", q, e.what()));
+        }
+    }
+    if (wear_.kind_steps.empty()) {
+        wear_.kind_steps.resize(static_cast<std::size_t>(nk - 1));
+        wear_.kind_heights.resize(static_cast<std::size_t>(nk - 1));
+    }
+    for (int q = 1; q < nk; ++q)
+        book_kind_step(w, q, std::move(rs[static_cast<std::size_t>(q)]),
+                       os[static_cast<std::size_t>(q)]);
+    book_wear_step(w, std::move(rs[0]), os[0]);
+    if (w + 1 < n_windows_ && !life_stop_) reset_window(eng_.ledger());
+}
+
+void CaseRun::book_kind_step(std::int64_t w, int kind, WearStepRecord r, const WearOutcome& o) {
+    const std::vector<int> reached = r.take(o, c_.wear->y_min);
+    auto& done = wear_.kind_steps[static_cast<std::size_t>(kind - 1)];
+    book_profile_state(eng_.mill_liner()->grid(kind), *c_.wear, done, start_hours(kind), r, o);
+    if (comm_.rank() == 0 && opt_.progress)
+        std::fprintf(stderr,
+                     "[millwear] wear step %lld/%lld, lifter kind %d: sum V = %.4g m^3, sum V' = "
+                     "%.4g m^3, %d iterations; %.4g %% of the volume lost, max height %.4g mm%s\n",
+                     static_cast<long long>(w + 1), static_cast<long long>(n_windows_), kind,
+                     o.sum_V, o.sum_V_removed, o.iterations, 100 * r.volume_lost_fraction,
+                     1000 * r.max_height_after,
+                     reached.empty() ? "" : "; a node reached wear.y_min");
+    done.push_back(std::move(r));
+    wear_.kind_heights[static_cast<std::size_t>(kind - 1)] = o.heights;
+    if (c_.wear->life.any() && find_life(c_.wear->life, done, 0).met()) life_stop_ = true;
 }
 
 // A wear update that cannot be taken (the worn mesh invalid, the solver not converged, no
@@ -1360,10 +1618,10 @@ void CaseRun::write_results(const FailedUpdate* failed) {
     output::XdmfContent wear_series; // the worn lifter of every step, for OUT.wear.xdmf
     if (const liner::MillLiner* lp = eng_.mill_liner(); wear_on_ && lp) {
         write_wear(file_, wear_, lp->grid(), *c_.wear, c_.output, eng_.config().book,
-                   scene_.liner.start_service_hours, failed);
-        wear_series.wear_frames =
-            write_wear_meshes(file_, *lp, wear_.steps, failed ? &failed->record : nullptr,
-                              scene_.liner.start_service_hours);
+                   start_hours(0), failed);
+        write_wear_kinds(file_, wear_, *lp, *c_.wear, kind_start_);
+        wear_series.wear_frames = write_wear_meshes(
+            file_, *lp, wear_.steps, failed ? &failed->record : nullptr, start_hours(0));
     }
     if (wear_on_ && comm_.rank() == 0) write_wear_table(csv_, wear_.steps, failed);
     if (scene_.mill && !wear_on_ && blocks_.started()) // the one window's row, as a wear step's
@@ -1381,7 +1639,15 @@ void CaseRun::write_results(const FailedUpdate* failed) {
         wear_on_ && lp && comm_.rank() == 0 && !failed)
         std::fprintf(
             stderr, "[millwear] %s\n",
-            life_line(*c_.wear, find_life(c_.wear->life, wear_.steps, 0), wear_.steps).c_str());
+            (wear_.kind_steps.empty()
+                 ? life_line(*c_.wear, find_life(c_.wear->life, wear_.steps, 0), wear_.steps)
+                 : [&] {
+                       const auto [kind, life] = first_kind_life(*c_.wear, wear_, kind_start_);
+                       return fmt::format("lifter kind {} of {}: {}", kind,
+                                          wear_.kind_steps.size() + 1,
+                                          life_line(*c_.wear, life, wear_.of_kind(kind)));
+                   }())
+                .c_str());
     if (comm_.rank() == 0 && opt_.progress && !failed)
         std::fprintf(stderr, "[millwear] wrote %s (%.3g particle-steps/s over %lld steps)\n",
                      out_.string().c_str(),

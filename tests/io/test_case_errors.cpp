@@ -246,7 +246,7 @@ const std::vector<BadCase> bad_cases = {
     {"two kinds without a pattern", mill, {{0, "[[lifters.kinds]]"}, {0, "[[lifters.kinds]]"}, {0, "profile = \"square22.csv\""}}, "lifters.pattern", 28, "missing (required)"},
     {"a kind with two sources", mill, {{32, "axial_segments = 1\npattern = [0]"}, {0, "[[lifters.kinds]]"}, {0, "profile = \"square22.csv\""}, {0, "from = \"square22.csv:1\""}}, "lifters.kinds.0.from", 54, "at most one of"},
     {"an unknown kind key", mill, {{0, "[[lifters.kinds]]"}, {0, "shape = 1"}}, "lifters.kinds.0.shape", 52, "unknown key"},
-    {"two kinds with wear", mill, {{32, "axial_segments = 1\npattern = [0, 1]"}, {0, "[[lifters.kinds]]"}, {0, "[[lifters.kinds]]"}, {0, "profile = \"square22.csv\""}}, "lifters.kinds", 52, "runs without [wear]"},
+    {"two kinds with the surrogate", mill, {{32, "axial_segments = 1\npattern = [0, 1]"}, {44, "steps = 8\nenergies = \"surrogate\"\nsurrogate = \"square22.csv\""}, {0, "[[lifters.kinds]]"}, {0, "[[lifters.kinds]]"}, {0, "profile = \"square22.csv\""}}, "lifters.kinds", 54, "wear on DEM energies"},
     {"hold_filling with count", mill, {{34, "count = 100"}, {35, "hold_filling = true"}}, "charge.hold_filling", 35, "give charge.filling"},
     {"hold_filling not a boolean", mill, {{35, "hold_filling = 1"}}, "charge.hold_filling", 35, "true or false"},
     // --- what the engine and the contact laws take as validated (their preconditions)

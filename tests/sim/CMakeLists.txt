@@ -72,3 +72,8 @@ mw_add_test(NAME test_wall_contacts SOURCES test_wall_contacts.cpp LIBS mw::sim 
             LABELS engine wall)
 mw_add_test(NAME test_results SOURCES test_results.cpp LIBS mw::sim RANKS 1 LABELS results
             TIMEOUT 60)
+# mixed lifters with a wear cycle: each kind on its own lifters' energies (issue 26)
+mw_add_test(NAME test_wear_kinds
+            SOURCES test_wear_kinds.cpp ${PROJECT_SOURCE_DIR}/src/apps/profile_solver.cpp
+            LIBS mw::sim mw::optimise RANKS 1 2 LABELS wear checkpoint TIMEOUT 600)
+target_include_directories(test_wear_kinds PRIVATE ${PROJECT_SOURCE_DIR}/src/apps)
