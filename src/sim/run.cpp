@@ -241,7 +241,9 @@ Real wear_rate(const io::CaseSpec& c, const liner::LifterGrid& g, const WindowSu
 struct FailedUpdate {
     std::int64_t step = 0; ///< the wear step, from 0
     std::string why;
-    WearStepRecord record;              ///< its window: heights before, energies, V, W (no V')
+    WearStepRecord record; ///< the failed kind's window: heights before, energies, V, W
+    int kind = 0;          ///< the lifter kind whose update failed
+    WearStepRecord window; ///< kind 0's window, the one /wear/step_NNN holds
     std::optional<WearOutcome> outcome; ///< the attempted update (none: the solver did not run)
 };
 
@@ -403,7 +405,7 @@ WearTable wear_table(std::span<const WearStepRecord> steps, const FailedUpdate* 
     const std::size_t n = steps.size() + (failed ? 1 : 0);
     for (std::size_t k = 0; k < n; ++k) {
         const bool updated = k < steps.size();
-        const WearStepRecord& r = updated ? steps[k] : failed->record;
+        const WearStepRecord& r = updated ? steps[k] : failed->window;
         cells.push_back(step_cells(r, steps.empty() ? r : steps[0], updated,
                                    updated ? std::string() : failed->why));
     }
@@ -417,7 +419,7 @@ WearTable wear_table(std::span<const WearStepRecord> steps, const FailedUpdate* 
     t.columns.insert(t.columns.end(), {"predicted_volume_m3", "removed_volume_m3"});
     for (std::size_t k = 0; k < n; ++k) {
         const bool updated = k < steps.size();
-        const WearStepRecord& r = updated ? steps[k] : failed->record;
+        const WearStepRecord& r = updated ? steps[k] : failed->window;
         std::vector<std::string> row{fmt::format("{}", k + 1)};
         for (const auto& name : names) {
             const auto it = std::find_if(cells[k].begin(), cells[k].end(),
@@ -474,7 +476,7 @@ void write_wear(output::H5File& f, const WearState& st, const liner::LifterGrid&
             break;
         }
         const bool updated = k < st.steps.size();
-        const WearStepRecord& r = updated ? st.steps[k] : failed->record;
+        const WearStepRecord& r = updated ? st.steps[k] : failed->window;
         f.write(grp + "/height", r.height, {n1, m1}, "m");
         f.write(grp + "/s", r.s, {n1, m1}, "m");
         f.write(grp + "/impact_energy", r.impact, {n, m}, "J");
@@ -494,6 +496,7 @@ void write_wear(output::H5File& f, const WearState& st, const liner::LifterGrid&
     }
     f.attr("/wear", "steps", static_cast<std::int64_t>(st.steps.size()));
     if (failed) f.attr("/wear", "failed_step", failed->step + 1);
+    if (failed) f.attr("/wear", "failed_kind", static_cast<std::int64_t>(failed->kind));
     f.attr("/wear", "table_columns", joined(wear_table(st.steps, failed).columns, ","));
     f.attr("/wear", "block_columns",
            joined(std::vector<std::string>(kAgeScalars.begin(), kAgeScalars.end()), ","));
@@ -527,6 +530,7 @@ void write_failed_update(MPI_Comm comm, const std::filesystem::path& path, const
     const auto n = n1 - 1, m = m1 - 1;
     d.attr("/failure", "reason", fu.why);
     d.attr("/failure", "wear_step", fu.step + 1);
+    d.attr("/failure", "lifter_kind", static_cast<std::int64_t>(fu.kind));
     d.attr("/failure", "step", dem_step);
     d.attr("/failure", "time_s", time, "s");
     const WearStepRecord& r = fu.record;
@@ -831,8 +835,11 @@ private:
     void book_wear_step(std::int64_t w, WearStepRecord r, const WearOutcome& o);
     /// book_wear_step of kind K >= 1 of mixed lifters (no table row: /wear/step_NNN/kind_K).
     void book_kind_step(std::int64_t w, int kind, WearStepRecord r, const WearOutcome& o);
+    /// Stops the run at a failed update of lifter kind `kind`; `window0` is kind 0's window of
+    /// the step (that of /wear/step_NNN) when another kind failed.
     [[noreturn]] void fail_update(std::int64_t w, const WearStepRecord& r, const WearOutcome* o,
-                                  const std::string& why);
+                                  const std::string& why, int kind = 0,
+                                  const WearStepRecord* window0 = nullptr);
     void checkpoint();
     /// The result file; `failed`: of a run stopped at that wear update.
     void write_results(const FailedUpdate* failed = nullptr);
@@ -1498,8 +1505,10 @@ void CaseRun::wear_update_kinds(std::int64_t w, const WindowSummary& ws) {
         try {
             lp->set_heights(q, os[static_cast<std::size_t>(q)].heights);
         } catch (const RunFailure& e) {
+            // the kinds already set go back to the step's start: a failed step wears none
+            for (int k = 0; k < q; ++k) lp->set_heights(k, rs[static_cast<std::size_t>(k)].height);
             fail_update(w, rs[static_cast<std::size_t>(q)], &os[static_cast<std::size_t>(q)],
-                        fmt::format("lifter kind {}: {}", q, e.what()));
+                        fmt::format("lifter kind {}: {}", q, e.what()), q, &rs[0]);
         }
     }
     if (wear_.kind_steps.empty()) {
@@ -1537,8 +1546,13 @@ void CaseRun::book_kind_step(std::int64_t w, int kind, WearStepRecord r, const W
 // the one at the start of the step) is named for --resume with changed [wear] settings.
 // Collective: every rank has the same outcome and the same mesh.
 void CaseRun::fail_update(std::int64_t w, const WearStepRecord& r, const WearOutcome* o,
-                          const std::string& why) {
-    FailedUpdate fu{w, why, r, o ? std::optional<WearOutcome>(*o) : std::nullopt};
+                          const std::string& why, int kind, const WearStepRecord* window0) {
+    FailedUpdate fu{w,
+                    why,
+                    r,
+                    kind,
+                    window0 != nullptr ? *window0 : r,
+                    o ? std::optional<WearOutcome>(*o) : std::nullopt};
     std::string msg =
         fmt::format("wear step {} of {} failed at its profile update: {}", w + 1, n_windows_, why);
     write_results(&fu);
@@ -1549,8 +1563,8 @@ void CaseRun::fail_update(std::int64_t w, const WearStepRecord& r, const WearOut
                                 "energies of wear step {})",
                                 out_.string(), w, w + 1);
     try {
-        write_failed_update(comm_.get(), dump_, fu, eng_.mill_liner()->grid(), eng_.step_count(),
-                            eng_.time());
+        write_failed_update(comm_.get(), dump_, fu, eng_.mill_liner()->grid(kind),
+                            eng_.step_count(), eng_.time());
         msg += fmt::format("; the attempted update is in {}", dump_.string());
     } catch (const RunFailure& e) {
         msg += fmt::format("; the attempted update could not be written ({})", e.what());
@@ -1621,7 +1635,7 @@ void CaseRun::write_results(const FailedUpdate* failed) {
                    start_hours(0), failed);
         write_wear_kinds(file_, wear_, *lp, *c_.wear, kind_start_);
         wear_series.wear_frames = write_wear_meshes(
-            file_, *lp, wear_.steps, failed ? &failed->record : nullptr, start_hours(0));
+            file_, *lp, wear_.steps, failed ? &failed->window : nullptr, start_hours(0));
     }
     if (wear_on_ && comm_.rank() == 0) write_wear_table(csv_, wear_.steps, failed);
     if (scene_.mill && !wear_on_ && blocks_.started()) // the one window's row, as a wear step's

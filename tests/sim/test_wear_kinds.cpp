@@ -3,6 +3,7 @@
 // hours; /wear/step_NNN holds kind 0, /wear/step_NNN/kind_K the others; a resumed run is the
 // uninterrupted one bit for bit.
 #define CATCH_CONFIG_EXTERNAL_INTERFACES // for the PETSc listener (one session per test run)
+#include "millwear/core/error.hpp"
 #include "millwear/io/case.hpp"
 #include "millwear/output/h5file.hpp"
 #include "millwear/sim/checkpoint.hpp"
@@ -14,6 +15,7 @@
 
 #include "../optimise/petsc_listener.hpp"
 #include "profile_solver.hpp"
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -173,4 +175,57 @@ TEST_CASE("mixed lifters: each kind wears its own predicted volume from its own 
             }
         }
     CHECK(g.attr_string("/wear", "life_line") == f.attr_string("/wear", "life_line"));
+}
+
+// A failed update of a kind other than 0 (here kind 1's worn mesh is invalid) stops the step
+// with nothing worn: /wear/step_000 keeps kind 0's window, `failed_kind` names kind 1, the kinds
+// already set go back to the step's start, and OUT.failed.h5 holds kind 1's attempted update.
+TEST_CASE("mixed lifters: a failed update of kind 1 is kind 1's, and wears no kind",
+          "[wear][kinds][failure]") {
+    std::vector<io::Override> extra{io::parse_override(
+        "lifters.kinds=[{}, {operators = [{type = \"raise\", height = 0.001}]}]")};
+    io::CaseSpec c = two_kind_case();
+    const fs::path cs = c.source;
+    std::vector<io::Override> o;
+    for (const std::string set : {"lifters.pattern=[0, 1]", "charge.count=400",
+                                  "run.settle_revolutions=0.03", "run.record_revolutions=0.06"})
+        o.push_back(io::parse_override(set));
+    o.push_back(extra[0]);
+    c = io::load_case(cs, o);
+    REQUIRE(c.lifters->n_kinds() == 2);
+    sim::RunOptions opt = options("wear_kinds_fail");
+    // every node 0.1 mm lower, except on the raised kind 1 (23 mm high): one node 10 m up
+    opt.solver = [](const sim::WearProblem& p) {
+        const liner::LifterGrid& g = *p.grid;
+        sim::WearOutcome out;
+        out.heights = g.h;
+        for (Real& h : out.heights) h -= 1e-4;
+        if (*std::max_element(g.h.begin(), g.h.end()) > 0.0225)
+            out.heights[g.index(g.n() / 2, 0)] = 10.0;
+        out.removed.assign(p.volume.size(), 0.0);
+        out.converged = true;
+        out.converged_reason = "CONVERGED_FAKE";
+        return out;
+    };
+    std::string msg;
+    try {
+        sim::run_case(MPI_COMM_WORLD, c, opt);
+    } catch (const RunFailure& e) {
+        msg = e.what();
+    }
+    INFO(msg);
+    REQUIRE(msg.find("lifter kind 1") != std::string::npos);
+    const auto f = output::H5File::open_read(MPI_COMM_WORLD, opt.output);
+    CHECK(f.attr_int64("/wear", "failed_step") == 1);
+    CHECK(f.attr_int64("/wear", "failed_kind") == 1);
+    CHECK_FALSE(f.exists("/wear/step_000/removed_volume"));
+    const std::vector<double> h0 = f.read_double("/wear/step_000/height");
+    CHECK(*std::max_element(h0.begin(), h0.end()) == Approx(0.022).margin(1e-12)); // kind 0's
+    CHECK(f.read_double("/cells/height") == h0); // kind 0 back at the step's start: not worn
+    const auto d = output::H5File::open_read(MPI_COMM_WORLD, sim::failure_dump_path(opt.output));
+    CHECK(d.attr_int64("/failure", "lifter_kind") == 1);
+    const std::vector<double> before = d.read_double("/update/height_before");
+    CHECK(*std::max_element(before.begin(), before.end()) == Approx(0.023).margin(1e-12));
+    const std::vector<double> tried = d.read_double("/update/height_attempted");
+    CHECK(*std::max_element(tried.begin(), tried.end()) == 10.0);
 }
