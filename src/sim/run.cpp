@@ -467,7 +467,6 @@ void write_wear(output::H5File& f, const WearState& st, const liner::LifterGrid&
                 const io::WearSpec& spec, const io::OutputSpec& out, const Bookkeeping& book,
                 Real start_hours, const FailedUpdate* failed = nullptr) {
     const auto n1 = static_cast<hsize_t>(g.n() + 1), m1 = static_cast<hsize_t>(g.m() + 1);
-    const auto n = n1 - 1, m = m1 - 1;
     for (std::size_t k = 0; k <= st.steps.size(); ++k) {
         const std::string grp = fmt::format("/wear/step_{:03}", k);
         if (k == st.steps.size() && !failed) { // heights after the last step
@@ -477,16 +476,7 @@ void write_wear(output::H5File& f, const WearState& st, const liner::LifterGrid&
         }
         const bool updated = k < st.steps.size();
         const WearStepRecord& r = updated ? st.steps[k] : failed->window;
-        f.write(grp + "/height", r.height, {n1, m1}, "m");
-        f.write(grp + "/s", r.s, {n1, m1}, "m");
-        f.write(grp + "/impact_energy", r.impact, {n, m}, "J");
-        f.write(grp + "/abrasion_energy", r.abrasion, {n, m}, "J");
-        f.write(grp + "/predicted_volume", r.predicted, {n, m}, "m^3");
-        if (updated) {
-            f.write(grp + "/removed_volume", r.removed, {n, m}, "m^3");
-            f.write(grp + "/flank_impact_energy", r.flank_impact, {2, m}, "J");
-            f.write(grp + "/flank_abrasion_energy", r.flank_abrasion, {2, m}, "J");
-        }
+        write_step_datasets(f, grp, r, g.n(), g.m(), {.updated = updated});
         write_cells(f, grp,
                     step_cells(r, st.steps.empty() ? r : st.steps[0], updated,
                                updated ? std::string() : failed->why));
@@ -1028,7 +1018,6 @@ void write_wear_kinds(output::H5File& f, const WearState& st, const liner::MillL
     if (st.kind_steps.empty()) return;
     const liner::LifterGrid& g = liner.grid();
     const auto n1 = static_cast<hsize_t>(g.n() + 1), m1 = static_cast<hsize_t>(g.m() + 1);
-    const auto n = n1 - 1, m = m1 - 1;
     for (int q = 1; q <= static_cast<int>(st.kind_steps.size()); ++q) {
         const auto steps = st.of_kind(q);
         for (std::size_t k = 0; k <= steps.size(); ++k) {
@@ -1039,14 +1028,7 @@ void write_wear_kinds(output::H5File& f, const WearState& st, const liner::MillL
                 break;
             }
             const WearStepRecord& r = steps[k];
-            f.write(grp + "/height", r.height, {n1, m1}, "m");
-            f.write(grp + "/s", r.s, {n1, m1}, "m");
-            f.write(grp + "/impact_energy", r.impact, {n, m}, "J");
-            f.write(grp + "/abrasion_energy", r.abrasion, {n, m}, "J");
-            f.write(grp + "/predicted_volume", r.predicted, {n, m}, "m^3");
-            f.write(grp + "/removed_volume", r.removed, {n, m}, "m^3");
-            f.write(grp + "/flank_impact_energy", r.flank_impact, {2, m}, "J");
-            f.write(grp + "/flank_abrasion_energy", r.flank_abrasion, {2, m}, "J");
+            write_step_datasets(f, grp, r, liner.grid(q).n(), liner.grid(q).m());
             // the kind's profile update, named as kind 0's attributes of /wear/step_NNN (the
             // load behaviour is the mill's: kind 0's group has it)
             f.attr(grp, "hours", r.hours, "h");

@@ -195,12 +195,7 @@ void run_surrogate_case(MPI_Comm parent, const io::CaseSpec& c, const RunOptions
             break;
         }
         const WearStepRecord& r = steps[k];
-        h5.write(grp + "/height", r.height, {n1, m1}, "m");
-        h5.write(grp + "/s", r.s, {n1, m1}, "m");
-        h5.write(grp + "/impact_energy", r.impact, {n, m}, "J");
-        h5.write(grp + "/abrasion_energy", r.abrasion, {n, m}, "J");
-        h5.write(grp + "/predicted_volume", r.predicted, {n, m}, "m^3");
-        h5.write(grp + "/removed_volume", r.removed, {n, m}, "m^3");
+        write_step_datasets(h5, grp, r, g.n(), g.m(), {.flanks = false});
         h5.attr(grp, "rate_m3_per_J", r.rate, "m^3/J");
         h5.attr(grp, "iterations", static_cast<std::int64_t>(r.iterations));
         h5.attr(grp, "objective_S2", r.s2);

@@ -121,6 +121,21 @@ struct FrameSource {
 };
 } // namespace
 
+void write_step_datasets(output::H5File& f, const std::string& grp, const WearStepRecord& r, int n,
+                         int m, StepDatasets what) {
+    const auto n0 = static_cast<hsize_t>(n), m0 = static_cast<hsize_t>(m);
+    f.write(grp + "/height", r.height, {n0 + 1, m0 + 1}, "m");
+    f.write(grp + "/s", r.s, {n0 + 1, m0 + 1}, "m");
+    f.write(grp + "/impact_energy", r.impact, {n0, m0}, "J");
+    f.write(grp + "/abrasion_energy", r.abrasion, {n0, m0}, "J");
+    f.write(grp + "/predicted_volume", r.predicted, {n0, m0}, "m^3");
+    if (!what.updated) return;
+    f.write(grp + "/removed_volume", r.removed, {n0, m0}, "m^3");
+    if (!what.flanks) return;
+    f.write(grp + "/flank_impact_energy", r.flank_impact, {2, m0}, "J");
+    f.write(grp + "/flank_abrasion_energy", r.flank_abrasion, {2, m0}, "J");
+}
+
 std::vector<output::WearFrame> write_wear_meshes(output::H5File& f, const liner::MillLiner& liner,
                                                  std::span<const WearStepRecord> steps,
                                                  const WearStepRecord* failed, Real start_hours) {

@@ -164,4 +164,15 @@ std::vector<output::WearFrame> write_wear_meshes(output::H5File& f, const liner:
                                                  std::span<const WearStepRecord> steps,
                                                  const WearStepRecord* failed, Real start_hours);
 
+/// What a wear step's group `grp` holds of its grid (n x m cells): `height` and `s` before the
+/// step, the window's `impact_energy`, `abrasion_energy` and `predicted_volume`; with `updated`
+/// (the update was taken) also `removed_volume`, and with `flanks` the flank faces' energies
+/// `flank_impact_energy`, `flank_abrasion_energy` [2, m].
+struct StepDatasets {
+    bool updated = true;
+    bool flanks = true;
+};
+void write_step_datasets(output::H5File& f, const std::string& grp, const WearStepRecord& r, int n,
+                         int m, StepDatasets what = {});
+
 } // namespace mw::sim
