@@ -5,6 +5,7 @@
 #include "millwear/core/error.hpp"
 #include "millwear/io/case.hpp"
 #include "millwear/output/h5file.hpp"
+#include "millwear/parallel/comm.hpp"
 #include "millwear/sim/checkpoint.hpp"
 #include "millwear/sim/provenance.hpp"
 #include "millwear/sim/wear_cycle.hpp"
@@ -524,11 +525,11 @@ void print_study_plan(const Study& s, const fs::path& dir, std::ostream& out) {
 
 std::vector<StageOutcome> run_study(MPI_Comm comm, const Study& s, const StudyOptions& opt,
                                     std::ostream& log) {
-    int rank = 0;
-    MPI_Comm_rank(comm, &rank);
+    const parallel::Comm pc(comm);
+    const int rank = pc.rank();
     const fs::path dir = fs::absolute(opt.dir);
     if (rank == 0) fs::create_directories(dir);
-    MPI_Barrier(comm);
+    pc.barrier();
     std::vector<StageOutcome> outcomes;
     const std::size_t n = s.stages.size();
     for (std::size_t i = 0; i < n; ++i) {
@@ -571,7 +572,7 @@ std::vector<StageOutcome> run_study(MPI_Comm comm, const Study& s, const StudyOp
                 if (!f) state = -1;
             }
         }
-        MPI_Bcast(&state, 1, MPI_INT, 0, comm);
+        state = pc.broadcast(state);
         if (state < 0) // on every rank, so that none waits for the stage
             throw RunFailure(fmt::format("{}: stage \"{}\": cannot write {}", s.file.string(),
                                          g.name, sidecar.string()));
@@ -615,7 +616,7 @@ std::vector<StageOutcome> run_study(MPI_Comm comm, const Study& s, const StudyOp
         outcomes.push_back(state == 1 ? StageOutcome::resumed : StageOutcome::ran);
     }
     if (rank == 0) write_study_tables(s, dir, log);
-    MPI_Barrier(comm);
+    pc.barrier();
     return outcomes;
 }
 
