@@ -1,6 +1,7 @@
 // Provenance of a result file (millwear/sim/provenance.hpp, docs/output.md "/provenance").
 #include "millwear/sim/provenance.hpp"
 
+#include "millwear/parallel/comm.hpp"
 #include "millwear/version.hpp"
 
 #include <fmt/format.h>
@@ -64,17 +65,12 @@ std::string read_text(const std::filesystem::path& file) {
 }
 
 void write_provenance(output::H5File& f, const Provenance& p, MPI_Comm comm) {
-    int rank = 0, ranks = 1;
-    MPI_Comm_rank(comm, &rank);
-    MPI_Comm_size(comm, &ranks);
-    // the hosts of all ranks: each rank's name, gathered to rank 0, then broadcast
+    const parallel::Comm pc(comm);
+    const int rank = pc.rank(), ranks = pc.size();
+    // the hosts of all ranks, each rank's name on every rank
     char host[256] = {};
     if (gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "unknown");
-    std::vector<char> all(static_cast<std::size_t>(ranks) * sizeof host);
-    MPI_Allgather(host, sizeof host, MPI_CHAR, all.data(), sizeof host, MPI_CHAR, comm);
-    std::vector<std::string> names;
-    for (int r = 0; r < ranks; ++r)
-        names.emplace_back(&all[static_cast<std::size_t>(r) * sizeof host]);
+    const std::vector<std::string> names = pc.all_gather_strings(host);
     std::set<std::string> distinct(names.begin(), names.end());
     std::string hosts;
     for (const auto& h : distinct) {

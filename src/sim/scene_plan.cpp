@@ -5,6 +5,7 @@
 #include "millwear/core/error.hpp"
 #include "millwear/liner/lifter_grid.hpp"
 #include "millwear/liner/mill.hpp"
+#include "millwear/parallel/comm.hpp"
 #include "millwear/sim/scene.hpp"
 
 #include <fmt/format.h>
@@ -324,39 +325,21 @@ MemoryPlan plan_memory(const ScenePlan& p, int ranks, int ranks_on_host) {
 
 ScaleCheck check_scale(MPI_Comm comm, const io::CaseSpec& c) {
     ScaleCheck s;
-    int ranks = 1;
-    MPI_Comm_size(comm, &ranks);
-    MPI_Comm node = MPI_COMM_NULL;
-    MPI_Comm_split_type(comm, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
-    int on_host = 1;
-    MPI_Comm_size(node, &on_host);
-    MPI_Comm_free(&node);
+    const parallel::Comm pc(comm);
+    const int ranks = pc.size(), on_host = pc.ranks_on_host();
     s.plan = plan_scene(c);
     s.host = host_memory();
     s.memory = plan_memory(s.plan, ranks, on_host);
     // every rank decides from its own host; all refuse together if one host cannot hold its part
     const int fits = s.memory.host <= s.host.limit ? 1 : 0;
-    int all_fit = fits;
-    MPI_Allreduce(&fits, &all_fit, 1, MPI_INT, MPI_MIN, comm);
-    if (all_fit == 1) return s;
-    // the message of the first rank that does not fit, on every rank
-    int rank = 0;
-    MPI_Comm_rank(comm, &rank);
-    int first = fits ? ranks : rank;
-    int worst = first;
-    MPI_Allreduce(&first, &worst, 1, MPI_INT, MPI_MIN, comm);
-    // that rank's host, for the message every rank throws
-    double nums[3] = {s.host.limit, s.memory.host, static_cast<double>(s.memory.ranks_on_host)};
-    MPI_Bcast(nums, 3, MPI_DOUBLE, worst, comm);
-    char text[2][256] = {};
-    s.host.limit_source.copy(text[0], sizeof(text[0]) - 1);
-    s.host.host.copy(text[1], sizeof(text[1]) - 1);
-    MPI_Bcast(text, sizeof(text), MPI_CHAR, worst, comm);
-    s.host.limit = nums[0];
-    s.memory.host = nums[1];
-    s.memory.ranks_on_host = static_cast<int>(nums[2]);
-    s.host.limit_source = text[0];
-    s.host.host = text[1];
+    if (pc.min(fits) == 1) return s;
+    // the message of the first rank that does not fit, on every rank: that rank's host
+    const int worst = pc.min(fits ? ranks : pc.rank());
+    s.host.limit = pc.broadcast(s.host.limit, worst);
+    s.memory.host = pc.broadcast(s.memory.host, worst);
+    s.memory.ranks_on_host = pc.broadcast(s.memory.ranks_on_host, worst);
+    s.host.limit_source = pc.broadcast_string(s.host.limit_source, worst);
+    s.host.host = pc.broadcast_string(s.host.host, worst);
     const std::string file = c.source.string();
     const ScenePlan& p = s.plan;
     std::string key = "charge";

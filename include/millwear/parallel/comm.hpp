@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <string>
 #include <type_traits>
 #include <vector>
 
@@ -27,6 +28,8 @@ template <class T> MPI_Datatype mpi_type() {
         return MPI_UINT64_T;
     } else if constexpr (std::is_same_v<T, int>) {
         return MPI_INT;
+    } else if constexpr (std::is_same_v<T, char>) { // gathers of text (all_gather_strings)
+        return MPI_CHAR;
     } else {
         static_assert(always_false<T>, "unsupported reduction type (Real, int64, uint64, int)");
         return MPI_DATATYPE_NULL;
@@ -49,6 +52,12 @@ public:
     int rank() const noexcept { return rank_; }
     int size() const noexcept { return size_; }
     void barrier() const;
+    /// The ranks of this communicator on this rank's host (MPI_COMM_TYPE_SHARED).
+    int ranks_on_host() const;
+    /// `s` of rank `root` on every rank, whatever its length.
+    std::string broadcast_string(const std::string& s, int root = 0) const;
+    /// Every rank's `s`, in rank order, on every rank.
+    std::vector<std::string> all_gather_strings(const std::string& s) const;
 
     /// Global sum / max / min of one scalar (Real, std::int64_t, std::uint64_t or int) over all
     /// ranks.
