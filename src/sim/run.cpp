@@ -1031,17 +1031,7 @@ void write_wear_kinds(output::H5File& f, const WearState& st, const liner::MillL
             write_step_datasets(f, grp, r, liner.grid(q).n(), liner.grid(q).m());
             // the kind's profile update, named as kind 0's attributes of /wear/step_NNN (the
             // load behaviour is the mill's: kind 0's group has it)
-            f.attr(grp, "hours", r.hours, "h");
-            f.attr(grp, "service_hours", r.service_hours, "h");
-            f.attr(grp, "rate_m3_per_J", r.rate, "m^3/J");
-            f.attr(grp, "volume_lost_fraction", r.volume_lost_fraction);
-            f.attr(grp, "max_height_m", r.max_height_after, "m");
-            f.attr(grp, "min_thickness_m", r.min_thickness_after, "m");
-            f.attr(grp, "max_depth_m", r.max_depth, "m");
-            f.attr(grp, "solves", static_cast<std::int64_t>(r.solves));
-            f.attr(grp, "iterations", static_cast<std::int64_t>(r.iterations));
-            f.attr(grp, "objective_S2", r.s2);
-            f.attr(grp, "nodes_at_y_min", r.nodes_at_y_min);
+            write_update_attrs(f, grp, r);
             f.attr(grp, "converged", static_cast<std::int64_t>(r.converged ? 1 : 0));
         }
     }

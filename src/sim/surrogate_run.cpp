@@ -196,18 +196,8 @@ void run_surrogate_case(MPI_Comm parent, const io::CaseSpec& c, const RunOptions
         }
         const WearStepRecord& r = steps[k];
         write_step_datasets(h5, grp, r, g.n(), g.m(), {.flanks = false});
-        h5.attr(grp, "rate_m3_per_J", r.rate, "m^3/J");
-        h5.attr(grp, "iterations", static_cast<std::int64_t>(r.iterations));
-        h5.attr(grp, "objective_S2", r.s2);
+        write_update_attrs(h5, grp, r);
         h5.attr(grp, "max_coplanarity_residual_m", r.max_coplanarity_residual, "m");
-        h5.attr(grp, "nodes_at_y_min", r.nodes_at_y_min);
-        h5.attr(grp, "hours", r.hours, "h");
-        h5.attr(grp, "service_hours", r.service_hours, "h");
-        h5.attr(grp, "volume_lost_fraction", r.volume_lost_fraction);
-        h5.attr(grp, "max_height_m", r.max_height_after, "m");
-        h5.attr(grp, "min_thickness_m", r.min_thickness_after, "m");
-        h5.attr(grp, "max_depth_m", r.max_depth, "m");
-        h5.attr(grp, "solves", static_cast<std::int64_t>(r.solves));
     }
     write_life_attrs(h5, spec, steps, start_hours);
     h5.attr("/wear", "steps", static_cast<std::int64_t>(steps.size()));

@@ -136,6 +136,20 @@ void write_step_datasets(output::H5File& f, const std::string& grp, const WearSt
     f.write(grp + "/flank_abrasion_energy", r.flank_abrasion, {2, m0}, "J");
 }
 
+void write_update_attrs(output::H5File& f, const std::string& grp, const WearStepRecord& r) {
+    f.attr(grp, "hours", r.hours, "h");
+    f.attr(grp, "service_hours", r.service_hours, "h");
+    f.attr(grp, "rate_m3_per_J", r.rate, "m^3/J");
+    f.attr(grp, "volume_lost_fraction", r.volume_lost_fraction);
+    f.attr(grp, "max_height_m", r.max_height_after, "m");
+    f.attr(grp, "min_thickness_m", r.min_thickness_after, "m");
+    f.attr(grp, "max_depth_m", r.max_depth, "m");
+    f.attr(grp, "solves", static_cast<std::int64_t>(r.solves));
+    f.attr(grp, "iterations", static_cast<std::int64_t>(r.iterations));
+    f.attr(grp, "objective_S2", r.s2);
+    f.attr(grp, "nodes_at_y_min", r.nodes_at_y_min);
+}
+
 std::vector<output::WearFrame> write_wear_meshes(output::H5File& f, const liner::MillLiner& liner,
                                                  std::span<const WearStepRecord> steps,
                                                  const WearStepRecord* failed, Real start_hours) {

@@ -174,5 +174,10 @@ struct StepDatasets {
 };
 void write_step_datasets(output::H5File& f, const std::string& grp, const WearStepRecord& r, int n,
                          int m, StepDatasets what = {});
+/// The attributes of a wear step's profile update on `grp`: its real time (`hours`,
+/// `service_hours`), W, the lifter after it (`volume_lost_fraction`, `max_height_m`,
+/// `min_thickness_m`, `max_depth_m`, `nodes_at_y_min`) and the solver's `solves`, `iterations`
+/// and `objective_S2`.
+void write_update_attrs(output::H5File& f, const std::string& grp, const WearStepRecord& r);
 
 } // namespace mw::sim
