@@ -16,6 +16,8 @@ set(MW_CASE_FILES
     valderrama1996.no_deflector valderrama1996/no_deflector.toml
     lethabo.slice lethabo/slice.toml
     lethabo.full3d lethabo/full3d.toml
+    lethabo.pattern lethabo/pattern.toml
+    lethabo.pattern_life lethabo/pattern_life.toml
     kendal.unworn kendal/unworn.toml
     kendal.life kendal/life.toml
     kendal.worn kendal/worn.toml
@@ -339,11 +341,13 @@ foreach(study kendal matimba)
   list(APPEND MW_STUDY_TESTS cases.study.${study}.plan cases.study.${study}.np2
        cases.study.${study}.table)
 endforeach()
-# pattern against total replacement (cases/lethabo/pattern_study.toml), shortened alike
+# pattern against total replacement (cases/lethabo/pattern_study.toml), shortened alike; the life
+# runs the 7 steps whose step 6 the half-new life starts from, and that one 2 steps
 add_test(NAME cases.study.pattern.np2
          COMMAND ${EXPECT} 0 "study: wrote .*study_steps\\.png" -- ${MPI2} $<TARGET_FILE:millwear>
                  study ${CASES}/lethabo/pattern_study.toml -o
-                 ${CMAKE_CURRENT_BINARY_DIR}/study_pattern -q ${TINY_ESKOM} --set life:wear.steps=1)
+                 ${CMAKE_CURRENT_BINARY_DIR}/study_pattern -q ${TINY_ESKOM} --set life:wear.steps=7
+                 --set half_new_life:wear.steps=2)
 add_test(NAME cases.study.pattern.table
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/study_check.py pattern
                  ${CMAKE_CURRENT_BINARY_DIR}/study_pattern)

@@ -74,14 +74,24 @@ def main():
         print(f"matimba: worn lifters {vw:.6g} m^3 (reversed {vr:.6g}), unworn "
               f"{f('unworn', 'lifter_volume_m3'):.6g}")
     elif which == "pattern":
-        assert list(rows) == ["all_new", "life", "worn", "half_new"], list(rows)
+        assert list(rows) == ["all_new", "life", "worn", "half_new", "half_new_life"], list(rows)
         for s in ("worn", "half_new"):
             assert rows[s]["lifters_from"] == "life:last", rows[s]
+        assert rows["half_new_life"]["lifters_from"] == "life:006", rows["half_new_life"]
         vn, vw, vh = (f(s, "lifter_volume_m3") for s in ("all_new", "worn", "half_new"))
         # every second lifter new, the others worn out: the liner's volume is the mean of the two
         assert vw < vh < vn, (vn, vw, vh)
         assert math.isclose(vh, 0.5 * (vn + vw), rel_tol=1e-9), (vn, vw, vh)
-        print(f"pattern: lifter volume all new {vn:.6g}, half new {vh:.6g}, worn {vw:.6g} m^3")
+        # the half-new life: every second lifter new, the others the life's lifter after its step 6,
+        # whose age the run starts at, so its liner holds more than half new with worn-out lifters
+        vl = f("half_new_life", "lifter_volume_m3")
+        assert vh < vl < vn, (vh, vl, vn)
+        with h5py.File(f"{d}/{rows['life']['result']}", "r") as g:
+            age6 = float(g["/wear/step_005"].attrs["service_hours"])
+        assert math.isclose(f("half_new_life", "start_service_hours"), age6, rel_tol=1e-9), \
+            (f("half_new_life", "start_service_hours"), age6)
+        print(f"pattern: lifter volume all new {vn:.6g}, half new {vh:.6g}, worn {vw:.6g}, "
+              f"half new life {vl:.6g} m^3 from {age6:.1f} h")
     else:
         raise SystemExit(f"study_check.py: unknown study {which!r} (kendal, matimba or pattern)")
     check_spreads(d, rows)  # every stage of either study
