@@ -12,6 +12,11 @@ Definitions (docs/output.md "Export", axial table):
   cross-section loss after step k        A(0) - A(k) in m^2, and 1 - A(k) / A(0)
   the middle of the mill                 the centre axial cell (m odd) or the two centre cells
                                          together (m even): the cells that hold z = L / 2
+  the age of height state k              /summary start_service_hours, then the service_hours
+                                         of /wear/step_{k-1} (real time only: a wear law)
+Two results in real time are compared at equal age (a slice's adaptive steps and a 3D run's fixed
+steps end at different hours): at_hours() interpolates a result's heights linearly in the age
+between the two states that bracket it.
 Needs numpy and h5py only.
 """
 import math
@@ -37,6 +42,24 @@ def axial_cells(f):
         return 0
     h = np.asarray(f["/wear"][steps[0]]["height"])
     return h.shape[1] - 1 if h.ndim == 2 else 0
+
+
+def state_hours(f, steps):
+    """The age in service hours of every stored height state (len(steps) values), or None when
+    the result has no real time (a calibrated run writes NaN hours)."""
+    start = 0.0
+    if "/summary" in f and "start_service_hours" in f["/summary"].attrs:
+        start = float(f["/summary"].attrs["start_service_hours"])
+    ages = [start]
+    for k in steps[:-1]:
+        a = f["/wear"][k].attrs
+        if "service_hours" not in a:
+            return None
+        ages.append(float(a["service_hours"]))
+    ages = np.array(ages)
+    if not np.all(np.isfinite(ages)) or np.any(np.diff(ages) <= 0):
+        return None
+    return ages
 
 
 def is_3d(f):
@@ -67,6 +90,7 @@ class Axial:
         else:
             self.z = np.arange(m1, dtype=float)
         self.m = m1 - 1
+        self.hours = state_hours(f, self.steps)
         self.energy = {}
         for key in ("impact_energy", "abrasion_energy"):
             per = []
@@ -132,3 +156,47 @@ class Axial:
         w = np.diff(self.z)
         a0, ak = self.cell_area(0), self.cell_area(k)
         return 1.0 - float((ak * w).sum() / (a0 * w).sum())
+
+    def at_hours(self, t):
+        """(s, h) of the grid at age t in service hours, interpolated linearly between the two
+        stored states that bracket t; None without real time or outside the run's ages (0.1 %
+        of the last age of tolerance at either end)."""
+        if self.hours is None:
+            return None
+        tol = 1e-3 * max(abs(self.hours[-1]), 1.0)
+        if t < self.hours[0] - tol or t > self.hours[-1] + tol:
+            return None
+        t = min(max(t, self.hours[0]), self.hours[-1])
+        i = int(np.searchsorted(self.hours, t, side="right")) - 1
+        i = min(max(i, 0), len(self.hours) - 2)
+        w = (t - self.hours[i]) / (self.hours[i + 1] - self.hours[i])
+        return ((1 - w) * self.s[i] + w * self.s[i + 1], (1 - w) * self.h[i] + w * self.h[i + 1])
+
+    def section_loss_whole_at(self, t):
+        """section_loss_whole() at age t (at_hours()), or None."""
+        r = self.at_hours(t)
+        if r is None:
+            return None
+        s, h = r
+        w = np.diff(self.z)
+
+        def cells(hh, ss):
+            a = np.array([float(np.sum(0.5 * (hh[1:, j] + hh[:-1, j]) * np.diff(ss[:, j])))
+                          for j in range(hh.shape[1])])
+            return 0.5 * (a[:-1] + a[1:])
+
+        a0, at = cells(self.h[0], self.s[0]), cells(h, s)
+        return 1.0 - float((at * w).sum() / (a0 * w).sum())
+
+    def mean_profile_at(self, t):
+        """mean_profile() at age t (at_hours()), or None."""
+        r = self.at_hours(t)
+        return None if r is None else (r[0].mean(axis=1), r[1].mean(axis=1))
+
+    def window_near(self, t):
+        """The index of the wear step whose window started nearest to age t, among the steps
+        with energies; None without real time."""
+        if self.hours is None:
+            return None
+        have = [k for k in range(len(self.steps) - 1) if self.energy["impact_energy"][k] is not None]
+        return min(have, key=lambda k: abs(self.hours[k] - t)) if have else None

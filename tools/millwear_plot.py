@@ -42,7 +42,10 @@ curve; it never blanks a picture.
                      ball volume [size classes]: ball wear per size (thesis App. L), log-log, with
                      the fitted power law of the energy per volume (/balls exponent attributes)
 
-`millwear plot OUT.h5 DIR --slice SLICE.h5` adds a one-slice result's lines to the 3D figures.
+`millwear plot OUT.h5 DIR --slice SLICE.h5` adds a one-slice result's lines to the 3D figures:
+at the 3D states' ages when both results are in real time (a wear law; the slice's profile and
+loss interpolated linearly in age between its two states around it, its energies those of the
+window that started nearest in age), else step for step.
 Needs only numpy, h5py and matplotlib (Debian: python3-numpy python3-h5py python3-matplotlib).
 Exit status: 0 done (the names of the pictures on stdout), 2 bad input (missing or unreadable
 file), 1 a missing Python module.
@@ -524,6 +527,35 @@ def slice_axial(path):
         return axial_wear.Axial(g)
 
 
+def slice_at(ax3, sl, k):
+    """The slice's state matched to the 3D result's height state k, as (label, cross-section
+    fraction lost, (s, h) mean profile): at the 3D state's age when both results are in real time
+    (a wear law: their steps end at different hours), else the slice's own state k; None when the
+    slice has no such state."""
+    if sl is None:
+        return None
+    if ax3.hours is not None and sl.hours is not None:
+        t = float(ax3.hours[k])
+        v = sl.section_loss_whole_at(t)
+        return None if v is None else (f"slice at {t:,.0f} h", v, sl.mean_profile_at(t))
+    if k < len(sl.steps):
+        return f"slice after step {k}", sl.section_loss_whole(k), sl.mean_profile(k)
+    return None
+
+
+def slice_window(ax3, sl, k):
+    """(index, label) of the slice's wear step whose energies compare with the 3D result's step
+    k + 1: the window that started nearest in age (real time), else step k + 1; None if none."""
+    if sl is None:
+        return None
+    if ax3.hours is not None and sl.hours is not None:
+        j = sl.window_near(float(ax3.hours[k]))
+        return None if j is None else (j, f"slice (window from {sl.hours[j]:,.0f} h)")
+    if k < len(sl.steps) and sl.energy["impact_energy"][k] is not None:
+        return k, "slice"
+    return None
+
+
 def step_colour(k, n):
     return plt.get_cmap("plasma")(0.9 * (k - 1) / max(1, n - 1))
 
@@ -561,9 +593,10 @@ def plot_axial_section_loss(ax3, sl, out_dir, made):
         c = step_colour(k, n)
         _, frac = ax3.section_loss(k)
         ax.stairs(100 * frac, ax3.z, color=c, lw=1.5, baseline=None, label=f"3D after step {k}")
-        if sl is not None and k < len(sl.steps):
-            v = 100 * sl.section_loss_whole(k)
-            ax.axhline(v, color=c, ls="--", lw=1.0, gid=REF, label=f"slice after step {k}: {v:.2f} %")
+        match = slice_at(ax3, sl, k)
+        if match is not None:
+            v = 100 * match[1]
+            ax.axhline(v, color=c, ls="--", lw=1.0, gid=REF, label=f"{match[0]}: {v:.2f} %")
     ax.set_xlabel("z along the mill [m]")
     ax.set_ylabel("cross-section lost since the unworn profile [%]")
     ax.set_ylim(bottom=0)
@@ -591,10 +624,12 @@ def plot_axial_energy(ax3, sl, out_dir, made):
             a.stairs(normalised(E[:, j]), s, lw=0.7, color=plt.get_cmap("viridis")(j / max(1, ax3.m - 1)),
                      label=f"3D cell {j} (z {ax3.z[j]:.3g}–{ax3.z[j + 1]:.3g} m)" if ax3.m <= 8 or j in (0, ax3.m - 1) else None)
         a.stairs(normalised(np.nansum(E, axis=1)), s, lw=2.2, color="k", label="3D, whole mill")
-        if sl is not None and k < len(sl.steps) and sl.energy["impact_energy"][k] is not None:
-            Es = sl.energy["impact_energy"][k]
-            a.stairs(normalised(np.nansum(Es, axis=1)), sl.s[k].mean(axis=1), lw=2.0, color="C3",
-                     ls="--", label="slice")
+        win = slice_window(ax3, sl, k)
+        if win is not None:
+            j, label = win
+            Es = sl.energy["impact_energy"][j]
+            a.stairs(normalised(np.nansum(Es, axis=1)), sl.s[j].mean(axis=1), lw=2.0, color="C3",
+                     ls="--", label=label)
         a.axhline(1.0, color="0.5", lw=0.6, gid=REF)
         a.set_ylabel("impact energy / its mean")
         a.set_title(f"energies of wear step {k + 1}" + (" (unworn lifter)" if k == 0 else ""),
@@ -618,9 +653,10 @@ def plot_axial_middle_profile(ax3, sl, out_dir, made):
         c = step_colour(k, n)
         s, h = ax3.middle_profile(k)
         ax.plot(s, 1000 * h, color=c, marker=".", ms=3, label=f"3D middle ({where}) after step {k}")
-        if sl is not None and k < len(sl.steps):
-            ss, hs = sl.mean_profile(k)
-            ax.plot(ss, 1000 * hs, color=c, ls="--", lw=1.0, label=f"slice after step {k}")
+        match = slice_at(ax3, sl, k)
+        if match is not None:
+            ss, hs = match[2]
+            ax.plot(ss, 1000 * hs, color=c, ls="--", lw=1.0, label=match[0])
     ax.axhline(0.0, color="k", lw=0.6, gid=REF)
     ax.set_xlabel("s along the profile [m]")
     ax.set_ylabel("height [mm]")

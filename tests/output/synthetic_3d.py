@@ -2,7 +2,9 @@
 (test_plot.py, test_result_tools.py): a 3D result of 5 axial cells whose end cells wear more, and
 a one-slice result of the same profile. Written as millwear writes them: /wear/step_NNN/height
 [n+1, m+1] and s before each step and after the last, /wear/step_NNN/impact_energy and
-abrasion_energy [n, m] of the steps, /cells/s_nodes and /cells/z_nodes."""
+abrasion_energy [n, m] of the steps, /cells/s_nodes and /cells/z_nodes; with `hours` (one value
+per step) a run in real time: the steps' hours and service_hours attributes and /summary
+start_service_hours = 0."""
 import h5py
 import numpy as np
 
@@ -16,8 +18,9 @@ def dset(f, path, data, units):
     return d
 
 
-def write(path, m, length, seed):
-    """A wear result with m axial cells over `length` metres and STEPS wear steps."""
+def write(path, m, length, seed, hours=None):
+    """A wear result with m axial cells over `length` metres and STEPS wear steps; `hours`: the
+    real operating hours of each step (None: a calibrated run, NaN hours)."""
     rng = np.random.default_rng(seed)
     s = np.linspace(0.0, 0.24, N_S + 1)
     z = np.linspace(0.0, length, m + 1)
@@ -27,6 +30,8 @@ def write(path, m, length, seed):
         dset(f, "/cells/s_nodes", s, "m")
         dset(f, "/cells/z_nodes", z, "m")
         h = np.repeat(h0[:, None], m + 1, axis=1)
+        f.create_group("/summary").attrs["start_service_hours"] = 0.0
+        age = 0.0
         for k in range(STEPS + 1):
             g = f"/wear/step_{k:03d}"
             dset(f, g + "/height", h, "m")
@@ -38,6 +43,10 @@ def write(path, m, length, seed):
             dset(f, g + "/impact_energy", e, "J")
             dset(f, g + "/abrasion_energy", 0.3 * e[::-1], "J")
             f[g].attrs["power_W"] = 100.0 + k
+            step_hours = float(hours[k]) if hours is not None else float("nan")
+            age += step_hours
+            f[g].attrs["hours"] = step_hours
+            f[g].attrs["service_hours"] = age
             # the next profile: a wave of loss along s, larger towards the end walls
             loss = 1e-3 * (1 + 0.5 * zc ** 2)[None, :] * (1 + np.sin(np.pi * s / 0.12) ** 2)[:, None]
             h = h - loss * rng.uniform(0.8, 1.2, loss.shape)

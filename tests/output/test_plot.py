@@ -272,6 +272,63 @@ def legend_texts(fig):
             for t in ax.get_legend().get_texts()]
 
 
+def drawn_legends(mod, args):
+    """Run the plot tool in this process and return {figure name: legend texts}."""
+    plt = mod.plt
+    plt.close("all")
+    close = plt.close
+    plt.close = lambda *a, **k: None
+    try:
+        import contextlib
+        import io
+        with contextlib.redirect_stdout(io.StringIO()) as buf:
+            mod.main(args)
+        names = [os.path.basename(m) for m in buf.getvalue().split()]
+        figs = dict(zip(names, [plt.figure(n) for n in plt.get_fignums()]))
+        return {k: legend_texts(v) for k, v in figs.items()}
+    finally:
+        plt.close = close
+        plt.close("all")
+
+
+def check_axial_hours(mod, work):
+    """Two results in real time are compared at equal age: the slice's loss at the 3D state's age
+    is the linear interpolation between the slice's two states around it (recomputed here), and
+    its energies are those of the window that started nearest in age."""
+    errors = []
+    r3 = synthetic_3d.write(os.path.join(work, "axial3d_h.h5"), m=5, length=1.0, seed=11,
+                            hours=[1000.0, 1000.0, 1000.0])
+    sl = synthetic_3d.write(os.path.join(work, "axial_slice_h.h5"), m=1, length=0.05, seed=12,
+                            hours=[500.0, 700.0, 1800.0])
+    legends = drawn_legends(mod, [r3, os.path.join(work, "axial3d_hours"), "--slice", sl])
+    with h5py.File(sl, "r") as f:
+        hs = [f[f"/wear/step_{k:03d}/height"][()] for k in range(3)]
+        ss = [f[f"/wear/step_{k:03d}/s"][()] for k in range(3)]
+
+    def area(h, x):
+        return np.mean([np.sum(0.5 * (h[1:, j] + h[:-1, j]) * np.diff(x[:, j])) for j in range(2)])
+
+    # 3D state 1 is 1000 h old: between the slice's states 1 (500 h) and 2 (1200 h)
+    w = (1000.0 - 500.0) / 700.0
+    a1 = area((1 - w) * hs[1] + w * hs[2], (1 - w) * ss[1] + w * ss[2])
+    want = f"slice at 1,000 h: {100 * (1 - a1 / area(hs[0], ss[0])):.2f} %"
+    got = legends.get("axial_section_loss.png", [])
+    if want not in got:
+        errors.append(f"hours: axial_section_loss.png: no '{want}' in {got}")
+    # the 3D state 3 (3000 h) is the slice's last state (3000 h); the 3D last window started at
+    # 2000 h, nearest to the slice's window from 1,200 h
+    if not any(t.startswith("slice at 3,000 h: ") for t in got):
+        errors.append(f"hours: axial_section_loss.png: no 'slice at 3,000 h' in {got}")
+    got = legends.get("axial_energy.png", [])
+    for want in ("slice (window from 0 h)", "slice (window from 1,200 h)"):
+        if want not in got:
+            errors.append(f"hours: axial_energy.png: no '{want}' in {got}")
+    got = legends.get("axial_middle_profile.png", [])
+    if "slice at 2,000 h" not in got:
+        errors.append(f"hours: axial_middle_profile.png: no 'slice at 2,000 h' in {got}")
+    return errors
+
+
 def check_axial(tool, mod, work):
     """The 3D figures: all five on a 3D result, each panel with data; with --slice the slice's
     lines in the section-loss, energy and middle-profile figures; none for a slice, and none
@@ -293,21 +350,9 @@ def check_axial(tool, mod, work):
             errors.append(e)
     errors += check_data(mod, r3, os.path.join(work, "axial3d_data"), AXIAL)
     # the slice's lines, drawn in this process to read the legends
-    plt = mod.plt
-    plt.close("all")
-    close = plt.close
-    plt.close = lambda *a, **k: None
-    try:
-        import contextlib
-        import io
-        with contextlib.redirect_stdout(io.StringIO()) as buf:
-            mod.main([r3, os.path.join(work, "axial3d_slice"), "--slice", sl])
-        names = [os.path.basename(m) for m in buf.getvalue().split()]
-        figs = dict(zip(names, [plt.figure(n) for n in plt.get_fignums()]))
-    finally:
-        plt.close = close
+    legends = drawn_legends(mod, [r3, os.path.join(work, "axial3d_slice"), "--slice", sl])
     for name in ("axial_section_loss.png", "axial_energy.png", "axial_middle_profile.png"):
-        if name in figs and not any("slice" in t for t in legend_texts(figs[name])):
+        if name in legends and not any("slice" in t for t in legends[name]):
             errors.append(f"{name}: no slice line with --slice")
     # the section loss legend gives the slice's own loss after step 1, recomputed here
     with h5py.File(sl, "r") as f:
@@ -316,9 +361,10 @@ def check_axial(tool, mod, work):
     a = [np.mean([np.sum(0.5 * (h[1:, j] + h[:-1, j]) * np.diff(x[:, j])) for j in range(2)])
          for h, x in ((h0, s0), (h1, s1))]
     want = f"slice after step 1: {100 * (1 - a[1] / a[0]):.2f} %"
-    if "axial_section_loss.png" in figs and want not in legend_texts(figs["axial_section_loss.png"]):
-        errors.append(f"axial_section_loss.png: no '{want}' in {legend_texts(figs['axial_section_loss.png'])}")
-    plt.close("all")
+    got = legends.get("axial_section_loss.png")
+    if got is not None and want not in got:
+        errors.append(f"axial_section_loss.png: no '{want}' in {got}")
+    errors += check_axial_hours(mod, work)
     # a slice: no 3D figure
     r = subprocess.run([sys.executable, tool, sl, os.path.join(work, "axial_slice_out")],
                        capture_output=True, text=True)
