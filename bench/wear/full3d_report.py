@@ -112,36 +112,28 @@ def main(argv):
               "update_wall_s,hours,service_hours,power_W,power_W_sd,power_rel,toe_deg,"
               "shoulder_deg,shoulder_deg_sd,sum_V_m3,sum_Vp_m3,ratio,iterations,converged,"
               "volume_lost_fraction,max_height_mm")
+    md = ["| step | hours | age at end (h) | volume lost | max height (mm) | power (kW) | toe (°) | "
+          "shoulder (°) | ΣV'/ΣV | TAO its | window (s) | update (s) |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     rows = []
-    for i, k in enumerate(steps):
-        a = f["/wear"][k].attrs
+    for i, k in enumerate(steps):  # one CSV row and one Markdown row per wear step
+        a = {n: float(v) for n, v in f["/wear"][k].attrs.items() if np.ndim(v) == 0
+             and np.issubdtype(np.asarray(v).dtype, np.number)}
         V = float(np.sum(f["/wear"][k]["predicted_volume"][()]))
         Vp = float(np.sum(f["/wear"][k]["removed_volume"][()]))
         w, u = times[i] if i < len(times) else (float("nan"), float("nan"))
         rows.append(f"{prefix},{ranks},{balls},{settle:.4g},{record:.4g},{wall:.1f},{maxrss},"
-                    f"{i + 1},{w:.1f},{u:.1f},{float(a['hours']):.2f},"
-                    f"{float(a['service_hours']):.1f},{float(a['power_W']):.1f},"
-                    f"{float(a['power_W_sd']):.1f},{float(a['power_rel']):.4f},"
-                    f"{float(a['toe_deg']):.2f},{float(a['shoulder_deg']):.2f},"
-                    f"{float(a['shoulder_deg_sd']):.2f},{V:.6g},{Vp:.6g},{Vp / V:.6f},"
-                    f"{int(a['iterations'])},{int(a['converged'])},"
-                    f"{float(a['volume_lost_fraction']):.6f},{1000 * float(a['max_height_m']):.2f}")
+                    f"{i + 1},{w:.1f},{u:.1f},{a['hours']:.2f},{a['service_hours']:.1f},"
+                    f"{a['power_W']:.1f},{a['power_W_sd']:.1f},{a['power_rel']:.4f},"
+                    f"{a['toe_deg']:.2f},{a['shoulder_deg']:.2f},{a['shoulder_deg_sd']:.2f},"
+                    f"{V:.6g},{Vp:.6g},{Vp / V:.6f},{int(a['iterations'])},{int(a['converged'])},"
+                    f"{a['volume_lost_fraction']:.6f},{1000 * a['max_height_m']:.2f}")
+        md.append(f"| {i + 1} | {a['hours']:,.0f} | {a['service_hours']:,.0f} | "
+                  f"{100 * a['volume_lost_fraction']:.2f} % | {1000 * a['max_height_m']:.2f} | "
+                  f"{a['power_W'] / 1000:.1f} ± {a['power_W_sd'] / 1000:.1f} | "
+                  f"{a['toe_deg']:.1f} | {a['shoulder_deg']:.1f} ± {a['shoulder_deg_sd']:.1f} | "
+                  f"{Vp / V:.4f} | {int(a['iterations'])} | {w:.0f} | {u:.1f} |")
     write_rows(life_csv, header, rows)
-    md = ["| step | hours | age at end (h) | volume lost | max height (mm) | power (kW) | toe (°) | "
-          "shoulder (°) | ΣV'/ΣV | TAO its | window (s) | update (s) |",
-          "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for i, k in enumerate(steps):
-        a = f["/wear"][k].attrs
-        V = float(np.sum(f["/wear"][k]["predicted_volume"][()]))
-        Vp = float(np.sum(f["/wear"][k]["removed_volume"][()]))
-        w, u = times[i] if i < len(times) else (float("nan"), float("nan"))
-        md.append(f"| {i + 1} | {float(a['hours']):,.0f} | {float(a['service_hours']):,.0f} | "
-                  f"{100 * float(a['volume_lost_fraction']):.2f} % | "
-                  f"{1000 * float(a['max_height_m']):.2f} | "
-                  f"{float(a['power_W']) / 1000:.1f} ± {float(a['power_W_sd']) / 1000:.1f} | "
-                  f"{float(a['toe_deg']):.1f} | {float(a['shoulder_deg']):.1f} ± "
-                  f"{float(a['shoulder_deg_sd']):.1f} | {Vp / V:.4f} | {int(a['iterations'])} | "
-                  f"{w:.0f} | {u:.1f} |")
 
     # the cell-energy noise against the window, from the last window's lifters, with the Eskom
     # law's weights (a_impact 1, a_abrasion 0.1)
