@@ -51,8 +51,11 @@ mw_cli_test(check_contact 0 "overlap 3\\.01e-08 m .* under its own weight, 4\\.5
             check ${MOYS50})
 mw_cli_test(check_time 0 "estimated run time: .* s\\) on 1 rank\\(s\\), every window and wear step, likely .* to .*"
             check ${MOYS50})
-mw_cli_test(check_wear_plan 0 "wear: 8 steps .*a_abrasion = 0\\.1; W calibrated .*0\\.385"
+mw_cli_test(check_wear_plan 0 "wear: 12 steps .*a_abrasion = 0\\.1; wear law .Eskom lifter steel. .*adaptive steps of at most 7 mm at any node"
             check ${PROJECT_SOURCE_DIR}/cases/lethabo/full3d.toml --set charge.count=300)
+mw_cli_test(check_wear_plan_calibrated 0 "wear: 8 steps .*a_abrasion = 0\\.1; W calibrated .*0\\.385"
+            check ${MOYS50} --set wear.steps=8 --set wear.a_impact=1.0 --set wear.a_abrasion=0.1
+            --set wear.target_area_fraction=0.385)
 mw_cli_test(check_by_mass 0 "size class 1: d = 3\\.35 mm, 9992 balls, 1\\.53[34] kg \\(50 % of the mass"
             check ${MOYS50} --set charge.count=11241 --set charge.sizes.0.fraction=0.5
             --set charge.sizes.1.diameter=0.00335 --set charge.sizes.1.fraction=0.5)
