@@ -66,7 +66,7 @@ std::string read_text(const std::filesystem::path& file) {
 
 void write_provenance(output::H5File& f, const Provenance& p, MPI_Comm comm) {
     const parallel::Comm pc(comm);
-    const int rank = pc.rank(), ranks = pc.size();
+    const int ranks = pc.size();
     // the hosts of all ranks, each rank's name on every rank
     char host[256] = {};
     if (gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "unknown");
