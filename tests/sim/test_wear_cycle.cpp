@@ -17,6 +17,7 @@
 
 #include "../optimise/petsc_listener.hpp"
 #include "profile_solver.hpp"
+#include "resume.hpp"
 #include <cmath>
 #include <filesystem>
 
@@ -87,9 +88,7 @@ TEST_CASE("the wear cycle records every step and the lifter only loses material;
     const std::int64_t per = f.attr_int64("/summary", "n_steps") / 3;
     a.stop_after = per + per / 2;
     sim::run_case(MPI_COMM_WORLD, c, a);
-    a.stop_after = 0;
-    a.resume = sim::checkpoint_path(a.output);
-    sim::run_case(MPI_COMM_WORLD, c, a);
+    mw::test::resume_to_end(c, a);
     const auto g = output::H5File::open_read(MPI_COMM_WORLD, a.output);
     const auto x = f.read_double("/wear/step_003/height"),
                y = g.read_double("/wear/step_003/height");

@@ -15,6 +15,7 @@
 #include <mpi.h>
 
 #include "mpi_world.hpp"
+#include "resume.hpp"
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -234,9 +235,7 @@ TEST_CASE("a run stopped after a window's last step makes that window's wear upd
         const auto k = output::H5File::open_read(MPI_COMM_WORLD, sim::checkpoint_path(out));
         CHECK(k.attr_int64("/meta", "wear_step") == 0);
     }
-    o.stop_after = 0;
-    o.resume = sim::checkpoint_path(out);
-    sim::run_case(MPI_COMM_WORLD, c, o);
+    mw::test::resume_to_end(c, o);
     const auto f = output::H5File::open_read(MPI_COMM_WORLD, out);
     const auto ref = output::H5File::open_read(MPI_COMM_WORLD, reference());
     CHECK(f.attr_int64("/wear", "steps") == 3);

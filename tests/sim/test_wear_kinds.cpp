@@ -15,6 +15,7 @@
 
 #include "../optimise/petsc_listener.hpp"
 #include "profile_solver.hpp"
+#include "resume.hpp"
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -157,9 +158,7 @@ TEST_CASE("mixed lifters: each kind wears its own predicted volume from its own 
     const std::int64_t per = f.attr_int64("/summary", "n_steps") / 2;
     a.stop_after = per + per / 2;
     sim::run_case(MPI_COMM_WORLD, c, a);
-    a.stop_after = 0;
-    a.resume = sim::checkpoint_path(a.output);
-    sim::run_case(MPI_COMM_WORLD, c, a);
+    mw::test::resume_to_end(c, a);
     const auto g = output::H5File::open_read(MPI_COMM_WORLD, a.output);
     REQUIRE(g.attr_int64("/wear", "steps") == 2);
     for (int step = 0; step <= 2; ++step)

@@ -13,6 +13,7 @@
 
 #include "../optimise/petsc_listener.hpp"
 #include "profile_solver.hpp"
+#include "resume.hpp"
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -41,7 +42,7 @@ io::CaseSpec moys_case(int wear_steps) {
           "output.kinematics.sector_to_deg=270.0"})
         o.push_back(io::parse_override(set));
     if (wear_steps > 0)
-        for (const std::string set :
+        for (const std::string& set :
              {"wear.steps=" + std::to_string(wear_steps),
               std::string("wear.target_area_fraction=0.2"), std::string("wear.a_impact=1.0"),
               std::string("wear.a_abrasion=0.1")})
@@ -249,9 +250,7 @@ TEST_CASE("every wear step has its row of the table against lifter age, with blo
     a.stop_after = per + per / 2 + per / 7;
     sim::run_case(MPI_COMM_WORLD, c, a);
     CHECK(read_csv(sim::wear_table_path(a.output)).rows.size() == 1); // the first step's row
-    a.stop_after = 0;
-    a.resume = sim::checkpoint_path(a.output);
-    sim::run_case(MPI_COMM_WORLD, c, a);
+    mw::test::resume_to_end(c, a);
     const Csv u = read_csv(sim::wear_table_path(a.output));
     CHECK(u.text == t.text);
 }
@@ -337,9 +336,7 @@ TEST_CASE("a run without [wear] writes its window's row of the table in /window,
     const std::int64_t n = f.attr_int64("/summary", "n_steps");
     a.stop_after = n - n / 5;
     sim::run_case(MPI_COMM_WORLD, moys_case(0), a);
-    a.stop_after = 0;
-    a.resume = sim::checkpoint_path(a.output);
-    sim::run_case(MPI_COMM_WORLD, moys_case(0), a);
+    mw::test::resume_to_end(moys_case(0), a);
     const auto h = output::H5File::open_read(MPI_COMM_WORLD, a.output);
     const auto hb = h.read_double("/window/blocks");
     REQUIRE(hb.size() == b.size());
