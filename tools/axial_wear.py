@@ -44,6 +44,18 @@ def axial_cells(f):
     return h.shape[1] - 1 if h.ndim == 2 else 0
 
 
+def column_areas(h, s):
+    """A_j of heights h and node positions s [n+1, m+1] for every node column j, m^2."""
+    return np.array([float(np.sum(0.5 * (h[1:, j] + h[:-1, j]) * np.diff(s[:, j])))
+                     for j in range(h.shape[1])])
+
+
+def cell_areas(h, s):
+    """The cross-section of every axial cell of heights h over s, m^2."""
+    a = column_areas(h, s)
+    return 0.5 * (a[:-1] + a[1:])
+
+
 def state_hours(f, steps):
     """The age in service hours of every stored height state (len(steps) values), or None when
     the result has no real time (a calibrated run writes NaN hours)."""
@@ -103,14 +115,11 @@ class Axial:
 
     def column_area(self, k):
         """A_j of step k for every node column j, m^2 (trapezoid rule over the column's s)."""
-        h, s = self.h[k], self.s[k]
-        return np.array([float(np.sum(0.5 * (h[1:, j] + h[:-1, j]) * np.diff(s[:, j])))
-                         for j in range(h.shape[1])])
+        return column_areas(self.h[k], self.s[k])
 
     def cell_area(self, k):
         """The cross-section of every axial cell of step k, m^2."""
-        a = self.column_area(k)
-        return 0.5 * (a[:-1] + a[1:])
+        return cell_areas(self.h[k], self.s[k])
 
     def section_loss(self, k):
         """(area lost m^2, fraction lost) of every axial cell after step k, against step 0."""
@@ -179,13 +188,7 @@ class Axial:
             return None
         s, h = r
         w = np.diff(self.z)
-
-        def cells(hh, ss):
-            a = np.array([float(np.sum(0.5 * (hh[1:, j] + hh[:-1, j]) * np.diff(ss[:, j])))
-                          for j in range(hh.shape[1])])
-            return 0.5 * (a[:-1] + a[1:])
-
-        a0, at = cells(self.h[0], self.s[0]), cells(h, s)
+        a0, at = self.cell_area(0), cell_areas(h, s)
         return 1.0 - float((at * w).sum() / (a0 * w).sum())
 
     def mean_profile_at(self, t):

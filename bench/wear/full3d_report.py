@@ -139,7 +139,7 @@ def main(argv):
     # law's weights (a_impact 1, a_abrasion 0.1)
     c = f["/cells"]
     Wl = c["impact_energy_by_lifter"][()] + 0.1 * c["abrasion_energy_by_lifter"][()]
-    nl, n_s, m = Wl.shape
+    nl, _, m = Wl.shape
     mid = list(range(2, m - 2)) if m > 4 else list(range(m))
     ends = [0, m - 1] if m > 4 else []
     rng = np.random.default_rng(1)
